@@ -1,0 +1,172 @@
+"""The ``legocp`` command line: argument parsing, exit codes and progress display.
+
+Each subcommand is a pair of functions, ``_add_NAME(parser)`` and ``_run_NAME(args)``,
+listed in :data:`COMMANDS`; the run function returns the exit code. Stages are called
+through :mod:`legocp.solve` and friends; nothing here computes layouts itself.
+
+Exit codes: 0 success (one connected component), 2 bad input, 3 more than one component,
+4 unbuildable proven, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+__all__ = ["main", "COMMANDS", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_DISCONNECTED",
+           "EXIT_UNBUILDABLE", "EXIT_INTERRUPTED", "Progress"]
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_DISCONNECTED = 3
+EXIT_UNBUILDABLE = 4
+EXIT_INTERRUPTED = 130
+
+
+
+class UserError(Exception):
+    """Bad input: reported as one line on stderr, exit code 2, nothing written."""
+
+
+class Progress:
+    """A one-line progress display on stderr that appears only once work has taken more
+    than ``delay`` seconds, and only on a terminal unless ``force``."""
+
+    def __init__(self, label: str, delay: float = 1.0, enabled: bool | None = None):
+        self.label = label
+        self.start = time.monotonic()
+        self.delay = delay
+        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+        self._shown = False
+        self._last = 0.0
+
+    def __call__(self, message: str) -> None:
+        now = time.monotonic()
+        if not self.enabled or now - self.start < self.delay or now - self._last < 0.2:
+            return
+        self._last = now
+        self._shown = True
+        sys.stderr.write(f"\r\x1b[K{self.label}: {message} [{now - self.start:.1f} s]")
+        sys.stderr.flush()
+
+    def done(self) -> None:
+        if self._shown:
+            sys.stderr.write("\r\x1b[K")
+            sys.stderr.flush()
+
+
+# ---------------------------------------------------------------------------------------
+# solve
+
+
+def default_model() -> Path:
+    """The bundled default model (see data/README.md)."""
+    from . import DEFAULT_MODEL
+
+    return DEFAULT_MODEL
+
+
+def _add_solve(p: argparse.ArgumentParser) -> None:
+    from .solve import WARM_STARTS, WINDOW_SOLVERS
+
+    p.add_argument("input", nargs="?", help="voxel grid (.npy, .npz, .binvox) or mesh; "
+                   "default: the bundled model")
+    p.add_argument("--warm", choices=sorted(WARM_STARTS), default="op",
+                   help="warm start (default: op)")
+    p.add_argument("--windows", choices=sorted(WINDOW_SOLVERS), default="none",
+                   help="window re-solving after the warm start (default: none)")
+    p.add_argument("--schedule", choices=["full", "listing"], default="full",
+                   help="Algorithm 1 merge schedule: all 11 sizes (full) or the listing's, "
+                        "which stops at 2x4 partners (default: full)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.add_argument("--up", choices=["x", "y", "z"], default=None,
+                   help="up axis of the input file (default: z for numpy, y for binvox)")
+    p.add_argument("--shell", help="surface voxels (.npy, e.g. BRICKS *_out.npy) for the "
+                   "border indicator; default: filled voxels with an empty 6-neighbour")
+    p.add_argument("--out", help="write the layout JSON here")
+    p.add_argument("--json", action="store_true", help="print one JSON line on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def _load_input(path: str | None, up: str | None):
+    from .voxels import VoxelError, load_voxels
+
+    src = Path(path) if path else default_model()
+    try:
+        return src, load_voxels(src, up=up)
+    except VoxelError as exc:
+        raise UserError(str(exc)) from None
+
+
+def _run_solve(args) -> int:
+    from .layout import write_layout
+    from .solve import solve
+    from .voxels import VoxelError, load_voxels
+
+    src, voxels = _load_input(args.input, args.up)
+    shell = None
+    if args.shell:
+        try:
+            shell = load_voxels(args.shell)
+        except VoxelError as exc:
+            raise UserError(str(exc)) from None
+        if shell.shape != voxels.shape:
+            raise UserError(f"--shell grid {shell.shape} != input grid {voxels.shape}")
+    progress = Progress("solve", enabled=False if args.quiet else None)
+    try:
+        result = solve(voxels, warm=args.warm, windows=args.windows, seed=args.seed,
+                       surface=shell, schedule=args.schedule, progress=progress)
+    finally:
+        progress.done()
+    summary = {"input": str(src), **result.summary()}
+    if args.out:
+        write_layout(args.out, result.layout, metrics=result.metrics,
+                     solver=result.solver_info, source={"path": str(src)})
+    if args.json:
+        print(json.dumps(summary, separators=(",", ":")))
+    else:
+        print(result.human_summary(str(src)))
+        if args.out:
+            print(f"layout written to {args.out}")
+    if result.interrupted:
+        return EXIT_INTERRUPTED
+    return EXIT_OK if result.metrics["components"] == 1 else EXIT_DISCONNECTED
+
+
+COMMANDS = {
+    "solve": ("Turn a voxel grid (or mesh) into a brick layout.", _add_solve, _run_solve),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    parser = argparse.ArgumentParser(prog="legocp", description="Connected LEGO layouts of "
+                                     "voxel shapes, with exact CP-SAT improvement and proofs.")
+    parser.add_argument("--version", action="version", version=f"legocp {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, (help_text, add, run) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        add(p)
+        p.set_defaults(_run=run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args))
+    except UserError as exc:
+        print(f"legocp {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"legocp {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

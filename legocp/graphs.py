@@ -1,0 +1,104 @@
+"""The two graphs of a layout (paper, section 3), as ``scipy.sparse`` matrices.
+
+* The *attachment graph* joins two bricks in adjacent layers whose footprints share at
+  least one stud cell: it decides whether the model holds together.
+* The *layer adjacency graph* joins two bricks of one layer that share an edge: the pairs
+  that could be merged.
+
+Both are symmetric ``csr_matrix`` of shape ``(n_bricks, n_bricks)`` with ones on the
+edges, built from the owner grid by comparing it with itself shifted by one cell, in time
+linear in the number of voxels.
+
+Examples
+--------
+>>> import numpy as np
+>>> from legocp.layout import Layout
+>>> lay = Layout.from_bricks((2, 1, 2), [[0, 0, 0, 1, 1], [1, 0, 0, 1, 1], [0, 0, 1, 2, 1]])
+>>> attachment_graph(lay).toarray().tolist()
+[[0, 0, 1], [0, 0, 1], [1, 1, 0]]
+>>> adjacency_graph(lay).toarray().tolist()
+[[0, 1, 0], [1, 0, 0], [0, 0, 0]]
+>>> components(lay)
+(1, array([0, 0, 0], dtype=int32))
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from .layout import Layout
+
+__all__ = [
+    "attachment_pairs",
+    "adjacency_pairs",
+    "attachment_graph",
+    "adjacency_graph",
+    "components",
+    "to_networkx",
+]
+
+
+def _pairs(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+    """Distinct unordered pairs (i, j), i < j, of owners seen side by side in ``a`` and ``b``."""
+    m = (a >= 0) & (b >= 0) & (a != b)
+    i = a[m].astype(np.int64)
+    j = b[m].astype(np.int64)
+    lo, hi = np.minimum(i, j), np.maximum(i, j)
+    key = np.unique(lo * n + hi)
+    return np.column_stack([key // n, key % n]) if len(key) else np.zeros((0, 2), np.int64)
+
+
+def attachment_pairs(owner: np.ndarray, n: int) -> np.ndarray:
+    """``(m, 2)`` distinct pairs of bricks stacked on one another (a stud cell in common)."""
+    return _pairs(owner[:, :, :-1], owner[:, :, 1:], n)
+
+
+def adjacency_pairs(owner: np.ndarray, n: int) -> np.ndarray:
+    """``(m, 2)`` distinct pairs of bricks of one layer that share an edge."""
+    px = _pairs(owner[:-1, :, :], owner[1:, :, :], n)
+    py = _pairs(owner[:, :-1, :], owner[:, 1:, :], n)
+    both = np.unique(np.concatenate([px, py]), axis=0) if len(px) + len(py) else px
+    return both
+
+
+def _matrix(pairs: np.ndarray, n: int) -> sp.csr_matrix:
+    data = np.ones(2 * len(pairs), dtype=np.int8)
+    rows = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    cols = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    return sp.csr_matrix((data, (rows, cols)), shape=(n, n))
+
+
+def attachment_graph(layout: Layout) -> sp.csr_matrix:
+    """The attachment graph of ``layout`` as a symmetric sparse matrix."""
+    return _matrix(attachment_pairs(layout.owner, layout.n_bricks), layout.n_bricks)
+
+
+def adjacency_graph(layout: Layout) -> sp.csr_matrix:
+    """The layer adjacency graph of ``layout`` as a symmetric sparse matrix."""
+    return _matrix(adjacency_pairs(layout.owner, layout.n_bricks), layout.n_bricks)
+
+
+def components(layout: Layout) -> tuple[int, np.ndarray]:
+    """Connected components of the attachment graph: ``(count, label per brick)``.
+
+    Notes
+    -----
+    ``scipy.sparse.csgraph.connected_components``, O(bricks + attachments).
+    """
+    if layout.n_bricks == 0:
+        return 0, np.zeros(0, dtype=np.int32)
+    count, labels = connected_components(attachment_graph(layout), directed=False)
+    return int(count), labels.astype(np.int32)
+
+
+def to_networkx(matrix: sp.spmatrix):
+    """A networkx Graph view of a sparse graph, for algorithms scipy lacks."""
+    import networkx as nx
+
+    g = nx.Graph()
+    g.add_nodes_from(range(matrix.shape[0]))
+    coo = sp.triu(matrix, k=1).tocoo()
+    g.add_edges_from(zip(coo.row.tolist(), coo.col.tolist()))
+    return g

@@ -1,0 +1,183 @@
+"""Voxel grids: loading, checking and surface voxels.
+
+A voxel grid is a 3-D ``bool`` numpy array indexed ``[x, y, z]`` with z the stacking axis;
+one voxel is one 1x1 brick cell (8 x 8 x 9.6 mm). Files: BRICKS ``.npy``
+(``np.load(allow_pickle=False)``), ``.npz`` (the array ``voxels``, or the only array), and
+``.binvox`` (run-length encoded; its own up axis is y).
+
+Examples
+--------
+>>> import numpy as np
+>>> g = np.zeros((3, 3, 3), dtype=bool); g[:, :, :] = True
+>>> int(surface_voxels(g).sum())  # all but the centre
+26
+>>> check_voxels(np.zeros((2, 2, 2)))
+Traceback (most recent call last):
+...
+legocp.voxels.VoxelError: the voxel grid is empty (no filled voxel)
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage
+
+__all__ = [
+    "VoxelError",
+    "MAX_SIDE",
+    "MAX_CELLS",
+    "check_voxels",
+    "load_voxels",
+    "save_binvox",
+    "surface_voxels",
+    "to_z_up",
+    "VOXEL_SUFFIXES",
+]
+
+#: Largest grid side accepted, in voxels.
+MAX_SIDE = 2048
+#: Largest grid accepted, in cells (x * y * z); the owner grid alone is 4 bytes a cell.
+MAX_CELLS = 64 * 1024 * 1024
+
+VOXEL_SUFFIXES = (".npy", ".npz", ".binvox")
+
+
+class VoxelError(ValueError):
+    """Input that is not a usable voxel grid; the message is one line for the user."""
+
+
+def check_voxels(arr, name: str = "the voxel grid") -> np.ndarray:
+    """Return ``arr`` as a C-contiguous ``bool`` array, or raise :class:`VoxelError`.
+
+    Accepted: a 3-D numeric or boolean array whose values are all 0 or 1, with at least one
+    filled voxel, no side above :data:`MAX_SIDE` and at most :data:`MAX_CELLS` cells.
+    """
+    arr = np.asarray(arr)
+    if arr.dtype == object or arr.dtype.kind not in "biuf":
+        raise VoxelError(f"{name} has dtype {arr.dtype}; expected bool or 0/1 numbers")
+    if arr.ndim != 3:
+        raise VoxelError(f"{name} must be a 3-D array, got {arr.ndim}-D with shape {arr.shape}")
+    if any(s > MAX_SIDE for s in arr.shape) or arr.size > MAX_CELLS:
+        raise VoxelError(f"{name} of shape {arr.shape} exceeds the limit of {MAX_SIDE} voxels "
+                         f"a side and {MAX_CELLS} cells")
+    if arr.dtype != np.bool_:
+        if not np.all((arr == 0) | (arr == 1)):
+            raise VoxelError(f"{name} has values other than 0 and 1")
+    out = np.ascontiguousarray(arr, dtype=bool)
+    if not out.any():
+        raise VoxelError(f"{name} is empty (no filled voxel)")
+    return out
+
+
+def to_z_up(arr: np.ndarray, up: str) -> np.ndarray:
+    """Turn a grid whose up axis is ``up`` ('x', 'y' or 'z') into a z-up grid by a proper
+    rotation (no mirroring)."""
+    if up == "z":
+        return arr
+    if up == "y":  # (x, y, z) -> (x, -z, y): rotation of +90 degrees about x
+        return np.ascontiguousarray(np.flip(np.transpose(arr, (0, 2, 1)), axis=1))
+    if up == "x":  # (x, y, z) -> (-z, y, x): rotation of -90 degrees about y
+        return np.ascontiguousarray(np.flip(np.transpose(arr, (2, 1, 0)), axis=0))
+    raise VoxelError(f"unknown up axis {up!r}; choose x, y or z")
+
+
+def load_voxels(path, up: str | None = None) -> np.ndarray:
+    """Load a voxel grid from ``.npy``, ``.npz`` or ``.binvox`` as a z-up ``bool`` array.
+
+    ``up`` names the file's up axis; the default is z for numpy files (the BRICKS
+    convention) and y for binvox (binvox's own).
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if not path.is_file():
+        raise VoxelError(f"{path}: no such file")
+    try:
+        if suffix == ".npy":
+            arr = np.load(path, allow_pickle=False)
+            default_up = "z"
+        elif suffix == ".npz":
+            with np.load(path, allow_pickle=False) as npz:
+                keys = list(npz.keys())
+                if "voxels" in keys:
+                    arr = npz["voxels"]
+                elif len(keys) == 1:
+                    arr = npz[keys[0]]
+                else:
+                    raise VoxelError(f"{path}: .npz holds {keys}; name the grid 'voxels'")
+            default_up = "z"
+        elif suffix == ".binvox":
+            arr = _read_binvox(path)
+            default_up = "y"
+        else:
+            raise VoxelError(f"{path}: unknown voxel format {suffix!r} "
+                             f"(expected {', '.join(VOXEL_SUFFIXES)})")
+    except VoxelError:
+        raise
+    except ValueError as exc:
+        if "pickle" in str(exc).lower() or "object" in str(exc).lower():
+            raise VoxelError(f"{path}: holds a pickled or object array, refused") from None
+        raise VoxelError(f"{path}: not a readable {suffix} file ({exc})") from None
+    except (OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+        raise VoxelError(f"{path}: not a readable {suffix} file ({exc})") from None
+    arr = check_voxels(arr, name=str(path))
+    return check_voxels(to_z_up(arr, up or default_up), name=str(path))
+
+
+def _read_binvox(path: Path) -> np.ndarray:
+    data = path.read_bytes()
+    header_end = data.find(b"data\n")
+    if not data.startswith(b"#binvox") or header_end < 0:
+        raise VoxelError(f"{path}: not a binvox file (missing '#binvox' header or 'data')")
+    dims = None
+    for line in data[:header_end].decode("ascii", "replace").splitlines():
+        if line.startswith("dim"):
+            dims = tuple(int(v) for v in line.split()[1:4])
+    if not dims or len(dims) != 3 or min(dims) <= 0:
+        raise VoxelError(f"{path}: binvox header has no valid 'dim' line")
+    if any(d > MAX_SIDE for d in dims) or int(np.prod(dims)) > MAX_CELLS:
+        raise VoxelError(f"{path}: binvox grid {dims} exceeds the size limit")
+    rle = np.frombuffer(data[header_end + 5:], dtype=np.uint8)
+    if len(rle) % 2:
+        raise VoxelError(f"{path}: truncated binvox data (odd run-length stream)")
+    values, counts = rle[0::2], rle[1::2].astype(np.int64)
+    if counts.sum() != int(np.prod(dims)):
+        raise VoxelError(f"{path}: truncated or corrupt binvox data "
+                         f"({int(counts.sum())} voxels for a {dims} grid)")
+    if np.any(values > 1):
+        raise VoxelError(f"{path}: binvox data has values other than 0 and 1")
+    flat = np.repeat(values.astype(bool), counts)
+    # binvox stores x slowest, then z, then y fastest.
+    return np.ascontiguousarray(flat.reshape(dims[0], dims[2], dims[1]).transpose(0, 2, 1))
+
+
+def save_binvox(path, arr: np.ndarray) -> None:
+    """Write a boolean ``[x, y, z]`` grid as binvox (axes stored as given, no rotation)."""
+    arr = np.asarray(arr, dtype=bool)
+    flat = arr.transpose(0, 2, 1).ravel().astype(np.uint8)
+    change = np.flatnonzero(np.diff(flat)) + 1
+    starts = np.concatenate([[0], change])
+    lengths = np.diff(np.concatenate([starts, [len(flat)]]))
+    out = bytearray()
+    for s, n in zip(starts, lengths):
+        v = flat[s]
+        while n > 0:
+            k = min(int(n), 255)
+            out += bytes((v, k))
+            n -= k
+    header = (f"#binvox 1\ndim {arr.shape[0]} {arr.shape[1]} {arr.shape[2]}\n"
+              "translate 0 0 0\nscale 1\ndata\n").encode("ascii")
+    Path(path).write_bytes(header + bytes(out))
+
+
+def surface_voxels(voxels: np.ndarray) -> np.ndarray:
+    """Filled voxels with at least one empty 6-neighbour (outside the grid counts as empty).
+
+    This is the border indicator of the paper's Equation 1 when no shell array is given.
+    """
+    v = np.asarray(voxels, dtype=bool)
+    inner = ndimage.binary_erosion(v, structure=ndimage.generate_binary_structure(3, 1),
+                                   border_value=0)
+    return v & ~inner
