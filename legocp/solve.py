@@ -1,0 +1,114 @@
+"""One entry point for every front end: warm start -> window re-solving -> metrics.
+
+``WARM_STARTS`` and ``WINDOW_SOLVERS`` are registries of plain functions, so the command
+line maps ``--warm`` and ``--windows`` to one function each.
+
+Examples
+--------
+>>> import numpy as np
+>>> r = solve(np.ones((4, 4, 3), dtype=bool), warm="op", windows="none", seed=1)
+>>> r.metrics["components"], r.valid
+(1, True)
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from . import __version__
+from .layout import Layout, validate_layout
+from .metrics import layout_metrics
+from .voxels import check_voxels
+from .warm import WARM_STARTS
+
+__all__ = ["solve", "SolveResult", "WARM_STARTS", "WINDOW_SOLVERS", "no_windows"]
+
+
+@dataclass
+class WindowOutcome:
+    """What a window solver returns: the best layout and its search statistics."""
+
+    layout: Layout
+    stats: dict = field(default_factory=dict)
+    interrupted: bool = False
+
+
+def no_windows(voxels, layout, **_kwargs) -> WindowOutcome:
+    """``--windows none``: the warm start is the result."""
+    return WindowOutcome(layout)
+
+
+WINDOW_SOLVERS: dict[str, Callable[..., WindowOutcome]] = {
+    "none": no_windows,
+}
+
+
+@dataclass
+class SolveResult:
+    layout: Layout
+    metrics: dict
+    solver_info: dict
+    seconds: float
+    valid: bool
+    interrupted: bool = False
+
+    def summary(self) -> dict:
+        """The ``--json`` line: at least voxels, bricks, components, snc, seconds, valid."""
+        m = self.metrics
+        out = {"voxels": m["voxels"], "bricks": m["bricks"], "components": m["components"],
+               "snc": round(m["snc"], 4), "seconds": round(self.seconds, 4),
+               "valid": self.valid, "warm": self.solver_info["warm"],
+               "windows": self.solver_info["windows"], "seed": self.solver_info["seed"],
+               "warm_seconds": round(self.solver_info["warm_seconds"], 4),
+               "secondary_voxels": sum(c["voxels"] for c in m["secondary"]["components"]),
+               "interrupted": self.interrupted}
+        out.update(self.solver_info.get("window_stats", {}))
+        return out
+
+    def human_summary(self, name: str) -> str:
+        m = self.metrics
+        state = "one connected component" if m["components"] == 1 else (
+            f"{m['components']} components ({m['secondary']['count']} detached, "
+            f"{sum(c['voxels'] for c in m['secondary']['components'])} voxels)")
+        lines = [f"{name}: {m['voxels']} voxels -> {m['bricks']} bricks, {state}",
+                 f"  warm start {self.solver_info['warm']}, windows "
+                 f"{self.solver_info['windows']}, seed {self.solver_info['seed']}: "
+                 f"{self.seconds:.2f} s, SNC {m['snc']:.2f}, layout "
+                 f"{'valid' if self.valid else 'INVALID'}"]
+        if self.interrupted:
+            lines.append("  interrupted: this is the best layout found so far")
+        return "\n".join(lines)
+
+
+def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: int = 0,
+          surface: np.ndarray | None = None, schedule: str = "full",
+          progress: Callable[[str], None] | None = None, **window_options) -> SolveResult:
+    """Solve ``voxels``: warm start, then window re-solving, then metrics.
+
+    Every returned layout has passed :func:`legocp.layout.validate_layout`.
+    """
+    if warm not in WARM_STARTS:
+        raise ValueError(f"unknown warm start {warm!r}; choose from {sorted(WARM_STARTS)}")
+    if windows not in WINDOW_SOLVERS:
+        raise ValueError(f"unknown window solver {windows!r}; choose from "
+                         f"{sorted(WINDOW_SOLVERS)}")
+    voxels = check_voxels(voxels)
+    t0 = time.perf_counter()
+    if progress:
+        progress(f"warm start {warm}")
+    layout = WARM_STARTS[warm](voxels, seed=seed, surface=surface, schedule=schedule)
+    warm_seconds = time.perf_counter() - t0
+    outcome = WINDOW_SOLVERS[windows](voxels, layout, seed=seed, surface=surface,
+                                      schedule=schedule, progress=progress, **window_options)
+    seconds = time.perf_counter() - t0
+    validate_layout(voxels, outcome.layout)
+    metrics = layout_metrics(voxels, outcome.layout, surface=surface, seed=seed)
+    info = {"name": "legocp", "version": __version__, "warm": warm, "windows": windows,
+            "seed": seed, "schedule": schedule, "warm_seconds": warm_seconds,
+            "seconds": seconds, "window_stats": outcome.stats}
+    metrics["seconds"] = seconds
+    return SolveResult(outcome.layout, metrics, info, seconds, True, outcome.interrupted)

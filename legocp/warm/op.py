@@ -1,0 +1,73 @@
+"""The outside-in priority-based (OP) warm start of Fanni, De Rossi and Giachetti (2022).
+
+Equation 1 gives each brick an *anchoring value*
+
+    rho(n) = w1 * inner(n) + w2 * deg(n, G_at) + w3 * deg(n, G_adj),  w1 >> w2 >> w3 > 0,
+
+lexicographic in (interior or border, attachment degree, adjacency degree). The signs follow
+the paper's text: a brick on the border, with few bricks above and below it and few
+neighbours to merge with, is the hardest to connect, so it has the lowest value and the
+queue serves it first ("outside-in"); its merge partner is the neighbour with the *highest*
+value, the best anchored one, as the paper prefers. This is the brick the paper's Figure 2
+calls brick 1: border, unattached, one neighbour; it is served first and merged with brick 2.
+
+Examples
+--------
+>>> import numpy as np
+>>> from legocp.layout import validate_layout
+>>> from legocp.graphs import components
+>>> vox = np.ones((4, 2, 3), dtype=bool)
+>>> lay = op_warm_start(vox, seed=1)
+>>> validate_layout(vox, lay); components(lay)[0]
+1
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..layout import Layout
+from ..voxels import check_voxels, surface_voxels
+from .merge import MODE_OP, merge_bricks, preferred_directions
+
+__all__ = ["op_warm_start", "unit_layout", "aggregate"]
+
+
+def unit_layout(voxels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One 1x1 brick per filled voxel: ``(rows, owner)``, rows in ``np.argwhere`` order."""
+    cells = np.argwhere(voxels)
+    rows = np.column_stack([cells, np.ones((len(cells), 2), dtype=np.int64)]).astype(np.int32)
+    owner = np.full(voxels.shape, -1, dtype=np.int32)
+    owner[voxels] = np.arange(len(cells), dtype=np.int32)
+    return rows, owner
+
+
+def aggregate(voxels: np.ndarray, mode: int, seed: int = 0, surface: np.ndarray | None = None,
+              schedule: str = "full") -> Layout:
+    """Algorithm 1 on the 1x1 layout of ``voxels`` with the priorities of ``mode``."""
+    voxels = check_voxels(voxels)
+    border_vox = surface_voxels(voxels) if surface is None else (np.asarray(surface, bool)
+                                                                 & voxels)
+    rows, owner = unit_layout(voxels)
+    border = border_vox[voxels]
+    merged = merge_bricks(owner, rows, border, preferred_directions(voxels),
+                          schedule=schedule, mode=mode, seed=seed)
+    return Layout.from_bricks(voxels.shape, merged)
+
+
+def op_warm_start(voxels: np.ndarray, *, seed: int = 0, surface: np.ndarray | None = None,
+                  schedule: str = "full") -> Layout:
+    """The OP layout of ``voxels``.
+
+    Parameters
+    ----------
+    voxels : (X, Y, Z) bool
+    seed : int
+        Seeds the tie-breaking perturbation of each queue and the last neighbour filter.
+    surface : (X, Y, Z) bool, optional
+        Border voxels for I(n) (e.g. a BRICKS ``*_out.npy`` shell); default: filled voxels
+        with an empty 6-neighbour.
+    schedule : {"full", "listing"}
+        Partner shapes of Algorithm 1, see :data:`legocp.warm.merge.SCHEDULES`.
+    """
+    return aggregate(voxels, MODE_OP, seed=seed, surface=surface, schedule=schedule)
