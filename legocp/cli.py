@@ -136,8 +136,116 @@ def _run_solve(args) -> int:
     return EXIT_OK if result.metrics["components"] == 1 else EXIT_DISCONNECTED
 
 
+# ---------------------------------------------------------------------------------------
+# voxelize, dataset (meshes to BRICKS-style voxel grids; see legocp.mesh, legocp.dataset)
+
+
+def _add_mesh_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-orient", dest="orient", action="store_false",
+                   help="do not rotate about z to line the dominant side faces up with x/y")
+    p.add_argument("--up", choices=["x", "y", "z"], default="z",
+                   help="up axis of the mesh file, turned to +z (default: z)")
+    p.add_argument("--allow-open", action="store_true",
+                   help="accept a surface that stays open after repair: voxelize it and "
+                        "fill what the voxels enclose")
+
+
+def _add_voxelize(p: argparse.ArgumentParser) -> None:
+    p.add_argument("mesh", help="triangle mesh (.obj, .ply, .stl, .off)")
+    p.add_argument("--volume", type=float, required=True,
+                   help="target volume in litres (BRICKS: 0.7, 7, 70)")
+    _add_mesh_options(p)
+    p.add_argument("--out", required=True, help="solid voxels (.npy, BRICKS *_fill.npy)")
+    p.add_argument("--shell", help="also write the surface voxels (.npy, BRICKS *_out.npy)")
+    p.add_argument("--json", action="store_true", help="print one JSON line on stdout")
+
+
+def _voxelize_mesh(path, litres: float, orient: bool = True, up: str = "z",
+                   allow_open: bool = False):
+    """legocp.mesh.mesh_to_voxels with MeshError turned into UserError."""
+    from .mesh import LITRE, MeshError, mesh_to_voxels
+
+    if not (litres > 0 and litres < float("inf")):
+        raise UserError(f"--volume must be a positive number of litres, got {litres}")
+    try:
+        return mesh_to_voxels(Path(path), litres * LITRE, orient=orient, up=up,
+                              allow_open=allow_open)
+    except MeshError as exc:
+        raise UserError(str(exc)) from None
+
+
+def _run_voxelize(args) -> int:
+    from .dataset import save_npy_atomic
+
+    t0 = time.monotonic()
+    vox = _voxelize_mesh(args.mesh, args.volume, args.orient, args.up, args.allow_open)
+    save_npy_atomic(args.out, vox.solid)
+    if args.shell:
+        save_npy_atomic(args.shell, vox.shell)
+    stats = vox.stats()
+    info = {"mesh": args.mesh, "volume_l": args.volume, "shape": list(vox.solid.shape),
+            "angle": round(vox.angle, 4), **stats, "method": vox.method,
+            "repairs": vox.repairs, "seconds": round(time.monotonic() - t0, 3)}
+    if args.json:
+        print(json.dumps(info, separators=(",", ":")))
+    else:
+        x, y, z = vox.solid.shape
+        print(f"{args.mesh}: {args.volume:g} L, grid {x} x {y} x {z}, "
+              f"rotated {-vox.angle:.2f} deg about z")
+        for r in vox.repairs:
+            print(f"  repair: {r}")
+        print("  " + ", ".join(f"{k} {v}" for k, v in stats.items()))
+        print(f"solid written to {args.out}" + (f", shell to {args.shell}" if args.shell else ""))
+    return EXIT_OK
+
+
+def _add_dataset(p: argparse.ArgumentParser) -> None:
+    sub = p.add_subparsers(dest="dataset_command", required=True)
+    b = sub.add_parser("build", help="voxelize a folder of meshes in the BRICKS layout",
+                       description="Voxelize every mesh of MESH_DIR at every volume into "
+                       "OUT_DIR/ndarrays/{name}_{low,medium,high}_{fill,out}.npy and "
+                       "OUT_DIR/models.csv; pairs already there are skipped.")
+    b.add_argument("mesh_dir", help="folder of meshes (.obj, .ply, .stl, .off)")
+    b.add_argument("out_dir", help="output folder")
+    b.add_argument("--volumes", default="0.7,7,70",
+                   help="litres, comma separated (default: 0.7,7,70 = low,medium,high)")
+    b.add_argument("--jobs", type=int, default=1, help="worker processes (default: 1)")
+    _add_mesh_options(b)
+
+
+def _run_dataset(args) -> int:
+    from .dataset import build_dataset, parse_volumes
+    from .mesh import MeshError
+
+    try:
+        volumes = parse_volumes(args.volumes)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    if args.jobs < 1:
+        raise UserError(f"--jobs must be at least 1, got {args.jobs}")
+
+    def progress(message: str) -> None:
+        print(message, file=sys.stderr, flush=True)
+
+    try:
+        res = build_dataset(args.mesh_dir, args.out_dir, volumes, jobs=args.jobs,
+                            orient=args.orient, up=args.up, allow_open=args.allow_open,
+                            progress=progress)
+    except MeshError as exc:
+        raise UserError(str(exc)) from None
+    print(f"{res['done']} voxelizations made, {res['skipped']} already there, "
+          f"{len(res['failed'])} meshes failed; table in {res['csv']}")
+    for name, msg in res["failed"].items():
+        print(f"  failed: {msg}", file=sys.stderr)
+    return EXIT_BAD_INPUT if res["failed"] else EXIT_OK
+
+
 COMMANDS = {
     "solve": ("Turn a voxel grid (or mesh) into a brick layout.", _add_solve, _run_solve),
+    "voxelize": ("Voxelize a mesh BRICKS-style (8 x 8 x 9.6 mm cells).", _add_voxelize,
+                 _run_voxelize),
+    "dataset": ("Build a BRICKS-style benchmark from a folder of meshes.", _add_dataset,
+                _run_dataset),
 }
 
 

@@ -1,0 +1,641 @@
+"""Triangle meshes to BRICKS-style voxelizations: loading, repair, orientation, scaling,
+voxelization and the BRICKS statistics.
+
+The pipeline follows the BRICKS benchmark (Fanni, De Rossi, Giachetti, STAG 2022) so that a
+fitted BRICKS mesh gives the published arrays voxel for voxel:
+
+1. :func:`load_mesh` reads OBJ, PLY, STL or OFF with trimesh and merges vertices that are
+   split only by texture or normal seams; :func:`repair_mesh` checks the result.
+2. :func:`to_z_up` turns the file's up axis into +z (brick stacking axis).
+3. :func:`orientation_angle` finds the azimuth of the dominant side faces (a 90-degree
+   cyclic, area-weighted kernel density estimate of the face-normal azimuths) and
+   :func:`rotate_z` turns the mesh by minus that angle.
+4. :func:`fit_to_volume` translates the bounding-box minimum to the origin and scales
+   uniformly to the target volume (mm^3).
+5. :func:`voxelize_surface` 4-splits triangles until every edge is at most half the pitch
+   in its edge slot, rounds all vertices to the 8 x 8 x 9.6 mm grid: the *shell*.
+   ``scipy.ndimage.binary_fill_holes`` of the shell is the *solid*.
+6. :func:`voxel_stats` counts voxels, overhangs, unsupported, outside and surface as in
+   the BRICKS ``models.csv``.
+
+:func:`mesh_to_voxels` runs it all. Arrays are ``bool``, indexed ``[x, y, z]``, z up, tight
+(index 0 is the min corner of the occupied box); the shell shares the solid's grid.
+
+Examples
+--------
+>>> import trimesh
+>>> box = trimesh.creation.box(extents=(24.0, 16.0, 19.2))
+>>> vox = mesh_to_voxels(box, volume=box.volume, orient=False)
+>>> vox.solid.shape, int(vox.solid.sum()), int(vox.shell.sum())
+((4, 3, 3), 36, 34)
+>>> voxel_stats(vox.solid, vox.shell)["unsupported"]
+0
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage
+
+from .voxels import MAX_CELLS, MAX_SIDE
+
+__all__ = [
+    "MeshError",
+    "MESH_SUFFIXES",
+    "PITCH",
+    "LITRE",
+    "Voxelization",
+    "load_mesh",
+    "repair_mesh",
+    "to_z_up",
+    "orientation_angle",
+    "rotate_z",
+    "fit_to_volume",
+    "predicted_shape",
+    "check_grid_size",
+    "voxelize_surface",
+    "fill_solid",
+    "voxel_stats",
+    "mesh_to_voxels",
+    "STAT_COLUMNS",
+]
+
+#: Mesh file suffixes understood by :func:`load_mesh`.
+MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off")
+#: Size of one 1x1 brick cell in mm (x, y, z); z is the stacking axis.
+PITCH = np.array([8.0, 8.0, 9.6])
+#: One litre in mm^3.
+LITRE = 1e6
+#: Columns of :func:`voxel_stats`, in the order of the BRICKS ``models.csv``.
+STAT_COLUMNS = ("voxels", "overhangs", "unsupported", "outside", "surface")
+
+
+class MeshError(ValueError):
+    """A mesh that cannot be voxelized; the message is one line for the user."""
+
+
+@dataclass
+class Voxelization:
+    """Result of :func:`mesh_to_voxels`.
+
+    Attributes
+    ----------
+    solid : (X, Y, Z) bool
+        Shell plus interior.
+    shell : (X, Y, Z) bool
+        Voxels hit by the surface; a subset of ``solid`` on the same grid.
+    angle : float
+        Azimuth of the dominant side faces that was corrected, in degrees in (-45, 45]
+        (0 when orientation is off): the mesh was turned about z by ``-angle``, the
+        smallest turn that lines those faces up with x and y.
+    scale : float
+        Uniform scale factor applied after the translation (mesh units to mm).
+    volume : float
+        Volume of the scaled mesh in mm^3.
+    repairs : list of str
+        What :func:`repair_mesh` changed (empty if nothing).
+    method : str
+        ``"closed"`` for a watertight mesh, ``"open"`` for the ``allow_open`` fallback.
+    """
+
+    solid: np.ndarray
+    shell: np.ndarray
+    angle: float = 0.0
+    scale: float = 1.0
+    volume: float = 0.0
+    repairs: list = field(default_factory=list)
+    method: str = "closed"
+
+    def stats(self) -> dict:
+        """:func:`voxel_stats` of ``solid`` and ``shell``."""
+        return voxel_stats(self.solid, self.shell)
+
+
+# ---------------------------------------------------------------------------------------
+# loading and repair
+
+
+def load_mesh(path) -> "trimesh.Trimesh":  # noqa: F821
+    """Read a triangle mesh and merge vertices split only by texture or normal seams.
+
+    Parameters
+    ----------
+    path : str or Path
+        An ``.obj``, ``.ply``, ``.stl`` or ``.off`` file. Scenes with several parts are
+        concatenated into one mesh.
+
+    Returns
+    -------
+    trimesh.Trimesh
+        Rebuilt from ``(vertices, faces)`` with ``process=True``, so vertices at the same
+        position are one vertex (an OBJ with ``vt``/``vn`` records is loaded split along
+        its seams and would not be watertight otherwise).
+
+    Raises
+    ------
+    MeshError
+        Missing, unreadable or empty file, unknown suffix, NaN or infinite vertices.
+    """
+    import trimesh
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in MESH_SUFFIXES:
+        raise MeshError(f"{path}: unknown mesh format {suffix!r} "
+                        f"(expected {', '.join(MESH_SUFFIXES)})")
+    if not path.is_file():
+        raise MeshError(f"{path}: no such file")
+    try:
+        # process=False: keep the raw arrays, so NaN vertices are seen before trimesh's
+        # processing silently drops or merges them.
+        loaded = trimesh.load(path, force="mesh", process=False, skip_materials=True)
+    except Exception as exc:  # trimesh raises many types on corrupt files
+        raise MeshError(f"{path}: not a readable {suffix} mesh "
+                        f"({type(exc).__name__}: {_one_line(exc)})") from None
+    vertices = np.asarray(getattr(loaded, "vertices", np.empty((0, 3))), dtype=np.float64)
+    faces = np.asarray(getattr(loaded, "faces", np.empty((0, 3))))
+    if len(faces) == 0 or len(vertices) == 0:
+        raise MeshError(f"{path}: the mesh is empty (no triangle)")
+    return _build_mesh(vertices, faces, name=str(path))
+
+
+def _build_mesh(vertices, faces, name: str = "the mesh"):
+    """Check raw arrays and build a merged trimesh."""
+    import trimesh
+
+    vertices = np.asarray(vertices, dtype=np.float64)
+    faces = np.asarray(faces)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
+        raise MeshError(f"{name}: expected (n, 3) vertices and (m, 3) triangles, got "
+                        f"{vertices.shape} and {faces.shape}")
+    if len(faces) == 0:
+        raise MeshError(f"{name}: the mesh is empty (no triangle)")
+    if not np.isfinite(vertices).all():
+        bad = int((~np.isfinite(vertices)).any(axis=1).sum())
+        raise MeshError(f"{name}: {bad} vertices have NaN or infinite coordinates")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise MeshError(f"{name}: triangles refer to missing vertices")
+    return trimesh.Trimesh(vertices, faces.astype(np.int64), process=True)
+
+
+def repair_mesh(mesh, allow_open: bool = False, name: str = "the mesh"):
+    """Make ``mesh`` a closed, outward-oriented surface, or raise :class:`MeshError`.
+
+    Repairs tried, in order: drop degenerate and duplicate triangles, make the winding
+    consistent, fill small holes (``trimesh.repair.fill_holes``, which closes holes of 3
+    or 4 edges), and flip an inside-out mesh. A mesh that is still open is refused unless
+    ``allow_open``, in which case it is returned as is (see :func:`mesh_to_voxels` for
+    how an open mesh is voxelized).
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        Modified in place.
+    allow_open : bool
+        Accept a surface that stays open after repair.
+    name : str
+        Used in error messages.
+
+    Returns
+    -------
+    mesh : trimesh.Trimesh
+    repairs : list of str
+        One short phrase for each repair that changed something.
+    """
+    import trimesh
+
+    repairs: list[str] = []
+    n = len(mesh.faces)
+    mesh.update_faces(mesh.nondegenerate_faces())
+    mesh.update_faces(mesh.unique_faces())
+    mesh.remove_unreferenced_vertices()
+    if len(mesh.faces) < n:
+        repairs.append(f"removed {n - len(mesh.faces)} degenerate or duplicate triangles")
+    if len(mesh.faces) == 0:
+        raise MeshError(f"{name}: no non-degenerate triangle")
+    if not mesh.is_winding_consistent:
+        trimesh.repair.fix_winding(mesh)
+        repairs.append("made the winding consistent")
+    if not mesh.is_watertight:
+        n = len(mesh.faces)
+        trimesh.repair.fill_holes(mesh)
+        if len(mesh.faces) > n:
+            repairs.append(f"filled holes with {len(mesh.faces) - n} triangles")
+    if not mesh.is_watertight:
+        if not allow_open:
+            raise MeshError(f"{name}: the surface is open ({_boundary_edges(mesh)} boundary "
+                            "edges) and could not be repaired; close it, or pass --allow-open "
+                            "to voxelize the surface and fill what it encloses")
+        return mesh, repairs
+    volume = float(mesh.volume)
+    if volume < 0:
+        mesh.invert()
+        repairs.append("turned the inside-out mesh outside in")
+        volume = -volume
+    extent = mesh.extents
+    if not np.isfinite(volume) or volume <= 1e-12 * float(np.prod(extent)) or volume <= 0:
+        raise MeshError(f"{name}: the mesh encloses no volume (volume {volume:.3g})")
+    return mesh, repairs
+
+
+def _boundary_edges(mesh) -> int:
+    """Number of edges used by only one triangle."""
+    counts = np.bincount(mesh.edges_unique_inverse, minlength=len(mesh.edges_unique))
+    return int((counts == 1).sum())
+
+
+def _one_line(exc: Exception) -> str:
+    text = " ".join(str(exc).split())
+    return text[:200] if text else "no detail"
+
+
+# ---------------------------------------------------------------------------------------
+# orientation, placement
+
+
+def to_z_up(mesh, up: str = "z"):
+    """Rotate ``mesh`` in place so that its up axis ``up`` ('x', 'y' or 'z') becomes +z.
+
+    Proper rotations only, matching :func:`legocp.voxels.to_z_up` for grids: y-up is turned
+    by +90 degrees about x, ``(x, y, z) -> (x, -z, y)``; x-up by -90 degrees about y,
+    ``(x, y, z) -> (-z, y, x)``.
+
+    >>> import trimesh
+    >>> m = trimesh.Trimesh([[0, 0, 0], [0, 5, 0], [1, 0, 0]], [[0, 1, 2]], process=False)
+    >>> to_z_up(m, "y").vertices[1].tolist()
+    [0.0, 0.0, 5.0]
+    """
+    v = mesh.vertices
+    if up == "z":
+        return mesh
+    if up == "y":
+        new = np.column_stack([v[:, 0], -v[:, 2], v[:, 1]])
+    elif up == "x":
+        new = np.column_stack([-v[:, 2], v[:, 1], v[:, 0]])
+    else:
+        raise MeshError(f"unknown up axis {up!r}; choose x, y or z")
+    mesh.vertices = new  # a proper rotation keeps the winding outward
+    return mesh
+
+
+def orientation_angle(mesh, bandwidth: float | None = None, bins: int = 3600) -> float:
+    """Azimuth of the dominant side faces, in degrees in [0, 90).
+
+    Every triangle votes for the azimuth of its normal, ``atan2(ny, nx)`` taken modulo 90
+    degrees, with a weight equal to its area projected on the vertical plane whose normal
+    is the horizontal part of the face normal (``area * hypot(nx, ny)``; horizontal faces
+    do not vote). The mode of a Gaussian kernel density estimate that wraps around with
+    period 90 degrees is returned. Rotating the mesh about z by minus this angle lines the
+    dominant side faces up with the x and y axes.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+    bandwidth : float, optional
+        Kernel standard deviation in degrees. Default: Scott's rule on the circular spread
+        of the votes, ``sigma * n_eff ** (-1/5)`` with ``n_eff = (sum w)^2 / sum w^2``,
+        kept within [0.5, 10] degrees.
+    bins : int
+        Resolution of the density grid over the 90-degree period.
+
+    Returns
+    -------
+    float
+        Degrees in [0, 90); 0 when no face is steep enough to vote.
+
+    Notes
+    -----
+    The votes are linearly binned on the circle and convolved with the wrapped kernel by
+    FFT: O(F + bins log bins) for F faces. The paper's code (``optimal_rotation_angle``)
+    copies the votes at -90, 0 and +90 degrees and uses ``scipy.stats.gaussian_kde``; the
+    periodic kernel here gives the same kind of answer without edge effects.
+
+    Examples
+    --------
+    >>> import trimesh
+    >>> box = trimesh.creation.box(extents=(30, 20, 10))
+    >>> box.apply_transform(trimesh.transformations.rotation_matrix(np.radians(20), [0, 0, 1]))
+    ... # doctest: +ELLIPSIS
+    <trimesh.Trimesh...>
+    >>> round(orientation_angle(box), 2)
+    20.0
+    """
+    normals = np.asarray(mesh.face_normals, dtype=np.float64)
+    # projected area on the vertical plane defined by the normal = area * |n_horizontal|
+    weights = np.asarray(mesh.area_faces) * np.hypot(normals[:, 0], normals[:, 1])
+    keep = weights > 0
+    if not keep.any():
+        return 0.0
+    weights = weights[keep]
+    period = np.pi / 2
+    theta = np.mod(np.arctan2(normals[keep, 1], normals[keep, 0]), period)
+    # position on the 90-degree circle, in bins; linear binning spreads each vote between
+    # its two nearest bin centres so the mode is not quantised to the grid
+    pos = theta / period * bins
+    lo = np.floor(pos).astype(np.int64)
+    frac = pos - lo
+    hist = np.bincount(lo % bins, weights * (1 - frac), minlength=bins)
+    hist += np.bincount((lo + 1) % bins, weights * frac, minlength=bins)
+    if bandwidth is None:
+        bandwidth = _scott_bandwidth(theta, weights, period)
+    h = np.radians(bandwidth) / period * bins  # in bins
+    # wrapped Gaussian kernel on the circle of `bins` cells, centred on cell 0
+    d = np.arange(bins, dtype=np.float64)
+    d = np.minimum(d, bins - d)
+    kernel = sum(np.exp(-0.5 * ((d + k * bins) / h) ** 2) for k in (-1, 0, 1))
+    density = np.fft.irfft(np.fft.rfft(hist) * np.fft.rfft(kernel), n=bins)
+    # the mode, refined by a parabola through the peak cell and its neighbours
+    i = int(np.argmax(density))
+    y0, y1, y2 = density[(i - 1) % bins], density[i], density[(i + 1) % bins]
+    denom = y0 - 2 * y1 + y2
+    offset = 0.5 * (y0 - y2) / denom if denom < 0 else 0.0
+    return float(np.mod((i + offset) / bins * 90.0, 90.0))
+
+
+def _scott_bandwidth(theta: np.ndarray, weights: np.ndarray, period: float) -> float:
+    """Scott's rule in degrees for weighted angles of the given period."""
+    w = weights / weights.sum()
+    # circular standard deviation of the angles mapped onto the full circle
+    r = abs(np.sum(w * np.exp(1j * theta * (2 * np.pi / period))))
+    sigma = math.sqrt(-2.0 * math.log(max(r, 1e-12))) * period / (2 * np.pi)
+    n_eff = 1.0 / np.sum(w ** 2)
+    return float(np.clip(np.degrees(sigma) * n_eff ** -0.2, 0.5, 10.0))
+
+
+def _signed(degrees: float) -> float:
+    """An angle modulo 90 degrees, in (-45, 45]."""
+    return float(degrees - 90.0 if degrees > 45.0 else degrees)
+
+
+def rotate_z(mesh, degrees: float):
+    """Rotate ``mesh`` in place about the z axis by ``degrees`` (counter-clockwise)."""
+    if degrees == 0:
+        return mesh
+    import trimesh
+
+    mesh.apply_transform(trimesh.transformations.rotation_matrix(np.radians(degrees),
+                                                                  [0, 0, 1]))
+    return mesh
+
+
+def fit_to_volume(mesh, volume: float, mesh_volume: float | None = None) -> float:
+    """Translate the bounding-box minimum to the origin, then scale uniformly so that the
+    mesh encloses ``volume`` mm^3. Modifies ``mesh`` in place; returns the scale factor.
+
+    ``mesh_volume`` replaces ``mesh.volume`` (used for open meshes).
+
+    >>> import trimesh
+    >>> cube = trimesh.creation.box(extents=(1, 1, 1))
+    >>> fit_to_volume(cube, 8.0)
+    2.0
+    >>> cube.bounds.tolist()
+    [[0.0, 0.0, 0.0], [2.0, 2.0, 2.0]]
+    """
+    if not (np.isfinite(volume) and volume > 0):
+        raise MeshError(f"the target volume must be a positive number, got {volume}")
+    current = float(mesh.volume if mesh_volume is None else mesh_volume)
+    if not (np.isfinite(current) and current > 0):
+        raise MeshError(f"the mesh encloses no volume (volume {current:.3g})")
+    scale = float(np.cbrt(volume / current))
+    # two separate steps, (v - min) then * scale, each exact in the sense of one float64
+    # rounding; this is the path that reproduces the BRICKS arrays (tests/test_mesh.py)
+    vertices = (mesh.vertices - mesh.bounds[0]) * scale
+    mesh.vertices = vertices
+    return scale
+
+
+# ---------------------------------------------------------------------------------------
+# voxelization
+
+
+def predicted_shape(bounds: np.ndarray, pitch=PITCH) -> tuple[int, int, int]:
+    """Grid shape that :func:`voxelize_surface` will produce for a mesh with these bounds.
+
+    Rounding is monotonic and the subdivided vertices stay inside the bounding box, whose
+    extremes are original vertices, so the shape is exact and known before subdividing.
+
+    >>> predicted_shape(np.array([[0, 0, 0], [24.0, 16.0, 19.2]]))
+    (4, 3, 3)
+    """
+    bounds = np.asarray(bounds, dtype=np.float64)
+    lo = np.round(bounds[0] / pitch)
+    hi = np.round(bounds[1] / pitch)
+    return tuple(int(s) for s in (hi - lo + 1))
+
+
+def check_grid_size(shape, name: str = "the target") -> None:
+    """Raise :class:`MeshError` if a grid of ``shape`` exceeds :data:`legocp.voxels.MAX_SIDE`
+    or :data:`legocp.voxels.MAX_CELLS`."""
+    cells = int(np.prod(np.asarray(shape, dtype=np.int64)))
+    if max(shape) > MAX_SIDE or cells > MAX_CELLS:
+        raise MeshError(f"{name} would need a {shape[0]} x {shape[1]} x {shape[2]} grid "
+                        f"({cells:,} cells), over the limit of {MAX_SIDE} a side and "
+                        f"{MAX_CELLS:,} cells; use a smaller --volume")
+
+
+def voxelize_surface(vertices, faces, pitch=PITCH, max_iter: int = 10) -> np.ndarray:
+    """Voxels hit by a triangle surface, by subdividing and rounding.
+
+    Every triangle with an edge longer than half the pitch is split into four, comparing
+    edge ``k`` of ``(v0v1, v1v2, v2v0)`` with ``pitch[k] / 2``, until all edges are short
+    enough; then every vertex is rounded to the grid, ``round(v / pitch)``. This is
+    trimesh's old "subdivide" voxelizer with an anisotropic pitch, the method behind the
+    BRICKS arrays.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    faces : (m, 3) int
+    pitch : (3,) float
+        Cell size in mm.
+    max_iter : int
+        Subdivision rounds of the original method (10). Raised to what the longest edge
+        needs, so the surface never has gaps (the original dropped faces still too long).
+
+    Returns
+    -------
+    (X, Y, Z) bool
+        Tight grid: index 0 is the min of the rounded points.
+    """
+    import trimesh
+
+    pitch = np.asarray(pitch, dtype=np.float64)
+    max_edge = pitch / 2.0
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    # rounds needed by the longest edge: each round halves every edge
+    tri = v[f]
+    longest = np.sqrt((np.diff(tri[:, [0, 1, 2, 0]], axis=1) ** 2).sum(axis=2)).max()
+    needed = int(np.ceil(np.log2(max(longest / max_edge.min(), 1.0))))
+    max_iter = max(max_iter, needed)
+    points = []  # integer grid points of the faces that are done, one array per round
+    for _ in range(max_iter + 1):
+        tri = v[f]
+        # same formula as the original, so faces exactly at the threshold split alike
+        lengths = (np.diff(tri[:, [0, 1, 2, 0]], axis=1) ** 2).sum(axis=2) ** 0.5
+        too_long = (lengths > max_edge).any(axis=1)
+        done = np.unique(f[~too_long])
+        if len(done):
+            points.append(np.unique(np.round(v[done] / pitch).astype(np.int64), axis=0))
+        if not too_long.any():
+            break
+        # keep only the vertices the remaining faces use, then split those faces
+        used, inverse = np.unique(f[too_long], return_inverse=True)
+        v, f = trimesh.remesh.subdivide(v[used], inverse.reshape(-1, 3))
+    hit = np.unique(np.concatenate(points), axis=0)
+    hit -= hit.min(axis=0)
+    grid = np.zeros(tuple(hit.max(axis=0) + 1), dtype=bool)
+    grid[hit[:, 0], hit[:, 1], hit[:, 2]] = True
+    return grid
+
+
+def fill_solid(shell: np.ndarray) -> np.ndarray:
+    """Shell plus every empty voxel not 6-connected to the outside
+    (``scipy.ndimage.binary_fill_holes``), on the same grid."""
+    return ndimage.binary_fill_holes(shell)
+
+
+def voxel_stats(solid: np.ndarray, shell: np.ndarray | None = None) -> dict:
+    """The statistics of the BRICKS ``models.csv``.
+
+    Parameters
+    ----------
+    solid : (X, Y, Z) bool
+    shell : (X, Y, Z) bool, optional
+        Surface voxels; ``outside`` is 0 without it.
+
+    Returns
+    -------
+    dict
+        ``voxels``: filled voxels. ``overhangs``: filled voxels at ``iz >= 1`` with an empty
+        voxel somewhere below them in their column, looking only at ``iz >= 1``.
+        ``unsupported``: filled voxels with no filled voxel directly above or below (outside
+        the grid counts as empty). ``outside``: shell voxels. ``surface``: the BRICKS
+        notebook's count, reproduced with its quirks: filled voxels at ``iz >= 1`` that lie
+        on the grid's bounding box, or whose -x, -y, +y, -z or +z neighbour is empty, or
+        whose +x neighbour is *filled* (the notebook tests ``voxels[ix+1, iy, iz]`` where
+        ``== 0`` was surely meant). It matches the published column; treat it as
+        informational.
+
+    Examples
+    --------
+    >>> g = np.zeros((1, 1, 4), dtype=bool); g[0, 0, [0, 2, 3]] = True
+    >>> s = voxel_stats(g)
+    >>> s["voxels"], s["overhangs"], s["unsupported"]
+    (3, 2, 1)
+    """
+    v = np.asarray(solid, dtype=bool)
+    # outside the grid counts as empty: pad one empty layer on every side
+    p = np.pad(v, 1)
+    above = p[1:-1, 1:-1, 2:]
+    below = p[1:-1, 1:-1, :-2]
+    unsupported = int((v & ~above & ~below).sum())
+    # overhangs: at iz >= 1, filled voxels after the first empty one of their column
+    upper = v[:, :, 1:]
+    seen_empty = np.logical_or.accumulate(~upper, axis=2)
+    overhangs = int((upper & seen_empty).sum())
+    # surface, as the notebook computes it (see the docstring)
+    X, Y, Z = v.shape
+    on_box = np.zeros_like(v)
+    on_box[[0, -1], :, :] = on_box[:, [0, -1], :] = on_box[:, :, [0, -1]] = True
+    c = p[1:-1, 1:-1, 1:-1]
+    neighbour = (~p[:-2, 1:-1, 1:-1] | p[2:, 1:-1, 1:-1] | ~p[1:-1, :-2, 1:-1]
+                 | ~p[1:-1, 2:, 1:-1] | ~below | ~above)
+    surf = c & (on_box | neighbour)
+    surface = int(surf[:, :, 1:].sum())
+    return {
+        "voxels": int(v.sum()),
+        "overhangs": overhangs,
+        "unsupported": unsupported,
+        "outside": int(np.asarray(shell, dtype=bool).sum()) if shell is not None else 0,
+        "surface": surface,
+    }
+
+
+# ---------------------------------------------------------------------------------------
+# the whole pipeline
+
+
+def mesh_to_voxels(mesh, volume: float, orient: bool = True, up: str = "z",
+                   allow_open: bool = False, name: str = "the mesh",
+                   pitch=PITCH) -> Voxelization:
+    """Voxelize a mesh as the BRICKS benchmark does.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh or str or Path
+        A mesh (copied, not modified) or a mesh file for :func:`load_mesh`.
+    volume : float
+        Target volume in mm^3 (0.7 litres is ``0.7e6``).
+    orient : bool
+        Rotate about z by minus :func:`orientation_angle`.
+    up : {'x', 'y', 'z'}
+        The mesh's up axis, turned to +z first.
+    allow_open : bool
+        Voxelize a surface that stays open after :func:`repair_mesh`: the surface voxels
+        are filled with ``binary_fill_holes``, so a hole smaller than a voxel still gives a
+        solid; the scale comes from the filled voxel volume (scale to the convex hull's
+        volume, voxelize, correct the scale by the cube root of target / filled volume,
+        voxelize again).
+    name : str
+        Used in error messages.
+    pitch : (3,) float
+        Cell size in mm.
+
+    Returns
+    -------
+    Voxelization
+
+    Raises
+    ------
+    MeshError
+        Unusable mesh, or a grid over the size limit (checked from the bounding box before
+        any subdivision).
+    """
+    if isinstance(mesh, (str, Path)):
+        name = str(mesh)
+        mesh = load_mesh(mesh)
+    else:
+        mesh = _build_mesh(mesh.vertices, mesh.faces, name=name)
+    if not (np.isfinite(volume) and volume > 0):
+        raise MeshError(f"the target volume must be a positive number, got {volume}")
+    pitch = np.asarray(pitch, dtype=np.float64)
+    mesh, repairs = repair_mesh(mesh, allow_open=allow_open, name=name)
+    closed = bool(mesh.is_watertight)
+    to_z_up(mesh, up)
+    # the smallest turn that lines the dominant faces up: the mode in (-45, 45] degrees
+    angle = _signed(orientation_angle(mesh)) if orient else 0.0
+    rotate_z(mesh, -angle)
+    if closed:
+        scale = fit_to_volume(mesh, volume)
+        shell = _checked_voxelize(mesh, pitch, name)
+        method = "closed"
+    else:
+        hull = float(mesh.convex_hull.volume)
+        if not (np.isfinite(hull) and hull > 0):
+            raise MeshError(f"{name}: the open surface spans no volume")
+        scale = fit_to_volume(mesh, volume, mesh_volume=hull)
+        shell = _checked_voxelize(mesh, pitch, name)
+        filled = float(fill_solid(shell).sum()) * float(np.prod(pitch))
+        correction = float(np.cbrt(volume / filled))
+        mesh.vertices = mesh.vertices * correction
+        scale *= correction
+        shell = _checked_voxelize(mesh, pitch, name)
+        method = "open"
+        repairs = repairs + ["voxelized the open surface and filled it"]
+    solid = fill_solid(shell)
+    return Voxelization(solid=solid, shell=shell, angle=float(angle), scale=scale,
+                        volume=float(mesh.volume) if closed else float(solid.sum() * np.prod(pitch)),
+                        repairs=repairs, method=method)
+
+
+def _checked_voxelize(mesh, pitch, name):
+    check_grid_size(predicted_shape(mesh.bounds, pitch), name=name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return voxelize_surface(mesh.vertices, mesh.faces, pitch)
