@@ -84,6 +84,9 @@ def _add_solve(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     p.add_argument("--up", choices=["x", "y", "z"], default=None,
                    help="up axis of the input file (default: z for numpy, y for binvox)")
+    p.add_argument("--volume", type=float, default=0.7,
+                   help="litres, for a mesh input: it is voxelized first as by "
+                        "'legocp voxelize' (default: 0.7)")
     p.add_argument("--shell", help="surface voxels (.npy, e.g. BRICKS *_out.npy) for the "
                    "border indicator; default: filled voxels with an empty 6-neighbour")
     p.add_argument("--out", help="write the layout JSON here")
@@ -91,10 +94,13 @@ def _add_solve(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress display")
 
 
-def _load_input(path: str | None, up: str | None):
+def _load_input(path: str | None, up: str | None, volume: float = 0.7):
+    from .mesh import MESH_SUFFIXES
     from .voxels import VoxelError, load_voxels
 
     src = Path(path) if path else default_model()
+    if src.suffix.lower() in MESH_SUFFIXES:  # a mesh: voxelize it at `volume` litres first
+        return src, _voxelize_mesh(src, volume, up=up or "z").solid
     try:
         return src, load_voxels(src, up=up)
     except VoxelError as exc:
@@ -106,7 +112,7 @@ def _run_solve(args) -> int:
     from .solve import solve
     from .voxels import VoxelError, load_voxels
 
-    src, voxels = _load_input(args.input, args.up)
+    src, voxels = _load_input(args.input, args.up, args.volume)
     shell = None
     if args.shell:
         try:
