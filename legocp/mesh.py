@@ -52,6 +52,7 @@ __all__ = [
     "Voxelization",
     "load_mesh",
     "repair_mesh",
+    "cap_boundaries",
     "to_z_up",
     "orientation_angle",
     "rotate_z",
@@ -197,7 +198,8 @@ def repair_mesh(mesh, allow_open: bool = False, name: str = "the mesh"):
     mesh : trimesh.Trimesh
         Modified in place.
     allow_open : bool
-        Accept a surface that stays open after repair.
+        Cap the holes that remain with :func:`cap_boundaries`; if the surface is still not
+        closed after that (non-manifold edges), return it open.
     name : str
         Used in error messages.
 
@@ -230,8 +232,13 @@ def repair_mesh(mesh, allow_open: bool = False, name: str = "the mesh"):
         if not allow_open:
             raise MeshError(f"{name}: the surface is open ({_boundary_edges(mesh)} boundary "
                             "edges) and could not be repaired; close it, or pass --allow-open "
-                            "to voxelize the surface and fill what it encloses")
-        return mesh, repairs
+                            "to cap its holes (or voxelize the surface and fill it)")
+        loops, edges = cap_boundaries(mesh)
+        if mesh.is_watertight:
+            repairs.append(f"capped {loops} open boundary loops ({edges} edges) with "
+                           "triangle fans")
+        else:
+            return mesh, repairs
     volume = float(mesh.volume)
     if volume < 0:
         mesh.invert()
@@ -241,6 +248,48 @@ def repair_mesh(mesh, allow_open: bool = False, name: str = "the mesh"):
     if not np.isfinite(volume) or volume <= 1e-12 * float(np.prod(extent)) or volume <= 0:
         raise MeshError(f"{name}: the mesh encloses no volume (volume {volume:.3g})")
     return mesh, repairs
+
+
+def cap_boundaries(mesh) -> tuple[int, int]:
+    """Close every hole of ``mesh`` (in place) with a fan of triangles around the centroid
+    of its boundary loop, wound to match the faces around the hole.
+
+    Returns ``(loops, edges)``: the number of boundary loops and boundary edges capped. A
+    loop is a connected component of the boundary edges, so it need not be planar or
+    convex; a cap may cut through the shape for very twisted holes, which is harmless for
+    the voxelization (its voxels are filled anyway).
+
+    >>> import trimesh
+    >>> box = trimesh.creation.box()
+    >>> box.update_faces(np.arange(len(box.faces)) >= 2)  # remove one side: a 4-edge hole
+    >>> cap_boundaries(box), box.is_watertight
+    ((1, 4), True)
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    # directed edges of every face; an edge used once is on the boundary
+    directed = mesh.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    counts = np.bincount(mesh.edges_unique_inverse, minlength=len(mesh.edges_unique))
+    boundary = directed[counts[mesh.edges_unique_inverse] == 1]
+    if len(boundary) == 0:
+        return 0, 0
+    # loops = connected components of the boundary edge graph
+    n = len(mesh.vertices)
+    graph = coo_matrix((np.ones(len(boundary)), (boundary[:, 0], boundary[:, 1])), (n, n))
+    _, label = connected_components(graph, directed=False)
+    loop_of_edge = label[boundary[:, 0]]
+    loops, loop_index = np.unique(loop_of_edge, return_inverse=True)
+    # centroid of each loop's vertices (each vertex counted once per outgoing edge)
+    sums = np.zeros((len(loops), 3))
+    np.add.at(sums, loop_index, mesh.vertices[boundary[:, 0]])
+    centroids = sums / np.bincount(loop_index)[:, None]
+    # cap triangle (b, a, c) runs the boundary edge a->b the other way, so it is consistent
+    centre = n + loop_index
+    caps = np.column_stack([boundary[:, 1], boundary[:, 0], centre])
+    mesh.vertices = np.vstack([mesh.vertices, centroids])
+    mesh.faces = np.vstack([mesh.faces, caps])
+    return len(loops), len(boundary)
 
 
 def _boundary_edges(mesh) -> int:
@@ -577,11 +626,13 @@ def mesh_to_voxels(mesh, volume: float, orient: bool = True, up: str = "z",
     up : {'x', 'y', 'z'}
         The mesh's up axis, turned to +z first.
     allow_open : bool
-        Voxelize a surface that stays open after :func:`repair_mesh`: the surface voxels
-        are filled with ``binary_fill_holes``, so a hole smaller than a voxel still gives a
-        solid; the scale comes from the filled voxel volume (scale to the convex hull's
-        volume, voxelize, correct the scale by the cube root of target / filled volume,
-        voxelize again).
+        Accept a surface that stays open after :func:`repair_mesh`. Its holes are capped
+        with triangle fans (:func:`cap_boundaries`) and the closed result is voxelized as
+        usual. If it is still not closed (non-manifold edges), the surface is voxelized and
+        filled with ``binary_fill_holes`` (holes smaller than a voxel still give a solid),
+        the scale coming from the filled voxel volume: scale to the convex hull's volume,
+        voxelize, correct the scale by the cube root of target / filled volume, voxelize
+        again.
     name : str
         Used in error messages.
     pitch : (3,) float
