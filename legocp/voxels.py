@@ -19,6 +19,7 @@ legocp.voxels.VoxelError: the voxel grid is empty (no filled voxel)
 
 from __future__ import annotations
 
+import math
 import zipfile
 from pathlib import Path
 
@@ -96,17 +97,23 @@ def load_voxels(path, up: str | None = None) -> np.ndarray:
         raise VoxelError(f"{path}: no such file")
     try:
         if suffix == ".npy":
+            with open(path, "rb") as fh:
+                _check_npy_header(fh, path)
             arr = np.load(path, allow_pickle=False)
             default_up = "z"
         elif suffix == ".npz":
             with np.load(path, allow_pickle=False) as npz:
                 keys = list(npz.keys())
                 if "voxels" in keys:
-                    arr = npz["voxels"]
+                    key = "voxels"
                 elif len(keys) == 1:
-                    arr = npz[keys[0]]
+                    key = keys[0]
                 else:
                     raise VoxelError(f"{path}: .npz holds {keys}; name the grid 'voxels'")
+                member = f"{key}.npy" if f"{key}.npy" in npz.zip.namelist() else key
+                with npz.zip.open(member) as fh:
+                    _check_npy_header(fh, path)
+                arr = npz[key]
             default_up = "z"
         elif suffix == ".binvox":
             arr = _read_binvox(path)
@@ -124,6 +131,23 @@ def load_voxels(path, up: str | None = None) -> np.ndarray:
         raise VoxelError(f"{path}: not a readable {suffix} file ({exc})") from None
     arr = check_voxels(arr, name=str(path))
     return check_voxels(to_z_up(arr, up or default_up), name=str(path))
+
+
+def _check_npy_header(fh, path: Path) -> None:
+    """Refuse an array whose .npy header announces more than :data:`MAX_CELLS` cells, before
+    numpy allocates it: a corrupt header would otherwise raise MemoryError, or make a huge
+    file be read in full only to be refused. Files without the .npy magic are left to
+    ``np.load``, which refuses pickles."""
+    try:
+        version = np.lib.format.read_magic(fh)
+    except ValueError:
+        return
+    read_header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                   else np.lib.format.read_array_header_2_0)
+    shape = read_header(fh)[0]
+    if math.prod(shape) > MAX_CELLS:
+        raise VoxelError(f"{path}: array of shape {shape} exceeds the limit of "
+                         f"{MAX_CELLS} cells")
 
 
 def _read_binvox(path: Path) -> np.ndarray:
