@@ -1,0 +1,138 @@
+"""Exports of a finished layout: LDraw models with build steps and parts lists.
+
+* :mod:`legocp.export.ldraw` writes ``.ldr`` / ``.mpd`` files of the 11 standard bricks,
+  one ``0 STEP`` per layer, and reads them back (:func:`read_ldraw`).
+* :mod:`legocp.export.bom` counts the parts, overall and per layer (CSV or JSON).
+
+:func:`write_outputs` is the one call the command line makes after a solve;
+:func:`load_checked_layout` reads a layout file for ``legocp export`` and
+``legocp render`` and checks it against its voxel grid.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..layout import Layout, LayoutError, LayoutFormatError, read_layout, validate_layout
+from .bom import parts_list, write_parts_list
+from .ldraw import (LDRAW_SUFFIXES, LDrawError, brick_colors, component_ranks, ldraw_text,
+                    read_ldraw, write_ldraw)
+
+__all__ = [
+    "ExportInputError",
+    "LDrawError",
+    "brick_colors",
+    "component_ranks",
+    "ldraw_text",
+    "load_checked_layout",
+    "parts_list",
+    "read_ldraw",
+    "write_ldraw",
+    "write_outputs",
+    "write_parts_list",
+]
+
+
+class ExportInputError(ValueError):
+    """A layout that cannot be exported: unreadable, of another format or version, or not
+    a legal layout of its voxel grid. The message is one line for the user."""
+
+
+def load_checked_layout(path, voxels=None) -> tuple[Layout, Path | None]:
+    """Read a layout (legocp JSON, or LDraw ``.ldr``/``.mpd``) and check that it is legal.
+
+    Parameters
+    ----------
+    path : path-like
+        The layout file.
+    voxels : path-like, optional
+        The voxel grid to check the layout against. Default: the layout document's
+        ``source.path`` when that file exists (as given, or relative to the layout's
+        folder); without either, the layout is checked against the cells it covers
+        (legal sizes, inside the grid, no overlaps).
+
+    Returns
+    -------
+    layout : Layout
+    checked_against : Path or None
+        The voxel file used for the check.
+
+    Raises
+    ------
+    ExportInputError
+    """
+    from ..voxels import VoxelError, load_voxels
+
+    path = Path(path)
+    if not path.is_file():
+        raise ExportInputError(f"{path}: no such layout file")
+    doc: dict = {}
+    try:
+        if path.suffix.lower() in LDRAW_SUFFIXES:
+            layout = read_ldraw(path)
+        else:
+            layout, doc = read_layout(path)
+    except (LayoutFormatError, LDrawError) as exc:
+        raise ExportInputError(str(exc)) from None
+    source = None
+    if voxels is not None:
+        source = Path(voxels)
+    else:
+        named = (doc.get("source") or {}).get("path") if isinstance(doc.get("source"),
+                                                                     dict) else None
+        if isinstance(named, str) and named:
+            for candidate in (Path(named), path.parent / named):
+                if candidate.is_file():
+                    source = candidate
+                    break
+    try:
+        if source is not None:
+            grid = load_voxels(source)
+        else:
+            grid = None
+        validate_layout(layout.voxels() if grid is None else grid, layout)
+    except VoxelError as exc:
+        raise ExportInputError(str(exc)) from None
+    except LayoutError as exc:
+        against = f"its voxel grid {source}" if source is not None else "itself"
+        raise ExportInputError(f"{path}: not a legal layout of {against}: {exc}") from None
+    if layout.n_bricks == 0:
+        raise ExportInputError(f"{path}: the layout has no bricks")
+    return layout, source
+
+
+def write_outputs(layout: Layout, *, ldraw=None, render=None, bom=None,
+                  color: int | None = None, color_components: bool = False,
+                  size: tuple[int, int] | None = None) -> list[Path]:
+    """Write any of an LDraw model, a picture and a parts list of ``layout``.
+
+    Parameters
+    ----------
+    layout : Layout
+    ldraw, render, bom : path-like, optional
+        ``.ldr``/``.mpd`` file, ``.png`` picture, ``.csv``/``.json`` parts list.
+    color, color_components
+        LDraw colours, see :func:`brick_colors`.
+    size : (width, height), optional
+        Picture size in pixels.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    written = []
+    colors = brick_colors(layout, color, color_components)
+    if ldraw is not None:
+        write_ldraw(ldraw, layout, color=color, color_components=color_components)
+        written.append(Path(ldraw))
+    if bom is not None:
+        write_parts_list(bom, layout, colors)
+        written.append(Path(bom))
+    if render is not None:
+        from ..render import DEFAULT_SIZE, render_model
+
+        render_model(layout, render, size=size or DEFAULT_SIZE)
+        written.append(Path(render))
+    return written
+
