@@ -92,6 +92,10 @@ def _add_solve(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", help="write the layout JSON here")
     p.add_argument("--json", action="store_true", help="print one JSON line on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--ldraw", type=_LDRAW_PATH, metavar="OUT.ldr|OUT.mpd",
+                   help="also write an LDraw model, as by 'legocp export'")
+    p.add_argument("--render", type=_PNG_PATH, metavar="OUT.png",
+                   help="also write a picture of the model, as by 'legocp render'")
 
 
 def _load_input(path: str | None, up: str | None, volume: float = 0.7):
@@ -131,6 +135,12 @@ def _run_solve(args) -> int:
     if args.out:
         write_layout(args.out, result.layout, metrics=result.metrics,
                      solver=result.solver_info, source={"path": str(src)})
+    if args.ldraw or args.render:  # shortcuts for 'legocp export' and 'legocp render'
+        from .export import write_outputs
+
+        for path in write_outputs(result.layout, ldraw=args.ldraw, render=args.render):
+            if not args.quiet:
+                print(f"legocp solve: {path} written", file=sys.stderr)
     if args.json:
         print(json.dumps(summary, separators=(",", ":")))
     else:
@@ -246,12 +256,134 @@ def _run_dataset(args) -> int:
     return EXIT_BAD_INPUT if res["failed"] else EXIT_OK
 
 
+# ---------------------------------------------------------------------------------------
+# export, render (LDraw models, parts lists and pictures; see legocp.export, legocp.render)
+
+
+def _suffix_type(label: str, suffixes: tuple[str, ...]):
+    """An argparse ``type`` that accepts a path ending in one of ``suffixes``."""
+
+    def check(text: str) -> str:
+        if Path(text).suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(
+                f"{label} file name must end in {' or '.join(suffixes)}: {text!r}")
+        return text
+
+    return check
+
+
+_LDRAW_PATH = _suffix_type("an LDraw", (".ldr", ".mpd"))
+_PNG_PATH = _suffix_type("a picture", (".png",))
+_BOM_PATH = _suffix_type("a parts list", (".csv", ".json"))
+
+
+def _size_type(text: str) -> tuple[int, int]:
+    from .render import parse_size
+
+    try:
+        return parse_size(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _color_type(text: str) -> int:
+    try:
+        code = int(text)
+    except ValueError:
+        code = -1
+    if code < 0:
+        raise argparse.ArgumentTypeError(f"an LDraw colour code is an integer >= 0, "
+                                         f"e.g. 71 (light bluish grey), got {text!r}")
+    return code
+
+
+def _add_layout_input(p: argparse.ArgumentParser) -> None:
+    p.add_argument("layout", help="layout file (legocp JSON from 'solve --out', or LDraw "
+                   ".ldr/.mpd)")
+    p.add_argument("--voxels", help="voxel grid the layout must be a legal layout of "
+                   "(default: the layout's source file, when it exists)")
+
+
+def _load_checked_layout(args):
+    from .export import ExportInputError, load_checked_layout
+
+    try:
+        return load_checked_layout(args.layout, args.voxels)[0]
+    except ExportInputError as exc:
+        raise UserError(str(exc)) from None
+
+
+def _add_export(p: argparse.ArgumentParser) -> None:
+    _add_layout_input(p)
+    p.add_argument("--ldraw", type=_LDRAW_PATH, metavar="OUT.ldr|OUT.mpd",
+                   help="write an LDraw model of standard bricks, one build step per layer")
+    p.add_argument("--bom", type=_BOM_PATH, metavar="PARTS.csv|PARTS.json",
+                   help="write the parts list, overall (layer 'all') and per layer")
+    colors = p.add_mutually_exclusive_group()
+    colors.add_argument("--color-components", action="store_true",
+                        help="main component light bluish grey (71), each detached "
+                             "component its own colour")
+    colors.add_argument("--color", type=_color_type, metavar="N", default=None,
+                        help="LDraw colour code of every brick (default: 71)")
+
+
+def _run_export(args) -> int:
+    from .export import write_outputs
+
+    if not (args.ldraw or args.bom):
+        raise UserError("nothing to export: give --ldraw OUT.ldr and/or --bom PARTS.csv")
+    layout = _load_checked_layout(args)
+    for path in write_outputs(layout, ldraw=args.ldraw, bom=args.bom, color=args.color,
+                              color_components=args.color_components):
+        print(f"{path} written ({layout.n_bricks} bricks)")
+    return EXIT_OK
+
+
+def _add_render(p: argparse.ArgumentParser) -> None:
+    _add_layout_input(p)
+    p.add_argument("--out", type=_PNG_PATH, metavar="MODEL.png",
+                   help="the shaded model, detached components red")
+    p.add_argument("--layers", metavar="DIR",
+                   help="one picture per layer (DIR/layer_000.png, ...): its bricks over "
+                        "the faded layer below")
+    p.add_argument("--size", type=_size_type, default=None, metavar="WxH",
+                   help="picture size in pixels (default: 1200x900)")
+    p.add_argument("--azimuth", type=float, default=-120.0,
+                   help="view direction about the vertical, degrees (default: -120)")
+    p.add_argument("--elevation", type=float, default=None,
+                   help="view elevation, degrees (default: 30 for the model, 55 for layers)")
+
+
+def _run_render(args) -> int:
+    from .render import DEFAULT_SIZE, render_layers, render_model
+
+    if not (args.out or args.layers):
+        raise UserError("nothing to render: give --out MODEL.png and/or --layers DIR")
+    if args.layers and Path(args.layers).exists() and not Path(args.layers).is_dir():
+        raise UserError(f"--layers {args.layers}: exists and is not a folder")
+    layout = _load_checked_layout(args)
+    size = args.size or DEFAULT_SIZE
+    if args.out:
+        render_model(layout, args.out, size=size, azimuth=args.azimuth,
+                     elevation=30.0 if args.elevation is None else args.elevation)
+        print(f"{args.out} written ({size[0]}x{size[1]})")
+    if args.layers:
+        paths = render_layers(layout, args.layers, size=size, azimuth=args.azimuth,
+                              elevation=55.0 if args.elevation is None else args.elevation)
+        print(f"{len(paths)} layer pictures written to {args.layers}")
+    return EXIT_OK
+
+
 COMMANDS = {
     "solve": ("Turn a voxel grid (or mesh) into a brick layout.", _add_solve, _run_solve),
     "voxelize": ("Voxelize a mesh BRICKS-style (8 x 8 x 9.6 mm cells).", _add_voxelize,
                  _run_voxelize),
     "dataset": ("Build a BRICKS-style benchmark from a folder of meshes.", _add_dataset,
                 _run_dataset),
+    "export": ("Export a layout: LDraw model with build steps, parts list.", _add_export,
+               _run_export),
+    "render": ("Draw a layout: shaded model and per-layer instruction pictures.",
+               _add_render, _run_render),
 }
 
 
