@@ -71,6 +71,9 @@ def _as_rows(bricks: Any) -> np.ndarray:
     if not np.issubdtype(rows.dtype, np.integer):
         if not np.all(np.equal(np.mod(rows, 1), 0)):
             raise LayoutError("brick coordinates must be integers")
+    # A value beyond int32 would wrap in the cast below, e.g. 2**32 to 0, into the grid.
+    if rows.min() < np.iinfo(np.int32).min or rows.max() > np.iinfo(np.int32).max:
+        raise LayoutError("brick coordinates must fit in 32-bit integers")
     return rows.astype(np.int32)
 
 
@@ -277,8 +280,19 @@ def read_layout(path) -> tuple[Layout, dict]:
     if (not isinstance(shape, list) or len(shape) != 3
             or not all(isinstance(s, int) and s > 0 for s in shape)):
         raise LayoutFormatError(f"{path}: 'shape' must be three positive integers")
+    bricks = doc.get("bricks", [])
+    # numpy would turn 1.5, "2" and true into integers; JSON integers only.
+    if not isinstance(bricks, list) or not all(
+            isinstance(row, list) and all(_is_json_int(v) for v in row) for row in bricks):
+        raise LayoutFormatError(f"{path}: malformed 'bricks' (must be a list of "
+                                f"[x, y, z, sx, sy] rows of integers)")
     try:
-        layout = Layout.from_bricks(shape, np.asarray(doc.get("bricks", []), dtype=np.int64))
+        layout = Layout.from_bricks(shape, np.asarray(bricks, dtype=object))
     except (LayoutError, ValueError, TypeError) as exc:
         raise LayoutFormatError(f"{path}: malformed 'bricks' ({exc})") from None
     return layout, doc
+
+
+def _is_json_int(v) -> bool:
+    return (isinstance(v, int) and not isinstance(v, bool)) or (
+        isinstance(v, float) and v.is_integer())
