@@ -25,6 +25,8 @@ __all__ = [
     "overhangs",
     "islands",
     "voxel_grids",
+    "random_layout_rows",
+    "layout_rows",
 ]
 
 MAX_SIDE = 8
@@ -137,3 +139,39 @@ def voxel_grids(max_side: int = MAX_SIDE, max_height: int = MAX_HEIGHT):
         overhangs(max_side, max_height),
         islands(max_side, max_height),
     )
+
+
+# ---------------------------------------------------------------------------------------
+# random layouts (legal brick rows, independent of any warm start)
+
+
+def random_layout_rows(rng: np.random.Generator, shape: tuple[int, int, int],
+                       tries: int = 200, small: float = 0.3) -> np.ndarray:
+    """Rows ``(x, y, z, sx, sy)`` of legal bricks placed at random without overlap on a grid
+    of ``shape``: ``tries`` random placements, each kept when its cells are free. With
+    probability ``small`` a placement is a 1x1, so most grids are covered densely."""
+    from legocp.bricks import FOOTPRINTS
+
+    X, Y, Z = shape
+    free = np.ones(shape, dtype=bool)
+    rows = []
+    for _ in range(tries):
+        sx, sy = (1, 1) if rng.random() < small else FOOTPRINTS[rng.integers(len(FOOTPRINTS))]
+        if sx > X or sy > Y:
+            continue
+        x, y, z = rng.integers(X - sx + 1), rng.integers(Y - sy + 1), rng.integers(Z)
+        if free[x:x + sx, y:y + sy, z].all():
+            free[x:x + sx, y:y + sy, z] = False
+            rows.append((x, y, z, sx, sy))
+    if not rows:
+        rows.append((0, 0, 0, 1, 1))
+    return np.array(rows, dtype=np.int32)
+
+
+@st.composite
+def layout_rows(draw, max_side: int = MAX_SIDE, max_height: int = MAX_HEIGHT):
+    """``(shape, rows)`` of a random legal layout; its voxels are the cells it covers."""
+    shape = draw(shapes(max_side, max_height))
+    seed = draw(st.integers(0, 2**32 - 1))
+    tries = draw(st.sampled_from([5, 40, 300]))
+    return shape, random_layout_rows(np.random.default_rng(seed), shape, tries=tries)
