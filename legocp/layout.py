@@ -281,7 +281,7 @@ def read_layout(path) -> tuple[Layout, dict]:
             or not all(isinstance(s, int) and s > 0 for s in shape)):
         raise LayoutFormatError(f"{path}: 'shape' must be three positive integers")
     bricks = doc.get("bricks", [])
-    # numpy would turn 1.5, "2" and true into integers; JSON integers only.
+    # numpy would turn 1.5, "2" and true into integers: accept integral numbers only.
     if not isinstance(bricks, list) or not all(
             isinstance(row, list) and all(_is_json_int(v) for v in row) for row in bricks):
         raise LayoutFormatError(f"{path}: malformed 'bricks' (must be a list of "
