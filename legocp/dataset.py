@@ -30,7 +30,6 @@ from __future__ import annotations
 import csv
 import io
 import os
-import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -210,19 +209,28 @@ def build_dataset(mesh_dir, out_dir, volumes=DEFAULT_VOLUMES, jobs: int = 1,
     if jobs <= 1:
         for job in work:
             try:
-                record(job, _run_job(job))
-            except MeshError as exc:
-                record(job, error=str(exc))
+                result = _run_job(job)
+            except Exception as exc:  # one bad mesh must not stop the build
+                record(job, error=_describe(job, exc))
+            else:
+                record(job, result)
     else:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             futures = {pool.submit(_run_job, job): job for job in work}
             for fut in as_completed(futures):
                 try:
-                    record(futures[fut], fut.result())
-                except MeshError as exc:
-                    record(futures[fut], error=str(exc))
+                    result = fut.result()
+                except Exception as exc:
+                    record(futures[fut], error=_describe(futures[fut], exc))
+                else:
+                    record(futures[fut], result)
     ordered = [r for m in meshes for r in rows.get(m.name, [])]
     csv_path = out_dir / "models.csv"
+    # a reused pair keeps the scaled-mesh volume of the table it was first written with
+    previous = _read_volumes(csv_path)
+    for r in ordered:
+        if r["skipped"]:
+            r["volume"] = previous.get((r["model"], r["resolution"]), r["volume"])
     _save_text_atomic(csv_path, _csv_text(ordered))
     return {
         "rows": ordered,
@@ -231,6 +239,25 @@ def build_dataset(mesh_dir, out_dir, volumes=DEFAULT_VOLUMES, jobs: int = 1,
         "failed": failed,
         "csv": csv_path,
     }
+
+
+def _describe(job: Job, exc: Exception) -> str:
+    """One line for a failed mesh: the MeshError message, or the exception type and text."""
+    if isinstance(exc, MeshError):
+        return str(exc)
+    return f"{job.mesh}: {type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+
+
+def _read_volumes(csv_path: Path) -> dict:
+    """``{(model, resolution): volume}`` of an existing models.csv (empty if none)."""
+    if not csv_path.is_file():
+        return {}
+    try:
+        with open(csv_path, newline="") as fh:
+            return {(r["model"], r["resolution"]): float(r["volume"])
+                    for r in csv.DictReader(fh)}
+    except (KeyError, ValueError, csv.Error):
+        return {}
 
 
 def _csv_text(rows: list[dict]) -> str:
@@ -243,6 +270,3 @@ def _csv_text(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
-def _stderr_progress(message: str) -> None:
-    sys.stderr.write(message + "\n")
-    sys.stderr.flush()

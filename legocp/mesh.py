@@ -60,6 +60,7 @@ __all__ = [
     "predicted_shape",
     "check_grid_size",
     "voxelize_surface",
+    "MAX_SUBDIVIDED",
     "fill_solid",
     "voxel_stats",
     "mesh_to_voxels",
@@ -72,6 +73,8 @@ MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off")
 PITCH = np.array([8.0, 8.0, 9.6])
 #: One litre in mm^3.
 LITRE = 1e6
+#: Most triangles :func:`voxelize_surface` may subdivide a mesh into (about a minute of work).
+MAX_SUBDIVIDED = 1 << 27
 #: Columns of :func:`voxel_stats`, in the order of the BRICKS ``models.csv``.
 STAT_COLUMNS = ("voxels", "overhangs", "unsupported", "outside", "surface")
 
@@ -239,7 +242,8 @@ def repair_mesh(mesh, allow_open: bool = False, name: str = "the mesh"):
                            "triangle fans")
         else:
             return mesh, repairs
-    volume = float(mesh.volume)
+    with np.errstate(invalid="ignore", divide="ignore"):  # trimesh divides by a 0 volume
+        volume = float(mesh.volume)
     if volume < 0:
         mesh.invert()
         repairs.append("turned the inside-out mesh outside in")
@@ -323,9 +327,9 @@ def to_z_up(mesh, up: str = "z"):
     if up == "z":
         return mesh
     if up == "y":
-        new = np.column_stack([v[:, 0], -v[:, 2], v[:, 1]])
+        new = np.column_stack([v[:, 0], 0.0 - v[:, 2], v[:, 1]])  # 0.0 - : no -0.0
     elif up == "x":
-        new = np.column_stack([-v[:, 2], v[:, 1], v[:, 0]])
+        new = np.column_stack([0.0 - v[:, 2], v[:, 1], v[:, 0]])
     else:
         raise MeshError(f"unknown up axis {up!r}; choose x, y or z")
     mesh.vertices = new  # a proper rotation keeps the winding outward
@@ -403,15 +407,16 @@ def orientation_angle(mesh, bandwidth: float | None = None, bins: int = 3600) ->
     y0, y1, y2 = density[(i - 1) % bins], density[i], density[(i + 1) % bins]
     denom = y0 - 2 * y1 + y2
     offset = 0.5 * (y0 - y2) / denom if denom < 0 else 0.0
-    return float(np.mod((i + offset) / bins * 90.0, 90.0))
+    angle = float(np.mod((i + offset) / bins * 90.0, 90.0))
+    return 0.0 if angle >= 90.0 else angle  # np.mod(-1e-17, 90) rounds to 90.0
 
 
 def _scott_bandwidth(theta: np.ndarray, weights: np.ndarray, period: float) -> float:
     """Scott's rule in degrees for weighted angles of the given period."""
     w = weights / weights.sum()
     # circular standard deviation of the angles mapped onto the full circle
-    r = abs(np.sum(w * np.exp(1j * theta * (2 * np.pi / period))))
-    sigma = math.sqrt(-2.0 * math.log(max(r, 1e-12))) * period / (2 * np.pi)
+    r = float(np.clip(abs(np.sum(w * np.exp(1j * theta * (2 * np.pi / period)))), 1e-12, 1.0))
+    sigma = math.sqrt(-2.0 * math.log(r)) * period / (2 * np.pi)
     n_eff = 1.0 / np.sum(w ** 2)
     return float(np.clip(np.degrees(sigma) * n_eff ** -0.2, 0.5, 10.0))
 
@@ -487,7 +492,8 @@ def check_grid_size(shape, name: str = "the target") -> None:
                         f"{MAX_CELLS:,} cells; use a smaller --volume")
 
 
-def voxelize_surface(vertices, faces, pitch=PITCH, max_iter: int = 10) -> np.ndarray:
+def voxelize_surface(vertices, faces, pitch=PITCH, max_iter: int = 10,
+                     chunk: int = 1 << 21, progress=None) -> np.ndarray:
     """Voxels hit by a triangle surface, by subdividing and rounding.
 
     Every triangle with an edge longer than half the pitch is split into four, comparing
@@ -505,24 +511,67 @@ def voxelize_surface(vertices, faces, pitch=PITCH, max_iter: int = 10) -> np.nda
     max_iter : int
         Subdivision rounds of the original method (10). Raised to what the longest edge
         needs, so the surface never has gaps (the original dropped faces still too long).
+    chunk : int
+        Triangles are processed in groups that subdivide into about this many triangles,
+        to bound memory. A midpoint depends only on its edge's two end points, so the
+        result does not depend on the grouping.
+    progress : callable, optional
+        Called with a short message after each group.
 
     Returns
     -------
     (X, Y, Z) bool
         Tight grid: index 0 is the min of the rounded points.
-    """
-    import trimesh
 
+    Raises
+    ------
+    MeshError
+        If the subdivision would make more than :data:`MAX_SUBDIVIDED` triangles (very long
+        thin triangles at a large volume).
+
+    Notes
+    -----
+    A triangle whose longest edge is ``L`` times half the pitch becomes up to
+    ``4 ** ceil(log2(L))`` triangles; the cost is linear in that total.
+    """
     pitch = np.asarray(pitch, dtype=np.float64)
     max_edge = pitch / 2.0
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
-    # rounds needed by the longest edge: each round halves every edge
+    # rounds each triangle needs at most (each round halves every edge), and its cost
     tri = v[f]
-    longest = np.sqrt((np.diff(tri[:, [0, 1, 2, 0]], axis=1) ** 2).sum(axis=2)).max()
-    needed = int(np.ceil(np.log2(max(longest / max_edge.min(), 1.0))))
-    max_iter = max(max_iter, needed)
-    points = []  # integer grid points of the faces that are done, one array per round
+    longest = np.sqrt((np.diff(tri[:, [0, 1, 2, 0]], axis=1) ** 2).sum(axis=2)).max(axis=1)
+    rounds = np.ceil(np.log2(np.maximum(longest / max_edge.min(), 1.0))).astype(np.int64)
+    max_iter = max(max_iter, int(rounds.max()))
+    cost = np.cumsum(4.0 ** rounds)
+    if cost[-1] > MAX_SUBDIVIDED:
+        raise MeshError(f"the subdivision would make about {cost[-1]:.3g} triangles (over "
+                        f"{MAX_SUBDIVIDED:.3g}): the mesh has triangles up to "
+                        f"{longest.max():.0f} mm long; remesh it or use a smaller volume")
+    # contiguous groups of faces of about `chunk` subdivided triangles each
+    cuts = np.searchsorted(cost, np.arange(chunk, cost[-1], chunk), side="right")
+    groups = np.split(np.arange(len(f)), np.unique(cuts))
+    points = []
+    for g in groups:
+        if len(g):
+            points.append(_subdivide_round(v, f[g], pitch, max_edge, max_iter))
+            if progress is not None:
+                progress(f"subdivided {g[-1] + 1:,}/{len(f):,} triangles")
+    hit = np.unique(np.concatenate(points), axis=0)
+    hit -= hit.min(axis=0)
+    grid = np.zeros(tuple(hit.max(axis=0) + 1), dtype=bool)
+    grid[hit[:, 0], hit[:, 1], hit[:, 2]] = True
+    return grid
+
+
+def _subdivide_round(v, f, pitch, max_edge, max_iter) -> np.ndarray:
+    """Unique rounded grid points of faces ``f`` after subdivision: (k, 3) int64."""
+    import trimesh
+
+    # compact to the vertices these faces use
+    used, inverse = np.unique(f, return_inverse=True)
+    v, f = v[used], inverse.reshape(-1, 3)
+    points = []  # grid points of the faces that are done, one array per round
     for _ in range(max_iter + 1):
         tri = v[f]
         # same formula as the original, so faces exactly at the threshold split alike
@@ -536,11 +585,7 @@ def voxelize_surface(vertices, faces, pitch=PITCH, max_iter: int = 10) -> np.nda
         # keep only the vertices the remaining faces use, then split those faces
         used, inverse = np.unique(f[too_long], return_inverse=True)
         v, f = trimesh.remesh.subdivide(v[used], inverse.reshape(-1, 3))
-    hit = np.unique(np.concatenate(points), axis=0)
-    hit -= hit.min(axis=0)
-    grid = np.zeros(tuple(hit.max(axis=0) + 1), dtype=bool)
-    grid[hit[:, 0], hit[:, 1], hit[:, 2]] = True
-    return grid
+    return np.unique(np.concatenate(points), axis=0)
 
 
 def fill_solid(shell: np.ndarray) -> np.ndarray:
