@@ -35,7 +35,6 @@ Examples
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -657,7 +656,7 @@ def voxel_stats(solid: np.ndarray, shell: np.ndarray | None = None) -> dict:
 
 def mesh_to_voxels(mesh, volume: float, orient: bool = True, up: str = "z",
                    allow_open: bool = False, name: str = "the mesh",
-                   pitch=PITCH) -> Voxelization:
+                   pitch=PITCH, progress=None) -> Voxelization:
     """Voxelize a mesh as the BRICKS benchmark does.
 
     Parameters
@@ -682,6 +681,8 @@ def mesh_to_voxels(mesh, volume: float, orient: bool = True, up: str = "z",
         Used in error messages.
     pitch : (3,) float
         Cell size in mm.
+    progress : callable, optional
+        Called with short messages during the subdivision.
 
     Returns
     -------
@@ -709,7 +710,7 @@ def mesh_to_voxels(mesh, volume: float, orient: bool = True, up: str = "z",
     rotate_z(mesh, -angle)
     if closed:
         scale = fit_to_volume(mesh, volume)
-        shell = _checked_voxelize(mesh, pitch, name)
+        shell = _checked_voxelize(mesh, pitch, name, progress)
         method = "closed"
     else:
         hull = float(mesh.convex_hull.volume)
@@ -730,8 +731,6 @@ def mesh_to_voxels(mesh, volume: float, orient: bool = True, up: str = "z",
                         repairs=repairs, method=method)
 
 
-def _checked_voxelize(mesh, pitch, name):
+def _checked_voxelize(mesh, pitch, name, progress=None):
     check_grid_size(predicted_shape(mesh.bounds, pitch), name=name)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return voxelize_surface(mesh.vertices, mesh.faces, pitch)
+    return voxelize_surface(mesh.vertices, mesh.faces, pitch, progress=progress)
