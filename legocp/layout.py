@@ -278,7 +278,8 @@ def read_layout(path) -> tuple[Layout, dict]:
                                 f"supported (this legocp reads version {VERSION})")
     shape = doc.get("shape")
     if (not isinstance(shape, list) or len(shape) != 3
-            or not all(isinstance(s, int) and s > 0 for s in shape)):
+            or not all(isinstance(s, int) and not isinstance(s, bool) and s > 0
+                       for s in shape)):
         raise LayoutFormatError(f"{path}: 'shape' must be three positive integers")
     bricks = doc.get("bricks", [])
     # numpy would turn 1.5, "2" and true into integers: accept integral numbers only.

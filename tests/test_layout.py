@@ -331,7 +331,7 @@ def test_wrong_version(tmp_path, version):
 
 
 @pytest.mark.parametrize("shape", [[2, 2], [2, 2, 0], [2, -2, 1], "2x2x1", None, [2, 2, 1.5],
-                                   [2, 2, "1"], _DROP])
+                                   [2, 2, "1"], [2, 2, True], _DROP])
 def test_malformed_shape(tmp_path, shape):
     with pytest.raises(LayoutFormatError, match="shape"):
         read_layout(_write(tmp_path, _doc(shape=shape)))
