@@ -345,12 +345,36 @@ def _downsample(img: np.ndarray, k: int) -> np.ndarray:
 def _render(owner: np.ndarray, brick_rgb: np.ndarray, brick_fade: np.ndarray,
             camera: Camera, frame: _Frame, supersample: int, z_shift: float = 0.0,
             faces=None) -> np.ndarray:
+    """The ``(height, width, 3) float32`` picture of the bricks of ``owner`` in ``frame``.
+
+    Only the part of the frame that the model covers is rasterised (a crop aligned to
+    the supersampling blocks, with a margin for the outlines), then pasted on the
+    background: a layer picture costs what its layer covers, not the whole frame.
+    """
     cells, direction = visible_faces(owner >= 0) if faces is None else faces
-    face = rasterize(cells, direction, camera, frame, z_shift)
+    k = supersample
+    out = np.empty((frame.height // k, frame.width // k, 3), dtype=np.float32)
+    out[:] = BACKGROUND_RGB
+    if len(cells) == 0:
+        return out
+    corners = _cell_corners(cells) + [0.0, 0.0, z_shift * BRICK_ASPECT]
+    uv, _ = camera.project(corners)
+    col = (uv[:, 0] - frame.u0) * frame.scale
+    row = (frame.v0 - uv[:, 1]) * frame.scale
+    c0, r0 = (max(0, (int(np.floor(v.min())) - 2) // k * k) for v in (col, row))
+    c1 = min(frame.width, -(-(int(np.ceil(col.max())) + 3) // k) * k)
+    r1 = min(frame.height, -(-(int(np.ceil(row.max())) + 3) // k) * k)
+    if c1 <= c0 or r1 <= r0:
+        return out
+    crop = _Frame(u0=frame.u0 + c0 / frame.scale, v0=frame.v0 - r0 / frame.scale,
+                  scale=frame.scale, width=c1 - c0, height=r1 - r0, d_lo=frame.d_lo,
+                  d_hi=frame.d_hi)
+    face = rasterize(cells, direction, camera, crop, z_shift)
     face_brick = owner[cells[:, 0], cells[:, 1], cells[:, 2]]
     img = _shade_image(face, face_brick, direction, brick_rgb, brick_fade, camera,
-                       stud_px=frame.scale / supersample)
-    return _downsample(img, supersample)
+                       stud_px=frame.scale / k)
+    out[r0 // k:r1 // k, c0 // k:c1 // k] = _downsample(img, k)
+    return out
 
 
 def _component_rgb(layout: Layout, highlight: bool, main=MAIN_RGB) -> np.ndarray:
@@ -397,7 +421,7 @@ def _to_png(img: np.ndarray, path, caption: str | None) -> np.ndarray:
     import matplotlib.image
 
     out = (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
-    if caption:
+    if caption and out.shape[1] >= 240 and out.shape[0] >= 120:  # no room on thumbnails
         out = _caption(out, caption)
     if path is not None:
         buf = io.BytesIO()
