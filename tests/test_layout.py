@@ -428,3 +428,19 @@ def test_written_file_is_complete_json(tmp_path):
     write_layout(path, lay)
     json.loads(path.read_text())
     assert os.path.getsize(path) == len(path.read_bytes())
+
+
+@pytest.mark.skipif(not hasattr(os, "fchmod"), reason="POSIX file modes")
+@pytest.mark.parametrize("mask", [0o022, 0o077, 0o002])
+def test_written_file_has_the_mode_of_a_plain_write(tmp_path, mask):
+    # mkstemp creates 0600 files; a layout file must be as readable as any other file.
+    old = os.umask(mask)
+    try:
+        atomic_write_text(tmp_path / "a.json", "x\n")
+        (tmp_path / "b.json").write_text("x\n")
+        atomic_write_text(tmp_path / "b.json", "y\n")      # overwriting too
+    finally:
+        os.umask(old)
+    expected = 0o666 & ~mask
+    assert os.stat(tmp_path / "a.json").st_mode & 0o777 == expected
+    assert os.stat(tmp_path / "b.json").st_mode & 0o777 == expected
