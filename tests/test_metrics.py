@@ -180,3 +180,31 @@ def test_metrics_are_json_ready():
     vox, lay = hand_case()
     m = layout_metrics(vox, lay)
     assert json.loads(json.dumps(m)) == m
+
+
+@settings(max_examples=50, deadline=None)
+@given(layout_rows(max_side=6, max_height=4), st.integers(0, 1000))
+def test_metrics_are_consistent(case, seed):
+    shape, rows = case
+    lay = Layout.from_bricks(shape, rows)
+    vox = lay.voxels()
+    m = layout_metrics(vox, lay, seed=seed)
+    assert m["voxels"] == int(vox.sum()) and m["bricks"] == len(rows)
+    assert sum(m["bricks_by_size"].values()) == len(rows)
+    sec = m["secondary"]
+    assert m["components"] == 1 + sec["count"]
+    secondary_voxels = sum(c["voxels"] for c in sec["components"])
+    secondary_bricks = sum(c["bricks"] for c in sec["components"])
+    main_voxels = m["voxels"] - secondary_voxels
+    assert all(c["voxels"] <= main_voxels for c in sec["components"])
+    assert secondary_bricks < m["bricks"]
+    assert 0.0 <= m["snc"] <= 20.0
+    if m["components"] > 1:
+        assert m["snc"] < 20.0
+
+
+def test_metrics_of_an_empty_layout():
+    vox = np.zeros((2, 2, 2), dtype=bool)
+    m = layout_metrics(vox, Layout.from_bricks(vox.shape, []))
+    assert (m["voxels"], m["bricks"], m["components"], m["snc"]) == (0, 0, 0, 0.0)
+    assert m["bricks_by_size"] == {} and m["secondary"]["count"] == 0
