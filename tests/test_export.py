@@ -112,8 +112,8 @@ def test_mpd_wraps_the_model(tmp_path):
     path = tmp_path / "tower.mpd"
     write_ldraw(path, _tower())
     lines = path.read_text().splitlines()
-    assert lines[0] == "0 FILE tower.mpd" and lines[-1] == "0 NOFILE"
-    assert "0 Name: tower.mpd" in lines
+    assert lines[0] == "0 FILE tower.ldr" and lines[-1] == "0 NOFILE"
+    assert "0 Name: tower.ldr" in lines
 
 
 def test_empty_layers_get_no_step():
@@ -395,7 +395,8 @@ def test_cli_solve_shortcuts(tmp_path):
     pytest.importorskip("legocp.solve")
     vox = tmp_path / "slab.npy"
     np.save(vox, np.ones((4, 3, 2), dtype=bool))
-    rc = main(["solve", str(vox), "--quiet", "--ldraw", str(tmp_path / "s.ldr"),
+    rc = main(["solve", str(vox), "--quiet", "--windows", "none",
+               "--ldraw", str(tmp_path / "s.ldr"),
                "--render", str(tmp_path / "s.png")])
     assert rc in (0, 3)
     back = read_ldraw(tmp_path / "s.ldr")

@@ -256,6 +256,9 @@ def write_ldraw(path, layout: Layout, *, color: int | None = None,
                 color_components: bool = False, title: str | None = None) -> None:
     """Write ``layout`` as ``.ldr`` or ``.mpd`` (chosen by the suffix), atomically.
 
+    ``color`` and ``color_components`` are those of :func:`brick_colors`; the model of an
+    ``.mpd`` is its one ``0 FILE``, named after the file with the suffix ``.ldr``.
+
     Raises
     ------
     LDrawError
@@ -265,8 +268,10 @@ def write_ldraw(path, layout: Layout, *, color: int | None = None,
     if path.suffix.lower() not in LDRAW_SUFFIXES:
         raise LDrawError(f"{path}: an LDraw file name ends in .ldr or .mpd")
     colors = brick_colors(layout, color, color_components)
-    atomic_write_text(path, ldraw_text(layout, colors, name=path.name, title=title,
-                                       mpd=path.suffix.lower() == ".mpd"))
+    mpd = path.suffix.lower() == ".mpd"
+    # The model inside an .mpd is named like a plain .ldr, as LeoCAD and Studio name it.
+    name = f"{path.stem}.ldr" if mpd else path.name
+    atomic_write_text(path, ldraw_text(layout, colors, name=name, title=title, mpd=mpd))
 
 
 # ---------------------------------------------------------------------------------------
