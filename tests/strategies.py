@@ -6,7 +6,13 @@ layout algorithms get their own strategy: walls one voxel thick, hollow shells, 
 one-voxel columns, overhangs (voxels with nothing below), several separate islands, and
 fully random grids. :func:`voxel_grids` draws from all of them.
 
-    from tests.strategies import voxel_grids
+:func:`layout_rows` draws a random *legal layout* instead (rows ``(x, y, z, sx, sy)`` placed
+without overlap), for tests of the validator, graphs and metrics that must not depend on a
+warm start; :func:`random_layout_rows` is the same with a numpy generator.
+
+Import it as ``strategies`` (pytest puts ``tests/`` on ``sys.path``) or ``tests.strategies``::
+
+    from strategies import voxel_grids
     @given(voxel_grids(max_side=6, max_height=4))
     def test_something(vox): ...
 """
