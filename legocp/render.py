@@ -483,7 +483,8 @@ def render_model(layout: Layout, path=None, *, size=DEFAULT_SIZE, azimuth: float
     Notes
     -----
     Time grows with the number of visible faces and of pixels, not with the volume:
-    about 1.5 s for 125,000 bricks at 1200 x 900 (see ``experiments/bench_render.py``).
+    about 1.3 s at 1200 x 900 for a BRICKS high-resolution model (125,000 voxels, 25,000
+    bricks; ``experiments/bench_render.py``).
     """
     w, h = _check(layout, size, supersample)
     camera = Camera(azimuth, elevation)
