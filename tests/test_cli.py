@@ -34,8 +34,13 @@ def islands(tmp_path) -> Path:
     return path
 
 
+# The warm start alone: these tests are about the command, the core and their contract, so
+# they do not depend on the window solver's default or on its time limits.
+WARM_ONLY = ["--windows", "none", "--quiet"]
+
+
 def run(capsys, *argv):
-    code = main(["solve", *map(str, argv), "--quiet"])
+    code = main(["solve", *map(str, argv), *WARM_ONLY])
     out, err = capsys.readouterr()
     return code, out, err
 
@@ -153,7 +158,7 @@ def _console_script() -> str:
 def test_console_script_subprocess(box, tmp_path):
     out_path = tmp_path / "layout.json"
     env = {**os.environ, "PYTHONHASHSEED": "0"}
-    proc = subprocess.run([_console_script(), "solve", str(box), "--json", "--quiet",
+    proc = subprocess.run([_console_script(), "solve", str(box), "--json", *WARM_ONLY,
                            "--out", str(out_path)], capture_output=True, text=True,
                           timeout=120, env=env)
     assert proc.returncode == EXIT_OK, proc.stderr
@@ -162,5 +167,5 @@ def test_console_script_subprocess(box, tmp_path):
     lay, _ = read_layout(out_path)
     validate_layout(np.load(box), lay)
     # the same seed in-process gives the same bricks as the separate process
-    main(["solve", str(box), "--quiet", "--out", str(tmp_path / "again.json")])
+    main(["solve", str(box), *WARM_ONLY, "--out", str(tmp_path / "again.json")])
     np.testing.assert_array_equal(read_layout(tmp_path / "again.json")[0].bricks, lay.bricks)
