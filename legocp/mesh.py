@@ -5,11 +5,13 @@ The pipeline follows the BRICKS benchmark (Fanni, De Rossi, Giachetti, STAG 2022
 fitted BRICKS mesh gives the published arrays voxel for voxel:
 
 1. :func:`load_mesh` reads OBJ, PLY, STL or OFF with trimesh and merges vertices that are
-   split only by texture or normal seams; :func:`repair_mesh` checks the result.
+   split only by texture or normal seams; :func:`repair_mesh` checks and repairs the
+   result (winding, small holes, inside-out; open holes are capped only on request).
 2. :func:`to_z_up` turns the file's up axis into +z (brick stacking axis).
 3. :func:`orientation_angle` finds the azimuth of the dominant side faces (a 90-degree
    cyclic, area-weighted kernel density estimate of the face-normal azimuths) and
-   :func:`rotate_z` turns the mesh by minus that angle.
+   :func:`rotate_z` turns the mesh by the smallest angle that lines them up with x and y
+   (the mode taken in (-45, 45] degrees).
 4. :func:`fit_to_volume` translates the bounding-box minimum to the origin and scales
    uniformly to the target volume (mm^3).
 5. :func:`voxelize_surface` 4-splits triangles until every edge is at most half the pitch
@@ -349,9 +351,12 @@ def orientation_angle(mesh, bandwidth: float | None = None, bins: int = 3600) ->
     ----------
     mesh : trimesh.Trimesh
     bandwidth : float, optional
-        Kernel standard deviation in degrees. Default: Scott's rule on the circular spread
-        of the votes, ``sigma * n_eff ** (-1/5)`` with ``n_eff = (sum w)^2 / sum w^2``,
-        kept within [0.5, 10] degrees.
+        Kernel standard deviation in degrees. Default: the width the paper's code gets
+        from Scott's rule, ``sigma * n_eff ** (-1/5)`` for the votes copied at -90, 0 and
+        +90 degrees: ``sigma^2`` is the circular variance of the votes plus
+        ``(2/3) * 90^2``, ``n_eff = 3 (sum w)^2 / sum w^2``. It comes to about 7-16 degrees
+        on the BRICKS meshes; with it, the fitted BRICKS meshes (already turned by the
+        paper's code) give modes within 0.7 degrees of 0 mod 90.
     bins : int
         Resolution of the density grid over the 90-degree period.
 
@@ -365,7 +370,7 @@ def orientation_angle(mesh, bandwidth: float | None = None, bins: int = 3600) ->
     The votes are linearly binned on the circle and convolved with the wrapped kernel by
     FFT: O(F + bins log bins) for F faces. The paper's code (``optimal_rotation_angle``)
     copies the votes at -90, 0 and +90 degrees and uses ``scipy.stats.gaussian_kde``; the
-    periodic kernel here gives the same kind of answer without edge effects.
+    periodic kernel here is the same estimate without the truncation at +-135 degrees.
 
     Examples
     --------
@@ -394,7 +399,7 @@ def orientation_angle(mesh, bandwidth: float | None = None, bins: int = 3600) ->
     hist = np.bincount(lo % bins, weights * (1 - frac), minlength=bins)
     hist += np.bincount((lo + 1) % bins, weights * frac, minlength=bins)
     if bandwidth is None:
-        bandwidth = _scott_bandwidth(theta, weights, period)
+        bandwidth = _paper_bandwidth(theta, weights, period)
     h = np.radians(bandwidth) / period * bins  # in bins
     # wrapped Gaussian kernel on the circle of `bins` cells, centred on cell 0
     d = np.arange(bins, dtype=np.float64)
@@ -410,14 +415,19 @@ def orientation_angle(mesh, bandwidth: float | None = None, bins: int = 3600) ->
     return 0.0 if angle >= 90.0 else angle  # np.mod(-1e-17, 90) rounds to 90.0
 
 
-def _scott_bandwidth(theta: np.ndarray, weights: np.ndarray, period: float) -> float:
-    """Scott's rule in degrees for weighted angles of the given period."""
+def _paper_bandwidth(theta: np.ndarray, weights: np.ndarray, period: float) -> float:
+    """Default kernel width in degrees: the one ``scipy.stats.gaussian_kde`` (Scott's rule)
+    picks for the votes copied at ``-period``, 0 and ``+period``, as the paper's code
+    does, with the circular variance of one copy so the width does not depend on where the
+    period is cut."""
     w = weights / weights.sum()
-    # circular standard deviation of the angles mapped onto the full circle
+    # circular variance of the angles: map the period onto the full circle and back
     r = float(np.clip(abs(np.sum(w * np.exp(1j * theta * (2 * np.pi / period)))), 1e-12, 1.0))
-    sigma = math.sqrt(-2.0 * math.log(r)) * period / (2 * np.pi)
-    n_eff = 1.0 / np.sum(w ** 2)
-    return float(np.clip(np.degrees(sigma) * n_eff ** -0.2, 0.5, 10.0))
+    var_one = -2.0 * math.log(r) * (period / (2 * np.pi)) ** 2
+    # three equally weighted copies shifted by -period, 0, +period add 2/3 period^2
+    sigma = math.sqrt(var_one + (2.0 / 3.0) * period ** 2)
+    n_eff = 3.0 / np.sum(w ** 2)  # Kish's effective size of the tripled sample
+    return float(np.degrees(sigma * n_eff ** -0.2))
 
 
 def _signed(degrees: float) -> float:

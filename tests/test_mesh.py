@@ -84,12 +84,13 @@ def test_stats_match_models_csv(bricks_dir):
         assert got == {k: int(r[k]) for k in M.STAT_COLUMNS}, (r["model"], r["resolution"])
 
 
-def test_fitted_meshes_are_already_oriented(bricks_dir):
-    """The BRICKS meshes were turned by the authors' KDE mode, so ours finds ~0 mod 90."""
-    name = FITTED[0]
-    mesh = M.load_mesh(bricks_dir / "meshes_fitted_low" / f"{name}.ply_low.ply")
-    angle = M.orientation_angle(mesh)
-    assert min(angle, 90 - angle) < 3.0, (name, angle)
+@pytest.mark.parametrize("name", FITTED)
+def test_fitted_meshes_are_already_oriented(bricks_dir, name):
+    """The BRICKS meshes were turned by the paper's KDE mode, so ours finds ~0 mod 90."""
+    path = bricks_dir / "meshes_fitted_low" / f"{name}.ply_low.ply"
+    assert path.is_file(), f"no fitted meshes in {bricks_dir / 'meshes_fitted_low'}"
+    angle = M.orientation_angle(M.load_mesh(path))
+    assert min(angle, 90 - angle) < 1.0, (name, angle)
 
 
 # ---------------------------------------------------------------------------------------
@@ -294,8 +295,10 @@ def test_formats_give_the_same_grid(fmt, tmp_path):
     sphere.apply_translation((1, 2, 3))
     path = tmp_path / f"sphere.{fmt}"
     sphere.export(path)
-    ref = M.mesh_to_voxels(sphere, 0.7e6)
-    vox = M.mesh_to_voxels(path, 0.7e6)
+    # orientation off: the icosphere's mode sits exactly on the 45-degree tie, where the
+    # 1e-10 rounding of the OFF writer decides between the two equivalent turns
+    ref = M.mesh_to_voxels(sphere, 0.7e6, orient=False)
+    vox = M.mesh_to_voxels(path, 0.7e6, orient=False)
     assert np.array_equal(vox.solid, ref.solid) and np.array_equal(vox.shell, ref.shell)
 
 
