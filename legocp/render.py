@@ -498,8 +498,9 @@ def render_model(layout: Layout, path=None, *, size=DEFAULT_SIZE, azimuth: float
         ranks = component_ranks(layout)
         n_comp = int(ranks.max()) + 1
         detached = int((ranks > 0).sum())
-        caption = f"{layout.n_bricks} bricks, {n_comp} component{'s' * (n_comp != 1)}" + (
-            f" ({detached} brick{'s' * (detached != 1)} detached, red)" if n_comp > 1 and highlight else "")
+        caption = f"{layout.n_bricks} bricks, {n_comp} component{'s' * (n_comp != 1)}"
+        if n_comp > 1 and highlight:
+            caption += f" ({detached} brick{'s' * (detached != 1)} detached, red)"
     return _to_png(img, path, caption or None)
 
 

@@ -89,8 +89,7 @@ SECONDARY_COLORS: tuple[int, ...] = (4, 1, 14, 2, 25, 26, 27, 3, 0, 19, 70, 322,
 
 LDRAW_SUFFIXES = (".ldr", ".mpd")
 
-# (short, long) size -> index in SIZES, and part number -> size.
-_SIZE_INDEX = {s: i for i, s in enumerate(SIZES)}
+# Part number -> (short, long) size.
 _PART_SIZE = {LDRAW_PART[s]: s for s in SIZES}
 _CRLF = "\r\n"
 _GRID_RE = re.compile(r"^0\s+//\s*legocp\s+grid\s+(\d+)\s+(\d+)\s+(\d+)", re.IGNORECASE)
