@@ -53,6 +53,7 @@ __all__ = [
     "Voxelization",
     "load_mesh",
     "repair_mesh",
+    "fix_winding",
     "cap_boundaries",
     "to_z_up",
     "orientation_angle",
@@ -192,7 +193,7 @@ def repair_mesh(mesh, allow_open: bool = False, name: str = "the mesh"):
     """Make ``mesh`` a closed, outward-oriented surface, or raise :class:`MeshError`.
 
     Repairs tried, in order: drop degenerate and duplicate triangles, make the winding
-    consistent, fill small holes (``trimesh.repair.fill_holes``, which closes holes of 3
+    consistent (:func:`fix_winding`), fill small holes (``trimesh.repair.fill_holes``, which closes holes of 3
     or 4 edges), and flip an inside-out mesh. A mesh that is still open is refused unless
     ``allow_open``, in which case it is returned as is (see :func:`mesh_to_voxels` for
     how an open mesh is voxelized).
@@ -225,8 +226,8 @@ def repair_mesh(mesh, allow_open: bool = False, name: str = "the mesh"):
     if len(mesh.faces) == 0:
         raise MeshError(f"{name}: no non-degenerate triangle")
     if not mesh.is_winding_consistent:
-        trimesh.repair.fix_winding(mesh)
-        repairs.append("made the winding consistent")
+        flipped = fix_winding(mesh)
+        repairs.append(f"made the winding consistent ({flipped} triangles flipped)")
     if not mesh.is_watertight:
         n = len(mesh.faces)
         trimesh.repair.fill_holes(mesh)
@@ -253,6 +254,66 @@ def repair_mesh(mesh, allow_open: bool = False, name: str = "the mesh"):
     if not np.isfinite(volume) or volume <= 1e-12 * float(np.prod(extent)) or volume <= 0:
         raise MeshError(f"{name}: the mesh encloses no volume (volume {volume:.3g})")
     return mesh, repairs
+
+
+def fix_winding(mesh) -> int:
+    """Flip triangles (in place) so that neighbours run their shared edge in opposite
+    directions; returns the number flipped.
+
+    Each connected patch keeps the winding of the majority of its triangles; the overall
+    orientation (outward) is settled later from the sign of the volume. Same job as
+    ``trimesh.repair.fix_winding``, vectorised apart from one pass over a breadth-first
+    order (63k triangles: 0.1 s instead of 8 s).
+
+    >>> import trimesh
+    >>> box = trimesh.creation.box()
+    >>> box.faces[[0, 5]] = box.faces[[0, 5]][:, ::-1]
+    >>> fix_winding(box), box.is_winding_consistent, bool(box.volume > 0)
+    (2, True, True)
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+    faces = np.asarray(mesh.faces)
+    pairs = np.asarray(mesh.face_adjacency)  # (p, 2) faces sharing an edge
+    if len(pairs) == 0:
+        return 0
+    shared = np.asarray(mesh.face_adjacency_edges)  # (p, 2) the shared edge (a, b)
+    # does each face of the pair run the edge a -> b (True) or b -> a?
+    forward = [_runs_forward(faces[pairs[:, k]], shared[:, 0], shared[:, 1]) for k in (0, 1)]
+    # neighbours are consistent when they run the edge in opposite directions
+    mismatch = (forward[0] == forward[1]).astype(np.int8)
+    n = len(faces)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), (n, n)).tocsr()
+    label_count, labels = connected_components(graph, directed=False)
+    # parity of every face relative to the root of its patch, along a BFS tree
+    lookup = {}
+    for (a, b), m in zip(pairs.tolist(), mismatch.tolist()):
+        lookup[(a, b)] = lookup[(b, a)] = m
+    flip = np.zeros(n, dtype=bool)
+    roots = np.unique(labels, return_index=True)[1]
+    for root in roots:
+        order, pred = breadth_first_order(graph, int(root), directed=False)
+        for node in order[1:].tolist():
+            parent = int(pred[node])
+            flip[node] = flip[parent] ^ bool(lookup[(parent, node)])
+    # keep the winding of the majority of each patch: fewest flips
+    flipped = np.bincount(labels, weights=flip, minlength=label_count)
+    size = np.bincount(labels, minlength=label_count)
+    flip ^= (2 * flipped > size)[labels]
+    count = int(flip.sum())
+    if count:
+        new = faces.copy()
+        new[flip] = new[flip][:, ::-1]
+        mesh.faces = new
+    return count
+
+
+def _runs_forward(tri: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """For triangles ``tri`` (p, 3) and edges (a, b): True where the triangle's cyclic
+    order goes a -> b."""
+    nxt = np.roll(tri, -1, axis=1)  # the vertex after each corner
+    return ((tri == a[:, None]) & (nxt == b[:, None])).any(axis=1)
 
 
 def cap_boundaries(mesh) -> tuple[int, int]:

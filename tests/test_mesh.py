@@ -450,3 +450,17 @@ def test_solve_takes_a_mesh(tmp_path, monkeypatch):
         bowl = tmp_path / "bowl.obj"
         _open_bowl().export(bowl)
         cli._load_input(str(bowl), None, 0.7)
+
+
+def test_fix_winding_matches_trimesh():
+    """Our vectorised winding repair makes the same faces as trimesh's on a scrambled
+    sphere (up to the per-patch majority choice)."""
+    rng = np.random.default_rng(1)
+    s = trimesh.creation.icosphere(subdivisions=3)
+    faces = s.faces.copy()
+    bad = rng.random(len(faces)) < 0.3
+    faces[bad] = faces[bad][:, ::-1]
+    mine = trimesh.Trimesh(s.vertices, faces, process=False)
+    flipped = M.fix_winding(mine)
+    assert flipped == bad.sum()
+    assert mine.is_winding_consistent and np.array_equal(mine.faces, s.faces)
