@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 import time
 from pathlib import Path
@@ -70,14 +71,33 @@ def default_model() -> Path:
 
 
 def _add_solve(p: argparse.ArgumentParser) -> None:
-    from .solve import WARM_STARTS, WINDOW_SOLVERS
+    from .exact.whole import MAX_WHOLE_VOXELS
+    from .solve import WARM_CHOICES, WINDOW_SOLVERS
 
     p.add_argument("input", nargs="?", help="voxel grid (.npy, .npz, .binvox) or mesh; "
                    "default: the bundled model")
-    p.add_argument("--warm", choices=sorted(WARM_STARTS), default="op",
-                   help="warm start (default: op)")
-    p.add_argument("--windows", choices=sorted(WINDOW_SOLVERS), default="none",
-                   help="window re-solving after the warm start (default: none)")
+    p.add_argument("--warm", choices=WARM_CHOICES, default="op",
+                   help="warm start: op (outside-in priorities), random (the paper's "
+                        "baseline), or none: one exact CP-SAT model of the whole shape, "
+                        f"refused above {MAX_WHOLE_VOXELS} voxels without --force "
+                        "(default: op)")
+    p.add_argument("--windows", choices=sorted(WINDOW_SOLVERS), default="exact",
+                   help="window re-solving after the warm start: exact (CP-SAT LNS), "
+                        "heuristic (the paper's Algorithm 2) or none (default: exact)")
+    p.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
+                   help="seconds for the window search (default: scaled to the shape, "
+                        "half of Brickr's time; 60 for --warm none)")
+    p.add_argument("--window-time", type=_positive_float, default=1.0, metavar="S",
+                   help="CP-SAT's limit per window (default: 1)")
+    p.add_argument("--max-windows", type=int, default=None, metavar="N",
+                   help="stop after N windows")
+    p.add_argument("--patience", type=int, default=None, metavar="K",
+                   help="stop after K windows in a row without improvement")
+    p.add_argument("--workers", type=int, default=1, metavar="N",
+                   help="CP-SAT workers per solve; more than one is not deterministic "
+                        "(default: 1)")
+    p.add_argument("--force", action="store_true",
+                   help="allow --warm none on shapes above its size limit")
     p.add_argument("--schedule", choices=["full", "listing"], default="full",
                    help="Algorithm 1 merge schedule: all 11 sizes (full) or the listing's, "
                         "which stops at 2x4 partners (default: full)")
@@ -111,11 +131,24 @@ def _load_input(path: str | None, up: str | None, volume: float = 0.7):
         raise UserError(str(exc)) from None
 
 
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
 def _run_solve(args) -> int:
+    from .exact.whole import WholeModelTooLarge
     from .layout import write_layout
-    from .solve import solve
+    from .solve import NoLayoutFound, solve
     from .voxels import VoxelError, load_voxels
 
+    if args.out and Path(args.out).is_dir():
+        raise UserError(f"--out {args.out} is a directory; give a file name")
     src, voxels = _load_input(args.input, args.up, args.volume)
     shell = None
     if args.shell:
@@ -128,13 +161,21 @@ def _run_solve(args) -> int:
     progress = Progress("solve", enabled=False if args.quiet else None)
     try:
         result = solve(voxels, warm=args.warm, windows=args.windows, seed=args.seed,
-                       surface=shell, schedule=args.schedule, progress=progress)
+                       surface=shell, schedule=args.schedule, progress=progress,
+                       time_limit=args.time_limit, workers=args.workers, force=args.force,
+                       window_time=args.window_time, max_windows=args.max_windows,
+                       patience=args.patience)
+    except (WholeModelTooLarge, NoLayoutFound) as exc:
+        raise UserError(str(exc)) from None
     finally:
         progress.done()
     summary = {"input": str(src), **result.summary()}
     if args.out:
-        write_layout(args.out, result.layout, metrics=result.metrics,
-                     solver=result.solver_info, source={"path": str(src)})
+        try:
+            write_layout(args.out, result.layout, metrics=result.metrics,
+                         solver=result.solver_info, source={"path": str(src)})
+        except OSError as exc:
+            raise UserError(f"cannot write {args.out}: {exc.strerror or exc}") from None
     if args.ldraw or args.render:  # shortcuts for 'legocp export' and 'legocp render'
         from .export import write_outputs
 
@@ -404,9 +445,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _sigterm(signum, frame):  # pragma: no cover - exercised by a subprocess test
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    # A terminated run ends like Ctrl-C: the best layout so far is returned and written.
+    try:
+        previous = signal.signal(signal.SIGTERM, _sigterm)
+    except ValueError:  # not the main thread: leave signals alone
+        previous = None
     try:
         return int(args._run(args))
     except UserError as exc:
@@ -415,6 +465,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"legocp {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -25,7 +25,8 @@ from .metrics import layout_metrics
 from .voxels import check_voxels
 from .warm import WARM_STARTS
 
-__all__ = ["solve", "SolveResult", "WARM_STARTS", "WINDOW_SOLVERS", "no_windows"]
+__all__ = ["solve", "SolveResult", "WARM_STARTS", "WARM_CHOICES", "WINDOW_SOLVERS",
+           "no_windows", "NoLayoutFound"]
 
 
 @dataclass
@@ -42,9 +43,30 @@ def no_windows(voxels, layout, **_kwargs) -> WindowOutcome:
     return WindowOutcome(layout)
 
 
+def _exact(voxels, layout, **kw) -> WindowOutcome:
+    from .lns import exact_lns
+
+    return exact_lns(voxels, layout, **kw)
+
+
+def _heuristic(voxels, layout, **kw) -> WindowOutcome:
+    from .reassembly import heuristic_reassembly
+
+    return heuristic_reassembly(voxels, layout, **kw)
+
+
 WINDOW_SOLVERS: dict[str, Callable[..., WindowOutcome]] = {
     "none": no_windows,
+    "exact": _exact,
+    "heuristic": _heuristic,
 }
+
+#: ``--warm`` choices: the warm starts, and "none" for one exact model of the whole shape.
+WARM_CHOICES = (*WARM_STARTS, "none")
+
+
+class NoLayoutFound(RuntimeError):
+    """The whole-model solve found no layout within its time limit."""
 
 
 @dataclass
@@ -66,7 +88,8 @@ class SolveResult:
                "warm_seconds": round(self.solver_info["warm_seconds"], 4),
                "secondary_voxels": sum(c["voxels"] for c in m["secondary"]["components"]),
                "interrupted": self.interrupted}
-        out.update(self.solver_info.get("window_stats", {}))
+        out.update({k: v for k, v in self.solver_info.get("window_stats", {}).items()
+                    if k != "trace"})
         return out
 
     def human_summary(self, name: str) -> str:
@@ -86,13 +109,18 @@ class SolveResult:
 
 def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: int = 0,
           surface: np.ndarray | None = None, schedule: str = "full",
-          progress: Callable[[str], None] | None = None, **window_options) -> SolveResult:
+          progress: Callable[[str], None] | None = None, time_limit: float | None = None,
+          workers: int = 1, force: bool = False, **window_options) -> SolveResult:
     """Solve ``voxels``: warm start, then window re-solving, then metrics.
 
-    Every returned layout has passed :func:`legocp.layout.validate_layout`.
+    ``warm="none"`` solves one CP-SAT model of the whole shape within ``time_limit``
+    (default 60 s; refused above :data:`legocp.exact.whole.MAX_WHOLE_VOXELS` unless
+    ``force``). ``time_limit`` is otherwise the window search's budget (default: scaled to
+    the shape, see :func:`legocp.lns.auto_time_limit`). Every returned layout has passed
+    :func:`legocp.layout.validate_layout`.
     """
-    if warm not in WARM_STARTS:
-        raise ValueError(f"unknown warm start {warm!r}; choose from {sorted(WARM_STARTS)}")
+    if warm not in WARM_CHOICES:
+        raise ValueError(f"unknown warm start {warm!r}; choose from {sorted(WARM_CHOICES)}")
     if windows not in WINDOW_SOLVERS:
         raise ValueError(f"unknown window solver {windows!r}; choose from "
                          f"{sorted(WINDOW_SOLVERS)}")
@@ -100,10 +128,30 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     t0 = time.perf_counter()
     if progress:
         progress(f"warm start {warm}")
-    layout = WARM_STARTS[warm](voxels, seed=seed, surface=surface, schedule=schedule)
+    whole_stats: dict = {}
+    if warm == "none":
+        from .exact.whole import solve_whole
+
+        layout, res = solve_whole(voxels, time_limit=60.0 if time_limit is None else time_limit,
+                                  workers=workers, seed=seed, force=force)
+        whole_stats = {"whole_status": res.status, "objective_bound": res.bound,
+                       "objective_weight": res.weight, "objective": res.objective}
+        if layout is None:
+            raise NoLayoutFound(f"CP-SAT found no layout of the whole shape in the time "
+                                f"limit ({res.status}); raise --time-limit or use --warm op")
+    else:
+        layout = WARM_STARTS[warm](voxels, seed=seed, surface=surface, schedule=schedule)
     warm_seconds = time.perf_counter() - t0
-    outcome = WINDOW_SOLVERS[windows](voxels, layout, seed=seed, surface=surface,
-                                      schedule=schedule, progress=progress, **window_options)
+    if warm == "none" and whole_stats["whole_status"] == "optimal":
+        outcome = WindowOutcome(layout)  # a proven optimum: nothing for windows to do
+    else:
+        remaining = None if time_limit is None or warm != "none" else max(
+            0.0, time_limit - warm_seconds)
+        outcome = WINDOW_SOLVERS[windows](voxels, layout, seed=seed, surface=surface,
+                                          schedule=schedule, progress=progress, warm=warm,
+                                          time_limit=time_limit if warm != "none" else remaining,
+                                          workers=workers, **window_options)
+    outcome.stats.update(whole_stats)
     seconds = time.perf_counter() - t0
     validate_layout(voxels, outcome.layout)
     metrics = layout_metrics(voxels, outcome.layout, surface=surface, seed=seed)

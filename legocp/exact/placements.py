@@ -1,0 +1,83 @@
+"""Placements and vertical runs: the building blocks of every CP-SAT model in legocp.
+
+A *placement* is a legal footprint at a position of a layer, all of whose cells lie in a
+given mask: a row ``(x, y, z, sx, sy)`` like a brick row.
+
+A *run* is a maximal vertical chain of filled voxels. Every filled voxel is covered exactly
+once, so the bricks covering one run are always attached to each other, and a layout is
+connected exactly when the graph of runs is, two runs being joined when a brick covers
+voxels of both. That graph is tiny next to the graph of placement pairs.
+
+Examples
+--------
+>>> import numpy as np
+>>> mask = np.ones((2, 2, 1), dtype=bool)
+>>> p = enumerate_placements(mask)
+>>> sorted(map(tuple, p[:, 3:].tolist()))   # 4 1x1, 2+2 1x2, one 2x2
+[(1, 1), (1, 1), (1, 1), (1, 1), (1, 2), (1, 2), (2, 1), (2, 1), (2, 2)]
+>>> vox = np.zeros((1, 1, 4), dtype=bool); vox[0, 0, [0, 1, 3]] = True
+>>> run_ids(vox)[0, 0].tolist()
+[0, 0, -1, 1]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..bricks import FOOTPRINTS
+
+__all__ = ["enumerate_placements", "run_ids", "never_attachable", "placement_cells"]
+
+
+def enumerate_placements(mask: np.ndarray, footprints=FOOTPRINTS) -> np.ndarray:
+    """All placements of ``footprints`` whose cells lie in ``mask``: ``(m, 5) int32`` rows.
+
+    A summed-area table over x and y, for all layers at once, tells in O(1) per position
+    whether an sx-by-sy box is full.
+    """
+    m = np.asarray(mask, dtype=np.int32)
+    X, Y, Z = m.shape
+    sat = np.zeros((X + 1, Y + 1, Z), dtype=np.int32)
+    sat[1:, 1:] = m.cumsum(0).cumsum(1)
+    out = []
+    for sx, sy in footprints:
+        if sx > X or sy > Y:
+            continue
+        full = (sat[sx:, sy:] - sat[:-sx, sy:] - sat[sx:, :-sy] + sat[:-sx, :-sy]) == sx * sy
+        pos = np.argwhere(full)
+        if len(pos):
+            out.append(np.column_stack([pos, np.full((len(pos), 2), (sx, sy))]))
+    if not out:
+        return np.zeros((0, 5), dtype=np.int32)
+    return np.concatenate(out).astype(np.int32)
+
+
+def run_ids(voxels: np.ndarray) -> np.ndarray:
+    """Run index per filled voxel (-1 elsewhere); runs numbered in C order of their bottom."""
+    v = np.asarray(voxels, dtype=bool)
+    start = v.copy()
+    start[:, :, 1:] &= ~v[:, :, :-1]
+    ids = np.cumsum(start.ravel()).reshape(v.shape).astype(np.int32) - 1
+    ids[~v] = -1
+    return ids
+
+
+def placement_cells(rows: np.ndarray):
+    """``(placement index, x, y, z)`` of every cell of every placement (see expand_cells)."""
+    from ..layout import expand_cells
+
+    return expand_cells(rows)
+
+
+def never_attachable(voxels: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``(m,) bool``: placements with no filled voxel directly above or below any cell.
+
+    Such a brick is a component of its own in every layout that uses it.
+    """
+    v = np.asarray(voxels, dtype=bool)
+    support = np.zeros_like(v)
+    support[:, :, :-1] |= v[:, :, 1:]
+    support[:, :, 1:] |= v[:, :, :-1]
+    idx, x, y, z = placement_cells(rows)
+    touched = np.bincount(idx, weights=support[x, y, z], minlength=len(rows))
+    return touched == 0

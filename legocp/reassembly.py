@@ -1,0 +1,119 @@
+"""The paper's heuristic window reassembly (Algorithm 2, section 3.1): the baseline.
+
+While there is more than one component, for at most ``components + 20`` iterations: pick a
+random component that is never the largest, a random brick of it that shares an edge with
+a brick of another component, a window of sides drawn from {5, 7} x {5, 7} x {3, 5} centred
+on that brick's first cell; reset every brick that intersects the window to 1x1 bricks and
+rebuild them with Algorithm 1 (the warm start's own priorities). Every iteration is kept,
+as in the paper; the search does not reject worse layouts.
+
+Examples
+--------
+>>> import numpy as np
+>>> from legocp.warm import op_warm_start
+>>> from legocp.layout import validate_layout
+>>> vox = np.ones((6, 6, 3), dtype=bool)
+>>> out = heuristic_reassembly(vox, op_warm_start(vox, seed=0), seed=0)
+>>> validate_layout(vox, out.layout)
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .graphs import adjacency_pairs, components
+from .layout import Layout, owner_grid, validate_layout
+from .voxels import surface_voxels
+from .warm.merge import MODE_OP, MODE_RANDOM, merge_bricks, preferred_directions
+
+__all__ = ["heuristic_reassembly", "EXTRA_ITERATIONS", "WINDOW_XY", "WINDOW_Z"]
+
+EXTRA_ITERATIONS = 20
+WINDOW_XY = (5, 7)
+WINDOW_Z = (3, 5)
+
+
+def heuristic_reassembly(voxels: np.ndarray, layout: Layout, *, seed: int = 0,
+                         surface: np.ndarray | None = None, schedule: str = "full",
+                         warm: str = "op", progress=None, max_iterations: int | None = None,
+                         **_ignored):
+    """Algorithm 2 on ``layout``; returns a ``WindowOutcome`` with the final layout."""
+    from .solve import WindowOutcome
+
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    mode = MODE_RANDOM if warm == "random" else MODE_OP
+    border_vox = surface_voxels(voxels) if surface is None else (np.asarray(surface, bool)
+                                                                 & voxels)
+    pref = preferred_directions(voxels)
+    rows = layout.bricks.copy()
+    owner = layout.owner
+    n_comp, labels = components(layout)
+    start = (n_comp, len(rows))
+    limit = n_comp + EXTRA_ITERATIONS if max_iterations is None else max_iterations
+    it = 0
+    t_connected = 0.0 if n_comp == 1 else None
+    interrupted = False
+    try:
+        while it < limit and n_comp > 1:
+            it += 1
+            brick = _pick_brick(rows, owner, labels, rng)
+            dims = (rng.choice(WINDOW_XY), rng.choice(WINDOW_XY), rng.choice(WINDOW_Z))
+            centre = rows[brick, :3]
+            lo = np.maximum(centre - np.array(dims) // 2, 0)
+            hi = np.minimum(centre + np.array(dims) // 2 + 1, voxels.shape)
+            sub = owner[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+            freed = np.unique(sub[sub >= 0])
+            rows = _rebuild(voxels, rows, freed, border_vox, pref, schedule, mode,
+                            int(rng.integers(1 << 30)))
+            owner = owner_grid(voxels.shape, rows)
+            lay = Layout.from_bricks(voxels.shape, rows)
+            n_comp, labels = components(lay)
+            if n_comp == 1 and t_connected is None:
+                t_connected = time.perf_counter() - t0
+            if progress:
+                progress(f"reassembly {it}/{limit}: {n_comp} components, {len(rows)} bricks")
+    except KeyboardInterrupt:
+        interrupted = True
+    out = Layout.from_bricks(voxels.shape, rows)
+    validate_layout(voxels, out)
+    stats = {"windows_tried": it, "windows_accepted": it, "iterations": it,
+             "time_to_one_component": None if t_connected is None else round(t_connected, 4),
+             "lns_seconds": round(time.perf_counter() - t0, 4),
+             "start_components": start[0], "start_bricks": start[1]}
+    return WindowOutcome(out, stats, interrupted)
+
+
+def _pick_brick(rows, owner, labels, rng) -> int:
+    """A random brick of a random non-largest component, touching another component."""
+    area = rows[:, 3] * rows[:, 4]
+    sizes = np.bincount(labels, weights=area)
+    largest = int(np.argmax(sizes))
+    comp = rng.choice(np.setdiff1d(np.unique(labels), [largest]))
+    adj = adjacency_pairs(owner, len(rows))
+    cross = adj[labels[adj[:, 0]] != labels[adj[:, 1]]].ravel()
+    cand = np.unique(cross[labels[cross] == comp])
+    if len(cand) == 0:  # an island of its own: any of its bricks
+        cand = np.flatnonzero(labels == comp)
+    return int(rng.choice(cand))
+
+
+def _rebuild(voxels, rows, freed, border_vox, pref, schedule, mode, seed) -> np.ndarray:
+    """Reset the ``freed`` bricks to 1x1 and run Algorithm 1 with only those in the queues."""
+    keep = np.ones(len(rows), dtype=bool)
+    keep[freed] = False
+    kept = rows[keep]
+    cells = np.zeros(voxels.shape, dtype=bool)
+    cells[owner_grid(voxels.shape, rows[freed]) >= 0] = True
+    units = np.argwhere(cells)
+    unit_rows = np.column_stack([units, np.ones((len(units), 2), np.int64)]).astype(np.int32)
+    all_rows = np.concatenate([kept, unit_rows])
+    owner = owner_grid(voxels.shape, all_rows)
+    flat = owner[voxels]
+    border = np.bincount(flat, weights=border_vox[voxels], minlength=len(all_rows)) > 0
+    active = np.zeros(len(all_rows), dtype=bool)
+    active[len(kept):] = True
+    return merge_bricks(owner, all_rows, border, pref, schedule=schedule, mode=mode,
+                        seed=seed, active=active)

@@ -1,0 +1,125 @@
+"""The LNS driver, the paper's heuristic reassembly, and solve() with every strategy."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import legocp.lns as lns
+from legocp.graphs import components
+from legocp.layout import validate_layout
+from legocp.lns import LnsState, auto_time_limit, exact_lns
+from legocp.reassembly import heuristic_reassembly
+from legocp.solve import WINDOW_SOLVERS, solve
+from legocp.warm import op_warm_start, random_warm_start
+
+
+def _blob(seed, shape=(8, 8, 5), density=0.75):
+    rng = np.random.default_rng(seed)
+    vox = rng.random(shape) < density
+    vox[:, :, 0] |= rng.random(shape[:2]) < 0.5
+    return vox
+
+
+def test_exact_lns_improves_and_stays_valid():
+    vox = np.ones((8, 6, 4), dtype=bool)
+    warm = op_warm_start(vox, seed=1)
+    out = exact_lns(vox, warm, time_limit=3, seed=1)
+    validate_layout(vox, out.layout)
+    assert components(out.layout)[0] == 1
+    assert out.layout.n_bricks < warm.n_bricks
+    assert out.stats["windows_tried"] >= 1
+    assert out.stats["bricks"] == out.layout.n_bricks
+
+
+def test_exact_lns_connects_random_warm_start():
+    vox = np.ones((10, 10, 4), dtype=bool)
+    vox[4:6, 4:6, 1:3] = False
+    warm = random_warm_start(vox, seed=3)
+    out = exact_lns(vox, warm, time_limit=10, seed=0)
+    assert components(out.layout)[0] == 1
+    assert out.stats["time_to_one_component"] is not None
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**32 - 1))
+def test_every_accepted_window_keeps_layout_valid(seed):
+    vox = _blob(seed)
+    state = LnsState(vox, random_warm_start(vox, seed=seed % 100))
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        c = np.argwhere(vox)[rng.integers(vox.sum())]
+        before = state.objective
+        ok, better, _ = state.try_region(state.box_bricks(np.maximum(c - 2, 0), c + 3),
+                                         time_limit=2, seed=1)
+        validate_layout(vox, state.layout())
+        assert state.objective <= before
+        assert components(state.layout())[0] == state.n_components
+
+
+def test_interruption_returns_valid_best_layout(monkeypatch):
+    vox = np.ones((8, 8, 3), dtype=bool)
+    warm = op_warm_start(vox, seed=0)
+    calls = {"n": 0}
+    real = lns.solve_region
+
+    def interrupt_on_third(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(lns, "solve_region", interrupt_on_third)
+    out = exact_lns(vox, warm, time_limit=30, seed=0)
+    assert out.interrupted
+    validate_layout(vox, out.layout)
+    assert out.layout.n_bricks <= warm.n_bricks
+
+
+def test_heuristic_reassembly_respects_iteration_limit():
+    vox = _blob(7)
+    warm = random_warm_start(vox, seed=2)
+    n0 = components(warm)[0]
+    out = heuristic_reassembly(vox, warm, seed=1, warm="random")
+    validate_layout(vox, out.layout)
+    assert out.stats["iterations"] <= n0 + 20
+    if components(out.layout)[0] > 1:
+        assert out.stats["iterations"] == n0 + 20
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**32 - 1), st.sampled_from(["op", "random"]),
+       st.sampled_from(sorted(WINDOW_SOLVERS)))
+def test_solve_every_strategy_returns_valid_layouts(seed, warm, windows):
+    vox = _blob(seed, shape=(6, 6, 4))
+    r = solve(vox, warm=warm, windows=windows, seed=seed % 100, time_limit=1.0)
+    validate_layout(vox, r.layout)
+    assert r.metrics["bricks"] == r.layout.n_bricks
+
+
+def test_solve_same_seed_same_layout():
+    vox = _blob(11)
+    a = solve(vox, windows="exact", seed=4, max_windows=6, time_limit=30)
+    b = solve(vox, windows="exact", seed=4, max_windows=6, time_limit=30)
+    assert np.array_equal(a.layout.bricks, b.layout.bricks)
+
+
+def test_warm_none_proven_optimum():
+    vox = np.ones((4, 4, 2), dtype=bool)
+    r = solve(vox, warm="none", windows="exact", time_limit=30)
+    assert r.solver_info["window_stats"]["whole_status"] == "optimal"
+    assert (r.metrics["bricks"], r.metrics["components"]) == (4, 1)
+
+
+def test_auto_time_limit_is_half_brickr():
+    assert auto_time_limit(1850) == pytest.approx(0.45 * 0.115)
+    assert auto_time_limit(14600) == pytest.approx(0.45 * 0.91)
+    assert auto_time_limit(128000) == pytest.approx(0.45 * 27.1)
+    assert auto_time_limit(500) < auto_time_limit(1850) < auto_time_limit(300000)
+
+
+def test_bricks_model_connects_with_exact_windows(bricks_dir):
+    vox = np.load(bricks_dir / "ndarrays" / "bunny_alessia.ply_low_fill.npy")
+    r = solve(vox, warm="random", windows="exact", seed=1, time_limit=10)
+    validate_layout(vox, r.layout)
+    assert r.metrics["components"] == 1
