@@ -1,0 +1,429 @@
+"""Certificates of unbuildability: the JSON file, its shape hash and its re-checking.
+
+A certificate (``{"format": "legocp-certificate", "version": 1, ...}``) names the shape by
+the sha256 of its packed voxels (:func:`shape_hash`), and lists proofs, each with its kind,
+claim, region box, core voxels and a sentence. :func:`verify_certificate` trusts none of
+it: it recomputes the hash, rebuilds each region model and re-solves it with CP-SAT,
+re-derives the cheap arguments, and on small regions checks the claim a second way, by
+:func:`exhaustive_region_check`, a backtracking enumeration of the region's exact covers
+in plain Python that shares no code with the CP-SAT model.
+
+Examples
+--------
+>>> import numpy as np
+>>> from legocp.prove import prove
+>>> vox = np.zeros((3, 3, 2), dtype=bool)
+>>> vox[1, 1, :] = True; vox[0, 1, 1] = vox[1, 0, 1] = True
+>>> doc = certificate_document(vox, prove(vox, time_limit=10))
+>>> doc["conclusion"], doc["component_lower_bound"]
+('unbuildable', 2)
+>>> report = verify_certificate(doc, vox)
+>>> report["valid"], report["proofs"][0]["exhaustive"]
+(True, 'no-connecting-cover')
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import struct
+import time
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+
+from .bricks import FOOTPRINTS
+
+__all__ = [
+    "FORMAT",
+    "VERSION",
+    "CertificateError",
+    "shape_hash",
+    "certificate_document",
+    "write_certificate",
+    "read_certificate",
+    "verify_certificate",
+    "exhaustive_region_check",
+    "EXHAUSTIVE_MAX_VOXELS",
+]
+
+FORMAT = "legocp-certificate"
+VERSION = 1
+
+#: Regions up to this many voxels are also checked by exhaustive enumeration.
+EXHAUSTIVE_MAX_VOXELS = 40
+
+
+class CertificateError(ValueError):
+    """A file that is not a readable legocp certificate, or one for another shape."""
+
+
+def shape_hash(voxels: np.ndarray) -> str:
+    """sha256 of ``b"legocp-voxels\\0"``, the grid shape as three little-endian int64 and
+    ``np.packbits`` of the C-order boolean array.
+
+    >>> shape_hash(np.ones((1, 1, 1), dtype=bool))[:12]
+    '59dcb737799c'
+    """
+    v = np.ascontiguousarray(voxels, dtype=bool)
+    h = hashlib.sha256(b"legocp-voxels\0")
+    h.update(struct.pack("<3q", *v.shape))
+    h.update(np.packbits(v.ravel()).tobytes())
+    return h.hexdigest()
+
+
+def _proof_entry(p) -> dict:
+    return {"kind": p.kind, "claim": p.claim, "region": [int(b) for b in p.region],
+            "core": np.asarray(p.core).astype(int).tolist(), "statement": p.statement,
+            "seconds": round(float(p.seconds), 4), "solver": p.solver}
+
+
+def certificate_document(voxels: np.ndarray, result, path: str | None = None) -> dict:
+    """The JSON document of a :class:`legocp.prove.ProveResult`."""
+    from . import __version__
+
+    try:
+        import ortools
+
+        ort = ortools.__version__
+    except Exception:  # pragma: no cover
+        ort = None
+    v = np.asarray(voxels, dtype=bool)
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "shape": {"sha256": shape_hash(v), "grid": [int(s) for s in v.shape],
+                  "voxels": int(v.sum()), "path": str(path) if path else None},
+        "conclusion": "unbuildable" if result.component_bound > 1 else "undecided",
+        "islands": int(result.islands),
+        "component_lower_bound": int(result.component_bound),
+        "proofs": [_proof_entry(p) for p in result.proofs],
+        "created_by": {"name": "legocp", "version": __version__, "ortools": ort},
+    }
+
+
+def write_certificate(path, doc: dict) -> None:
+    from .layout import atomic_write_text
+
+    atomic_write_text(path, json.dumps(doc, indent=1) + "\n")
+
+
+def read_certificate(path) -> dict:
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise CertificateError(f"{path}: not a readable JSON certificate ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise CertificateError(f"{path}: not a legocp certificate (format must be "
+                               f"'{FORMAT}')")
+    if doc.get("version") != VERSION:
+        raise CertificateError(f"{path}: certificate version {doc.get('version')!r} is not "
+                               f"supported (this legocp reads version {VERSION})")
+    if not isinstance(doc.get("shape"), dict) or not isinstance(doc.get("proofs"), list):
+        raise CertificateError(f"{path}: certificate lacks 'shape' or 'proofs'")
+    return doc
+
+
+# ---------------------------------------------------------------------------------------
+# Verification
+
+
+def _proof_from_entry(entry: dict, shape):
+    from .prove import KINDS, Proof
+
+    try:
+        kind, claim = entry["kind"], entry["claim"]
+        region = tuple(int(b) for b in entry["region"])
+        core = np.asarray(entry["core"], dtype=np.int64).reshape(-1, 3)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CertificateError(f"malformed proof entry ({exc})") from None
+    if kind not in KINDS or claim not in ("detached", "split", "islands") or len(region) != 6:
+        raise CertificateError(f"unknown proof kind/claim {kind!r}/{claim!r}")
+    if not len(core) or np.any(core < 0) or np.any(core >= np.array(shape)):
+        raise CertificateError("proof core voxels outside the grid")
+    return Proof(kind=kind, claim=claim, region=region, core=core,
+                 statement=str(entry.get("statement", "")))
+
+
+def _check_proof(voxels, labels, n_isl, p, time_limit: float, exhaustive: bool,
+                 cheap_cache: dict) -> dict:
+    """Re-check one proof; returns a dict with ``ok`` and what was checked."""
+    from .prove import (attachable_cover, build_region_model, isolated_run_proofs,
+                        region_voxels, solve_region)
+
+    out: dict = {"kind": p.kind, "claim": p.claim, "ok": False}
+    core = p.core
+    if not voxels[tuple(core.T)].all():
+        out["error"] = "a core voxel is empty"
+        return out
+    isl = labels[tuple(core.T)]
+    if p.kind == "islands":
+        out["ok"] = bool(n_isl >= 2 and len(set(isl.tolist())) == len(isl) >= 2)
+        out["islands"] = n_isl
+        return out
+    if len(set(isl.tolist())) != 1:
+        out["error"] = "core voxels in different islands"
+        return out
+    isl = int(isl[0])
+    x0, x1, y0, y1, z0, z1 = p.region
+    if not (0 <= x0 < x1 <= voxels.shape[0] and 0 <= y0 < y1 <= voxels.shape[1]
+            and 0 <= z0 < z1 <= voxels.shape[2]):
+        out["error"] = "region outside the grid"
+        return out
+    inside = region_voxels(labels, isl, p.region)
+    island_size = int((labels == isl).sum())
+    expect = "detached" if len(inside) < island_size else "split"
+    if p.claim != expect:
+        out["error"] = f"claim {p.claim!r} does not fit the region (expected {expect!r})"
+        return out
+    if len(set(map(tuple, core.tolist())) - set(map(tuple, inside.tolist()))):
+        out["error"] = "core voxels outside the region"
+        return out
+    checks = []
+    if p.kind == "isolated-voxel":
+        union = _isolated_voxel_recheck(voxels, tuple(int(c) for c in core[0]), labels, isl)
+        checks.append(("never-attachable", union is not None))
+        if union is not None:
+            p.container, p.component = np.asarray(union, dtype=np.int64), "lonely-brick"
+    elif p.kind == "isolated-run":
+        if "runs" not in cheap_cache:
+            cheap_cache["runs"] = isolated_run_proofs(voxels, labels, n_isl,
+                                                      attachable_cover(voxels))
+        cs = set(map(tuple, core.tolist()))
+        group = next((q for q in cheap_cache["runs"]
+                      if cs <= set(map(tuple, q.core.tolist()))), None)
+        checks.append(("attachable-groups", group is not None))
+        if group is not None:
+            p.container, p.component = group.core, "attachable"
+    # A split claim is about the whole island: every voxel of it must join the others.
+    model_core = inside if p.claim == "split" else core
+    if p.kind == "cp-sat-region" or len(inside) <= 20000:
+        t0 = time.perf_counter()
+        model = build_region_model(labels == isl, p.region, model_core)
+        ans = solve_region(model, time_limit=time_limit)
+        out["cp_sat"] = ans.status
+        out["cp_sat_seconds"] = round(time.perf_counter() - t0, 4)
+        checks.append(("cp-sat", ans.status == "infeasible"))
+    if exhaustive and len(inside) <= EXHAUSTIVE_MAX_VOXELS:
+        res = exhaustive_region_check(voxels, p.region, model_core)
+        out["exhaustive"] = res["result"]
+        out["exhaustive_nodes"] = res["nodes"]
+        checks.append(("exhaustive", res["result"] == "no-connecting-cover"))
+    else:
+        out["exhaustive"] = "skipped"
+    out["checks"] = {name: bool(ok) for name, ok in checks}
+    out["ok"] = bool(checks) and all(ok for _, ok in checks)
+    return out
+
+
+def _isolated_voxel_recheck(voxels, v, labels, isl) -> list | None:
+    """The cells of every legal placement covering ``v`` when none of them has a cell with a
+    voxel above or below and the island is not that one brick; else None."""
+    x, y, z = v
+    X, Y, Z = voxels.shape
+    size = int((labels == isl).sum())
+    union = set()
+    for sx, sy in FOOTPRINTS:
+        for ox in range(x - sx + 1, x + 1):
+            for oy in range(y - sy + 1, y + 1):
+                if ox < 0 or oy < 0 or ox + sx > X or oy + sy > Y:
+                    continue
+                if not voxels[ox:ox + sx, oy:oy + sy, z].all():
+                    continue
+                if size == sx * sy:
+                    return None  # the island is this brick
+                if z > 0 and voxels[ox:ox + sx, oy:oy + sy, z - 1].any():
+                    return None
+                if z + 1 < Z and voxels[ox:ox + sx, oy:oy + sy, z + 1].any():
+                    return None
+                union.update((ox + i, oy + j, z) for i in range(sx) for j in range(sy))
+    return sorted(union)
+
+
+def verify_certificate(doc: dict, voxels: np.ndarray, time_limit: float = 60.0,
+                       exhaustive: bool = True) -> dict:
+    """Re-check every proof of a certificate against ``voxels``.
+
+    Returns a dict: ``valid`` (bool), ``hash_ok``, ``component_lower_bound`` (recomputed
+    from the proofs that check out) and ``proofs`` (one report each).
+    """
+    from .bounds import component_lower_bound
+    from .prove import island_labels
+
+    voxels = np.ascontiguousarray(voxels, dtype=bool)
+    shape = doc.get("shape", {})
+    hash_ok = shape.get("sha256") == shape_hash(voxels) and list(shape.get("grid", [])) == \
+        list(voxels.shape)
+    report = {"valid": False, "hash_ok": bool(hash_ok), "proofs": []}
+    if not hash_ok:
+        report["error"] = "the voxel grid does not match the certificate's sha256"
+        return report
+    n_isl, labels = island_labels(voxels)
+    good = []
+    cache: dict = {}
+    for entry in doc.get("proofs", []):
+        try:
+            p = _proof_from_entry(entry, voxels.shape)
+        except CertificateError as exc:
+            report["proofs"].append({"ok": False, "error": str(exc)})
+            continue
+        r = _check_proof(voxels, labels, n_isl, p, time_limit, exhaustive, cache)
+        report["proofs"].append(r)
+        if r["ok"]:
+            good.append(p)
+    bound = component_lower_bound(voxels, good, labels=labels)
+    report["component_lower_bound"] = bound
+    claimed = int(doc.get("component_lower_bound", 1))
+    all_ok = bool(report["proofs"]) and all(r["ok"] for r in report["proofs"])
+    report["valid"] = bool(all_ok and bound >= claimed and
+                           (doc.get("conclusion") != "unbuildable" or bound > 1))
+    if not report["valid"] and "error" not in report:
+        report["error"] = ("some proof does not check out" if not all_ok else
+                           f"the proofs give {bound} components, the certificate claims "
+                           f"{claimed}")
+    return report
+
+
+# ---------------------------------------------------------------------------------------
+# The second, independent method
+
+
+def exhaustive_region_check(voxels: np.ndarray, region, core, node_limit: int = 200_000
+                            ) -> dict:
+    """Enumerate the exact covers of a region and look for one that connects the core.
+
+    Plain Python, sharing nothing with :func:`legocp.prove.build_region_model` but the
+    brick list: the island of ``core[0]`` by breadth-first search, the region's cells,
+    their vertical pieces, and every legal all-filled placement meeting the region (its
+    cells outside the region free). The search takes the first uncovered cell and tries
+    each placement covering it, a 1x1 last, so each exact cover of the region is visited
+    once; a union-find of pieces (and an outside node, joined to pieces whose run leaves
+    the region and to placements with a cell outside) tells whether the core is connected
+    to outside (or, when the region holds the whole island, to itself). A branch is cut
+    when even every placement still free would not connect the core.
+
+    Returns ``{"result": "no-connecting-cover" | "connecting-cover" | "limit",
+    "nodes": int}``.
+    """
+    filled = set(map(tuple, np.argwhere(np.asarray(voxels, dtype=bool)).tolist()))
+    core = [tuple(int(c) for c in v) for v in np.asarray(core).reshape(-1, 3).tolist()]
+    x0, x1, y0, y1, z0, z1 = (int(b) for b in region)
+
+    def in_box(c):
+        return x0 <= c[0] < x1 and y0 <= c[1] < y1 and z0 <= c[2] < z1
+
+    island = {core[0]}
+    todo = deque([core[0]])
+    while todo:
+        x, y, z = todo.popleft()
+        for n in ((x + 1, y, z), (x - 1, y, z), (x, y + 1, z), (x, y - 1, z),
+                  (x, y, z + 1), (x, y, z - 1)):
+            if n in filled and n not in island:
+                island.add(n)
+                todo.append(n)
+    cells = sorted(c for c in island if in_box(c))
+    cellset = set(cells)
+    need_outside = len(island) > len(cells)
+
+    # Pieces: each cell belongs to the piece of the lowest cell below it in the region.
+    piece_of: dict = {}
+    n = 0
+    for c in cells:  # sorted, so a column is visited bottom up
+        below = (c[0], c[1], c[2] - 1)
+        if below in cellset:
+            piece_of[c] = piece_of[below]
+        else:
+            piece_of[c] = n
+            n += 1
+    OUT = n
+    out_pieces = set()
+    for c in cells:
+        for dz in (-1, 1):
+            nb = (c[0], c[1], c[2] + dz)
+            if nb in island and nb not in cellset:
+                out_pieces.add(piece_of[c])
+
+    seen = {}
+    for z in range(z0, z1):
+        for sx, sy in FOOTPRINTS:
+            if sx * sy == 1:
+                continue
+            for ox in range(x0 - sx + 1, x1):
+                for oy in range(y0 - sy + 1, y1):
+                    rect = [(ox + i, oy + j, z) for i in range(sx) for j in range(sy)]
+                    inside = frozenset(c for c in rect if c in cellset)
+                    if not inside or any(c not in filled for c in rect):
+                        continue
+                    leaves = len(inside) < len(rect)
+                    seen[inside] = seen.get(inside, False) or leaves
+    places = [(cs, lv) for cs, lv in seen.items()]
+    by_cell = {c: [] for c in cells}
+    for i, (cs, _) in enumerate(places):
+        for c in cs:
+            by_cell[c].append(i)
+    for c in cells:  # bigger placements first: connecting covers are found sooner
+        by_cell[c].sort(key=lambda i: -len(places[i][0]))
+    core_pieces = sorted({piece_of[c] for c in core if c in piece_of})
+
+    def find(par, a):
+        while par[a] != a:
+            par[a] = par[par[a]]
+            a = par[a]
+        return a
+
+    def connected(chosen) -> bool:
+        par = list(range(n + 1))
+        for pc in out_pieces:
+            par[find(par, pc)] = find(par, OUT)
+        for i in chosen:
+            cs, lv = places[i]
+            ids = [piece_of[c] for c in cs] + ([OUT] if lv else [])
+            r0 = find(par, ids[0])
+            for k in ids[1:]:
+                par[find(par, k)] = r0
+        if need_outside:
+            target = find(par, OUT)
+            return all(find(par, p) == target for p in core_pieces)
+        if len(core_pieces) <= 1:
+            return True
+        target = find(par, core_pieces[0])
+        return all(find(par, p) == target for p in core_pieces)
+
+    nodes = 0
+    covered = set()
+    chosen: list[int] = []
+
+    def search(pos: int) -> str | None:
+        nonlocal nodes
+        nodes += 1
+        if nodes > node_limit:
+            return "limit"
+        if connected(chosen):
+            return "connecting-cover"  # the cells left take 1x1 bricks
+        free = [i for i in range(len(places)) if not (places[i][0] & covered)]
+        if not connected(chosen + free):
+            return None
+        while pos < len(cells) and cells[pos] in covered:
+            pos += 1
+        if pos == len(cells):
+            return None
+        c = cells[pos]
+        for i in by_cell[c]:
+            cs = places[i][0]
+            if cs & covered:
+                continue
+            covered.update(cs)
+            chosen.append(i)
+            r = search(pos + 1)
+            chosen.pop()
+            covered.difference_update(cs)
+            if r:
+                return r
+        covered.add(c)  # a 1x1 brick
+        r = search(pos + 1)
+        covered.discard(c)
+        return r
+
+    result = search(0) or "no-connecting-cover"
+    return {"result": result, "nodes": nodes}
