@@ -418,6 +418,156 @@ def _run_render(args) -> int:
     return EXIT_OK
 
 
+# ---------------------------------------------------------------------------------------
+# prove, verify (unbuildability proofs and their certificates; see legocp.prove)
+
+#: ``legocp verify``: the certificate does not check out.
+EXIT_CERTIFICATE_INVALID = 1
+
+
+def _add_prove(p: argparse.ArgumentParser) -> None:
+    p.add_argument("input", help="voxel grid (.npy, .npz, .binvox) or mesh")
+    p.add_argument("--layout", help="a layout of INPUT whose detached components are to be "
+                   "explained (default: the OP warm start)")
+    p.add_argument("--region", metavar="x0:x1,y0:y1,z0:z1",
+                   help="also examine this box (half-open voxel ranges)")
+    p.add_argument("--time-limit", type=_positive_float, default=60.0, metavar="S",
+                   help="seconds for the proof search and, if nothing is proven, for "
+                        "looking for a connected layout (default: 60)")
+    p.add_argument("--out", required=True,
+                   help="write the certificate here (only when unbuildable is proven)")
+    p.add_argument("--layout-out", help="write a connected layout here when one is found")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.add_argument("--up", choices=["x", "y", "z"], default=None,
+                   help="up axis of the input file (default: z for numpy, y for binvox)")
+    p.add_argument("--volume", type=float, default=0.7,
+                   help="litres, for a mesh input (default: 0.7)")
+    p.add_argument("--json", action="store_true", help="print one JSON line on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def _run_prove(args) -> int:
+    from .certificate import certificate_document, write_certificate
+    from .graphs import components
+    from .layout import LayoutError, LayoutFormatError, read_layout, validate_layout, \
+        write_layout
+    from .prove import parse_region, prove
+
+    t0 = time.monotonic()
+    for opt in (args.out, args.layout_out):
+        if opt and Path(opt).is_dir():
+            raise UserError(f"{opt} is a directory; give a file name")
+    src, voxels = _load_input(args.input, args.up, args.volume)
+    layout = None
+    if args.layout:
+        try:
+            layout, _ = read_layout(args.layout)
+            validate_layout(voxels, layout)
+        except (LayoutFormatError, LayoutError) as exc:
+            raise UserError(f"--layout {args.layout}: {exc}") from None
+    regions = []
+    if args.region:
+        try:
+            regions = [parse_region(args.region, voxels.shape)]
+        except ValueError as exc:
+            raise UserError(str(exc)) from None
+    progress = Progress("prove", enabled=False if args.quiet else None)
+    try:
+        res = prove(voxels, layout=layout, regions=regions, time_limit=args.time_limit,
+                    seed=args.seed, progress=progress)
+    finally:
+        progress.done()
+    kinds = sorted({p.kind for p in res.proofs})
+    summary = {"input": str(src), "voxels": int(voxels.sum()), "islands": res.islands,
+               "component_lower_bound": res.component_bound, "proofs": len(res.proofs),
+               "kinds": kinds, "prove_seconds": round(res.seconds, 4)}
+    if res.unbuildable:
+        write_certificate(args.out, certificate_document(voxels, res, path=str(src)))
+        summary.update(result="unbuildable", certificate=args.out)
+        if args.json:
+            print(json.dumps(summary, separators=(",", ":")))
+        else:
+            print(f"{src}: unbuildable: every layout has at least {res.component_bound} "
+                  f"components ({len(res.proofs)} proofs: {', '.join(kinds)}); "
+                  f"certificate written to {args.out}")
+        return EXIT_UNBUILDABLE
+    found = res.layout
+    left = args.time_limit - (time.monotonic() - t0)
+    if found is None and left > 0:
+        from .solve import WINDOW_SOLVERS, solve
+
+        windows = "exact" if "exact" in WINDOW_SOLVERS else "none"
+        progress = Progress("prove: looking for a connected layout",
+                            enabled=False if args.quiet else None)
+        try:
+            r = solve(voxels, warm="op", windows=windows, seed=args.seed, time_limit=left,
+                      progress=progress)
+        finally:
+            progress.done()
+        if r.metrics["components"] == 1:
+            found = r.layout
+    if found is not None:
+        validate_layout(voxels, found)
+    if found is not None and components(found)[0] == 1:
+        if args.layout_out:
+            write_layout(args.layout_out, found, source={"path": str(src)},
+                         solver={"name": "legocp prove"})
+        summary.update(result="connected", bricks=found.n_bricks)
+        if args.json:
+            print(json.dumps(summary, separators=(",", ":")))
+        else:
+            print(f"{src}: buildable: a connected layout of {found.n_bricks} bricks"
+                  + (f" written to {args.layout_out}" if args.layout_out else ""))
+        return EXIT_OK
+    summary.update(result="undecided")
+    if args.json:
+        print(json.dumps(summary, separators=(",", ":")))
+    else:
+        print(f"{src}: undecided in {args.time_limit:g} s: no proof that the shape is "
+              f"unbuildable and no connected layout found")
+    return EXIT_DISCONNECTED
+
+
+def _add_verify(p: argparse.ArgumentParser) -> None:
+    p.add_argument("certificate", help="a certificate written by 'legocp prove'")
+    p.add_argument("--voxels", help="the voxel grid it is about (default: the path the "
+                   "certificate records)")
+    p.add_argument("--up", choices=["x", "y", "z"], default=None,
+                   help="up axis of the voxel file (default: z for numpy, y for binvox)")
+    p.add_argument("--time-limit", type=_positive_float, default=60.0, metavar="S",
+                   help="CP-SAT seconds per proof (default: 60)")
+    p.add_argument("--no-exhaustive", action="store_true",
+                   help="skip the second check by exhaustive enumeration on small regions")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+
+
+def _run_verify(args) -> int:
+    from .certificate import CertificateError, read_certificate, verify_certificate
+
+    try:
+        doc = read_certificate(args.certificate)
+    except CertificateError as exc:
+        raise UserError(str(exc)) from None
+    path = args.voxels or doc["shape"].get("path")
+    if not path:
+        raise UserError("the certificate records no voxel file; give --voxels FILE")
+    src, voxels = _load_input(path, args.up)
+    rep = verify_certificate(doc, voxels, time_limit=args.time_limit,
+                             exhaustive=not args.no_exhaustive)
+    if args.json:
+        print(json.dumps(rep, separators=(",", ":")))
+    else:
+        state = "valid" if rep["valid"] else f"INVALID ({rep.get('error', '')})"
+        print(f"{args.certificate} for {src}: {state}; at least "
+              f"{rep.get('component_lower_bound', '?')} components")
+        for i, r in enumerate(rep["proofs"]):
+            checks = ", ".join(f"{k} {'ok' if v else 'FAILED'}"
+                               for k, v in r.get("checks", {}).items()) or r.get("error", "")
+            print(f"  proof {i}: {r.get('kind')} {r.get('claim')}: "
+                  f"{'ok' if r['ok'] else 'FAILED'} ({checks})")
+    return EXIT_OK if rep["valid"] else EXIT_CERTIFICATE_INVALID
+
+
 COMMANDS = {
     "solve": ("Turn a voxel grid (or mesh) into a brick layout.", _add_solve, _run_solve),
     "voxelize": ("Voxelize a mesh BRICKS-style (8 x 8 x 9.6 mm cells).", _add_voxelize,
@@ -428,6 +578,10 @@ COMMANDS = {
                _run_export),
     "render": ("Draw a layout: shaded model and per-layer instruction pictures.",
                _add_render, _run_render),
+    "prove": ("Prove a shape unbuildable (certificate) or find a connected layout.",
+              _add_prove, _run_prove),
+    "verify": ("Re-check an unbuildability certificate from scratch.", _add_verify,
+               _run_verify),
 }
 
 

@@ -133,7 +133,8 @@ class ProveResult:
 
     ``components`` lists the layout's secondary components (per island, all but the
     largest) with ``voxels``, ``proven`` and the ``region`` tried last. ``layout`` is a
-    connected layout of the whole shape when the exact whole-island model found one.
+    connected layout of the whole shape when one turned up: the exact whole-island model's,
+    or the layout examined when it is connected.
     """
 
     proofs: list[Proof]
@@ -815,6 +816,8 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
     found = None
     if n_isl == 1 and 1 in search.exact and bound == 1:
         found = _layout_from_packing(voxels, search.exact[1])
+    elif n_isl == 1 and layout is not None and not components:
+        found = layout  # the given (or OP) layout is connected
     return ProveResult(proofs=proofs, islands=n_isl, component_bound=bound,
                        components=components, layout=found,
                        seconds=time.perf_counter() - t_start, timed_out=search.timed_out)
