@@ -102,7 +102,7 @@ class Voxelization:
     scale : float
         Uniform scale factor applied after the translation (mesh units to mm).
     volume : float
-        Volume of the scaled mesh in mm^3.
+        Volume of the scaled mesh in mm^3 (for the open fallback, of the filled voxels).
     repairs : list of str
         What :func:`repair_mesh` changed (empty if nothing).
     method : str
@@ -526,8 +526,8 @@ def fit_to_volume(mesh, volume: float, mesh_volume: float | None = None) -> floa
     if not (np.isfinite(current) and current > 0):
         raise MeshError(f"the mesh encloses no volume (volume {current:.3g})")
     scale = float(np.cbrt(volume / current))
-    # two separate steps, (v - min) then * scale, each exact in the sense of one float64
-    # rounding; this is the path that reproduces the BRICKS arrays (tests/test_mesh.py)
+    # translate, then scale, as the paper's fit_mesh_to_volume does; the fitted BRICKS
+    # meshes (minimum already at 0) give the published arrays this way (tests/test_mesh.py)
     vertices = (mesh.vertices - mesh.bounds[0]) * scale
     mesh.vertices = vertices
     return scale
@@ -788,18 +788,18 @@ def mesh_to_voxels(mesh, volume: float, orient: bool = True, up: str = "z",
         if not (np.isfinite(hull) and hull > 0):
             raise MeshError(f"{name}: the open surface spans no volume")
         scale = fit_to_volume(mesh, volume, mesh_volume=hull)
-        shell = _checked_voxelize(mesh, pitch, name)
+        shell = _checked_voxelize(mesh, pitch, name, progress)
         filled = float(fill_solid(shell).sum()) * float(np.prod(pitch))
         correction = float(np.cbrt(volume / filled))
         mesh.vertices = mesh.vertices * correction
         scale *= correction
-        shell = _checked_voxelize(mesh, pitch, name)
+        shell = _checked_voxelize(mesh, pitch, name, progress)
         method = "open"
         repairs = repairs + ["voxelized the open surface and filled it"]
     solid = fill_solid(shell)
+    final_volume = float(mesh.volume) if closed else float(solid.sum() * np.prod(pitch))
     return Voxelization(solid=solid, shell=shell, angle=float(angle), scale=scale,
-                        volume=float(mesh.volume) if closed else float(solid.sum() * np.prod(pitch)),
-                        repairs=repairs, method=method)
+                        volume=final_volume, repairs=repairs, method=method)
 
 
 def _checked_voxelize(mesh, pitch, name, progress=None):

@@ -358,6 +358,23 @@ def test_open_surface_refused_then_capped():
     assert vox.solid.sum() > vox.shell.sum()  # really filled
 
 
+def test_open_fallback_for_non_manifold_surface():
+    """A bowl with a fin on one of its edges stays non-manifold after capping: the
+    surface is voxelized and filled, scaled so the filled voxels hold the target volume."""
+    bowl = _open_bowl()
+    a, b = bowl.edges_unique[0]
+    tip = bowl.vertices[[a, b]].mean(axis=0) + (0.0, 0.0, 30.0)
+    finned = trimesh.Trimesh(np.vstack([bowl.vertices, tip]),
+                             np.vstack([bowl.faces, [[a, b, len(bowl.vertices)]]]),
+                             process=False)
+    with pytest.raises(M.MeshError, match="open"):
+        M.mesh_to_voxels(finned, 0.7e6)
+    vox = M.mesh_to_voxels(finned, 0.7e6, allow_open=True)
+    assert vox.method == "open"
+    assert vox.solid.sum() > vox.shell.sum()
+    assert vox.volume == pytest.approx(0.7e6, rel=0.1)
+
+
 def test_cap_boundaries_winding():
     bowl = _open_bowl()
     loops, edges = M.cap_boundaries(bowl)
