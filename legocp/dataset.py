@@ -202,7 +202,11 @@ def build_dataset(mesh_dir, out_dir, volumes=DEFAULT_VOLUMES, jobs: int = 1,
             rows[job.mesh.name] = result
         if progress is not None:
             n = len(rows) + len(failed)
-            state = "failed: " + error if error else "ok"
+            if error:
+                state = "failed: " + error
+            else:
+                reused = sum(r["skipped"] for r in result)
+                state = f"{len(result) - reused} made, {reused} already there"
             progress(f"[{n}/{len(work)}] {job.mesh.name} {state} "
                      f"({time.monotonic() - start:.1f} s)")
 
