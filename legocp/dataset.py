@@ -15,7 +15,8 @@ pairs whose two arrays exist.
 ``models.csv`` has the columns of the original, ``,model,resolution,volume,voxels,overhangs,
 unsupported,outside,surface`` (the first is the row index): ``volume`` is the scaled mesh's
 volume in mm^3 and the counts are :func:`legocp.mesh.voxel_stats`; ``surface`` is computed
-as the BRICKS notebook did (see there).
+as the BRICKS notebook did, quirks included (see :func:`legocp.mesh.voxel_stats`), so it
+matches the published column.
 
 Examples
 --------
