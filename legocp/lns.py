@@ -1,6 +1,7 @@
 """The large-neighbourhood search: free a window of the layout, re-solve it, keep the best.
 
-Two phases, as in the paper's reassembly but with either window solver:
+First, greedy re-tiling windows (:mod:`legocp.retile`), compiled and thousands of times
+cheaper than an exact window, take the easy savings. Then two phases of exact windows:
 
 1. While the layout has more than one component: pick a secondary component at random
    (never the largest) and centre the window on one of its bricks that touches another
@@ -36,8 +37,13 @@ from .exact.placements import run_ids
 from .exact.window import solve_region
 from .graphs import adjacency_pairs, attachment_pairs
 from .layout import Layout, owner_grid, validate_layout
+from .retile import greedy_windows
 
 __all__ = ["LnsState", "exact_lns", "auto_time_limit", "WindowSizer"]
+
+#: (side, height) of the greedy windows, in the order they run; measured on BRICKS low
+#: and medium models, one-layer windows harvest fastest and 10 x 10 x 2 ones go deepest.
+GREEDY_SHAPES = ((8, 1), (10, 2), (6, 2))
 
 # Brickr's mean time on BRICKS measured on this machine (low, medium, high resolution),
 # against mean voxels: the default time budget is half of it, interpolated in log-log.
@@ -177,7 +183,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
               max_windows: int | None = None, patience: int | None = None,
               progress=None, trace: bool = False, improve: bool = True,
               parameters: dict | None = None, sizer: "WindowSizer | None" = None,
-              **_ignored):
+              greedy: bool = True, greedy_share: float = 0.5, **_ignored):
     """Improve ``layout`` with exact CP-SAT windows. Returns a ``WindowOutcome``.
 
     Parameters
@@ -191,6 +197,9 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         improvement (default: no limit / 50 + windows so far).
     improve : bool
         Continue reducing bricks once connected (phase 2).
+    greedy, greedy_share : bool, float
+        First run greedy re-tiling windows (:mod:`legocp.retile`) for at most this share
+        of the time, until they stop paying.
     """
     from .solve import WindowOutcome
 
@@ -198,23 +207,51 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     if time_limit is None:
         time_limit = auto_time_limit(int(voxels.sum()))
     rng = np.random.default_rng(seed)
+    start_bricks = layout.n_bricks
+    g_tried = g_accepted = 0
+    interrupted = False
+    if greedy:
+        # Deterministic when the search is bounded by a window count: no clock then.
+        g_limit = 1e9 if max_windows is not None else greedy_share * time_limit
+        rows = layout.bricks
+        try:
+            for _cycle in range(3):
+                before = len(rows)
+                for side, height in GREEDY_SHAPES:
+                    left = g_limit - (time.perf_counter() - t0)
+                    if left <= 0:
+                        break
+                    rows, st = greedy_windows(voxels, rows, n_windows=max(1000, len(rows)),
+                                              side=side, height=height, time_limit=left,
+                                              seed=int(rng.integers(1 << 30)))
+                    g_tried += st["windows"]
+                    g_accepted += st["accepted"]
+                    if progress:
+                        progress(f"greedy windows: {st['components']} components, "
+                                 f"{len(rows)} bricks")
+                if len(rows) > 0.998 * before or time.perf_counter() - t0 >= g_limit:
+                    break
+        except KeyboardInterrupt:
+            interrupted = True
+        layout = Layout.from_bricks(voxels.shape, rows)
     state = LnsState(voxels, layout)
-    start_obj = state.objective
     sizer = sizer or WindowSizer()
     tried = accepted = improved_count = since = 0
-    t_connected = 0.0 if state.n_components == 1 else None
+    spent = 0.0
+    t_connected = (time.perf_counter() - t0) if state.n_components == 1 else None
     tr = _Trace()
-    tr.add(0.0, state)
-    interrupted = False
+    tr.add(time.perf_counter() - t0, state)
     best_bound = None
     try:
-        while True:
+        while not interrupted:
             elapsed = time.perf_counter() - t0
             remaining = time_limit - elapsed
             if remaining <= 0.005 or (max_windows is not None and tried >= max_windows):
                 break
             if patience is not None and since >= patience:
                 break
+            if max_windows is None and remaining < (spent / tried if tried else 0.02):
+                break  # too little time left for a window: do not overrun the budget
             connecting = state.n_components > 1
             if not connecting and not improve:
                 break
@@ -227,6 +264,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
                                                seed=int(rng.integers(1 << 30)),
                                                parameters=parameters)
             tried += 1
+            spent += res.seconds
             accepted += ok
             improved_count += better
             since = 0 if better else since + 1
@@ -243,10 +281,11 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     layout_out = state.layout()
     validate_layout(voxels, layout_out)
     stats = {"windows_tried": tried, "windows_accepted": accepted,
-             "windows_improved": improved_count,
+             "windows_improved": improved_count, "greedy_windows_tried": g_tried,
+             "greedy_windows_accepted": g_accepted,
              "time_to_one_component": None if t_connected is None else round(t_connected, 4),
              "lns_seconds": round(time.perf_counter() - t0, 4), "time_limit": time_limit,
-             "start_bricks": start_obj[1], "start_components": start_obj[0],
+             "start_bricks": start_bricks,
              "components": int(state.n_components), "bricks": len(state.rows)}
     if best_bound is not None:
         stats["objective_bound"] = best_bound
