@@ -29,7 +29,7 @@ Examples
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -139,14 +139,6 @@ class WindowSizer:
             self.height = min(6, max(self.height, self.side // 2))
 
 
-@dataclass
-class _Trace:
-    points: list = field(default_factory=list)
-
-    def add(self, t, state):
-        self.points.append((round(t, 4), int(state.n_components), len(state.rows)))
-
-
 def _window_box(centre, dims, shape):
     lo = np.array([max(0, c - d // 2) for c, d in zip(centre, dims)])
     hi = np.minimum(lo + np.array(dims), shape)
@@ -178,117 +170,170 @@ def _improve_centre(state: LnsState, rng) -> tuple:
     return (int(brick[0]), int(brick[1]), int(brick[2]))
 
 
+class _Search:
+    """Counters, clock, trace and the current layout of one LNS run."""
+
+    def __init__(self, voxels, layout, time_limit, rng, deterministic, progress, trace):
+        self.voxels = voxels
+        self.t0 = time.perf_counter()
+        self.time_limit = time_limit
+        self.rng = rng
+        self.deterministic = deterministic  # bounded by window counts: never read the clock
+        self.progress = progress
+        self.rows = layout.bricks
+        self.state: LnsState | None = None
+        self.g_tried = self.g_accepted = 0
+        self.tried = self.accepted = self.improved = self.since = 0
+        self.spent = 0.0
+        self.t_connected = None
+        self.trace: list | None = [] if trace else None
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.t0
+
+    def _mark(self, components: int, bricks: int) -> None:
+        if components == 1 and self.t_connected is None:
+            self.t_connected = self.elapsed()
+        if self.trace is not None:
+            self.trace.append((round(self.elapsed(), 4), int(components), int(bricks)))
+
+    def greedy(self, share: float, cycles: int) -> None:
+        """Greedy windows over :data:`GREEDY_SHAPES`, ``cycles`` times or until a cycle saves
+        under 0.2%, within ``share`` of the time limit (from the start of the search)."""
+        if self.state is not None:
+            self.rows = self.state.rows
+        limit = 1e9 if self.deterministic else share * self.time_limit
+        comps = None
+        for _ in range(cycles):
+            before = len(self.rows)
+            for side, height in GREEDY_SHAPES:
+                left = limit - self.elapsed()
+                if left <= 0:
+                    break
+                self.rows, st = greedy_windows(self.voxels, self.rows,
+                                               n_windows=max(1000, len(self.rows)),
+                                               side=side, height=height, time_limit=left,
+                                               seed=int(self.rng.integers(1 << 30)))
+                self.g_tried += st["windows"]
+                self.g_accepted += st["accepted"]
+                comps = st["components"]
+                self._mark(comps, len(self.rows))
+                if self.progress:
+                    self.progress(f"greedy windows: {comps} components, {len(self.rows)} bricks")
+            if len(self.rows) > 0.998 * before or self.elapsed() >= limit:
+                break
+        self.state = LnsState(self.voxels, Layout.from_bricks(self.voxels.shape, self.rows))
+
+    def exact(self, sizer, connect_only: bool, window_time, workers, max_windows, patience,
+              parameters) -> None:
+        """Exact windows until the time limit, the window limits, or (``connect_only``) the
+        layout is connected."""
+        state = self.state
+        while True:
+            remaining = self.time_limit - self.elapsed()
+            if max_windows is not None and self.tried >= max_windows:
+                break
+            if patience is not None and self.since >= patience:
+                break
+            if not self.deterministic and (remaining <= 0.005 or remaining < (
+                    self.spent / self.tried if self.tried else 0.02)):
+                break  # too little time left for a window: do not overrun the budget
+            connecting = state.n_components > 1
+            if connect_only and not connecting:
+                break
+            rng = self.rng
+            centre = _connect_centre(state, rng) if connecting else _improve_centre(state, rng)
+            lo, hi = _window_box(centre, sizer.dims(), self.voxels.shape)
+            wall = 1e9 if self.deterministic else remaining
+            ok, better, res = state.try_region(state.box_bricks(lo, hi),
+                                               time_limit=window_time, wall_limit=wall,
+                                               workers=workers,
+                                               seed=int(rng.integers(1 << 30)),
+                                               parameters=parameters)
+            self.tried += 1
+            self.spent += res.seconds
+            self.accepted += ok
+            self.improved += better
+            self.since = 0 if better else self.since + 1
+            sizer.update(res, min(window_time, wall), better)
+            self._mark(state.n_components, len(state.rows))
+            if self.progress:
+                self.progress(f"{state.n_components} components, {len(state.rows)} bricks, "
+                              f"windows {self.accepted}/{self.tried} accepted, "
+                              f"side {sizer.side}")
+
+
 def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = None,
               window_time: float = 1.0, workers: int = 1, seed: int = 0,
               max_windows: int | None = None, patience: int | None = None,
               progress=None, trace: bool = False, improve: bool = True,
               parameters: dict | None = None, sizer: "WindowSizer | None" = None,
               greedy: bool = True, greedy_share: float = 0.5, **_ignored):
-    """Improve ``layout`` with exact CP-SAT windows. Returns a ``WindowOutcome``.
+    """Improve ``layout`` with greedy, then exact CP-SAT windows. Returns a ``WindowOutcome``.
+
+    Phases: one greedy cycle (at most a fifth of ``greedy_share`` of the time); exact
+    windows around secondary components while the layout is disconnected; the remaining
+    greedy cycles (up to ``greedy_share`` of the time); exact windows anywhere to save
+    bricks until the time is up.
 
     Parameters
     ----------
     time_limit : float, optional
         Total seconds for the search (default :func:`auto_time_limit`).
     window_time : float
-        Upper bound of CP-SAT's time per window.
+        CP-SAT's deterministic time limit per window (about seconds).
     max_windows, patience : int, optional
-        Stop after this many windows, or after this many windows in a row without
-        improvement (default: no limit / 50 + windows so far).
+        Stop after this many exact windows, or after this many in a row without
+        improvement. With ``max_windows`` the search never reads the clock, so the same
+        seed gives the same layout however loaded the machine is.
     improve : bool
-        Continue reducing bricks once connected (phase 2).
+        Continue reducing bricks once connected.
     greedy, greedy_share : bool, float
-        First run greedy re-tiling windows (:mod:`legocp.retile`) for at most this share
-        of the time, until they stop paying.
+        Run greedy re-tiling windows (:mod:`legocp.retile`) within this share of the time.
     """
     from .solve import WindowOutcome
 
-    t0 = time.perf_counter()
     if time_limit is None:
         time_limit = auto_time_limit(int(voxels.sum()))
-    rng = np.random.default_rng(seed)
-    start_bricks = layout.n_bricks
-    g_tried = g_accepted = 0
-    interrupted = False
-    if greedy:
-        # Deterministic when the search is bounded by a window count: no clock then.
-        g_limit = 1e9 if max_windows is not None else greedy_share * time_limit
-        rows = layout.bricks
-        try:
-            for _cycle in range(3):
-                before = len(rows)
-                for side, height in GREEDY_SHAPES:
-                    left = g_limit - (time.perf_counter() - t0)
-                    if left <= 0:
-                        break
-                    rows, st = greedy_windows(voxels, rows, n_windows=max(1000, len(rows)),
-                                              side=side, height=height, time_limit=left,
-                                              seed=int(rng.integers(1 << 30)))
-                    g_tried += st["windows"]
-                    g_accepted += st["accepted"]
-                    if progress:
-                        progress(f"greedy windows: {st['components']} components, "
-                                 f"{len(rows)} bricks")
-                if len(rows) > 0.998 * before or time.perf_counter() - t0 >= g_limit:
-                    break
-        except KeyboardInterrupt:
-            interrupted = True
-        layout = Layout.from_bricks(voxels.shape, rows)
-    state = LnsState(voxels, layout)
+    search = _Search(voxels, layout, time_limit, np.random.default_rng(seed),
+                     deterministic=max_windows is not None, progress=progress, trace=trace)
+    search._mark(components_of(layout), layout.n_bricks)
+    # Connect windows start small: under a tight budget the first one must finish (5 x 5 x 3
+    # connected 40 of 40 OP runs of five hard BRICKS low models in 0.055 s, 6 x 6 x 4 37).
+    connect_sizer = WindowSizer(side=5, height=3)
     sizer = sizer or WindowSizer()
-    tried = accepted = improved_count = since = 0
-    spent = 0.0
-    t_connected = (time.perf_counter() - t0) if state.n_components == 1 else None
-    tr = _Trace()
-    tr.add(time.perf_counter() - t0, state)
-    best_bound = None
+    opts = dict(window_time=window_time, workers=workers, max_windows=max_windows,
+                patience=patience, parameters=parameters)
+    interrupted = False
     try:
-        while not interrupted:
-            elapsed = time.perf_counter() - t0
-            remaining = time_limit - elapsed
-            if remaining <= 0.005 or (max_windows is not None and tried >= max_windows):
-                break
-            if patience is not None and since >= patience:
-                break
-            if max_windows is None and remaining < (spent / tried if tried else 0.02):
-                break  # too little time left for a window: do not overrun the budget
-            connecting = state.n_components > 1
-            if not connecting and not improve:
-                break
-            centre = _connect_centre(state, rng) if connecting else _improve_centre(state, rng)
-            lo, hi = _window_box(centre, sizer.dims(), voxels.shape)
-            freed_ids = state.box_bricks(lo, hi)
-            wt = min(window_time, remaining)  # what the sizer compares solve times with
-            ok, better, res = state.try_region(freed_ids, time_limit=window_time,
-                                               wall_limit=remaining, workers=workers,
-                                               seed=int(rng.integers(1 << 30)),
-                                               parameters=parameters)
-            tried += 1
-            spent += res.seconds
-            accepted += ok
-            improved_count += better
-            since = 0 if better else since + 1
-            sizer.update(res, wt, better)
-            if state.n_components == 1 and t_connected is None:
-                t_connected = time.perf_counter() - t0
-            if trace:
-                tr.add(time.perf_counter() - t0, state)
-            if progress:
-                progress(f"{state.n_components} components, {len(state.rows)} bricks, "
-                         f"windows {accepted}/{tried} accepted, side {sizer.side}")
+        if greedy:
+            search.greedy(greedy_share / 5, cycles=1)
+        else:
+            search.state = LnsState(voxels, layout)
+        search.exact(connect_sizer, connect_only=True, **opts)
+        if greedy and improve:
+            search.greedy(greedy_share, cycles=3)
+        if improve:
+            search.exact(sizer, connect_only=False, **opts)
     except KeyboardInterrupt:
         interrupted = True
+    state = search.state or LnsState(voxels, Layout.from_bricks(voxels.shape, search.rows))
     layout_out = state.layout()
     validate_layout(voxels, layout_out)
-    stats = {"windows_tried": tried, "windows_accepted": accepted,
-             "windows_improved": improved_count, "greedy_windows_tried": g_tried,
-             "greedy_windows_accepted": g_accepted,
-             "time_to_one_component": None if t_connected is None else round(t_connected, 4),
-             "lns_seconds": round(time.perf_counter() - t0, 4), "time_limit": time_limit,
-             "start_bricks": start_bricks,
-             "components": int(state.n_components), "bricks": len(state.rows)}
-    if best_bound is not None:
-        stats["objective_bound"] = best_bound
+    stats = {"windows_tried": search.tried, "windows_accepted": search.accepted,
+             "windows_improved": search.improved, "greedy_windows_tried": search.g_tried,
+             "greedy_windows_accepted": search.g_accepted,
+             "time_to_one_component": None if search.t_connected is None
+             else round(search.t_connected, 4),
+             "lns_seconds": round(search.elapsed(), 4), "time_limit": time_limit,
+             "start_bricks": layout.n_bricks, "components": int(state.n_components),
+             "bricks": len(state.rows)}
     if trace:
-        stats["trace"] = tr.points
+        stats["trace"] = search.trace
     return WindowOutcome(layout_out, stats, interrupted)
+
+
+def components_of(layout: Layout) -> int:
+    from .graphs import components
+
+    return components(layout)[0]
