@@ -570,6 +570,25 @@ _CAPTIONS = {
 }
 
 
+def _code_version() -> str:
+    """The git commit of the legocp source, and how many of its files differ from it."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[2]
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, text=True,
+                              capture_output=True, timeout=10)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "legocp"], cwd=root,
+                               text=True, capture_output=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return "not a git checkout"
+    if head.returncode:
+        return "not a git checkout"
+    changed = len(dirty.stdout.splitlines())
+    return f"git {head.stdout.strip()}" + (f" with {changed} changed or new files under "
+                                           f"legocp/" if changed else "")
+
+
 def write_report(out_dir, jobs=None, meta: dict | None = None) -> list[Path]:
     """Write ``OUT/report.md``, ``OUT/table{1..4}.csv``, ``OUT/statistics.csv``,
     ``OUT/runs.csv`` and ``OUT/figures/*.png`` from ``OUT/jobs.jsonl``. Returns the paths."""
@@ -597,6 +616,7 @@ def write_report(out_dir, jobs=None, meta: dict | None = None) -> list[Path]:
              f"Generated {time.strftime('%Y-%m-%d %H:%M:%S %z')} by legocp "
              f"{rows[0]['legocp'] if rows else '-'}; Python {platform.python_version()}, "
              f"{os.cpu_count()} cores, {platform.machine()}.", ""]
+    meta.setdefault("code", _code_version())
     for key, value in meta.items():
         lines.append(f"- {key}: {value}")
     lines += [f"- models: {len(models)} ({', '.join(models)})",
