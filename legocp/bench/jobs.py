@@ -334,6 +334,10 @@ class JobLog:
                     os.write(self._fd, b"\n")
         return self
 
+    @property
+    def fds(self) -> tuple[int, ...]:
+        return tuple(fd for fd in (self._fd, self._lock) if fd is not None)
+
     def append(self, record: dict) -> None:
         data = (json.dumps(record, separators=(",", ":"), allow_nan=False) + "\n").encode()
         written = os.write(self._fd, data)  # one write: the line is all there or not at all
@@ -351,17 +355,35 @@ class JobLog:
 # executors: each yields one record per job, in the order they finish
 
 
-def _fork_child(spec: dict, conn) -> None:
+def _fork_child(spec: dict, conn, parent_fds: tuple[int, ...]) -> None:
     # The parent owns Ctrl-C and stops children itself; a job must not turn a signal into
     # a "best so far" result that looks finished.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    for fd in parent_fds:  # jobs.jsonl and its lock belong to the parent alone
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    _die_with_parent()
     conn.send(_run_guarded(spec))
     conn.close()
 
 
+def _die_with_parent() -> None:
+    """Linux: have the kernel kill this child when the parent dies (a killed bench leaves
+    no orphan computing a job nobody will record)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 def run_local(jobs: list[Job], *, n_jobs: int | None = None,
-              job_timeout: float = DEFAULT_JOB_TIMEOUT, **_ignored) -> Iterator[dict]:
+              job_timeout: float = DEFAULT_JOB_TIMEOUT, parent_fds: tuple[int, ...] = (),
+              **_ignored) -> Iterator[dict]:
     """Run ``jobs`` in up to ``n_jobs`` child processes (default: all cores)."""
     if not jobs:
         return
@@ -378,7 +400,8 @@ def run_local(jobs: list[Job], *, n_jobs: int | None = None,
             while pending and len(running) < n_jobs:
                 job = pending.popleft()
                 reader, writer = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_fork_child, args=(job.spec(), writer), daemon=True)
+                proc = ctx.Process(target=_fork_child, args=(job.spec(), writer, parent_fds),
+                                   daemon=True)
                 start = time.monotonic()
                 proc.start()
                 writer.close()
@@ -540,7 +563,7 @@ def run_sweep(jobs: list[Job], out_dir, *, executor: str = "local", n_jobs: int 
         weight = {j.key(): max(j.voxels, 1) ** 1.3 for j in todo}
         left, done_weight = sum(weight.values()), 0.0
         results = EXECUTORS[executor](todo, n_jobs=n_jobs, scheduler=scheduler,
-                                      job_timeout=job_timeout)
+                                      job_timeout=job_timeout, parent_fds=log.fds)
         # closing(): an interrupt stops the executor's children before the log closes
         with closing(results):
             for rec in results:

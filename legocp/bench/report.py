@@ -451,7 +451,7 @@ def _boxplot(path: Path, title: str, ylabel: str, groups: dict) -> bool:
     if not groups:
         return False
     width = sum(1.4 + 0.9 * len(g) for g in groups.values())
-    fig = Figure(figsize=(max(width, 4.0), 4.2), layout="constrained")
+    fig = Figure(figsize=(max(width, 5.5), 4.2), layout="constrained")
     FigureCanvasAgg(fig)
     axes = np.atleast_1d(fig.subplots(1, len(groups), squeeze=False)[0])
     for ax, (res, g) in zip(axes, groups.items()):
