@@ -42,6 +42,7 @@ import sys
 import time
 from collections import deque
 from contextlib import closing
+from multiprocessing.connection import wait as wait_any
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Callable, Iterable, Iterator
@@ -407,7 +408,7 @@ def run_local(jobs: list[Job], *, n_jobs: int | None = None,
                 writer.close()
                 running[reader] = (proc, job, start, start + job_timeout)
             wait = max(0.0, min(d for *_, d in running.values()) - time.monotonic())
-            for reader in mp.connection.wait(list(running), timeout=wait):
+            for reader in wait_any(list(running), timeout=wait):
                 proc, job, start, _ = running.pop(reader)
                 try:
                     rec = reader.recv()
