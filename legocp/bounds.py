@@ -7,9 +7,11 @@
 * **Bricks.** Layers are independent as far as the brick count goes, so a layout has at
   least the sum over layers, and over the 4-connected regions of each layer, of the
   fewest bricks that tile the region exactly. CP-SAT finds that minimum (or a proven
-  bound on it, within a time limit); the *fast* bound needs no solver: each brick ``P``
-  covers ``|P|`` cells, each of which can lie in no placement larger than ``a(c)``, so
-  ``sum over cells of 1 / a(c)`` counts each brick at most once.
+  bound on it, within a time limit); the *fast* bound needs no solver. Any weights
+  ``y(c) >= 0`` on cells with at most 1 on every placement bound the bricks of a tiling
+  from below by ``sum of y`` (weak LP duality: each brick carries at most 1). Two such
+  weightings: ``y(c) = 1 / a(c)``, ``a(c)`` the largest placement covering ``c`` (the
+  *fractional* bound), and a compiled greedy ascent of the weights (the *dual* bound).
 
 Examples
 --------
@@ -31,6 +33,7 @@ import math
 import time
 
 import numpy as np
+from numba import njit
 from scipy import ndimage
 
 from .bricks import FOOTPRINTS, LEGAL, MAX_SIDE
@@ -40,6 +43,7 @@ __all__ = [
     "component_lower_bound",
     "layer_regions",
     "fractional_bound",
+    "dual_bounds",
     "min_tiling",
 ]
 
@@ -88,6 +92,129 @@ def _max_area(mask: np.ndarray) -> np.ndarray:
     return best
 
 
+def _layer_placements(layer: np.ndarray):
+    """All legal all-filled placements of a 2-D layer as two CSR incidence structures:
+    ``(cell_ptr, cell_pl, pl_ptr, pl_cell)`` over the layer's cells in ``np.argwhere``
+    order."""
+    idx = np.full(layer.shape, -1, dtype=np.int64)
+    n = int(layer.sum())
+    idx[layer] = np.arange(n)
+    pl_cells = []
+    for sx, sy in FOOTPRINTS:
+        full = _window_full(layer, sx, sy)
+        ox, oy = np.nonzero(full)
+        if not len(ox):
+            continue
+        block = np.empty((len(ox), sx * sy), dtype=np.int64)
+        k = 0
+        for dx in range(sx):
+            for dy in range(sy):
+                block[:, k] = idx[ox + dx, oy + dy]
+                k += 1
+        pl_cells.append(block)
+    counts = np.concatenate([np.full(len(b), b.shape[1], np.int64) for b in pl_cells])
+    pl_ptr = np.concatenate([[0], np.cumsum(counts)])
+    pl_cell = np.concatenate([b.ravel() for b in pl_cells])
+    pl_of = np.repeat(np.arange(len(counts)), counts)
+    order = np.argsort(pl_cell, kind="stable")
+    cell_pl = pl_of[order]
+    cell_ptr = np.concatenate([[0], np.cumsum(np.bincount(pl_cell, minlength=n))])
+    return cell_ptr, cell_pl, pl_ptr, pl_cell
+
+
+@njit(cache=True)
+def _dual_ascent(cell_ptr, cell_pl, pl_ptr, pl_cell, order, passes):  # pragma: no cover
+    """A feasible solution of the tiling LP's dual: ``y >= 0`` per cell with every
+    placement's cells summing to at most 1, raised cell by cell in ``order``; then passes
+    that release one cell, re-raise its neighbours and itself, and keep gains."""
+    n = len(cell_ptr) - 1
+    y = np.zeros(n)
+    s = np.zeros(len(pl_ptr) - 1)
+    rank = np.empty(n, np.int64)
+    for i in range(n):
+        rank[order[i]] = i
+    stamp = np.zeros(n, np.int64)
+    nb = np.empty(n, np.int64)
+    gain = np.empty(n)
+    for c in order:
+        _raise(c, y, s, cell_ptr, cell_pl)
+    tick = 0
+    for _ in range(passes):
+        improved = False
+        for c in order:
+            old = y[c]
+            if old <= 1e-12:
+                continue
+            for k in range(cell_ptr[c], cell_ptr[c + 1]):
+                s[cell_pl[k]] -= old
+            y[c] = 0.0
+            tick += 1
+            stamp[c] = tick
+            m = 0
+            for k in range(cell_ptr[c], cell_ptr[c + 1]):
+                p = cell_pl[k]
+                for q in range(pl_ptr[p], pl_ptr[p + 1]):
+                    d = pl_cell[q]
+                    if stamp[d] != tick:
+                        stamp[d] = tick
+                        nb[m] = d
+                        m += 1
+            sel = nb[:m][np.argsort(rank[nb[:m]])]
+            total = 0.0
+            for i in range(m):
+                gain[i] = _raise(sel[i], y, s, cell_ptr, cell_pl)
+                total += gain[i]
+            gc = _raise(c, y, s, cell_ptr, cell_pl)
+            total += gc
+            if total < old - 1e-12:  # undo
+                for i in range(m):
+                    d = sel[i]
+                    if gain[i] > 0.0:
+                        y[d] -= gain[i]
+                        for k in range(cell_ptr[d], cell_ptr[d + 1]):
+                            s[cell_pl[k]] -= gain[i]
+                delta = old - gc
+                y[c] = old
+                for k in range(cell_ptr[c], cell_ptr[c + 1]):
+                    s[cell_pl[k]] += delta
+            elif total > old + 1e-9:
+                improved = True
+        if not improved:
+            break
+    worst = 1.0
+    for p in range(len(s)):
+        if s[p] > worst:
+            worst = s[p]
+    return y / worst
+
+
+@njit(cache=True)
+def _raise(c, y, s, cell_ptr, cell_pl):  # pragma: no cover
+    top = 0.0
+    for k in range(cell_ptr[c], cell_ptr[c + 1]):
+        if s[cell_pl[k]] > top:
+            top = s[cell_pl[k]]
+    slack = 1.0 - top
+    if slack <= 1e-12:
+        return 0.0
+    y[c] += slack
+    for k in range(cell_ptr[c], cell_ptr[c + 1]):
+        s[cell_pl[k]] += slack
+    return slack
+
+
+def dual_bounds(layer: np.ndarray, labels: np.ndarray, n: int, passes: int = 10) -> np.ndarray:
+    """Per 4-connected region of a 2-D layer (``labels`` 1..n), a lower bound on its bricks
+    from a dual-feasible solution of the tiling LP (weak duality: any exact tiling has at
+    least ``sum of y`` bricks). ``(n,) int``."""
+    cell_ptr, cell_pl, pl_ptr, pl_cell = _layer_placements(layer)
+    area = _max_area(layer)[layer]
+    order = np.lexsort((np.arange(len(area)), area))  # small bricks only: raise first
+    y = _dual_ascent(cell_ptr, cell_pl, pl_ptr, pl_cell, order, passes)
+    per = np.bincount(labels[layer], weights=y, minlength=n + 1)[1:]
+    return np.ceil(per - 1e-6).astype(np.int64)
+
+
 def fractional_bound(mask: np.ndarray) -> int:
     """``ceil(sum over cells of 1 / a(c))`` for a 2-D region, ``a(c)`` the largest legal
     placement covering cell ``c``: a lower bound on its bricks, with no solver.
@@ -134,23 +261,22 @@ def min_tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1,
                 by_cell[c].append(v)
     for vs in by_cell:
         model.add_exactly_one(vs)
-    total = sum(xs)
-    if lower:
-        model.add(total >= lower)
-    model.minimize(total)
+    # No "total >= lower" constraint: it slows CP-SAT's own bound down; ``lower`` is
+    # applied to the answer instead.
+    model.minimize(sum(xs))
     solver = cp_model.CpSolver()
     solver.parameters.max_time_in_seconds = max(0.01, float(time_limit))
     solver.parameters.num_workers = int(workers)
     status = solver.solve(model)
     if status == cp_model.OPTIMAL:
-        return int(round(solver.objective_value)), True
+        return max(int(round(solver.objective_value)), int(lower)), True
     bound = math.ceil(solver.best_objective_bound - 1e-6)
     return max(int(bound), int(lower)), False
 
 
 def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
                       fast: bool = False, region_time_limit: float = 10.0,
-                      workers: int = 1) -> dict:
+                      workers: int = 1, passes: int = 10) -> dict:
     """A lower bound on the bricks of any layout of ``voxels``.
 
     Parameters
@@ -158,51 +284,69 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
     voxels : (X, Y, Z) bool
     time_limit : float, optional
         Total CP-SAT seconds (None: no total); each region gets at most
-        ``region_time_limit``. Regions left when the total runs out get the fast bound.
+        ``region_time_limit``. Regions left when the total runs out keep the fast bound.
     fast : bool
-        No CP-SAT: per region the fractional bound (see the module docstring).
+        No CP-SAT: per region the larger of the fractional bound and a dual-ascent bound
+        (a feasible solution of the dual of the tiling LP, see :func:`dual_bounds`).
 
     Returns
     -------
     dict
         ``bound`` (int), ``optimal_layers`` (layers whose every region was solved to
         optimality, or is one brick), ``layers`` (non-empty layers), ``seconds``, and
-        ``regions``, ``optimal_regions``, ``fast_bound``.
+        ``regions``, ``optimal_regions``, ``fast_bound`` (the bound without CP-SAT).
 
     Notes
     -----
-    Identical regions (same bytes and shape) are solved once.
+    The fast bound is O(placements x passes) per layer, compiled; about 1 s at 130k
+    voxels. Identical regions (same bytes and shape) are solved once by CP-SAT.
     """
     t0 = time.perf_counter()
     voxels = np.asarray(voxels, dtype=bool)
     deadline = None if time_limit is None else t0 + float(time_limit)
-    cache: dict[tuple, tuple[int, bool, int]] = {}  # (bound, optimal, fast bound)
-    layer_ok: dict[int, bool] = {}
-    bound = fast_total = regions = optimal_regions = 0
-    for z, mask in layer_regions(voxels):
-        regions += 1
-        key = (mask.shape, np.packbits(mask).tobytes())
-        if key not in cache:
+    cache: dict[tuple, tuple[int, bool]] = {}
+    four = ndimage.generate_binary_structure(2, 1)
+    bound = fast_total = regions = optimal_regions = layers = optimal_layers = 0
+    for z in range(voxels.shape[2]):
+        layer = voxels[:, :, z]
+        if not layer.any():
+            continue
+        layers += 1
+        lab, n = ndimage.label(layer, structure=four)
+        frac = np.bincount(lab[layer], weights=_UNIT // _max_area(layer)[layer],
+                           minlength=n + 1)[1:]
+        lows = np.maximum(dual_bounds(layer, lab, n, passes),
+                          -(-frac.astype(np.int64) // _UNIT))
+        layer_ok = True
+        for i, sl in enumerate(ndimage.find_objects(lab)):
+            mask = lab[sl] == i + 1
+            regions += 1
+            lo = int(lows[i])
             if _is_one_brick(mask):
-                cache[key] = (1, True, 1)
+                b, opt, lo = 1, True, 1
+            elif fast:
+                b, opt = lo, False
             else:
-                lo = fractional_bound(mask)
-                left = None if deadline is None else deadline - time.perf_counter()
-                if fast or (left is not None and left <= 0):
-                    cache[key] = (lo, False, lo)
-                else:
-                    limit = region_time_limit if left is None else min(region_time_limit, left)
-                    b, opt = min_tiling(mask, limit, workers, lower=lo)
-                    cache[key] = (max(b, lo), opt, lo)
-        b, opt, lo = cache[key]
-        fast_total += lo
-        bound += b
-        optimal_regions += bool(opt)
-        layer_ok[z] = layer_ok.get(z, True) and bool(opt)
-    return {"bound": int(bound), "optimal_layers": int(sum(layer_ok.values())),
-            "layers": len(layer_ok), "seconds": time.perf_counter() - t0,
-            "regions": regions, "optimal_regions": optimal_regions,
-            "fast_bound": int(fast_total)}
+                key = (mask.shape, np.packbits(mask).tobytes())
+                if key not in cache:
+                    left = None if deadline is None else deadline - time.perf_counter()
+                    if left is not None and left <= 0:
+                        b, opt = lo, False  # out of time: not cached, the fast bound
+                    else:
+                        limit = region_time_limit if left is None else min(
+                            region_time_limit, left)
+                        cache[key] = min_tiling(mask, limit, workers, lower=lo)
+                if key in cache:
+                    b, opt = cache[key]
+                    b = max(b, lo)
+            fast_total += lo
+            bound += b
+            optimal_regions += bool(opt)
+            layer_ok = layer_ok and bool(opt)
+        optimal_layers += layer_ok
+    return {"bound": int(bound), "optimal_layers": int(optimal_layers), "layers": layers,
+            "seconds": time.perf_counter() - t0, "regions": regions,
+            "optimal_regions": optimal_regions, "fast_bound": int(fast_total)}
 
 
 def component_lower_bound(voxels: np.ndarray, proofs=(), labels: np.ndarray | None = None

@@ -1,0 +1,149 @@
+"""Tests of legocp.bounds: brick lower bounds against exhaustive minimum tilings, known
+rectangles, and component lower bounds."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from legocp.bounds import (brick_lower_bound, component_lower_bound, dual_bounds,
+                           fractional_bound, min_tiling)
+from legocp.bricks import FOOTPRINTS
+from legocp.graphs import components
+from legocp.prove import prove
+
+
+def min_bricks_exhaustive(layer: np.ndarray) -> int:
+    """The fewest bricks tiling a 2-D mask, by memoised search over covered-cell sets."""
+    cells = sorted(map(tuple, np.argwhere(layer).tolist()))
+    pos = {c: i for i, c in enumerate(cells)}
+    full = (1 << len(cells)) - 1
+    rects = {}
+    for x, y in cells:  # placements by their smallest cell
+        rects[(x, y)] = []
+        for sx, sy in FOOTPRINTS:
+            cs = [(x + i, y + j) for i in range(sx) for j in range(sy)]
+            if all(c in pos for c in cs):
+                rects[(x, y)].append(sum(1 << pos[c] for c in cs))
+
+    @lru_cache(maxsize=None)
+    def best(covered: int) -> int:
+        if covered == full:
+            return 0
+        free = next(i for i in range(len(cells)) if not covered >> i & 1)
+        return 1 + min(best(covered | m) for m in rects[cells[free]] if not covered & m)
+
+    return best(0)
+
+
+@pytest.mark.parametrize("sx, sy, expected", [
+    (8, 8, 4), (2, 8, 1), (8, 2, 1), (3, 8, 2), (4, 4, 2), (3, 3, 2), (1, 5, 2), (2, 5, 2),
+    (4, 8, 2), (6, 6, 3), (1, 1, 1), (16, 2, 2),
+])
+def test_rectangles(sx, sy, expected):
+    vox = np.ones((sx, sy, 1), dtype=bool)
+    assert brick_lower_bound(vox)["bound"] == expected
+    assert brick_lower_bound(vox)["optimal_layers"] == 1
+    assert brick_lower_bound(vox, fast=True)["bound"] <= expected
+
+
+def test_layers_add_up():
+    vox = np.zeros((8, 8, 3), dtype=bool)
+    vox[:, :, 0] = True          # 4 bricks
+    vox[:2, :8, 1] = True        # 1 brick
+    vox[0, 0, 2] = vox[5, 5, 2] = True  # two separate cells: 2 bricks
+    out = brick_lower_bound(vox)
+    assert out["bound"] == 7 and out["layers"] == 3 and out["optimal_layers"] == 3
+    assert out["regions"] == 4
+    assert set(out) >= {"bound", "optimal_layers", "layers", "seconds"}
+
+
+def test_time_limit_gives_a_valid_bound():
+    rng = np.random.default_rng(3)
+    vox = rng.random((20, 20, 1)) < 0.85
+    exact = brick_lower_bound(vox, region_time_limit=20)
+    rushed = brick_lower_bound(vox, time_limit=1e-9)
+    assert rushed["bound"] <= exact["bound"]
+    assert rushed["bound"] == rushed["fast_bound"]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(1, 5), st.integers(1, 5), st.integers(0, 2**32 - 1),
+       st.sampled_from([0.5, 0.75, 0.95]))
+def test_bounds_never_exceed_the_optimum(sx, sy, seed, density):
+    layer = np.random.default_rng(seed).random((sx, sy)) < density
+    if not layer.any():
+        layer[0, 0] = True
+    truth = min_bricks_exhaustive(layer)
+    vox = layer[:, :, None]
+    full = brick_lower_bound(vox)
+    assert full["bound"] == truth  # tiny regions are solved to optimality
+    fast = brick_lower_bound(vox, fast=True)
+    assert fast["bound"] <= truth
+    assert fractional_bound(layer) <= truth or not _connected(layer)
+    b, opt = min_tiling(layer) if _connected(layer) else (truth, True)
+    assert opt and b == truth
+
+
+def _connected(layer: np.ndarray) -> bool:
+    from scipy import ndimage
+
+    return ndimage.label(layer)[1] == 1
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_bound_below_every_layout_on_3d_shapes(seed):
+    """The bound is below the bricks of any layout, the OP layout included."""
+    from legocp.warm import op_warm_start
+
+    vox = np.random.default_rng(seed).random((5, 5, 3)) < 0.7
+    if not vox.any():
+        vox[0, 0, 0] = True
+    truth = sum(min_bricks_exhaustive(vox[:, :, z]) for z in range(3) if vox[:, :, z].any())
+    b = brick_lower_bound(vox)
+    assert b["bound"] == truth
+    assert brick_lower_bound(vox, fast=True)["bound"] <= truth
+    assert op_warm_start(vox, seed=1).n_bricks >= b["bound"]
+
+
+def test_dual_bound_beats_area_over_16_on_thin_shapes():
+    # a 1-wide zigzag: no brick longer than the straight pieces
+    layer = np.zeros((9, 9), dtype=bool)
+    layer[0, :] = True
+    layer[:, 8] = True
+    layer[8, :] = True
+    lab = layer.astype(np.int64)
+    d = dual_bounds(layer, lab, 1)[0]
+    assert int(np.ceil(layer.sum() / 16)) < d <= min_tiling(layer)[0]
+
+
+def test_component_lower_bound():
+    vox = np.zeros((5, 1, 1), dtype=bool)
+    vox[0] = vox[2] = vox[4] = True
+    assert component_lower_bound(vox) == 3
+    # Figure 16: one island, one unavoidable extra component
+    fig = np.zeros((3, 3, 2), dtype=bool)
+    fig[1, 1, :] = True
+    fig[0, 1, 1] = fig[1, 0, 1] = True
+    res = prove(fig, time_limit=10)
+    assert component_lower_bound(fig) == 1
+    assert component_lower_bound(fig, res.proofs) == 2
+
+
+def test_component_bound_never_exceeds_a_layout():
+    """On shapes with several stranded places the bound stays below the layout's count."""
+    vox = np.zeros((20, 3, 2), dtype=bool)
+    vox[:, 1, 1] = True            # a long flat arm
+    vox[0, 1, 0] = True            # on one column
+    vox[19, 0:3, 1] = True         # a T at the far end
+    from legocp.warm import op_warm_start
+
+    res = prove(vox, time_limit=20)
+    lay = op_warm_start(vox, seed=1)
+    assert res.unbuildable
+    assert res.component_bound <= components(lay)[0]
