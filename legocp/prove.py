@@ -722,8 +722,8 @@ def _explaining(cells: np.ndarray, proofs: Iterable[Proof]) -> Proof | None:
 
 
 def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Box] = (),
-          *, time_limit: float = 60.0, region_time_limit: float = 10.0, margin: int = 2,
-          grow: int = 2, max_region_voxels: int = 4000, exact_island_voxels: int = 200,
+          *, time_limit: float = 60.0, region_time_limit: float = 5.0, margin: int = 2,
+          grow: int = 2, max_region_voxels: int = 1500, exact_island_voxels: int = 200,
           workers: int = 1, seed: int = 0,
           progress: Callable[[str], None] | None = None) -> ProveResult:
     """Look for proofs that ``voxels`` has no connected layout.
@@ -734,10 +734,11 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
     island's voxels in the box), and a box around each secondary component (per island,
     all but the largest) of ``layout`` (default: the OP warm start, computed only when some
     island is too big to decide whole). A box starts at the component's bounding box plus
-    ``margin``; when the relaxation lets the core reach outside, the core is widened to
-    every voxel of the box, and then the box grows by ``grow`` a side, up to
-    ``max_region_voxels`` voxels or the whole island (where the model is exact, and a
-    solution is a connected layout of the island).
+    ``margin``. The core is every voxel of the box (then, once that is proven, the
+    component alone for a sharper statement); when the relaxation lets the core reach
+    outside, the box grows by ``grow`` a side, up to ``max_region_voxels`` voxels or the
+    whole island (where the model is exact, and a solution is a connected layout of the
+    island).
 
     Parameters
     ----------
@@ -836,6 +837,9 @@ class _BoxSearch:
         self.decided: set[int] = set()           # islands proven split whole
         self.timed_out = False
 
+    def _limit(self) -> float:
+        return min(self.region_time_limit, max(self.deadline - time.perf_counter(), 0.01))
+
     def run(self, box: Box, core: np.ndarray, entry: dict | None) -> None:
         labels, shape = self.labels, self.voxels.shape
         isl = int(labels[tuple(core[0])])
@@ -850,43 +854,41 @@ class _BoxSearch:
                 break
             if self.progress:
                 self.progress(f"region {box}: {len(core)} core voxels")
+            # Every voxel of the box as the core first: the easiest claim to prove (a
+            # superset of the component's), and the relaxation's answer for the component
+            # when feasible. When it is proven, the component alone is tried briefly, for
+            # the sharper statement.
             full = region_voxels(labels, isl, box)
-            if len(full) == self.sizes[isl]:
-                core_sets = [full]  # the whole island: the exact question
-            elif len(full) > len(core):
-                core_sets = [core, full]
-            else:
-                core_sets = [core]
-            done = False
-            for cs in core_sets:
-                model = build_region_model(island, box, cs)
-                limit = min(self.region_time_limit, max(self.deadline -
-                                                        time.perf_counter(), 0.01))
-                ans = solve_region(model, limit, self.workers, self.seed)
-                if ans.status == "infeasible":
-                    claim = "detached" if model.need_outside else "split"
-                    self.proofs.append(Proof(
-                        kind="cp-sat-region", claim=claim, region=model.box,
-                        core=np.asarray(cs, dtype=np.int64),
-                        statement=_region_statement(claim, len(cs), model.box),
-                        seconds=time.perf_counter() - t0, solver=ans.stats))
-                    if claim == "split":
-                        self.decided.add(isl)
-                    if entry is not None:
-                        entry["proven"], entry["kind"] = True, "cp-sat-region"
-                    done = True
-                    break
-                if ans.status == "feasible" and not model.need_outside:
-                    self.exact[isl] = ans.chosen  # exact model: the island is buildable
-                    done = True
-                    break
-                if ans.status == "unknown" and time.perf_counter() >= self.deadline:
-                    self.timed_out = True
+            model = build_region_model(island, box, full)
+            ans = solve_region(model, self._limit(), self.workers, self.seed)
+            done = ans.status == "infeasible" or (ans.status == "feasible"
+                                                  and not model.need_outside)
+            if ans.status == "infeasible":
+                cs, stats = full, ans.stats
+                if model.need_outside and len(core) < len(full):
+                    sharp = build_region_model(island, box, core)
+                    a2 = solve_region(sharp, min(1.0, self._limit()), self.workers, self.seed)
+                    if a2.status == "infeasible":
+                        cs, stats = core, a2.stats
+                claim = "detached" if model.need_outside else "split"
+                self.proofs.append(Proof(
+                    kind="cp-sat-region", claim=claim, region=model.box,
+                    core=np.asarray(cs, dtype=np.int64),
+                    statement=_region_statement(claim, len(cs), model.box),
+                    seconds=time.perf_counter() - t0, solver=stats))
+                if claim == "split":
+                    self.decided.add(isl)
+                if entry is not None:
+                    entry["proven"], entry["kind"] = True, "cp-sat-region"
+            elif ans.status == "feasible" and not model.need_outside:
+                self.exact[isl] = ans.chosen  # exact model: the island is buildable
+            elif ans.status == "unknown" and time.perf_counter() >= self.deadline:
+                self.timed_out = True
             if entry is not None:
                 entry["region"] = list(box)
                 entry["seconds"] = round(time.perf_counter() - t0, 4)
-            if done:
-                break
+            if done or ans.status == "unknown":
+                break  # a bigger box would be harder still
             bigger = _grow(box, self.grow, shape)
             if bigger == box or int((labels[bigger[0]:bigger[1], bigger[2]:bigger[3],
                                             bigger[4]:bigger[5]] == isl).sum()) > \
