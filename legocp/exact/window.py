@@ -255,6 +255,9 @@ def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
     prm.max_time_in_seconds = max(float(wall_limit if wall_limit is not None
                                         else 4 * time_limit), 0.001)
     prm.num_workers = int(workers)
+    # CP-SAT would otherwise take Ctrl-C for itself and end just this solve; left to
+    # Python, it raises KeyboardInterrupt when the solve returns, and the LNS stops there.
+    prm.catch_sigint_signal = False
     prm.random_seed = int(seed)
     prm.cp_model_presolve = (len(hint_idx) == 0) if presolve is None else bool(presolve)
     for key, value in {**DEFAULT_PARAMETERS, **(parameters or {})}.items():
