@@ -106,8 +106,7 @@ def main(argv=None) -> int:
                 for method in methods:
                     for seed in seeds:
                         t0 = time.perf_counter()
-                        lay = WARM_STARTS[method](vox, seed=seed, surface=shell,
-                                                  schedule=args.schedule)
+                        lay = WARM_STARTS[method](vox, seed=seed, schedule=args.schedule)
                         dt = time.perf_counter() - t0
                         validate_layout(vox, lay)
                         m = layout_metrics(vox, lay, surface=shell, seed=seed)

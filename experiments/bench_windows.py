@@ -47,10 +47,10 @@ def default_data() -> Path:
 
 def run_one(vox, shell, warm, windows, seed, budget):
     t0 = time.perf_counter()
-    lay = WARM_STARTS[warm](vox, seed=seed, surface=shell)
+    lay = WARM_STARTS[warm](vox, seed=seed)
     t_warm = time.perf_counter() - t0
     limit = budget * auto_time_limit(int(vox.sum()))
-    out = WINDOW_SOLVERS[windows](vox, lay, seed=seed, surface=shell, warm=warm,
+    out = WINDOW_SOLVERS[windows](vox, lay, seed=seed, warm=warm,
                                   time_limit=max(limit - t_warm, 0.0))
     dt = time.perf_counter() - t0
     validate_layout(vox, out.layout)

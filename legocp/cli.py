@@ -98,6 +98,9 @@ def _add_solve(p: argparse.ArgumentParser) -> None:
                         "(default: 1)")
     p.add_argument("--force", action="store_true",
                    help="allow --warm none on shapes above its size limit")
+    p.add_argument("--greedy-share", type=_positive_float, default=0.5, metavar="F",
+                   help="share of the time for greedy re-tiling windows before the exact "
+                        "ones (default: 0.5)")
     p.add_argument("--schedule", choices=["full", "listing"], default="full",
                    help="Algorithm 1 merge schedule: all 11 sizes (full) or the listing's, "
                         "which stops at 2x4 partners (default: full)")
@@ -108,7 +111,8 @@ def _add_solve(p: argparse.ArgumentParser) -> None:
                    help="litres, for a mesh input: it is voxelized first as by "
                         "'legocp voxelize' (default: 0.7)")
     p.add_argument("--shell", help="surface voxels (.npy, e.g. BRICKS *_out.npy) for the "
-                   "border indicator; default: filled voxels with an empty 6-neighbour")
+                   "secondary-component statistics; default: filled voxels with an empty "
+                   "6-neighbour")
     p.add_argument("--out", help="write the layout JSON here")
     p.add_argument("--json", action="store_true", help="print one JSON line on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress display")
@@ -164,7 +168,7 @@ def _run_solve(args) -> int:
                        surface=shell, schedule=args.schedule, progress=progress,
                        time_limit=args.time_limit, workers=args.workers, force=args.force,
                        window_time=args.window_time, max_windows=args.max_windows,
-                       patience=args.patience)
+                       patience=args.patience, greedy_share=args.greedy_share)
     except (WholeModelTooLarge, NoLayoutFound) as exc:
         raise UserError(str(exc)) from None
     finally:
