@@ -262,7 +262,7 @@ def _merge_kernel(own, bx, by, bz, bsx, bsy, alive, border, active, pref, partne
                 continue
             # filter 2: priority. OP prefers the best anchored neighbour, so that a weak
             # brick is tied to the body; random mode draws random priorities.
-            best = -1.0
+            best = -np.inf
             for k in range(nc):
                 if mode == MODE_RANDOM:
                     score[k] = np.random.random()
