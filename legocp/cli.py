@@ -86,7 +86,7 @@ def _add_solve(p: argparse.ArgumentParser) -> None:
                         "heuristic (the paper's Algorithm 2) or none (default: exact)")
     p.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
                    help="seconds for the window search (default: scaled to the shape, "
-                        "half of Brickr's time; 60 for --warm none)")
+                        "0.4 of Brickr's time; 60 for --warm none)")
     p.add_argument("--window-time", type=_positive_float, default=1.0, metavar="S",
                    help="CP-SAT's limit per window (default: 1)")
     p.add_argument("--max-windows", type=int, default=None, metavar="N",

@@ -46,12 +46,14 @@ __all__ = ["LnsState", "exact_lns", "auto_time_limit", "WindowSizer"]
 GREEDY_SHAPES = ((8, 1), (10, 2), (6, 2))
 
 # Brickr's mean time on BRICKS measured on this machine (low, medium, high resolution),
-# against mean voxels: the default time budget is half of it, interpolated in log-log.
+# against mean voxels. The default budget of the window search is 0.4 of it, interpolated
+# in log-log, so that with the warm start and the last window's overrun the whole solve
+# stays within half of Brickr's time (measured: 0.058 s at low with 0.45).
 _BRICKR_VOXELS = np.log([1850.0, 14600.0, 128000.0])
 _BRICKR_SECONDS = np.log([0.115, 0.91, 27.1])
 
 
-def auto_time_limit(n_voxels: int, factor: float = 0.45) -> float:
+def auto_time_limit(n_voxels: int, factor: float = 0.40) -> float:
     """Default time budget for a model of ``n_voxels``: ``factor`` x Brickr's time."""
     t = np.exp(np.interp(np.log(max(n_voxels, 1)), _BRICKR_VOXELS, _BRICKR_SECONDS,
                          left=-np.inf, right=None))

@@ -111,10 +111,10 @@ def test_warm_none_proven_optimum():
     assert (r.metrics["bricks"], r.metrics["components"]) == (4, 1)
 
 
-def test_auto_time_limit_is_half_brickr():
-    assert auto_time_limit(1850) == pytest.approx(0.45 * 0.115)
-    assert auto_time_limit(14600) == pytest.approx(0.45 * 0.91)
-    assert auto_time_limit(128000) == pytest.approx(0.45 * 27.1)
+def test_auto_time_limit_is_under_half_brickr():
+    assert auto_time_limit(1850) == pytest.approx(0.40 * 0.115)
+    assert auto_time_limit(14600) == pytest.approx(0.40 * 0.91)
+    assert auto_time_limit(128000) == pytest.approx(0.40 * 27.1)
     assert auto_time_limit(500) < auto_time_limit(1850) < auto_time_limit(300000)
 
 
