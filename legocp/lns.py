@@ -204,7 +204,9 @@ class _Search:
         under 0.2%, within ``share`` of the time limit (from the start of the search)."""
         if self.state is not None:
             self.rows = self.state.rows
-        limit = 1e9 if self.deterministic else share * self.time_limit
+        # A deterministic search runs its greedy cycles to the end: only the total time
+        # limit, checked between batches, can cut them.
+        limit = self.time_limit if self.deterministic else share * self.time_limit
         comps = None
         for _ in range(cycles):
             before = len(self.rows)
@@ -237,8 +239,10 @@ class _Search:
                 break
             if patience is not None and self.since >= patience:
                 break
-            if not self.deterministic and (remaining <= 0.005 or remaining < (
-                    self.spent / self.tried if self.tried else 0.02)):
+            if remaining <= 0.005:
+                break
+            if not self.deterministic and remaining < (
+                    self.spent / self.tried if self.tried else 0.02):
                 break  # too little time left for a window: do not overrun the budget
             connecting = state.n_components > 1
             if connect_only and not connecting:
@@ -286,8 +290,9 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         CP-SAT's deterministic time limit per window (about seconds).
     max_windows, patience : int, optional
         Stop after this many exact windows, or after this many in a row without
-        improvement. With ``max_windows`` the search never reads the clock, so the same
-        seed gives the same layout however loaded the machine is.
+        improvement. With ``max_windows``, no window is cut short by the clock (CP-SAT's
+        limits are deterministic), so unless ``time_limit`` runs out first the same seed
+        gives the same layout however loaded the machine is.
     improve : bool
         Continue reducing bricks once connected.
     greedy, greedy_share : bool, float
