@@ -36,7 +36,7 @@ import numpy as np
 from .exact.placements import run_ids
 from .exact.window import solve_region
 from .graphs import adjacency_pairs, attachment_pairs
-from .layout import Layout, owner_grid, validate_layout
+from .layout import Layout, LayoutError, owner_grid, validate_layout
 from .retile import greedy_windows
 
 __all__ = ["LnsState", "exact_lns", "auto_time_limit", "WindowSizer"]
@@ -71,6 +71,7 @@ class LnsState:
     def __init__(self, voxels: np.ndarray, layout: Layout):
         self.voxels = voxels
         self.runs = run_ids(voxels)
+        self.rejected_invalid = 0  # window answers refused by the validator (a model bug)
         self.set_rows(layout.bricks)
 
     def set_rows(self, rows: np.ndarray) -> None:
@@ -106,6 +107,13 @@ class LnsState:
         res = solve_region(self.voxels, self.runs, fixed_owner, freed,
                            hint_rows=self.rows[freed_ids], **solve_options)
         if res.rows is None:
+            return False, False, res
+        # The whole layout stays legal exactly when the new bricks are a legal exact cover
+        # of the freed voxels: check that with the one validator before anything changes.
+        try:
+            validate_layout(freed, Layout.from_bricks(self.voxels.shape, res.rows))
+        except LayoutError:
+            self.rejected_invalid += 1
             return False, False, res
         before = self.objective
         new_rows = np.concatenate([self.rows[~is_freed[:-1]], res.rows])
@@ -334,6 +342,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
              else round(search.t_connected, 4),
              "lns_seconds": round(search.elapsed(), 4), "time_limit": time_limit,
              "start_bricks": layout.n_bricks, "components": int(state.n_components),
+             "windows_invalid": state.rejected_invalid,
              "bricks": len(state.rows)}
     if trace:
         stats["trace"] = search.trace

@@ -123,3 +123,22 @@ def test_bricks_model_connects_with_exact_windows(bricks_dir):
     r = solve(vox, warm="random", windows="exact", seed=1, time_limit=10)
     validate_layout(vox, r.layout)
     assert r.metrics["components"] == 1
+
+
+def test_invalid_window_answer_is_refused(monkeypatch):
+    """A window answer that is not an exact cover never reaches the layout."""
+    vox = np.ones((6, 6, 3), dtype=bool)
+    state = LnsState(vox, op_warm_start(vox, seed=0))
+    before = state.rows.copy()
+    real = lns.solve_region
+
+    def broken(*args, **kwargs):
+        res = real(*args, **kwargs)
+        if res.rows is not None and len(res.rows):
+            res.rows = res.rows[1:]  # drop a brick: voxels left uncovered
+        return res
+
+    monkeypatch.setattr(lns, "solve_region", broken)
+    ok, better, _ = state.try_region(state.box_bricks((0, 0, 0), (6, 6, 3)), time_limit=5)
+    assert not ok and not better and state.rejected_invalid == 1
+    assert np.array_equal(state.rows, before)
