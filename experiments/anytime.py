@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
 import sys
 import time
 from pathlib import Path
@@ -24,6 +23,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from common import default_data, load  # noqa: E402
 
 from legocp.lns import auto_time_limit, exact_lns  # noqa: E402
 from legocp.warm import op_warm_start  # noqa: E402
@@ -33,8 +33,7 @@ BRICKR = {"low": 448.7, "medium": 3263.0, "high": 27955.1}  # averages over BRIC
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=Path(os.environ.get(
-        "LEGOCP_BRICKS_DIR", Path(__file__).resolve().parents[2] / "shared/data/bricks")))
+    ap.add_argument("--data", type=Path, default=default_data())
     ap.add_argument("--model", default="bunny_alessia")
     ap.add_argument("--resolutions", default="low,medium,high")
     ap.add_argument("--seconds", default="5,20,120")
@@ -49,8 +48,7 @@ def main(argv=None) -> int:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     rows = []
     for ax, res, budget in zip(axes[0], resolutions, budgets):
-        base = args.data / "ndarrays" / f"{args.model}.ply_{res}"
-        vox = np.load(f"{base}_fill.npy", allow_pickle=False)
+        vox, _ = load(args.data, args.model, res)
         t0 = time.perf_counter()
         warm = op_warm_start(vox, seed=args.seed)
         t_warm = time.perf_counter() - t0

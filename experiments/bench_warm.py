@@ -16,13 +16,13 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
 import resource
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from common import default_data, load, model_names
 
 from legocp.layout import validate_layout
 from legocp.metrics import layout_metrics
@@ -39,15 +39,6 @@ PAPER = {
 }
 COLUMNS = ("time s", "avg bricks", "best bricks", "avg CC", "best CC", "avg SNC", "best SNC",
            "% single")
-
-
-def default_data() -> Path:
-    return Path(os.environ.get("LEGOCP_BRICKS_DIR", Path(__file__).resolve().parents[2]
-                               / "shared" / "data" / "bricks"))
-
-
-def models(data: Path) -> list[str]:
-    return sorted(p.name.split(".ply_")[0] for p in (data / "ndarrays").glob("*.ply_low_fill.npy"))
 
 
 def table(rows: list[dict], resolutions, methods) -> str:
@@ -91,7 +82,7 @@ def main(argv=None) -> int:
     resolutions = args.resolutions.split(",")
     methods = args.methods.split(",")
     seeds = [int(s) for s in args.seeds.split(",")]
-    names = args.models.split(",") if args.models else models(args.data)
+    names = model_names(args.data, args.models)
     # Compile the merge kernel before timing anything.
     WARM_STARTS["op"](np.ones((2, 2, 2), bool), seed=0)
     rows = []
@@ -100,9 +91,7 @@ def main(argv=None) -> int:
         writer = None
         for res in resolutions:
             for name in names:
-                base = args.data / "ndarrays" / f"{name}.ply_{res}"
-                vox = np.load(f"{base}_fill.npy", allow_pickle=False)
-                shell = np.load(f"{base}_out.npy", allow_pickle=False)
+                vox, shell = load(args.data, name, res)
                 for method in methods:
                     for seed in seeds:
                         t0 = time.perf_counter()

@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from common import default_data, load, model_names
 
 from legocp.exact.whole import solve_whole
 from legocp.graphs import components
@@ -31,23 +31,20 @@ from legocp.warm import op_warm_start
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=Path(os.environ.get(
-        "LEGOCP_BRICKS_DIR", Path(__file__).resolve().parents[2] / "shared/data/bricks")))
+    ap.add_argument("--data", type=Path, default=default_data())
     ap.add_argument("--resolution", default="low")
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--models", default="")
     ap.add_argument("--out", type=Path, default=Path("experiments/results/whole.csv"))
     args = ap.parse_args(argv)
-    names = args.models.split(",") if args.models else sorted(
-        p.name.split(".ply_")[0] for p in (args.data / "ndarrays").glob("*.ply_low_fill.npy"))
+    names = model_names(args.data, args.models)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     rows = []
     print(f"{'model':24} {'status':9} {'bricks':>7} {'CC':>3} {'bound':>7} {'gap %':>6} "
           f"{'s':>6} {'LNS':>6}")
     for name in names:
-        base = args.data / "ndarrays" / f"{name}.ply_{args.resolution}"
-        vox = np.load(f"{base}_fill.npy", allow_pickle=False)
+        vox, _ = load(args.data, name, args.resolution)
         t0 = time.perf_counter()
         lay, res = solve_whole(vox, time_limit=args.time_limit, workers=args.workers,
                                seed=1, force=True)

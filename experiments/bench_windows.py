@@ -18,12 +18,12 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from common import default_data, load, model_names
 
 from legocp.layout import validate_layout
 from legocp.lns import auto_time_limit
@@ -38,11 +38,6 @@ PAPER = {
     ("high", "random"): (274.2, 33075.4, 1.04, 4.18), ("high", "op"): (27.3, 24997.9, 1.04, 4.75),
 }
 BRICKR = {"low": (0.115, 448.7), "medium": (0.91, 3263.0), "high": (27.1, 27955.1)}
-
-
-def default_data() -> Path:
-    return Path(os.environ.get("LEGOCP_BRICKS_DIR", Path(__file__).resolve().parents[2]
-                               / "shared" / "data" / "bricks"))
 
 
 def run_one(vox, shell, warm, windows, seed, budget):
@@ -100,8 +95,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("experiments/results/windows.csv"))
     args = ap.parse_args(argv)
     resolutions = args.resolutions.split(",")
-    names = args.models.split(",") if args.models else sorted(
-        p.name.split(".ply_")[0] for p in (args.data / "ndarrays").glob("*.ply_low_fill.npy"))
+    names = model_names(args.data, args.models)
     WARM_STARTS["op"](np.ones((2, 2, 2), bool), seed=0)  # compile before timing
     args.out.parent.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -109,9 +103,7 @@ def main(argv=None) -> int:
         writer = None
         for res in resolutions:
             for name in names:
-                base = args.data / "ndarrays" / f"{name}.ply_{res}"
-                vox = np.load(f"{base}_fill.npy", allow_pickle=False)
-                shell = np.load(f"{base}_out.npy", allow_pickle=False)
+                vox, shell = load(args.data, name, res)
                 for warm in args.warms.split(","):
                     for win in args.windows.split(","):
                         for seed in (int(s) for s in args.seeds.split(",")):
