@@ -21,7 +21,8 @@ must fall apart. Four kinds of argument answer it:
   component that never leaves the box.
 
 Every proof names a *container*, a set of voxels that holds the stranded component in
-every layout; proofs with disjoint containers in one island count distinct components
+every layout; proofs of one island whose stranded components are provably distinct (for
+instance, disjoint containers) count distinct components
 (:func:`legocp.bounds.component_lower_bound`).
 
 Examples
@@ -37,7 +38,7 @@ to ``A`` or to ``B``, never both (``A + C + B`` is an L):
 >>> res = prove(vox, time_limit=10)
 >>> res.unbuildable, [p.kind for p in res.proofs], res.component_bound
 (True, ['cp-sat-region'], 2)
->>> vox[0, 1, 0] = True                      # support under A: A + C and B + (under A) ...
+>>> vox[0, 1, 0] = True                      # a voxel under A: A's run meets C's in layer 0
 >>> prove(vox, time_limit=10).unbuildable
 False
 """
