@@ -31,6 +31,34 @@ from legocp.warm import op_warm_start  # noqa: E402
 BRICKR = {"low": 448.7, "medium": 3263.0, "high": 27955.1}  # averages over BRICKS
 
 
+def plot(rows: list[dict], defaults: dict, out: Path, model: str) -> None:
+    """One panel per resolution: bricks (steps) and components (right axis, while > 1)."""
+    resolutions = list(dict.fromkeys(r["resolution"] for r in rows))
+    fig, axes = plt.subplots(1, len(resolutions), figsize=(5 * len(resolutions), 4),
+                             squeeze=False)
+    for ax, res in zip(axes[0], resolutions):
+        pts = [r for r in rows if r["resolution"] == res]
+        ts = [max(float(r["seconds"]), 1e-3) for r in pts]
+        ax.step(ts, [int(r["bricks"]) for r in pts], where="post", label="legocp bricks")
+        ax.axhline(BRICKR[res], color="grey", ls=":", label="Brickr (BRICKS mean)")
+        ax.axvline(defaults[res], color="tab:green", ls="--", label="default budget")
+        comps = [(t, int(r["components"])) for t, r in zip(ts, pts) if r["components"] != ""
+                 and r["components"] is not None]
+        if any(c > 1 for _, c in comps):
+            ax2 = ax.twinx()
+            ax2.step([t for t, _ in comps], [c for _, c in comps], where="post",
+                     color="tab:red", label="components")
+            ax2.set_ylabel("components", color="tab:red")
+            ax2.set_yticks(range(1, max(c for _, c in comps) + 1))
+        ax.set_xscale("log")
+        ax.set_xlabel("seconds (warm start included)")
+        ax.set_ylabel("bricks")
+        ax.set_title(f"{model} {res}")
+        ax.legend(loc="center right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, default=default_data())
@@ -39,49 +67,42 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", default="5,20,120")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", type=Path, default=Path("experiments/figures/anytime.png"))
+    ap.add_argument("--replot", action="store_true",
+                    help="redraw the PNG from the CSV beside it, without solving")
     args = ap.parse_args(argv)
-    resolutions = args.resolutions.split(",")
+    csv_path = args.out.with_suffix(".csv")
+    defaults = {}
+    if args.replot:
+        with open(csv_path) as fh:
+            rows = list(csv.DictReader(fh))
+        for r in rows:
+            defaults[r["resolution"]] = float(r["default_budget"])
+        plot(rows, defaults, args.out, args.model)
+        print(f"written {args.out}")
+        return 0
     budgets = [float(s) for s in args.seconds.split(",")]
     op_warm_start(np.ones((2, 2, 2), bool))  # compile before timing
-    fig, axes = plt.subplots(1, len(resolutions), figsize=(5 * len(resolutions), 4),
-                             squeeze=False)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     rows = []
-    for ax, res, budget in zip(axes[0], resolutions, budgets):
+    for res, budget in zip(args.resolutions.split(","), budgets):
         vox, _ = load(args.data, args.model, res)
+        defaults[res] = auto_time_limit(int(vox.sum()))
         t0 = time.perf_counter()
         warm = op_warm_start(vox, seed=args.seed)
         t_warm = time.perf_counter() - t0
         out = exact_lns(vox, warm, time_limit=budget, seed=args.seed, trace=True)
-        trace = [(t_warm + t, c, b) for t, c, b in out.stats["trace"]]
-        trace = [(t_warm, None, warm.n_bricks)] + trace
-        for t, c, b in trace:
-            rows.append({"resolution": res, "seconds": t, "components": c, "bricks": b})
-        ts = [max(t, 1e-3) for t, _, _ in trace]
-        ax.step(ts, [b for _, _, b in trace], where="post", label="legocp bricks")
-        ax.axhline(BRICKR[res], color="grey", ls=":", label="Brickr (BRICKS mean)")
-        ax.axvline(auto_time_limit(int(vox.sum())), color="tab:green", ls="--",
-                   label="default budget")
-        comps = [(t, c) for t, c, _ in trace if c is not None and c > 1]
-        if comps:
-            ax2 = ax.twinx()
-            ax2.step([t for t, _ in comps], [c for _, c in comps], where="post",
-                     color="tab:red", label="components")
-            ax2.set_ylabel("components", color="tab:red")
-        ax.set_xscale("log")
-        ax.set_xlabel("seconds (warm start included)")
-        ax.set_ylabel("bricks")
-        ax.set_title(f"{args.model} {res}: {int(vox.sum())} voxels")
-        ax.legend(loc="upper right", fontsize=8)
+        for t, c, b in [(0.0, None, warm.n_bricks)] + out.stats["trace"]:
+            rows.append({"resolution": res, "seconds": round(t_warm + t, 4),
+                         "components": "" if c is None else c, "bricks": b,
+                         "default_budget": defaults[res]})
         print(f"{res}: OP {warm.n_bricks} -> {out.stats['bricks']} bricks, "
               f"{out.stats['components']} components in {budget} s", file=sys.stderr)
-    fig.tight_layout()
-    fig.savefig(args.out, dpi=110)
-    with open(args.out.with_suffix(".csv"), "w", newline="") as fh:
+    with open(csv_path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    print(f"written {args.out} and {args.out.with_suffix('.csv')}")
+    plot(rows, defaults, args.out, args.model)
+    print(f"written {args.out} and {csv_path}")
     return 0
 
 
