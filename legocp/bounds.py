@@ -44,6 +44,7 @@ __all__ = [
     "layer_regions",
     "fractional_bound",
     "dual_bounds",
+    "lp_bound",
     "min_tiling",
 ]
 
@@ -228,6 +229,36 @@ def fractional_bound(mask: np.ndarray) -> int:
     return -(-total // _UNIT)
 
 
+def lp_bound(mask: np.ndarray, time_limit: float = 10.0) -> int | None:
+    """The tiling LP's bound for a 2-D region, from a dual solution checked here: HiGHS
+    (through scipy) solves the LP, and its dual values ``y`` are scaled down until every
+    placement's cells sum to at most 1, so ``ceil(sum of y)`` is a valid bound whatever
+    the solver's tolerances. None when HiGHS does not finish in ``time_limit``.
+
+    >>> lp_bound(np.ones((3, 3), dtype=bool))
+    2
+    """
+    import scipy.sparse as sp
+    from scipy.optimize import linprog
+
+    mask = np.asarray(mask, dtype=bool)
+    _, _, pl_ptr, pl_cell = _layer_placements(mask)
+    n, m = int(mask.sum()), len(pl_ptr) - 1
+    cols = np.repeat(np.arange(m), np.diff(pl_ptr))
+    a = sp.csr_matrix((np.ones(len(pl_cell)), (pl_cell, cols)), shape=(n, m))
+    try:  # interior point (with crossover) is the faster on big regions
+        res = linprog(np.ones(m), A_eq=a, b_eq=np.ones(n), bounds=(0, None),
+                      method="highs-ipm" if n > 300 else "highs-ds",
+                      options={"time_limit": max(0.01, float(time_limit))})
+    except ValueError:  # pragma: no cover - malformed options on an old scipy
+        return None
+    if res.status != 0 or getattr(res, "eqlin", None) is None:
+        return None
+    y = np.asarray(res.eqlin.marginals, dtype=np.float64)
+    worst = max(1.0, float((a.T @ y).max()))
+    return int(math.ceil(float(y.sum()) / worst - 1e-9))
+
+
 def _is_one_brick(mask: np.ndarray) -> bool:
     sx, sy = mask.shape
     return sx <= MAX_SIDE and sy <= MAX_SIDE and bool(LEGAL[sx, sy]) and bool(mask.all())
@@ -276,7 +307,8 @@ def min_tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1,
 
 def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
                       fast: bool = False, region_time_limit: float = 10.0,
-                      workers: int = 1, passes: int = 10) -> dict:
+                      workers: int = 1, passes: int = 10, lp: bool = True,
+                      cp_sat_cells: int = 800) -> dict:
     """A lower bound on the bricks of any layout of ``voxels``.
 
     Parameters
@@ -288,6 +320,12 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
     fast : bool
         No CP-SAT: per region the larger of the fractional bound and a dual-ascent bound
         (a feasible solution of the dual of the tiling LP, see :func:`dual_bounds`).
+    lp : bool
+        In full mode, also the LP bound of each region (:func:`lp_bound`), which is what
+        keeps the bound strong on regions CP-SAT cannot finish.
+    cp_sat_cells : int
+        In full mode, regions of more cells skip CP-SAT (with a short time limit it proves
+        nothing on them: its presolve alone takes seconds) and keep the LP bound.
 
     Returns
     -------
@@ -321,9 +359,9 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
         for i, sl in enumerate(ndimage.find_objects(lab)):
             mask = lab[sl] == i + 1
             regions += 1
-            lo = int(lows[i])
+            lo = quick = int(lows[i])
             if _is_one_brick(mask):
-                b, opt, lo = 1, True, 1
+                b, opt, quick = 1, True, 1
             elif fast:
                 b, opt = lo, False
             else:
@@ -335,11 +373,18 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
                     else:
                         limit = region_time_limit if left is None else min(
                             region_time_limit, left)
-                        cache[key] = min_tiling(mask, limit, workers, lower=lo)
+                        t_lp = time.perf_counter()
+                        b_lp = lp_bound(mask, limit) if lp else None
+                        lo = max(lo, b_lp or 0)
+                        limit -= time.perf_counter() - t_lp
+                        if int(mask.sum()) <= cp_sat_cells and limit > 0:
+                            cache[key] = min_tiling(mask, limit, workers, lower=lo)
+                        else:
+                            cache[key] = (lo, False)
                 if key in cache:
                     b, opt = cache[key]
                     b = max(b, lo)
-            fast_total += lo
+            fast_total += quick
             bound += b
             optimal_regions += bool(opt)
             layer_ok = layer_ok and bool(opt)
