@@ -98,6 +98,11 @@ def _add_solve(p: argparse.ArgumentParser) -> None:
                         "(default: 1)")
     p.add_argument("--force", action="store_true",
                    help="allow --warm none on shapes above its size limit")
+    p.add_argument("--no-bounds", dest="bounds", action="store_false",
+                   help="skip the lower bounds on bricks and components (and the proofs)")
+    p.add_argument("--prove-time", type=float, default=10.0, metavar="S",
+                   help="seconds for proving detached components unavoidable, when any "
+                        "remain (default: 10; 0 skips it)")
     p.add_argument("--greedy-share", type=_positive_float, default=0.5, metavar="F",
                    help="share of the time for greedy re-tiling windows before the exact "
                         "ones (default: 0.5)")
@@ -168,7 +173,8 @@ def _run_solve(args) -> int:
                        surface=shell, schedule=args.schedule, progress=progress,
                        time_limit=args.time_limit, workers=args.workers, force=args.force,
                        window_time=args.window_time, max_windows=args.max_windows,
-                       patience=args.patience, greedy_share=args.greedy_share)
+                       patience=args.patience, greedy_share=args.greedy_share,
+                       bounds=args.bounds, prove_time=args.prove_time)
     except (WholeModelTooLarge, NoLayoutFound) as exc:
         raise UserError(str(exc)) from None
     finally:
@@ -194,7 +200,10 @@ def _run_solve(args) -> int:
             print(f"layout written to {args.out}")
     if result.interrupted:
         return EXIT_INTERRUPTED
-    return EXIT_OK if result.metrics["components"] == 1 else EXIT_DISCONNECTED
+    if result.metrics["components"] == 1:
+        return EXIT_OK
+    return EXIT_UNBUILDABLE if result.metrics.get("bounds", {}).get("unavoidable") \
+        else EXIT_DISCONNECTED
 
 
 # ---------------------------------------------------------------------------------------

@@ -26,7 +26,7 @@ from .voxels import check_voxels
 from .warm import WARM_STARTS
 
 __all__ = ["solve", "SolveResult", "WARM_STARTS", "WARM_CHOICES", "WINDOW_SOLVERS",
-           "no_windows", "NoLayoutFound"]
+           "no_windows", "NoLayoutFound", "add_bounds"]
 
 
 @dataclass
@@ -88,6 +88,11 @@ class SolveResult:
                "warm_seconds": round(self.solver_info["warm_seconds"], 4),
                "secondary_voxels": sum(c["voxels"] for c in m["secondary"]["components"]),
                "interrupted": self.interrupted}
+        if "bounds" in m:
+            b = m["bounds"]
+            out.update({"bricks_bound": b["bricks"], "gap_percent": b["gap_percent"],
+                        "components_bound": b["components"],
+                        "unavoidable": b["unavoidable"], "bound_seconds": b["seconds"]})
         out.update({k: v for k, v in self.solver_info.get("window_stats", {}).items()
                     if k != "trace"})
         return out
@@ -102,6 +107,14 @@ class SolveResult:
                  f"{self.solver_info['windows']}, seed {self.solver_info['seed']}: "
                  f"{self.seconds:.2f} s, SNC {m['snc']:.2f}, layout "
                  f"{'valid' if self.valid else 'INVALID'}"]
+        if "bounds" in m:
+            b = m["bounds"]
+            lines.append(f"  lower bounds: {b['bricks']} bricks (gap {b['gap_percent']:.1f}%), "
+                         f"{b['components']} component(s)")
+            for c in b["proven"]:
+                where = f", region {c['region']}" if c["region"] else ""
+                lines.append(f"  proven unavoidable: a detached component of {c['voxels']} "
+                             f"voxel(s) ({c['kind']} argument{where})")
         if self.interrupted:
             lines.append("  interrupted: this is the best layout found so far")
         return "\n".join(lines)
@@ -111,7 +124,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
           surface: np.ndarray | None = None, border: np.ndarray | None = None,
           schedule: str = "full",
           progress: Callable[[str], None] | None = None, time_limit: float | None = None,
-          workers: int = 1, force: bool = False, **window_options) -> SolveResult:
+          workers: int = 1, force: bool = False, bounds: bool = True,
+          prove_time: float = 10.0, **window_options) -> SolveResult:
     """Solve ``voxels``: warm start, then window re-solving, then metrics.
 
     ``warm="none"`` solves one CP-SAT model of the whole shape within ``time_limit``
@@ -125,6 +139,11 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     warm start's Equation 1; by default it is computed from the voxels (a filled voxel
     with an empty 6-neighbour), as the paper's implementation does, which measured 0.4% to
     1% fewer bricks on BRICKS medium and high than taking the shell.
+
+    With ``bounds`` (default), the metrics also hold lower bounds (see :func:`add_bounds`):
+    bricks (the fast per-layer tiling bound) and components (islands, plus what the prover
+    shows unavoidable within ``prove_time`` seconds when the layout is disconnected). The
+    solve's ``seconds`` do not include them; ``metrics["bounds"]["seconds"]`` does.
     """
     if warm not in WARM_CHOICES:
         raise ValueError(f"unknown warm start {warm!r}; choose from {sorted(WARM_CHOICES)}")
@@ -166,4 +185,36 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
             "seed": seed, "schedule": schedule, "warm_seconds": warm_seconds,
             "seconds": seconds, "window_stats": outcome.stats}
     metrics["seconds"] = seconds
+    if bounds and not outcome.interrupted:
+        add_bounds(voxels, outcome.layout, metrics, prove_time=prove_time, seed=seed)
     return SolveResult(outcome.layout, metrics, info, seconds, True, outcome.interrupted)
+
+
+def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time: float = 10.0,
+               seed: int = 0) -> dict:
+    """Put lower bounds on bricks and components, and the gap, into ``metrics["bounds"]``.
+
+    ``gap_percent`` is ``100 (bricks - bound) / bricks``. When the layout has more
+    components than there are voxel islands, :func:`legocp.prove.prove` looks for proofs
+    that the extra ones are unavoidable; ``unavoidable`` is True when the layout's count
+    equals the proven bound (every extra component is proven), and ``proven`` names them.
+    """
+    from .bounds import brick_lower_bound, component_lower_bound
+
+    t0 = time.perf_counter()
+    bricks = brick_lower_bound(voxels, fast=True)["bound"]
+    comps = component_lower_bound(voxels)
+    proven: list[dict] = []
+    if metrics["components"] > comps and prove_time > 0:
+        from .prove import prove
+
+        result = prove(voxels, layout, time_limit=prove_time, seed=seed)
+        comps = max(comps, result.component_bound)
+        proven = [{"voxels": c["voxels"], "kind": c["kind"], "region": c["region"]}
+                  for c in result.components if c["proven"]]
+    out = {"bricks": int(bricks), "components": int(comps),
+           "gap_percent": round(100.0 * (metrics["bricks"] - bricks) / metrics["bricks"], 2),
+           "unavoidable": metrics["components"] > 1 and metrics["components"] == comps,
+           "proven": proven, "seconds": round(time.perf_counter() - t0, 4)}
+    metrics["bounds"] = out
+    return out

@@ -1,0 +1,51 @@
+"""Bounds in every solve result, and exit 4 when every detached component is proven."""
+
+import json
+
+import numpy as np
+
+from legocp.cli import EXIT_DISCONNECTED, EXIT_OK, EXIT_UNBUILDABLE, main
+from legocp.solve import solve
+
+
+def figure16() -> np.ndarray:
+    """Two voxels beside a column on perpendicular sides, unsupported: one is always
+    detached (the paper's Figure 16), next to a solid body."""
+    vox = np.zeros((5, 6, 3), dtype=bool)
+    vox[2, 2, :] = True
+    vox[2:4, 3:5, :] = True
+    vox[1, 2, 1] = vox[2, 1, 1] = True
+    return vox
+
+
+def test_bounds_hold_on_a_box():
+    vox = np.ones((8, 8, 4), dtype=bool)
+    r = solve(vox, windows="exact", seed=0, time_limit=2)
+    b = r.metrics["bounds"]
+    assert b["bricks"] <= r.metrics["bricks"] and b["gap_percent"] >= 0
+    assert b["components"] == 1 and not b["unavoidable"]
+    s = r.summary()
+    assert s["bricks_bound"] == b["bricks"] and s["components_bound"] == 1
+
+
+def test_no_bounds_leaves_them_out():
+    r = solve(np.ones((4, 4, 2), dtype=bool), bounds=False)
+    assert "bounds" not in r.metrics and "bricks_bound" not in r.summary()
+
+
+def test_unavoidable_component_exits_4(tmp_path, capsys):
+    path = tmp_path / "fig16.npy"
+    np.save(path, figure16())
+    assert main(["solve", str(path), "--json"]) == EXIT_UNBUILDABLE
+    line = json.loads(capsys.readouterr().out.strip())
+    assert line["components"] == 2 and line["components_bound"] == 2 and line["unavoidable"]
+    assert main(["solve", str(path), "--prove-time", "0"]) == EXIT_DISCONNECTED
+    assert "proven unavoidable" not in capsys.readouterr().out
+
+
+def test_one_voxel_more_connects_and_exits_0(tmp_path):
+    vox = figure16()
+    vox[1, 2, 0] = True  # a support under one of the two: now a legal layout connects
+    path = tmp_path / "closed.npy"
+    np.save(path, vox)
+    assert main(["solve", str(path), "--time-limit", "2"]) == EXIT_OK
