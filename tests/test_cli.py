@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from legocp.cli import EXIT_BAD_INPUT, EXIT_DISCONNECTED, EXIT_OK, main
+from legocp.cli import EXIT_BAD_INPUT, EXIT_DISCONNECTED, EXIT_OK, EXIT_UNBUILDABLE, main
 from legocp.layout import read_layout, validate_layout
 
 SUMMARY_KEYS = {"voxels", "bricks", "components", "snc", "seconds", "valid"}
@@ -70,13 +70,22 @@ def test_out_writes_a_valid_layout(box, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("warm", ["op", "random"])
-def test_exit_code_3_for_two_islands(islands, tmp_path, capsys, warm):
+def test_exit_code_3_for_two_islands_without_bounds(islands, tmp_path, capsys, warm):
     out_path = tmp_path / "l.json"
-    code, out, _ = run(capsys, islands, "--warm", warm, "--json", "--out", out_path)
+    code, out, _ = run(capsys, islands, "--warm", warm, "--json", "--out", out_path,
+                       "--no-bounds")
     assert code == EXIT_DISCONNECTED
     assert json.loads(out)["components"] == 2
     lay, _ = read_layout(out_path)          # a disconnected layout is still written
     validate_layout(np.load(islands), lay)
+
+
+def test_exit_code_4_for_two_islands(islands, capsys):
+    # two 6-connected islands: no layout has fewer than two components, a proof in itself
+    code, out, _ = run(capsys, islands, "--json")
+    assert code == EXIT_UNBUILDABLE
+    line = json.loads(out)
+    assert line["components"] == line["components_bound"] == 2 and line["unavoidable"]
 
 
 def test_human_summary(box, capsys):
