@@ -100,6 +100,9 @@ def _add_solve(p: argparse.ArgumentParser) -> None:
                    help="allow --warm none on shapes above its size limit")
     p.add_argument("--no-bounds", dest="bounds", action="store_false",
                    help="skip the lower bounds on bricks and components (and the proofs)")
+    p.add_argument("--bound-time", type=float, default=0.0, metavar="S",
+                   help="seconds for the per-layer CP-SAT brick bound; 0 (default): the "
+                        "fast bound, no solver")
     p.add_argument("--prove-time", type=float, default=10.0, metavar="S",
                    help="seconds for proving detached components unavoidable, when any "
                         "remain (default: 10; 0 skips it)")
@@ -174,7 +177,8 @@ def _run_solve(args) -> int:
                        time_limit=args.time_limit, workers=args.workers, force=args.force,
                        window_time=args.window_time, max_windows=args.max_windows,
                        patience=args.patience, greedy_share=args.greedy_share,
-                       bounds=args.bounds, prove_time=args.prove_time)
+                       bounds=args.bounds, prove_time=args.prove_time,
+                       bound_time=args.bound_time)
     except (WholeModelTooLarge, NoLayoutFound) as exc:
         raise UserError(str(exc)) from None
     finally:

@@ -125,7 +125,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
           schedule: str = "full",
           progress: Callable[[str], None] | None = None, time_limit: float | None = None,
           workers: int = 1, force: bool = False, bounds: bool = True,
-          prove_time: float = 10.0, **window_options) -> SolveResult:
+          prove_time: float = 10.0, bound_time: float = 0.0,
+          **window_options) -> SolveResult:
     """Solve ``voxels``: warm start, then window re-solving, then metrics.
 
     ``warm="none"`` solves one CP-SAT model of the whole shape within ``time_limit``
@@ -186,13 +187,18 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
             "seconds": seconds, "window_stats": outcome.stats}
     metrics["seconds"] = seconds
     if bounds and not outcome.interrupted:
-        add_bounds(voxels, outcome.layout, metrics, prove_time=prove_time, seed=seed)
+        add_bounds(voxels, outcome.layout, metrics, prove_time=prove_time,
+                   bound_time=bound_time, seed=seed)
     return SolveResult(outcome.layout, metrics, info, seconds, True, outcome.interrupted)
 
 
 def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time: float = 10.0,
-               seed: int = 0) -> dict:
+               bound_time: float = 0.0, seed: int = 0) -> dict:
     """Put lower bounds on bricks and components, and the gap, into ``metrics["bounds"]``.
+
+    The brick bound is the fast one (no solver) unless ``bound_time`` > 0, which runs the
+    per-layer CP-SAT minimum tilings within that many seconds (on the bundled Spot model:
+    216 in 3.8 s, against 188 for the fast bound in 0.5 s).
 
     ``gap_percent`` is ``100 (bricks - bound) / bricks``. When the layout has more
     components than there are voxel islands, :func:`legocp.prove.prove` looks for proofs
@@ -202,7 +208,8 @@ def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time:
     from .bounds import brick_lower_bound, component_lower_bound
 
     t0 = time.perf_counter()
-    bricks = brick_lower_bound(voxels, fast=True)["bound"]
+    bricks = brick_lower_bound(voxels, fast=bound_time <= 0,
+                               time_limit=bound_time if bound_time > 0 else None)["bound"]
     comps = component_lower_bound(voxels)
     proven: list[dict] = []
     if metrics["components"] > comps and prove_time > 0:
