@@ -7,9 +7,10 @@ Usage::
         [--models a,b] [--out CSV]
 
 For every BRICKS model, resolution, warm start and seed, the warm start is computed once
-and both window solvers start from it. The exact search gets ``budget`` times legocp's
-default time limit (half of Brickr's measured time for a model of that size); the
-heuristic runs its own ``components + 20`` iterations. Time is the total of warm start and
+and both window solvers start from it. With ``--budget 1`` the exact search runs at
+legocp's defaults (no time limit given: 0.4 of Brickr's measured time for a model of that
+size, with more for connecting while disconnected); another budget is that multiple of the
+default, as a strict limit. The heuristic runs its own ``components + 20`` iterations. Time is the total of warm start and
 windows. Prints the paper's Table 3 layout with the paper's numbers beside ours, the
 share of models connected, and writes one CSV row per run.
 """
@@ -44,9 +45,11 @@ def run_one(vox, shell, warm, windows, seed, budget):
     t0 = time.perf_counter()
     lay = WARM_STARTS[warm](vox, seed=seed)
     t_warm = time.perf_counter() - t0
-    limit = budget * auto_time_limit(int(vox.sum()))
-    out = WINDOW_SOLVERS[windows](vox, lay, seed=seed, warm=warm,
-                                  time_limit=max(limit - t_warm, 0.0))
+    # budget 1 is legocp's default (time_limit=None: the automatic budget, which lets the
+    # connecting phases run longer while disconnected); other budgets are strict limits
+    limit = None if budget == 1 else max(budget * auto_time_limit(int(vox.sum())) - t_warm,
+                                          0.0)
+    out = WINDOW_SOLVERS[windows](vox, lay, seed=seed, warm=warm, time_limit=limit)
     dt = time.perf_counter() - t0
     validate_layout(vox, out.layout)
     m = layout_metrics(vox, out.layout, surface=shell, seed=seed)

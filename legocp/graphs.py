@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 from scipy.sparse.csgraph import connected_components
 
 from .layout import Layout
@@ -36,6 +37,7 @@ __all__ = [
     "attachment_graph",
     "adjacency_graph",
     "components",
+    "owner_components",
     "to_networkx",
 ]
 
@@ -93,6 +95,23 @@ def components(layout: Layout) -> tuple[int, np.ndarray]:
     return int(count), labels.astype(np.int32)
 
 
+def owner_components(owner: np.ndarray, n: int) -> tuple[int, np.ndarray]:
+    """Components of the attachment graph straight from an owner grid of ``n`` bricks:
+    ``(count, label per brick)``, labels being representatives, not 0..count-1.
+
+    Notes
+    -----
+    A compiled union-find over vertically adjacent cells, O(voxels): for the many small
+    recounts of the search loops, where building a sparse graph costs more than the count.
+    """
+    parent = np.empty(max(n, 1), dtype=np.int64)
+    alive = np.ones(max(n, 1), dtype=np.bool_)
+    count = _count_components(np.ascontiguousarray(owner, dtype=np.int32), alive, n, parent)
+    labels = np.empty(n, dtype=np.int64)
+    _labels(parent, n, labels)
+    return int(count), labels
+
+
 def to_networkx(matrix: sp.spmatrix):
     """A networkx Graph view of a sparse graph, for algorithms scipy lacks."""
     import networkx as nx
@@ -102,3 +121,44 @@ def to_networkx(matrix: sp.spmatrix):
     coo = sp.triu(matrix, k=1).tocoo()
     g.add_edges_from(zip(coo.row.tolist(), coo.col.tolist()))
     return g
+
+
+# ---------------------------------------------------------------------------------------
+# compiled union-find, shared with legocp.retile
+
+
+@njit(cache=True)
+def _find(parent, i):
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@njit(cache=True)
+def _count_components(own, alive, n, parent):
+    """Union bricks stacked on one another; returns the number of live roots."""
+    for i in range(n):
+        parent[i] = i
+    X, Y, Z = own.shape
+    for x in range(X):
+        for y in range(Y):
+            for z in range(Z - 1):
+                a = own[x, y, z]
+                b = own[x, y, z + 1]
+                if a >= 0 and b >= 0:
+                    ra = _find(parent, a)
+                    rb = _find(parent, b)
+                    if ra != rb:
+                        parent[ra] = rb
+    c = 0
+    for i in range(n):
+        if alive[i] and parent[i] == i:
+            c += 1
+    return c
+
+
+@njit(cache=True)
+def _labels(parent, n, labels):
+    for i in range(n):
+        labels[i] = _find(parent, i)

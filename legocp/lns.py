@@ -39,11 +39,16 @@ from .graphs import adjacency_pairs, attachment_pairs
 from .layout import Layout, LayoutError, owner_grid, validate_layout
 from .retile import greedy_windows
 
-__all__ = ["LnsState", "exact_lns", "auto_time_limit", "WindowSizer"]
+__all__ = ["LnsState", "exact_lns", "auto_time_limit", "WindowSizer", "CONNECT_EXTENSION"]
 
 #: (side, height) of the greedy windows, in the order they run; measured on BRICKS low
 #: and medium models, one-layer windows harvest fastest and 10 x 10 x 2 ones go deepest.
 GREEDY_SHAPES = ((8, 1), (10, 2), (6, 2))
+
+#: Under the automatic budget, how many times longer the connecting phases may go on while
+#: the layout is disconnected (a few hard OP starts at low resolution connect only after
+#: 0.1 to 0.3 s, where the budget is 0.05 s).
+CONNECT_EXTENSION = 10.0
 
 # Brickr's mean time on BRICKS measured on this machine (low, medium, high resolution),
 # against mean voxels. The default budget of the window search is 0.4 of it, interpolated
@@ -183,16 +188,20 @@ def _improve_centre(state: LnsState, rng) -> tuple:
 class _Search:
     """Counters, clock, trace and the current layout of one LNS run."""
 
-    def __init__(self, voxels, layout, time_limit, rng, deterministic, progress, trace):
+    def __init__(self, voxels, layout, time_limit, rng, deterministic, progress, trace,
+                 connect_limit=None):
         self.voxels = voxels
         self.t0 = time.perf_counter()
         self.time_limit = time_limit
+        # the deadline of the phases that connect (components come first)
+        self.connect_limit = max(time_limit, connect_limit or time_limit)
         self.rng = rng
         self.deterministic = deterministic  # bounded by window counts: never read the clock
         self.progress = progress
         self.rows = layout.bricks
         self.state: LnsState | None = None
         self.g_tried = self.g_accepted = 0
+        self.r_tried = self.r_accepted = 0
         self.tried = self.accepted = self.improved = self.since = 0
         self.spent = 0.0
         self.t_connected = None
@@ -209,22 +218,27 @@ class _Search:
 
     def greedy(self, share: float, cycles: int) -> None:
         """Greedy windows over :data:`GREEDY_SHAPES`, ``cycles`` times or until a cycle saves
-        under 0.2%, within ``share`` of the time limit (from the start of the search)."""
+        under 0.2%, within ``share`` of the time that remains (at least one batch)."""
         if self.state is not None:
             self.rows = self.state.rows
         # A deterministic search runs its greedy cycles to the end: only the total time
         # limit, checked between batches, can cut them.
-        limit = self.time_limit if self.deterministic else share * self.time_limit
+        now = self.elapsed()
+        limit = self.time_limit if self.deterministic else (
+            now + share * max(self.time_limit - now, 0.0))
         comps = None
+        first = True
         for _ in range(cycles):
             before = len(self.rows)
             for side, height in GREEDY_SHAPES:
                 left = limit - self.elapsed()
-                if left <= 0:
+                if left <= 0 and not first:
                     break
+                first = False
                 self.rows, st = greedy_windows(self.voxels, self.rows,
                                                n_windows=max(1000, len(self.rows)),
-                                               side=side, height=height, time_limit=left,
+                                               side=side, height=height,
+                                               time_limit=max(left, 1e-3),
                                                seed=int(self.rng.integers(1 << 30)))
                 self.g_tried += st["windows"]
                 self.g_accepted += st["accepted"]
@@ -236,13 +250,37 @@ class _Search:
                 break
         self.state = LnsState(self.voxels, Layout.from_bricks(self.voxels.shape, self.rows))
 
+    def reassemble(self, warm: str) -> None:
+        """While disconnected: the paper's Algorithm 2 windows (milliseconds each), kept
+        only when no worse; it connected every OP warm start of BRICKS low and medium in
+        the benchmark, where a single exact window under a 0.05 s budget sometimes did not."""
+        from .reassembly import heuristic_reassembly
+
+        state = self.state
+        if state.n_components == 1:
+            return
+        # up to 40% of the budget from the start (at least one window); no clock when
+        # deterministic: Algorithm 2's own bound of components + 20 windows then
+        limit = None if self.deterministic else 0.4 * self.connect_limit - self.elapsed()
+        out = heuristic_reassembly(self.voxels, state.layout(), warm=warm, monotone=True,
+                                   seed=int(self.rng.integers(1 << 30)),
+                                   time_limit=None if limit is None else max(limit, 0.0))
+        self.r_tried += out.stats["windows_tried"]
+        self.r_accepted += out.stats["windows_accepted"]
+        if out.stats["windows_accepted"]:
+            state.set_rows(out.layout.bricks)
+        self._mark(state.n_components, len(state.rows))
+        if out.interrupted:
+            raise KeyboardInterrupt
+
     def exact(self, sizer, connect_only: bool, window_time, workers, max_windows, patience,
               parameters) -> None:
         """Exact windows until the time limit, the window limits, or (``connect_only``) the
         layout is connected."""
         state = self.state
+        deadline = self.connect_limit if connect_only else self.time_limit
         while True:
-            remaining = self.time_limit - self.elapsed()
+            remaining = deadline - self.elapsed()
             if max_windows is not None and self.tried >= max_windows:
                 break
             if patience is not None and self.since >= patience:
@@ -282,18 +320,24 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
               max_windows: int | None = None, patience: int | None = None,
               progress=None, trace: bool = False, improve: bool = True,
               parameters: dict | None = None, sizer: "WindowSizer | None" = None,
-              greedy: bool = True, greedy_share: float = 0.5, **_ignored):
+              greedy: bool = True, greedy_share: float = 0.5, warm: str = "op",
+              **_ignored):
     """Improve ``layout`` with greedy, then exact CP-SAT windows. Returns a ``WindowOutcome``.
 
-    Phases: one greedy cycle (at most a fifth of ``greedy_share`` of the time); exact
-    windows around secondary components while the layout is disconnected; the remaining
+    Phases: while the layout is disconnected, the paper's Algorithm 2 windows (kept only
+    when no worse, with the priorities of ``warm``; at most 40% of the time); one greedy
+    cycle (up to half of ``greedy_share`` of the remaining time); exact windows around
+    secondary components while still disconnected; the remaining
     greedy cycles (up to ``greedy_share`` of the time); exact windows anywhere to save
     bricks until the time is up.
 
     Parameters
     ----------
     time_limit : float, optional
-        Total seconds for the search (default :func:`auto_time_limit`).
+        Total seconds for the search. Default: :func:`auto_time_limit`, and while the
+        layout is disconnected the connecting phases may go on up to
+        :data:`CONNECT_EXTENSION` times as long, since components come first. A given
+        limit is kept strictly.
     window_time : float
         CP-SAT's deterministic time limit per window (about seconds).
     max_windows, patience : int, optional
@@ -308,10 +352,13 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     """
     from .solve import WindowOutcome
 
+    connect_limit = None
     if time_limit is None:
         time_limit = auto_time_limit(int(voxels.sum()))
+        connect_limit = CONNECT_EXTENSION * time_limit
     search = _Search(voxels, layout, time_limit, np.random.default_rng(seed),
-                     deterministic=max_windows is not None, progress=progress, trace=trace)
+                     deterministic=max_windows is not None, progress=progress, trace=trace,
+                     connect_limit=connect_limit)
     search._mark(components_of(layout), layout.n_bricks)
     # Connect windows start small: under a tight budget the first one must finish (5 x 5 x 3
     # connected 40 of 40 OP runs of five hard BRICKS low models in 0.055 s, 6 x 6 x 4 37).
@@ -321,10 +368,10 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
                 patience=patience, parameters=parameters)
     interrupted = False
     try:
+        search.state = LnsState(voxels, layout)
+        search.reassemble(warm)  # components come first: connecting gets the first time
         if greedy:
-            search.greedy(greedy_share / 5, cycles=1)
-        else:
-            search.state = LnsState(voxels, layout)
+            search.greedy(greedy_share / 2, cycles=1)
         search.exact(connect_sizer, connect_only=True, **opts)
         if greedy and improve:
             search.greedy(greedy_share, cycles=3)
@@ -338,6 +385,8 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     stats = {"windows_tried": search.tried, "windows_accepted": search.accepted,
              "windows_improved": search.improved, "greedy_windows_tried": search.g_tried,
              "greedy_windows_accepted": search.g_accepted,
+             "reassembly_windows_tried": search.r_tried,
+             "reassembly_windows_accepted": search.r_accepted,
              "time_to_one_component": None if search.t_connected is None
              else round(search.t_connected, 4),
              "lns_seconds": round(search.elapsed(), 4), "time_limit": time_limit,

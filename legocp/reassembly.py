@@ -22,9 +22,10 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from numba import njit
 
-from .graphs import adjacency_pairs, components
-from .layout import Layout, owner_grid, validate_layout
+from .graphs import owner_components
+from .layout import Layout, expand_cells, owner_grid, validate_layout
 from .voxels import surface_voxels
 from .warm.merge import MODE_OP, MODE_RANDOM, merge_bricks, preferred_directions
 
@@ -38,8 +39,14 @@ WINDOW_Z = (3, 5)
 def heuristic_reassembly(voxels: np.ndarray, layout: Layout, *, seed: int = 0,
                          surface: np.ndarray | None = None, schedule: str = "full",
                          warm: str = "op", progress=None, max_iterations: int | None = None,
+                         monotone: bool = False, time_limit: float | None = None,
                          **_ignored):
-    """Algorithm 2 on ``layout``; returns a ``WindowOutcome`` with the final layout."""
+    """Algorithm 2 on ``layout``; returns a ``WindowOutcome`` with the final layout.
+
+    ``monotone`` keeps a rebuilt window only if the layout is no worse in (components,
+    bricks): not the paper's rule, but how the exact LNS uses these windows, as a cheap
+    first attempt at connecting before CP-SAT. ``time_limit`` (seconds) stops it early.
+    """
     from .solve import WindowOutcome
 
     t0 = time.perf_counter()
@@ -50,14 +57,16 @@ def heuristic_reassembly(voxels: np.ndarray, layout: Layout, *, seed: int = 0,
     pref = preferred_directions(voxels)
     rows = layout.bricks.copy()
     owner = layout.owner
-    n_comp, labels = components(layout)
+    n_comp, labels = owner_components(owner, len(rows))
     start = (n_comp, len(rows))
     limit = n_comp + EXTRA_ITERATIONS if max_iterations is None else max_iterations
-    it = 0
+    it = accepted = 0
     t_connected = 0.0 if n_comp == 1 else None
     interrupted = False
     try:
         while it < limit and n_comp > 1:
+            if time_limit is not None and it and time.perf_counter() - t0 >= time_limit:
+                break
             it += 1
             brick = _pick_brick(rows, owner, labels, rng)
             dims = (rng.choice(WINDOW_XY), rng.choice(WINDOW_XY), rng.choice(WINDOW_Z))
@@ -66,11 +75,14 @@ def heuristic_reassembly(voxels: np.ndarray, layout: Layout, *, seed: int = 0,
             hi = np.minimum(centre + np.array(dims) // 2 + 1, voxels.shape)
             sub = owner[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
             freed = np.unique(sub[sub >= 0])
-            rows = _rebuild(voxels, rows, freed, border_vox, pref, schedule, mode,
-                            int(rng.integers(1 << 30)))
-            owner = owner_grid(voxels.shape, rows)
-            lay = Layout.from_bricks(voxels.shape, rows)
-            n_comp, labels = components(lay)
+            new_rows = _rebuild(voxels, rows, freed, border_vox, pref, schedule, mode,
+                                int(rng.integers(1 << 30)))
+            new_owner = owner_grid(voxels.shape, new_rows)
+            new_comp, new_labels = owner_components(new_owner, len(new_rows))
+            if monotone and (new_comp, len(new_rows)) > (n_comp, len(rows)):
+                continue
+            rows, owner, n_comp, labels = new_rows, new_owner, new_comp, new_labels
+            accepted += 1
             if n_comp == 1 and t_connected is None:
                 t_connected = time.perf_counter() - t0
             if progress:
@@ -79,7 +91,7 @@ def heuristic_reassembly(voxels: np.ndarray, layout: Layout, *, seed: int = 0,
         interrupted = True
     out = Layout.from_bricks(voxels.shape, rows)
     validate_layout(voxels, out)
-    stats = {"windows_tried": it, "windows_accepted": it, "iterations": it,
+    stats = {"windows_tried": it, "windows_accepted": accepted, "iterations": it,
              "time_to_one_component": None if t_connected is None else round(t_connected, 4),
              "lns_seconds": round(time.perf_counter() - t0, 4),
              "start_components": start[0], "start_bricks": start[1]}
@@ -89,15 +101,37 @@ def heuristic_reassembly(voxels: np.ndarray, layout: Layout, *, seed: int = 0,
 def _pick_brick(rows, owner, labels, rng) -> int:
     """A random brick of a random non-largest component, touching another component."""
     area = rows[:, 3] * rows[:, 4]
-    sizes = np.bincount(labels, weights=area)
+    sizes = np.bincount(labels, weights=area, minlength=len(rows))
     largest = int(np.argmax(sizes))
     comp = rng.choice(np.setdiff1d(np.unique(labels), [largest]))
-    adj = adjacency_pairs(owner, len(rows))
-    cross = adj[labels[adj[:, 0]] != labels[adj[:, 1]]].ravel()
-    cand = np.unique(cross[labels[cross] == comp])
+    touching = np.zeros(len(rows), dtype=np.bool_)
+    _touching_other(owner, labels, touching)
+    cand = np.flatnonzero(touching & (labels == comp))
     if len(cand) == 0:  # an island of its own: any of its bricks
         cand = np.flatnonzero(labels == comp)
     return int(rng.choice(cand))
+
+
+@njit(cache=True)
+def _touching_other(owner, labels, out):
+    """Mark bricks that share an edge, in their layer, with a brick of another component."""
+    X, Y, Z = owner.shape
+    for x in range(X):
+        for y in range(Y):
+            for z in range(Z):
+                a = owner[x, y, z]
+                if a < 0:
+                    continue
+                if x + 1 < X:
+                    b = owner[x + 1, y, z]
+                    if b >= 0 and labels[a] != labels[b]:
+                        out[a] = True
+                        out[b] = True
+                if y + 1 < Y:
+                    b = owner[x, y + 1, z]
+                    if b >= 0 and labels[a] != labels[b]:
+                        out[a] = True
+                        out[b] = True
 
 
 def _rebuild(voxels, rows, freed, border_vox, pref, schedule, mode, seed) -> np.ndarray:
@@ -105,10 +139,8 @@ def _rebuild(voxels, rows, freed, border_vox, pref, schedule, mode, seed) -> np.
     keep = np.ones(len(rows), dtype=bool)
     keep[freed] = False
     kept = rows[keep]
-    cells = np.zeros(voxels.shape, dtype=bool)
-    cells[owner_grid(voxels.shape, rows[freed]) >= 0] = True
-    units = np.argwhere(cells)
-    unit_rows = np.column_stack([units, np.ones((len(units), 2), np.int64)]).astype(np.int32)
+    _, x, y, z = expand_cells(rows[freed])
+    unit_rows = np.column_stack([x, y, z, np.ones((len(x), 2), np.int64)]).astype(np.int32)
     all_rows = np.concatenate([kept, unit_rows])
     owner = owner_grid(voxels.shape, all_rows)
     flat = owner[voxels]

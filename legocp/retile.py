@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit
 
 from .bricks import FOOTPRINTS
+from .graphs import _count_components, _find
 from .layout import Layout, owner_grid
 from .warm.merge import preferred_directions
 
@@ -91,36 +92,6 @@ def greedy_windows(voxels: np.ndarray, rows: np.ndarray, *, n_windows: int = 100
     out = np.column_stack([bx[:n], by[:n], bz[:n], bsx[:n], bsy[:n]]).astype(np.int32)
     return out, {"windows": int(stats[0]), "accepted": int(stats[1]),
                  "components": int(stats[2])}
-
-
-@njit(cache=True)
-def _find(parent, i):
-    while parent[i] != i:
-        parent[i] = parent[parent[i]]
-        i = parent[i]
-    return i
-
-
-@njit(cache=True)
-def _count_components(own, alive, n, parent):
-    for i in range(n):
-        parent[i] = i
-    X, Y, Z = own.shape
-    for x in range(X):
-        for y in range(Y):
-            for z in range(Z - 1):
-                a = own[x, y, z]
-                b = own[x, y, z + 1]
-                if a >= 0 and b >= 0:
-                    ra = _find(parent, a)
-                    rb = _find(parent, b)
-                    if ra != rb:
-                        parent[ra] = rb
-    c = 0
-    for i in range(n):
-        if alive[i] and parent[i] == i:
-            c += 1
-    return c
 
 
 @njit(cache=True)
