@@ -64,14 +64,19 @@ def run_one(data: Path, name: str, res: str, args) -> dict:
     if args.lns:
         from legocp.solve import solve
 
-        sr = solve(vox, warm="op", windows="exact", seed=1, surface=shell,
-                   time_limit=args.lns)
-        pl = prove(vox, layout=sr.layout, time_limit=args.time_limit,
-                   region_time_limit=args.region_time)
-        lns = {"lns_components": sr.metrics["components"], "lns_bricks": sr.metrics["bricks"],
-               "lns_explained": sum(c["proven"] for c in pl.components),
-               "lns_component_bound": pl.component_bound,
-               "lns_gap": round(sr.metrics["bricks"] / bound["bound"] - 1, 4)}
+        try:
+            sr = solve(vox, warm="op", windows="exact", seed=1, surface=shell,
+                       time_limit=args.lns)
+        except Exception as exc:  # the window search is another module's; keep the row
+            print(f"{res} {name}: exact windows failed: {exc!r}", file=sys.stderr)
+        else:
+            pl = prove(vox, layout=sr.layout, time_limit=args.time_limit,
+                       region_time_limit=args.region_time)
+            lns = {"lns_components": sr.metrics["components"],
+                   "lns_bricks": sr.metrics["bricks"],
+                   "lns_explained": sum(c["proven"] for c in pl.components),
+                   "lns_component_bound": pl.component_bound,
+                   "lns_gap": round(sr.metrics["bricks"] / bound["bound"] - 1, 4)}
     return {
         "model": name, "resolution": res, "voxels": int(vox.sum()), "islands": pr.islands,
         "op_components": n_comp, "op_secondary": n_comp - pr.islands,
