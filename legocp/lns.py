@@ -1,14 +1,16 @@
 """The large-neighbourhood search: free a window of the layout, re-solve it, keep the best.
 
-First, greedy re-tiling windows (:mod:`legocp.retile`), compiled and thousands of times
-cheaper than an exact window, take the easy savings. Then two phases of exact windows:
+Three kinds of windows, cheapest first (see :func:`exact_lns` for the order of phases):
 
-1. While the layout has more than one component: pick a secondary component at random
-   (never the largest) and centre the window on one of its bricks that touches another
-   component in its layer (the paper's rule).
-2. Once connected, while time remains: windows anywhere, centred on a brick drawn with
-   probability inversely proportional to its area (small bricks are where bricks can be
-   saved), to reduce the number of bricks.
+* the paper's Algorithm 2 (:mod:`legocp.reassembly`), kept only when no worse, while the
+  layout is disconnected: milliseconds each, and made for OP layouts;
+* greedy re-tiling windows (:mod:`legocp.retile`), compiled, thousands of times cheaper
+  than an exact window: they take the easy savings of bricks;
+* exact CP-SAT windows (:mod:`legocp.exact.window`). While the layout has more than one
+  component, on a random secondary component (never the largest), centred on one of its
+  bricks that touches another component in its layer (the paper's rule); once connected,
+  anywhere, centred on a brick drawn with probability inversely proportional to its area
+  (small bricks are where bricks can be saved).
 
 A window's answer is accepted only if the re-validated whole layout is lexicographically
 no worse in (components, bricks). Window sides adapt (the CP-SAT Primer's LNS chapter):
@@ -35,7 +37,7 @@ import numpy as np
 
 from .exact.placements import run_ids
 from .exact.window import solve_region
-from .graphs import adjacency_pairs, attachment_pairs
+from .graphs import adjacency_pairs, owner_components
 from .layout import Layout, LayoutError, owner_grid, validate_layout
 from .retile import greedy_windows
 
@@ -59,19 +61,27 @@ _BRICKR_SECONDS = np.log([0.115, 0.91, 27.1])
 
 
 def auto_time_limit(n_voxels: int, factor: float = 0.40) -> float:
-    """Default time budget for a model of ``n_voxels``: ``factor`` x Brickr's time."""
-    t = np.exp(np.interp(np.log(max(n_voxels, 1)), _BRICKR_VOXELS, _BRICKR_SECONDS,
-                         left=-np.inf, right=None))
-    if n_voxels > 128000:  # extrapolate the last segment
-        slope = (_BRICKR_SECONDS[2] - _BRICKR_SECONDS[1]) / (_BRICKR_VOXELS[2] - _BRICKR_VOXELS[1])
-        t = np.exp(_BRICKR_SECONDS[2] + slope * (np.log(n_voxels) - _BRICKR_VOXELS[2]))
-    if n_voxels < 1850:
-        t = 0.115 * n_voxels / 1850.0
+    """Default time budget for a model of ``n_voxels``: ``factor`` x Brickr's time.
+
+    Brickr's time is interpolated in log-log between the three BRICKS resolutions, taken
+    as linear in the voxels below the smallest and extrapolated along the last segment
+    above the largest; the budget is never under 0.02 s.
+    """
+    v = np.log(max(n_voxels, 1))
+    if v < _BRICKR_VOXELS[0]:
+        t = np.exp(_BRICKR_SECONDS[0]) * n_voxels / np.exp(_BRICKR_VOXELS[0])
+    elif v > _BRICKR_VOXELS[2]:
+        slope = ((_BRICKR_SECONDS[2] - _BRICKR_SECONDS[1])
+                 / (_BRICKR_VOXELS[2] - _BRICKR_VOXELS[1]))
+        t = np.exp(_BRICKR_SECONDS[2] + slope * (v - _BRICKR_VOXELS[2]))
+    else:
+        t = np.exp(np.interp(v, _BRICKR_VOXELS, _BRICKR_SECONDS))
     return float(max(factor * t, 0.02))
 
 
 class LnsState:
-    """The current layout as flat arrays: brick rows, owner grid, component labels."""
+    """The current layout as flat arrays: brick rows, owner grid, and a component label
+    (a representative brick) per brick."""
 
     def __init__(self, voxels: np.ndarray, layout: Layout):
         self.voxels = voxels
@@ -80,15 +90,9 @@ class LnsState:
         self.set_rows(layout.bricks)
 
     def set_rows(self, rows: np.ndarray) -> None:
-        from scipy.sparse import csr_matrix
-        from scipy.sparse.csgraph import connected_components
-
         self.rows = np.asarray(rows, dtype=np.int32)
         self.owner = owner_grid(self.voxels.shape, self.rows)
-        n = len(self.rows)
-        pairs = attachment_pairs(self.owner, n)
-        g = csr_matrix((np.ones(len(pairs), np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-        self.n_components, self.labels = connected_components(g, directed=False)
+        self.n_components, self.labels = owner_components(self.owner, len(self.rows))
 
     @property
     def objective(self) -> tuple[int, int]:
@@ -359,7 +363,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     search = _Search(voxels, layout, time_limit, np.random.default_rng(seed),
                      deterministic=max_windows is not None, progress=progress, trace=trace,
                      connect_limit=connect_limit)
-    search._mark(components_of(layout), layout.n_bricks)
+    search._mark(owner_components(layout.owner, layout.n_bricks)[0], layout.n_bricks)
     # Connect windows start small: under a tight budget the first one must finish (5 x 5 x 3
     # connected 40 of 40 OP runs of five hard BRICKS low models in 0.055 s, 6 x 6 x 4 37).
     connect_sizer = WindowSizer(side=5, height=3)
@@ -397,8 +401,3 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         stats["trace"] = search.trace
     return WindowOutcome(layout_out, stats, interrupted)
 
-
-def components_of(layout: Layout) -> int:
-    from .graphs import components
-
-    return components(layout)[0]
