@@ -197,8 +197,10 @@ def run_job(spec: dict) -> dict:
     voxels = np.load(spec["fill"], allow_pickle=False)
     surface = None if spec["out"] is None else np.load(spec["out"], allow_pickle=False)
     warm, windows = METHODS[spec["method"]]
+    # No lower bounds or proofs per job: the paper's tables do not use them, and a proof
+    # attempt on every disconnected warm start would cost seconds a job.
     result = solve(voxels, warm=warm, windows=windows, seed=spec["run"], surface=surface,
-                   time_limit=spec["time_limit"])
+                   time_limit=spec["time_limit"], bounds=False)
     m, s = result.metrics, result.summary()
     sec = m["secondary"]["components"]
     stats = result.solver_info.get("window_stats", {})
@@ -251,7 +253,7 @@ def warm_up(methods: Iterable[str]) -> None:
         pair = METHODS[method]
         if pair in _WARMED:
             continue
-        solve(shape, warm=pair[0], windows=pair[1], seed=0, time_limit=0.05)
+        solve(shape, warm=pair[0], windows=pair[1], seed=0, time_limit=0.05, bounds=False)
         _WARMED.add(pair)
 
 
