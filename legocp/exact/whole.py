@@ -1,9 +1,11 @@
 """One CP-SAT model of the whole shape (``--warm none``): a proven optimum where it finishes.
 
 The region model of :mod:`legocp.exact.window` with every voxel freed and no hint. Whole
-models grow fast (about 20 placements and one flow node per run and voxel): a ~2,000-voxel
-blob solves to optimality in seconds to minutes, 15,000 voxels is not realistic. Shapes
-above :data:`MAX_WHOLE_VOXELS` are refused unless forced.
+models grow fast (about 11 placements a voxel and a flow node per run): small shapes solve
+to proven optimality in seconds, but on a BRICKS low model (kitten, 1,704 voxels, 18,952
+placements) 40 s gave a feasible 375 bricks in 2 components, where the LNS's default gives
+261 in one. The time limit is wall-clock here. Shapes above :data:`MAX_WHOLE_VOXELS` are
+refused unless forced.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ def solve_whole(voxels: np.ndarray, *, time_limit: float = 60.0, workers: int = 
             f"{n} voxels is above the whole-model limit of {MAX_WHOLE_VOXELS}; use "
             "--warm op, or force it (--force)")
     res = solve_region(voxels, run_ids(voxels), np.full(voxels.shape, -1, np.int32), voxels,
-                       time_limit=time_limit, workers=workers, seed=seed,
-                       drop_unattachable=True, presolve=True)
+                       time_limit=time_limit, wall_limit=time_limit, workers=workers,
+                       seed=seed, drop_unattachable=True, presolve=True)
     layout = None if res.rows is None else Layout.from_bricks(voxels.shape, res.rows)
     return layout, res
