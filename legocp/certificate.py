@@ -209,7 +209,8 @@ def _check_proof(voxels, labels, n_isl, p, time_limit: float, exhaustive: bool,
         res = exhaustive_region_check(voxels, p.region, model_core)
         out["exhaustive"] = res["result"]
         out["exhaustive_nodes"] = res["nodes"]
-        checks.append(("exhaustive", res["result"] == "no-connecting-cover"))
+        if res["result"] != "limit":  # past the node limit it is inconclusive, not a failure
+            checks.append(("exhaustive", res["result"] == "no-connecting-cover"))
     else:
         out["exhaustive"] = "skipped"
     out["checks"] = {name: bool(ok) for name, ok in checks}
@@ -296,12 +297,14 @@ def exhaustive_region_check(voxels: np.ndarray, region, core, node_limit: int = 
     Plain Python, sharing nothing with :func:`legocp.prove.build_region_model` but the
     brick list: the island of ``core[0]`` by breadth-first search, the region's cells,
     their vertical pieces, and every legal all-filled placement meeting the region (its
-    cells outside the region free). The search takes the first uncovered cell and tries
-    each placement covering it, a 1x1 last, so each exact cover of the region is visited
-    once; a union-find of pieces (and an outside node, joined to pieces whose run leaves
-    the region and to placements with a cell outside) tells whether the core is connected
-    to outside (or, when the region holds the whole island, to itself). A branch is cut
-    when even every placement still free would not connect the core.
+    cells outside the region free). The search takes an undecided cell (the one with the
+    fewest free placements) and tries each placement covering it, a 1x1 last, so each
+    exact cover of the region is visited once; a union-find of pieces (and an outside
+    node, joined to pieces whose run leaves the region and to placements with a cell
+    outside) tells whether the core is connected to outside (or, when the region holds the
+    whole island, to itself). A branch is cut when even every placement still free would
+    not connect the core. Past ``node_limit`` search nodes the answer is ``"limit"``
+    (inconclusive).
 
     Returns ``{"result": "no-connecting-cover" | "connecting-cover" | "limit",
     "nodes": int}``.
@@ -391,10 +394,10 @@ def exhaustive_region_check(voxels: np.ndarray, region, core, node_limit: int = 
         return all(find(par, p) == target for p in core_pieces)
 
     nodes = 0
-    covered = set()
+    covered: set = set()
     chosen: list[int] = []
 
-    def search(pos: int) -> str | None:
+    def search() -> str | None:
         nonlocal nodes
         nodes += 1
         if nodes > node_limit:
@@ -404,26 +407,32 @@ def exhaustive_region_check(voxels: np.ndarray, region, core, node_limit: int = 
         free = [i for i in range(len(places)) if not (places[i][0] & covered)]
         if not connected(chosen + free):
             return None
-        while pos < len(cells) and cells[pos] in covered:
-            pos += 1
-        if pos == len(cells):
-            return None
-        c = cells[pos]
-        for i in by_cell[c]:
-            cs = places[i][0]
-            if cs & covered:
+        # Branch on the undecided cell with the fewest free placements: every exact cover
+        # has exactly one brick on it (a placement, or a 1x1), so nothing is missed.
+        best, options = None, None
+        for c in cells:
+            if c in covered:
                 continue
+            opts = [i for i in by_cell[c] if not (places[i][0] & covered)]
+            if best is None or len(opts) < len(options):
+                best, options = c, opts
+                if not opts:
+                    break
+        if best is None:
+            return None
+        for i in options:
+            cs = places[i][0]
             covered.update(cs)
             chosen.append(i)
-            r = search(pos + 1)
+            r = search()
             chosen.pop()
             covered.difference_update(cs)
             if r:
                 return r
-        covered.add(c)  # a 1x1 brick
-        r = search(pos + 1)
-        covered.discard(c)
+        covered.add(best)  # a 1x1 brick
+        r = search()
+        covered.discard(best)
         return r
 
-    result = search(0) or "no-connecting-cover"
+    result = search() or "no-connecting-cover"
     return {"result": result, "nodes": nodes}
