@@ -388,3 +388,20 @@ def test_bricks_dragonstand_low_region_proofs(bricks_dir):
     doc = certificate_document(vox, res)
     rep = verify_certificate(doc, vox, exhaustive=False)
     assert rep["valid"] or not res.proofs
+
+
+@pytest.mark.slow
+def test_bricks_dragonstand_high_figure16_is_proven(bricks_dir, tmp_path):
+    """The paper's Figure 16 (dragonstand, 70 litres): the OP layout's small detached
+    component next to a column is proven unavoidable, and the certificate verifies, the
+    exhaustive check included."""
+    name = bricks_dir / "ndarrays" / "dragonstand_recon100K.ply_high_fill.npy"
+    if not name.exists():
+        pytest.skip("dragonstand not in this BRICKS copy")
+    vox = np.load(name).astype(bool)
+    res = prove(vox, time_limit=120)
+    assert res.unbuildable and res.islands == 1
+    assert any(p.kind == "cp-sat-region" for p in res.proofs)
+    rep = verify_certificate(certificate_document(vox, res, path=str(name)), vox)
+    assert rep["valid"], rep
+    assert any(r.get("exhaustive") == "no-connecting-cover" for r in rep["proofs"])
