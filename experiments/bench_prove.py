@@ -115,13 +115,17 @@ def table(rows: list[dict]) -> str:
         rs = [r for r in rows if r["resolution"] == res]
         b = float(np.mean([r["brick_bound"] for r in rs]))
         op = float(np.mean([r["op_bricks"] for r in rs]))
+        total = {k: sum(r[k] for r in rs) for k in ("op_secondary", "explained",
+                                                     "unavoidable")}
         line = (f"{res}: {len(rs)} models, mean bound {b:.1f} bricks (fast bound "
                 f"{np.mean([r['fast_bound'] for r in rs]):.1f}), OP {op:.1f} "
-                f"(+{100 * (op / b - 1):.1f}%), secondary components {sum(r['op_secondary'] for r in rs)}, "
-                f"explained {sum(r['explained'] for r in rs)}, proven unavoidable "
-                f"{sum(r['unavoidable'] for r in rs)}, prover {np.mean([r['prove_seconds'] for r in rs]):.1f} s/model")
+                f"(+{100 * (op / b - 1):.1f}%), secondary components "
+                f"{total['op_secondary']}, explained {total['explained']}, proven "
+                f"unavoidable {total['unavoidable']}, prover "
+                f"{np.mean([r['prove_seconds'] for r in rs]):.1f} s/model")
         if res in BRICKR:
-            line += f"; Brickr {BRICKR[res]:g} (+{100 * (BRICKR[res] / b - 1):.1f}% over our mean bound)"
+            line += (f"; Brickr {BRICKR[res]:g} (+{100 * (BRICKR[res] / b - 1):.1f}% over "
+                     f"our mean bound)")
         out.append(line)
     out.append("columns: isl = 6-connected islands, OP cc = OP components, sec = secondary "
                "(cc - islands), expl = secondary components a proof explains, unav = extra "

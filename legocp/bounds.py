@@ -438,7 +438,7 @@ def component_lower_bound(voxels: np.ndarray, proofs=(), labels: np.ndarray | No
 
 def _distinct(a, b) -> bool:
     """Do two proofs strand distinct components in every layout?"""
-    (ka, ta, ca), (kb, tb, cb) = a, b
+    (ka, ta, _), (kb, tb, cb) = a, b
     if ta and tb and ta != tb:
         return True  # a lonely brick is never part of an attachable component
     if ta == tb == "lonely-brick":

@@ -15,10 +15,9 @@ from legocp.bricks import FOOTPRINTS
 from legocp.certificate import (certificate_document, exhaustive_region_check,
                                 read_certificate, shape_hash, verify_certificate)
 from legocp.graphs import components
-from legocp.layout import Layout, validate_layout
-from legocp.prove import (build_region_model, island_labels, isolated_run_proofs,
-                          isolated_voxel_proofs, parse_region, prove, prove_region,
-                          region_voxels, run_labels, solve_region)
+from legocp.layout import validate_layout
+from legocp.prove import (island_labels, isolated_run_proofs, isolated_voxel_proofs,
+                          parse_region, prove, prove_region, region_voxels, run_labels)
 
 
 # ---------------------------------------------------------------------------------------
