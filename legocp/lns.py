@@ -41,7 +41,8 @@ from .graphs import adjacency_pairs, owner_components
 from .layout import Layout, LayoutError, owner_grid, validate_layout
 from .retile import greedy_windows
 
-__all__ = ["LnsState", "exact_lns", "auto_time_limit", "WindowSizer", "CONNECT_EXTENSION"]
+__all__ = ["LnsState", "exact_lns", "auto_time_limit", "WindowSizer", "CONNECT_EXTENSION",
+           "CONNECT_EXTRA_SECONDS"]
 
 #: (side, height) of the greedy windows, in the order they run; measured on BRICKS low
 #: and medium models, one-layer windows harvest fastest and 10 x 10 x 2 ones go deepest.
@@ -49,8 +50,10 @@ GREEDY_SHAPES = ((8, 1), (10, 2), (6, 2))
 
 #: Under the automatic budget, how many times longer the connecting phases may go on while
 #: the layout is disconnected (a few hard OP starts at low resolution connect only after
-#: 0.1 to 0.3 s, where the budget is 0.05 s).
+#: 0.1 to 0.3 s, where the budget is 0.05 s), but at most :data:`CONNECT_EXTRA_SECONDS`
+#: more: a shape that cannot be connected (dragonstand high) would otherwise spend 10 x.
 CONNECT_EXTENSION = 10.0
+CONNECT_EXTRA_SECONDS = 2.0
 
 # Brickr's mean time on BRICKS measured on this machine (low, medium, high resolution),
 # against mean voxels. The default budget of the window search is 0.4 of it, interpolated
@@ -340,8 +343,8 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     time_limit : float, optional
         Total seconds for the search. Default: :func:`auto_time_limit`, and while the
         layout is disconnected the connecting phases may go on up to
-        :data:`CONNECT_EXTENSION` times as long, since components come first. A given
-        limit is kept strictly.
+        :data:`CONNECT_EXTENSION` times as long (at most :data:`CONNECT_EXTRA_SECONDS`
+        more), since components come first. A given limit is kept strictly.
     window_time : float
         CP-SAT's deterministic time limit per window (about seconds).
     max_windows, patience : int, optional
@@ -359,7 +362,8 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     connect_limit = None
     if time_limit is None:
         time_limit = auto_time_limit(int(voxels.sum()))
-        connect_limit = CONNECT_EXTENSION * time_limit
+        connect_limit = time_limit + min((CONNECT_EXTENSION - 1) * time_limit,
+                                         CONNECT_EXTRA_SECONDS)
     search = _Search(voxels, layout, time_limit, np.random.default_rng(seed),
                      deterministic=max_windows is not None, progress=progress, trace=trace,
                      connect_limit=connect_limit)
