@@ -25,8 +25,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..bricks import FOOTPRINTS
+from ..layout import expand_cells
 
-__all__ = ["enumerate_placements", "run_ids", "never_attachable", "placement_cells"]
+__all__ = ["enumerate_placements", "run_ids", "never_attachable"]
 
 
 def enumerate_placements(mask: np.ndarray, footprints=FOOTPRINTS) -> np.ndarray:
@@ -62,13 +63,6 @@ def run_ids(voxels: np.ndarray) -> np.ndarray:
     return ids
 
 
-def placement_cells(rows: np.ndarray):
-    """``(placement index, x, y, z)`` of every cell of every placement (see expand_cells)."""
-    from ..layout import expand_cells
-
-    return expand_cells(rows)
-
-
 def never_attachable(voxels: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """``(m,) bool``: placements with no filled voxel directly above or below any cell.
 
@@ -78,6 +72,6 @@ def never_attachable(voxels: np.ndarray, rows: np.ndarray) -> np.ndarray:
     support = np.zeros_like(v)
     support[:, :, :-1] |= v[:, :, 1:]
     support[:, :, 1:] |= v[:, :, :-1]
-    idx, x, y, z = placement_cells(rows)
+    idx, x, y, z = expand_cells(rows)
     touched = np.bincount(idx, weights=support[x, y, z], minlength=len(rows))
     return touched == 0
