@@ -38,6 +38,7 @@ __all__ = [
     "adjacency_graph",
     "components",
     "owner_components",
+    "touching_other_component",
     "to_networkx",
 ]
 
@@ -112,6 +113,14 @@ def owner_components(owner: np.ndarray, n: int) -> tuple[int, np.ndarray]:
     return int(count), labels
 
 
+def touching_other_component(owner: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """``(n,) bool``: bricks that share an edge, in their layer, with a brick of another
+    component (``labels`` per brick). A compiled scan of the owner grid, O(voxels)."""
+    out = np.zeros(len(labels), dtype=np.bool_)
+    _touching_other(np.ascontiguousarray(owner, dtype=np.int32), np.asarray(labels), out)
+    return out
+
+
 def to_networkx(matrix: sp.spmatrix):
     """A networkx Graph view of a sparse graph, for algorithms scipy lacks."""
     import networkx as nx
@@ -162,3 +171,25 @@ def _count_components(own, alive, n, parent):
 def _labels(parent, n, labels):
     for i in range(n):
         labels[i] = _find(parent, i)
+
+
+@njit(cache=True)
+def _touching_other(owner, labels, out):
+    """Mark bricks that share an edge, in their layer, with a brick of another component."""
+    X, Y, Z = owner.shape
+    for x in range(X):
+        for y in range(Y):
+            for z in range(Z):
+                a = owner[x, y, z]
+                if a < 0:
+                    continue
+                if x + 1 < X:
+                    b = owner[x + 1, y, z]
+                    if b >= 0 and labels[a] != labels[b]:
+                        out[a] = True
+                        out[b] = True
+                if y + 1 < Y:
+                    b = owner[x, y + 1, z]
+                    if b >= 0 and labels[a] != labels[b]:
+                        out[a] = True
+                        out[b] = True

@@ -37,7 +37,7 @@ import numpy as np
 
 from .exact.placements import run_ids
 from .exact.window import solve_region
-from .graphs import adjacency_pairs, owner_components
+from .graphs import owner_components, touching_other_component
 from .layout import Layout, LayoutError, owner_grid, validate_layout
 from .retile import greedy_windows
 
@@ -172,10 +172,7 @@ def _connect_centre(state: LnsState, rng) -> tuple | None:
     labels = state.labels
     sizes = np.bincount(labels, weights=state.rows[:, 3] * state.rows[:, 4])
     main = int(np.argmax(sizes))
-    adj = adjacency_pairs(state.owner, len(state.rows))
-    cross = adj[labels[adj[:, 0]] != labels[adj[:, 1]]]
-    cand = np.unique(cross.ravel())
-    cand = cand[labels[cand] != main]
+    cand = np.flatnonzero(touching_other_component(state.owner, labels) & (labels != main))
     if len(cand) == 0:
         cand = np.flatnonzero(labels != main)
     comps = np.unique(labels[cand])

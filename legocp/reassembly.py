@@ -22,9 +22,8 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from numba import njit
 
-from .graphs import owner_components
+from .graphs import owner_components, touching_other_component
 from .layout import Layout, expand_cells, owner_grid, validate_layout
 from .voxels import surface_voxels
 from .warm.merge import MODE_OP, MODE_RANDOM, merge_bricks, preferred_directions
@@ -104,34 +103,10 @@ def _pick_brick(rows, owner, labels, rng) -> int:
     sizes = np.bincount(labels, weights=area, minlength=len(rows))
     largest = int(np.argmax(sizes))
     comp = rng.choice(np.setdiff1d(np.unique(labels), [largest]))
-    touching = np.zeros(len(rows), dtype=np.bool_)
-    _touching_other(owner, labels, touching)
-    cand = np.flatnonzero(touching & (labels == comp))
+    cand = np.flatnonzero(touching_other_component(owner, labels) & (labels == comp))
     if len(cand) == 0:  # an island of its own: any of its bricks
         cand = np.flatnonzero(labels == comp)
     return int(rng.choice(cand))
-
-
-@njit(cache=True)
-def _touching_other(owner, labels, out):
-    """Mark bricks that share an edge, in their layer, with a brick of another component."""
-    X, Y, Z = owner.shape
-    for x in range(X):
-        for y in range(Y):
-            for z in range(Z):
-                a = owner[x, y, z]
-                if a < 0:
-                    continue
-                if x + 1 < X:
-                    b = owner[x + 1, y, z]
-                    if b >= 0 and labels[a] != labels[b]:
-                        out[a] = True
-                        out[b] = True
-                if y + 1 < Y:
-                    b = owner[x, y + 1, z]
-                    if b >= 0 and labels[a] != labels[b]:
-                        out[a] = True
-                        out[b] = True
 
 
 def _rebuild(voxels, rows, freed, border_vox, pref, schedule, mode, seed) -> np.ndarray:
