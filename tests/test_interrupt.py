@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from legocp.layout import read_layout, validate_layout
+from legocp.solve import solve
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
@@ -18,6 +19,10 @@ def test_signal_writes_best_layout_and_exits_130(tmp_path, sig):
     vox = rng.random((24, 24, 10)) < 0.8
     path = tmp_path / "blob.npy"
     np.save(path, vox)
+    # Compile (or load) every kernel in this process first, so that numba's on-disk cache
+    # is warm and the child is well into its search when the signal comes, whatever ran
+    # before this test.
+    solve(vox, windows="exact", time_limit=0.5, bounds=False)
     out = tmp_path / "layout.json"
     proc = subprocess.Popen(
         [sys.executable, "-m", "legocp.cli", "solve", str(path), "--time-limit", "120",
