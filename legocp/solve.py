@@ -172,12 +172,13 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     if warm == "none" and whole_stats["whole_status"] == "optimal":
         outcome = WindowOutcome(layout)  # a proven optimum: nothing for windows to do
     else:
-        remaining = None if time_limit is None or warm != "none" else max(
+        # after a whole-model solve, the windows get what is left of its time limit
+        window_limit = time_limit if time_limit is None or warm != "none" else max(
             0.0, time_limit - warm_seconds)
         outcome = WINDOW_SOLVERS[windows](voxels, layout, seed=seed, surface=border,
                                           schedule=schedule, progress=progress, warm=warm,
-                                          time_limit=time_limit if warm != "none" else remaining,
-                                          workers=workers, **window_options)
+                                          time_limit=window_limit, workers=workers,
+                                          **window_options)
     outcome.stats.update(whole_stats)
     seconds = time.perf_counter() - t0
     validate_layout(voxels, outcome.layout)
