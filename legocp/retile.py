@@ -16,6 +16,7 @@ Examples
 >>> from legocp.warm import op_warm_start
 >>> from legocp.layout import validate_layout
 >>> from legocp.graphs import components
+>>> from legocp.layout import Layout
 >>> vox = np.ones((8, 8, 4), dtype=bool)
 >>> warm = op_warm_start(vox, seed=0)
 >>> rows, stats = greedy_windows(vox, warm.bricks, n_windows=500, seed=0)
@@ -31,10 +32,10 @@ from numba import njit
 
 from .bricks import FOOTPRINTS
 from .graphs import _count_components, _find
-from .layout import Layout, owner_grid
+from .layout import owner_grid
 from .warm.merge import preferred_directions
 
-__all__ = ["greedy_windows", "Layout"]
+__all__ = ["greedy_windows"]
 
 
 def _footprint_orders() -> np.ndarray:
