@@ -24,7 +24,9 @@ def _blob(seed, shape=(8, 8, 5), density=0.75):
 def test_exact_lns_improves_and_stays_valid():
     vox = np.ones((8, 6, 4), dtype=bool)
     warm = op_warm_start(vox, seed=1)
-    out = exact_lns(vox, warm, time_limit=3, seed=1)
+    # bounded by a window count, not the clock: compiling the kernels on a cold numba
+    # cache must not eat the budget before any exact window runs
+    out = exact_lns(vox, warm, time_limit=120, max_windows=5, seed=1)
     validate_layout(vox, out.layout)
     assert components(out.layout)[0] == 1
     assert out.layout.n_bricks < warm.n_bricks
