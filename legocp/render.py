@@ -444,6 +444,25 @@ def _atomic_write_bytes(path, data: bytes) -> None:
         raise
 
 
+def _brick_rgb(layout: Layout, brick_rgb) -> np.ndarray:
+    """``brick_rgb`` as an ``(n, 3) float32`` array in [0, 1].
+
+    Accepts floats in [0, 1] or integers 0..255 (a ``uint8`` array, or any integer array),
+    one row per brick, or a single colour for every brick.
+    """
+    rgb = np.asarray(brick_rgb)
+    scale = 255.0 if rgb.dtype.kind in "ui" else 1.0
+    rgb = rgb.astype(np.float32) / np.float32(scale)
+    if rgb.shape == (3,):
+        rgb = np.broadcast_to(rgb, (layout.n_bricks, 3))
+    if rgb.shape != (layout.n_bricks, 3):
+        raise ValueError(f"brick_rgb must have shape ({layout.n_bricks}, 3), one RGB per "
+                         f"brick, got {rgb.shape}")
+    if not np.isfinite(rgb).all() or rgb.min() < 0 or rgb.max() > 1:
+        raise ValueError("brick_rgb values must be floats in [0, 1] or integers 0..255")
+    return np.ascontiguousarray(rgb, dtype=np.float32)
+
+
 def _check(layout: Layout, size, supersample: int) -> tuple[int, int]:
     if layout.n_bricks == 0:
         raise ValueError("nothing to render: the layout has no bricks")
@@ -457,7 +476,7 @@ def _check(layout: Layout, size, supersample: int) -> tuple[int, int]:
 
 def render_model(layout: Layout, path=None, *, size=DEFAULT_SIZE, azimuth: float = -120.0,
                  elevation: float = 30.0, highlight: bool = True, supersample: int = 2,
-                 caption: bool | str = True) -> np.ndarray:
+                 caption: bool | str = True, brick_rgb=None) -> np.ndarray:
     """A shaded 3-D picture of the whole model, detached components in red.
 
     Parameters
@@ -475,6 +494,10 @@ def render_model(layout: Layout, path=None, *, size=DEFAULT_SIZE, azimuth: float
         Render at this many times the size and average down (anti-aliasing).
     caption : bool or str
         A line of text at the top left: ``True`` for brick and component counts.
+    brick_rgb : (n, 3) array, optional
+        A colour per brick (floats in [0, 1] or integers 0..255), e.g. the bricks' LEGO
+        colours or a heatmap; replaces the component colours (``highlight`` is then
+        ignored, and the caption does not mention red).
 
     Returns
     -------
@@ -491,7 +514,11 @@ def render_model(layout: Layout, path=None, *, size=DEFAULT_SIZE, azimuth: float
     owner = layout.owner
     faces = visible_faces(owner >= 0)
     frame = _fit(camera, _cell_corners(faces[0]), w * supersample, h * supersample)
-    rgb = _component_rgb(layout, highlight)
+    if brick_rgb is not None:
+        rgb = _brick_rgb(layout, brick_rgb)
+        highlight = False
+    else:
+        rgb = _component_rgb(layout, highlight)
     img = _render(owner, rgb, np.zeros(layout.n_bricks, np.float32), camera, frame,
                   supersample, faces=faces)
     if caption is True:
@@ -506,13 +533,15 @@ def render_model(layout: Layout, path=None, *, size=DEFAULT_SIZE, azimuth: float
 
 def render_layers(layout: Layout, folder, *, size=DEFAULT_SIZE, azimuth: float = -120.0,
                   elevation: float = 55.0, highlight: bool = True, supersample: int = 2,
-                  prefix: str = "layer_") -> list[Path]:
+                  prefix: str = "layer_", brick_rgb=None) -> list[Path]:
     """One instruction picture per non-empty layer: its bricks over the faded layer below.
 
     Every picture uses the same camera and frame (the model's footprint, two layers
     high), so the pictures line up when paged through. New bricks are
     :data:`NEW_RGB`, those of detached components :data:`SECONDARY_RGB`; the layer below
-    is mixed with white by :data:`FADE`.
+    is mixed with white by :data:`FADE`. With ``brick_rgb`` (an ``(n, 3)`` colour per brick,
+    see :func:`render_model`) every brick is drawn in its own colour instead, the layer
+    below faded the same way.
 
     Returns
     -------
@@ -526,8 +555,11 @@ def render_layers(layout: Layout, folder, *, size=DEFAULT_SIZE, azimuth: float =
     owner = layout.owner
     frame = _fit(camera, _cell_corners(np.argwhere(owner >= 0), z_values=(0.0, 2.0)),
                  w * supersample, h * supersample)
-    new_rgb = _component_rgb(layout, highlight, main=NEW_RGB)
-    old_rgb = np.broadcast_to(np.asarray(MAIN_RGB, np.float32), new_rgb.shape)
+    if brick_rgb is not None:
+        new_rgb = old_rgb = _brick_rgb(layout, brick_rgb)
+    else:
+        new_rgb = _component_rgb(layout, highlight, main=NEW_RGB)
+        old_rgb = np.broadcast_to(np.asarray(MAIN_RGB, np.float32), new_rgb.shape)
     z_all = layout.bricks[:, 2]
     layers = np.unique(z_all).tolist()
     written = []

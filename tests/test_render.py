@@ -164,3 +164,18 @@ def test_cli_render(tmp_path, capsys):
             main(["render", str(layout_path), *argv])
         assert exc.value.code == 2
     assert SECONDARY_RGB[0] > 0.5  # red stays red
+
+
+def test_brick_rgb_paints_each_brick_in_its_colour(tmp_path):
+    lay = Layout.from_bricks((4, 2, 1), [[0, 0, 0, 2, 2], [2, 0, 0, 2, 2]])
+    view = dict(size=(100, 100), azimuth=-90, elevation=90, caption=False, supersample=1)
+    img = render_model(lay, brick_rgb=np.array([[255, 0, 0], [0, 0, 255]], np.uint8), **view)
+    r, g, b = (img[..., k].astype(int) for k in range(3))
+    assert ((r > 100) & (g < 40) & (b < 40)).sum() > 100  # the red brick
+    assert ((b > 100) & (g < 40) & (r < 40)).sum() > 100  # the blue brick
+    same = render_model(lay, brick_rgb=np.array([[1.0, 0, 0], [0, 0, 1.0]]), **view)
+    assert np.abs(same.astype(int) - img).max() <= 1
+    with pytest.raises(ValueError, match="one RGB per brick"):
+        render_model(lay, brick_rgb=np.zeros((3, 3)))
+    paths = render_layers(lay, tmp_path, size=SIZE, brick_rgb=[[1.0, 0, 0], [0, 0, 1.0]])
+    assert len(paths) == 1 and _red(_read_png(paths[0])) > 20

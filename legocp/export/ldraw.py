@@ -252,11 +252,14 @@ def ldraw_text(layout: Layout, colors=MAIN_COLOR, *, name: str = "model.ldr",
 
 
 def write_ldraw(path, layout: Layout, *, color: int | None = None,
-                color_components: bool = False, title: str | None = None) -> None:
+                color_components: bool = False, title: str | None = None,
+                colors=None) -> None:
     """Write ``layout`` as ``.ldr`` or ``.mpd`` (chosen by the suffix), atomically.
 
-    ``color`` and ``color_components`` are those of :func:`brick_colors`; the model of an
-    ``.mpd`` is its one ``0 FILE``, named after the file with the suffix ``.ldr``.
+    ``color`` and ``color_components`` are those of :func:`brick_colors`; ``colors``, an
+    LDraw colour code per brick (e.g. a coloured layout's, or a heatmap's), overrides
+    both. The model of an ``.mpd`` is its one ``0 FILE``, named after the file with the
+    suffix ``.ldr``.
 
     Raises
     ------
@@ -266,7 +269,14 @@ def write_ldraw(path, layout: Layout, *, color: int | None = None,
     path = Path(path)
     if path.suffix.lower() not in LDRAW_SUFFIXES:
         raise LDrawError(f"{path}: an LDraw file name ends in .ldr or .mpd")
-    colors = brick_colors(layout, color, color_components)
+    if colors is None:
+        colors = brick_colors(layout, color, color_components)
+    else:
+        colors = np.asarray(colors)
+        if colors.shape != (layout.n_bricks,) or colors.dtype.kind not in "ui" \
+                or (layout.n_bricks and colors.min() < 0):
+            raise ValueError(f"colors must be {layout.n_bricks} non-negative integer LDraw "
+                             f"colour codes, one per brick, got shape {colors.shape}")
     mpd = path.suffix.lower() == ".mpd"
     # The model inside an .mpd is named like a plain .ldr, as LeoCAD and Studio name it.
     name = f"{path.stem}.ldr" if mpd else path.name
