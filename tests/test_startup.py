@@ -1,0 +1,79 @@
+"""Start-up: what the command line imports before it does any work.
+
+Each check runs in a fresh interpreter (``sys.modules`` of the test process is full of
+everything), and asserts on the modules loaded, not on times: timings are in
+experiments/bench_cli.py.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from legocp import cli
+
+HEAVY = ("numpy", "scipy", "ortools", "matplotlib", "trimesh", "pandas", "numba")
+
+
+def loaded_after(code: str) -> set[str]:
+    """Top-level package names in sys.modules after running ``code`` in a fresh process."""
+    probe = (f"import sys\n{code}\n"
+             "import json; print(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    return set(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["solve", "--help"], ["prove", "--help"],
+                                  ["render", "--help"], ["--version"]])
+def test_help_imports_nothing_heavy(argv):
+    code = ("import contextlib, io\nfrom legocp.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    try: main({argv!r})\n"
+            "    except SystemExit: pass")
+    assert not loaded_after(code) & set(HEAVY)
+
+
+def test_importing_the_cli_imports_nothing_heavy():
+    assert not loaded_after("import legocp.cli") & set(HEAVY)
+
+
+def test_a_solve_loads_neither_pandas_nor_matplotlib(tmp_path):
+    path = tmp_path / "box.npy"
+    np.save(path, np.ones((6, 6, 3), dtype=bool))
+    code = ("import contextlib, io\nfrom legocp.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    assert main(['solve', {str(path)!r}, '--json', '--warm', 'none']) == 0")
+    loaded = loaded_after(code)
+    assert "ortools" in loaded  # a CP-SAT model was solved...
+    assert not loaded & {"pandas", "matplotlib", "trimesh"}  # ...without these
+
+
+def test_cp_model_without_pandas_leaves_the_real_pandas_importable():
+    code = ("from legocp.cpsat import cp_model\nassert 'pandas' not in sys.modules\n"
+            "try:\n    import pandas\nexcept ImportError:\n    pass\n"
+            "else:\n    assert hasattr(pandas, 'read_csv'), 'the stand-in leaked'")
+    loaded_after(code)
+
+
+def test_hard_coded_solve_choices_match_the_registries():
+    from legocp.exact.whole import MAX_WHOLE_VOXELS
+    from legocp.solve import WARM_CHOICES, WINDOW_SOLVERS
+
+    assert tuple(cli.WARM_CHOICES) == tuple(WARM_CHOICES)
+    assert sorted(cli.WINDOW_CHOICES) == sorted(WINDOW_SOLVERS)
+    assert cli.MAX_WHOLE_VOXELS == MAX_WHOLE_VOXELS
+
+
+def test_the_partial_parser_parses_like_the_whole_one():
+    argv = ["solve", "x.npy", "--seed", "3", "--max-windows", "20", "--json"]
+    whole = vars(cli.build_parser().parse_args(argv))
+    part = vars(cli.build_parser(cli._named_command(argv)).parse_args(argv))
+    assert whole == part
+    assert cli._named_command(["--help"]) == ""
+    assert cli._named_command(["-h", "bench"]) == "bench"
