@@ -24,9 +24,7 @@ Examples
 
 from __future__ import annotations
 
-import hashlib
 import json
-import struct
 import time
 from collections import deque
 from pathlib import Path
@@ -34,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .bricks import FOOTPRINTS
+from .voxels import shape_hash  # one hash of a voxel grid for certificates and layouts
 
 __all__ = [
     "FORMAT",
@@ -57,20 +56,6 @@ EXHAUSTIVE_MAX_VOXELS = 40
 
 class CertificateError(ValueError):
     """A file that is not a readable legocp certificate, or one for another shape."""
-
-
-def shape_hash(voxels: np.ndarray) -> str:
-    """sha256 of ``b"legocp-voxels\\0"``, the grid shape as three little-endian int64 and
-    ``np.packbits`` of the C-order boolean array.
-
-    >>> shape_hash(np.ones((1, 1, 1), dtype=bool))[:12]
-    '59dcb737799c'
-    """
-    v = np.ascontiguousarray(voxels, dtype=bool)
-    h = hashlib.sha256(b"legocp-voxels\0")
-    h.update(struct.pack("<3q", *v.shape))
-    h.update(np.packbits(v.ravel()).tobytes())
-    return h.hexdigest()
 
 
 def _proof_entry(p) -> dict:

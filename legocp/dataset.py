@@ -30,8 +30,6 @@ from __future__ import annotations
 
 import csv
 import io
-import os
-import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -80,27 +78,17 @@ def parse_volumes(text: str) -> list[float]:
 def save_npy_atomic(path, arr: np.ndarray) -> None:
     """Write ``arr`` with ``np.save`` to a temporary file next to ``path``, then rename it,
     so readers never see a partial file."""
+    from .outputs import save_npy
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.save(fh, np.ascontiguousarray(arr), allow_pickle=False)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    save_npy(path, arr)
 
 
 def _save_text_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    from .outputs import write_text
+
+    write_text(path, text)
 
 
 def array_paths(out_dir, name: str, litres: float) -> tuple[Path, Path]:

@@ -19,7 +19,9 @@ legocp.voxels.VoxelError: the voxel grid is empty (no filled voxel)
 
 from __future__ import annotations
 
+import hashlib
 import math
+import struct
 import zipfile
 from pathlib import Path
 
@@ -33,6 +35,7 @@ __all__ = [
     "check_voxels",
     "load_voxels",
     "save_binvox",
+    "shape_hash",
     "surface_voxels",
     "to_z_up",
     "VOXEL_SUFFIXES",
@@ -193,7 +196,24 @@ def save_binvox(path, arr: np.ndarray) -> None:
             n -= k
     header = (f"#binvox 1\ndim {arr.shape[0]} {arr.shape[1]} {arr.shape[2]}\n"
               "translate 0 0 0\nscale 1\ndata\n").encode("ascii")
-    Path(path).write_bytes(header + bytes(out))
+    from .outputs import write_bytes
+
+    write_bytes(path, header + bytes(out))
+
+
+def shape_hash(voxels: np.ndarray) -> str:
+    """sha256 of ``b"legocp-voxels\\0"``, the grid shape as three little-endian int64 and
+    ``np.packbits`` of the C-order boolean array: the name of a voxel grid in certificates
+    (:mod:`legocp.certificate`) and layout files (:mod:`legocp.source`).
+
+    >>> shape_hash(np.ones((1, 1, 1), dtype=bool))[:12]
+    '59dcb737799c'
+    """
+    v = np.ascontiguousarray(voxels, dtype=bool)
+    h = hashlib.sha256(b"legocp-voxels\0")
+    h.update(struct.pack("<3q", *v.shape))
+    h.update(np.packbits(v.ravel()).tobytes())
+    return h.hexdigest()
 
 
 def surface_voxels(voxels: np.ndarray) -> np.ndarray:

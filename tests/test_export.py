@@ -317,10 +317,14 @@ def test_load_checked_layout(files):
     tmp, lay, vox, good = files
     got, against = load_checked_layout(good)
     assert against == vox and np.array_equal(got.bricks, lay.bricks)
-    # the doc's source is gone: checked against itself only
+    # the recorded input is gone: its voxels cannot be re-created, said in one line
     vox.rename(tmp / "moved.npy")
-    assert load_checked_layout(good)[1] is None
+    with pytest.raises(ExportInputError, match="is gone, so its voxels cannot be re-created"):
+        load_checked_layout(good)
     assert load_checked_layout(good, tmp / "moved.npy")[1] == tmp / "moved.npy"
+    # a layout that records no input is checked against the cells it covers
+    write_layout(tmp / "bare.json", lay)
+    assert load_checked_layout(tmp / "bare.json")[1] is None
 
 
 def _bad_layouts(tmp, lay, vox):

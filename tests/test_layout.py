@@ -272,7 +272,7 @@ def test_owner_is_cached_and_voxels_derived():
 def test_json_round_trip(tmp_path):
     rows = random_layout_rows(np.random.default_rng(5), (6, 7, 3))
     lay = Layout.from_bricks((6, 7, 3), rows)
-    path = tmp_path / "sub" / "layout.json"
+    path = tmp_path / "layout.json"  # the folder must exist: legocp.outputs
     write_layout(path, lay, metrics={"bricks": lay.n_bricks, "snc": 1.5},
                  solver={"name": "legocp", "seed": 3}, source={"path": "x.npy"})
     back, doc = read_layout(path)

@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from ..layout import atomic_write_text
+from ..outputs import write_bytes
 from . import paper
 from .jobs import latest_records, read_records
 
@@ -461,9 +462,9 @@ def _boxplot(path: Path, title: str, ylabel: str, groups: dict) -> bool:
         ax.set_ylabel(ylabel)
         ax.grid(axis="y", alpha=0.3)
     fig.suptitle(title)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    fig.savefig(tmp, format="png", dpi=100)
-    os.replace(tmp, path)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    write_bytes(path, buf.getvalue())
     return True
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..layout import Layout, LayoutError, LayoutFormatError, read_layout, validate_layout
+from ..layout import Layout
 from .bom import parts_list, write_parts_list
 from .ldraw import (LDRAW_SUFFIXES, LDrawError, brick_colors, component_ranks, ldraw_text,
                     read_ldraw, write_ldraw)
@@ -41,15 +41,18 @@ class ExportInputError(ValueError):
 def load_checked_layout(path, voxels=None) -> tuple[Layout, Path | None]:
     """Read a layout (legocp JSON, or LDraw ``.ldr``/``.mpd``) and check that it is legal.
 
+    :func:`legocp.source.load_layout` with its errors as :class:`ExportInputError`.
+
     Parameters
     ----------
     path : path-like
         The layout file.
     voxels : path-like, optional
-        The voxel grid to check the layout against. Default: the layout document's
-        ``source.path`` when that file exists (as given, or relative to the layout's
-        folder); without either, the layout is checked against the cells it covers
-        (legal sizes, inside the grid, no overlaps).
+        The voxel grid to check the layout against. Default: the input the layout
+        records (``source``), re-created and checked against its sha256 (a mesh is
+        voxelized again with the recorded volume, up axis and orientation); a layout that
+        records no input is checked against the cells it covers (legal sizes, inside the
+        grid, no overlaps).
 
     Returns
     -------
@@ -60,45 +63,15 @@ def load_checked_layout(path, voxels=None) -> tuple[Layout, Path | None]:
     Raises
     ------
     ExportInputError
+        Unreadable layout, recorded input gone or changed, or not a legal layout.
     """
-    from ..voxels import VoxelError, load_voxels
+    from ..source import SourceError, load_layout
 
-    path = Path(path)
-    if not path.is_file():
-        raise ExportInputError(f"{path}: no such layout file")
-    doc: dict = {}
     try:
-        if path.suffix.lower() in LDRAW_SUFFIXES:
-            layout = read_ldraw(path)
-        else:
-            layout, doc = read_layout(path)
-    except (LayoutFormatError, LDrawError) as exc:
+        got = load_layout(path, voxels)
+    except SourceError as exc:
         raise ExportInputError(str(exc)) from None
-    source = None
-    if voxels is not None:
-        source = Path(voxels)
-    else:
-        named = (doc.get("source") or {}).get("path") if isinstance(doc.get("source"),
-                                                                     dict) else None
-        if isinstance(named, str) and named:
-            for candidate in (Path(named), path.parent / named):
-                if candidate.is_file():
-                    source = candidate
-                    break
-    try:
-        if source is not None:
-            grid = load_voxels(source)
-        else:
-            grid = None
-        validate_layout(layout.voxels() if grid is None else grid, layout)
-    except VoxelError as exc:
-        raise ExportInputError(str(exc)) from None
-    except LayoutError as exc:
-        against = f"its voxel grid {source}" if source is not None else "itself"
-        raise ExportInputError(f"{path}: not a legal layout of {against}: {exc}") from None
-    if layout.n_bricks == 0:
-        raise ExportInputError(f"{path}: the layout has no bricks")
-    return layout, source
+    return got.layout, got.against
 
 
 def write_outputs(layout: Layout, *, ldraw=None, render=None, bom=None,
