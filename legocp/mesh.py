@@ -67,6 +67,8 @@ __all__ = [
     "voxel_stats",
     "mesh_to_voxels",
     "STAT_COLUMNS",
+    "STAT_MEANINGS",
+    "describe_stats",
 ]
 
 #: Mesh file suffixes understood by :func:`load_mesh`.
@@ -79,6 +81,15 @@ LITRE = 1e6
 MAX_SUBDIVIDED = 1 << 27
 #: Columns of :func:`voxel_stats`, in the order of the BRICKS ``models.csv``.
 STAT_COLUMNS = ("voxels", "overhangs", "unsupported", "outside", "surface")
+#: What each statistic of :func:`voxel_stats` counts, for people (``legocp voxelize``).
+STAT_MEANINGS = {
+    "voxels": "solid voxels (the --out file: shell plus interior)",
+    "outside": "shell voxels (the --shell file: voxels the surface passes through)",
+    "overhangs": "solid voxels above an empty voxel of their column (layers 1 and up)",
+    "unsupported": "solid voxels with no solid voxel directly above or below",
+    "surface": "the BRICKS models.csv 'surface' column, the benchmark notebook's "
+               "count with its quirks (informational; not the shell)",
+}
 
 
 class MeshError(ValueError):
@@ -156,10 +167,15 @@ def load_mesh(path) -> "trimesh.Trimesh":  # noqa: F821
                         f"(expected {', '.join(MESH_SUFFIXES)})")
     if not path.is_file():
         raise MeshError(f"{path}: no such file")
+    if suffix == ".stl":
+        _check_stl(path)
     try:
         # process=False: keep the raw arrays, so NaN vertices are seen before trimesh's
         # processing silently drops or merges them.
         loaded = trimesh.load(path, force="mesh", process=False, skip_materials=True)
+    except ImportError as exc:  # an optional decoder trimesh reaches for on odd bytes
+        raise MeshError(f"{path}: not a readable {suffix} mesh (the content is not valid "
+                        f"{suffix[1:].upper()}; {_one_line(exc)})") from None
     except Exception as exc:  # trimesh raises many types on corrupt files
         raise MeshError(f"{path}: not a readable {suffix} mesh "
                         f"({type(exc).__name__}: {_one_line(exc)})") from None
@@ -168,6 +184,21 @@ def load_mesh(path) -> "trimesh.Trimesh":  # noqa: F821
     if len(faces) == 0 or len(vertices) == 0:
         raise MeshError(f"{path}: the mesh is empty (no triangle)")
     return _build_mesh(vertices, faces, name=str(path))
+
+
+def _check_stl(path: Path) -> None:
+    """Refuse a file that is neither binary STL (80-byte header, triangle count, 50 bytes
+    a triangle) nor ASCII STL (starts with ``solid``). trimesh would try to guess its text
+    encoding and fail with an unrelated error (a missing ``charset_normalizer``)."""
+    size = path.stat().st_size
+    with open(path, "rb") as fh:
+        head = fh.read(84)
+    if head.lstrip().lower().startswith(b"solid"):
+        return
+    if len(head) == 84 and size == 84 + 50 * int.from_bytes(head[80:84], "little"):
+        return
+    raise MeshError(f"{path}: not an STL file (neither binary STL, whose size must be 84 "
+                    f"bytes + 50 per triangle, nor ASCII STL starting with 'solid')")
 
 
 def _build_mesh(vertices, faces, name: str = "the mesh"):
@@ -719,6 +750,16 @@ def voxel_stats(solid: np.ndarray, shell: np.ndarray | None = None) -> dict:
         "outside": int(np.asarray(shell, dtype=bool).sum()) if shell is not None else 0,
         "surface": surface,
     }
+
+
+def describe_stats(stats: dict) -> list[str]:
+    """One line per statistic of :func:`voxel_stats`, saying what it counts, files first.
+
+    >>> describe_stats({"voxels": 36, "outside": 34})[0]
+    'voxels 36: solid voxels (the --out file: shell plus interior)'
+    """
+    order = ("voxels", "outside", "overhangs", "unsupported", "surface")
+    return [f"{k} {stats[k]}: {STAT_MEANINGS[k]}" for k in order if k in stats]
 
 
 # ---------------------------------------------------------------------------------------

@@ -139,12 +139,14 @@ def load_voxels(path, up: str | None = None) -> np.ndarray:
 def _check_npy_header(fh, path: Path) -> None:
     """Refuse an array whose .npy header announces more than :data:`MAX_CELLS` cells, before
     numpy allocates it: a corrupt header would otherwise raise MemoryError, or make a huge
-    file be read in full only to be refused. Files without the .npy magic are left to
-    ``np.load``, which refuses pickles."""
+    file be read in full only to be refused. Files without the .npy magic are
+    refused here: ``np.load`` would call them "a pickled or object array"."""
     try:
         version = np.lib.format.read_magic(fh)
     except ValueError:
-        return
+        # no "\x93NUMPY" magic: text, a pickle or anything else renamed .npy
+        raise VoxelError(f"{path}: not a numpy array file (it does not start with the "
+                         f".npy header)") from None
     read_header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
                    else np.lib.format.read_array_header_2_0)
     shape = read_header(fh)[0]

@@ -437,8 +437,10 @@ def test_bad_volume_and_too_big(tmp_path, capsys):
     path = tmp_path / "box.stl"
     trimesh.creation.box(extents=(1, 1, 1)).export(path)
     out = str(tmp_path / "o.npy")
-    assert "positive" in _cli_error(capsys, ["voxelize", str(path), "--volume", "0",
-                                             "--out", out])
+    with pytest.raises(SystemExit) as exit_info:  # refused by the argument parser
+        cli.main(["voxelize", str(path), "--volume", "0", "--out", out])
+    assert exit_info.value.code == cli.EXIT_BAD_INPUT
+    assert "must be positive" in capsys.readouterr().err
     assert "limit" in _cli_error(capsys, ["voxelize", str(path), "--volume", "1e6",
                                           "--out", out])
 
@@ -450,7 +452,10 @@ def test_voxelize_command_output(tmp_path, capsys):
     text = capsys.readouterr().out
     s = M.voxel_stats(solid, shell)
     for key, value in s.items():
-        assert f"{key} {value}" in text
+        assert f"{key} {value}: {M.STAT_MEANINGS[key]}" in text
+    # the statistics named after the files agree with the files
+    assert f"voxels {int(solid.sum())}: solid" in text
+    assert f"outside {int(shell.sum())}: shell voxels" in text
     assert not list(tmp_path.glob(".*.tmp"))  # atomic writes leave no temp file
 
 
@@ -481,3 +486,19 @@ def test_fix_winding_matches_trimesh():
     flipped = M.fix_winding(mine)
     assert flipped == bad.sum()
     assert mine.is_winding_consistent and np.array_equal(mine.faces, s.faces)
+
+
+@pytest.mark.parametrize("content", [b"\x00\xff" * 1500, b"not a mesh at all\n" * 20])
+def test_garbage_stl_says_it_is_not_an_stl_file(tmp_path, content):
+    path = tmp_path / "g.stl"
+    path.write_bytes(content)
+    with pytest.raises(M.MeshError, match="not an STL file") as info:
+        M.load_mesh(path)
+    assert "ModuleNotFoundError" not in str(info.value) and "\n" not in str(info.value)
+
+
+def test_binary_stl_passes_the_size_check(tmp_path):
+    trimesh = pytest.importorskip("trimesh")
+    path = tmp_path / "box.stl"
+    trimesh.creation.box(extents=(10, 10, 10)).export(path)
+    assert len(M.load_mesh(path).faces) == 12

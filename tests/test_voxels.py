@@ -370,3 +370,16 @@ def test_surface_thin_shapes_are_all_surface():
     g = np.zeros((3, 3, 3), dtype=bool)
     g[1, :, :] = True
     np.testing.assert_array_equal(surface_voxels(g), g)
+
+
+def test_a_text_file_named_npy_is_not_called_a_pickle(tmp_path):
+    (tmp_path / "t.npy").write_text("hello world\n")
+    with pytest.raises(VoxelError, match="not a numpy array file") as info:
+        load_voxels(tmp_path / "t.npy")
+    assert "pickle" not in str(info.value)
+
+
+def test_shape_hash_is_the_certificates():
+    from legocp import certificate, voxels
+
+    assert certificate.shape_hash is voxels.shape_hash  # one function, not two
