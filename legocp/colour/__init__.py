@@ -1,0 +1,41 @@
+"""Colour: LEGO palettes, perceptual matching, coloured inputs, one colour per brick.
+
+* :mod:`legocp.colour.palette`: LDraw colour codes with RGB, BrickLink and Rebrickable
+  numbers; named palettes and palette files (``--palette FILE|NAME``).
+* :mod:`legocp.colour.match`: nearest palette colour by CIEDE2000 (``colour-science``),
+  optional ordered dithering.
+* :mod:`legocp.colour.sample`: colours of a textured or vertex-coloured mesh's voxels.
+* :mod:`legocp.colour.grid`: coloured voxel files (``.npz`` with ``rgb``, MagicaVoxel ``.vox``).
+* :mod:`legocp.colour.labels`: visible voxels, colour classes, one colour per brick, and
+  :func:`validate_colors`, the colour rule that every coloured layout obeys.
+
+The data between them is plain: ``(X, Y, Z, 3) uint8`` RGB grids, ``(X, Y, Z) int32``
+label grids (-1 = any colour, ``k >= 0`` = palette position ``k``), ``(n,)`` palette
+positions per brick.
+"""
+
+from .labels import (ColourError, assign_brick_colors, brick_label_range, colour_labels,
+                     split_mixed_bricks, validate_colors, visible_voxels)
+from .match import delta_e, match_colors, rgb_to_lab
+from .palette import (BRICK_COLOURS, COLOURS, DEFAULT_PALETTE, PALETTES, Palette,
+                      PaletteError, load_palette)
+
+__all__ = [
+    "BRICK_COLOURS",
+    "COLOURS",
+    "DEFAULT_PALETTE",
+    "PALETTES",
+    "ColourError",
+    "Palette",
+    "PaletteError",
+    "assign_brick_colors",
+    "brick_label_range",
+    "colour_labels",
+    "delta_e",
+    "load_palette",
+    "match_colors",
+    "rgb_to_lab",
+    "split_mixed_bricks",
+    "validate_colors",
+    "visible_voxels",
+]

@@ -1,0 +1,229 @@
+"""Coloured shapes end to end: input -> matched colours and labels -> brick colours -> error.
+
+:func:`coloured_input` reads any coloured input (a textured or vertex-coloured mesh, a
+coloured ``.npz`` or a MagicaVoxel ``.vox``; see :mod:`legocp.colour.sample` and
+:mod:`legocp.colour.grid`), matches each voxel's colour to the palette (CIEDE2000) and
+returns the label grid for :func:`legocp.solve.solve`. After the solve,
+:func:`colour_layout` gives each brick its colour and measures the colour error of the
+visible faces.
+
+Examples
+--------
+>>> solid = np.ones((4, 2, 1), bool)
+>>> rgb = np.zeros((4, 2, 1, 3), np.uint8); rgb[:2] = (200, 0, 0); rgb[2:] = (240, 240, 240)
+>>> shape = coloured_grid(solid, rgb, "bricks")
+>>> np.unique(shape.labels).tolist()  # palette positions of Red and White
+[3, 5]
+>>> from legocp.layout import Layout
+>>> lay = Layout.from_bricks((4, 2, 1), [[0, 0, 0, 2, 2], [2, 0, 0, 2, 2]])
+>>> codes, stats = colour_layout(lay, shape)
+>>> codes.tolist(), stats["colors"]
+([4, 15], 2)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..layout import Layout
+from .labels import assign_brick_colors, colour_labels, validate_colors, visible_voxels
+from .match import delta_e, match_colors, rgb_to_lab
+from .palette import Palette, load_palette
+
+__all__ = ["ColouredShape", "coloured_grid", "coloured_input", "colour_layout",
+           "visible_face_error", "height_bands", "read_layout_colors", "colour_rgb_of_codes"]
+
+
+@dataclass
+class ColouredShape:
+    """A solid with a colour per voxel, matched to a palette.
+
+    Attributes
+    ----------
+    solid : (X, Y, Z) bool
+    rgb : (X, Y, Z, 3) uint8
+        The input (sampled) colour of each voxel.
+    palette : Palette
+    labels : (X, Y, Z) int32
+        Palette position of each visible voxel, -1 elsewhere.
+    visible : (X, Y, Z) bool
+    info : dict
+        How the colours were obtained (sampling statistics for meshes).
+    voxelization : optional
+        The :class:`legocp.mesh.Voxelization` of a mesh input.
+    """
+
+    solid: np.ndarray
+    rgb: np.ndarray
+    palette: Palette
+    labels: np.ndarray
+    visible: np.ndarray
+    info: dict = field(default_factory=dict)
+    voxelization: object = None
+
+
+def coloured_grid(solid: np.ndarray, rgb: np.ndarray, palette="bricks", *,
+                  dither: bool = False, info: dict | None = None) -> ColouredShape:
+    """Match the visible voxels' colours of ``solid`` to ``palette`` (name, file or
+    :class:`Palette`)."""
+    solid = np.asarray(solid, dtype=bool)
+    pal = load_palette(palette)
+    visible = visible_voxels(solid)
+    cells = np.argwhere(visible)
+    idx, de = match_colors(np.asarray(rgb)[visible], pal, dither=dither, cells=cells)
+    index = np.full(solid.shape, -1, dtype=np.int32)
+    index[visible] = idx
+    labels = colour_labels(solid, index, visible=visible)
+    info = dict(info or {})
+    info.update(palette=pal.name, dither=bool(dither), visible_voxels=int(visible.sum()),
+                match_delta_e_mean=float(de.mean()) if len(de) else 0.0,
+                colors_used=int(len(np.unique(idx))))
+    return ColouredShape(solid, np.asarray(rgb, np.uint8), pal, labels, visible, info)
+
+
+def height_bands(solid: np.ndarray, colours=((180, 0, 0), (250, 200, 10), (30, 90, 168),
+                                             (244, 244, 244))) -> np.ndarray:
+    """A colouring recipe for uncoloured shapes: ``len(colours)`` equal bands by height.
+
+    Returns ``(X, Y, Z, 3) uint8`` (band ``k`` holds layers ``z`` with
+    ``floor(k_bands * z / Z) == k``). Used by the colour benchmark on BRICKS shapes.
+    """
+    solid = np.asarray(solid, bool)
+    Z = solid.shape[2]
+    band = (np.arange(Z) * len(colours)) // max(Z, 1)
+    rgb = np.zeros(solid.shape + (3,), np.uint8)
+    rgb[:] = np.asarray(colours, np.uint8)[band][None, None, :, :]
+    rgb[~solid] = 0
+    return rgb
+
+
+def coloured_input(path, *, palette="bricks", dither: bool = False, up: str | None = None,
+                   volume: float = 0.7, orient: bool = True, allow_open: bool = False,
+                   progress=None) -> ColouredShape:
+    """Read a coloured mesh (voxelized at ``volume`` litres) or coloured grid file.
+
+    Raises
+    ------
+    legocp.voxels.VoxelError, legocp.mesh.MeshError, PaletteError
+        For unusable input, one line each.
+    """
+    from ..mesh import LITRE
+
+    path = Path(path)
+    pal = load_palette(palette)  # a bad palette fails before minutes of voxelizing
+    suffix = path.suffix.lower()
+    if suffix in (".npz", ".vox"):
+        from .grid import load_colored_voxels
+
+        solid, rgb = load_colored_voxels(path)
+        return coloured_grid(solid, rgb, pal, dither=dither, info={"input": "grid"})
+    from .sample import mesh_colors
+
+    vox, rgb, info = mesh_colors(path, volume * LITRE, orient=orient, up=up or "z",
+                                 allow_open=allow_open, progress=progress)
+    shape = coloured_grid(vox.solid, rgb, pal, dither=dither,
+                          info={"input": "mesh", **info})
+    shape.voxelization = vox
+    return shape
+
+
+def visible_face_error(layout: Layout, shape: ColouredShape,
+                       palette_index: np.ndarray) -> np.ndarray:
+    """CIEDE2000 between each visible voxel's input colour and its brick's colour, one
+    value per visible voxel *face* (a voxel with two open faces counts twice)."""
+    from ..render import visible_faces
+
+    cells, _ = visible_faces(shape.solid)
+    cells = cells[shape.visible[cells[:, 0], cells[:, 1], cells[:, 2]]]
+    if len(cells) == 0:
+        return np.zeros(0)
+    brick = layout.owner[cells[:, 0], cells[:, 1], cells[:, 2]]
+    target = rgb_to_lab(shape.rgb[cells[:, 0], cells[:, 1], cells[:, 2]])
+    got = rgb_to_lab(shape.palette.rgb[np.asarray(palette_index)[brick]])
+    return delta_e(target, got)
+
+
+def colour_layout(layout: Layout, shape: ColouredShape,
+                  interior_code: int | None = None) -> tuple[np.ndarray, dict]:
+    """LDraw colour code per brick of a colour-legal layout, and colour statistics.
+
+    Parameters
+    ----------
+    layout : Layout
+        A layout of ``shape.solid`` in which no brick covers two labels (as
+        :func:`legocp.solve.solve` with ``labels`` returns).
+    shape : ColouredShape
+    interior_code : int, optional
+        LDraw code of bricks that show no face (``--interior-color``); default: the colour
+        most bricks have. It must be in the palette.
+
+    Returns
+    -------
+    codes : (n,) int64
+        LDraw colour codes.
+    stats : dict
+        ``colors`` (distinct colours used), ``delta_e_mean`` and ``delta_e_p95`` (CIEDE2000
+        of visible faces against the input colours) and ``interior_bricks``.
+
+    Raises
+    ------
+    legocp.colour.labels.ColourError, PaletteError
+    """
+    interior = None
+    if interior_code is not None:
+        interior = int(shape.palette.index_of([interior_code])[0])
+    index = assign_brick_colors(layout, shape.labels, interior=interior)
+    validate_colors(layout, shape.labels, index)
+    de = visible_face_error(layout, shape, index)
+    from .labels import brick_label_range
+
+    _, hi = brick_label_range(layout, shape.labels)
+    stats = {"palette": shape.palette.name, "colors": int(len(np.unique(index))),
+             "delta_e_mean": float(de.mean()) if len(de) else 0.0,
+             "delta_e_p95": float(np.percentile(de, 95)) if len(de) else 0.0,
+             "interior_bricks": int((hi < 0).sum())}
+    return shape.palette.codes[index], stats
+
+
+
+def read_layout_colors(path, n_bricks: int) -> np.ndarray | None:
+    """LDraw colour codes per brick stored with a layout file, or None.
+
+    A legocp JSON layout keeps them in ``colors`` (:func:`legocp.layout.layout_document`);
+    an LDraw file in the colour field of its type-1 lines, in the order
+    :func:`legocp.export.ldraw.read_ldraw` reads the bricks. Files of one colour
+    (e.g. every brick 71) count as coloured too; JSON files without ``colors`` give None.
+    """
+    import json
+
+    path = Path(path)
+    if path.suffix.lower() in (".ldr", ".mpd"):
+        codes = []
+        for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
+            t = line.split()
+            if len(t) >= 15 and t[0] == "1" and t[1].isdigit():
+                codes.append(int(t[1]))
+        return np.array(codes, np.int64) if len(codes) == n_bricks else None
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    colors = doc.get("colors") if isinstance(doc, dict) else None
+    if isinstance(colors, list) and len(colors) == n_bricks:
+        return np.asarray(colors, dtype=np.int64)
+    return None
+
+
+def colour_rgb_of_codes(codes) -> np.ndarray:
+    """``(n, 3) uint8`` RGB of LDraw codes from the ``current`` palette; codes it lacks
+    (e.g. from a palette file) are grey."""
+    pal = load_palette("current")
+    codes = np.asarray(codes, np.int64)
+    out = np.full((len(codes), 3), 150, np.uint8)
+    known = np.isin(codes, pal.codes)
+    if known.any():
+        out[known] = pal.rgb_of(codes[known])
+    return out
