@@ -42,6 +42,7 @@ __all__ = [
     "certificate_document",
     "write_certificate",
     "read_certificate",
+    "certificate_voxels",
     "verify_certificate",
     "exhaustive_region_check",
     "EXHAUSTIVE_MAX_VOXELS",
@@ -64,8 +65,13 @@ def _proof_entry(p) -> dict:
             "seconds": round(float(p.seconds), 4), "solver": p.solver}
 
 
-def certificate_document(voxels: np.ndarray, result, path: str | None = None) -> dict:
-    """The JSON document of a :class:`legocp.prove.ProveResult`."""
+def certificate_document(voxels: np.ndarray, result, path: str | None = None,
+                         source: dict | None = None) -> dict:
+    """The JSON document of a :class:`legocp.prove.ProveResult`.
+
+    ``path`` names the voxel file (best relative to the certificate's folder, where
+    :func:`certificate_voxels` looks for it); ``source`` is its
+    :func:`legocp.source.source_record`, so a mesh is re-voxelized as it was."""
     from . import __version__
 
     try:
@@ -85,7 +91,41 @@ def certificate_document(voxels: np.ndarray, result, path: str | None = None) ->
         "component_lower_bound": int(result.component_bound),
         "proofs": [_proof_entry(p) for p in result.proofs],
         "created_by": {"name": "legocp", "version": __version__, "ortools": ort},
+        **({"source": source} if source else {}),
     }
+
+
+def certificate_voxels(doc: dict, cert_path, up: str | None = None):
+    """``(path, voxels)`` of the shape a certificate names, for ``legocp verify``.
+
+    The recorded ``source`` (re-voxelizing a mesh with its parameters) or, for older
+    certificates, ``shape.path``; a relative path is taken relative to the certificate's
+    folder (where ``legocp prove`` writes it from), not the current one. The voxels are
+    not compared with the hash here: :func:`verify_certificate` does that.
+
+    Raises :class:`CertificateError` when no file is named or it cannot be read.
+    """
+    from .mesh import MeshError
+    from .source import SourceError, _find, load_input, source_voxels
+    from .voxels import VoxelError
+
+    base = Path(cert_path).parent
+    src = doc.get("source")
+    if isinstance(src, dict) and src.get("path"):
+        try:
+            voxels = source_voxels(src, base=base, check=False)
+        except SourceError as exc:
+            raise CertificateError(f"{cert_path}: {exc}") from None
+        return _find(src["path"], src.get("absolute"), base), voxels
+    named = (doc.get("shape") or {}).get("path")
+    if not isinstance(named, str) or not named:
+        raise CertificateError(f"{cert_path}: the certificate records no voxel file; give "
+                               f"--voxels FILE")
+    path = Path(named) if Path(named).is_absolute() else base / named
+    try:
+        return path, load_input(path, up=up)[0]
+    except (VoxelError, MeshError) as exc:
+        raise CertificateError(f"{cert_path}: {exc}; give --voxels FILE") from None
 
 
 def write_certificate(path, doc: dict) -> None:
@@ -144,8 +184,11 @@ def _check_proof(voxels, labels, n_isl, p, time_limit: float, exhaustive: bool,
         return out
     isl = labels[tuple(core.T)]
     if p.kind == "islands":
-        out["ok"] = bool(n_isl >= 2 and len(set(isl.tolist())) == len(isl) >= 2)
+        # one core voxel in each island, every island named
+        out["ok"] = bool(n_isl >= 2 and len(set(isl.tolist())) == len(isl) == n_isl)
         out["islands"] = n_isl
+        if not out["ok"]:
+            out["error"] = f"the core must hold one voxel of each of the {n_isl} islands"
         return out
     if len(set(isl.tolist())) != 1:
         out["error"] = "core voxels in different islands"
@@ -176,8 +219,9 @@ def _check_proof(voxels, labels, n_isl, p, time_limit: float, exhaustive: bool,
             cheap_cache["runs"] = isolated_run_proofs(voxels, labels, n_isl,
                                                       attachable_cover(voxels))
         cs = set(map(tuple, core.tolist()))
+        # the whole group, not a part of it: the certificate states its voxels
         group = next((q for q in cheap_cache["runs"]
-                      if cs <= set(map(tuple, q.core.tolist()))), None)
+                      if cs == set(map(tuple, q.core.tolist()))), None)
         checks.append(("attachable-groups", group is not None))
         if group is not None:
             p.container, p.component = group.core, "attachable"
@@ -198,9 +242,26 @@ def _check_proof(voxels, labels, n_isl, p, time_limit: float, exhaustive: bool,
             checks.append(("exhaustive", res["result"] == "no-connecting-cover"))
     else:
         out["exhaustive"] = "skipped"
+    # The sentence is part of what the certificate states: it must be the one the
+    # prover writes for these fields (a core that lost a voxel no longer matches it).
+    checks.append(("statement", p.statement == _statement(p, labels, isl)))
     out["checks"] = {name: bool(ok) for name, ok in checks}
     out["ok"] = bool(checks) and all(ok for _, ok in checks)
     return out
+
+
+def _statement(p, labels, isl: int) -> str:
+    """The sentence :func:`legocp.prove.prove` writes for proof ``p``."""
+    from .prove import _region_statement
+
+    if p.kind == "isolated-voxel":
+        v = tuple(int(c) for c in p.core[0])
+        return (f"every brick that can cover voxel {v} has nothing above or below it, so "
+                f"it is alone in its component")
+    if p.kind == "isolated-run":
+        return (f"no attachable brick joins these {len(p.core)} voxels to the rest of "
+                f"island {isl}, so they never share its component")
+    return _region_statement(p.claim, len(p.core), tuple(p.region))
 
 
 def _isolated_voxel_recheck(voxels, v, labels, isl) -> list | None:
@@ -246,6 +307,14 @@ def verify_certificate(doc: dict, voxels: np.ndarray, time_limit: float = 60.0,
         report["error"] = "the voxel grid does not match the certificate's sha256"
         return report
     n_isl, labels = island_labels(voxels)
+    # Every field the certificate states is checked, not only the hash and the proofs.
+    stated = [("shape.voxels", shape.get("voxels"), int(voxels.sum())),
+              ("islands", doc.get("islands"), n_isl)]
+    for name, value, actual in stated:
+        if not (isinstance(value, int) and not isinstance(value, bool) and value == actual):
+            report["error"] = f"the certificate states {name} = {value!r}, the voxels " \
+                              f"give {actual}"
+            return report
     good = []
     cache: dict = {}
     for entry in doc.get("proofs", []):
@@ -260,14 +329,20 @@ def verify_certificate(doc: dict, voxels: np.ndarray, time_limit: float = 60.0,
             good.append(p)
     bound = component_lower_bound(voxels, good, labels=labels)
     report["component_lower_bound"] = bound
-    claimed = int(doc.get("component_lower_bound", 1))
+    claimed = doc.get("component_lower_bound")
+    conclusion = "unbuildable" if bound > 1 else "undecided"
     all_ok = bool(report["proofs"]) and all(r["ok"] for r in report["proofs"])
-    report["valid"] = bool(all_ok and bound >= claimed and
-                           (doc.get("conclusion") != "unbuildable" or bound > 1))
+    report["valid"] = bool(all_ok and claimed == bound
+                           and doc.get("conclusion") == conclusion)
     if not report["valid"] and "error" not in report:
-        report["error"] = ("some proof does not check out" if not all_ok else
-                           f"the proofs give {bound} components, the certificate claims "
-                           f"{claimed}")
+        from .text import plural
+
+        report["error"] = (
+            "some proof does not check out" if not all_ok else
+            f"the proofs give {plural(bound, 'component')}, the certificate claims "
+            f"{claimed!r}" if claimed != bound else
+            f"the certificate concludes {doc.get('conclusion')!r}, the proofs give "
+            f"{conclusion!r}")
     return report
 
 

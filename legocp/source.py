@@ -101,18 +101,20 @@ def load_input(path, up: str | None = None, volume: float = 0.7, orient: bool = 
 
 
 def _find(named: str, absolute: str | None, base: Path | None) -> Path | None:
-    """The recorded file: at its absolute path, as given (relative to the current
-    folder), or relative to the layout's folder (a layout moved with its input)."""
+    """The recorded file: at its absolute path, relative to the layout's (or
+    certificate's) folder (moved together with its input), as given (relative to the
+    current folder), or by its name in that folder. A wrong file found this way is
+    caught by the hash."""
     candidates = [Path(absolute)] if absolute else []
-    candidates.append(Path(named))
     if base is not None and not Path(named).is_absolute():
         candidates.append(base / named)
+    candidates.append(Path(named))
     if base is not None:
         candidates.append(base / Path(named).name)
     return next((c for c in candidates if c.is_file()), None)
 
 
-def source_voxels(source: dict, base=None) -> np.ndarray:
+def source_voxels(source: dict, base=None, check: bool = True) -> np.ndarray:
     """Re-create the voxels a ``source`` record describes and check them against its
     hash.
 
@@ -122,6 +124,9 @@ def source_voxels(source: dict, base=None) -> np.ndarray:
         A record from :func:`source_record` (or a version-1 ``{"path": ...}``).
     base : path-like, optional
         The layout file's folder, where a relative or moved input is also looked for.
+    check : bool
+        Compare with the recorded shape and hash (``legocp verify`` compares itself, to
+        report a mismatch as an invalid certificate).
 
     Raises
     ------
@@ -157,6 +162,8 @@ def source_voxels(source: dict, base=None) -> np.ndarray:
             raise SourceError(f"unknown source kind {kind!r}" + hint)
     except (VoxelError, MeshError) as exc:
         raise SourceError(f"its input cannot be re-read: {exc}") from None
+    if not check:
+        return voxels
     shape = source.get("shape")
     if isinstance(shape, list) and list(voxels.shape) != shape:
         raise SourceError(f"the voxels re-created from {found} differ from the ones the "

@@ -347,7 +347,7 @@ def test_cli_prove_and_verify(tmp_path):
     assert main(["prove", str(src), "--out", str(cert), "--time-limit", "20"]) == \
         EXIT_UNBUILDABLE
     doc = read_certificate(cert)
-    assert doc["conclusion"] == "unbuildable" and doc["shape"]["path"] == str(src)
+    assert doc["conclusion"] == "unbuildable" and doc["shape"]["path"] == "fig16.npy"
     assert main(["verify", str(cert)]) == EXIT_OK
     other = tmp_path / "closed.npy"
     np.save(other, figure16([(1, 2, 0)]))
@@ -404,3 +404,60 @@ def test_bricks_dragonstand_high_figure16_is_proven(bricks_dir, tmp_path):
     rep = verify_certificate(certificate_document(vox, res, path=str(name)), vox)
     assert rep["valid"], rep
     assert any(r.get("exhaustive") == "no-connecting-cover" for r in rep["proofs"])
+
+
+def _certificate(tmp_path):
+    from legocp.cli import EXIT_UNBUILDABLE, main
+
+    (tmp_path / "shapes").mkdir()
+    src = tmp_path / "shapes" / "fig16.npy"
+    np.save(src, FIG16["base"])
+    cert = tmp_path / "shapes" / "cert.json"
+    assert main(["prove", str(src), "--out", str(cert), "--time-limit", "20"]) == \
+        EXIT_UNBUILDABLE
+    return src, cert
+
+
+def test_verify_resolves_paths_against_the_certificates_folder(tmp_path, monkeypatch):
+    from legocp.cli import EXIT_OK, main
+
+    _, cert = _certificate(tmp_path)
+    doc = read_certificate(cert)
+    assert doc["shape"]["path"] == "fig16.npy" and doc["source"]["path"] == "fig16.npy"
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    np.save(elsewhere / "fig16.npy", np.ones((3, 3, 3), dtype=bool))  # a decoy in the cwd
+    monkeypatch.chdir(elsewhere)
+    # an old certificate without 'source': shape.path, relative to the certificate
+    del doc["source"]
+    (tmp_path / "shapes" / "old.json").write_text(json.dumps(doc))
+    assert main(["verify", str(tmp_path / "shapes" / "old.json")]) == EXIT_OK
+    # moved together with its shape to another folder
+    moved = tmp_path / "moved"
+    (tmp_path / "shapes").rename(moved)
+    assert main(["verify", str(moved / "cert.json")]) == EXIT_OK
+
+
+@pytest.mark.parametrize("edit", ["shape.voxels", "islands", "core lost a voxel",
+                                  "component_lower_bound", "conclusion", "statement"])
+def test_verify_checks_every_field_it_stores(tmp_path, edit):
+    src, cert = _certificate(tmp_path)
+    vox = np.load(src)
+    doc = read_certificate(cert)
+    assert verify_certificate(doc, vox)["valid"]
+    if edit == "shape.voxels":
+        doc["shape"]["voxels"] += 1
+    elif edit == "islands":
+        doc["islands"] += 1
+    elif edit == "core lost a voxel":
+        p = max(doc["proofs"], key=lambda p: len(p["core"]))
+        assert len(p["core"]) > 1
+        p["core"] = p["core"][:-1]
+    elif edit == "component_lower_bound":
+        doc["component_lower_bound"] -= 1
+    elif edit == "conclusion":
+        doc["conclusion"] = "undecided"
+    else:
+        doc["proofs"][0]["statement"] = "trust me"
+    rep = verify_certificate(doc, vox)
+    assert not rep["valid"] and rep["error"]
