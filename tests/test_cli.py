@@ -178,3 +178,43 @@ def test_console_script_subprocess(box, tmp_path):
     # the same seed in-process gives the same bricks as the separate process
     main(["solve", str(box), *WARM_ONLY, "--out", str(tmp_path / "again.json")])
     np.testing.assert_array_equal(read_layout(tmp_path / "again.json")[0].bricks, lay.bricks)
+
+
+# ---------------------------------------------------------------------------------------
+# Exit codes and argument checks of the "files" work (issue 13, deliverable 7)
+
+
+def test_warm_none_without_a_layout_exits_3_not_2(box, monkeypatch, capsys):
+    """CP-SAT finding nothing in its time is a timeout, not bad input."""
+    import legocp.solve
+
+    def nothing(*args, **kwargs):
+        raise legocp.solve.NoLayoutFound("CP-SAT found no layout of the whole shape in the "
+                                         "time limit (UNKNOWN); raise --time-limit")
+
+    monkeypatch.setattr(legocp.solve, "solve", nothing)
+    out = box.parent / "l.json"
+    assert main(["solve", str(box), "--warm", "none", "--out", str(out)]) == \
+        EXIT_DISCONNECTED
+    err = capsys.readouterr().err
+    assert "found no layout" in err and err.count("\n") == 1 and not out.exists()
+
+
+@pytest.mark.parametrize("flag,value", [("--workers", "-2"), ("--workers", "0"),
+                                        ("--max-windows", "-1"), ("--patience", "0"),
+                                        ("--prove-time", "-1"), ("--bound-time", "nan"),
+                                        ("--volume", "0"), ("--time-limit", "-5"),
+                                        ("--workers", "two")])
+def test_numeric_flags_are_validated_before_any_work(flag, value, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["solve", flag, value])
+    assert info.value.code == EXIT_BAD_INPUT
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert flag in err and ("at least" in err or "positive" in err or "0 or more" in err
+                            or "not an integer" in err)
+
+
+def test_plural_helper_in_messages():
+    from legocp.text import plural
+
+    assert [plural(n, "voxel") for n in (0, 1, 2)] == ["0 voxels", "1 voxel", "2 voxels"]
