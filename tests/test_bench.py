@@ -44,6 +44,10 @@ def data(tmp_path_factory) -> Path:
     for name, vox in _models().items():
         np.save(root / "ndarrays" / f"{name}.ply_low_fill.npy", vox)
         np.save(root / "ndarrays" / f"{name}.ply_low_out.npy", surface_voxels(vox))
+    # Brickr's per-model figures, for one of the two models only
+    (root / "brickr_measured.csv").write_text(
+        "model,resolution,voxels,bricks_mean,components_mean,seconds_mean,runs\n"
+        f"blob,low,{int(_models()['blob'].sum())},40.0,1,0.01,3\n")
     return root
 
 
@@ -80,7 +84,12 @@ def test_tiny_bench_writes_every_table_and_plot(finished):
     assert "33 models" in text and "this data has 2" in text
     assert "| low | random | 2 | 4 | " in text and "(542.6)" in text  # ours (paper)
     assert "| low | op+exact | 2 | 4 | " in text and "(444.3)" in text
-    assert "Brickr (measured here) | - | - | 0.115 (0.130) | 448.7 (449.2)" in text
+    # Brickr per model: its row is blob's alone (1 model), never a 25-model average
+    assert "Brickr (measured here) | 1 | - | 0.0100 (0.130) | 40.0 (449.2)" in text
+    assert "448.7" not in text and "no Brickr figures for arch" in text
+    per_model = (finished / "table4_models.csv").read_text().splitlines()
+    arch = next(line for line in per_model if line.startswith("arch,"))
+    assert arch.endswith(",,,")  # no Brickr columns for a model Brickr lacks
     for n in (1, 2, 3, 4):
         rows = (finished / f"table{n}.csv").read_text().splitlines()
         assert len(rows) >= 2, n
@@ -205,7 +214,11 @@ def test_dask_without_distributed_is_a_clear_error(data, tmp_path, monkeypatch, 
 ])
 def test_bad_input_exits_2(data, tmp_path, capsys, args, message):
     argv = ["bench", "--data", str(data), "--out", str(tmp_path / "out"), "--quiet"]
-    assert main(argv + args) == 2
+    try:
+        code = main(argv + args)
+    except SystemExit as exc:  # refused by the argument parser (e.g. --jobs 0)
+        code = exc.code
+    assert code == 2
     assert message in capsys.readouterr().err
 
 
@@ -340,3 +353,25 @@ def test_paper_numbers_appear_in_the_paper():
             for value in cells.values():
                 assert any(s in text for s in (f"{value:g}", f"{value:.1f}", f"{value:.2f}")), (
                     res, method, value)
+
+
+def test_table4_compares_with_brickr_model_by_model():
+    rows = [{"model": m, "resolution": "low", "method": "op+exact", "run": 0, "bricks": b,
+             "components": 1, "seconds": 1.0} for m, b in (("a", 110), ("b", 50), ("c", 7))]
+    brickr = {("a", "low"): {"bricks": 100.0, "components": 1.0, "time": 0.1},
+              ("b", "low"): {"bricks": 50.0, "components": 1.0, "time": 0.3}}
+    head, ours = report.table4(rows, brickr)
+    assert head["models"] == 2 and head["bricks"] == pytest.approx(75.0)
+    assert ours["brickr_models"] == 2
+    assert ours["vs_brickr"] == pytest.approx(100 * (80 / 75 - 1))  # a and b only, not c
+    assert report.table4(rows[2:], brickr)[0]["vs_brickr"] is None  # c alone: no Brickr
+    per = {r["model"]: r for r in report.table4_models(rows, brickr)}
+    assert per["a"]["vs_brickr"] == pytest.approx(10.0) and per["c"]["brickr_bricks"] is None
+
+
+def test_read_brickr_reads_the_shared_file(bricks_dir):
+    path = bricks_dir / "brickr_measured.csv"
+    if not path.is_file():
+        pytest.skip("no brickr_measured.csv in the BRICKS folder")
+    got = report.read_brickr(path)
+    assert got[("armadillo", "low")]["bricks"] == pytest.approx(483.7)

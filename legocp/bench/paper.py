@@ -12,7 +12,7 @@ Keys are ``(resolution, row)`` with resolutions ``low``, ``medium``, ``high``.
 
 from __future__ import annotations
 
-__all__ = ["TABLE1", "TABLE2", "TABLE3", "TABLE4", "BRICKR_HERE", "OVERALL", "TESTS",
+__all__ = ["TABLE1", "TABLE2", "TABLE3", "TABLE4", "OVERALL", "TESTS",
            "MODELS", "RESOLUTIONS"]
 
 #: Models the paper averages over.
@@ -59,12 +59,6 @@ TABLE4 = _rows(
     {("low", "brickr"): (0.13, 449.2, 1.00), ("low", "op"): (0.67, 444.3, 1.00),
      ("medium", "brickr"): (0.81, 3269.5, 1.00), ("medium", "op"): (7.18, 2972.3, 1.05),
      ("high", "brickr"): (26.02, 27963.9, 1.03), ("high", "op"): (142.12, 24997.9, 1.04)})
-
-#: Brickr measured on this project's BRICKS copy (25 models) and machine; no component
-#: counts were recorded.
-BRICKR_HERE = _rows(("time", "bricks"), {
-    ("low", "brickr"): (0.115, 448.7), ("medium", "brickr"): (0.91, 3263.0),
-    ("high", "brickr"): (27.1, 27955.1)})
 
 #: Averages over all three resolutions quoted in the text of sections 5.1 and 5.2.
 OVERALL = {

@@ -250,39 +250,116 @@ T4_COLUMNS = (("time", "Time s", "time"), ("bricks", "Bricks", ".1f"),
               ("components", "Conn. comp.", ".2f"), ("vs_brickr", "Bricks vs Brickr %", "+.1f"))
 
 
-def table4(rows: list[dict]) -> list[dict]:
-    """The paper's Table 4: the whole pipeline against Brickr (measured here; paper)."""
+#: Brickr's per-model figures on the BRICKS voxelizations, next to the arrays (or their
+#: parent folder): ``model,resolution,voxels,bricks_mean,components_mean,seconds_mean,runs``.
+BRICKR_CSV = "brickr_measured.csv"
+
+
+def find_brickr_csv(jobs) -> Path | None:
+    """:data:`BRICKR_CSV` in the folder of the sweep's arrays or its parent, or None."""
+    for job in jobs or ():
+        folder = Path(job.fill).parent
+        for candidate in (folder / BRICKR_CSV, folder.parent / BRICKR_CSV):
+            if candidate.is_file():
+                return candidate
+        break
+    return None
+
+
+def read_brickr(path) -> dict[tuple[str, str], dict]:
+    """``{(model, resolution): {"bricks", "components", "time"}}`` from a
+    :data:`BRICKR_CSV` file (rows with a missing or non-numeric figure are skipped)."""
+    out = {}
+    with open(path, newline="", encoding="utf-8") as fh:
+        for rec in csv.DictReader(fh):
+            try:
+                out[(rec["model"], rec["resolution"])] = {
+                    "bricks": float(rec["bricks_mean"]),
+                    "components": float(rec["components_mean"]),
+                    "time": float(rec["seconds_mean"])}
+            except (KeyError, TypeError, ValueError):
+                continue
+    return out
+
+
+def table4(rows: list[dict], brickr: dict | None = None) -> list[dict]:
+    """The paper's Table 4: the whole pipeline against Brickr (measured here; paper).
+
+    Brickr is compared per model, on the models of this run that ``brickr`` (see
+    :func:`read_brickr`) has: its row is the mean over those models, and each method's
+    ``vs_brickr`` is its mean bricks over the same models against Brickr's. A model it
+    lacks has no Brickr comparison (:func:`table4_models`), never an average of others.
+    """
+    brickr = brickr or {}
     out = []
     for res in _resolutions(rows):
-        here = paper.BRICKR_HERE.get((res, "brickr"))
         ref_b = paper.TABLE4.get((res, "brickr"), {})
         ref_op = paper.TABLE4.get((res, "op"), {})
         methods = [m for m in _methods(rows, REASSEMBLY) if _by_model(rows, res, m)]
         if not methods:
             continue
-        if here or ref_b:
-            out.append({"resolution": res, "method": "Brickr (measured here)", "models": None,
-                        "runs": None, "time": (here or {}).get("time"),
+        ran = sorted({m for meth in methods for m in _by_model(rows, res, meth)})
+        have = [m for m in ran if (m, res) in brickr]
+        if have:
+            out.append({"resolution": res, "method": "Brickr (measured here)",
+                        "models": len(have), "runs": None,
+                        "time": _mean(brickr[(m, res)]["time"] for m in have),
                         "time_paper": ref_b.get("time"),
-                        "bricks": (here or {}).get("bricks"),
+                        "bricks": _mean(brickr[(m, res)]["bricks"] for m in have),
                         "bricks_paper": ref_b.get("bricks"),
-                        "components": None, "components_paper": ref_b.get("components"),
+                        "components": _mean(brickr[(m, res)]["components"] for m in have),
+                        "components_paper": ref_b.get("components"),
                         "vs_brickr": None, "vs_brickr_paper": None})
         for method in methods:
             g = _by_model(rows, res, method)
             bricks = _model_mean(g, lambda r: r["bricks"])
             op_start = START[method] == "op"
+            common = [m for m in g if (m, res) in brickr]
+            ours = _mean(_mean(r["bricks"] for r in g[m]) for m in common)
+            theirs = _mean(brickr[(m, res)]["bricks"] for m in common)
             row = {"resolution": res, "method": method, "models": len(g),
                    "runs": sum(len(v) for v in g.values()),
                    "time": _model_mean(g, lambda r: r["seconds"]),
                    "bricks": bricks, "components": _model_mean(g, lambda r: r["components"]),
-                   "vs_brickr": 100 * (bricks / here["bricks"] - 1) if here else None}
+                   "vs_brickr": 100 * (ours / theirs - 1) if common else None,
+                   "brickr_models": len(common)}
             for key in ("time", "bricks", "components"):
                 row[key + "_paper"] = ref_op.get(key) if op_start else None
             row["vs_brickr_paper"] = (100 * (ref_op["bricks"] / ref_b["bricks"] - 1)
                                       if op_start and ref_op and ref_b else None)
             out.append(row)
     return out
+
+
+def table4_models(rows: list[dict], brickr: dict | None = None) -> list[dict]:
+    """Per model, resolution and reassembly method: our mean bricks and components, and
+    Brickr's on the same model where it has figures (else no Brickr value)."""
+    brickr = brickr or {}
+    out = []
+    for res in _resolutions(rows):
+        for method in _methods(rows, REASSEMBLY):
+            for model, runs in sorted(_by_model(rows, res, method).items()):
+                b = brickr.get((model, res))
+                ours = _mean(r["bricks"] for r in runs)
+                out.append({"model": model, "resolution": res, "method": method,
+                            "runs": len(runs), "bricks": ours,
+                            "components": _mean(r["components"] for r in runs),
+                            "brickr_bricks": b["bricks"] if b else None,
+                            "brickr_components": b["components"] if b else None,
+                            "vs_brickr": 100 * (ours / b["bricks"] - 1) if b else None})
+    return out
+
+
+def _models_markdown(table: list[dict]) -> str:
+    lines = ["| Model | Resolution | Method | Runs | Bricks | Conn. comp. | Brickr bricks | "
+             "Brickr comp. | Bricks vs Brickr % |", "|" + "---|" * 9]
+    for r in table:
+        lines.append(f"| {r['model']} | {r['resolution']} | {r['method']} | {r['runs']} | "
+                     f"{_fmt(r['bricks'], '.1f')} | {_fmt(r['components'], '.2f')} | "
+                     f"{_fmt(r['brickr_bricks'], '.1f')} | "
+                     f"{_fmt(r['brickr_components'], '.2f')} | "
+                     f"{_fmt(r['vs_brickr'], '+.1f')} |")
+    return "\n".join(lines)
 
 
 # ---------------------------------------------------------------------------------------
@@ -564,10 +641,12 @@ _CAPTIONS = {
        "windows (Algorithm 2 iterations); for exact, CP-SAT windows tried. Time to 1 CC: "
        "mean over the runs that became connected.",
     4: "The whole pipeline (warm start + reassembly) against Brickr [TSP13]. Brickr row: "
-       "measured on this data and machine (paper's Table 4 in brackets; no component "
-       "count was measured here). Paper values for our rows are its OP row, given for "
-       "OP-started methods only. Bricks vs Brickr: our bricks against Brickr measured "
-       "here (paper: its OP against its Brickr).",
+       "its per-model figures on these voxelizations (`brickr_measured.csv` of the data "
+       "folder), averaged over the models of this run that it has (Models column; paper's "
+       "Table 4 in brackets). Paper values for our rows are its OP row, given for "
+       "OP-started methods only. Bricks vs Brickr: our mean bricks against Brickr's on "
+       "the same models, model by model (paper: its OP against its Brickr); the per-model "
+       "table below has each model, without a Brickr value where it has none.",
 }
 
 
@@ -590,21 +669,32 @@ def _code_version() -> str:
                                            f"legocp/" if changed else "")
 
 
-def write_report(out_dir, jobs=None, meta: dict | None = None) -> list[Path]:
-    """Write ``OUT/report.md``, ``OUT/table{1..4}.csv``, ``OUT/statistics.csv``,
-    ``OUT/runs.csv`` and ``OUT/figures/*.png`` from ``OUT/jobs.jsonl``. Returns the paths."""
+def write_report(out_dir, jobs=None, meta: dict | None = None, brickr=None) -> list[Path]:
+    """Write ``OUT/report.md``, ``OUT/table{1..4}.csv``, ``OUT/table4_models.csv``,
+    ``OUT/statistics.csv``, ``OUT/runs.csv`` and ``OUT/figures/*.png`` from
+    ``OUT/jobs.jsonl``. Returns the paths.
+
+    ``brickr``: Brickr's per-model figures (:func:`read_brickr`), or a path to them;
+    default: :data:`BRICKR_CSV` next to the jobs' arrays (:func:`find_brickr_csv`)."""
     out = Path(out_dir)
     rows, info = load_rows(out, jobs)
+    if brickr is None:
+        brickr = find_brickr_csv(jobs)
+    brickr_path = brickr if isinstance(brickr, (str, os.PathLike)) else None
+    brickr = read_brickr(brickr) if brickr_path is not None else (brickr or {})
     rows.sort(key=lambda r: (_RES_ORDER.get(r["resolution"], 99), r["model"], r["method"],
                              r["run"]))
     meta = dict(meta or {})
     tables = {1: (table1(rows), T1_COLUMNS), 2: (table2(rows), T2_COLUMNS),
-              3: (table3(rows), T3_COLUMNS), 4: (table4(rows), T4_COLUMNS)}
+              3: (table3(rows), T3_COLUMNS), 4: (table4(rows, brickr), T4_COLUMNS)}
+    per_model = table4_models(rows, brickr)
     stats = statistics(rows)
     written = []
     for n, (table, _) in tables.items():
         atomic_write_text(out / f"table{n}.csv", _csv(table))
         written.append(out / f"table{n}.csv")
+    atomic_write_text(out / "table4_models.csv", _csv(per_model))
+    written.append(out / "table4_models.csv")
     atomic_write_text(out / "statistics.csv", _csv(stats))
     atomic_write_text(out / "runs.csv", _csv(rows))
     written += [out / "statistics.csv", out / "runs.csv"]
@@ -638,6 +728,13 @@ def write_report(out_dir, jobs=None, meta: dict | None = None) -> list[Path]:
         lines.append(_markdown(table, columns) if table else
                      "No runs of the methods this table needs in this sweep.")
         lines += ["", f"CSV: `table{n}.csv`", ""]
+        if n == 4 and per_model:
+            lacking = sorted({r["model"] for r in per_model if r["brickr_bricks"] is None})
+            lines += ["Per model (Brickr: " + (f"`{brickr_path}`" if brickr_path else
+                      "its per-model figures") + "; " +
+                      (f"no Brickr figures for {', '.join(lacking)}" if lacking else
+                       "every model has Brickr figures") + "):", "",
+                      _models_markdown(per_model), "", "CSV: `table4_models.csv`", ""]
     lines += ["## Statistics", "", _stats_markdown(stats), "",
               "Paper (section 5.1): time p = 2.2e-10 (pooled); SNC p = .007 pooled, 8e-8 low, "
               ".34 medium, 2e-9 high; ANOVA of SNC: method, resolution and interaction all "
