@@ -27,8 +27,6 @@ Examples
 from __future__ import annotations
 
 import io
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,6 +34,7 @@ import numpy as np
 
 from .export.ldraw import component_ranks
 from .layout import Layout
+from .text import plural
 
 __all__ = [
     "DEFAULT_SIZE",
@@ -48,6 +47,7 @@ __all__ = [
     "rasterize",
     "render_model",
     "render_layers",
+    "render_steps",
     "parse_size",
 ]
 
@@ -431,17 +431,10 @@ def _to_png(img: np.ndarray, path, caption: str | None) -> np.ndarray:
 
 
 def _atomic_write_bytes(path, data: bytes) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    # legocp.outputs: the one atomic writer, so a PNG gets the mode of every other output
+    from .outputs import write_bytes
+
+    write_bytes(path, data)
 
 
 def _brick_rgb(layout: Layout, brick_rgb) -> np.ndarray:
@@ -573,7 +566,66 @@ def render_layers(layout: Layout, folder, *, size=DEFAULT_SIZE, azimuth: float =
                       z_shift=1.0 if z == 0 else 0.0)
         n_new = int((z_all == z).sum())
         path = folder / f"{prefix}{z:03d}.png"
-        _to_png(img, path, f"layer {z + 1} of {layers[-1] + 1}: {n_new} new "
-                           f"brick{'s' * (n_new != 1)}")
+        # 0-based like the file name and the layout rows' z (layers 0 to the top one)
+        _to_png(img, path, f"layer {z} of 0-{layers[-1]}: {plural(n_new, 'new brick')}")
         written.append(path)
     return written
+
+
+def render_steps(layout: Layout, steps, *, size=(640, 480), azimuth: float = -120.0,
+                 elevation: float = 35.0, supersample: int = 2, brick_rgb=None,
+                 fade: float = 0.45):
+    """One picture per building step: the model so far, the step's new bricks highlighted.
+
+    Parameters
+    ----------
+    layout : Layout
+    steps : list of (k,) int arrays
+        Brick rows of each step, in building order (every brick in one step, each step's
+        bricks in one layer, steps bottom up).
+    size, azimuth, elevation, supersample
+        As for :func:`render_model`; every picture uses one camera and the frame of the
+        finished model, so the pictures line up when paged through.
+    brick_rgb : (n, 3) array, optional
+        The bricks' colours; default :data:`NEW_RGB` for new bricks, :data:`MAIN_RGB` for
+        earlier ones. Earlier bricks are mixed with white by ``fade``, so the new ones
+        stand out in their own colours.
+
+    Yields
+    ------
+    (height, width, 3) uint8 array
+        One per step, in order.
+
+    Notes
+    -----
+    A step's picture rasterises the visible faces of the bricks placed so far, cropped to
+    the layers up to the step's own (bricks above it do not exist yet), so the cost grows
+    with the model's surface so far, not with the number of steps before it.
+    """
+    w, h = _check(layout, size, supersample)
+    camera = Camera(azimuth, elevation)
+    owner = layout.owner
+    faces = visible_faces(owner >= 0)
+    frame = _fit(camera, _cell_corners(faces[0]), w * supersample, h * supersample)
+    n = layout.n_bricks
+    if brick_rgb is not None:
+        new_rgb = old_rgb = _brick_rgb(layout, brick_rgb)
+    else:
+        new_rgb = np.broadcast_to(np.asarray(NEW_RGB, np.float32), (n, 3))
+        old_rgb = np.broadcast_to(np.asarray(MAIN_RGB, np.float32), (n, 3))
+    placed = np.zeros(n, dtype=bool)
+    z_all = layout.bricks[:, 2]
+    for step in steps:
+        step = np.asarray(step, dtype=np.int64)
+        if len(step) == 0:
+            continue
+        placed[step] = True
+        new = np.zeros(n, dtype=bool)
+        new[step] = True
+        top = int(z_all[step].max())
+        sub = owner[:, :, :top + 1]
+        so_far = np.where((sub >= 0) & placed[np.maximum(sub, 0)], sub, -1)
+        rgb = np.where(new[:, None], new_rgb, old_rgb)
+        brick_fade = np.where(new, np.float32(0.0), np.float32(fade))
+        img = _render(so_far, rgb, brick_fade, camera, frame, supersample)
+        yield (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)

@@ -1,0 +1,213 @@
+"""Colour: palettes, CIEDE2000 matching, coloured inputs, labels and the colour rule."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from legocp.colour import (ColourError, assign_brick_colors, colour_labels, load_palette,
+                           match_colors, split_mixed_bricks, validate_colors, visible_voxels)
+from legocp.colour.colored import coloured_grid, colour_layout, height_bands
+from legocp.colour.grid import load_colored_voxels, read_vox, save_colored_npz, write_vox
+from legocp.colour.palette import BRICK_COLOURS, COLOURS, PaletteError, parse_ldconfig
+from legocp.layout import Layout, validate_layout
+from legocp.solve import solve
+from legocp.voxels import VoxelError
+
+from strategies import hollow_shells, random_grids, thin_walls
+
+BOB = Path("/work/shared/data/meshes_textured/bob/bob_tri.obj")
+
+
+# --- palette -----------------------------------------------------------------------------
+
+def test_default_palette_is_the_documented_brick_colours():
+    p = load_palette()
+    assert p.name == "bricks" and p.codes.tolist() == sorted(BRICK_COLOURS)
+    assert p.rgb.dtype == np.uint8 and p.rgb.shape == (12, 3)
+    assert (p.bricklink > 0).all() and (p.rebrickable >= 0).all()
+
+
+def test_palette_numbers_of_well_known_colours():
+    p = load_palette("current")
+    # LDraw -> BrickLink: white 1, black 11, red 5, light/dark bluish grey 86/85
+    assert p.bricklink_of([15, 0, 4, 71, 72]).tolist() == [1, 11, 5, 86, 85]
+    # Rebrickable keeps LDraw's numbers except for colours it numbered itself
+    assert p.rebrickable_of([71, 353, 326, 330]).tolist() == [71, 1050, 158, 326]
+    assert len({c[0] for c in COLOURS}) == len(COLOURS)
+
+
+def test_palette_files_ldconfig_and_csv(tmp_path):
+    ld = tmp_path / "LDConfig.ldr"
+    ld.write_text("0 !COLOUR Red CODE 4 VALUE #B40000 EDGE #333333\n"
+                  "0 !COLOUR Trans_Red CODE 36 VALUE #C91A09 EDGE #880000 ALPHA 128\n"
+                  "0 !COLOUR Chrome_Gold CODE 334 VALUE #DFC176 EDGE #C29127 CHROME\n"
+                  "0 !COLOUR Mystery CODE 9001 VALUE #123456 EDGE #333333\n")
+    p = load_palette(str(ld))
+    assert p.codes.tolist() == [4, 9001]
+    assert p.entry(9001) == ("Mystery", "#123456", -1, -1)
+    csv = tmp_path / "p.csv"
+    csv.write_text("ldraw,name,rgb,bricklink\n15,White,#FFFFFF,\n1,Blue,#0000FF,7\n")
+    q = load_palette(csv)
+    assert q.codes.tolist() == [15, 1] and q.bricklink.tolist() == [1, 7]
+    with pytest.raises(PaletteError, match="unknown palette"):
+        load_palette("no-such-palette")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("ldraw,name,rgb\n15,White,notacolour\n")
+    with pytest.raises(PaletteError, match="line 2"):
+        load_palette(bad)
+    with pytest.raises(PaletteError):
+        parse_ldconfig("0 nothing here")
+
+
+# --- matching ----------------------------------------------------------------------------
+
+def test_match_is_exact_on_palette_colours_and_perceptual_otherwise():
+    p = load_palette("current")
+    idx, de = match_colors(p.rgb, p)
+    assert (p.codes[idx] == p.codes).all() and np.allclose(de, 0, atol=1e-6)
+    # a slightly darker red is still red, a near-black still black
+    idx, _ = match_colors(np.array([[170, 5, 5], [20, 30, 40]], np.uint8), p)
+    assert p.codes[idx].tolist() == [4, 0]
+    # floats in [0, 1] are the same colours as bytes
+    i2, _ = match_colors(np.array([[170, 5, 5], [20, 30, 40]]) / 255.0, p)
+    assert (i2 == idx).all()
+
+
+def test_dithering_mixes_the_two_nearest_colours_in_proportion():
+    p = parse_ldconfig("0 !COLOUR Black CODE 0 VALUE #1B2A34 EDGE #808080\n"
+                       "0 !COLOUR White CODE 15 VALUE #F4F4F4 EDGE #333333")
+    white, black = p.rgb_of([15])[0].astype(float), p.rgb_of([0])[0].astype(float)
+    cells = np.argwhere(np.ones((8, 8, 4), bool))
+    grey = np.broadcast_to(((white + black) / 2).astype(np.uint8), (len(cells), 3))
+    plain, _ = match_colors(grey, p)
+    assert len(np.unique(plain)) == 1
+    mixed, _ = match_colors(grey, p, dither=True, cells=cells)
+    share = float(np.mean(p.codes[mixed] == 15))
+    assert 0.2 < share < 0.8  # a mix of both, not one of them
+
+
+# --- visible voxels, labels, the colour rule ---------------------------------------------
+
+def test_visible_voxels_ignore_enclosed_cavities():
+    v = np.ones((5, 5, 5), bool)
+    v[2, 2, 2] = False
+    vis = visible_voxels(v)
+    assert vis.sum() == 5 ** 3 - 3 ** 3 and not vis[2, 1, 2]
+
+
+def test_assign_validate_and_split():
+    lab = np.array([0, 0, 1, 1, -1, -1], np.int32).reshape(6, 1, 1)
+    mixed = Layout.from_bricks((6, 1, 1), [[0, 0, 0, 4, 1], [4, 0, 0, 2, 1]])
+    with pytest.raises(ColourError, match="two colours"):
+        assign_brick_colors(mixed, lab)
+    fixed = split_mixed_bricks(mixed, lab)
+    validate_layout(np.ones((6, 1, 1), bool), fixed)
+    colors = assign_brick_colors(fixed, lab)
+    validate_colors(fixed, lab, colors)
+    inner = int(np.flatnonzero(fixed.bricks[:, 0] == 4)[0])  # covers no label
+    assert colors[inner] in (0, 1)  # it takes a colour already in use
+    assert assign_brick_colors(fixed, lab, interior=7)[inner] == 7
+    with pytest.raises(ColourError, match="another colour"):
+        validate_colors(fixed, lab, np.zeros(fixed.n_bricks, np.int64))
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(shape=st.one_of(random_grids(), thin_walls(), hollow_shells()), seed=st.integers(0, 3),
+       classes=st.integers(1, 4), warm=st.sampled_from(["op", "random"]),
+       windows=st.sampled_from(["none", "heuristic"]))
+def test_coloured_solve_is_legal_and_keeps_colours(shape, seed, classes, warm, windows):
+    rng = np.random.default_rng(seed)
+    index = rng.integers(0, classes, size=shape.shape).astype(np.int32)
+    labels = colour_labels(shape, index)
+    r = solve(shape, warm=warm, windows=windows, seed=seed, labels=labels, bounds=False,
+              time_limit=0.2)
+    validate_layout(shape, r.layout)
+    colors = assign_brick_colors(r.layout, labels)
+    validate_colors(r.layout, labels, colors)
+    vis = visible_voxels(shape)
+    assert (colors[r.layout.owner[vis]] == index[vis]).all()
+
+
+def test_colour_layout_reports_error_and_interior_colour():
+    solid = np.ones((4, 4, 4), bool)
+    rgb = height_bands(solid)
+    shape = coloured_grid(solid, rgb, "bricks")
+    r = solve(solid, warm="op", windows="none", labels=shape.labels, bounds=False)
+    codes, stats = colour_layout(r.layout, shape, interior_code=72)
+    assert stats["colors"] >= 4 and stats["delta_e_mean"] < 1e-6
+    assert set(codes.tolist()) <= set(shape.palette.codes.tolist())
+    with pytest.raises(PaletteError):
+        colour_layout(r.layout, shape, interior_code=9999)
+
+
+# --- coloured grid files ------------------------------------------------------------------
+
+def test_vox_round_trip_and_errors(tmp_path):
+    v = np.zeros((5, 4, 3), bool)
+    v[1:4, :, :2] = True
+    rgb = height_bands(v)
+    path = tmp_path / "m.vox"
+    write_vox(path, v, rgb)
+    s, c = read_vox(path)
+    assert (s == v).all() and (c[v] == rgb[v]).all()
+    (tmp_path / "junk.vox").write_bytes(b"not a vox file at all")
+    with pytest.raises(VoxelError, match="MagicaVoxel"):
+        read_vox(tmp_path / "junk.vox")
+    from legocp.voxels import load_voxels
+
+    assert (load_voxels(path) == v).all()  # the solid of a .vox is a voxel input too
+
+
+def test_coloured_npz_rgb_and_ldraw_codes(tmp_path):
+    v = np.ones((2, 2, 1), bool)
+    rgb = np.zeros((2, 2, 1, 3), np.uint8)
+    rgb[0] = (244, 244, 244)
+    save_colored_npz(tmp_path / "a.npz", v, rgb)
+    s, c = load_colored_voxels(tmp_path / "a.npz")
+    assert (c == rgb).all()
+    np.savez(tmp_path / "b.npz", voxels=v, ldraw=np.array([4, 15, 1, 0]).reshape(2, 2, 1))
+    s, c = load_colored_voxels(tmp_path / "b.npz")
+    assert c[0, 0, 0].tolist() == load_palette("current").rgb_of([4])[0].tolist()
+    np.savez(tmp_path / "c.npz", voxels=v)
+    with pytest.raises(VoxelError, match="'rgb'"):
+        load_colored_voxels(tmp_path / "c.npz")
+
+
+# --- meshes --------------------------------------------------------------------------------
+
+def _two_colour_box(tmp_path) -> Path:
+    import trimesh
+
+    box = trimesh.creation.box(extents=(32.0, 16.0, 19.2))
+    box.apply_translation(-box.bounds[0])
+    colours = np.where(box.vertices[:, 0:1] < 16.0, [[200, 0, 0, 255]], [[20, 60, 170, 255]])
+    m = trimesh.Trimesh(box.vertices, box.faces, vertex_colors=colours.astype(np.uint8),
+                        process=False)
+    path = tmp_path / "box.ply"
+    m.export(path)
+    return path
+
+
+def test_vertex_coloured_mesh_gives_each_end_its_colour(tmp_path):
+    from legocp.colour.sample import mesh_colors
+
+    path = _two_colour_box(tmp_path)
+    vox, rgb, info = mesh_colors(path, 32.0 * 16 * 19.2, orient=False)
+    assert vox.solid.shape[0] >= 4 and info["in_shell"] > 0.9
+    left, right = rgb[0][vox.solid[0]], rgb[-1][vox.solid[-1]]
+    assert (left[:, 0] > left[:, 2]).all() and (right[:, 2] > right[:, 0]).all()
+
+
+@pytest.mark.skipif(not BOB.is_file(), reason="textured test mesh bob not available")
+def test_textured_bob_samples_its_texture():
+    from legocp.colour.colored import coloured_input
+
+    shape = coloured_input(BOB, palette="current", volume=0.3)
+    assert shape.info["in_shell"] > 0.9 and shape.info["colors_used"] >= 2
+    vis = shape.visible
+    assert (shape.labels[vis] >= 0).all() and (shape.labels[~vis] == -1).all()
