@@ -19,7 +19,7 @@ Examples
 >>> validate_layout(vox, Layout.from_bricks(vox.shape, [[0, 0, 0, 2, 2], [0, 0, 0, 1, 1]]))
 Traceback (most recent call last):
 ...
-legocp.layout.LayoutError: 1 voxel(s) covered more than once, first at (0, 0, 0)
+legocp.layout.LayoutError: 1 voxel covered more than once, first at (0, 0, 0)
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from .bricks import LEGAL, MAX_SIDE
+from .text import plural
 
 __all__ = [
     "Layout",
@@ -169,7 +170,7 @@ def _check_bounds(shape, x, y, z) -> None:
     if bad.any():
         i = int(np.argmax(bad))
         raise LayoutError(
-            f"{int(bad.sum())} brick cell(s) outside the grid {tuple(shape)}, "
+            f"{plural(int(bad.sum()), 'brick cell')} outside the grid {tuple(shape)}, "
             f"first at ({x[i]}, {y[i]}, {z[i]})"
         )
 
@@ -197,7 +198,7 @@ def validate_layout(voxels: np.ndarray, layout: Layout) -> None:
         legal[inside] = LEGAL[sx[inside], sy[inside]]
         if not legal.all():
             i = int(np.argmin(legal))
-            raise LayoutError(f"{int((~legal).sum())} brick(s) of illegal size, first "
+            raise LayoutError(f"{plural(int((~legal).sum()), 'brick')} of illegal size, first "
                               f"row {i}: {b[i].tolist()}")
         _, x, y, z = expand_cells(b)
         _check_bounds(voxels.shape, x, y, z)
@@ -212,7 +213,7 @@ def validate_layout(voxels: np.ndarray, layout: Layout) -> None:
     ):
         if where.any():
             first = tuple(int(c) for c in np.argwhere(where)[0])
-            raise LayoutError(f"{int(where.sum())} voxel(s) {problem}, first at {first}")
+            raise LayoutError(f"{plural(int(where.sum()), 'voxel')} {problem}, first at {first}")
 
 
 # ---------------------------------------------------------------------------------------
