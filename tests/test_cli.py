@@ -61,6 +61,10 @@ def test_json_line(box, capsys):
 
 def test_out_writes_a_valid_layout(box, tmp_path, capsys):
     out_path = tmp_path / "out" / "layout.json"
+    # a missing folder is refused before the solve (legocp.outputs), not created
+    code, _, err = run(capsys, box, "--out", out_path, "--json")
+    assert code == EXIT_BAD_INPUT and "does not exist" in err
+    out_path.parent.mkdir()
     code, _, _ = run(capsys, box, "--out", out_path, "--json")
     assert code == EXIT_OK
     lay, doc = read_layout(out_path)
