@@ -409,3 +409,28 @@ def test_cli_solve_shortcuts(tmp_path):
     with pytest.raises(SystemExit) as exc:
         main(["solve", str(vox), "--ldraw", str(tmp_path / "s.obj")])
     assert exc.value.code == 2
+
+
+def test_layers_are_numbered_from_0_everywhere(tmp_path, monkeypatch):
+    """File names, picture titles, LDraw step comments and the parts list's layer column
+    all use the layout rows' z (0 = bottom layer)."""
+    import legocp.render as R
+
+    lay = _tower()
+    text = ldraw_text(lay)
+    assert "0 // layer 0: 3 bricks" in text and "0 // layer 2: 1 brick\r\n" in text
+    assert "layer 3" not in text
+    layers = sorted({r["layer"] for r in parts_list(lay) if r["layer"] != "all"})
+    assert layers == [0, 1, 2]
+    captions = {}
+    real = R._to_png
+
+    def capture(img, path, caption):
+        captions[path.name] = caption
+        return real(img, path, caption)
+
+    monkeypatch.setattr(R, "_to_png", capture)
+    paths = R.render_layers(lay, tmp_path / "steps", size=(64, 48))
+    assert [p.name for p in paths] == ["layer_000.png", "layer_001.png", "layer_002.png"]
+    assert captions["layer_000.png"] == "layer 0 of 0-2: 3 new bricks"
+    assert captions["layer_002.png"] == "layer 2 of 0-2: 1 new brick"
