@@ -119,13 +119,16 @@ def test_assign_validate_and_split():
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(shape=st.one_of(random_grids(), thin_walls(), hollow_shells()), seed=st.integers(0, 3),
        classes=st.integers(1, 4), warm=st.sampled_from(["op", "random"]),
-       windows=st.sampled_from(["none", "heuristic"]))
+       windows=st.sampled_from(["none", "heuristic", "exact"]))
 def test_coloured_solve_is_legal_and_keeps_colours(shape, seed, classes, warm, windows):
     rng = np.random.default_rng(seed)
     index = rng.integers(0, classes, size=shape.shape).astype(np.int32)
     labels = colour_labels(shape, index)
+    options = {"max_windows": 3, "window_time": 0.2} if windows == "exact" else {}
     r = solve(shape, warm=warm, windows=windows, seed=seed, labels=labels, bounds=False,
-              time_limit=0.2)
+              time_limit=0.2, **options)
+    # every window kind keeps the colour classes: nothing is left to split afterwards
+    assert r.metrics["colour"]["split_bricks"] == 0
     validate_layout(shape, r.layout)
     colors = assign_brick_colors(r.layout, labels)
     validate_colors(r.layout, labels, colors)

@@ -226,7 +226,8 @@ def split_mixed_bricks(layout: Layout, labels: np.ndarray) -> Layout:
 
 def label_kwargs(fn, labels) -> dict:
     """``{'labels': labels}`` when ``fn`` takes a ``labels`` argument (a colour-aware warm
-    start or window solver), else ``{}``; also ``{}`` when ``labels`` is None.
+    start or window solver) or ``**kwargs`` (a wrapper that passes them on), else ``{}``;
+    also ``{}`` when ``labels`` is None.
 
     Lets :func:`legocp.solve.solve` pass colour classes to the searches that respect them
     while the others are made colour-legal afterwards by :func:`split_mixed_bricks`.
@@ -239,4 +240,5 @@ def label_kwargs(fn, labels) -> dict:
         params = inspect.signature(fn).parameters
     except (TypeError, ValueError):
         return {}
-    return {"labels": labels} if "labels" in params else {}
+    takes = "labels" in params or any(p.kind is p.VAR_KEYWORD for p in params.values())
+    return {"labels": labels} if takes else {}
