@@ -26,9 +26,9 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit
 from scipy.sparse.csgraph import connected_components
 
+from . import _kernels
 from .layout import Layout
 
 __all__ = [
@@ -102,14 +102,13 @@ def owner_components(owner: np.ndarray, n: int) -> tuple[int, np.ndarray]:
 
     Notes
     -----
-    A compiled union-find over vertically adjacent cells, O(voxels): for the many small
-    recounts of the search loops, where building a sparse graph costs more than the count.
+    A compiled union-find over vertically adjacent cells (``legocp/_kernels.c``), O(voxels):
+    for the many small recounts of the search loops, where building a sparse graph costs
+    more than the count.
     """
-    parent = np.empty(max(n, 1), dtype=np.int64)
-    alive = np.ones(max(n, 1), dtype=np.bool_)
-    count = _count_components(np.ascontiguousarray(owner, dtype=np.int32), alive, n, parent)
+    own = np.ascontiguousarray(owner, dtype=np.int32)
     labels = np.empty(n, dtype=np.int64)
-    _labels(parent, n, labels)
+    count = _kernels.owner_components(own, own.shape, n, np.ones(n, dtype=np.bool_), labels)
     return int(count), labels
 
 
@@ -117,7 +116,8 @@ def touching_other_component(owner: np.ndarray, labels: np.ndarray) -> np.ndarra
     """``(n,) bool``: bricks that share an edge, in their layer, with a brick of another
     component (``labels`` per brick). A compiled scan of the owner grid, O(voxels)."""
     out = np.zeros(len(labels), dtype=np.bool_)
-    _touching_other(np.ascontiguousarray(owner, dtype=np.int32), np.asarray(labels), out)
+    own = np.ascontiguousarray(owner, dtype=np.int32)
+    _kernels.touching_other(own, own.shape, np.ascontiguousarray(labels, dtype=np.int64), out)
     return out
 
 
@@ -130,66 +130,3 @@ def to_networkx(matrix: sp.spmatrix):
     coo = sp.triu(matrix, k=1).tocoo()
     g.add_edges_from(zip(coo.row.tolist(), coo.col.tolist()))
     return g
-
-
-# ---------------------------------------------------------------------------------------
-# compiled union-find, shared with legocp.retile
-
-
-@njit(cache=True)
-def _find(parent, i):
-    while parent[i] != i:
-        parent[i] = parent[parent[i]]
-        i = parent[i]
-    return i
-
-
-@njit(cache=True)
-def _count_components(own, alive, n, parent):
-    """Union bricks stacked on one another; returns the number of live roots."""
-    for i in range(n):
-        parent[i] = i
-    X, Y, Z = own.shape
-    for x in range(X):
-        for y in range(Y):
-            for z in range(Z - 1):
-                a = own[x, y, z]
-                b = own[x, y, z + 1]
-                if a >= 0 and b >= 0:
-                    ra = _find(parent, a)
-                    rb = _find(parent, b)
-                    if ra != rb:
-                        parent[ra] = rb
-    c = 0
-    for i in range(n):
-        if alive[i] and parent[i] == i:
-            c += 1
-    return c
-
-
-@njit(cache=True)
-def _labels(parent, n, labels):
-    for i in range(n):
-        labels[i] = _find(parent, i)
-
-
-@njit(cache=True)
-def _touching_other(owner, labels, out):
-    """Mark bricks that share an edge, in their layer, with a brick of another component."""
-    X, Y, Z = owner.shape
-    for x in range(X):
-        for y in range(Y):
-            for z in range(Z):
-                a = owner[x, y, z]
-                if a < 0:
-                    continue
-                if x + 1 < X:
-                    b = owner[x + 1, y, z]
-                    if b >= 0 and labels[a] != labels[b]:
-                        out[a] = True
-                        out[b] = True
-                if y + 1 < Y:
-                    b = owner[x, y + 1, z]
-                    if b >= 0 and labels[a] != labels[b]:
-                        out[a] = True
-                        out[b] = True

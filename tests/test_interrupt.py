@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from legocp.layout import read_layout, validate_layout
-from legocp.solve import solve
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
@@ -19,16 +18,12 @@ def test_signal_writes_best_layout_and_exits_130(tmp_path, sig):
     vox = rng.random((24, 24, 10)) < 0.8
     path = tmp_path / "blob.npy"
     np.save(path, vox)
-    # Compile (or load) every kernel in this process first, so that numba's on-disk cache
-    # is warm and the child is well into its search when the signal comes, whatever ran
-    # before this test.
-    solve(vox, windows="exact", time_limit=0.5, bounds=False)
     out = tmp_path / "layout.json"
     proc = subprocess.Popen(
         [sys.executable, "-m", "legocp.cli", "solve", str(path), "--time-limit", "120",
          "--greedy-share", "0.01", "--out", str(out), "--json"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(6)  # interpreter start, compiled kernels, warm start, a few windows
+    time.sleep(4)  # interpreter start, warm start, a few windows (no JIT to wait for)
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr

@@ -1,6 +1,9 @@
 """Warm starts: layouts built by the merging machinery of Algorithm 1.
 
-``WARM_STARTS`` maps a name to a function ``f(voxels, *, seed, surface, schedule) -> Layout``.
+``WARM_STARTS`` maps a name to a function
+``f(voxels, *, seed, surface, schedule, labels=None, progress=None) -> Layout``: ``labels``
+is an optional colour class per voxel (-1 any colour; no brick covers two classes),
+``progress`` an optional ``callable(str)`` called about once a second on big inputs.
 """
 
 from .op import op_warm_start

@@ -13,6 +13,8 @@ Examples
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 
 from ..layout import Layout
@@ -23,6 +25,9 @@ __all__ = ["random_warm_start"]
 
 
 def random_warm_start(voxels: np.ndarray, *, seed: int = 0, surface: np.ndarray | None = None,
-                      schedule: str = "full") -> Layout:
-    """A random-aggregation layout of ``voxels`` (``surface`` is accepted and unused)."""
-    return aggregate(voxels, MODE_RANDOM, seed=seed, surface=surface, schedule=schedule)
+                      schedule: str = "full", labels: np.ndarray | None = None,
+                      progress: Callable[[str], None] | None = None) -> Layout:
+    """A random-aggregation layout of ``voxels`` (``surface`` is accepted and unused;
+    ``labels`` and ``progress`` as for :func:`legocp.warm.op.op_warm_start`)."""
+    return aggregate(voxels, MODE_RANDOM, seed=seed, surface=surface, schedule=schedule,
+                     labels=labels, progress=progress)

@@ -1,0 +1,1080 @@
+/* legocp._kernels: the compiled loops of legocp, as one small CPython extension.
+ *
+ * Why C and not numba: numba compiled these kernels at the first call of every fresh
+ * install (about 11 s for 19 kernels, paid out of the first solve's search budget), and its
+ * cache cannot be shipped or built at install time.  setuptools compiles this file during
+ * `pip install -e .`, so the first run is as fast as every later one.
+ *
+ * Conventions.  Every array arrives through the buffer protocol ("y*" read-only, "w*"
+ * writable; both insist on C-contiguous memory).  The thin Python wrappers (legocp/warm/
+ * merge.py, legocp/retile.py, legocp/graphs.py, legocp/bounds.py) choose the dtypes; this
+ * file re-checks every buffer's byte length against the sizes it is told, so a wrong dtype
+ * raises ValueError instead of reading out of bounds.  Owner grids are int32 (X, Y, Z) in
+ * C order, brick fields int32, flags one byte (numpy bool), work arrays int64/float64.
+ *
+ * Random numbers reproduce numba's np.random exactly (MT19937 seeded like
+ * np.random.seed(int), numba's random() and randint(n)), so the layouts are bit-identical
+ * to those of the numba kernels they replace.
+ *
+ * Long loops work in slices: merge_step() does at most `budget` units of work and returns,
+ * keeping its whole state in arrays owned by the caller, so the Python driver can report
+ * progress and let a pending KeyboardInterrupt (or SIGTERM turned into an exception) raise
+ * between slices.  Slicing never changes the result.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ------------------------------------------------------------------------------------ */
+/* buffers */
+
+static int
+check_len(Py_buffer *b, Py_ssize_t count, Py_ssize_t item, const char *name)
+{
+    if (b->len != count * item) {
+        PyErr_Format(PyExc_ValueError, "_kernels: %s has %zd bytes, expected %zd x %zd",
+                     name, b->len, count, item);
+        return 0;
+    }
+    return 1;
+}
+
+#define NBUF 24
+typedef struct { Py_buffer b[NBUF]; int n; } bufset;
+
+static void
+release_all(bufset *s)
+{
+    for (int i = 0; i < NBUF; i++)
+        if (s->b[i].obj != NULL)
+            PyBuffer_Release(&s->b[i]);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* MT19937, as numba's _random.c and its np.random.random / np.random.randint */
+
+#define MT_N 624
+#define MT_M 397
+
+typedef struct { uint32_t *mt; uint32_t *index; } rng_t; /* state lives in a (625,) uint32 */
+
+static void
+rng_seed(rng_t r, uint32_t seed)
+{
+    for (int pos = 0; pos < MT_N; pos++) {
+        r.mt[pos] = seed;
+        seed = (uint32_t)(1812433253U * (seed ^ (seed >> 30)) + (uint32_t)pos + 1U);
+    }
+    *r.index = MT_N;
+}
+
+static void
+rng_shuffle(uint32_t *mt)
+{
+    const uint32_t UP = 0x80000000U, LO = 0x7fffffffU, A = 0x9908b0dfU;
+    uint32_t y;
+    int i;
+    for (i = 0; i < MT_N - MT_M; i++) {
+        y = (mt[i] & UP) | (mt[i + 1] & LO);
+        mt[i] = mt[i + MT_M] ^ (y >> 1) ^ ((uint32_t)(-(int32_t)(y & 1)) & A);
+    }
+    for (; i < MT_N - 1; i++) {
+        y = (mt[i] & UP) | (mt[i + 1] & LO);
+        mt[i] = mt[i + (MT_M - MT_N)] ^ (y >> 1) ^ ((uint32_t)(-(int32_t)(y & 1)) & A);
+    }
+    y = (mt[MT_N - 1] & UP) | (mt[0] & LO);
+    mt[MT_N - 1] = mt[MT_M - 1] ^ (y >> 1) ^ ((uint32_t)(-(int32_t)(y & 1)) & A);
+}
+
+static inline uint32_t
+rng_u32(rng_t r)
+{
+    if (*r.index >= MT_N) {
+        rng_shuffle(r.mt);
+        *r.index = 0;
+    }
+    uint32_t y = r.mt[(*r.index)++];
+    y ^= y >> 11;
+    y ^= (y << 7) & 0x9d2c5680U;
+    y ^= (y << 15) & 0xefc60000U;
+    y ^= y >> 18;
+    return y;
+}
+
+static inline double
+rng_random(rng_t r)
+{
+    uint32_t a = rng_u32(r) >> 5, b = rng_u32(r) >> 6;
+    return ((double)a * 67108864.0 + (double)b) / 9007199254740992.0;
+}
+
+/* np.random.randint(n) for 1 <= n < 2**32: masked rejection on the low bits; n == 1 draws
+ * nothing (numba's special case). */
+static inline int64_t
+rng_randint(rng_t r, int64_t n)
+{
+    if (n <= 1)
+        return 0;
+    uint64_t nm1 = (uint64_t)(n - 1);
+    int nbits = 64 - __builtin_clzll(nm1);
+    uint32_t mask = nbits >= 32 ? 0xffffffffU : ((1U << nbits) - 1U);
+    for (;;) {
+        int64_t v = (int64_t)(rng_u32(r) & mask);
+        if (v < n)
+            return v;
+    }
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* Algorithm 1's merge loop (legocp.warm.merge) */
+
+#define W_INNER (64 * 64)
+#define W_ATTACH 64
+#define W_ADJ 1
+#define MODE_RANDOM 1
+
+typedef struct {
+    int32_t *own;
+    int64_t X, Y, Z;
+    int32_t *bx, *by, *bz, *bsx, *bsy;
+    uint8_t *alive, *border, *active, *queued;
+    const int8_t *pref;
+    const int32_t *partners;
+    int64_t nshapes;
+    const uint8_t *legal;
+    int64_t nlegal; /* legal is (nlegal, nlegal) */
+    int32_t *blab;  /* per-brick colour label, -1 none; NULL: no colour constraint */
+    double *keys;
+    int32_t *vals; /* heap values: brick ids (int32 halves the heap of a 27M-voxel grid) */
+    int64_t n, mode;
+    rng_t rng;
+} merger;
+
+#define OWN(m, x, y, z) ((m)->own[((int64_t)(x) * (m)->Y + (y)) * (m)->Z + (z)])
+
+static inline int
+add_distinct(int64_t *buf, int count, int64_t v)
+{
+    for (int k = 0; k < count; k++)
+        if (buf[k] == v)
+            return count;
+    buf[count] = v;
+    return count + 1;
+}
+
+static int
+attach_degree(merger *m, int64_t i, int64_t *buf)
+{
+    int64_t z = m->bz[i];
+    int count = 0;
+    for (int dz = -1; dz <= 1; dz += 2) {
+        int64_t zz = z + dz;
+        if (zz < 0 || zz >= m->Z)
+            continue;
+        for (int64_t x = m->bx[i]; x < m->bx[i] + m->bsx[i]; x++)
+            for (int64_t y = m->by[i]; y < m->by[i] + m->bsy[i]; y++) {
+                int32_t o = OWN(m, x, y, zz);
+                if (o >= 0)
+                    count = add_distinct(buf, count, o);
+            }
+    }
+    return count;
+}
+
+/* distinct bricks sharing an edge with brick i in its layer, written to buf */
+static int
+layer_neighbours(merger *m, int64_t i, int64_t *buf)
+{
+    int64_t z = m->bz[i];
+    int64_t x0 = m->bx[i], y0 = m->by[i], x1 = x0 + m->bsx[i], y1 = y0 + m->bsy[i];
+    int count = 0;
+    for (int64_t y = y0; y < y1; y++) {
+        if (x0 - 1 >= 0 && OWN(m, x0 - 1, y, z) >= 0)
+            count = add_distinct(buf, count, OWN(m, x0 - 1, y, z));
+        if (x1 < m->X && OWN(m, x1, y, z) >= 0)
+            count = add_distinct(buf, count, OWN(m, x1, y, z));
+    }
+    for (int64_t x = x0; x < x1; x++) {
+        if (y0 - 1 >= 0 && OWN(m, x, y0 - 1, z) >= 0)
+            count = add_distinct(buf, count, OWN(m, x, y0 - 1, z));
+        if (y1 < m->Y && OWN(m, x, y1, z) >= 0)
+            count = add_distinct(buf, count, OWN(m, x, y1, z));
+    }
+    return count;
+}
+
+/* Equation 1: larger for better anchored bricks */
+static int64_t
+anchoring(merger *m, int64_t i, int64_t *buf)
+{
+    int64_t inner = m->border[i] ? 0 : 1;
+    int64_t at = attach_degree(m, i, buf);
+    int64_t adj = layer_neighbours(m, i, buf);
+    return inner * W_INNER + at * W_ATTACH + adj * W_ADJ;
+}
+
+/* footprint of bricks i and j when they share a whole side; *usx = 0 otherwise */
+static inline void
+brick_union(merger *m, int64_t i, int64_t j, int64_t *ux, int64_t *uy, int64_t *usx,
+            int64_t *usy)
+{
+    int32_t *bx = m->bx, *by = m->by, *bsx = m->bsx, *bsy = m->bsy;
+    if (by[i] == by[j] && bsy[i] == bsy[j]) {
+        if (bx[j] == bx[i] + bsx[i] || bx[i] == bx[j] + bsx[j]) {
+            *ux = bx[i] < bx[j] ? bx[i] : bx[j];
+            *uy = by[i];
+            *usx = bsx[i] + bsx[j];
+            *usy = bsy[i];
+            return;
+        }
+    }
+    if (bx[i] == bx[j] && bsx[i] == bsx[j]) {
+        if (by[j] == by[i] + bsy[i] || by[i] == by[j] + bsy[j]) {
+            *ux = bx[i];
+            *uy = by[i] < by[j] ? by[i] : by[j];
+            *usx = bsx[i];
+            *usy = bsy[i] + bsy[j];
+            return;
+        }
+    }
+    *ux = *uy = *usx = *usy = 0;
+}
+
+/* the queue serves the smallest key first; the perturbation in [0, 1) breaks ties */
+static inline double
+merge_key(merger *m, int64_t i, int64_t *buf)
+{
+    if (m->mode == MODE_RANDOM)
+        return rng_random(m->rng);
+    return (double)anchoring(m, i, buf) + rng_random(m->rng);
+}
+
+static inline int64_t
+heap_push(double *keys, int32_t *vals, int64_t size, double key, int64_t val)
+{
+    int64_t i = size;
+    keys[i] = key;
+    vals[i] = (int32_t)val;
+    while (i > 0) {
+        int64_t p = (i - 1) >> 1;
+        if (keys[p] <= keys[i])
+            break;
+        double tk = keys[p]; keys[p] = keys[i]; keys[i] = tk;
+        int32_t tv = vals[p]; vals[p] = vals[i]; vals[i] = tv;
+        i = p;
+    }
+    return size + 1;
+}
+
+static inline int64_t
+heap_pop(double *keys, int32_t *vals, int64_t *size)
+{
+    int64_t val = vals[0];
+    int64_t sz = --(*size);
+    keys[0] = keys[sz];
+    vals[0] = vals[sz];
+    int64_t i = 0;
+    for (;;) {
+        int64_t left = 2 * i + 1;
+        if (left >= sz)
+            break;
+        int64_t c = left;
+        if (left + 1 < sz && keys[left + 1] < keys[left])
+            c = left + 1;
+        if (keys[i] <= keys[c])
+            break;
+        double tk = keys[c]; keys[c] = keys[i]; keys[i] = tk;
+        int32_t tv = vals[c]; vals[c] = vals[i]; vals[i] = tv;
+        i = c;
+    }
+    return val;
+}
+
+/* Serve brick v of partner shape (pa, pb): absorb one feasible queued neighbour. */
+static void
+serve(merger *m, int64_t v, int64_t pa, int64_t pb, int64_t *size)
+{
+    int64_t nbrs[64], cand[64], buf[64];
+    double score[64];
+    int64_t ux, uy, usx, usy;
+    int32_t *bsx = m->bsx, *bsy = m->bsy;
+    m->queued[v] = 0;
+    int nn = layer_neighbours(m, v, nbrs);
+    /* filter 1: feasibility */
+    int nc = 0;
+    for (int k = 0; k < nn; k++) {
+        int64_t j = nbrs[k];
+        if (!((bsx[j] == pa && bsy[j] == pb) || (bsx[j] == pb && bsy[j] == pa)))
+            continue;
+        if (!m->queued[j]) /* served already this shape (or never queued) */
+            continue;
+        if (m->blab != NULL && m->blab[v] >= 0 && m->blab[j] >= 0 && m->blab[v] != m->blab[j])
+            continue; /* two colours cannot share a brick */
+        brick_union(m, v, j, &ux, &uy, &usx, &usy);
+        if (usx == 0 || usx >= m->nlegal || usy >= m->nlegal || !m->legal[usx * m->nlegal + usy])
+            continue;
+        cand[nc++] = j;
+    }
+    if (nc == 0)
+        return;
+    /* filter 2: priority (OP: best anchored neighbour; random mode: random priorities) */
+    double best = -INFINITY;
+    for (int k = 0; k < nc; k++) {
+        if (m->mode == MODE_RANDOM)
+            score[k] = rng_random(m->rng);
+        else
+            score[k] = (double)anchoring(m, cand[k], buf);
+        if (score[k] > best)
+            best = score[k];
+    }
+    int cnt = 0;
+    for (int k = 0; k < nc; k++)
+        if (score[k] == best)
+            cand[cnt++] = cand[k];
+    nc = cnt;
+    /* filter 3: the layer's preferred direction for the merged brick's long side */
+    if (nc > 1) {
+        int d = m->pref[m->bz[v]];
+        int64_t keep[64];
+        cnt = 0;
+        for (int k = 0; k < nc; k++) {
+            brick_union(m, v, cand[k], &ux, &uy, &usx, &usy);
+            if (usx == usy || (d == 0 && usx > usy) || (d == 1 && usy > usx))
+                keep[cnt++] = cand[k];
+        }
+        if (cnt > 0) {
+            for (int k = 0; k < cnt; k++)
+                cand[k] = keep[k];
+            nc = cnt;
+        }
+    }
+    /* filter 4: random */
+    int64_t j = nc == 1 ? cand[0] : cand[rng_randint(m->rng, nc)];
+    brick_union(m, v, j, &ux, &uy, &usx, &usy);
+    int64_t z = m->bz[j];
+    for (int64_t x = m->bx[j]; x < m->bx[j] + bsx[j]; x++)
+        for (int64_t y = m->by[j]; y < m->by[j] + bsy[j]; y++)
+            OWN(m, x, y, z) = (int32_t)v;
+    m->alive[j] = 0;
+    m->border[v] = m->border[v] || m->border[j];
+    if (m->blab != NULL && m->blab[v] < 0)
+        m->blab[v] = m->blab[j];
+    m->bx[v] = (int32_t)ux;
+    m->by[v] = (int32_t)uy;
+    m->bsx[v] = (int32_t)usx;
+    m->bsy[v] = (int32_t)usy;
+    m->queued[v] = 1;
+    *size = heap_push(m->keys, m->vals, *size, merge_key(m, v, buf), v);
+}
+
+/* state vector st (int64, 8): */
+#define ST_SHAPE 0  /* partner shape being processed */
+#define ST_PHASE 1  /* 0 filling the queue, 1 serving it, 2 finished */
+#define ST_NEXT 2   /* next brick to enqueue (phase 0) */
+#define ST_SIZE 3   /* heap size */
+#define ST_SEEDED 4 /* rng seeded */
+#define ST_POPS 5   /* pops in this shape (progress) */
+#define ST_PUSHES 6 /* pushes in this shape (progress) */
+#define ST_LEN 8
+
+static const char merge_step_doc[] =
+    "merge_step(own, shape, bx, by, bz, bsx, bsy, alive, border, active, queued, pref,\n"
+    "           partners, legal, blab, st, keys, vals, rng, mode, seed, budget) -> bool\n\n"
+    "At most `budget` units (a brick queued or served) of Algorithm 1's merge loop;\n"
+    "True when the last partner shape is done.  All state lives in the arrays.";
+
+static PyObject *
+merge_step(PyObject *self, PyObject *args)
+{
+    bufset bs;
+    memset(&bs, 0, sizeof bs);
+    Py_buffer *b = bs.b;
+    PyObject *blab_obj;
+    Py_ssize_t X, Y, Z;
+    long long mode, seed, budget;
+    if (!PyArg_ParseTuple(args, "w*(nnn)w*w*w*w*w*w*w*y*w*y*y*y*Ow*w*w*w*LLL",
+                          &b[0], &X, &Y, &Z, &b[1], &b[2], &b[3], &b[4], &b[5], &b[6], &b[7],
+                          &b[8], &b[9], &b[10], &b[11], &b[12], &blab_obj, &b[13], &b[14],
+                          &b[15], &b[16], &mode, &seed, &budget)) {
+        release_all(&bs);
+        return NULL;
+    }
+    merger m;
+    int64_t n = b[1].len / 4;
+    int ok = check_len(&b[0], X * Y * Z, 4, "own");
+    for (int k = 1; ok && k <= 5; k++)
+        ok = check_len(&b[k], n, 4, "brick field");
+    for (int k = 6; ok && k <= 9; k++)
+        ok = check_len(&b[k], n, 1, "brick flags");
+    ok = ok && check_len(&b[10], Z, 1, "pref") && check_len(&b[14], 2 * n + 1, 8, "keys")
+         && check_len(&b[15], 2 * n + 1, 4, "vals") && check_len(&b[16], 625, 4, "rng")
+         && check_len(&b[13], ST_LEN, 8, "st");
+    if (ok && b[11].len % 8 != 0) {
+        PyErr_SetString(PyExc_ValueError, "_kernels: partners must be (k, 2) int32");
+        ok = 0;
+    }
+    int64_t nl = 0;
+    while (nl * nl < b[12].len)
+        nl++;
+    if (ok && nl * nl != b[12].len) {
+        PyErr_SetString(PyExc_ValueError, "_kernels: legal must be square, one byte per entry");
+        ok = 0;
+    }
+    m.blab = NULL;
+    if (ok && blab_obj != Py_None) {
+        if (PyObject_GetBuffer(blab_obj, &b[17], PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0)
+            ok = 0;
+        else if (!check_len(&b[17], n, 4, "blab"))
+            ok = 0;
+        else
+            m.blab = (int32_t *)b[17].buf;
+    }
+    if (!ok) {
+        release_all(&bs);
+        return NULL;
+    }
+    m.own = (int32_t *)b[0].buf;
+    m.X = X; m.Y = Y; m.Z = Z;
+    m.bx = (int32_t *)b[1].buf; m.by = (int32_t *)b[2].buf; m.bz = (int32_t *)b[3].buf;
+    m.bsx = (int32_t *)b[4].buf; m.bsy = (int32_t *)b[5].buf;
+    m.alive = (uint8_t *)b[6].buf; m.border = (uint8_t *)b[7].buf;
+    m.active = (uint8_t *)b[8].buf; m.queued = (uint8_t *)b[9].buf;
+    m.pref = (const int8_t *)b[10].buf;
+    m.partners = (const int32_t *)b[11].buf;
+    m.nshapes = b[11].len / 8;
+    m.legal = (const uint8_t *)b[12].buf;
+    m.nlegal = nl;
+    int64_t *st = (int64_t *)b[13].buf;
+    m.keys = (double *)b[14].buf;
+    m.vals = (int32_t *)b[15].buf;
+    m.rng.mt = (uint32_t *)b[16].buf;
+    m.rng.index = m.rng.mt + MT_N;
+    m.n = n;
+    m.mode = mode;
+
+    int64_t buf[64];
+    if (!st[ST_SEEDED]) {
+        rng_seed(m.rng, (uint32_t)seed);
+        st[ST_SEEDED] = 1;
+    }
+    int64_t work = 0;
+    while (st[ST_PHASE] != 2 && work < budget) {
+        if (st[ST_SHAPE] >= m.nshapes) {
+            st[ST_PHASE] = 2;
+            break;
+        }
+        if (st[ST_PHASE] == 0) {
+            int64_t i = st[ST_NEXT], size = st[ST_SIZE];
+            for (; i < n && work < budget; i++, work++) {
+                m.queued[i] = m.alive[i] && m.active[i];
+                if (m.queued[i]) {
+                    size = heap_push(m.keys, m.vals, size, merge_key(&m, i, buf), i);
+                    st[ST_PUSHES]++;
+                }
+            }
+            st[ST_NEXT] = i;
+            st[ST_SIZE] = size;
+            if (i >= n)
+                st[ST_PHASE] = 1;
+            continue;
+        }
+        int64_t pa = m.partners[2 * st[ST_SHAPE]], pb = m.partners[2 * st[ST_SHAPE] + 1];
+        int64_t size = st[ST_SIZE];
+        while (size > 0 && work < budget) {
+            work++;
+            int64_t v = heap_pop(m.keys, m.vals, &size);
+            st[ST_POPS]++;
+            if (!m.alive[v])
+                continue;
+            int64_t before = size;
+            serve(&m, v, pa, pb, &size);
+            st[ST_PUSHES] += size - before;
+        }
+        st[ST_SIZE] = size;
+        if (size == 0) { /* next partner shape */
+            st[ST_SHAPE]++;
+            st[ST_PHASE] = st[ST_SHAPE] >= m.nshapes ? 2 : 0;
+            st[ST_NEXT] = 0;
+            st[ST_POPS] = 0;
+            st[ST_PUSHES] = 0;
+        }
+    }
+    release_all(&bs);
+    return PyBool_FromLong(st[ST_PHASE] == 2);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* union-find over vertically adjacent cells (legocp.graphs, legocp.retile) */
+
+static inline int64_t
+uf_find(int64_t *parent, int64_t i)
+{
+    while (parent[i] != i) {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    return i;
+}
+
+/* union bricks stacked on one another; returns the number of live roots */
+static int64_t
+count_components_c(const int32_t *own, int64_t X, int64_t Y, int64_t Z, const uint8_t *alive,
+                   int64_t n, int64_t *parent)
+{
+    for (int64_t i = 0; i < n; i++)
+        parent[i] = i;
+    int64_t cells = X * Y;
+    for (int64_t c = 0; c < cells; c++) {
+        const int32_t *col = own + c * Z;
+        for (int64_t z = 0; z + 1 < Z; z++) {
+            int32_t a = col[z], bb = col[z + 1];
+            if (a >= 0 && bb >= 0) {
+                int64_t ra = uf_find(parent, a), rb = uf_find(parent, bb);
+                if (ra != rb)
+                    parent[ra] = rb;
+            }
+        }
+    }
+    int64_t count = 0;
+    for (int64_t i = 0; i < n; i++)
+        if (alive[i] && parent[i] == i)
+            count++;
+    return count;
+}
+
+static const char owner_components_doc[] =
+    "owner_components(own, shape, n, alive, labels) -> int\n\n"
+    "Components of the attachment graph of n bricks from an int32 owner grid; writes a\n"
+    "representative per brick to labels (int64) and returns the number of live roots.";
+
+static PyObject *
+owner_components_k(PyObject *self, PyObject *args)
+{
+    bufset bs;
+    memset(&bs, 0, sizeof bs);
+    Py_buffer *b = bs.b;
+    Py_ssize_t X, Y, Z, n;
+    if (!PyArg_ParseTuple(args, "y*(nnn)ny*w*", &b[0], &X, &Y, &Z, &n, &b[1], &b[2])) {
+        release_all(&bs);
+        return NULL;
+    }
+    if (!check_len(&b[0], X * Y * Z, 4, "own") || !check_len(&b[1], n, 1, "alive")
+        || !check_len(&b[2], n, 8, "labels")) {
+        release_all(&bs);
+        return NULL;
+    }
+    const int32_t *own = (const int32_t *)b[0].buf;
+    for (int64_t c = 0; c < (int64_t)X * Y * Z; c++)
+        if (own[c] >= n) {
+            PyErr_Format(PyExc_ValueError, "_kernels: owner id %d beyond %zd bricks", own[c], n);
+            release_all(&bs);
+            return NULL;
+        }
+    int64_t *parent = (int64_t *)b[2].buf;
+    int64_t count = count_components_c((const int32_t *)b[0].buf, X, Y, Z,
+                                       (const uint8_t *)b[1].buf, n, parent);
+    for (int64_t i = 0; i < n; i++)
+        parent[i] = uf_find(parent, i);
+    release_all(&bs);
+    return PyLong_FromLongLong(count);
+}
+
+static const char touching_other_doc[] =
+    "touching_other(own, shape, labels, out)\n\n"
+    "Mark in out (bool) the bricks that share an edge, in their layer, with a brick of\n"
+    "another component (labels: int64 per brick).";
+
+static PyObject *
+touching_other_k(PyObject *self, PyObject *args)
+{
+    bufset bs;
+    memset(&bs, 0, sizeof bs);
+    Py_buffer *b = bs.b;
+    Py_ssize_t X, Y, Z;
+    if (!PyArg_ParseTuple(args, "y*(nnn)y*w*", &b[0], &X, &Y, &Z, &b[1], &b[2])) {
+        release_all(&bs);
+        return NULL;
+    }
+    int64_t n = b[2].len;
+    if (!check_len(&b[0], X * Y * Z, 4, "own") || !check_len(&b[1], n, 8, "labels")) {
+        release_all(&bs);
+        return NULL;
+    }
+    const int32_t *own = (const int32_t *)b[0].buf;
+    const int64_t *lab = (const int64_t *)b[1].buf;
+    uint8_t *out = (uint8_t *)b[2].buf;
+    for (int64_t x = 0; x < X; x++)
+        for (int64_t y = 0; y < Y; y++)
+            for (int64_t z = 0; z < Z; z++) {
+                int32_t a = own[(x * Y + y) * Z + z];
+                if (a < 0)
+                    continue;
+                if (a >= n) {
+                    PyErr_SetString(PyExc_ValueError, "_kernels: owner id beyond labels");
+                    release_all(&bs);
+                    return NULL;
+                }
+                if (x + 1 < X) {
+                    int32_t c = own[((x + 1) * Y + y) * Z + z];
+                    if (c >= 0 && c < n && lab[a] != lab[c])
+                        out[a] = out[c] = 1;
+                }
+                if (y + 1 < Y) {
+                    int32_t c = own[(x * Y + y + 1) * Z + z];
+                    if (c >= 0 && c < n && lab[a] != lab[c])
+                        out[a] = out[c] = 1;
+                }
+            }
+    release_all(&bs);
+    Py_RETURN_NONE;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* greedy re-tiling windows (legocp.retile) */
+
+typedef struct {
+    int32_t *own;
+    int64_t X, Y, Z;
+    int32_t *bx, *by, *bz, *bsx, *bsy;
+    uint8_t *alive;
+} tiles;
+
+#define TOWN(t, x, y, z) ((t)->own[((int64_t)(x) * (t)->Y + (y)) * (t)->Z + (z)])
+
+/* append to out the bricks stacked on or under brick i not yet stamped tag */
+static int64_t
+attached(tiles *t, int64_t i, int64_t *out, int64_t count, int64_t *stamp, int64_t tag)
+{
+    for (int dz = -1; dz <= 1; dz += 2) {
+        int64_t z = t->bz[i] + dz;
+        if (z < 0 || z >= t->Z)
+            continue;
+        for (int64_t x = t->bx[i]; x < t->bx[i] + t->bsx[i]; x++)
+            for (int64_t y = t->by[i]; y < t->by[i] + t->bsy[i]; y++) {
+                int32_t o = TOWN(t, x, y, z);
+                if (o >= 0 && stamp[o] != tag) {
+                    stamp[o] = tag;
+                    out[count++] = o;
+                }
+            }
+    }
+    return count;
+}
+
+/* every target reached from start by attachments between bricks whose first cell lies in
+ * box (x0, y0, z0, x1, y1, z1)? */
+static int
+locally_connected(tiles *t, int64_t start, const int64_t *targets, int64_t nt,
+                  const int64_t *box, int64_t *stamp, int64_t tag, int64_t *queue)
+{
+    stamp[start] = tag;
+    queue[0] = start;
+    int64_t head = 0, tail = 1;
+    while (head < tail) {
+        int64_t i = queue[head++];
+        if (!(box[0] <= t->bx[i] && t->bx[i] < box[3] && box[1] <= t->by[i]
+              && t->by[i] < box[4] && box[2] <= t->bz[i] && t->bz[i] < box[5]))
+            continue; /* reached, but not explored: it lies outside the local box */
+        tail = attached(t, i, queue, tail, stamp, tag);
+    }
+    for (int64_t k = 0; k < nt; k++)
+        if (stamp[targets[k]] != tag)
+            return 0;
+    return 1;
+}
+
+static void
+relabel(int64_t *parent, const uint8_t *alive, int64_t n, int64_t *lab)
+{
+    for (int64_t i = 0; i < n; i++)
+        if (alive[i])
+            lab[i] = uf_find(parent, i);
+}
+
+static const char retile_doc[] =
+    "retile(own, shape, bx, by, bz, bsx, bsy, alive, n, pref, orders, labels, n_windows,\n"
+    "       side, height, seed, stats) -> n\n\n"
+    "Run n_windows greedy re-tiling windows in place; returns the new number of brick ids.\n"
+    "labels: int32 colour grid (-1 any) or None; stats: int64 (windows, accepted, comps).";
+
+static PyObject *
+retile_k(PyObject *self, PyObject *args)
+{
+    bufset bs;
+    memset(&bs, 0, sizeof bs);
+    Py_buffer *b = bs.b;
+    Py_ssize_t X, Y, Z, n, n_windows, side, height;
+    long long seed;
+    PyObject *lab_obj;
+    if (!PyArg_ParseTuple(args, "w*(nnn)w*w*w*w*w*w*ny*y*OnnnLw*", &b[0], &X, &Y, &Z, &b[1],
+                          &b[2], &b[3], &b[4], &b[5], &b[6], &n, &b[7], &b[8], &lab_obj,
+                          &n_windows, &side, &height, &seed, &b[9])) {
+        release_all(&bs);
+        return NULL;
+    }
+    int64_t cap = b[1].len / 4;
+    int ok = check_len(&b[0], X * Y * Z, 4, "own");
+    for (int k = 1; ok && k <= 5; k++)
+        ok = check_len(&b[k], cap, 4, "brick field");
+    ok = ok && check_len(&b[6], cap, 1, "alive") && check_len(&b[7], Z, 1, "pref")
+         && check_len(&b[9], 3, 8, "stats");
+    if (ok && b[8].len % 8 != 0) {
+        PyErr_SetString(PyExc_ValueError, "_kernels: orders must be (2, k, 2) int32");
+        ok = 0;
+    }
+    if (ok && (n < 0 || n > cap)) {
+        PyErr_SetString(PyExc_ValueError, "_kernels: n beyond the brick arrays");
+        ok = 0;
+    }
+    const int32_t *labels = NULL;
+    if (ok && lab_obj != Py_None) {
+        if (PyObject_GetBuffer(lab_obj, &b[10], PyBUF_C_CONTIGUOUS) < 0)
+            ok = 0;
+        else if (!check_len(&b[10], X * Y * Z, 4, "labels"))
+            ok = 0;
+        else
+            labels = (const int32_t *)b[10].buf;
+    }
+    if (!ok) {
+        release_all(&bs);
+        return NULL;
+    }
+    tiles T = {(int32_t *)b[0].buf, X, Y, Z, (int32_t *)b[1].buf, (int32_t *)b[2].buf,
+               (int32_t *)b[3].buf, (int32_t *)b[4].buf, (int32_t *)b[5].buf,
+               (uint8_t *)b[6].buf};
+    tiles *t = &T;
+    int32_t *bx = t->bx, *by = t->by, *bz = t->bz, *bsx = t->bsx, *bsy = t->bsy;
+    uint8_t *alive = t->alive;
+    const int8_t *pref = (const int8_t *)b[7].buf;
+    const int32_t *orders = (const int32_t *)b[8].buf;
+    int64_t nfp = b[8].len / 16; /* footprints per order */
+    int64_t *stats = (int64_t *)b[9].buf;
+
+    int64_t *work = (int64_t *)calloc((size_t)(7 * (cap > 0 ? cap : 1)), sizeof(int64_t));
+    if (work == NULL) {
+        release_all(&bs);
+        return PyErr_NoMemory();
+    }
+    int64_t *parent = work, *stamp = work + cap, *seen = work + 2 * cap, *freed = work + 3 * cap;
+    int64_t *targets = work + 4 * cap, *queue = work + 5 * cap, *lab = work + 6 * cap;
+    int64_t box[6];
+    uint32_t rstate[MT_N + 1];
+    rng_t rng = {rstate, rstate + MT_N};
+    rng_seed(rng, (uint32_t)seed);
+    int64_t seen_tag = 0;
+    int64_t comps = count_components_c(t->own, X, Y, Z, alive, n, parent);
+    relabel(parent, alive, n, lab);
+    for (int64_t w = 0; w < n_windows; w++) {
+        if (n + 1024 >= cap) /* out of fresh ids: the caller compacts and calls again */
+            break;
+        /* a random live brick, uniformly: small bricks are where bricks can be saved */
+        int64_t bb = rng_randint(rng, n);
+        while (!alive[bb])
+            bb = rng_randint(rng, n);
+        int64_t cx = bx[bb] + rng_randint(rng, bsx[bb]);
+        int64_t cy = by[bb] + rng_randint(rng, bsy[bb]);
+        int64_t cz = bz[bb];
+        int64_t x0 = cx - side / 2 > 0 ? cx - side / 2 : 0;
+        int64_t y0 = cy - side / 2 > 0 ? cy - side / 2 : 0;
+        int64_t z0 = cz - height / 2 > 0 ? cz - height / 2 : 0;
+        int64_t x1 = x0 + side < X ? x0 + side : X;
+        int64_t y1 = y0 + side < Y ? y0 + side : Y;
+        int64_t z1 = z0 + height < Z ? z0 + height : Z;
+        int64_t nf = 0, tag = w + 1;
+        for (int64_t x = x0; x < x1; x++)
+            for (int64_t y = y0; y < y1; y++)
+                for (int64_t z = z0; z < z1; z++) {
+                    int32_t o = TOWN(t, x, y, z);
+                    if (o >= 0 && stamp[o] != tag) {
+                        stamp[o] = tag;
+                        freed[nf++] = o;
+                    }
+                }
+        if (nf < 2)
+            continue;
+        stats[0]++;
+        /* the fixed bricks attached to the freed ones: the new bricks must hold them */
+        seen_tag++;
+        for (int64_t k = 0; k < nf; k++)
+            seen[freed[k]] = seen_tag;
+        int64_t nt = 0;
+        for (int64_t k = 0; k < nf; k++)
+            nt = attached(t, freed[k], targets, nt, seen, seen_tag);
+        /* free the cells; remember the bounding box of what was freed */
+        int64_t lx = X, ly = Y, lz = Z, hx = 0, hy = 0, hz = 0;
+        for (int64_t k = 0; k < nf; k++) {
+            int64_t o = freed[k];
+            alive[o] = 0;
+            for (int64_t x = bx[o]; x < bx[o] + bsx[o]; x++)
+                for (int64_t y = by[o]; y < by[o] + bsy[o]; y++)
+                    TOWN(t, x, y, bz[o]) = -2;
+            if (bx[o] < lx) lx = bx[o];
+            if (by[o] < ly) ly = by[o];
+            if (bz[o] < lz) lz = bz[o];
+            if (bx[o] + bsx[o] > hx) hx = bx[o] + bsx[o];
+            if (by[o] + bsy[o] > hy) hy = by[o] + bsy[o];
+            if (bz[o] + 1 > hz) hz = bz[o] + 1;
+        }
+        /* re-tile, largest bricks first, in a random scan direction */
+        int flipx = rng_random(rng) < 0.5;
+        int flipy = rng_random(rng) < 0.5;
+        int64_t start = n;
+        for (int64_t z = lz; z < hz; z++) {
+            const int32_t *order = orders + (int64_t)pref[z] * nfp * 2;
+            for (int64_t f = 0; f < nfp; f++) {
+                int64_t sx = order[2 * f], sy = order[2 * f + 1];
+                for (int64_t ix = 0; ix < hx - lx - sx + 1; ix++) {
+                    int64_t x = flipx ? hx - sx - ix : lx + ix;
+                    for (int64_t iy = 0; iy < hy - ly - sy + 1; iy++) {
+                        int64_t y = flipy ? hy - sy - iy : ly + iy;
+                        if (TOWN(t, x, y, z) != -2)
+                            continue;
+                        int fits = 1;
+                        int32_t colour = -1;
+                        for (int64_t u = x; u < x + sx && fits; u++)
+                            for (int64_t v = y; v < y + sy; v++) {
+                                if (TOWN(t, u, v, z) != -2) {
+                                    fits = 0;
+                                    break;
+                                }
+                                if (labels != NULL) { /* at most one colour per brick */
+                                    int32_t c = labels[(u * Y + v) * Z + z];
+                                    if (c >= 0) {
+                                        if (colour >= 0 && c != colour) {
+                                            fits = 0;
+                                            break;
+                                        }
+                                        colour = c;
+                                    }
+                                }
+                            }
+                        if (fits) {
+                            for (int64_t u = x; u < x + sx; u++)
+                                for (int64_t v = y; v < y + sy; v++)
+                                    TOWN(t, u, v, z) = (int32_t)n;
+                            bx[n] = (int32_t)x; by[n] = (int32_t)y; bz[n] = (int32_t)z;
+                            bsx[n] = (int32_t)sx; bsy[n] = (int32_t)sy;
+                            alive[n] = 1;
+                            n++;
+                        }
+                    }
+                }
+            }
+        }
+        int64_t placed = n - start;
+        int accept = 0;
+        int64_t new_comps = comps;
+        /* does the window touch more than one component? only then can it join some */
+        int multi = 0;
+        for (int64_t k = 0; k < nf; k++)
+            if (lab[freed[k]] != lab[freed[0]])
+                multi = 1;
+        for (int64_t k = 0; k < nt; k++)
+            if (lab[targets[k]] != lab[freed[0]])
+                multi = 1;
+        if (!multi && placed < nf) {
+            /* sufficient for keeping the components: the new bricks and every fixed brick
+             * attached to a freed one meet within a margin around the window; else count */
+            for (int64_t k = 0; k < placed; k++)
+                targets[nt + k] = start + k;
+            box[0] = lx - 8; box[1] = ly - 8; box[2] = lz - 2;
+            box[3] = hx + 8; box[4] = hy + 8; box[5] = hz + 2;
+            seen_tag++;
+            if (locally_connected(t, start, targets, nt + placed, box, seen, seen_tag, queue)) {
+                accept = 1;
+                for (int64_t k = 0; k < placed; k++)
+                    lab[start + k] = lab[freed[0]];
+            } else {
+                new_comps = count_components_c(t->own, X, Y, Z, alive, n, parent);
+                accept = new_comps <= comps;
+                if (accept)
+                    relabel(parent, alive, n, lab);
+            }
+        } else if (multi) {
+            new_comps = count_components_c(t->own, X, Y, Z, alive, n, parent);
+            accept = (new_comps < comps) || (new_comps == comps && placed < nf);
+            if (accept)
+                relabel(parent, alive, n, lab);
+        }
+        if (accept) {
+            comps = new_comps;
+            stats[1]++;
+        } else { /* put the old bricks back */
+            for (int64_t i = start; i < n; i++)
+                alive[i] = 0;
+            n = start;
+            for (int64_t k = 0; k < nf; k++) {
+                int64_t o = freed[k];
+                alive[o] = 1;
+                for (int64_t x = bx[o]; x < bx[o] + bsx[o]; x++)
+                    for (int64_t y = by[o]; y < by[o] + bsy[o]; y++)
+                        TOWN(t, x, y, bz[o]) = (int32_t)o;
+            }
+        }
+    }
+    stats[2] = comps;
+    free(work);
+    release_all(&bs);
+    return PyLong_FromLongLong(n);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* dual ascent of the tiling LP (legocp.bounds) */
+
+static double
+raise_cell(int64_t c, double *y, double *s, const int64_t *cell_ptr, const int64_t *cell_pl)
+{
+    double top = 0.0;
+    for (int64_t k = cell_ptr[c]; k < cell_ptr[c + 1]; k++)
+        if (s[cell_pl[k]] > top)
+            top = s[cell_pl[k]];
+    double slack = 1.0 - top;
+    if (slack <= 1e-12)
+        return 0.0;
+    y[c] += slack;
+    for (int64_t k = cell_ptr[c]; k < cell_ptr[c + 1]; k++)
+        s[cell_pl[k]] += slack;
+    return slack;
+}
+
+static const char dual_ascent_doc[] =
+    "dual_ascent(cell_ptr, cell_pl, pl_ptr, pl_cell, order, passes, y)\n\n"
+    "A feasible solution of the tiling LP's dual written to y (float64 per cell); see\n"
+    "legocp.bounds.dual_bounds.  All index arrays int64.";
+
+static PyObject *
+dual_ascent_k(PyObject *self, PyObject *args)
+{
+    bufset bs;
+    memset(&bs, 0, sizeof bs);
+    Py_buffer *b = bs.b;
+    Py_ssize_t passes;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*nw*", &b[0], &b[1], &b[2], &b[3], &b[4], &passes,
+                          &b[5])) {
+        release_all(&bs);
+        return NULL;
+    }
+    int64_t n = b[0].len / 8 - 1, npl = b[2].len / 8 - 1;
+    if (n < 0 || npl < 0 || !check_len(&b[4], n, 8, "order") || !check_len(&b[5], n, 8, "y")
+        || b[1].len % 8 || b[3].len % 8) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_ValueError, "_kernels: bad placement arrays");
+        release_all(&bs);
+        return NULL;
+    }
+    const int64_t *cell_ptr = b[0].buf, *cell_pl = b[1].buf, *pl_ptr = b[2].buf,
+                  *pl_cell = b[3].buf, *order = b[4].buf;
+    double *y = b[5].buf;
+    /* s per placement, then rank, stamp, nb (int64) and gain (double) per cell */
+    double *s = calloc((size_t)(npl > 0 ? npl : 1), sizeof(double));
+    int64_t *iw = calloc((size_t)(3 * (n > 0 ? n : 1)), sizeof(int64_t));
+    double *gain = calloc((size_t)(n > 0 ? n : 1), sizeof(double));
+    if (s == NULL || iw == NULL || gain == NULL) {
+        free(s); free(iw); free(gain);
+        release_all(&bs);
+        return PyErr_NoMemory();
+    }
+    int64_t *rank = iw, *stamp = iw + n, *nb = iw + 2 * n;
+    for (int64_t i = 0; i < n; i++)
+        y[i] = 0.0;
+    for (int64_t i = 0; i < n; i++)
+        rank[order[i]] = i;
+    for (int64_t i = 0; i < n; i++)
+        raise_cell(order[i], y, s, cell_ptr, cell_pl);
+    int64_t tick = 0;
+    for (Py_ssize_t pass = 0; pass < passes; pass++) {
+        int improved = 0;
+        for (int64_t oi = 0; oi < n; oi++) {
+            int64_t c = order[oi];
+            double old = y[c];
+            if (old <= 1e-12)
+                continue;
+            for (int64_t k = cell_ptr[c]; k < cell_ptr[c + 1]; k++)
+                s[cell_pl[k]] -= old;
+            y[c] = 0.0;
+            tick++;
+            stamp[c] = tick;
+            int64_t m = 0;
+            for (int64_t k = cell_ptr[c]; k < cell_ptr[c + 1]; k++) {
+                int64_t p = cell_pl[k];
+                for (int64_t q = pl_ptr[p]; q < pl_ptr[p + 1]; q++) {
+                    int64_t d = pl_cell[q];
+                    if (stamp[d] != tick) {
+                        stamp[d] = tick;
+                        nb[m++] = d;
+                    }
+                }
+            }
+            /* neighbours in order of rank (ranks are distinct: any sort gives this) */
+            for (int64_t i = 1; i < m; i++) {
+                int64_t v = nb[i], j = i;
+                while (j > 0 && rank[nb[j - 1]] > rank[v]) {
+                    nb[j] = nb[j - 1];
+                    j--;
+                }
+                nb[j] = v;
+            }
+            double total = 0.0;
+            for (int64_t i = 0; i < m; i++) {
+                gain[i] = raise_cell(nb[i], y, s, cell_ptr, cell_pl);
+                total += gain[i];
+            }
+            double gc = raise_cell(c, y, s, cell_ptr, cell_pl);
+            total += gc;
+            if (total < old - 1e-12) { /* undo */
+                for (int64_t i = 0; i < m; i++) {
+                    int64_t d = nb[i];
+                    if (gain[i] > 0.0) {
+                        y[d] -= gain[i];
+                        for (int64_t k = cell_ptr[d]; k < cell_ptr[d + 1]; k++)
+                            s[cell_pl[k]] -= gain[i];
+                    }
+                }
+                double delta = old - gc;
+                y[c] = old;
+                for (int64_t k = cell_ptr[c]; k < cell_ptr[c + 1]; k++)
+                    s[cell_pl[k]] += delta;
+            } else if (total > old + 1e-9) {
+                improved = 1;
+            }
+        }
+        if (!improved)
+            break;
+    }
+    double worst = 1.0;
+    for (int64_t p = 0; p < npl; p++)
+        if (s[p] > worst)
+            worst = s[p];
+    for (int64_t i = 0; i < n; i++)
+        y[i] = y[i] / worst;
+    free(s); free(iw); free(gain);
+    release_all(&bs);
+    Py_RETURN_NONE;
+}
+
+/* ------------------------------------------------------------------------------------ */
+
+static PyMethodDef methods[] = {
+    {"merge_step", merge_step, METH_VARARGS, merge_step_doc},
+    {"owner_components", owner_components_k, METH_VARARGS, owner_components_doc},
+    {"touching_other", touching_other_k, METH_VARARGS, touching_other_doc},
+    {"retile", retile_k, METH_VARARGS, retile_doc},
+    {"dual_ascent", dual_ascent_k, METH_VARARGS, dual_ascent_doc},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef moduledef = {
+    PyModuleDef_HEAD_INIT, "legocp._kernels",
+    "Compiled loops of legocp (merge, greedy windows, union-find, dual ascent); see the\n"
+    "Python wrappers in legocp.warm.merge, legocp.retile, legocp.graphs, legocp.bounds.",
+    -1, methods,
+};
+
+PyMODINIT_FUNC
+PyInit__kernels(void)
+{
+    return PyModule_Create(&moduledef);
+}
