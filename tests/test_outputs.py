@@ -153,3 +153,19 @@ def test_render_layers_folder_that_is_a_file(tmp_path, capsys):
     assert cli.main(["render", str(tmp_path / "l.json"), "--layers",
                      str(tmp_path / "layers")]) == cli.EXIT_BAD_INPUT
     assert "not a folder" in capsys.readouterr().err
+
+
+def test_render_layers_checks_every_picture_before_drawing(tmp_path, capsys):
+    from legocp.layout import Layout, write_layout
+
+    lay = Layout.from_bricks((2, 2, 3), [[0, 0, z, 2, 2] for z in range(3)])
+    write_layout(tmp_path / "l.json", lay)
+    steps = tmp_path / "steps"
+    steps.mkdir()
+    (tmp_path / "keep.png").write_bytes(b"keep")
+    (steps / "layer_002.png").symlink_to(tmp_path / "keep.png")
+    assert cli.main(["render", str(tmp_path / "l.json"), "--layers", str(steps),
+                     "--size", "64x48"]) == cli.EXIT_BAD_INPUT
+    assert "symbolic link" in capsys.readouterr().err
+    assert sorted(p.name for p in steps.iterdir()) == ["layer_002.png"]  # none drawn
+    assert (tmp_path / "keep.png").read_bytes() == b"keep"
