@@ -31,6 +31,7 @@ True
 
 from __future__ import annotations
 
+import signal
 import sys
 import threading
 import types
@@ -61,6 +62,11 @@ cp_model = _import_cp_model()
 
 #: Seconds between checks for a pending KeyboardInterrupt while a solve runs.
 POLL = 0.05
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+#: Whether :func:`run_solver` stopped a search for a KeyboardInterrupt in this process
+#: (:func:`legocp.cli.main` then leaves with ``os._exit``: see there).
+stopped_by_interrupt = False
 
 
 def new_solver():
@@ -84,6 +90,10 @@ def run_solver(solver, model, callback=None):
     out: dict = {}
 
     def work():
+        # Signals go to the main thread, which turns them into KeyboardInterrupt. Taken
+        # here, in the middle of CP-SAT's C++ code, they made the process abort at exit
+        # ("terminate called without an active exception") once numba was loaded.
+        signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
         try:
             out["status"] = solver.solve(model, callback) if callback else solver.solve(model)
         except BaseException as exc:  # noqa: BLE001 - re-raised in the calling thread
@@ -95,6 +105,8 @@ def run_solver(solver, model, callback=None):
         while thread.is_alive():
             thread.join(POLL)
     except KeyboardInterrupt:
+        global stopped_by_interrupt
+        stopped_by_interrupt = True
         solver.stop_search()
         thread.join()
         raise
