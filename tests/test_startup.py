@@ -77,3 +77,49 @@ def test_the_partial_parser_parses_like_the_whole_one():
     assert whole == part
     assert cli._named_command(["--help"]) == ""
     assert cli._named_command(["-h", "bench"]) == "bench"
+
+
+# ---------------------------------------------------------------------------------------
+# large inputs (legocp.limits): checked before any work, like the imports above
+
+
+def test_limits_imports_nothing_heavy():
+    assert not loaded_after("import legocp.limits") & set(HEAVY)
+
+
+def test_estimate_grows_with_the_voxels_and_is_refused_above_the_limit():
+    from legocp import limits
+
+    small, big = limits.estimate(10_000), limits.estimate(27_000_000)
+    assert small.mib < big.mib and small.seconds < big.seconds
+    assert limits.check_size(10_000, limit_mib=1e6) == small
+    with pytest.raises(limits.TooLarge, match="--force"):
+        limits.check_size(27_000_000, limit_mib=1000)
+    assert limits.check_size(27_000_000, limit_mib=1000, force=True) == big
+    warned = []
+    limits.check_size(limits.WARN_VOXELS + 1, limit_mib=1e9, warn=warned.append)
+    limits.check_size(limits.WARN_VOXELS, limit_mib=1e9, warn=warned.append)
+    assert len(warned) == 1 and "GiB" in warned[0]
+
+
+def test_solve_refuses_a_grid_above_the_memory_limit_in_one_line(tmp_path, monkeypatch,
+                                                                  capsys):
+    from legocp import limits
+
+    path = tmp_path / "box.npy"
+    np.save(path, np.ones((8, 8, 4), dtype=bool))
+    monkeypatch.setattr(limits, "memory_limit_mib", lambda: 1.0)  # 1 MiB to spare
+    assert cli.main(["solve", str(path), "--json"]) == cli.EXIT_BAD_INPUT
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--force" in err[0]
+    assert cli.main(["solve", str(path), "--json", "--force"]) == cli.EXIT_OK
+
+
+def test_a_large_grid_gets_a_warning_before_the_solve(tmp_path, monkeypatch, capsys):
+    from legocp import limits
+
+    path = tmp_path / "box.npy"
+    np.save(path, np.ones((8, 8, 4), dtype=bool))
+    monkeypatch.setattr(limits, "WARN_VOXELS", 100)
+    assert cli.main(["solve", str(path), "--json"]) == cli.EXIT_OK
+    assert "large input: 256 voxels" in capsys.readouterr().err
