@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from .export.ldraw import component_ranks
-from .layout import Layout
+from .layout import Layout, expand_cells
 from .text import plural
 
 __all__ = [
@@ -231,6 +231,19 @@ def rasterize(cells: np.ndarray, direction: np.ndarray, camera: Camera, frame: _
     """
     W, H = frame.width, frame.height
     best = np.full(W * H, np.iinfo(np.int64).max, dtype=np.int64)
+    _rasterize_keys(best, cells, direction, camera, frame, z_shift)
+    face = best & ((1 << _KEY_FACE_BITS) - 1)
+    face[best == np.iinfo(np.int64).max] = -1
+    return face.reshape(H, W)
+
+
+def _rasterize_keys(best: np.ndarray, cells: np.ndarray, direction: np.ndarray,
+                    camera: Camera, frame: _Frame, z_shift: float = 0.0,
+                    first_id: int = 0) -> None:
+    """Lower ``best`` (``(H * W,) int64`` keys ``depth << 32 | face``) by the faces given;
+    face ``i`` gets the id ``first_id + i``. Keys from earlier calls stay comparable (the
+    depth scale comes from the frame), so faces can be added to a picture step by step."""
+    W, H = frame.width, frame.height
     right, up, toward = camera.axes()
     scale_z = np.array([1.0, 1.0, BRICK_ASPECT])
     to_px = np.array([[frame.scale, 0.0], [0.0, -frame.scale]])
@@ -274,11 +287,9 @@ def rasterize(cells: np.ndarray, direction: np.ndarray, camera: Camera, frame: _
             depth = depth0[:, None] + a * dE1 + b * dE2
             q = np.clip((depth[inside] - frame.d_lo) * depth_levels, 0, (1 << 30) - 1
                         ).astype(np.int64)
-            key = (q << _KEY_FACE_BITS) | np.broadcast_to(fid[:, None], inside.shape)[inside]
+            key = (q << _KEY_FACE_BITS) | np.broadcast_to(fid[:, None] + first_id,
+                                                          inside.shape)[inside]
             np.minimum.at(best, row[inside] * W + col[inside], key)
-    face = best & ((1 << _KEY_FACE_BITS) - 1)
-    face[best == np.iinfo(np.int64).max] = -1
-    return face.reshape(H, W)
 
 
 def _shades(camera: Camera) -> np.ndarray:
@@ -572,6 +583,22 @@ def render_layers(layout: Layout, folder, *, size=DEFAULT_SIZE, azimuth: float =
     return written
 
 
+def _open_faces(filled: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The faces of ``cells`` (``(m, 3)``, filled in ``filled``) whose neighbour is empty or
+    outside the grid: ``(cells, direction)`` as :func:`visible_faces` returns them."""
+    shape = np.array(filled.shape)
+    out_c, out_d = [], []
+    for d, (axis, sign) in enumerate(_DIRECTIONS):
+        nb = cells.copy()
+        nb[:, axis] += sign
+        inside = (nb[:, axis] >= 0) & (nb[:, axis] < shape[axis])
+        open_ = ~inside
+        open_[inside] = ~filled[nb[inside, 0], nb[inside, 1], nb[inside, 2]]
+        out_c.append(cells[open_])
+        out_d.append(np.full(int(open_.sum()), d, dtype=np.int8))
+    return np.concatenate(out_c), np.concatenate(out_d)
+
+
 def render_steps(layout: Layout, steps, *, size=(640, 480), azimuth: float = -120.0,
                  elevation: float = 35.0, supersample: int = 2, brick_rgb=None,
                  fade: float = 0.45):
@@ -581,11 +608,14 @@ def render_steps(layout: Layout, steps, *, size=(640, 480), azimuth: float = -12
     ----------
     layout : Layout
     steps : list of (k,) int arrays
-        Brick rows of each step, in building order (every brick in one step, each step's
-        bricks in one layer, steps bottom up).
+        Brick rows of each step, in building order, each brick in one step. Each step
+        must be buildable on the ones before: no brick of a later step lies below or in
+        front of it in a way that the camera would see through (true for layers bottom
+        up, and for sub-steps of one layer).
     size, azimuth, elevation, supersample
         As for :func:`render_model`; every picture uses one camera and the frame of the
-        finished model, so the pictures line up when paged through.
+        finished model, so the pictures line up when paged through. ``elevation`` must be
+        positive (the camera above the model).
     brick_rgb : (n, 3) array, optional
         The bricks' colours; default :data:`NEW_RGB` for new bricks, :data:`MAIN_RGB` for
         earlier ones. Earlier bricks are mixed with white by ``fade``, so the new ones
@@ -598,11 +628,16 @@ def render_steps(layout: Layout, steps, *, size=(640, 480), azimuth: float = -12
 
     Notes
     -----
-    A step's picture rasterises the visible faces of the bricks placed so far, cropped to
-    the layers up to the step's own (bricks above it do not exist yet), so the cost grows
-    with the model's surface so far, not with the number of steps before it.
+    Incremental: one z-buffer of the whole frame is kept from step to step and only the
+    open faces of the new bricks are rasterised into it. A face that a new brick covers
+    needs no removal: every ray to it passes through the new brick, whose faces are nearer
+    (the camera is above, and the bricks stand on the ones before). A step then costs its
+    own faces plus one shading pass over the picture, not the model so far.
     """
     w, h = _check(layout, size, supersample)
+    if not elevation > 0:
+        raise ValueError(f"step pictures need a camera above the model, got elevation "
+                         f"{elevation}")
     camera = Camera(azimuth, elevation)
     owner = layout.owner
     faces = visible_faces(owner >= 0)
@@ -613,19 +648,31 @@ def render_steps(layout: Layout, steps, *, size=(640, 480), azimuth: float = -12
     else:
         new_rgb = np.broadcast_to(np.asarray(NEW_RGB, np.float32), (n, 3))
         old_rgb = np.broadcast_to(np.asarray(MAIN_RGB, np.float32), (n, 3))
+    W, H = frame.width, frame.height
+    best = np.full(W * H, np.iinfo(np.int64).max, dtype=np.int64)
+    filled = np.zeros(owner.shape, dtype=bool)
+    face_brick = np.zeros(0, np.int64)
+    face_dir = np.zeros(0, np.int8)
     placed = np.zeros(n, dtype=bool)
-    z_all = layout.bricks[:, 2]
     for step in steps:
         step = np.asarray(step, dtype=np.int64)
         if len(step) == 0:
             continue
         placed[step] = True
+        _, x, y, z = expand_cells(layout.bricks[step])
+        filled[x, y, z] = True
+        cells, dirs = _open_faces(filled, np.column_stack([x, y, z]))
+        _rasterize_keys(best, cells, dirs, camera, frame, first_id=len(face_brick))
+        face_brick = np.concatenate([face_brick, owner[cells[:, 0], cells[:, 1],
+                                                       cells[:, 2]].astype(np.int64)])
+        face_dir = np.concatenate([face_dir, dirs])
         new = np.zeros(n, dtype=bool)
         new[step] = True
-        top = int(z_all[step].max())
-        sub = owner[:, :, :top + 1]
-        so_far = np.where((sub >= 0) & placed[np.maximum(sub, 0)], sub, -1)
         rgb = np.where(new[:, None], new_rgb, old_rgb)
         brick_fade = np.where(new, np.float32(0.0), np.float32(fade))
-        img = _render(so_far, rgb, brick_fade, camera, frame, supersample)
+        face = best & ((1 << _KEY_FACE_BITS) - 1)
+        face[best == np.iinfo(np.int64).max] = -1
+        img = _shade_image(face.reshape(H, W), face_brick, face_dir, rgb, brick_fade,
+                           camera, stud_px=frame.scale / supersample)
+        img = _downsample(img, supersample)
         yield (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)

@@ -179,3 +179,25 @@ def test_brick_rgb_paints_each_brick_in_its_colour(tmp_path):
         render_model(lay, brick_rgb=np.zeros((3, 3)))
     paths = render_layers(lay, tmp_path, size=SIZE, brick_rgb=[[1.0, 0, 0], [0, 0, 1.0]])
     assert len(paths) == 1 and _red(_read_png(paths[0])) > 20
+
+
+def test_incremental_step_pictures_equal_a_picture_of_the_whole_model():
+    from legocp.instructions import building_steps
+    from legocp.render import render_steps
+    from legocp.solve import solve
+
+    v = np.zeros((7, 6, 5), dtype=bool)
+    v[:, :, :2] = True
+    v[1:6, 1:5, 2:] = True
+    v[3, 2, 4] = False
+    lay = solve(v, warm="op", windows="none", bounds=False).layout
+    rgb = np.random.default_rng(1).integers(0, 255, (lay.n_bricks, 3)).astype(np.uint8)
+    steps = [s.bricks for s in building_steps(lay, max_step_bricks=3)]
+    pictures = list(render_steps(lay, steps, size=SIZE, fade=0.0, brick_rgb=rgb))
+    assert len(pictures) == len(steps)
+    whole = next(render_steps(lay, [np.arange(lay.n_bricks)], size=SIZE, fade=0.0,
+                              brick_rgb=rgb))
+    assert np.array_equal(pictures[-1], whole)
+    assert not np.array_equal(pictures[0], whole)  # the first step shows less
+    with pytest.raises(ValueError, match="above"):
+        next(render_steps(lay, steps, elevation=-10))
