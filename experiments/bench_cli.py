@@ -1,0 +1,176 @@
+"""What the user waits for: ``legocp`` commands timed as fresh processes, next to the
+figures the solve reports about itself.
+
+For each command, ``--runs`` fresh processes (``python -m``-free: the installed
+``legocp`` console script beside this interpreter), each timed from start to exit (whole
+process wall clock) with its CPU time and peak resident memory (``os.wait4``). ``solve`` runs also
+give the in-process figures of their ``--json`` line: ``seconds`` (warm start + window
+search), ``warm_seconds`` and ``bound_seconds`` (bounds, outside ``seconds``).
+
+Two cache states:
+
+* **cold**: as right after ``pip install -e .``: empty bytecode and numba caches, given to
+  each process through ``PYTHONPYCACHEPREFIX`` and ``NUMBA_CACHE_DIR`` pointing at a new
+  empty folder (the working tree's own caches are left alone);
+* **warm**: the caches as they are (one untimed run first fills them).
+
+Usage::
+
+    python experiments/bench_cli.py [--data DIR] [--models kitten,bunny_alessia]
+        [--resolutions low,medium,high] [--runs 5] [--cold-runs 1] [--sizes 30,50,70]
+        [--out experiments/reports/cli]
+
+writes ``OUT/cli.csv`` and ``OUT/cli.md`` (and with ``--sizes``, all-filled cubes of
+those sides: ``OUT/sizes.csv``, ``OUT/sizes.md``, the measurements behind
+:mod:`legocp.limits`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+LEGOCP = Path(sys.executable).with_name("legocp")
+
+
+def default_data() -> Path:
+    return Path(os.environ.get("LEGOCP_BRICKS_DIR", HERE.parents[1] / "shared" / "data"
+                               / "bricks"))
+
+
+def fill_array(data: Path, name: str, resolution: str) -> Path:
+    for folder in (data / "ndarrays", data):
+        path = folder / f"{name}.ply_{resolution}_fill.npy"
+        if path.exists():
+            return path
+    raise SystemExit(f"no {name} {resolution} array in {data}")
+
+
+def run_once(argv: list[str], env: dict) -> dict:
+    """Start ``argv``, wait; wall and CPU (user + system) seconds, peak MiB, exit code
+    and the last stdout line."""
+    with tempfile.TemporaryFile("w+") as out:
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.DEVNULL, env=env)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t0
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        lines = out.read().strip().splitlines()
+    rec = {"wall": wall, "cpu": usage.ru_utime + usage.ru_stime,
+           "peak_mib": usage.ru_maxrss / 1024.0, "rc": proc.returncode}
+    if lines and lines[-1].startswith("{"):
+        rec["json"] = json.loads(lines[-1])
+    return rec
+
+
+def cold_env() -> dict:
+    root = Path(tempfile.mkdtemp(prefix="legocp-cold-"))
+    return {**os.environ, "PYTHONPYCACHEPREFIX": str(root / "pyc"),
+            "NUMBA_CACHE_DIR": str(root / "numba")}
+
+
+def measure(label: str, argv: list[str], runs: int, cold_runs: int) -> list[dict]:
+    rows = []
+    for state, n in (("cold", cold_runs), ("warm", runs)):
+        if n <= 0:
+            continue
+        if state == "warm":
+            run_once(argv, dict(os.environ))  # fill the caches, untimed
+        recs = [run_once(argv, cold_env() if state == "cold" else dict(os.environ))
+                for _ in range(n)]
+        row = {"command": label, "cache": state, "runs": n,
+               "wall_s": statistics.median(r["wall"] for r in recs),
+               "wall_min_s": min(r["wall"] for r in recs),
+               "cpu_s": statistics.median(r["cpu"] for r in recs),
+               "peak_mib": max(r["peak_mib"] for r in recs),
+               "exit_codes": ",".join(sorted({str(r["rc"]) for r in recs}))}
+        js = [r["json"] for r in recs if "json" in r]
+        for key in ("seconds", "warm_seconds", "bound_seconds", "bricks", "components"):
+            vals = [j[key] for j in js if j.get(key) is not None]
+            row[key] = statistics.median(vals) if vals else ""
+        rows.append(row)
+        print(" | ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}"
+                         for k, v in row.items()), flush=True)
+    return rows
+
+
+def write(rows: list[dict], out: Path, stem: str, title: str, notes: list[str]) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    keys = list(rows[0])
+    with open(out / f"{stem}.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+
+    def cell(v):
+        return f"{v:.3f}" if isinstance(v, float) else str(v)
+
+    lines = [f"# {title}", "", *notes, "", "| " + " | ".join(keys) + " |",
+             "|" + "---|" * len(keys)]
+    lines += ["| " + " | ".join(cell(r[k]) for k in keys) + " |" for r in rows]
+    (out / f"{stem}.md").write_text("\n".join(lines) + "\n")
+    print(f"wrote {out / stem}.csv and .md")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", type=Path, default=default_data())
+    ap.add_argument("--models", default="kitten,bunny_alessia,armadillo")
+    ap.add_argument("--resolutions", default="low,medium,high")
+    ap.add_argument("--runs", type=int, default=5, help="warm runs per command")
+    ap.add_argument("--cold-runs", type=int, default=1, help="cold runs per command")
+    ap.add_argument("--sizes", default="", help="also all-filled cubes of these sides")
+    ap.add_argument("--extra", default="", help="extra solve options, e.g. '--no-bounds'")
+    ap.add_argument("--out", type=Path, default=HERE / "reports" / "cli")
+    args = ap.parse_args()
+    extra = args.extra.split()
+    notes = [f"Machine: {os.cpu_count()} cores, shared with other jobs (load average "
+             f"{os.getloadavg()[0]:.1f} at the start). wall_s: whole-process "
+             f"wall clock, median of the runs; cpu_s: its user + system CPU seconds, "
+             f"median (on a loaded machine the figure closest to an idle machine's wall "
+             f"clock for these single-threaded runs); peak_mib: largest resident set; seconds, "
+             f"warm_seconds, bound_seconds: medians of the solve's own --json figures. "
+             f"cold: empty bytecode and numba caches; warm: caches filled by an untimed "
+             f"run first. Command: python experiments/bench_cli.py "
+             + " ".join(sys.argv[1:])]
+    rows = []
+    rows += measure("legocp --help", [str(LEGOCP), "--help"], args.runs, args.cold_runs)
+    rows += measure("legocp solve --help", [str(LEGOCP), "solve", "--help"], args.runs,
+                    args.cold_runs)
+    rows += measure("legocp solve (bundled Spot)", [str(LEGOCP), "solve", "--json", *extra],
+                    args.runs, args.cold_runs)
+    for res in args.resolutions.split(","):
+        for name in args.models.split(","):
+            path = fill_array(args.data, name, res)
+            rows += measure(f"legocp solve {name} {res}",
+                            [str(LEGOCP), "solve", str(path), "--json", *extra],
+                            args.runs, args.cold_runs)
+    write(rows, args.out, "cli", "legocp commands as fresh processes", notes)
+    if args.sizes:
+        import numpy as np
+
+        rows = []
+        with tempfile.TemporaryDirectory() as tmp:
+            for side in (int(s) for s in args.sizes.split(",")):
+                path = Path(tmp) / f"cube{side}.npy"
+                np.save(path, np.ones((side, side, side), dtype=bool))
+                for r in measure(f"cube {side}^3 ({side ** 3} voxels)",
+                                 [str(LEGOCP), "solve", str(path), "--json", "--quiet",
+                                  *extra], 1, 0):
+                    rows.append({"side": side, "voxels": side ** 3, **r})
+        write(rows, args.out, "sizes", "All-filled cubes: memory and time (legocp.limits)",
+              notes)
+
+
+if __name__ == "__main__":
+    main()
