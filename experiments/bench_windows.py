@@ -5,14 +5,24 @@ Usage::
     python experiments/bench_windows.py [--data DIR] [--resolutions low,medium]
         [--warms op,random] [--windows heuristic,exact] [--seeds 1] [--budget 1]
         [--models a,b] [--out CSV]
+    python experiments/bench_windows.py --one-window 20 [--window 6,6,4] [--resolutions low]
 
 For every BRICKS model, resolution, warm start and seed, the warm start is computed once
-and both window solvers start from it. With ``--budget 1`` the exact search runs at
+and both window solvers start from it.
+With ``--budget 1`` the exact search runs at
 legocp's defaults (no time limit given: 0.4 of Brickr's measured time for a model of that
 size, with more for connecting while disconnected); another budget is that multiple of the
 default, as a strict limit. The heuristic runs its own ``components + 20`` iterations. Time is the total of warm start and
 windows. Prints the paper's Table 3 layout with the paper's numbers beside ours, the
 share of models connected, and writes one CSV row per run.
+
+``--one-window N`` times single exact windows instead: per model, an OP warm start (seed
+1) and one greedy cycle, then ``N`` windows of ``--window`` sides centred as the LNS
+centres them (a brick drawn inversely to its area), each solved with the LNS's options
+and *not* applied, so the same windows are solved whatever the solver's version. Prints
+per resolution the median seconds of one window (build and solve, in process: wall clock
+and the process's CPU time, which a loaded machine distorts less), the median freed voxels
+and placements, and the share proven optimal.
 """
 
 from __future__ import annotations
@@ -58,6 +68,73 @@ def run_one(vox, shell, warm, windows, seed, budget):
             "time_to_one_component": out.stats.get("time_to_one_component")}
 
 
+def one_window_rows(vox, n, dims, seed=1):
+    """``n`` exact windows of ``dims`` on a greedy-improved OP layout: one dict each."""
+    from legocp.exact.window import solve_region
+    from legocp.lns import LnsState, _improve_centre, _window_box
+    from legocp.retile import greedy_windows
+
+    lay = WARM_STARTS["op"](vox, seed=seed)
+    rows = lay.bricks
+    for side, height in ((8, 1), (10, 2), (6, 2)):
+        rows, _ = greedy_windows(vox, rows, n_windows=max(1000, len(rows)), side=side,
+                                 height=height, time_limit=2.0, seed=seed)
+    state = LnsState(vox, type(lay).from_bricks(vox.shape, rows))
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        lo, hi = _window_box(_improve_centre(state, rng), dims, vox.shape)
+        ids = state.box_bricks(lo, hi)
+        is_freed = np.zeros(len(state.rows) + 1, dtype=bool)
+        is_freed[ids] = True
+        freed = is_freed[state.owner]
+        fixed = np.where(freed, -1, state.owner)
+        cpu = time.process_time()
+        res = solve_region(vox, state.runs, fixed, freed, hint_rows=state.rows[ids],
+                           time_limit=1.0, seed=int(rng.integers(1 << 30)))
+        cpu = time.process_time() - cpu
+        out.append({"seconds": res.seconds, "cpu_seconds": cpu, "free": res.n_free,
+                    "placements": res.n_placements, "groups": res.n_groups,
+                    "status": res.status, "saved": len(ids) - (res.bricks or len(ids))})
+    return out
+
+
+def one_window_main(args, names, resolutions) -> int:
+    dims = tuple(int(v) for v in args.window.split(","))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    allrows = []
+    with open(args.out, "w", newline="") as fh:
+        writer = None
+        for res in resolutions:
+            for name in names:
+                vox, _ = load(args.data, name, res)
+                for i, r in enumerate(one_window_rows(vox, args.one_window, dims)):
+                    r = {"model": name, "resolution": res, "window": i, **r}
+                    allrows.append(r)
+                    if writer is None:
+                        writer = csv.DictWriter(fh, fieldnames=list(r))
+                        writer.writeheader()
+                    writer.writerow(r)
+                fh.flush()
+                mine = [r for r in allrows if (r["model"], r["resolution"]) == (name, res)]
+                print(f"{res} {name}: median {np.median([r['seconds'] for r in mine]):.4f} s, "
+                      f"{np.median([r['free'] for r in mine]):.0f} free voxels",
+                      file=sys.stderr, flush=True)
+    print(f"{'res':7} {'windows':>7} {'median s':>9} {'mean s':>8} {'median cpu':>10} "
+          f"{'free':>6} {'placements':>10} {'optimal':>8} {'saved':>6}")
+    for res in resolutions:
+        rs = [r for r in allrows if r["resolution"] == res]
+        print(f"{res:7} {len(rs):7d} {np.median([r['seconds'] for r in rs]):9.4f} "
+              f"{np.mean([r['seconds'] for r in rs]):8.4f} "
+              f"{np.median([r['cpu_seconds'] for r in rs]):10.4f} "
+              f"{np.median([r['free'] for r in rs]):6.0f} "
+              f"{np.median([r['placements'] for r in rs]):10.0f} "
+              f"{100 * np.mean([r['status'] == 'optimal' for r in rs]):7.0f}% "
+              f"{sum(r['saved'] for r in rs):6d}")
+    print(f"window {dims}, rows written to {args.out}")
+    return 0
+
+
 def table(rows, resolutions) -> str:
     head = f"{'res':7} {'start':7} {'windows':10} {'time s':>16} {'bricks':>18} " \
            f"{'CC':>12} {'SNC':>12} {'iter':>6} {'% 1 CC':>7} {'vs Brickr':>9}"
@@ -95,11 +172,16 @@ def main(argv=None) -> int:
     ap.add_argument("--budget", type=float, default=1.0,
                     help="multiple of legocp's default time limit for exact windows")
     ap.add_argument("--models", default="")
+    ap.add_argument("--one-window", type=int, default=0, metavar="N",
+                    help="time N single exact windows per model instead")
+    ap.add_argument("--window", default="6,6,4", help="sides of --one-window's windows")
     ap.add_argument("--out", type=Path, default=Path("experiments/results/windows.csv"))
     args = ap.parse_args(argv)
     resolutions = args.resolutions.split(",")
     names = model_names(args.data, args.models)
     WARM_STARTS["op"](np.ones((2, 2, 2), bool), seed=0)  # compile before timing
+    if args.one_window:
+        return one_window_main(args, names, resolutions)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     rows = []
     with open(args.out, "w", newline="") as fh:

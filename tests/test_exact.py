@@ -10,7 +10,7 @@ from legocp.exact.placements import enumerate_placements, never_attachable, run_
 from legocp.exact.whole import MAX_WHOLE_VOXELS, WholeModelTooLarge, solve_whole
 from legocp.exact.window import run_groups, solve_region
 from legocp.graphs import components
-from legocp.layout import Layout, owner_grid, validate_layout
+from legocp.layout import Layout, expand_cells, owner_grid, validate_layout
 from legocp.warm import op_warm_start, random_warm_start
 
 
@@ -132,3 +132,80 @@ def test_run_groups_contract_fixed_bricks():
     lay = Layout.from_bricks(vox.shape, [[0, 0, 0, 2, 1], [0, 0, 1, 1, 1], [1, 0, 1, 1, 1]])
     count, group = run_groups(run_ids(vox), owner_grid(vox.shape, lay.bricks))
     assert count == 1 and len(group) == 2
+
+
+# --- the proto-built model, colour classes --------------------------------------------
+
+
+def _window_case(seed, shape=(7, 7, 4), density=0.8):
+    rng = np.random.default_rng(seed)
+    vox = rng.random(shape) < density
+    vox[:, :, 0] = True
+    lay = op_warm_start(vox, seed=seed)
+    lo, hi = np.array([1, 1, 0]), np.array([6, 6, 3])
+    sub = lay.owner[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+    ids = np.unique(sub[sub >= 0])
+    is_freed = np.zeros(lay.n_bricks + 1, dtype=bool)
+    is_freed[ids] = True
+    freed = is_freed[lay.owner]
+    fixed = np.where(freed, -1, lay.owner).astype(np.int32)
+    return vox, lay, freed, fixed, ids
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**31 - 1))
+def test_window_answer_is_no_worse_than_its_hint_and_predicts_components(seed):
+    vox, lay, freed, fixed, ids = _window_case(seed)
+    r = solve_region(vox, run_ids(vox), fixed, freed, hint_rows=lay.bricks[ids],
+                     time_limit=5, seed=1)
+    assert r.status in ("optimal", "feasible")
+    validate_layout(freed, Layout.from_bricks(vox.shape, r.rows))
+    keep = np.ones(lay.n_bricks, dtype=bool)
+    keep[ids] = False
+    new = Layout.from_bricks(vox.shape, np.concatenate([lay.bricks[keep], r.rows]))
+    validate_layout(vox, new)
+    before = components(Layout.from_bricks(vox.shape, lay.bricks))[0]
+    after = components(new)[0]
+    assert after == r.components  # the flow's count is the whole layout's
+    assert (after, new.n_bricks) <= (before, lay.n_bricks)
+
+
+def test_labels_none_changes_nothing_and_labels_split_placements():
+    mask = np.ones((4, 4, 2), dtype=bool)
+    free = np.full(mask.shape, -1, dtype=np.int32)
+    assert np.array_equal(enumerate_placements(mask), enumerate_placements(mask, labels=free))
+    lab = free.copy()
+    lab[:2] = 0
+    lab[2:, :, 0] = 1          # x < 2: class 0, x >= 2 on layer 0: class 1, else any
+    rows = enumerate_placements(mask, labels=lab)
+    _, x, y, z = expand_cells(rows)
+    idx = np.repeat(np.arange(len(rows)), rows[:, 3] * rows[:, 4])
+    for p in range(len(rows)):
+        cls = set(lab[x[idx == p], y[idx == p], z[idx == p]].tolist()) - {-1}
+        assert len(cls) <= 1
+    # on layer 1 a 4x? brick across x = 2 is legal (classes 0 and "any"), on layer 0 not
+    wide = rows[rows[:, 3] == 4]
+    assert len(wide) and set(wide[:, 2].tolist()) == {1}
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**31 - 1))
+def test_window_with_labels_uses_one_class_per_brick(seed):
+    rng = np.random.default_rng(seed)
+    vox = np.ones((4, 4, 2), dtype=bool)
+    lab = rng.integers(-1, 2, size=vox.shape).astype(np.int32)
+    r = solve_region(vox, run_ids(vox), np.full(vox.shape, -1, np.int32), vox,
+                     time_limit=10, seed=1, labels=lab)
+    assert r.rows is not None
+    validate_layout(vox, Layout.from_bricks(vox.shape, r.rows))
+    row, x, y, z = expand_cells(r.rows)
+    v = lab[x, y, z]
+    for p in range(len(r.rows)):
+        assert len(set(v[row == p].tolist()) - {-1}) <= 1
+
+
+def test_objective_bound_is_a_constraint_that_cuts_nothing():
+    vox = np.ones((4, 4, 2), dtype=bool)
+    # 2x4 crossing 2x4: 4 bricks and one component; objective (voxels + 1) * 1 + 4
+    r = _solve_from_scratch(vox, time_limit=30, seed=1, objective_bound=33 + 4)
+    assert r.status == "optimal" and (len(r.rows), r.components) == (4, 1)

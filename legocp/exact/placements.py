@@ -27,14 +27,24 @@ import numpy as np
 from ..bricks import FOOTPRINTS
 from ..layout import expand_cells
 
-__all__ = ["enumerate_placements", "run_ids", "never_attachable"]
+__all__ = ["enumerate_placements", "single_label", "run_ids", "never_attachable"]
 
 
-def enumerate_placements(mask: np.ndarray, footprints=FOOTPRINTS) -> np.ndarray:
+def enumerate_placements(mask: np.ndarray, footprints=FOOTPRINTS,
+                         labels: np.ndarray | None = None) -> np.ndarray:
     """All placements of ``footprints`` whose cells lie in ``mask``: ``(m, 5) int32`` rows.
 
     A summed-area table over x and y, for all layers at once, tells in O(1) per position
     whether an sx-by-sy box is full.
+
+    ``labels`` (an int grid of the mask's shape, -1 = any colour, >= 0 a colour class)
+    keeps only the placements covering cells of at most one class >= 0, so that one
+    brick has one colour. None imposes nothing and costs nothing.
+
+    >>> lab = np.array([[[0], [1]], [[-1], [-1]]], dtype=np.int32)
+    >>> len(enumerate_placements(np.ones((2, 2, 1), bool))), len(enumerate_placements(
+    ...     np.ones((2, 2, 1), bool), labels=lab))   # no 2x2, no 1x2 across classes 0|1
+    (9, 7)
     """
     m = np.asarray(mask, dtype=np.int32)
     X, Y, Z = m.shape
@@ -50,7 +60,24 @@ def enumerate_placements(mask: np.ndarray, footprints=FOOTPRINTS) -> np.ndarray:
             out.append(np.column_stack([pos, np.full((len(pos), 2), (sx, sy))]))
     if not out:
         return np.zeros((0, 5), dtype=np.int32)
-    return np.concatenate(out).astype(np.int32)
+    rows = np.concatenate(out).astype(np.int32)
+    if labels is not None:
+        rows = rows[single_label(rows, labels)]
+    return rows
+
+
+def single_label(rows: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """``(m,) bool``: placements whose cells carry at most one label >= 0 (-1 is free)."""
+    if len(rows) == 0:
+        return np.zeros(0, dtype=bool)
+    _, x, y, z = expand_cells(rows)
+    v = np.asarray(labels)[x, y, z].astype(np.int64)
+    start = np.concatenate([[0], np.cumsum(rows[:, 3].astype(np.int64) * rows[:, 4])[:-1]])
+    # expand_cells lists each placement's cells together: reduce per placement
+    hi = np.maximum.reduceat(v, start)
+    lo = np.minimum.reduceat(np.where(v < 0, hi[np.repeat(np.arange(len(rows)),
+                                                           rows[:, 3] * rows[:, 4])], v), start)
+    return (hi < 0) | (lo == hi)
 
 
 def run_ids(voxels: np.ndarray) -> np.ndarray:

@@ -45,27 +45,38 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from ortools.sat.python import cp_model
+from ortools.sat.python import cp_model_helper as cmh  # the C++ layer: no pandas
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
+from ..cpsat import run_solver  # Ctrl-C stops a solve
 from ..layout import expand_cells
 from .placements import enumerate_placements, never_attachable
 
-__all__ = ["RegionResult", "solve_region", "run_groups", "DEFAULT_PARAMETERS"]
+__all__ = ["RegionResult", "WindowModel", "build_region_model", "solve_region", "run_groups",
+           "DEFAULT_PARAMETERS", "WINDOW_PARAMETERS"]
 
 #: CP-SAT parameters of every region solve, over CP-SAT's defaults. Measured on BRICKS
 #: low models: the LP relaxation is what proves windows optimal (at linearization level 0
 #: most windows time out); level 2 is faster on single windows but ended 2 s searches with
 #: 334 bricks against 328 at the default level 1, and took 27 s instead of 0.8 s on a
-#: whole 8x8x2 box. So the defaults stay.
+#: whole 8x8x2 box. So the defaults stay for models without a hint.
 DEFAULT_PARAMETERS: dict = {}
 
+#: Over :data:`DEFAULT_PARAMETERS` for windows with a complete hint (the LNS's). Measured
+#: on 36 windows of 9 BRICKS low models (CPU seconds of the solve, median; the same
+#: optimum on every window): 6 x 6 x 4 windows 0.022 at CP-SAT's defaults, 0.009 without
+#: probing, 0.007 without probing and cuts; 10 x 10 x 6 windows 0.117, 0.044, 0.037 (mean
+#: 0.284, 0.230, 0.108). Symmetry detection off, linearization level 2 and no SAT
+#: inprocessing gained nothing or lost. Probing and cut rounds pay off in long solves
+#: from scratch, not in the few milliseconds a hinted window needs to prove its optimum.
+WINDOW_PARAMETERS: dict = {"cp_model_probing_level": 0, "cut_level": 0}
+
 _STATUS = {
-    cp_model.OPTIMAL: "optimal",
-    cp_model.FEASIBLE: "feasible",
-    cp_model.INFEASIBLE: "infeasible",
-    cp_model.MODEL_INVALID: "invalid",
-    cp_model.UNKNOWN: "unknown",
+    cmh.CpSolverStatus.OPTIMAL: "optimal",
+    cmh.CpSolverStatus.FEASIBLE: "feasible",
+    cmh.CpSolverStatus.INFEASIBLE: "infeasible",
+    cmh.CpSolverStatus.MODEL_INVALID: "invalid",
+    cmh.CpSolverStatus.UNKNOWN: "unknown",
 }
 
 
@@ -88,6 +99,8 @@ class RegionResult:
     n_free: int
     n_placements: int
     n_groups: int
+    build_seconds: float = 0.0
+    deterministic_time: float = 0.0
 
     @property
     def bricks(self) -> int | None:
@@ -119,12 +132,182 @@ def _row_keys(rows: np.ndarray, shape) -> np.ndarray:
     return (((r[:, 0] * shape[1] + r[:, 1]) * shape[2] + r[:, 2]) * 9 + r[:, 3]) * 9 + r[:, 4]
 
 
+@dataclass
+class WindowModel:
+    """A built region model: the CP-SAT model and how its variables map back.
+
+    Variables are numbered in blocks: placements ``x`` (``0 .. m-1``), then per touched
+    group pair ``y`` (``e0 ..``), the two arc flows per pair (``f0 ..``: arc ``2e`` runs
+    ``u -> v``, ``2e + 1`` ``v -> u``), roots ``r`` (``r0 ..``) and supplies ``s``.
+    """
+
+    proto: cmh.CpModelProto
+    placements: np.ndarray
+    outside: int
+    k: int
+    n_free: int
+    weight: int
+    r0: int
+    flow: bool
+    hinted: bool
+
+
+def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
+                       freed: np.ndarray, hint_rows: np.ndarray | None = None, *,
+                       drop_unattachable: bool = True, connectivity: bool = True,
+                       labels: np.ndarray | None = None) -> WindowModel:
+    """The CP-SAT model of :func:`solve_region`, written straight into its protocol buffer.
+
+    Every block of variables, the exact covers, the flow and the hint are filled from
+    numpy arrays with one call per constraint at most (a variable block is one
+    ``extend``), never one Python call per variable: on BRICKS low windows of 6 x 6 x 4
+    that took the build from about 40 % of a window's time to a few per cent.
+    """
+    shape = voxels.shape
+    cells = np.argwhere(freed)
+    n_free = len(cells)
+    lo = cells.min(axis=0)
+    hi = cells.max(axis=0) + 1
+    sub = freed[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+    sub_labels = None if labels is None else labels[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+    P = enumerate_placements(sub, labels=sub_labels)
+    P[:, :3] += lo.astype(np.int32)
+    hint_idx = np.zeros(0, dtype=np.int64)
+    if hint_rows is not None and len(hint_rows):
+        keys = _row_keys(P, shape)
+        order = np.argsort(keys)
+        hk = _row_keys(np.asarray(hint_rows), shape)
+        pos = np.searchsorted(keys[order], hk)
+        if np.any(pos >= len(P)) or np.any(keys[order][np.minimum(pos, len(P) - 1)] != hk):
+            raise ValueError("hint bricks must be placements inside the freed voxels")
+        hint_idx = order[pos]
+    if drop_unattachable and len(P):
+        keep = ~never_attachable(voxels, P)
+        keep[hint_idx] = True
+        remap = np.cumsum(keep) - 1
+        P = P[keep]
+        hint_idx = remap[hint_idx]
+    m = len(P)
+
+    # Cells of placements, numbered as freed voxels.
+    pidx, x, y, z = expand_cells(P)
+    cell_id = np.full(shape, -1, dtype=np.int64)
+    cell_id[freed] = np.arange(n_free)
+    cid = cell_id[x, y, z]
+
+    # Groups: components of the fixed run graph; touched groups become flow nodes.
+    n_groups, group_of_run = run_groups(runs, fixed_owner)
+    g_cell = group_of_run[runs[x, y, z]]
+    touched, g_local = np.unique(g_cell, return_inverse=True)
+    k = len(touched)
+    outside = n_groups - k
+
+    proto = cmh.CpModelProto()
+    _add_vars(proto, m, 0, 1)
+    order = np.argsort(cid, kind="stable")
+    cuts = np.searchsorted(cid[order], np.arange(1, n_free))
+    for lits in np.split(pidx[order], cuts):
+        proto.constraints.add().exactly_one.literals.extend(lits.tolist())
+
+    flow = connectivity and k > 1
+    edges = np.zeros((0, 2), dtype=np.int64)
+    edge_members: list[np.ndarray] = []
+    if flow:
+        # Star edges of each placement spanning several groups: (its lowest group, other).
+        pg = np.unique(np.column_stack([pidx, g_local]), axis=0)
+        first = np.ones(len(pg), dtype=bool)
+        first[1:] = pg[1:, 0] != pg[:-1, 0]
+        lead = np.maximum.accumulate(np.where(first, np.arange(len(pg)), 0))
+        other = ~first
+        trip = np.column_stack([pg[lead[other], 1], pg[other, 1], pg[other, 0]])
+        if len(trip):
+            ekey = trip[:, 0] * k + trip[:, 1]
+            ukeys, einv = np.unique(ekey, return_inverse=True)
+            edges = np.column_stack([ukeys // k, ukeys % k])
+            eorder = np.argsort(einv, kind="stable")
+            ecuts = np.searchsorted(einv[eorder], np.arange(1, len(ukeys)))
+            edge_members = np.split(trip[eorder, 2], ecuts)
+    n_e = len(edges)
+    e0 = m
+    f0 = e0 + n_e
+    r0 = f0 + 2 * n_e
+    s0 = r0 + k
+    if flow:
+        _add_vars(proto, n_e, 0, 1)
+        _add_vars(proto, 2 * n_e, 0, k - 1)
+        _add_vars(proto, k, 0, 1)
+        _add_vars(proto, k, 0, k)
+        for e, mem in enumerate(edge_members):
+            c = proto.constraints.add()  # y[e] -> some placement joins the pair
+            c.enforcement_literal.append(e0 + e)
+            c.bool_or.literals.extend(mem.tolist())
+        # Both arcs of a pair share its capacity: f(u, v) + f(v, u) <= (k - 1) y[e]; a
+        # tighter LP than a capacity per arc, and one constraint a pair.
+        for e in range(n_e):
+            lin = proto.constraints.add().linear
+            lin.vars.extend([f0 + 2 * e, f0 + 2 * e + 1, e0 + e])
+            lin.coeffs.extend([1, 1, -(k - 1)])
+            lin.domain.extend([-(k - 1), 0])
+        for v in range(k):  # supply only at a root
+            lin = proto.constraints.add().linear
+            lin.vars.extend([s0 + v, r0 + v])
+            lin.coeffs.extend([1, -k])
+            lin.domain.extend([-k, 0])
+        # Conservation: inflow - outflow + supply = 1 at every node.
+        arc_tail = np.column_stack([edges[:, 0], edges[:, 1]]).ravel()
+        arc_head = np.column_stack([edges[:, 1], edges[:, 0]]).ravel()
+        arcs = f0 + np.arange(2 * n_e)
+        node = np.concatenate([arc_head, arc_tail, np.arange(k)])
+        var = np.concatenate([arcs, arcs, s0 + np.arange(k)])
+        coef = np.concatenate([np.ones(2 * n_e, np.int64), -np.ones(2 * n_e, np.int64),
+                               np.ones(k, np.int64)])
+        norder = np.argsort(node, kind="stable")
+        ncuts = np.searchsorted(node[norder], np.arange(1, k))
+        for vs, cs in zip(np.split(var[norder], ncuts), np.split(coef[norder], ncuts)):
+            lin = proto.constraints.add().linear
+            lin.vars.extend(vs.tolist())
+            lin.coeffs.extend(cs.tolist())
+            lin.domain.extend([1, 1])
+    weight = n_free + 1
+    obj = proto.objective
+    obj.vars.extend(range(m))
+    obj.coeffs.extend([1] * m)
+    if flow:
+        obj.vars.extend(range(r0, r0 + k))
+        obj.coeffs.extend([weight] * k)
+    elif k >= 1:
+        obj.offset = float(weight)  # one touched group: one component, whatever the cover
+
+    if len(hint_idx):
+        used = np.zeros(m, dtype=np.int64)
+        used[hint_idx] = 1
+        hint = proto.solution_hint
+        hint.vars.extend(range(m))
+        hint.values.extend(used.tolist())
+        if flow:
+            on, fl, root, supply = _hint_flows(k, edges, edge_members, used.astype(bool))
+            hint.vars.extend(range(e0, s0 + k))
+            hint.values.extend(np.concatenate([on, fl, root, supply]).astype(np.int64).tolist())
+    return WindowModel(proto, P, outside, k, n_free, weight, r0, flow, bool(len(hint_idx)))
+
+
+def _add_vars(proto, n: int, lo: int, hi: int) -> None:
+    """Append ``n`` integer variables of domain ``[lo, hi]`` (one copied message)."""
+    if n <= 0:
+        return
+    first = proto.variables.add()
+    first.domain.extend([lo, hi])
+    if n > 1:
+        proto.variables.extend([first] * (n - 1))
+
+
 def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
                  freed: np.ndarray, hint_rows: np.ndarray | None = None, *,
                  time_limit: float = 1.0, workers: int = 1, seed: int = 0,
                  presolve: bool | None = None, drop_unattachable: bool = True,
                  connectivity: bool = True, parameters: dict | None = None,
-                 wall_limit: float | None = None) -> RegionResult:
+                 wall_limit: float | None = None, labels: np.ndarray | None = None,
+                 objective_bound: int | None = None) -> RegionResult:
     """Re-solve the ``freed`` voxels exactly, the bricks of ``fixed_owner`` staying as they are.
 
     Parameters
@@ -152,103 +335,26 @@ def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
         False drops the flow: pure brick minimisation (used for lower bounds and tests).
     parameters : dict, optional
         Extra CP-SAT parameters (name -> value), over :data:`DEFAULT_PARAMETERS`.
+    labels : (X, Y, Z) int32, optional
+        Colour classes (-1 any): a placement covers cells of at most one class >= 0
+        (:func:`legocp.exact.placements.enumerate_placements`).
+    objective_bound : int, optional
+        A known lower bound on the objective (for example from :mod:`legocp.bounds`),
+        added as a constraint: it cuts nothing off, and lets CP-SAT stop as soon as its
+        solution meets it.
     """
     t0 = time.perf_counter()
-    shape = voxels.shape
-    cells = np.argwhere(freed)
-    n_free = len(cells)
-    lo = cells.min(axis=0)
-    hi = cells.max(axis=0) + 1
-    sub = freed[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
-    P = enumerate_placements(sub)
-    P[:, :3] += lo.astype(np.int32)
-    hint_idx = np.zeros(0, dtype=np.int64)
-    if hint_rows is not None and len(hint_rows):
-        keys = _row_keys(P, shape)
-        order = np.argsort(keys)
-        hk = _row_keys(np.asarray(hint_rows), shape)
-        pos = np.searchsorted(keys[order], hk)
-        if np.any(pos >= len(P)) or np.any(keys[order][np.minimum(pos, len(P) - 1)] != hk):
-            raise ValueError("hint bricks must be placements inside the freed voxels")
-        hint_idx = order[pos]
-    if drop_unattachable and len(P):
-        keep = ~never_attachable(voxels, P)
-        keep[hint_idx] = True
-        remap = np.cumsum(keep) - 1
-        P = P[keep]
-        hint_idx = remap[hint_idx]
-
-    # Cells of placements, numbered as freed voxels.
-    pidx, x, y, z = expand_cells(P)
-    cell_id = np.full(shape, -1, dtype=np.int64)
-    cell_id[freed] = np.arange(n_free)
-    cid = cell_id[x, y, z]
-
-    # Groups: components of the fixed run graph; touched groups become flow nodes.
-    n_groups, group_of_run = run_groups(runs, fixed_owner)
-    g_cell = group_of_run[runs[x, y, z]]
-    touched, g_local = np.unique(g_cell, return_inverse=True)
-    k = len(touched)
-    outside = n_groups - k
-
-    model = cp_model.CpModel()
-    xs = [model.new_bool_var(f"p{i}") for i in range(len(P))]
-    order = np.argsort(cid, kind="stable")
-    bounds = np.searchsorted(cid[order], np.arange(n_free + 1))
-    sorted_p = pidx[order].tolist()
-    for c in range(n_free):
-        model.add_exactly_one([xs[p] for p in sorted_p[bounds[c]:bounds[c + 1]]])
-
-    roots = []
-    edges = np.zeros((0, 2), dtype=np.int64)
-    edge_members: list[list[int]] = []
-    if connectivity and k > 1:
-        # Star edges of each placement spanning several groups: (its lowest group, other).
-        pg = np.unique(np.column_stack([pidx, g_local]), axis=0)
-        first = np.ones(len(pg), dtype=bool)
-        first[1:] = pg[1:, 0] != pg[:-1, 0]
-        lead = np.maximum.accumulate(np.where(first, np.arange(len(pg)), 0))
-        other = ~first
-        trip = np.column_stack([pg[lead[other], 1], pg[other, 1], pg[other, 0]])
-        if len(trip):
-            ekey = trip[:, 0] * k + trip[:, 1]
-            ukeys, einv = np.unique(ekey, return_inverse=True)
-            edges = np.column_stack([ukeys // k, ukeys % k])
-            eorder = np.argsort(einv, kind="stable")
-            ebounds = np.searchsorted(einv[eorder], np.arange(len(ukeys) + 1))
-            members = trip[eorder, 2].tolist()
-            edge_members = [members[ebounds[e]:ebounds[e + 1]] for e in range(len(ukeys))]
-        ys = [model.new_bool_var(f"y{e}") for e in range(len(edges))]
-        inflow: list[list] = [[] for _ in range(k)]
-        outflow: list[list] = [[] for _ in range(k)]
-        flows = []
-        for e, (u, v) in enumerate(edges.tolist()):
-            model.add_bool_or([xs[p] for p in edge_members[e]]).only_enforce_if(ys[e])
-            for a, b in ((u, v), (v, u)):
-                f = model.new_int_var(0, k - 1, "")
-                model.add(f == 0).only_enforce_if(ys[e].Not())
-                outflow[a].append(f)
-                inflow[b].append(f)
-                flows.append((a, b, f))
-        roots = [model.new_bool_var(f"r{v}") for v in range(k)]
-        supply = [model.new_int_var(0, k, "") for _ in range(k)]
-        for v in range(k):
-            model.add(supply[v] == 0).only_enforce_if(roots[v].Not())
-            model.add(sum(inflow[v]) - sum(outflow[v]) + supply[v] == 1)
-    weight = n_free + 1
-    n_roots = sum(roots) if roots else (1 if k >= 1 else 0)
-    model.minimize(weight * n_roots + sum(xs))
-
-    if len(hint_idx):
-        used = np.zeros(len(P), dtype=bool)
-        used[hint_idx] = True
-        for i, var in enumerate(xs):
-            model.add_hint(var, bool(used[i]))
-        if roots:
-            _hint_flows(model, k, edges, edge_members, used, ys, flows, roots, supply)
-
-    solver = cp_model.CpSolver()
-    prm = solver.parameters
+    wm = build_region_model(voxels, runs, fixed_owner, freed, hint_rows,
+                            drop_unattachable=drop_unattachable, connectivity=connectivity,
+                            labels=labels)
+    proto = wm.proto
+    t_build = time.perf_counter() - t0
+    if objective_bound is not None:
+        lin = proto.constraints.add().linear
+        lin.vars.extend(proto.objective.vars)
+        lin.coeffs.extend(proto.objective.coeffs)
+        lin.domain.extend([int(objective_bound - proto.objective.offset), 1 << 40])
+    prm = cmh.SatParameters()
     # The deterministic limit makes a window's answer independent of machine load (one
     # worker, same seed: same answer); the wall-clock limit only guards the overall budget.
     prm.max_deterministic_time = max(float(time_limit), 0.001)
@@ -259,31 +365,36 @@ def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
     # Python, it raises KeyboardInterrupt when the solve returns, and the LNS stops there.
     prm.catch_sigint_signal = False
     prm.random_seed = int(seed)
-    prm.cp_model_presolve = (len(hint_idx) == 0) if presolve is None else bool(presolve)
-    for key, value in {**DEFAULT_PARAMETERS, **(parameters or {})}.items():
+    prm.cp_model_presolve = (not wm.hinted) if presolve is None else bool(presolve)
+    tuned = WINDOW_PARAMETERS if wm.hinted else {}
+    for key, value in {**DEFAULT_PARAMETERS, **tuned, **(parameters or {})}.items():
         setattr(prm, key, value)
-    status = solver.solve(model)
-    name = _STATUS.get(status, "unknown")
+    # The solver's own wrapper, without cp_model.CpModel/CpSolver: their Python layer
+    # costs milliseconds a window (CpModel() alone adds its aliases, about 3 ms).
+    wrapper = cmh.SolveWrapper()
+    wrapper.set_parameters(prm)
+    resp = run_solver(wrapper, proto)
+    name = _STATUS.get(resp.status, "unknown")
     rows = comps = obj = bnd = None
-    if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        chosen = np.fromiter((solver.boolean_value(v) for v in xs), dtype=bool, count=len(xs))
-        rows = P[chosen]
-        nr = sum(solver.boolean_value(r) for r in roots) if roots else (1 if k >= 1 else 0)
-        comps = outside + int(nr)
-        obj = solver.objective_value
-        bnd = solver.best_objective_bound
-    elif status == cp_model.UNKNOWN:
-        bnd = solver.best_objective_bound
-    return RegionResult(name, rows, comps, obj, bnd, weight, time.perf_counter() - t0,
-                        n_free, len(P), k)
+    if name in ("optimal", "feasible"):
+        sol = np.asarray(resp.solution, dtype=np.int64)
+        rows = wm.placements[sol[:len(wm.placements)] > 0]
+        roots = int(sol[wm.r0:wm.r0 + wm.k].sum()) if wm.flow else min(wm.k, 1)
+        comps = wm.outside + roots
+        obj = resp.objective_value
+        bnd = resp.best_objective_bound
+    elif name == "unknown":
+        bnd = resp.best_objective_bound
+    return RegionResult(name, rows, comps, obj, bnd, wm.weight, time.perf_counter() - t0,
+                        wm.n_free, len(wm.placements), wm.k, t_build,
+                        resp.deterministic_time)
 
 
-def _hint_flows(model, k, edges, edge_members, used, ys, flows, roots, supply):
-    """Hint the indicators, a spanning forest's flows and its roots from the used placements."""
-    on = np.array([any(used[p] for p in mem) for mem in edge_members], dtype=bool)
-    for e, var in enumerate(ys):
-        model.add_hint(var, bool(on[e]))
-    live = edges[on] if len(edges) else edges
+def _hint_flows(k, edges, edge_members, used):
+    """Hint values from the used placements: indicators, a spanning forest's arc flows
+    (arc ``2e`` is ``u -> v``), roots (the first node of each component) and supplies."""
+    on = np.array([used[mem].any() for mem in edge_members], dtype=bool)
+    live = edges[on]
     g = sp.csr_matrix((np.ones(2 * len(live), np.int8),
                        (np.concatenate([live[:, 0], live[:, 1]]),
                         np.concatenate([live[:, 1], live[:, 0]]))), shape=(k, k))
@@ -298,9 +409,10 @@ def _hint_flows(model, k, edges, edge_members, used, ys, flows, roots, supply):
         parent[order[1:]] = pred[order[1:]]
         for v in order[::-1][:-1]:
             size[pred[v]] += size[v]
-    tree = {(int(parent[v]), v): int(size[v]) for v in range(k) if parent[v] >= 0}
-    for a, b, f in flows:
-        model.add_hint(f, tree.get((a, b), 0))
-    for v in range(k):
-        model.add_hint(roots[v], bool(is_root[v]))
-        model.add_hint(supply[v], int(size[v]) if is_root[v] else 0)
+    # flow on u -> v is the subtree size of v when u is v's parent
+    fl = np.zeros(2 * len(edges), dtype=np.int64)
+    if len(edges):
+        u, v = edges[:, 0], edges[:, 1]
+        fl[0::2] = np.where(parent[v] == u, size[v], 0)
+        fl[1::2] = np.where(parent[u] == v, size[u], 0)
+    return on, fl, is_root, np.where(is_root, size, 0)
