@@ -670,9 +670,22 @@ def render_steps(layout: Layout, steps, *, size=(640, 480), azimuth: float = -12
         new[step] = True
         rgb = np.where(new[:, None], new_rgb, old_rgb)
         brick_fade = np.where(new, np.float32(0.0), np.float32(fade))
-        face = best & ((1 << _KEY_FACE_BITS) - 1)
-        face[best == np.iinfo(np.int64).max] = -1
-        img = _shade_image(face.reshape(H, W), face_brick, face_dir, rgb, brick_fade,
-                           camera, stud_px=frame.scale / supersample)
-        img = _downsample(img, supersample)
-        yield (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
+        # shade only the box of pixels the model covers so far (aligned to the
+        # supersampling blocks, a pixel of margin for the outlines): shading is the
+        # step's main cost, and the lower layers cover a fraction of the frame
+        grid = best.reshape(H, W)
+        hit = grid != np.iinfo(np.int64).max
+        rows, cols = np.flatnonzero(hit.any(axis=1)), np.flatnonzero(hit.any(axis=0))
+        k = supersample
+        r0, c0 = max(0, (rows[0] - 1) // k * k), max(0, (cols[0] - 1) // k * k)
+        r1 = min(H, -(-(rows[-1] + 2) // k) * k)
+        c1 = min(W, -(-(cols[-1] + 2) // k) * k)
+        crop = grid[r0:r1, c0:c1]
+        face = crop & ((1 << _KEY_FACE_BITS) - 1)
+        face[crop == np.iinfo(np.int64).max] = -1
+        img = _shade_image(face, face_brick, face_dir, rgb, brick_fade, camera,
+                           stud_px=frame.scale / supersample)
+        out = np.empty((H // k, W // k, 3), dtype=np.float32)
+        out[:] = BACKGROUND_RGB
+        out[r0 // k:r1 // k, c0 // k:c1 // k] = _downsample(img, k)
+        yield (np.clip(out, 0, 1) * 255 + 0.5).astype(np.uint8)

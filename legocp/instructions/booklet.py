@@ -77,10 +77,12 @@ def building_steps(layout: Layout, max_step_bricks: int = MAX_STEP_BRICKS) -> li
 
 
 def _png_uri(img: np.ndarray) -> str:
-    import matplotlib.image
+    from PIL import Image  # Pillow comes with matplotlib
 
     buf = io.BytesIO()
-    matplotlib.image.imsave(buf, img, format="png")
+    # level 3: about as small as the default 6 for these flat-shaded pictures, 2x faster
+    Image.fromarray(np.ascontiguousarray(img, dtype=np.uint8)).save(buf, format="PNG",
+                                                                    compress_level=3)
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
