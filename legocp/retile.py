@@ -49,11 +49,13 @@ def _footprint_orders() -> np.ndarray:
 
 
 #: Windows per call of the compiled kernel. A window that touches two components recounts
-#: them over the whole grid, so on grids above BATCH_VOXELS the batch shrinks in
-#: proportion (a pure function of the grid size, so results stay reproducible) and the
-#: kernel still returns to Python, for the clock and for Ctrl-C, every few hundred ms.
+#: them over the whole grid, so on grids of more than BATCH_VOXELS cells the batch shrinks
+#: in proportion (a pure function of the grid size, so results stay reproducible) and the
+#: kernel still returns to Python, for the clock and for Ctrl-C, about as often as on a
+#: grid of that size: a batch took 0.2-0.4 s on armadillo high (1.06M cells, 24
+#: components). Every BRICKS grid (at most 1.06M cells) keeps batches of 200.
 BATCH = 200
-BATCH_VOXELS = 1 << 20
+BATCH_VOXELS = 1 << 21
 
 
 def greedy_windows(voxels: np.ndarray, rows: np.ndarray, *, n_windows: int = 1000,
