@@ -55,11 +55,18 @@ def _label(path, what: str | None) -> str:
 def _check_parent(parent: Path, label: str) -> None:
     if not parent.is_dir():
         raise OutputError(f"{label}: the folder {parent} does not exist")
-    # os.access, not a trial write: nothing may appear on disk before the work is done.
-    # (Root passes os.access for any folder; the write itself then reports a read-only
-    # file system.)
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"{label}: the folder {parent} is not writable")
+    # os.access says yes to root everywhere, and knows nothing of file systems that
+    # refuse new files (sysfs, some network mounts): make, and at once remove, the kind
+    # of temporary file the write will use.
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".legocp-probe.", suffix=".tmp", dir=parent)
+    except OSError as exc:
+        raise OutputError(f"{label}: the folder {parent} is not writable "
+                          f"({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 def check_output(path, what: str | None = None) -> Path:
@@ -120,8 +127,7 @@ def check_output_dir(path, what: str | None = None) -> Path:
     path = Path(path)
     label = _label(path, what)
     if path.is_dir():
-        if not os.access(path, os.W_OK | os.X_OK):
-            raise OutputError(f"{label}: the folder is not writable")
+        _check_parent(path, label)
         return path
     if os.path.lexists(path):
         raise OutputError(f"{label} exists and is not a folder")

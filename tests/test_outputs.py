@@ -169,3 +169,18 @@ def test_render_layers_checks_every_picture_before_drawing(tmp_path, capsys):
     assert "symbolic link" in capsys.readouterr().err
     assert sorted(p.name for p in steps.iterdir()) == ["layer_002.png"]  # none drawn
     assert (tmp_path / "keep.png").read_bytes() == b"keep"
+
+
+@pytest.mark.skipif(not os.path.isdir("/sys/kernel"), reason="needs Linux sysfs")
+def test_a_folder_that_refuses_new_files_is_found_even_as_root():
+    """sysfs refuses new files to root too, where os.access says yes: the check makes
+    (and at once removes) a temporary file, as the write will."""
+    with pytest.raises(OutputError, match="not writable"):
+        check_output("/sys/kernel/legocp-test.json", "--out")
+    assert not os.path.exists("/sys/kernel/legocp-test.json")
+
+
+def test_the_check_leaves_nothing_behind(tmp_path):
+    check_output(tmp_path / "a.json")
+    check_output_dir(tmp_path)
+    assert list(tmp_path.iterdir()) == []
