@@ -183,7 +183,7 @@ def test_coloured_npz_rgb_and_ldraw_codes(tmp_path):
 
 # --- meshes --------------------------------------------------------------------------------
 
-def _two_colour_box(tmp_path) -> Path:
+def _two_colour_box(tmp_path, suffix=".ply") -> Path:
     import trimesh
 
     box = trimesh.creation.box(extents=(32.0, 16.0, 19.2))
@@ -191,15 +191,16 @@ def _two_colour_box(tmp_path) -> Path:
     colours = np.where(box.vertices[:, 0:1] < 16.0, [[200, 0, 0, 255]], [[20, 60, 170, 255]])
     m = trimesh.Trimesh(box.vertices, box.faces, vertex_colors=colours.astype(np.uint8),
                         process=False)
-    path = tmp_path / "box.ply"
+    path = tmp_path / f"box{suffix}"
     m.export(path)
     return path
 
 
-def test_vertex_coloured_mesh_gives_each_end_its_colour(tmp_path):
+@pytest.mark.parametrize("suffix", [".ply", ".glb"])
+def test_vertex_coloured_mesh_gives_each_end_its_colour(tmp_path, suffix):
     from legocp.colour.sample import mesh_colors
 
-    path = _two_colour_box(tmp_path)
+    path = _two_colour_box(tmp_path, suffix)
     vox, rgb, info = mesh_colors(path, 32.0 * 16 * 19.2, orient=False)
     assert vox.solid.shape[0] >= 4 and info["in_shell"] > 0.9
     left, right = rgb[0][vox.solid[0]], rgb[-1][vox.solid[-1]]

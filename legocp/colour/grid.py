@@ -42,7 +42,8 @@ import numpy as np
 
 from ..voxels import VoxelError, check_voxels
 
-__all__ = ["COLORED_SUFFIXES", "load_colored_voxels", "read_vox", "write_vox", "save_colored_npz"]
+__all__ = ["COLORED_SUFFIXES", "load_colored_voxels", "read_vox", "write_vox",
+           "save_colored_npz"]
 
 COLORED_SUFFIXES = (".npz", ".vox")
 

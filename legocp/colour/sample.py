@@ -224,8 +224,18 @@ def mesh_colors(path, volume: float, *, orient: bool = True, up: str = "z",
     """
     path = Path(path)
     colored = load_colored_mesh(path)
-    vox = mesh_to_voxels(path, volume, orient=orient, up=up, allow_open=allow_open,
-                         pitch=pitch, progress=progress)
+    from ..mesh import MESH_SUFFIXES
+
+    # legocp.mesh reads OBJ/PLY/STL/OFF itself (so a layout's source record re-creates the
+    # same voxels); glTF geometry is handed over as triangles, voxelized the same way
+    if path.suffix.lower() in MESH_SUFFIXES:
+        source = path
+    else:
+        import trimesh
+
+        source = trimesh.Trimesh(colored.vertices, colored.faces, process=False)
+    vox = mesh_to_voxels(source, volume, orient=orient, up=up, allow_open=allow_open,
+                         name=str(path), pitch=pitch, progress=progress)
     pitch = np.asarray(pitch, dtype=np.float64)
     verts = _transform_like(colored.vertices, colored.faces, vox, up)
     tri = verts[colored.faces]
