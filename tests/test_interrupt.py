@@ -23,7 +23,7 @@ def test_signal_writes_best_layout_and_exits_130(tmp_path, sig):
         [sys.executable, "-m", "legocp.cli", "solve", str(path), "--time-limit", "120",
          "--greedy-share", "0.01", "--out", str(out), "--json"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(4)  # interpreter start, warm start, a few windows (no JIT to wait for)
+    time.sleep(6)  # interpreter start (slow on a loaded machine), warm start, a few windows
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
