@@ -6,10 +6,11 @@ Two start-up and interruption details every CP-SAT user in legocp shares:
   ``pd.Index`` and ``pd.Series`` in type hints and ``isinstance`` checks of its
   ``*_series`` helpers, which legocp never calls. pandas costs about 0.3 s of import on
   the 2-core CI machine (``python -X importtime -c "import pandas"``: 296 ms), more than
-  the whole search budget of a low-resolution model. :data:`cp_model` is imported with a
-  stand-in ``pandas`` module in :data:`sys.modules` for the duration of that import, and
-  the stand-in is removed straight after, so a later ``import pandas`` (dask, a user's
-  script) gets the real package. If pandas is already imported, nothing is stubbed.
+  the whole search budget of a low-resolution model. ``legocp.cpsat.cp_model`` is
+  imported on first use, with a stand-in ``pandas`` module in :data:`sys.modules` for the
+  duration of that import; the stand-in is removed straight after, so a later
+  ``import pandas`` (dask, a user's script) gets the real package. If pandas is already
+  imported, nothing is stubbed.
 * A CP-SAT solve is one long C++ call: Python runs its signal handlers only between
   bytecodes, so Ctrl-C (and SIGTERM, which ``legocp``'s command line turns into
   KeyboardInterrupt) would wait for the solve's time limit (a whole-model solve: 60 s).
@@ -21,6 +22,7 @@ Two start-up and interruption details every CP-SAT user in legocp shares:
 
 Examples
 --------
+>>> from legocp.cpsat import cp_model  # ortools.sat.python.cp_model, without pandas
 >>> model = cp_model.CpModel()
 >>> x = model.new_bool_var("x")
 >>> model.maximize(x)
@@ -57,8 +59,14 @@ def _import_cp_model():
     return module
 
 
-#: ``ortools.sat.python.cp_model``, imported without pandas.
-cp_model = _import_cp_model()
+def __getattr__(name: str):
+    # ``cp_model`` is imported on first use: legocp.exact.window drives CP-SAT's C++
+    # wrapper (ortools.sat.python.cp_model_helper) directly and needs only run_solver.
+    if name == "cp_model":
+        module = _import_cp_model()
+        globals()["cp_model"] = module
+        return module
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 #: Seconds between checks for a pending KeyboardInterrupt while a solve runs.
 POLL = 0.05
@@ -71,7 +79,7 @@ stopped_by_interrupt = False
 
 def new_solver():
     """A ``CpSolver`` that leaves SIGINT to Python (see :func:`run_solver`)."""
-    solver = cp_model.CpSolver()
+    solver = __getattr__("cp_model").CpSolver()
     solver.parameters.catch_sigint_signal = False
     return solver
 
