@@ -28,7 +28,6 @@ Examples
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from ..bricks import SIZES
 from ..layout import Layout, LayoutError, expand_cells
@@ -59,6 +58,8 @@ def visible_voxels(solid: np.ndarray) -> np.ndarray:
     >>> int(visible_voxels(v).sum())  # the 26 shell voxels, not the cavity's walls twice
     26
     """
+    from scipy import ndimage  # here: legocp.solve imports this module for label_kwargs
+
     solid = np.asarray(solid, dtype=bool)
     closed = ndimage.binary_fill_holes(solid)
     inner = ndimage.binary_erosion(closed, structure=ndimage.generate_binary_structure(3, 1),
