@@ -1,0 +1,95 @@
+"""Hollow models (``legocp solve --hollow K``) on BRICKS, next to the solid layouts.
+
+Usage::
+
+    python experiments/bench_hollow.py [--data DIR] [--models A,B] [--resolutions low,medium]
+        [--ks 1,2,3] [--warm shell|solid|best] [--stable] [--seed N] [--out CSV]
+
+For each model, resolution and K: voxels kept (shell + supports), bricks, components,
+stable or not and the worst joint utilisation (with ``--stable``; the force LP of
+:mod:`legocp.physics` on a table), in-process time, and the bricks saved against the
+default solid solve of the same model and seed (``legocp solve``, same budget rule).
+Brickr's hollow figures quoted in issue 11 are printed beside ours where the issue gives
+them; there is no Brickr hollow harness in this repository, so they are quoted, not
+re-measured.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+import time
+from pathlib import Path
+
+from common import default_data, load, model_names
+
+from legocp.hollow import solve_hollow
+from legocp.layout import validate_layout
+from legocp.shell import hollow
+from legocp.solve import solve
+
+# Brickr's hollow mode as issue 11 quotes it: (model, resolution, K) -> (bricks, components)
+BRICKR = {
+    ("kitten", "medium", 1): (1479, 28), ("armadillo", "medium", 1): (2148, 1),
+    ("kitten", "medium", 2): (1742, 1), ("armadillo", "medium", 2): (2402, 1),
+    ("kitten", "low", 2): (347, 1), ("armadillo", "low", 2): (450, 1),
+}
+
+FIELDS = ("model", "resolution", "k", "voxels", "shell", "supports", "kept", "bricks",
+          "components", "stable", "max_util", "seconds", "solid_bricks", "solid_components",
+          "solid_seconds", "saved", "ratio", "brickr_bricks", "brickr_components")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--data", type=Path, default=default_data())
+    ap.add_argument("--models", default="")
+    ap.add_argument("--resolutions", default="low,medium")
+    ap.add_argument("--ks", default="1,2,3")
+    ap.add_argument("--warm", default="shell")
+    ap.add_argument("--stable", action="store_true")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args(argv)
+    rows = []
+    print(" | ".join(FIELDS))
+    for res in args.resolutions.split(","):
+        for name in model_names(args.data, args.models):
+            short = name.removesuffix(".ply")
+            vox, _ = load(args.data, name, res)
+            vox = vox.astype(bool)
+            t = time.perf_counter()
+            sol = solve(vox, windows="exact", seed=args.seed, bounds=False)
+            solid_s = time.perf_counter() - t
+            for k in (int(s) for s in args.ks.split(",")):
+                t = time.perf_counter()
+                r = solve_hollow(vox, k, seed=args.seed, warm_mode=args.warm,
+                                 stable=args.stable, bounds=False)
+                secs = time.perf_counter() - t
+                validate_layout(vox, r.layout, optional=hollow(vox, k)[1])
+                h = r.metrics["hollow"]
+                brickr = BRICKR.get((short, res, k), (None, None))
+                row = dict(model=short, resolution=res, k=k, voxels=int(vox.sum()),
+                           shell=h["shell_voxels"], supports=h["support_voxels"],
+                           kept=h["built_voxels"], bricks=r.metrics["bricks"],
+                           components=r.metrics["components"], stable=h["stable"],
+                           max_util=h["max_utilisation"], seconds=round(secs, 3),
+                           solid_bricks=sol.metrics["bricks"],
+                           solid_components=sol.metrics["components"],
+                           solid_seconds=round(solid_s, 3),
+                           saved=sol.metrics["bricks"] - r.metrics["bricks"],
+                           ratio=round(r.metrics["bricks"] / sol.metrics["bricks"], 3),
+                           brickr_bricks=brickr[0], brickr_components=brickr[1])
+                rows.append(row)
+                print(" | ".join(str(row[f]) for f in FIELDS), flush=True)
+    if args.out:
+        with open(args.out, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=FIELDS)
+            w.writeheader()
+            w.writerows(rows)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,421 @@
+"""Hollow models: a mandatory shell, supports chosen from the interior, then bricks.
+
+``legocp solve INPUT --hollow K`` builds only the shell of Chebyshev thickness ``K``
+(:func:`legocp.shell.hollow`, Brickr's pre-hollowing rule) plus whatever interior voxels
+it needs as *supports*. The objective is lexicographic: (components, stability failures
+when ``stable``, bricks). The search works on an ordinary solid, the *built solid*
+``shell | supports``, and changes that solid only by adding interior voxels, so every
+phase of the solid search (OP warm start, Algorithm 2, greedy and CP-SAT windows) is
+reused unchanged:
+
+1. **Warm start** (``warm_mode``): ``"shell"``, OP on the shell alone; ``"solid"``, OP on
+   the whole solid, then hollowed: bricks wholly inside the interior are dropped, bricks
+   that reach the shell are kept with their interior cells as the first supports.
+   ``"best"`` runs both and keeps the one better in (components, bricks) after the
+   first connecting search.
+2. **Connect**: while the layout has several components, the cheapest *columns* of
+   interior voxels join them: a column is a vertical run of unused interior cells between
+   two covered voxels of different components in the same (x, y) stack. Components are
+   joined along a minimum spanning tree of those columns, weighted by their length in
+   voxels (``scipy.sparse.csgraph.minimum_spanning_tree``), and every column goes in as a
+   stack of 1x1 bricks, which is attached to both ends by construction: the layout is
+   then connected wherever a column exists, before any search. Components that no column
+   reaches are left to the solid search's connect windows.
+3. **Stand** (``stable``): the force LP of :mod:`legocp.physics` on a table; under each
+   failing brick, a column down to the covered voxel below through unused interior
+   cells, shortest first; repeated while bricks fail and columns can be found.
+4. **Bricks**: :func:`legocp.lns.exact_lns` on the built solid. Its windows accept only
+   answers no worse in (components, bricks), so connectivity is never lost; stability is
+   re-checked and the last stable layout is kept if the search broke it.
+
+Where the shell stays disconnected, the summary says so; the prover is run by
+:func:`legocp.solve.add_bounds` on the built solid like on any solid.
+
+Examples
+--------
+>>> import numpy as np
+>>> box = np.ones((8, 8, 6), dtype=bool)
+>>> r = solve_hollow(box, 1, seed=1, time_limit=1.0)
+>>> h = r.metrics["hollow"]
+>>> h["shell_voxels"], r.metrics["components"]
+(240, 1)
+>>> bool(h["support_voxels"] >= 1) and bool(h["support_voxels"] < h["interior_voxels"])
+True
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import minimum_spanning_tree
+
+from .layout import Layout, validate_layout
+from .shell import hollow
+
+__all__ = ["solve_hollow", "column_edges", "connect_columns", "support_columns",
+           "hollow_from_solid", "WARM_MODES", "Hollowed"]
+
+#: ``warm_mode`` choices, see the module docstring.
+WARM_MODES = ("shell", "solid", "best")
+
+#: At most this many connect / stand rounds (each adds columns, then re-runs the search).
+MAX_ROUNDS = 6
+
+
+@dataclass
+class Hollowed:
+    """A hollow layout in the making: the bricks and the built solid they tile."""
+
+    solid: np.ndarray  # (X, Y, Z) bool: shell | supports
+    layout: Layout
+
+    def objective(self) -> tuple[int, int]:
+        from .graphs import owner_components
+
+        return owner_components(self.layout.owner, self.layout.n_bricks)[0], \
+            self.layout.n_bricks
+
+
+def _voxel_labels(layout: Layout) -> np.ndarray:
+    """Component label per voxel (-1 where no brick)."""
+    from .graphs import components
+
+    _, labels = components(layout)
+    own = layout.owner
+    out = np.full(own.shape, -1, dtype=np.int64)
+    m = own >= 0
+    out[m] = labels[own[m]]
+    return out
+
+
+def column_edges(labels: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """Every column of ``free`` cells between two covered voxels of different components.
+
+    Parameters
+    ----------
+    labels : (X, Y, Z) int
+        Component label per voxel, -1 where nothing is covered.
+    free : (X, Y, Z) bool
+        Cells a support may use (unused interior).
+
+    Returns
+    -------
+    (E, 6) int64
+        Rows ``(label_low, label_high, x, y, z_low, z_high)``: the covered voxels at
+        ``z_low`` and ``z_high`` bound a run of ``z_high - z_low - 1 >= 1`` free cells.
+
+    Examples
+    --------
+    >>> lab = -np.ones((1, 1, 4), dtype=int); lab[0, 0, 0], lab[0, 0, 3] = 0, 1
+    >>> column_edges(lab, lab < 0).tolist()
+    [[0, 1, 0, 0, 0, 3]]
+    """
+    xyz = np.argwhere(labels >= 0)  # C order: sorted by x, then y, then z
+    if len(xyz) < 2:
+        return np.zeros((0, 6), dtype=np.int64)
+    lo, hi = xyz[:-1], xyz[1:]
+    same = (lo[:, 0] == hi[:, 0]) & (lo[:, 1] == hi[:, 1])
+    lo, hi = lo[same], hi[same]
+    gap = hi[:, 2] - lo[:, 2] - 1
+    # free cells strictly between: a cumulative count along z, read at both ends
+    cum = np.cumsum(free, axis=2, dtype=np.int64)
+    between = cum[hi[:, 0], hi[:, 1], hi[:, 2] - 1] - cum[lo[:, 0], lo[:, 1], lo[:, 2]]
+    la = labels[lo[:, 0], lo[:, 1], lo[:, 2]]
+    lb = labels[hi[:, 0], hi[:, 1], hi[:, 2]]
+    ok = (gap >= 1) & (between == gap) & (la != lb)
+    return np.column_stack([la[ok], lb[ok], lo[ok, 0], lo[ok, 1], lo[ok, 2],
+                            hi[ok, 2]]).astype(np.int64)
+
+
+def connect_columns(labels: np.ndarray, free: np.ndarray, rng=None) -> np.ndarray:
+    """The columns of a minimum spanning forest of the components (fewest support voxels).
+
+    Returns ``(C, 4)`` rows ``(x, y, z_low, z_high)``: fill ``z_low+1 .. z_high-1``.
+    Among columns of equal length between the same two components, ``rng`` picks one
+    (default: the first in grid order).
+    """
+    edges = column_edges(labels, free)
+    if not len(edges):
+        return np.zeros((0, 4), dtype=np.int64)
+    uniq, comp = np.unique(edges[:, :2], return_inverse=True)
+    comp = comp.reshape(-1, 2)
+    a, b = comp.min(axis=1), comp.max(axis=1)
+    length = edges[:, 5] - edges[:, 4] - 1
+    tie = rng.random(len(edges)) if rng is not None else np.arange(len(edges))
+    order = np.lexsort((tie, length, b, a))  # shortest column first per pair
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = (a[order][1:] != a[order][:-1]) | (b[order][1:] != b[order][:-1])
+    pick = order[first]
+    n = len(uniq)
+    graph = sp.csr_matrix((length[pick].astype(float), (a[pick], b[pick])), shape=(n, n))
+    tree = minimum_spanning_tree(graph).tocoo()
+    # map each tree edge back to its column
+    key = {(int(i), int(j)): int(e) for i, j, e in zip(a[pick], b[pick], pick)}
+    chosen = [key[(min(int(i), int(j)), max(int(i), int(j)))]
+              for i, j in zip(tree.row, tree.col)]
+    return edges[chosen][:, 2:6]
+
+
+def support_columns(layout: Layout, bricks: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """For each brick in ``bricks`` (row ids), the shortest column of ``free`` cells from
+    under one of its cells down to a covered voxel; ``(C, 4)`` rows as
+    :func:`connect_columns` (bricks with no free cell under them get none)."""
+    from .layout import expand_cells
+
+    if not len(bricks):
+        return np.zeros((0, 4), dtype=np.int64)
+    covered = layout.owner >= 0
+    X, Y, Z = covered.shape
+    big = np.iinfo(np.int64).max // 4
+    # down[x, y, z]: free cells from z-1 downwards before a covered voxel (big: none)
+    down = np.full((X, Y, Z), big, dtype=np.int64)
+    for z in range(1, Z):  # one vector step per layer
+        below = down[:, :, z - 1]
+        down[:, :, z] = np.where(free[:, :, z - 1], below + 1,
+                                 np.where(covered[:, :, z - 1], 0, big))
+    row, x, y, z = expand_cells(layout.bricks[np.asarray(bricks)])
+    d = down[x, y, z]
+    ok = (d >= 1) & (d < big)
+    if not ok.any():
+        return np.zeros((0, 4), dtype=np.int64)
+    row, x, y, z, d = row[ok], x[ok], y[ok], z[ok], d[ok]
+    order = np.lexsort((d, row))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = row[order][1:] != row[order][:-1]
+    k = order[first]
+    return np.column_stack([x[k], y[k], z[k] - d[k] - 1, z[k]]).astype(np.int64)
+
+
+def _add_columns(state: Hollowed, columns: np.ndarray) -> tuple[Hollowed, int]:
+    """Fill the columns with 1x1 bricks (each attached to the next, so a column joins its
+    two ends); returns the new state and the number of voxels added."""
+    if not len(columns):
+        return state, 0
+    length = columns[:, 3] - columns[:, 2] - 1
+    rep = np.repeat(np.arange(len(columns)), length)
+    start = np.cumsum(length) - length
+    z = columns[rep, 2] + 1 + (np.arange(int(length.sum())) - start[rep])
+    cells = np.column_stack([columns[rep, 0], columns[rep, 1], z])
+    cells = np.unique(cells, axis=0)  # two columns may share a cell
+    cells = cells[~state.solid[cells[:, 0], cells[:, 1], cells[:, 2]]]
+    if not len(cells):
+        return state, 0
+    solid = state.solid.copy()
+    solid[cells[:, 0], cells[:, 1], cells[:, 2]] = True
+    ones = np.column_stack([cells, np.ones((len(cells), 2), dtype=np.int64)])
+    layout = Layout.from_bricks(solid.shape, np.vstack([state.layout.bricks, ones]))
+    return Hollowed(solid, layout), len(cells)
+
+
+def hollow_from_solid(layout: Layout, shell: np.ndarray) -> Hollowed:
+    """A solid layout hollowed: bricks wholly inside the interior dropped, the others kept
+    with their interior cells as supports."""
+    from .layout import expand_cells
+
+    row, x, y, z = expand_cells(layout.bricks)
+    touches = np.zeros(layout.n_bricks, dtype=bool)
+    touches[row[shell[x, y, z]]] = True
+    kept = Layout.from_bricks(layout.shape, layout.bricks[touches])
+    return Hollowed(kept.owner >= 0, kept)
+
+
+def _search(state: Hollowed, time_limit: float, seed: int, improve: bool, workers: int,
+            progress, **window_options) -> tuple[Hollowed, dict, bool]:
+    from .lns import exact_lns
+
+    if time_limit <= 0:
+        return state, {}, False
+    out = exact_lns(state.solid, state.layout, time_limit=time_limit, seed=seed,
+                    improve=improve, workers=workers, progress=progress, **window_options)
+    new = Hollowed(state.solid, out.layout)
+    # the windows accept only answers no worse in (components, bricks); keep it so
+    return (new if new.objective() <= state.objective() else state), out.stats, \
+        out.interrupted
+
+
+def _stability(layout: Layout, support: str, time_limit: float):
+    """The force analysis (screen, then LP within ``time_limit``); ``stable`` may be None
+    (undecided in the time)."""
+    from .physics import analyze
+
+    return analyze(layout, support=support, time_limit=time_limit)
+
+
+def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False, support: str = "table",
+                 warm_mode: str = "shell", windows: str = "exact", seed: int = 0,
+                 time_limit: float | None = None, workers: int = 1, progress=None,
+                 bounds: bool = True, prove_time: float = 10.0, bound_time: float = 0.0,
+                 surface: np.ndarray | None = None, schedule: str = "full",
+                 physics_time: float = 30.0, **window_options):
+    """Solve the hollow model of ``voxels`` with a shell of thickness ``k``.
+
+    Parameters
+    ----------
+    voxels : (X, Y, Z) bool
+        The solid.
+    k : int
+        Shell thickness (:func:`legocp.shell.hollow`).
+    stable : bool
+        Add supports under bricks that the force LP (:mod:`legocp.physics`) finds failing
+        on ``support`` (``"table"`` or ``"plate"``), and keep a stable layout once found.
+        The analyses are not part of ``time_limit``: each gets ``physics_time`` seconds
+        (the LP takes seconds at a few hundred bricks, minutes at thousands).
+    warm_mode : {"shell", "solid", "best"}
+        The warm start, see the module docstring.
+    windows : {"exact", "none"}
+        ``"none"``: no search after the warm start and the columns.
+    time_limit : float, optional
+        The whole search's budget; default :func:`legocp.lns.auto_time_limit` of the
+        *solid*'s voxel count (the budget a solid solve of the same shape gets).
+
+    Returns
+    -------
+    legocp.solve.SolveResult
+        ``metrics`` are those of the built solid, plus ``metrics["hollow"]``: ``k``,
+        ``shell_voxels``, ``interior_voxels``, ``support_voxels``, ``built_voxels``,
+        ``rounds``, ``columns``, ``warm_mode``, ``stable`` and ``max_utilisation`` (None
+        when not checked or undecided), ``failing_bricks``. The layout has passed
+        ``validate_layout(voxels, layout, optional=interior)``.
+    """
+    from . import __version__
+    from .lns import auto_time_limit
+    from .metrics import layout_metrics
+    from .solve import SolveResult, add_bounds
+    from .voxels import check_voxels
+    from .warm import op_warm_start
+
+    if warm_mode not in WARM_MODES:
+        raise ValueError(f"unknown hollow warm start {warm_mode!r}; choose from {WARM_MODES}")
+    if windows not in ("exact", "none"):
+        raise ValueError(f"hollow solves support --windows exact or none, not {windows!r}")
+    voxels = check_voxels(voxels)
+    t0 = time.perf_counter()
+    shell, interior = hollow(voxels, k)
+    budget = auto_time_limit(int(voxels.sum())) if time_limit is None else float(time_limit)
+    deadline = t0 + budget
+    rng = np.random.default_rng(seed)
+    search = windows == "exact"
+    interrupted = False
+    opts = dict(window_options)
+
+    def left(share: float = 1.0) -> float:
+        return max(0.0, (deadline - time.perf_counter()) * share) if search else 0.0
+
+    if progress:
+        progress(f"hollow K={k}: warm start {warm_mode}")
+    starts = []
+    if warm_mode in ("shell", "best"):
+        lay = op_warm_start(shell, seed=seed, schedule=schedule)
+        starts.append(("shell", Hollowed(shell.copy(), lay)))
+    if warm_mode in ("solid", "best"):
+        lay = op_warm_start(voxels, seed=seed, surface=surface, schedule=schedule)
+        starts.append(("solid", hollow_from_solid(lay, shell)))
+    warm_seconds = time.perf_counter() - t0
+    stats: dict = {}
+    rounds = columns_added = 0
+    chosen = starts[0][0]
+    if len(starts) > 1:  # "best": the first connecting search decides
+        results = []
+        for name, st in starts:
+            st, _, intr = _search(st, left(0.15), seed, False, workers, progress, **opts)
+            interrupted |= intr
+            results.append((st.objective(), name, st))
+        results.sort(key=lambda r: r[0])
+        _, chosen, state = results[0]
+    else:
+        state = starts[0][1]
+    free_mask = interior  # cells a support may take: unused interior
+
+    # 2. connect: columns along a minimum spanning forest, then the connect windows
+    while not interrupted and rounds < MAX_ROUNDS:
+        n_comp = state.objective()[0]
+        if n_comp <= 1:
+            break
+        labels = _voxel_labels(state.layout)
+        cols = connect_columns(labels, free_mask & ~state.solid, rng)
+        state, added = _add_columns(state, cols)
+        rounds += 1
+        columns_added += len(cols)
+        if not added:
+            break
+        if progress:
+            progress(f"hollow K={k}: {len(cols)} connecting columns ({added} voxels)")
+    if search and not interrupted and state.objective()[0] > 1:
+        state, st, interrupted = _search(state, left(0.5), seed, False, workers, progress,
+                                         **opts)
+
+    # 3. stand: columns under failing bricks, until the LP finds none (or none can be had)
+    report = None
+    fresh = False  # whether ``report`` is of the current layout
+
+    def stand(state, rounds, columns_added):
+        nonlocal report, fresh
+        for _ in range(MAX_ROUNDS):
+            report, fresh = _stability(state.layout, support, physics_time), True
+            if report.stable is not False:  # stable, or undecided in the time
+                break
+            failing = np.unique(np.concatenate([
+                report.failing_bricks,
+                report.joint_upper[report.failing_joints]])).astype(np.int64)
+            cols = support_columns(state.layout, failing, free_mask & ~state.solid)
+            state, added = _add_columns(state, cols)
+            if not added:
+                break
+            rounds, columns_added, fresh = rounds + 1, columns_added + len(cols), False
+            if progress:
+                progress(f"hollow K={k}: {len(cols)} columns under failing bricks")
+        return state, rounds, columns_added
+
+    if stable and not interrupted:
+        state, rounds, columns_added = stand(state, rounds, columns_added)
+
+    # 4. bricks. The windows know nothing of forces, so with ``stable`` the search runs in
+    # slices, each followed by an analysis (and columns where it broke the stand); the
+    # best stable layout is kept.
+    best = (state, report) if report is not None and report.stable else None
+    slices = 3 if stable else 1
+    for i in range(slices):
+        if not search or interrupted:
+            break
+        state, stats, interrupted = _search(state, left(1.0 / (slices - i)), seed + i, True,
+                                            workers, progress, **opts)
+        if stable and not interrupted:
+            fresh = False
+            state, rounds, columns_added = stand(state, rounds, columns_added)
+            if fresh and report.stable and (best is None
+                                            or state.objective() <= best[0].objective()):
+                best = (state, report)
+    if stable and not interrupted and not fresh:
+        report = _stability(state.layout, support, physics_time)
+    if best is not None and (report is None or not report.stable):
+        state, report = best
+    seconds = time.perf_counter() - t0
+    validate_layout(voxels, state.layout, optional=interior)
+    metrics = layout_metrics(state.solid, state.layout, surface=None, seed=seed)
+    used = int((state.solid & interior).sum())
+    metrics["hollow"] = {
+        "k": int(k), "shell_voxels": int(shell.sum()), "interior_voxels": int(interior.sum()),
+        "support_voxels": used, "built_voxels": int(state.solid.sum()),
+        "solid_voxels": int(voxels.sum()), "rounds": rounds, "columns": columns_added,
+        "warm_mode": warm_mode, "warm_chosen": chosen, "support": support,
+        "stable": None if report is None or report.stable is None else bool(report.stable),
+        "stability_method": None if report is None else report.method,
+        "max_utilisation": None if report is None or report.stable is None
+        else round(float(report.max_utilisation), 4),
+        "failing_bricks": None if report is None else int(len(report.failing_bricks)),
+    }
+    metrics["seconds"] = seconds
+    info = {"name": "legocp", "version": __version__, "warm": "op", "windows": windows,
+            "seed": seed, "schedule": schedule, "warm_seconds": warm_seconds,
+            "seconds": seconds, "window_stats": stats, "hollow": int(k)}
+    if bounds and not interrupted:
+        try:
+            add_bounds(state.solid, state.layout, metrics, prove_time=prove_time,
+                       bound_time=bound_time, seed=seed)
+        except KeyboardInterrupt:
+            metrics.pop("bounds", None)
+            interrupted = True
+    return SolveResult(state.layout, metrics, info, seconds, True, interrupted)
