@@ -601,7 +601,7 @@ def _open_faces(filled: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np.n
 
 def render_steps(layout: Layout, steps, *, size=(640, 480), azimuth: float = -120.0,
                  elevation: float = 35.0, supersample: int = 2, brick_rgb=None,
-                 fade: float = 0.45):
+                 fade: float = 0.55):
     """One picture per building step: the model so far, the step's new bricks highlighted.
 
     Parameters

@@ -151,7 +151,8 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
     ----------
     layout : Layout
     colors : int or (n,) int, optional
-        LDraw colour code per brick (default: every brick 71, light bluish grey).
+        LDraw colour code per brick (default: every brick 71, light bluish grey). With
+        one colour for all bricks, the step pictures show new bricks yellow.
     title : str
     size : (width, height)
         Pixel size of the step pictures (the cover's is 1.25 times larger).
@@ -172,6 +173,8 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
     pal = load_palette(palette or "current")
     codes = np.broadcast_to(np.asarray(71 if colors is None else colors, np.int64),
                             (layout.n_bricks,)).copy()
+    # one colour for every brick: the steps show new bricks yellow over faded grey ones
+    coloured = len(np.unique(codes)) > 1
     rgb = colour_rgb_of_codes(codes)
     steps = building_steps(layout, max_step_bricks)
     w, h = (int(v) for v in size)
@@ -187,14 +190,17 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
         f"<title>{esc(title)}</title><style>{_CSS}</style></head><body>",
         '<section class="cover">', f"<h1>{esc(title)}</h1>",
         f'<p class="meta">{layout.n_bricks} bricks, {n_layers} layers, {len(steps)} steps. '
-        "Build each step on top of the previous one; new bricks are shown in full colour, "
-        "earlier ones faded.</p>",
+        "Build each step on top of the previous one; "
+        + ("new bricks are shown in full colour, earlier ones faded.</p>" if coloured else
+           "new bricks are shown in yellow, earlier ones in faded grey (every brick is "
+           f"{esc(_colour_name(int(codes[0]), pal)[0])}).</p>"),
         f'<img alt="the finished model" src="{_png_uri(cover)}">',
         "<h2>Parts</h2>", _table(_parts_rows(layout, codes, all_rows, pal)), "</section>",
     ]
     for number, (step, img) in enumerate(zip(steps, render_steps(
             layout, [s.bricks for s in steps], size=(w, h), azimuth=azimuth,
-            elevation=elevation, supersample=supersample, brick_rgb=rgb)), start=1):
+            elevation=elevation, supersample=supersample,
+            brick_rgb=rgb if coloured else None)), start=1):
         sub = f", part {step.part} of {step.parts}" if step.parts > 1 else ""
         parts += [
             f'<section class="step" id="step-{number}">',
