@@ -196,7 +196,7 @@ def _two_colour_box(tmp_path, suffix=".ply") -> Path:
     return path
 
 
-@pytest.mark.parametrize("suffix", [".ply", ".glb"])
+@pytest.mark.parametrize("suffix", [".ply", ".glb", ".obj"])
 def test_vertex_coloured_mesh_gives_each_end_its_colour(tmp_path, suffix):
     from legocp.colour.sample import mesh_colors
 
