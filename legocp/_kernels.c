@@ -27,6 +27,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 /* ------------------------------------------------------------------------------------ */
 /* buffers */
@@ -370,6 +371,20 @@ serve(merger *m, int64_t v, int64_t pa, int64_t pb, int64_t *size)
     *size = heap_push(m->keys, m->vals, *size, merge_key(m, v, buf), v);
 }
 
+static double
+monotonic_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* A slice ends after `budget` units or, checked every 256 units, at the deadline: units
+ * differ in cost (queueing a brick is cheap, serving one on a 27M-brick heap is not), so
+ * a unit count alone cannot bound a slice's duration. */
+#define SLICE_OVER(work, budget, deadline) \
+    ((work) >= (budget) || (((work) & 255) == 255 && monotonic_seconds() > (deadline)))
+
 /* state vector st (int64, 8): */
 #define ST_SHAPE 0  /* partner shape being processed */
 #define ST_PHASE 1  /* 0 filling the queue, 1 serving it, 2 finished */
@@ -382,9 +397,11 @@ serve(merger *m, int64_t v, int64_t pa, int64_t pb, int64_t *size)
 
 static const char merge_step_doc[] =
     "merge_step(own, shape, bx, by, bz, bsx, bsy, alive, border, active, queued, pref,\n"
-    "           partners, legal, blab, st, keys, vals, rng, mode, seed, budget) -> bool\n\n"
-    "At most `budget` units (a brick queued or served) of Algorithm 1's merge loop;\n"
-    "True when the last partner shape is done.  All state lives in the arrays.";
+    "           partners, legal, blab, st, keys, vals, rng, mode, seed, budget, seconds)\n"
+    "           -> bool\n\n"
+    "At most `budget` units (a brick queued or served) of Algorithm 1's merge loop, and\n"
+    "about `seconds` of it; True when the last partner shape is done.  All state lives in\n"
+    "the arrays, so how the work is sliced does not change the result.";
 
 static PyObject *
 merge_step(PyObject *self, PyObject *args)
@@ -395,10 +412,11 @@ merge_step(PyObject *self, PyObject *args)
     PyObject *blab_obj;
     Py_ssize_t X, Y, Z;
     long long mode, seed, budget;
-    if (!PyArg_ParseTuple(args, "w*(nnn)w*w*w*w*w*w*w*y*w*y*y*y*Ow*w*w*w*LLL",
+    double seconds;
+    if (!PyArg_ParseTuple(args, "w*(nnn)w*w*w*w*w*w*w*y*w*y*y*y*Ow*w*w*w*LLLd",
                           &b[0], &X, &Y, &Z, &b[1], &b[2], &b[3], &b[4], &b[5], &b[6], &b[7],
                           &b[8], &b[9], &b[10], &b[11], &b[12], &blab_obj, &b[13], &b[14],
-                          &b[15], &b[16], &mode, &seed, &budget)) {
+                          &b[15], &b[16], &mode, &seed, &budget, &seconds)) {
         release_all(&bs);
         return NULL;
     }
@@ -461,14 +479,15 @@ merge_step(PyObject *self, PyObject *args)
         st[ST_SEEDED] = 1;
     }
     int64_t work = 0;
-    while (st[ST_PHASE] != 2 && work < budget) {
+    double deadline = monotonic_seconds() + seconds;
+    while (st[ST_PHASE] != 2 && !SLICE_OVER(work, budget, deadline)) {
         if (st[ST_SHAPE] >= m.nshapes) {
             st[ST_PHASE] = 2;
             break;
         }
         if (st[ST_PHASE] == 0) {
             int64_t i = st[ST_NEXT], size = st[ST_SIZE];
-            for (; i < n && work < budget; i++, work++) {
+            for (; i < n && !SLICE_OVER(work, budget, deadline); i++, work++) {
                 m.queued[i] = m.alive[i] && m.active[i];
                 if (m.queued[i]) {
                     size = heap_push(m.keys, m.vals, size, merge_key(&m, i, buf), i);
@@ -483,7 +502,7 @@ merge_step(PyObject *self, PyObject *args)
         }
         int64_t pa = m.partners[2 * st[ST_SHAPE]], pb = m.partners[2 * st[ST_SHAPE] + 1];
         int64_t size = st[ST_SIZE];
-        while (size > 0 && work < budget) {
+        while (size > 0 && !SLICE_OVER(work, budget, deadline)) {
             work++;
             int64_t v = heap_pop(m.keys, m.vals, &size);
             st[ST_POPS]++;

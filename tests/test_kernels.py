@@ -70,21 +70,18 @@ def test_merge_in_one_unit_slices_equals_one_call(vox, seed, mode, schedule):
     border = surface_voxels(vox)[vox]
     pref = preferred_directions(vox)
     whole = merge_bricks(owner, rows, border, pref, schedule, mode, seed)
-    saved = merge.FIRST_SLICE, merge.MIN_SLICE, merge.SLICE_SECONDS
+    saved = merge.SLICE_UNITS
     try:
-        merge.FIRST_SLICE = merge.MIN_SLICE = 1
-        merge.SLICE_SECONDS = 0.0  # every call does one unit of work
+        merge.SLICE_UNITS = 1  # every call does one unit of work
         sliced = merge_bricks(owner, rows, border, pref, schedule, mode, seed)
     finally:
-        merge.FIRST_SLICE, merge.MIN_SLICE, merge.SLICE_SECONDS = saved
+        merge.SLICE_UNITS = saved
     assert np.array_equal(whole, sliced)
     validate_layout(vox, Layout.from_bricks(vox.shape, whole))
 
 
 def test_progress_messages_name_the_stage(monkeypatch):
-    monkeypatch.setattr(merge, "FIRST_SLICE", 50)
-    monkeypatch.setattr(merge, "MIN_SLICE", 50)
-    monkeypatch.setattr(merge, "SLICE_SECONDS", 0.0)
+    monkeypatch.setattr(merge, "SLICE_UNITS", 50)
     monkeypatch.setattr(merge, "PROGRESS_SECONDS", 0.0)
     seen = []
     op_warm_start(np.ones((6, 6, 3), bool), seed=0, progress=seen.append)

@@ -91,11 +91,10 @@ def brick_labels(owner: np.ndarray, n: int, labels: np.ndarray) -> np.ndarray:
     return out
 
 
-#: Work units (a brick queued or served) of the first slice; later slices are sized from
-#: the measured speed to last about :data:`SLICE_SECONDS`.
-FIRST_SLICE = 1 << 16
-MIN_SLICE = 1000
+#: A call of the compiled loop returns after SLICE_SECONDS (the C code reads the clock every
+#: 256 units of work) or SLICE_UNITS units (a brick queued or served), whichever is first.
 SLICE_SECONDS = 0.05
+SLICE_UNITS = 1 << 62
 #: Seconds between two progress messages.
 PROGRESS_SECONDS = 1.0
 
@@ -163,17 +162,10 @@ def merge_bricks(owner: np.ndarray, bricks: np.ndarray, border: np.ndarray,
             np.zeros(n, dtype=np.bool_), pref, partners, np.ascontiguousarray(LEGAL, np.bool_),
             blab, state, np.empty(2 * n + 1, np.float64), np.empty(2 * n + 1, np.int32),
             np.zeros(625, np.uint32), int(mode), int(seed) & 0x7FFFFFFF)
-    budget = FIRST_SLICE
     t_report = time.perf_counter()
-    while True:
-        t0 = time.perf_counter()
-        if _kernels.merge_step(*args, budget):
-            break
+    # Between two slices Python code runs: signal handlers (KeyboardInterrupt) and progress.
+    while not _kernels.merge_step(*args, int(SLICE_UNITS), float(SLICE_SECONDS)):
         now = time.perf_counter()
-        # Size the next slice to last SLICE_SECONDS, so Python code (signal handlers,
-        # progress) runs that often whatever the machine's speed.
-        budget = int(min(max(budget * SLICE_SECONDS / max(now - t0, 1e-6), MIN_SLICE),
-                         1 << 26))
         if progress is not None and now - t_report >= PROGRESS_SECONDS:
             t_report = now
             # a shape's work: n bricks to queue, then one pop per push
