@@ -8,11 +8,13 @@ when ``stable``, bricks). The search works on an ordinary solid, the *built soli
 phase of the solid search (OP warm start, Algorithm 2, greedy and CP-SAT windows) is
 reused unchanged:
 
-1. **Warm start** (``warm_mode``): ``"shell"``, OP on the shell alone; ``"solid"``, OP on
-   the whole solid, then hollowed: bricks wholly inside the interior are dropped, bricks
-   that reach the shell are kept with their interior cells as the first supports.
-   ``"best"`` runs both and keeps the one better in (components, bricks) after the
-   first connecting search.
+1. **Warm start** (``warm_mode``): ``"solid"`` (default), OP on the whole solid, then
+   hollowed: bricks wholly inside the interior are dropped, bricks that reach the shell
+   are kept with their interior cells as the first supports; ``"shell"``, OP on the shell
+   alone (far fewer voxels kept, but thin walls take small bricks: on kitten and
+   armadillo, low and medium, K = 1, 2, it gave 3% to 11% more bricks than ``"solid"``
+   in all 8 runs); ``"best"`` runs both and keeps the one better in (components, bricks)
+   after the first connecting search.
 2. **Connect**: while the layout has several components, the cheapest *columns* of
    interior voxels join them: a column is a vertical run of unused interior cells between
    two covered voxels of different components in the same (x, y) stack. Components are
@@ -24,9 +26,13 @@ reused unchanged:
 3. **Stand** (``stable``): the force LP of :mod:`legocp.physics` on a table; under each
    failing brick, a column down to the covered voxel below through unused interior
    cells, shortest first; repeated while bricks fail and columns can be found.
-4. **Bricks**: :func:`legocp.lns.exact_lns` on the built solid. Its windows accept only
-   answers no worse in (components, bricks), so connectivity is never lost; stability is
-   re-checked and the last stable layout is kept if the search broke it.
+4. **Bricks**: :func:`legocp.lns.exact_lns` on the built solid, in three slices. Its
+   windows accept only answers no worse in (components, bricks), so connectivity is never
+   lost. After each slice, bricks wholly inside the interior whose removal keeps the
+   component count are dropped (:func:`prune_supports`): supports the model turned out
+   not to need, and a brick saved each; the built solid shrinks with them. With
+   ``stable``, each slice is followed by an analysis (columns where it broke the stand)
+   and the best stable layout is kept.
 
 Where the shell stays disconnected, the summary says so; the prover is run by
 :func:`legocp.solve.add_bounds` on the built solid like on any solid.
@@ -35,11 +41,11 @@ Examples
 --------
 >>> import numpy as np
 >>> box = np.ones((8, 8, 6), dtype=bool)
->>> r = solve_hollow(box, 1, seed=1, time_limit=1.0)
+>>> r = solve_hollow(box, 1, seed=1, max_windows=10, warm_mode="shell", physics=False)
 >>> h = r.metrics["hollow"]
->>> h["shell_voxels"], r.metrics["components"]
-(240, 1)
->>> bool(h["support_voxels"] >= 1) and bool(h["support_voxels"] < h["interior_voxels"])
+>>> h["shell_voxels"], h["interior_voxels"], r.metrics["components"]
+(240, 144, 1)
+>>> h["built_voxels"] == h["shell_voxels"] + h["support_voxels"] < 384  # hollow inside
 True
 """
 
@@ -56,7 +62,7 @@ from .layout import Layout, validate_layout
 from .shell import hollow
 
 __all__ = ["solve_hollow", "column_edges", "connect_columns", "support_columns",
-           "hollow_from_solid", "WARM_MODES", "Hollowed"]
+           "hollow_from_solid", "prune_supports", "WARM_MODES", "Hollowed"]
 
 #: ``warm_mode`` choices, see the module docstring.
 WARM_MODES = ("shell", "solid", "best")
@@ -222,6 +228,49 @@ def hollow_from_solid(layout: Layout, shell: np.ndarray) -> Hollowed:
     return Hollowed(kept.owner >= 0, kept)
 
 
+def prune_supports(state: Hollowed, shell: np.ndarray, rng=None,
+                   limit: int = 5000) -> tuple[Hollowed, int]:
+    """Drop bricks wholly inside the interior whose removal keeps the component count:
+    each is a brick saved and a support the model does not need.
+
+    Smallest bricks are tried first (ties in ``rng`` order); at most ``limit`` tries, each
+    one compiled component count (O(voxels)). Returns the new state and the bricks dropped.
+    """
+    from .graphs import owner_components
+    from .layout import expand_cells
+
+    b = state.layout.bricks
+    n = len(b)
+    if not n:
+        return state, 0
+    row, x, y, z = expand_cells(b)
+    on_shell = np.bincount(row, weights=shell[x, y, z], minlength=n)
+    cand = np.flatnonzero(on_shell == 0)
+    if not len(cand):
+        return state, 0
+    area = b[cand, 3] * b[cand, 4]
+    tie = rng.random(len(cand)) if rng is not None else np.zeros(len(cand))
+    cand = cand[np.lexsort((tie, area))][:limit]
+    start = np.cumsum(b[:, 3] * b[:, 4]) - b[:, 3] * b[:, 4]  # row's first cell in x, y, z
+    owner = state.layout.owner.copy()
+    base = owner_components(owner, n)[0]
+    dropped = np.zeros(n, dtype=bool)
+    k = 0
+    for i in cand.tolist():  # one compiled recount per candidate brick
+        cells = slice(start[i], start[i] + b[i, 3] * b[i, 4])
+        owner[x[cells], y[cells], z[cells]] = -1
+        # a removed brick stays a node without cells: one live root each
+        if owner_components(owner, n)[0] - (k + 1) <= base:
+            dropped[i] = True
+            k += 1
+        else:
+            owner[x[cells], y[cells], z[cells]] = i
+    if not k:
+        return state, 0
+    layout = Layout.from_bricks(state.layout.shape, b[~dropped])
+    return Hollowed(layout.owner >= 0, layout), k
+
+
 def _search(state: Hollowed, time_limit: float, seed: int, improve: bool, workers: int,
             progress, **window_options) -> tuple[Hollowed, dict, bool]:
     from .lns import exact_lns
@@ -244,12 +293,13 @@ def _stability(layout: Layout, support: str, time_limit: float):
     return analyze(layout, support=support, time_limit=time_limit)
 
 
-def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False, support: str = "table",
-                 warm_mode: str = "shell", windows: str = "exact", seed: int = 0,
+def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
+                 support: str = "table", physics: bool = True,
+                 warm_mode: str = "solid", windows: str = "exact", seed: int = 0,
                  time_limit: float | None = None, workers: int = 1, progress=None,
                  bounds: bool = True, prove_time: float = 10.0, bound_time: float = 0.0,
                  surface: np.ndarray | None = None, schedule: str = "full",
-                 physics_time: float = 30.0, **window_options):
+                 physics_time: float | None = None, **window_options):
     """Solve the hollow model of ``voxels`` with a shell of thickness ``k``.
 
     Parameters
@@ -262,7 +312,11 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False, support: s
         Add supports under bricks that the force LP (:mod:`legocp.physics`) finds failing
         on ``support`` (``"table"`` or ``"plate"``), and keep a stable layout once found.
         The analyses are not part of ``time_limit``: each gets ``physics_time`` seconds
-        (the LP takes seconds at a few hundred bricks, minutes at thousands).
+        (default: the larger of 10 s and the search's budget; the LP takes seconds at a
+        few hundred bricks, minutes at thousands; undecided stops the supports).
+    physics : bool
+        Without ``stable``, analyse the result once, as :func:`legocp.solve.solve` does
+        (``physics_time`` default: a fifth of the solve's time).
     warm_mode : {"shell", "solid", "best"}
         The warm start, see the module docstring.
     windows : {"exact", "none"}
@@ -296,10 +350,19 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False, support: s
     shell, interior = hollow(voxels, k)
     budget = auto_time_limit(int(voxels.sum())) if time_limit is None else float(time_limit)
     deadline = t0 + budget
+    stand_time = max(10.0, budget) if physics_time is None else float(physics_time)
     rng = np.random.default_rng(seed)
     search = windows == "exact"
     interrupted = False
     opts = dict(window_options)
+
+    def analyse(layout: Layout, limit: float):
+        # the analyses are not the search's time: the search's deadline moves by theirs
+        nonlocal deadline
+        t = time.perf_counter()
+        rep = _stability(layout, support, limit)
+        deadline += time.perf_counter() - t
+        return rep
 
     def left(share: float = 1.0) -> float:
         return max(0.0, (deadline - time.perf_counter()) * share) if search else 0.0
@@ -354,7 +417,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False, support: s
     def stand(state, rounds, columns_added):
         nonlocal report, fresh
         for _ in range(MAX_ROUNDS):
-            report, fresh = _stability(state.layout, support, physics_time), True
+            report, fresh = analyse(state.layout, stand_time), True
             if report.stable is not False:  # stable, or undecided in the time
                 break
             failing = np.unique(np.concatenate([
@@ -376,23 +439,31 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False, support: s
     # slices, each followed by an analysis (and columns where it broke the stand); the
     # best stable layout is kept.
     best = (state, report) if report is not None and report.stable else None
-    slices = 3 if stable else 1
+    slices = 3
+    pruned = 0
     for i in range(slices):
         if not search or interrupted:
             break
         state, stats, interrupted = _search(state, left(1.0 / (slices - i)), seed + i, True,
                                             workers, progress, **opts)
-        if stable and not interrupted:
+        if interrupted:
+            break
+        state, dropped = prune_supports(state, shell, rng)
+        pruned += dropped
+        if stable:
             fresh = False
             state, rounds, columns_added = stand(state, rounds, columns_added)
             if fresh and report.stable and (best is None
                                             or state.objective() <= best[0].objective()):
                 best = (state, report)
     if stable and not interrupted and not fresh:
-        report = _stability(state.layout, support, physics_time)
+        report = analyse(state.layout, stand_time)
     if best is not None and (report is None or not report.stable):
         state, report = best
     seconds = time.perf_counter() - t0
+    if report is None and physics and not interrupted:  # the solve's analysis
+        report = _stability(state.layout, support,
+                            0.2 * seconds if physics_time is None else physics_time)
     validate_layout(voxels, state.layout, optional=interior)
     metrics = layout_metrics(state.solid, state.layout, surface=None, seed=seed)
     used = int((state.solid & interior).sum())
@@ -400,6 +471,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False, support: s
         "k": int(k), "shell_voxels": int(shell.sum()), "interior_voxels": int(interior.sum()),
         "support_voxels": used, "built_voxels": int(state.solid.sum()),
         "solid_voxels": int(voxels.sum()), "rounds": rounds, "columns": columns_added,
+        "pruned_bricks": pruned,
         "warm_mode": warm_mode, "warm_chosen": chosen, "support": support,
         "stable": None if report is None or report.stable is None else bool(report.stable),
         "stability_method": None if report is None else report.method,
@@ -408,6 +480,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False, support: s
         "failing_bricks": None if report is None else int(len(report.failing_bricks)),
     }
     metrics["seconds"] = seconds
+    if report is not None:
+        metrics["physics"] = report.record(state.layout.bricks)
     info = {"name": "legocp", "version": __version__, "warm": "op", "windows": windows,
             "seed": seed, "schedule": schedule, "warm_seconds": warm_seconds,
             "seconds": seconds, "window_stats": stats, "hollow": int(k)}

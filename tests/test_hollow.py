@@ -137,7 +137,7 @@ def test_windows_none_is_still_legal_and_records_the_warm_start():
     box = np.ones((12, 12, 5), dtype=bool)
     r = solve_hollow(box, 2, windows="none", bounds=False)
     _check(box, 2, r)
-    assert r.metrics["hollow"]["warm_chosen"] == "shell"
+    assert r.metrics["hollow"]["warm_chosen"] == "solid"
 
 
 def test_bad_arguments():
@@ -151,11 +151,15 @@ def test_bad_arguments():
 
 
 def test_stable_supports_a_wide_roof():
-    """``stable``: the layout stands on a table per the force analysis."""
-    pytest.importorskip("highspy")
+    """A roof one layer thick over an empty interior: the shell's own layout leaves roof
+    bricks hanging (unstable: nothing holds them); ``stable`` gives one that stands on a
+    table per the force analysis."""
     from legocp.physics import analyze
 
     box = np.ones((18, 18, 4), dtype=bool)
+    shell, _ = hollow(box, 1)
+    alone = solve(shell, windows="exact", seed=0, max_windows=20, bounds=False)
+    assert analyze(alone.layout, support="table").stable is False
     r = solve_hollow(box, 1, seed=0, max_windows=20, bounds=False, stable=True)
     _check(box, 1, r)
     assert r.metrics["components"] == 1
