@@ -5,9 +5,11 @@ Usage::
     python experiments/anytime.py [--data DIR] [--model bunny_alessia]
         [--resolutions low,medium,high] [--seconds 5,20,120] [--out PNG]
 
-One OP warm start per resolution, then ``exact_lns`` with a trace of every accepted step.
-Marks legocp's default budget and Brickr's measured bricks for reference. Writes the PNG
-and a CSV of the traces beside it.
+One OP warm start per resolution, then ``exact_lns`` with a trace of every accepted step,
+and beside it greedy-only (``--windows greedy``: no CP-SAT window) from the same warm
+start; greedy-only stops once a greedy cycle saves under 0.2 %, and its curve is drawn
+flat from there. Marks legocp's default budget and Brickr's measured bricks for reference.
+Writes the PNG and a CSV of the traces beside it.
 """
 
 from __future__ import annotations
@@ -37,9 +39,18 @@ def plot(rows: list[dict], defaults: dict, out: Path, model: str) -> None:
     fig, axes = plt.subplots(1, len(resolutions), figsize=(5 * len(resolutions), 4),
                              squeeze=False)
     for ax, res in zip(axes[0], resolutions):
-        pts = [r for r in rows if r["resolution"] == res]
+        end = max(float(r["seconds"]) for r in rows if r["resolution"] == res)
+        for solver, colour in (("greedy", "tab:orange"), ("exact", "tab:blue")):
+            part = [r for r in rows if r["resolution"] == res
+                    and r.get("solver", "exact") == solver]
+            if part:
+                t = [max(float(r["seconds"]), 1e-3) for r in part] + [end]
+                b = [int(r["bricks"]) for r in part]
+                ax.step(t, b + b[-1:], where="post", color=colour,
+                        label="default (greedy + CP-SAT)" if solver == "exact"
+                        else "greedy only")
+        pts = [r for r in rows if r["resolution"] == res and r.get("solver", "exact") == "exact"]
         ts = [max(float(r["seconds"]), 1e-3) for r in pts]
-        ax.step(ts, [int(r["bricks"]) for r in pts], where="post", label="legocp bricks")
         ax.axhline(BRICKR[res], color="grey", ls=":", label="Brickr (BRICKS mean)")
         ax.axvline(defaults[res], color="tab:green", ls="--", label="default budget")
         comps = [(t, int(r["components"])) for t, r in zip(ts, pts) if r["components"] != ""
@@ -90,13 +101,17 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         warm = op_warm_start(vox, seed=args.seed)
         t_warm = time.perf_counter() - t0
-        out = exact_lns(vox, warm, time_limit=budget, seed=args.seed, trace=True)
-        for t, c, b in [(0.0, None, warm.n_bricks)] + out.stats["trace"]:
-            rows.append({"resolution": res, "seconds": round(t_warm + t, 4),
-                         "components": "" if c is None else c, "bricks": b,
-                         "default_budget": defaults[res]})
-        print(f"{res}: OP {warm.n_bricks} -> {out.stats['bricks']} bricks, "
-              f"{out.stats['components']} components in {budget} s", file=sys.stderr)
+        for solver in ("exact", "greedy"):
+            out = exact_lns(vox, warm, time_limit=budget, seed=args.seed, trace=True,
+                            exact=solver == "exact")
+            for t, c, b in [(0.0, None, warm.n_bricks)] + out.stats["trace"]:
+                rows.append({"resolution": res, "solver": solver,
+                             "seconds": round(t_warm + t, 4),
+                             "components": "" if c is None else c, "bricks": b,
+                             "default_budget": defaults[res]})
+            print(f"{res} {solver}: OP {warm.n_bricks} -> {out.stats['bricks']} bricks, "
+                  f"{out.stats['components']} components in {out.stats['lns_seconds']} s "
+                  f"(budget {budget} s)", file=sys.stderr)
     with open(csv_path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()

@@ -36,12 +36,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .exact.placements import run_ids
-from .exact.window import solve_region
 from .graphs import owner_components, touching_other_component
 from .layout import Layout, LayoutError, owner_grid, validate_layout
+from .outcome import WindowOutcome
 from .retile import greedy_windows
+from .text import plural
 
-__all__ = ["LnsState", "exact_lns", "auto_time_limit", "WindowSizer", "CONNECT_EXTENSION",
+__all__ = ["LnsState", "exact_lns", "greedy_lns", "auto_time_limit", "WindowSizer", "CONNECT_EXTENSION",
            "CONNECT_EXTRA_SECONDS"]
 
 #: (side, height) of the greedy windows, in the order they run; measured on BRICKS low
@@ -61,6 +62,15 @@ CONNECT_EXTRA_SECONDS = 2.0
 # stays within half of Brickr's time (measured: 0.058 s at low with 0.45).
 _BRICKR_VOXELS = np.log([1850.0, 14600.0, 128000.0])
 _BRICKR_SECONDS = np.log([0.115, 0.91, 27.1])
+
+
+def solve_region(*args, **kwargs):
+    """:func:`legocp.exact.window.solve_region`, imported on the first exact window, so that
+    OR-Tools is loaded only when a CP-SAT model is built (a small shape connected by the
+    greedy windows in its budget never pays its import)."""
+    from .exact.window import solve_region as real
+
+    return real(*args, **kwargs)
 
 
 def auto_time_limit(n_voxels: int, factor: float = 0.40) -> float:
@@ -86,8 +96,9 @@ class LnsState:
     """The current layout as flat arrays: brick rows, owner grid, and a component label
     (a representative brick) per brick."""
 
-    def __init__(self, voxels: np.ndarray, layout: Layout):
+    def __init__(self, voxels: np.ndarray, layout: Layout, colour: np.ndarray | None = None):
         self.voxels = voxels
+        self.colour = colour  # colour classes per voxel (legocp.colour.labels) or None
         self.runs = run_ids(voxels)
         self.rejected_invalid = 0  # window answers refused by the validator (a model bug)
         self.set_rows(layout.bricks)
@@ -117,7 +128,8 @@ class LnsState:
         freed = is_freed[self.owner]  # owner -1 maps to the last, False entry
         fixed_owner = np.where(freed, -1, self.owner)
         res = solve_region(self.voxels, self.runs, fixed_owner, freed,
-                           hint_rows=self.rows[freed_ids], **solve_options)
+                           hint_rows=self.rows[freed_ids], labels=self.colour,
+                           **solve_options)
         if res.rows is None:
             return False, False, res
         # The whole layout stays legal exactly when the new bricks are a legal exact cover
@@ -152,11 +164,15 @@ class WindowSizer:
     def dims(self) -> tuple[int, int, int]:
         return self.side, self.side, self.height
 
-    def update(self, res, time_limit: float, improved: bool) -> None:
+    def update(self, res, time_limit: float, improved: bool,
+               deterministic: bool = False) -> None:
+        """Shrink after a solve that was not proven optimal; grow after a fast optimal one
+        that saved nothing. ``deterministic``: read no clock (a search bounded by window
+        counts must not depend on machine load), so every optimal solve counts as fast."""
         if res.status not in ("optimal",):
             self.side = max(self.min_side, self.side - 1)
             self.height = max(2, min(self.height, self.side // 2 + 1))
-        elif not improved and res.seconds < self.fast * time_limit:
+        elif not improved and (deterministic or res.seconds < self.fast * time_limit):
             self.side = min(self.max_side, self.side + 1)
             self.height = min(6, max(self.height, self.side // 2))
 
@@ -182,10 +198,26 @@ def _connect_centre(state: LnsState, rng) -> tuple | None:
             int(brick[2]))
 
 
-def _improve_centre(state: LnsState, rng) -> tuple:
-    area = (state.rows[:, 3] * state.rows[:, 4]).astype(float)
-    w = 1.0 / area
-    brick = state.rows[rng.choice(len(state.rows), p=w / w.sum())]
+def _improve_centre(state: LnsState, rng, layer_bound: np.ndarray | None = None) -> tuple:
+    """The origin of a brick drawn with weight ``1 / area`` (small bricks are where bricks
+    can be saved), times, with ``layer_bound``, its layer's *excess*.
+
+    The excess of layer z is ``bricks(z) - bound(z) + 1/4`` (``bound`` a lower bound on
+    the layer's own tiling, :func:`legocp.bounds.layer_fractional_bounds`), shared among
+    the layer's bricks: a layer far above its bound is where a window can still save
+    bricks, while a layer at its bound can only gain when its neighbours change (the
+    1/4). The window (6 x 6 x 4 by default) spans the layers around the centre, so it
+    re-bonds the interfaces of the layer, which the one- and two-layer greedy windows
+    cannot.
+    """
+    rows = state.rows
+    w = 1.0 / (rows[:, 3] * rows[:, 4]).astype(float)
+    if layer_bound is not None:
+        z = rows[:, 2]
+        count = np.bincount(z, minlength=len(layer_bound)).astype(float)
+        excess = np.maximum(count - layer_bound[:len(count)], 0.0) + 0.25
+        w = w * (excess / np.maximum(count, 1.0))[z]
+    brick = rows[rng.choice(len(rows), p=w / w.sum())]
     return (int(brick[0]), int(brick[1]), int(brick[2]))
 
 
@@ -193,8 +225,9 @@ class _Search:
     """Counters, clock, trace and the current layout of one LNS run."""
 
     def __init__(self, voxels, layout, time_limit, rng, deterministic, progress, trace,
-                 connect_limit=None):
+                 connect_limit=None, colour=None):
         self.voxels = voxels
+        self.colour = colour  # colour classes that every window keeps, or None
         self.t0 = time.perf_counter()
         self.time_limit = time_limit
         # the deadline of the phases that connect (components come first)
@@ -210,6 +243,7 @@ class _Search:
         self.spent = 0.0
         self.t_connected = None
         self.trace: list | None = [] if trace else None
+        self.layer_bound: np.ndarray | None = None  # per-layer bounds guiding the windows
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.t0
@@ -243,16 +277,19 @@ class _Search:
                                                n_windows=max(1000, len(self.rows)),
                                                side=side, height=height,
                                                time_limit=max(left, 1e-3),
-                                               seed=int(self.rng.integers(1 << 30)))
+                                               seed=int(self.rng.integers(1 << 30)),
+                                               labels=self.colour)
                 self.g_tried += st["windows"]
                 self.g_accepted += st["accepted"]
                 comps = st["components"]
                 self._mark(comps, len(self.rows))
                 if self.progress:
-                    self.progress(f"greedy windows: {comps} components, {len(self.rows)} bricks")
+                    self.progress(f"greedy windows: {plural(comps, 'component')}, "
+                                  f"{plural(len(self.rows), 'brick')}")
             if len(self.rows) > 0.998 * before or self.elapsed() >= limit:
                 break
-        self.state = LnsState(self.voxels, Layout.from_bricks(self.voxels.shape, self.rows))
+        self.state = LnsState(self.voxels, Layout.from_bricks(self.voxels.shape, self.rows),
+                              self.colour)
 
     def reassemble(self, warm: str) -> None:
         """While disconnected: the paper's Algorithm 2 windows (milliseconds each), kept
@@ -267,6 +304,7 @@ class _Search:
         # deterministic: Algorithm 2's own bound of components + 20 windows then
         limit = None if self.deterministic else 0.4 * self.connect_limit - self.elapsed()
         out = heuristic_reassembly(self.voxels, state.layout(), warm=warm, monotone=True,
+                                   labels=self.colour,
                                    seed=int(self.rng.integers(1 << 30)),
                                    time_limit=None if limit is None else max(limit, 0.0))
         self.r_tried += out.stats["windows_tried"]
@@ -298,7 +336,8 @@ class _Search:
             if connect_only and not connecting:
                 break
             rng = self.rng
-            centre = _connect_centre(state, rng) if connecting else _improve_centre(state, rng)
+            centre = (_connect_centre(state, rng) if connecting
+                      else _improve_centre(state, rng, self.layer_bound))
             lo, hi = _window_box(centre, sizer.dims(), self.voxels.shape)
             wall = 1e9 if self.deterministic else remaining
             ok, better, res = state.try_region(state.box_bricks(lo, hi),
@@ -311,10 +350,11 @@ class _Search:
             self.accepted += ok
             self.improved += better
             self.since = 0 if better else self.since + 1
-            sizer.update(res, min(window_time, wall), better)
+            sizer.update(res, min(window_time, wall), better, self.deterministic)
             self._mark(state.n_components, len(state.rows))
             if self.progress:
-                self.progress(f"{state.n_components} components, {len(state.rows)} bricks, "
+                self.progress(f"{plural(state.n_components, 'component')}, "
+                              f"{plural(len(state.rows), 'brick')}, "
                               f"windows {self.accepted}/{self.tried} accepted, "
                               f"side {sizer.side}")
 
@@ -324,16 +364,31 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
               max_windows: int | None = None, patience: int | None = None,
               progress=None, trace: bool = False, improve: bool = True,
               parameters: dict | None = None, sizer: "WindowSizer | None" = None,
-              greedy: bool = True, greedy_share: float = 0.5, warm: str = "op",
-              **_ignored):
+              greedy: bool = True, greedy_share: float = 1.0, warm: str = "op",
+              labels: np.ndarray | None = None, exact: bool = True,
+              target: str = "gap", **_ignored):
     """Improve ``layout`` with greedy, then exact CP-SAT windows. Returns a ``WindowOutcome``.
+
+    exact : bool
+        False: no CP-SAT window at all (``--windows greedy``): Algorithm 2 while
+        disconnected, then greedy cycles until one saves under 0.2 %.
+    target : str
+        Where brick-saving exact windows are centred: ``"gap"`` (default), bricks drawn
+        inversely to their area and in proportion to their layer's excess over its lower
+        bound (see :func:`_improve_centre`); ``"area"``, inversely to area alone.
+
+    ``labels`` (colour classes per voxel, -1 any; :mod:`legocp.colour.labels`) go to every
+    window kind (greedy, Algorithm 2, CP-SAT), so a colour-legal layout stays colour-legal.
 
     Phases: while the layout is disconnected, the paper's Algorithm 2 windows (kept only
     when no worse, with the priorities of ``warm``; at most 40% of the time); one greedy
     cycle (up to half of ``greedy_share`` of the remaining time); exact windows around
-    secondary components while still disconnected; the remaining
-    greedy cycles (up to ``greedy_share`` of the time); exact windows anywhere to save
-    bricks until the time is up.
+    secondary components while still disconnected; greedy cycles until one saves under
+    0.2 % (up to ``greedy_share`` of the remaining time); then, once the greedy has
+    stalled, exact windows to save bricks until the time is up, centred where layers are
+    furthest above their per-layer bound (``target``). Measured on BRICKS
+    (experiments/bench_budget.py): with greedy cycles cut at half the time, as before, the
+    default used up to 6 % more bricks than greedy-only at the default budget.
 
     Parameters
     ----------
@@ -354,8 +409,8 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     greedy, greedy_share : bool, float
         Run greedy re-tiling windows (:mod:`legocp.retile`) within this share of the time.
     """
-    from .solve import WindowOutcome
-
+    if target not in ("gap", "area"):
+        raise ValueError(f"unknown window target {target!r}; choose 'gap' or 'area'")
     connect_limit = None
     if time_limit is None:
         time_limit = auto_time_limit(int(voxels.sum()))
@@ -363,7 +418,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
                                          CONNECT_EXTRA_SECONDS)
     search = _Search(voxels, layout, time_limit, np.random.default_rng(seed),
                      deterministic=max_windows is not None, progress=progress, trace=trace,
-                     connect_limit=connect_limit)
+                     connect_limit=connect_limit, colour=labels)
     search._mark(owner_components(layout.owner, layout.n_bricks)[0], layout.n_bricks)
     # Connect windows start small: under a tight budget the first one must finish (5 x 5 x 3
     # connected 40 of 40 OP runs of five hard BRICKS low models in 0.055 s, 6 x 6 x 4 37).
@@ -373,18 +428,26 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
                 patience=patience, parameters=parameters)
     interrupted = False
     try:
-        search.state = LnsState(voxels, layout)
+        search.state = LnsState(voxels, layout, labels)
         search.reassemble(warm)  # components come first: connecting gets the first time
         if greedy:
-            search.greedy(greedy_share / 2, cycles=1)
-        search.exact(connect_sizer, connect_only=True, **opts)
+            search.greedy(greedy_share / 2 if exact else 1.0, cycles=1)
+        if exact:
+            search.exact(connect_sizer, connect_only=True, **opts)
         if greedy and improve:
-            search.greedy(greedy_share, cycles=3)
-        if improve:
+            # cycles until one saves under 0.2 % (or the share of the time is up): the
+            # exact windows come once the greedy stalls, for what it cannot fix
+            search.greedy(greedy_share if exact else 1.0, cycles=20)
+        if improve and exact:
+            if target == "gap":
+                from .bounds import layer_fractional_bounds
+
+                search.layer_bound = layer_fractional_bounds(voxels)
             search.exact(sizer, connect_only=False, **opts)
     except KeyboardInterrupt:
         interrupted = True
-    state = search.state or LnsState(voxels, Layout.from_bricks(voxels.shape, search.rows))
+    state = search.state or LnsState(voxels, Layout.from_bricks(voxels.shape, search.rows),
+                                     labels)
     layout_out = state.layout()
     validate_layout(voxels, layout_out)
     stats = {"windows_tried": search.tried, "windows_accepted": search.accepted,
@@ -402,3 +465,10 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         stats["trace"] = search.trace
     return WindowOutcome(layout_out, stats, interrupted)
 
+
+def greedy_lns(voxels: np.ndarray, layout: Layout, **kw):
+    """``--windows greedy``: :func:`exact_lns` without CP-SAT (Algorithm 2 while
+    disconnected, then greedy re-tiling cycles), so that greedy-only against the default
+    is one flag."""
+    kw["exact"] = False
+    return exact_lns(voxels, layout, **kw)

@@ -25,6 +25,8 @@ import numpy as np
 
 from .graphs import owner_components, touching_other_component
 from .layout import Layout, expand_cells, owner_grid, validate_layout
+from .outcome import WindowOutcome
+from .text import plural
 from .voxels import surface_voxels
 from .warm.merge import MODE_OP, MODE_RANDOM, merge_bricks, preferred_directions
 
@@ -39,16 +41,19 @@ def heuristic_reassembly(voxels: np.ndarray, layout: Layout, *, seed: int = 0,
                          surface: np.ndarray | None = None, schedule: str = "full",
                          warm: str = "op", progress=None, max_iterations: int | None = None,
                          monotone: bool = False, time_limit: float | None = None,
-                         **_ignored):
+                         labels: np.ndarray | None = None, **_ignored):
     """Algorithm 2 on ``layout``; returns a ``WindowOutcome`` with the final layout.
+
+    ``labels`` (colour classes per voxel, -1 any; see :mod:`legocp.colour.labels`) are
+    kept by every rebuild: bricks of two classes never merge, so a colour-legal layout
+    stays colour-legal.
 
     ``monotone`` keeps a rebuilt window only if the layout is no worse in (components,
     bricks): not the paper's rule, but how the exact LNS uses these windows, as a cheap
     first attempt at connecting before CP-SAT. ``time_limit`` (seconds) stops it early.
     """
-    from .solve import WindowOutcome
-
     t0 = time.perf_counter()
+    colour = labels  # the colour classes: below, ``labels`` are component labels
     rng = np.random.default_rng(seed)
     mode = MODE_RANDOM if warm == "random" else MODE_OP
     border_vox = surface_voxels(voxels) if surface is None else (np.asarray(surface, bool)
@@ -75,7 +80,7 @@ def heuristic_reassembly(voxels: np.ndarray, layout: Layout, *, seed: int = 0,
             sub = owner[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
             freed = np.unique(sub[sub >= 0])
             new_rows = _rebuild(voxels, rows, freed, border_vox, pref, schedule, mode,
-                                int(rng.integers(1 << 30)))
+                                int(rng.integers(1 << 30)), colour=colour)
             new_owner = owner_grid(voxels.shape, new_rows)
             new_comp, new_labels = owner_components(new_owner, len(new_rows))
             if monotone and (new_comp, len(new_rows)) > (n_comp, len(rows)):
@@ -85,7 +90,8 @@ def heuristic_reassembly(voxels: np.ndarray, layout: Layout, *, seed: int = 0,
             if n_comp == 1 and t_connected is None:
                 t_connected = time.perf_counter() - t0
             if progress:
-                progress(f"reassembly {it}/{limit}: {n_comp} components, {len(rows)} bricks")
+                progress(f"reassembly {it}/{limit}: {plural(n_comp, 'component')}, "
+                         f"{plural(len(rows), 'brick')}")
     except KeyboardInterrupt:
         interrupted = True
     out = Layout.from_bricks(voxels.shape, rows)
@@ -109,7 +115,8 @@ def _pick_brick(rows, owner, labels, rng) -> int:
     return int(rng.choice(cand))
 
 
-def _rebuild(voxels, rows, freed, border_vox, pref, schedule, mode, seed) -> np.ndarray:
+def _rebuild(voxels, rows, freed, border_vox, pref, schedule, mode, seed,
+             colour=None) -> np.ndarray:
     """Reset the ``freed`` bricks to 1x1 and run Algorithm 1 with only those in the queues."""
     keep = np.ones(len(rows), dtype=bool)
     keep[freed] = False
@@ -123,4 +130,4 @@ def _rebuild(voxels, rows, freed, border_vox, pref, schedule, mode, seed) -> np.
     active = np.zeros(len(all_rows), dtype=bool)
     active[len(kept):] = True
     return merge_bricks(owner, all_rows, border, pref, schedule=schedule, mode=mode,
-                        seed=seed, active=active)
+                        seed=seed, active=active, labels=colour)

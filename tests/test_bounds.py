@@ -147,3 +147,79 @@ def test_component_bound_never_exceeds_a_layout():
     lay = op_warm_start(vox, seed=1)
     assert res.unbuildable
     assert res.component_bound <= components(lay)[0]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_layer_fractional_bounds_match_the_per_layer_fractional_bound(seed):
+    from legocp.bounds import layer_fractional_bounds
+
+    rng = np.random.default_rng(seed)
+    vox = rng.random((int(rng.integers(1, 11)), int(rng.integers(1, 11)), 3)) < rng.uniform(
+        0.3, 1.0)
+    got = layer_fractional_bounds(vox).tolist()
+    want = [fractional_bound(vox[:, :, z]) if vox[:, :, z].any() else 0 for z in range(3)]
+    assert got == want
+
+
+def _all_covers(vox):
+    """Every exact cover of ``vox`` by legal placements (exhaustive, for tiny shapes)."""
+    from legocp.exact.placements import enumerate_placements
+    from legocp.layout import expand_cells
+
+    rows = enumerate_placements(vox)
+    idx, x, y, z = expand_cells(rows)
+    flat = np.ravel_multi_index((x, y, z), vox.shape)
+    cells_of = [set() for _ in range(len(rows))]
+    for p, c in zip(idx.tolist(), flat.tolist()):
+        cells_of[p].add(c)
+    by_cell: dict[int, list[int]] = {}
+    for p, cs in enumerate(cells_of):
+        for c in cs:
+            by_cell.setdefault(c, []).append(p)
+    todo = sorted(np.flatnonzero(vox.ravel()).tolist())
+
+    def rec(covered, chosen):
+        free = next((c for c in todo if c not in covered), None)
+        if free is None:
+            yield list(chosen)
+            return
+        for p in by_cell[free]:
+            if not (cells_of[p] & covered):
+                chosen.append(p)
+                yield from rec(covered | cells_of[p], chosen)
+                chosen.pop()
+
+    for chosen in rec(frozenset(), []):
+        yield rows[chosen]
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_whole_model_bounds_are_sound_against_exhaustive_search(seed):
+    """prove_optimal's certified bounds never exceed the true lexicographic optimum
+    (components, then bricks), found by enumerating every exact cover of a tiny shape."""
+    from legocp.exact.whole import prove_optimal
+    from legocp.layout import Layout, validate_layout
+    from legocp.warm import random_warm_start
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(2, 4)), int(rng.integers(1, 4)), int(rng.integers(1, 4)))
+    vox = rng.random(shape) < 0.75
+    if vox.sum() < 2 or vox.sum() > 12:
+        vox = np.zeros(shape, dtype=bool)
+        vox[:2, 0, 0] = True
+    best = min((components(Layout.from_bricks(shape, r))[0], len(r))
+               for r in _all_covers(vox))
+    start = random_warm_start(vox, seed=1)
+    res = prove_optimal(vox, start, time_limit=20, seed=1)
+    validate_layout(vox, res.layout)
+    got = (components(res.layout)[0], res.layout.n_bricks)
+    assert got <= (components(start)[0], start.n_bricks)  # never worse than the hint
+    assert res.components_bound <= best[0]
+    assert brick_lower_bound(vox, fast=True)["bound"] <= min(len(r) for r in _all_covers(vox))
+    if res.bricks_bound is not None:
+        assert got[0] == best[0]  # only certified with the fewest components
+        assert res.bricks_bound <= best[1]
+    if res.optimal:
+        assert got == best

@@ -144,3 +144,23 @@ def test_invalid_window_answer_is_refused(monkeypatch):
     ok, better, _ = state.try_region(state.box_bricks((0, 0, 0), (6, 6, 3)), time_limit=5)
     assert not ok and not better and state.rejected_invalid == 1
     assert np.array_equal(state.rows, before)
+
+
+def test_greedy_windows_solver_runs_no_cp_sat():
+    vox = _blob(3)
+    warm = op_warm_start(vox, seed=1)
+    out = WINDOW_SOLVERS["greedy"](vox, warm, time_limit=2, seed=1)
+    validate_layout(vox, out.layout)
+    assert out.stats["windows_tried"] == 0
+    assert out.layout.n_bricks <= warm.n_bricks
+
+
+@pytest.mark.parametrize("target", ["gap", "area"])
+def test_exact_lns_targets_stay_valid(target):
+    vox = _blob(5)
+    warm = op_warm_start(vox, seed=2)
+    out = exact_lns(vox, warm, time_limit=60, max_windows=6, seed=2, target=target)
+    validate_layout(vox, out.layout)
+    assert out.stats["windows_tried"] == 6
+    with pytest.raises(ValueError):
+        exact_lns(vox, warm, max_windows=1, target="nowhere")

@@ -96,9 +96,10 @@ def never_attachable(voxels: np.ndarray, rows: np.ndarray) -> np.ndarray:
     Such a brick is a component of its own in every layout that uses it.
     """
     v = np.asarray(voxels, dtype=bool)
-    support = np.zeros_like(v)
-    support[:, :, :-1] |= v[:, :, 1:]
-    support[:, :, 1:] |= v[:, :, :-1]
     idx, x, y, z = expand_cells(rows)
-    touched = np.bincount(idx, weights=support[x, y, z], minlength=len(rows))
+    # looked up at the placements' cells only: a window must not pay for the whole grid
+    top = v.shape[2] - 1
+    support = (v[x, y, np.minimum(z + 1, top)] & (z < top)) | (v[x, y, np.maximum(z - 1, 0)]
+                                                                & (z > 0))
+    touched = np.bincount(idx, weights=support, minlength=len(rows))
     return touched == 0

@@ -1,24 +1,36 @@
-"""One CP-SAT model of the whole shape (``--warm none``): a proven optimum where it finishes.
+"""One CP-SAT model of the whole shape: ``--prove-optimal`` (alias ``--warm none``).
 
-The region model of :mod:`legocp.exact.window` with every voxel freed and no hint. Whole
-models grow fast (about 11 placements a voxel and a flow node per run): small shapes solve
-to proven optimality in seconds, but on a BRICKS low model (kitten, 1,704 voxels, 18,952
-placements) 40 s gave a feasible 375 bricks in 2 components, where the LNS's default gives
-261 in one. The time limit is wall-clock here. Shapes above :data:`MAX_WHOLE_VOXELS` are
-refused unless forced.
+The region model of :mod:`legocp.exact.window` with every voxel freed. Whole models grow
+fast (about 11 placements a voxel and a flow node per run), so the model is never solved
+from nothing: :func:`prove_optimal` gives it the LNS's layout as a complete hint, so
+CP-SAT starts from a feasible solution and spends its time improving it and raising its
+bound. The answer is never worse than the hint: CP-SAT's solution is taken only if it is
+lexicographically no worse in (components, bricks), after :func:`validate_layout`.
+
+What it certifies (see README, "Certified gaps"): CP-SAT's proven bound ``L`` on the
+objective ``(voxels + 1) x components + bricks`` and the per-layer brick bound ``B``
+(:func:`legocp.bounds.brick_lower_bound`). When the layout has as many components as the
+proven minimum ``C`` (the islands, for a layout with one component per island), every
+layout at least as good has ``C`` components too, so its bricks are at least
+``max(B, L - (voxels + 1) C)``: the *certified* brick bound, and the gap is measured
+against it. Shapes above :data:`MAX_WHOLE_VOXELS` are refused unless forced.
 """
 
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass, field
+
 import numpy as np
 
-from ..layout import Layout
+from ..layout import Layout, validate_layout
 from .placements import run_ids
 from .window import RegionResult, solve_region
 
-__all__ = ["MAX_WHOLE_VOXELS", "WholeModelTooLarge", "solve_whole"]
+__all__ = ["MAX_WHOLE_VOXELS", "WholeModelTooLarge", "check_size", "solve_whole", "prove_optimal",
+           "OptimalityResult"]
 
-#: Largest shape ``--warm none`` accepts without ``--force``.
+#: Largest shape the whole model accepts without ``--force``.
 MAX_WHOLE_VOXELS = 5000
 
 
@@ -26,16 +38,131 @@ class WholeModelTooLarge(ValueError):
     """The shape is above :data:`MAX_WHOLE_VOXELS` and the solve was not forced."""
 
 
-def solve_whole(voxels: np.ndarray, *, time_limit: float = 60.0, workers: int = 1,
-                seed: int = 0, force: bool = False) -> tuple[Layout | None, RegionResult]:
-    """Solve the whole shape exactly; the layout is None when CP-SAT found none in time."""
+def check_size(voxels: np.ndarray, force: bool = False) -> int:
+    """The voxel count; raises :class:`WholeModelTooLarge` above the limit unless forced."""
     n = int(np.count_nonzero(voxels))
     if n > MAX_WHOLE_VOXELS and not force:
         raise WholeModelTooLarge(
             f"{n} voxels is above the whole-model limit of {MAX_WHOLE_VOXELS}; use "
             "--warm op, or force it (--force)")
+    return n
+
+
+def solve_whole(voxels: np.ndarray, *, time_limit: float = 60.0, workers: int = 1,
+                seed: int = 0, force: bool = False) -> tuple[Layout | None, RegionResult]:
+    """Solve the whole shape from nothing; the layout is None when CP-SAT found none in
+    time (on BRICKS low models it usually finds none in 20 s: use :func:`prove_optimal`)."""
+    check_size(voxels, force)
     res = solve_region(voxels, run_ids(voxels), np.full(voxels.shape, -1, np.int32), voxels,
                        time_limit=time_limit, wall_limit=time_limit, workers=workers,
                        seed=seed, drop_unattachable=True, presolve=True)
     layout = None if res.rows is None else Layout.from_bricks(voxels.shape, res.rows)
     return layout, res
+
+
+@dataclass
+class OptimalityResult:
+    """The outcome of :func:`prove_optimal`.
+
+    ``layout`` is the best layout (the hint's or better); ``optimal`` that it is proven a
+    lexicographic optimum (components, then bricks); ``bricks_bound`` the certified lower
+    bound on the bricks of any layout with as few components (None when the layout has
+    more components than the proven minimum: then no brick bound is certified here);
+    ``objective_bound`` CP-SAT's bound on ``weight x components + bricks``.
+    """
+
+    layout: Layout
+    optimal: bool
+    bricks_bound: int | None
+    components_bound: int
+    objective_bound: float | None
+    status: str
+    seconds: float
+    improved: bool
+    stats: dict = field(default_factory=dict)
+
+
+def prove_optimal(voxels: np.ndarray, layout: Layout, *, time_limit: float = 60.0,
+                  workers: int = 1, seed: int = 0, force: bool = False,
+                  brick_bound: int | None = None, components_bound: int | None = None,
+                  bound_constraint: bool = False) -> OptimalityResult:
+    """Prove ``layout`` optimal or improve it and certify the gap, within ``time_limit``
+    seconds (wall clock).
+
+    Parameters
+    ----------
+    voxels : (X, Y, Z) bool
+    layout : Layout
+        A complete layout (the LNS's): the complete hint, and the fallback answer.
+    brick_bound, components_bound : int, optional
+        Known lower bounds on bricks and components (default: the per-layer CP-SAT
+        bound within a third of ``time_limit``, and the islands, :mod:`legocp.bounds`).
+    bound_constraint : bool
+        Also add ``objective >= weight x components_bound + brick_bound`` to the model.
+        Off by default: it cuts nothing off, but on a from-scratch 8 x 8 x 2 box it
+        made the solve 57 s instead of seconds (a bound constraint slows CP-SAT's own
+        bound down, as noted in :func:`legocp.bounds.min_tiling`);
+        ``experiments/bench_optimal.py --bound-constraint`` measures it on BRICKS.
+
+    Examples
+    --------
+    >>> from legocp.warm import op_warm_start
+    >>> vox = np.ones((4, 4, 2), dtype=bool)
+    >>> r = prove_optimal(vox, op_warm_start(vox, seed=1), time_limit=20)
+    >>> r.optimal, r.layout.n_bricks, r.bricks_bound
+    (True, 4, 4)
+    """
+    from ..bounds import brick_lower_bound, component_lower_bound
+    from ..graphs import owner_components
+
+    t0 = time.perf_counter()
+    n = check_size(voxels, force)
+    weight = n + 1
+    fast_bound = int(brick_lower_bound(voxels, fast=True)["bound"])
+    if brick_bound is None:
+        # the per-layer CP-SAT minimum tilings, in up to a third of the time: on Spot 216
+        # against 188 for the fast bound (see legocp.solve.add_bounds)
+        brick_bound = int(brick_lower_bound(voxels, time_limit=time_limit / 3)["bound"])
+    brick_bound = max(int(brick_bound), fast_bound)
+    if components_bound is None:
+        components_bound = int(component_lower_bound(voxels))
+    comps0 = int(owner_components(layout.owner, layout.n_bricks)[0])
+    before = (comps0, layout.n_bricks)
+    left = max(float(time_limit) - (time.perf_counter() - t0), 0.01)
+    res = solve_region(voxels, run_ids(voxels), np.full(voxels.shape, -1, np.int32), voxels,
+                       hint_rows=layout.bricks, time_limit=left, wall_limit=left,
+                       workers=workers, seed=seed, presolve=True, tuned=False,
+                       # every placement: leaving out those that never attach (as the
+                       # windows do) restricts the model, and its bound would be no proof
+                       drop_unattachable=False,
+                       objective_bound=(weight * components_bound + brick_bound
+                                        if bound_constraint else None))
+    best, improved = layout, False
+    if res.rows is not None:
+        cand = Layout.from_bricks(voxels.shape, res.rows)
+        validate_layout(voxels, cand)
+        comps = int(owner_components(cand.owner, cand.n_bricks)[0])
+        if (comps, cand.n_bricks) < before:
+            best, improved = cand, True
+    comps = int(owner_components(best.owner, best.n_bricks)[0])
+    obj = weight * comps + best.n_bricks
+    optimal = (res.status == "optimal" and res.objective is not None
+               and obj <= round(res.objective))
+    # CP-SAT's bound over every layout; one over layouts with the fewest components
+    obj_bound = res.bound if res.bound is not None else None
+    bricks_bound = None
+    if comps == components_bound:  # no layout has fewer components: bound its bricks
+        cp_bound = (int(np.ceil(obj_bound - 1e-6)) - weight * comps
+                    if obj_bound is not None else 0)
+        bricks_bound = max(int(brick_bound), cp_bound)
+        if optimal:
+            bricks_bound = best.n_bricks
+    elif optimal:
+        # proven lexicographic optimum with more components than islands
+        components_bound = comps
+        bricks_bound = best.n_bricks
+    return OptimalityResult(best, optimal, bricks_bound, int(components_bound), obj_bound,
+                            res.status, time.perf_counter() - t0, improved,
+                            {"placements": res.n_placements, "free": res.n_free,
+                             "fast_brick_bound": fast_bound,
+                             "layer_brick_bound": int(brick_bound)})

@@ -307,7 +307,8 @@ def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
                  presolve: bool | None = None, drop_unattachable: bool = True,
                  connectivity: bool = True, parameters: dict | None = None,
                  wall_limit: float | None = None, labels: np.ndarray | None = None,
-                 objective_bound: int | None = None) -> RegionResult:
+                 objective_bound: int | None = None, tuned: bool | None = None
+                 ) -> RegionResult:
     """Re-solve the ``freed`` voxels exactly, the bricks of ``fixed_owner`` staying as they are.
 
     Parameters
@@ -342,6 +343,8 @@ def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
         A known lower bound on the objective (for example from :mod:`legocp.bounds`),
         added as a constraint: it cuts nothing off, and lets CP-SAT stop as soon as its
         solution meets it.
+    tuned : bool, optional
+        Apply :data:`WINDOW_PARAMETERS`; default: when a hint is given.
     """
     t0 = time.perf_counter()
     wm = build_region_model(voxels, runs, fixed_owner, freed, hint_rows,
@@ -366,7 +369,7 @@ def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
     prm.catch_sigint_signal = False
     prm.random_seed = int(seed)
     prm.cp_model_presolve = (not wm.hinted) if presolve is None else bool(presolve)
-    tuned = WINDOW_PARAMETERS if wm.hinted else {}
+    tuned = WINDOW_PARAMETERS if (wm.hinted if tuned is None else tuned) else {}
     for key, value in {**DEFAULT_PARAMETERS, **tuned, **(parameters or {})}.items():
         setattr(prm, key, value)
     # The solver's own wrapper, without cp_model.CpModel/CpSolver: their Python layer

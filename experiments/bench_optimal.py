@@ -1,0 +1,115 @@
+"""Per BRICKS model: the best layout, the best bound, proven optimal or not, and the time.
+
+Usage::
+
+    python experiments/bench_optimal.py [--data DIR] [--resolution low] [--models a,b]
+        [--time 60] [--bound-constraint] [--out experiments/reports/exact/optimal]
+
+Per model: an OP warm start and the default search (``--windows exact``, automatic
+budget), then :func:`legocp.exact.whole.prove_optimal` for ``--time`` seconds with the
+search's layout as a complete hint (what ``legocp solve --prove-optimal`` runs). Reports
+the LNS's bricks, the final bricks and components, the fast per-layer bound, the per-layer
+CP-SAT bound (a third of the time), the certified bound (that or CP-SAT's whole-model
+bound, whichever is higher, over layouts with the fewest components), the certified gap ``100 (bricks - bound) / bricks``, whether
+the layout is proven optimal, and the seconds (in-process wall clock). Writes ``OUT.csv``
+and ``OUT.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from common import default_data, load, model_names
+
+from legocp.exact.whole import prove_optimal
+from legocp.layout import validate_layout
+from legocp.solve import WINDOW_SOLVERS
+from legocp.warm import WARM_STARTS
+
+
+def run(vox, seconds, seed, bound_constraint):
+    t0 = time.perf_counter()
+    lay = WARM_STARTS["op"](vox, seed=seed)
+    lns = WINDOW_SOLVERS["exact"](vox, lay, seed=seed, warm="op").layout
+    t_lns = time.perf_counter() - t0
+    r = prove_optimal(vox, lns, time_limit=seconds, seed=seed, force=True,
+                      bound_constraint=bound_constraint)
+    validate_layout(vox, r.layout)
+    from legocp.graphs import owner_components
+
+    comps = int(owner_components(r.layout.owner, r.layout.n_bricks)[0])
+    b = r.layout.n_bricks
+    gap = None if r.bricks_bound is None else round(100 * (b - r.bricks_bound) / b, 2)
+    fast_gap = round(100 * (b - r.stats["fast_brick_bound"]) / b, 2)
+    return {"voxels": int(vox.sum()), "lns_bricks": lns.n_bricks, "bricks": b,
+            "components": comps, "components_bound": r.components_bound,
+            "fast_bound": r.stats["fast_brick_bound"],
+            "layer_bound": r.stats["layer_brick_bound"], "certified_bound": r.bricks_bound,
+            "fast_gap_percent": fast_gap, "gap_percent": gap, "optimal": r.optimal,
+            "status": r.status, "lns_seconds": round(t_lns, 3),
+            "prove_seconds": round(r.seconds, 3)}
+
+
+def markdown(rows) -> str:
+    out = ["| model | voxels | LNS bricks | bricks | CC | fast bound | layer bound | "
+           "certified bound | gap (fast) | gap (certified) | optimal | seconds |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        gap = "-" if r["gap_percent"] is None else f"{r['gap_percent']:.2f} %"
+        cb = "-" if r["certified_bound"] is None else r["certified_bound"]
+        out.append(f"| {r['model']} | {r['voxels']} | {r['lns_bricks']} | {r['bricks']} | "
+                   f"{r['components']} | {r['fast_bound']} | {r['layer_bound']} | {cb} | "
+                   f"{r['fast_gap_percent']:.2f} % | {gap} | "
+                   f"{'yes' if r['optimal'] else 'no'} | "
+                   f"{r['lns_seconds'] + r['prove_seconds']:.1f} |")
+    gaps = [r["gap_percent"] for r in rows if r["gap_percent"] is not None]
+    out.append("")
+    out.append(f"{sum(r['optimal'] for r in rows)} of {len(rows)} proven optimal; certified "
+               f"gap median {np.median(gaps) if gaps else float('nan'):.2f} %, max "
+               f"{max(gaps) if gaps else float('nan'):.2f} % (fast per-layer bound alone: "
+               f"median {np.median([r['fast_gap_percent'] for r in rows]):.2f} %); "
+               f"{sum(r['bricks'] < r['lns_bricks'] for r in rows)} layouts improved on "
+               "the LNS's.")
+    return "\n".join(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", type=Path, default=default_data())
+    ap.add_argument("--resolution", default="low")
+    ap.add_argument("--models", default="")
+    ap.add_argument("--time", type=float, default=60.0)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--bound-constraint", action="store_true")
+    ap.add_argument("--out", type=Path, default=Path("experiments/reports/exact/optimal"))
+    args = ap.parse_args(argv)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    rows = []
+    with open(args.out.with_suffix(".csv"), "w", newline="") as fh:
+        writer = None
+        for name in model_names(args.data, args.models):
+            vox, _ = load(args.data, name, args.resolution)
+            r = {"model": name, "resolution": args.resolution,
+                 **run(vox, args.time, args.seed, args.bound_constraint)}
+            rows.append(r)
+            if writer is None:
+                writer = csv.DictWriter(fh, fieldnames=list(r))
+                writer.writeheader()
+            writer.writerow(r)
+            fh.flush()
+            print(f"{name}: {r['lns_bricks']} -> {r['bricks']} bricks, bound "
+                  f"{r['certified_bound']}, gap {r['gap_percent']} %, optimal {r['optimal']}, "
+                  f"{r['prove_seconds']:.1f} s", file=sys.stderr, flush=True)
+    table = markdown(rows)
+    args.out.with_suffix(".md").write_text(table + "\n")
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
