@@ -215,3 +215,17 @@ def test_textured_bob_samples_its_texture():
     assert shape.info["in_shell"] > 0.9 and shape.info["colors_used"] >= 2
     vis = shape.visible
     assert (shape.labels[vis] >= 0).all() and (shape.labels[~vis] == -1).all()
+
+
+@settings(max_examples=40, deadline=None)
+@given(shape=st.one_of(random_grids(), thin_walls()), seed=st.integers(0, 5),
+       classes=st.integers(2, 5))
+def test_split_mixed_bricks_makes_any_layout_colour_legal(shape, seed, classes):
+    # an uncoloured layout (no labels given to the search), then the repair
+    lay = solve(shape, warm="op", windows="none", seed=seed, bounds=False).layout
+    index = np.random.default_rng(seed).integers(0, classes, shape.shape).astype(np.int32)
+    labels = colour_labels(shape, index)
+    fixed = split_mixed_bricks(lay, labels)
+    validate_layout(shape, fixed)
+    validate_colors(fixed, labels, assign_brick_colors(fixed, labels))
+    assert fixed.n_bricks >= lay.n_bricks
