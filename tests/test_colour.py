@@ -119,7 +119,7 @@ def test_assign_validate_and_split():
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(shape=st.one_of(random_grids(), thin_walls(), hollow_shells()), seed=st.integers(0, 3),
        classes=st.integers(1, 4), warm=st.sampled_from(["op", "random"]),
-       windows=st.sampled_from(["none", "heuristic", "exact"]))
+       windows=st.sampled_from(["none", "heuristic", "greedy", "exact"]))
 def test_coloured_solve_is_legal_and_keeps_colours(shape, seed, classes, warm, windows):
     rng = np.random.default_rng(seed)
     index = rng.integers(0, classes, size=shape.shape).astype(np.int32)
