@@ -120,6 +120,12 @@ def coloured_input(path, *, palette="bricks", dither: bool = False, up: str | No
 
         solid, rgb = load_colored_voxels(path)
         return coloured_grid(solid, rgb, pal, dither=dither, info={"input": "grid"})
+    if suffix in (".npy", ".binvox"):
+        from ..voxels import VoxelError
+
+        raise VoxelError(f"{path}: a {suffix} grid has no colours; give a .npz with "
+                         "'voxels' and 'rgb' (or 'ldraw'), a MagicaVoxel .vox or a "
+                         "coloured mesh")
     from .sample import mesh_colors
 
     vox, rgb, info = mesh_colors(path, volume * LITRE, orient=orient, up=up or "z",
