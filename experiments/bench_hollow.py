@@ -6,9 +6,11 @@ Usage::
         [--ks 1,2,3] [--warm shell|solid|best] [--stable] [--seed N] [--out CSV]
 
 For each model, resolution and K: voxels kept (shell + supports), bricks, components,
-stable or not and the worst joint utilisation (with ``--stable``; the force LP of
-:mod:`legocp.physics` on a table), in-process time, and the bricks saved against the
-default solid solve of the same model and seed (``legocp solve``, same budget rule).
+stable or not and the worst joint utilisation (the force analysis of :mod:`legocp.physics`
+on a table, as every solve runs it: None when undecided in its time), the solve's
+in-process time (``seconds``, without the analysis and bounds; ``wall``: the call with
+them), and the bricks saved against the default solid solve of the same model and seed
+(``legocp solve``, same budget rule).
 Brickr's hollow figures quoted in issue 11 are printed beside ours where the issue gives
 them; there is no Brickr hollow harness in this repository, so they are quoted, not
 re-measured.
@@ -37,7 +39,7 @@ BRICKR = {
 }
 
 FIELDS = ("model", "resolution", "k", "voxels", "shell", "supports", "kept", "bricks",
-          "components", "stable", "max_util", "seconds", "solid_bricks", "solid_components",
+          "components", "stable", "max_util", "seconds", "wall", "solid_bricks", "solid_components",
           "solid_seconds", "saved", "ratio", "brickr_bricks", "brickr_components")
 
 
@@ -51,6 +53,8 @@ def main(argv=None) -> int:
     ap.add_argument("--stable", action="store_true")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--pictures", type=Path, default=None,
+                    help="folder for cut-open pictures (supports orange) of every run")
     args = ap.parse_args(argv)
     rows = []
     print(" | ".join(FIELDS))
@@ -74,14 +78,25 @@ def main(argv=None) -> int:
                            shell=h["shell_voxels"], supports=h["support_voxels"],
                            kept=h["built_voxels"], bricks=r.metrics["bricks"],
                            components=r.metrics["components"], stable=h["stable"],
-                           max_util=h["max_utilisation"], seconds=round(secs, 3),
+                           max_util=h["max_utilisation"], seconds=round(r.seconds, 3),
+                           wall=round(secs, 3),
                            solid_bricks=sol.metrics["bricks"],
                            solid_components=sol.metrics["components"],
-                           solid_seconds=round(solid_s, 3),
+                           solid_seconds=round(sol.seconds, 3),
                            saved=sol.metrics["bricks"] - r.metrics["bricks"],
                            ratio=round(r.metrics["bricks"] / sol.metrics["bricks"], 3),
                            brickr_bricks=brickr[0], brickr_components=brickr[1])
                 rows.append(row)
+                if args.pictures:
+                    from legocp.hollow import cut_open
+                    from legocp.render import render_model
+
+                    args.pictures.mkdir(parents=True, exist_ok=True)
+                    half, rgb = cut_open(r.layout, hollow(vox, k)[1])
+                    render_model(half, args.pictures / f"{short}_{res}_k{k}_cut.png",
+                                 brick_rgb=rgb, size=(800, 600), azimuth=-60.0,
+                                 caption=f"{short} {res} K={k} cut open: {r.metrics['bricks']}"
+                                         f" bricks, supports orange")
                 print(" | ".join(str(row[f]) for f in FIELDS), flush=True)
     if args.out:
         with open(args.out, "w", newline="") as fh:

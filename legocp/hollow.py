@@ -62,10 +62,10 @@ from .layout import Layout, validate_layout
 from .shell import hollow
 
 __all__ = ["solve_hollow", "column_edges", "connect_columns", "support_columns",
-           "hollow_from_solid", "prune_supports", "WARM_MODES", "Hollowed"]
+           "hollow_from_solid", "prune_supports", "cut_open", "WARM_MODES", "Hollowed"]
 
 #: ``warm_mode`` choices, see the module docstring.
-WARM_MODES = ("shell", "solid", "best")
+WARM_MODES = ("shell", "solid", "pruned", "best")
 
 #: At most this many connect / stand rounds (each adds columns, then re-runs the search).
 MAX_ROUNDS = 6
@@ -271,6 +271,33 @@ def prune_supports(state: Hollowed, shell: np.ndarray, rng=None,
     return Hollowed(layout.owner >= 0, layout), k
 
 
+#: Colours of :func:`cut_open`: shell bricks light bluish grey, support bricks orange
+#: (LDraw 71 and 25, RGB from LDConfig).
+SHELL_RGB = (160, 165, 169)
+SUPPORT_RGB = (254, 138, 24)
+
+
+def cut_open(layout: Layout, interior: np.ndarray, axis: int = 1):
+    """The model cut open for a picture: the bricks wholly on the low side of the middle
+    of ``axis`` (0: x, 1: y), shell bricks grey, bricks that use interior voxels orange.
+
+    Returns ``(layout, rgb)``: the half layout and one ``uint8`` RGB per brick, for
+    :func:`legocp.render.render_model` (``brick_rgb=rgb``), so a builder sees the
+    supports inside.
+    """
+    from .layout import expand_cells
+
+    b = layout.bricks
+    row, x, y, z = expand_cells(b)
+    inside = np.bincount(row, weights=interior[x, y, z], minlength=len(b)) > 0
+    covered = np.argwhere(layout.owner >= 0)[:, axis]
+    mid = (int(covered.min()) + int(covered.max()) + 1) / 2.0
+    side = (3, 4)[axis]
+    keep = b[:, axis] + b[:, side] <= mid
+    rgb = np.where(inside[keep, None], np.array(SUPPORT_RGB), np.array(SHELL_RGB))
+    return Layout.from_bricks(layout.shape, b[keep]), rgb.astype(np.uint8)
+
+
 def _search(state: Hollowed, time_limit: float, seed: int, improve: bool, workers: int,
             progress, **window_options) -> tuple[Hollowed, dict, bool]:
     from .lns import exact_lns
@@ -376,6 +403,11 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     if warm_mode in ("solid", "best"):
         lay = op_warm_start(voxels, seed=seed, surface=surface, schedule=schedule)
         starts.append(("solid", hollow_from_solid(lay, shell)))
+    if warm_mode == "pruned":  # the solid solved as by `legocp solve`, then pruned
+        lay = op_warm_start(voxels, seed=seed, surface=surface, schedule=schedule)
+        solid_state, _, interrupted = _search(Hollowed(voxels.copy(), lay), left(0.5), seed,
+                                              True, workers, progress, **opts)
+        starts.append(("pruned", prune_supports(solid_state, shell, rng)[0]))
     warm_seconds = time.perf_counter() - t0
     stats: dict = {}
     rounds = columns_added = 0

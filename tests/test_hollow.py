@@ -1,5 +1,7 @@
 """Hollow models (--hollow K): the validator's optional voxels, supports, the driver."""
 
+import json
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -175,3 +177,41 @@ def test_every_hollow_layout_passes_the_validator(vox):
         _check(vox, k, r)
         # supports never disconnect what the shell's own layout connected
         assert r.metrics["components"] == components(r.layout)[0]
+
+
+# --- command line and layout file ------------------------------------------------------
+
+
+def test_cli_hollow_layout_file_is_read_back_by_render_export_analyze(tmp_path, capsys):
+    from legocp.cli import EXIT_BAD_INPUT, EXIT_OK, main
+    from legocp.layout import read_layout
+    from legocp.source import load_layout
+
+    box = np.ones((10, 9, 6), dtype=bool)
+    src = tmp_path / "box.npy"
+    np.save(src, box)
+    out = tmp_path / "h.json"
+    assert main(["solve", str(src), "--hollow", "1", "--hollow-warm", "shell",
+                 "--max-windows", "5", "--no-bounds", "--quiet", "--json",
+                 "--out", str(out)]) == EXIT_OK
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["hollow"]["k"] == 1 and line["components"] == 1
+    layout, doc = read_layout(out)
+    assert doc["hollow"] == {"k": 1}
+    assert not layout.voxels().all()  # the shell and a few supports, not the box
+    loaded = load_layout(out)  # checked with the interior optional
+    assert (loaded.voxels == layout.voxels()).all()  # readers get the solid built
+    assert main(["export", str(out), "--ldraw", str(tmp_path / "h.ldr")]) == EXIT_OK
+    assert main(["render", str(out), "--layers", str(tmp_path / "layers")]) == EXIT_OK
+    # the same bricks claimed as a solid layout are not a layout of the box
+    doc.pop("hollow")
+    (tmp_path / "solid.json").write_text(json.dumps(doc))
+    assert main(["render", str(tmp_path / "solid.json"), "--out",
+                 str(tmp_path / "x.png")]) == EXIT_BAD_INPUT
+    assert "filled but not covered" in capsys.readouterr().err
+    assert main(["solve", str(src), "--stable", "--quiet"]) == EXIT_BAD_INPUT
+    assert main(["solve", str(src), "--hollow", "1", "--warm", "random",
+                 "--quiet"]) == EXIT_BAD_INPUT
+    with pytest.raises(SystemExit) as exc:
+        main(["solve", str(src), "--hollow", "0", "--quiet"])
+    assert exc.value.code == EXIT_BAD_INPUT
