@@ -161,18 +161,9 @@ def fractional_bound(mask: np.ndarray) -> int:
     return -(-total // _UNIT)
 
 
-def layer_fractional_bounds(voxels: np.ndarray) -> np.ndarray:
-    """Per layer z, ``ceil(sum over its cells of 1 / a(c))`` (:func:`fractional_bound` of
-    the whole layer): ``(Z,) int64``, a lower bound on the bricks of layer z in any layout.
-
-    All layers at once, one pass of summed-area tables per footprint (no Python loop per
-    layer or cell): it guides where the LNS's exact windows go, so it must cost next to
-    nothing (CPU time on BRICKS: 1 to 2 ms a low model, 7 to 23 ms a medium one).
-
-    >>> layer_fractional_bounds(np.ones((2, 8, 3), dtype=bool)).tolist()
-    [1, 1, 1]
-    """
-    v = np.asarray(voxels, dtype=bool)
+def _max_area_3d(v: np.ndarray) -> np.ndarray:
+    """:func:`_max_area` of every layer at once: per cell of the ``(X, Y, Z)`` bool grid,
+    the largest area of a legal all-filled placement of its layer covering it."""
     X, Y, Z = v.shape
     p = np.zeros((X + 1, Y + 1, Z), dtype=np.int32)
     p[1:, 1:] = v.cumsum(0, dtype=np.int32).cumsum(1, dtype=np.int32)
@@ -192,6 +183,94 @@ def layer_fractional_bounds(voxels: np.ndarray) -> np.ndarray:
         qp[:, Y + 1:] = qp[:, Y:Y + 1]
         cov = (qp[sx:, sy:] - qp[:-sx, sy:] - qp[sx:, :-sy] + qp[:-sx, :-sy])[:X, :Y] > 0
         best[cov] = np.maximum(best[cov], sx * sy)
+    return best
+
+
+def _placements_3d(v: np.ndarray):
+    """:func:`_layer_placements` of every layer at once (placements never span layers),
+    over the filled cells in C order, which keeps each layer's cells in its own
+    ``np.argwhere`` order."""
+    X, Y, Z = v.shape
+    idx = np.full(v.shape, -1, dtype=np.int64)
+    n = int(v.sum())
+    idx[v] = np.arange(n)
+    p = np.zeros((X + 1, Y + 1, Z), dtype=np.int32)
+    p[1:, 1:] = v.cumsum(0, dtype=np.int32).cumsum(1, dtype=np.int32)
+    pl_cells = []
+    for sx, sy in FOOTPRINTS:
+        if sx > X or sy > Y:
+            continue
+        full = (p[sx:, sy:] - p[:-sx, sy:] - p[sx:, :-sy] + p[:-sx, :-sy]) == sx * sy
+        ox, oy, oz = np.nonzero(full)
+        if not len(ox):
+            continue
+        dx, dy = np.divmod(np.arange(sx * sy), sy)  # the 2-D version's (dx, dy) order
+        pl_cells.append(idx[ox[:, None] + dx, oy[:, None] + dy, oz[:, None]])
+    counts = np.concatenate([np.full(len(b), b.shape[1], np.int64) for b in pl_cells])
+    pl_ptr = np.concatenate([[0], np.cumsum(counts)])
+    pl_cell = np.concatenate([b.ravel() for b in pl_cells])
+    # the transpose by a linear-time CSR -> CSC conversion, not a sort: each cell's
+    # placements in increasing order, as the stable argsort of the 2-D version gives
+    import scipy.sparse as sp
+
+    inc = sp.csr_matrix((np.ones(len(pl_cell), np.int8), pl_cell, pl_ptr),
+                        shape=(len(counts), n)).tocsc()
+    return (inc.indptr.astype(np.int64), inc.indices.astype(np.int64), pl_ptr, pl_cell)
+
+
+def _fast_bound_3d(voxels: np.ndarray, passes: int) -> dict:
+    """The fast bound of :func:`brick_lower_bound` with every layer at once: one labelling
+    of the 4-connected regions of all layers, one placement incidence, one dual ascent
+    (layers share no placement, so each layer's weights stay feasible on their own), no
+    Python loop per layer. The passes stop only when no layer gains, so a layer may get
+    more passes than alone: its bound is the same or higher (higher on 1 of 300 random
+    shapes). CPU time on BRICKS: 0.006 to 0.009 s a low model against 0.04 to 0.05 s
+    layer by layer, 0.11 to 0.14 s a medium one against 0.16 to 0.21 s."""
+    v = voxels
+    struct = np.zeros((3, 3, 3), dtype=bool)
+    struct[:, :, 1] = ndimage.generate_binary_structure(2, 1)
+    lab, n = ndimage.label(v, structure=struct)
+    if n == 0:
+        return {"bound": 0, "optimal_layers": 0, "layers": 0, "regions": 0,
+                "optimal_regions": 0, "fast_bound": 0}
+    best = _max_area_3d(v)
+    cell_lab = lab[v]
+    area = best[v]
+    frac = np.bincount(cell_lab, weights=_UNIT // area, minlength=n + 1)[1:]
+    cell_ptr, cell_pl, pl_ptr, pl_cell = _placements_3d(v)
+    order = np.lexsort((np.arange(len(area)), area))  # small bricks only: raise first
+    y = _dual_ascent(cell_ptr, cell_pl, pl_ptr, pl_cell, order, passes)
+    dual = np.ceil(np.bincount(cell_lab, weights=y, minlength=n + 1)[1:] - 1e-6)
+    lows = np.maximum(dual.astype(np.int64), -(-frac.astype(np.int64) // _UNIT))
+    # a region that is one legal brick (its full bounding box) needs exactly one
+    objs = ndimage.find_objects(lab)
+    ext = np.array([[sl[0].stop - sl[0].start, sl[1].stop - sl[1].start, sl[2].start]
+                    for sl in objs], dtype=np.int64)
+    size = np.bincount(cell_lab, minlength=n + 1)[1:]
+    ok = (ext[:, 0] <= MAX_SIDE) & (ext[:, 1] <= MAX_SIDE)
+    one = ok & (size == ext[:, 0] * ext[:, 1])
+    one[ok] &= LEGAL[ext[ok, 0], ext[ok, 1]].astype(bool)
+    per = np.where(one, 1, lows)
+    layers = np.unique(ext[:, 2])
+    all_one = np.bincount(ext[:, 2], weights=~one, minlength=v.shape[2])[layers] == 0
+    total = int(per.sum())
+    return {"bound": total, "optimal_layers": int(all_one.sum()), "layers": len(layers),
+            "regions": int(n), "optimal_regions": int(one.sum()), "fast_bound": total}
+
+
+def layer_fractional_bounds(voxels: np.ndarray) -> np.ndarray:
+    """Per layer z, ``ceil(sum over its cells of 1 / a(c))`` (:func:`fractional_bound` of
+    the whole layer): ``(Z,) int64``, a lower bound on the bricks of layer z in any layout.
+
+    All layers at once, one pass of summed-area tables per footprint (no Python loop per
+    layer or cell): it guides where the LNS's exact windows go, so it must cost next to
+    nothing (CPU time on BRICKS: 1 to 2 ms a low model, 7 to 23 ms a medium one).
+
+    >>> layer_fractional_bounds(np.ones((2, 8, 3), dtype=bool)).tolist()
+    [1, 1, 1]
+    """
+    v = np.asarray(voxels, dtype=bool)
+    best = _max_area_3d(v)
     units = np.where(v, _UNIT // np.maximum(best, 1), 0).sum(axis=(0, 1))
     return -(-units // _UNIT)
 
@@ -308,6 +387,8 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
     """
     t0 = time.perf_counter()
     voxels = np.asarray(voxels, dtype=bool)
+    if fast:
+        return {**_fast_bound_3d(voxels, passes), "seconds": time.perf_counter() - t0}
     deadline = None if time_limit is None else t0 + float(time_limit)
     cache: dict[tuple, tuple[int, bool]] = {}
     four = ndimage.generate_binary_structure(2, 1)

@@ -223,3 +223,22 @@ def test_whole_model_bounds_are_sound_against_exhaustive_search(seed):
         assert res.bricks_bound <= best[1]
     if res.optimal:
         assert got == best
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_fast_bound_of_all_layers_at_once_is_dual_feasible_and_no_weaker(seed):
+    from legocp.bounds import _dual_ascent, _max_area_3d, _placements_3d
+
+    rng = np.random.default_rng(seed)
+    vox = rng.random((int(rng.integers(1, 12)), int(rng.integers(1, 12)),
+                      int(rng.integers(1, 4)))) < rng.uniform(0.3, 1.0)
+    vox[0, 0, 0] = True
+    cell_ptr, cell_pl, pl_ptr, pl_cell = _placements_3d(vox)
+    area = _max_area_3d(vox)[vox]
+    y = _dual_ascent(cell_ptr, cell_pl, pl_ptr, pl_cell,
+                     np.lexsort((np.arange(len(area)), area)), 10)
+    assert y.min() >= 0 and np.add.reduceat(y[pl_cell], pl_ptr[:-1]).max() <= 1 + 1e-9
+    per_layer = sum(brick_lower_bound(vox[:, :, z:z + 1], fast=True)["bound"]
+                    for z in range(vox.shape[2]))
+    assert brick_lower_bound(vox, fast=True)["bound"] >= per_layer
