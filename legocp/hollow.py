@@ -22,7 +22,9 @@ reused unchanged:
    voxels (``scipy.sparse.csgraph.minimum_spanning_tree``), and every column goes in as a
    stack of 1x1 bricks, which is attached to both ends by construction: the layout is
    then connected wherever a column exists, before any search. Components that no column
-   reaches are left to the solid search's connect windows.
+   reaches are left to the solid search's connect windows (with the extension a solid
+   solve gets under the automatic budget); if they stay apart, every interior voxel is
+   made available and the windows try again (phase 4 prunes what is not needed).
 3. **Stand** (``stable``): the force LP of :mod:`legocp.physics` on a table; under each
    failing brick, a column down to the covered voxel below through unused interior
    cells, shortest first; repeated while bricks fail and columns can be found.
@@ -362,7 +364,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         ``validate_layout(voxels, layout, optional=interior)``.
     """
     from . import __version__
-    from .lns import auto_time_limit
+    from .lns import CONNECT_EXTENSION, CONNECT_EXTRA_SECONDS, auto_time_limit
     from .metrics import layout_metrics
     from .solve import SolveResult, add_bounds
     from .voxels import check_voxels
@@ -438,9 +440,25 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
             break
         if progress:
             progress(f"hollow K={k}: {len(cols)} connecting columns ({added} voxels)")
-    if search and not interrupted and state.objective()[0] > 1:
-        state, st, interrupted = _search(state, left(0.5), seed, False, workers, progress,
-                                         **opts)
+    # What no column joins goes to the connect windows, with the extension a solid solve
+    # gets under the automatic budget (components come first); if that fails, every
+    # interior voxel is made available (as 1x1 bricks) and the windows try again: the
+    # pruning of phase 4 takes back what is not needed.
+    for fallback in (False, True):
+        if not search or interrupted or state.objective()[0] <= 1:
+            break
+        if fallback:
+            free = np.argwhere(interior & ~state.solid)
+            state, added = _add_columns(state, np.column_stack(
+                [free[:, :2], free[:, 2] - 1, free[:, 2] + 1]))
+            if not added:
+                break
+            if progress:
+                progress(f"hollow K={k}: every interior voxel made available")
+        limit = left(0.5)
+        if time_limit is None:
+            limit = max(limit, min(CONNECT_EXTENSION * budget, budget + CONNECT_EXTRA_SECONDS))
+        state, _, interrupted = _search(state, limit, seed, False, workers, progress, **opts)
 
     # 3. stand: columns under failing bricks, until the LP finds none (or none can be had)
     report = None
