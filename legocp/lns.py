@@ -382,13 +382,15 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
 
     Phases: while the layout is disconnected, the paper's Algorithm 2 windows (kept only
     when no worse, with the priorities of ``warm``; at most 40% of the time); one greedy
-    cycle (up to half of ``greedy_share`` of the remaining time); exact windows around
+    cycle (half of ``greedy_share`` of the remaining time while disconnected, else all of
+    it); exact windows around
     secondary components while still disconnected; greedy cycles until one saves under
     0.2 % (up to ``greedy_share`` of the remaining time); then, once the greedy has
     stalled, exact windows to save bricks until the time is up, centred where layers are
     furthest above their per-layer bound (``target``). Measured on BRICKS
     (experiments/bench_budget.py): with greedy cycles cut at half the time, as before, the
-    default used up to 6 % more bricks than greedy-only at the default budget.
+    default used 7.4 % more bricks than greedy-only at the default budget on medium
+    models (0.7 % on low ones).
 
     Parameters
     ----------
@@ -431,7 +433,11 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         search.state = LnsState(voxels, layout, labels)
         search.reassemble(warm)  # components come first: connecting gets the first time
         if greedy:
-            search.greedy(greedy_share / 2 if exact else 1.0, cycles=1)
+            # half the share while exact connect windows must follow, else the whole share:
+            # a first cycle cut at half the time never reaches the 10 x 10 x 2 windows
+            connect = exact and search.state.n_components > 1
+            search.greedy(greedy_share / 2 if connect else greedy_share if exact else 1.0,
+                          cycles=1)
         if exact:
             search.exact(connect_sizer, connect_only=True, **opts)
         if greedy and improve:
