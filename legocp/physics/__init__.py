@@ -1,0 +1,153 @@
+"""Static stability: will the layout stand under its own weight, and where does it break?
+
+The force model follows StableLego (Liu, Deng, Wang, Liu, RA-L 2024) in its essentials,
+built from first principles (units: newtons, millimetres; g = 9.81 m/s^2; a stud cell is
+8 x 8 mm, a brick 9.6 mm high; lever arms are counted in stud cells):
+
+* **Loads**: each brick's weight (BrickLink masses, :data:`legocp.physics.model.MASS_G`)
+  at the centre of its footprint.
+* **Joints**: two bricks in adjacent layers whose footprints overlap touch over a
+  rectangle of shared stud cells. The upper brick can *press* on the lower one anywhere
+  in that rectangle (modelled at its four corners, which spans every pressure
+  distribution), and each shared knob's clutch can *pull* (hold the bricks together) at
+  the knob's centre with at most ``T`` = :data:`KNOB_CAPACITY_N` = 0.98 N per knob.
+* **Support**: under the lowest layer. ``table``: it can only push. ``plate``: the layer
+  is pressed onto a baseplate whose knobs also hold it down (capacity ``T`` each).
+* **Balance**: per brick, vertical force and the two torques about horizontal axes.
+  Gravity is the only load, so the horizontal forces and the vertical torque balance with
+  zero friction and drag; those equations are exactly satisfied and left out.
+* **LP**: any shortfall in a brick's balance is a penalised (L1) slack and any pull
+  beyond a knob's capacity a penalised overload, so every structure gets an answer; see
+  :mod:`legocp.physics.lp` for the variables, the weights and why the result is
+  lexicographic (slack, then overload, then worst utilisation).
+
+A layout is **stable** when every brick's slack is below :data:`SLACK_TOL` (1e-5 T, about
+10 micronewtons) and no knob's overload is above :data:`OVER_TOL` (1e-3 T). The
+*utilisation* of a joint is its knobs' total pull divided by ``T`` times its number of
+knobs; a brick's is the worst of its joints'. ``max_utilisation`` is the LP's minimised
+worst joint utilisation (Luo et al. 2015's maximin; margin ``1 - max_utilisation``).
+
+Examples
+--------
+A 1x2 on the table carrying a 1x8 that overhangs it by seven studs tips over; on a
+baseplate the one shared knob holds it (it needs 6 times the 1x8's weight, 0.18 N):
+
+>>> from legocp.layout import Layout
+>>> lay = Layout.from_bricks((9, 1, 2), [[0, 0, 0, 2, 1], [1, 0, 1, 8, 1]])
+>>> analyze(lay, support="table").stable
+False
+>>> r = analyze(lay, support="plate")
+>>> r.stable, round(r.max_utilisation, 3)
+(True, 0.182)
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..layout import Layout
+from .lp import OVER_TOL, SLACK_TOL, ForceSolution, solve_forces
+from .model import (CELL_MM, G, KNOB_CAPACITY_N, MASS_G, SUPPORTS, Contacts, brick_weights,
+                    contacts)
+from .report import StabilityReport, utilisation_ldraw_colors, utilisation_rgb
+
+__all__ = ["analyze", "StabilityReport", "Contacts", "contacts", "solve_forces",
+           "ForceSolution", "brick_weights", "utilisation_rgb", "utilisation_ldraw_colors",
+           "KNOB_CAPACITY_N", "MASS_G", "G", "CELL_MM", "SUPPORTS", "SLACK_TOL", "OVER_TOL"]
+
+
+def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPACITY_N,
+            method: str = "auto", time_limit: float | None = None) -> StabilityReport:
+    """The static stability of ``layout`` on ``support`` (``"table"`` or ``"plate"``).
+
+    Parameters
+    ----------
+    layout : Layout
+    support : str
+        What the lowest layer stands on.
+    capacity : float
+        ``T``, the pull one knob holds, in newtons.
+    method : str
+        ``"auto"``: the load-path screen (:mod:`legocp.physics.screen`) first, the LP
+        when the screen gives up; ``"lp"``: the LP always. When the screen answers, the
+        layout is stable (a sound certificate) and its ``max_utilisation`` is an upper
+        bound on the LP's.
+    time_limit : float, optional
+        Seconds for the LP; when they run out the report is undecided (``stable`` None,
+        ``method`` ``"lp-timeout"``).
+
+    Returns
+    -------
+    StabilityReport
+
+    Notes
+    -----
+    The screen is O(voxels) numpy work in a loop over layers (milliseconds). The LP is one sparse LP
+    (the components' LPs side by side), HiGHS dual simplex, with about 4 columns per joint
+    and 2 per knob, 3 rows per brick: it takes seconds at a few hundred bricks.
+    """
+    from ..graphs import components
+
+    t0 = time.perf_counter()
+    if capacity <= 0:
+        raise ValueError(f"knob capacity must be positive, got {capacity}")
+    if method not in ("auto", "lp"):
+        raise ValueError(f"unknown method {method!r}; choose 'auto' or 'lp'")
+    c = contacts(layout, support)
+    n = c.n_bricks
+    if method == "auto" and n:
+        from .screen import load_path
+
+        joint_pull = load_path(c, layout.bricks[:, 2], capacity)
+        if joint_pull is not None:
+            # the screen's pull per joint, put on the joint's first knob for the report
+            K = len(c.knob_joint)
+            knob_pull = np.zeros(K)
+            has = np.flatnonzero(c.knobs > 0)
+            knob_pull[np.searchsorted(c.knob_joint, has)] = joint_pull[has] / capacity
+            sol = ForceSolution(press=np.zeros((c.n_joints, 4)), pull=knob_pull,
+                                over=np.zeros(K), slack=np.zeros((n, 3)), u=np.zeros(1),
+                                objective=0.0, status="load-path screen")
+            return _report(c, sol, capacity, "screen", time.perf_counter() - t0)
+    _, labels = components(layout)
+    sol = solve_forces(c, labels.astype(np.int64), capacity, time_limit)
+    if sol is None:
+        return _undecided(c, time.perf_counter() - t0)
+    return _report(c, sol, capacity, "lp", time.perf_counter() - t0)
+
+
+def _report(c: Contacts, sol: ForceSolution, capacity: float, method: str,
+            seconds0: float) -> StabilityReport:
+    t0 = time.perf_counter()
+    n, J = c.n_bricks, c.n_joints
+    pull = np.bincount(c.knob_joint, weights=sol.pull, minlength=J)
+    over = np.bincount(c.knob_joint, weights=sol.over, minlength=J)
+    util = np.divide(pull, c.knobs, out=np.zeros(J), where=c.knobs > 0)
+    brick_util = np.zeros(n)
+    np.maximum.at(brick_util, c.upper, util)
+    m = c.lower >= 0
+    np.maximum.at(brick_util, c.lower[m], util[m])
+    slack = np.abs(sol.slack).sum(axis=1) if n else np.zeros(0)
+    knob_over = sol.over > OVER_TOL
+    failing_joints = np.unique(c.knob_joint[knob_over])
+    failing_bricks = np.flatnonzero(slack > SLACK_TOL)
+    worst = float(util.max()) if J and c.knobs.any() else 0.0
+    return StabilityReport(
+        stable=not len(failing_joints) and not len(failing_bricks), support=c.support,
+        method=method, max_utilisation=worst, margin=1.0 - worst, joint_lower=c.lower,
+        joint_upper=c.upper, joint_knobs=c.knobs, joint_utilisation=util,
+        joint_overload=over * capacity, brick_utilisation=brick_util,
+        brick_slack=slack * capacity, failing_joints=failing_joints,
+        failing_bricks=failing_bricks, seconds=seconds0 + time.perf_counter() - t0)
+
+
+def _undecided(c: Contacts, seconds: float) -> StabilityReport:
+    none = np.zeros(0, np.int64)
+    return StabilityReport(
+        stable=None, support=c.support, method="lp-timeout", max_utilisation=float("nan"),
+        margin=float("nan"), joint_lower=c.lower, joint_upper=c.upper, joint_knobs=c.knobs,
+        joint_utilisation=np.full(c.n_joints, np.nan), joint_overload=np.zeros(c.n_joints),
+        brick_utilisation=np.zeros(c.n_bricks), brick_slack=np.zeros(c.n_bricks),
+        failing_joints=none, failing_bricks=none, seconds=seconds)

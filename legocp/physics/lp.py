@@ -1,0 +1,164 @@
+"""The force LP: assembled with numpy as one sparse matrix, solved by HiGHS.
+
+Forces are in units of the knob capacity T and lever arms in stud cells (8 mm), so every
+coefficient is of order one. Variables, in this order:
+
+* ``press`` (4 per joint, >= 0): the upper brick pushing down on the lower one (or on the
+  support) at the four corners of the joint's rectangle. Any pressure spread over the
+  rectangle is a non-negative combination of its corners, so four points lose nothing.
+* ``pull`` (1 per knob, in [0, 1]) and ``over`` (1 per knob, >= 0): the knob's clutch
+  holding the upper brick down onto the lower one (a baseplate holding a bottom brick
+  down), at the knob's centre; ``pull + over`` is the knob's force, ``over`` the part
+  beyond its capacity.
+* ``slack`` (3 per brick, free, as two non-negative parts): what is missing from the
+  brick's equilibrium.
+* ``u`` (1 per connected component): bounds every joint's utilisation in it.
+
+Rows: per brick, vertical force and the two torques about horizontal axes through its
+centre (gravity acts at the centre, so it appears in the force row only); per joint with
+knobs, ``sum(pull + over) <= knobs * u``.
+
+Only gravity loads the model, so horizontal forces and the torque about the vertical axis
+balance with zero friction and drag: those three rows per brick are identically satisfied
+and left out (exactly, not as an approximation).
+
+The objective is lexicographic by weights: ``W_SLACK * |slack| + W_OVER * over + u +
+EPS * pull``. Hence a layout that can stand gets zero slack and zero overload up to
+``1 / W_SLACK`` and ``1 / W_OVER`` (the most that trading them for a lower ``u <= 1`` can
+pay), well inside the tolerances :data:`SLACK_TOL` and :data:`OVER_TOL`; and ``u`` is then
+the smallest possible worst utilisation over all force distributions (Luo et al. 2015's
+maximin, margin ``1 - u``). The components' blocks share no rows or columns, so the one
+LP is the per-component LPs side by side.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .model import KNOB_CAPACITY_N, Contacts
+
+__all__ = ["W_SLACK", "W_OVER", "EPS", "SLACK_TOL", "OVER_TOL", "ForceSolution", "solve_forces",
+           "assemble"]
+
+W_SLACK = 1e6
+W_OVER = 1e4
+EPS = 1e-3
+#: Equilibrium residual (in units of T, per brick, L1 over its three rows) below which a
+#: brick counts as in equilibrium: 1e-5 T is about 10 micronewtons, 1/400 of a 1x1's weight.
+SLACK_TOL = 1e-5
+#: Overload (in units of T) below which a knob counts as within capacity.
+OVER_TOL = 1e-3
+
+
+@dataclass
+class ForceSolution:
+    """The LP's answer. ``press`` ``(J, 4)``, ``pull`` ``(K,)`` (the knob force, overload
+    included), ``over`` ``(K,)``, ``slack`` ``(n, 3)`` and ``u`` ``(components,)`` are in
+    units of T; ``objective`` is the LP's optimum; ``status`` HiGHS's message."""
+
+    press: np.ndarray
+    pull: np.ndarray
+    over: np.ndarray
+    slack: np.ndarray
+    u: np.ndarray
+    objective: float
+    status: str
+
+
+def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N):
+    """The LP of :mod:`legocp.physics.lp` for contacts ``c``: ``(cost, A_eq, b_eq, A_ub,
+    b_ub, bounds)`` in the form of ``scipy.optimize.linprog``. ``labels`` is the component
+    of each brick (0..C-1).
+
+    Notes
+    -----
+    Built as one COO matrix from concatenated index arrays: no loop over bricks or knobs.
+    """
+    n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
+    C = int(labels.max()) + 1 if n else 0
+    # press: corners (x0,y0) (x1,y0) (x0,y1) (x1,y1) of every joint
+    px = c.rect[:, [0, 1, 0, 1]].ravel()
+    py = c.rect[:, [2, 2, 3, 3]].ravel()
+    p_low = np.repeat(c.lower, 4)
+    p_up = np.repeat(c.upper, 4)
+    n_press = 4 * J
+    # one "point force" list for press (sign +1 on the upper brick) and pull (sign -1)
+    fx = np.concatenate([px, c.knob_x])
+    fy = np.concatenate([py, c.knob_y])
+    f_low = np.concatenate([p_low, c.lower[c.knob_joint]])
+    f_up = np.concatenate([p_up, c.upper[c.knob_joint]])
+    f_sign = np.concatenate([np.ones(n_press), -np.ones(K)])
+    f_col = np.arange(n_press + K)
+    rows, cols, vals = [], [], []
+
+    def put(brick, col, sign, x, y):
+        cx, cy = c.centre[brick, 0], c.centre[brick, 1]
+        rows.append(np.concatenate([3 * brick, 3 * brick + 1, 3 * brick + 2]))
+        cols.append(np.tile(col, 3))
+        vals.append(np.concatenate([sign, sign * (y - cy), sign * (x - cx)]))
+
+    put(f_up, f_col, f_sign, fx, fy)
+    m = f_low >= 0
+    put(f_low[m], f_col[m], -f_sign[m], fx[m], fy[m])
+    # over: the same point forces as pull, in their own columns
+    kcols = n_press + np.arange(K)
+    over_cols = n_press + K + np.arange(K)
+    A = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(3 * n, n_press + K)).tocsc()
+    A_over = A[:, kcols]
+    s0 = n_press + 2 * K
+    eye = sp.identity(3 * n, format="csc")
+    A_eq = sp.hstack([A, A_over, eye, -eye, sp.csc_matrix((3 * n, C))], format="csr")
+    b_eq = np.zeros(3 * n)
+    b_eq[0::3] = c.weight / capacity
+    # joint capacity rows: sum of its knobs' pull + over <= knobs * u[component]
+    with_knobs = np.flatnonzero(c.knobs > 0)
+    row_of = np.full(J, -1, np.int64)
+    row_of[with_knobs] = np.arange(len(with_knobs))
+    kr = row_of[c.knob_joint]
+    R = len(with_knobs)
+    u_col = s0 + 6 * n + labels[c.upper[with_knobs]]
+    A_ub = sp.coo_matrix((np.concatenate([np.ones(2 * K), -c.knobs[with_knobs].astype(float)]),
+                          (np.concatenate([kr, kr, np.arange(R)]),
+                           np.concatenate([kcols, over_cols, u_col]))),
+                         shape=(R, s0 + 6 * n + C)).tocsr()
+    b_ub = np.zeros(R)
+    cost = np.zeros(s0 + 6 * n + C)
+    cost[kcols] = EPS / max(K, 1)
+    cost[over_cols] = W_OVER
+    cost[s0:s0 + 6 * n] = W_SLACK
+    cost[s0 + 6 * n:] = 1.0
+    upper = np.full(len(cost), np.inf)
+    upper[kcols] = 1.0
+    bounds = np.column_stack([np.zeros(len(cost)), upper])
+    return cost, A_eq, b_eq, A_ub, b_ub, bounds
+
+
+def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
+                 time_limit: float | None = None) -> ForceSolution | None:
+    """Solve the force LP of ``c`` with HiGHS (dual simplex, scipy's ``linprog``).
+
+    Returns None when ``time_limit`` (seconds of HiGHS) runs out first."""
+    from scipy.optimize import linprog
+
+    n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
+    cost, A_eq, b_eq, A_ub, b_ub, bounds = assemble(c, labels, capacity)
+    res = linprog(cost, A_ub=A_ub if A_ub.shape[0] else None,
+                  b_ub=b_ub if A_ub.shape[0] else None, A_eq=A_eq, b_eq=b_eq,
+                  bounds=bounds, method="highs-ds",
+                  options={} if time_limit is None else {"time_limit": float(time_limit)})
+    if res.status == 1:
+        return None
+    if res.x is None:  # pragma: no cover - the slack makes every instance feasible
+        raise RuntimeError(f"the force LP failed: {res.message}")
+    x = res.x
+    n_press = 4 * J
+    s0 = n_press + 2 * K
+    over = x[n_press + K:s0]
+    slack = (x[s0:s0 + 3 * n] - x[s0 + 3 * n:s0 + 6 * n]).reshape(n, 3)
+    return ForceSolution(press=x[:n_press].reshape(J, 4), pull=x[n_press:n_press + K] + over,
+                         over=over, slack=slack, u=x[s0 + 6 * n:], objective=float(res.fun),
+                         status=str(res.message))

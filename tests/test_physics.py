@@ -1,0 +1,372 @@
+"""legocp.physics: hand-checked force cases, properties, a second solution path, the CLI.
+
+Units in the hand calculations: newtons, lever arms in stud cells (8 mm); ``T`` = 0.98 N
+per knob; weights ``w = mass * 9.81e-3`` (1x2: 0.00795 N, 1x8: 0.02972 N).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from legocp.cli import EXIT_BAD_INPUT, EXIT_DISCONNECTED, EXIT_OK, main
+from legocp.graphs import components
+from legocp.layout import Layout, validate_layout, write_layout
+from legocp.physics import (KNOB_CAPACITY_N, analyze, brick_weights, contacts, solve_forces)
+from legocp.physics.lp import EPS, W_OVER, W_SLACK
+from legocp.physics.screen import load_path
+
+T = KNOB_CAPACITY_N
+W8 = 3.03e-3 * 9.81
+W2 = 0.81e-3 * 9.81
+
+
+def lay(rows, shape=None) -> Layout:
+    rows = np.asarray(rows)
+    if shape is None:
+        shape = (int((rows[:, 0] + rows[:, 3]).max()), int((rows[:, 1] + rows[:, 4]).max()),
+                 int(rows[:, 2].max()) + 1)
+    layout = Layout.from_bricks(shape, rows)
+    validate_layout(layout.voxels(), layout)
+    return layout
+
+
+def cantilever(k: int) -> Layout:
+    """A 1x2 (cells x 0-1) carrying k aligned 1x8s (cells x 1-8): one shared stud, seven
+    overhanging."""
+    return lay([[0, 0, 0, 2, 1]] + [[1, 0, z, 8, 1] for z in range(1, k + 1)])
+
+
+# ---------------------------------------------------------------------------------------
+# hand-checked cases
+
+
+@pytest.mark.parametrize("method", ["lp", "auto"])
+@pytest.mark.parametrize("support", ["table", "plate"])
+def test_2x4_on_the_table(support, method):
+    r = analyze(lay([[0, 0, 0, 2, 4]]), support, method=method)
+    assert r.stable and r.max_utilisation == pytest.approx(0, abs=1e-9)
+    assert len(r.failing_joints) == 0 and len(r.failing_bricks) == 0
+
+
+@pytest.mark.parametrize("method", ["lp", "auto"])
+def test_towers_stand_without_any_pull(method):
+    # aligned 2x2 tower, and a running-bond 1x4 wall two bricks long
+    tower = lay([[0, 0, z, 2, 2] for z in range(6)])
+    wall = lay([[0, 0, 0, 4, 1], [4, 0, 0, 4, 1], [2, 0, 1, 4, 1], [0, 0, 2, 4, 1],
+                [4, 0, 2, 4, 1]])
+    for layout in (tower, wall):
+        r = analyze(layout, "table", method=method)
+        assert r.stable and r.max_utilisation == pytest.approx(0, abs=1e-6)
+
+
+def test_a_centred_t_stands_and_an_offset_one_tips_on_the_table():
+    """A 1x8 bar on a 1x2 post. Centred (post under cells 3-4, bar's centre at x = 4, on
+    the shared rectangle's edge [3, 5]... inside it): press alone holds it. Offset so that
+    the bar's centre (x = 4) is beyond the post (cells 0-1, shared rectangle [0, 2]): the
+    post would need the table to pull."""
+    centred = lay([[3, 0, 0, 2, 1], [0, 0, 1, 8, 1]])
+    r = analyze(centred, "table", method="lp")
+    assert r.stable and r.max_utilisation == pytest.approx(0, abs=1e-6)
+    assert analyze(centred, "table").method == "screen"
+    offset = lay([[0, 0, 0, 2, 1], [0, 0, 1, 8, 1]])
+    r = analyze(offset, "table")
+    assert not r.stable and r.method == "lp" and len(r.failing_bricks) >= 1
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_cantilever_on_a_table_tips_for_any_k(k):
+    """The 1x2's only support is the table, which pushes: about the 1x2's centre (x = 1)
+    the stack's weight W = k w8 at x = 5 needs Q2 - Q0 = 4W from table pushes Q0, Q2 at
+    x = 0, 2 with Q0 + Q2 = W + w2, so Q0 = (w2 - 3W) / 2 < 0 for every k >= 1."""
+    r = analyze(cantilever(k), "table")
+    assert not r.stable and len(r.failing_bricks) >= 1
+
+
+def test_cantilever_on_a_plate_breaks_at_k_6():
+    """Hand calculation (lever arms from the shared knob's centre x = 1.5). The stack of k
+    1x8s is one rigid body of weight W = k w8 at x = 5. Through the one shared stud it gets
+    presses P1, P2 at x = 1, 2 and the knob's pull f at x = 1.5: force P1 + P2 - f = W,
+    torque 0.5 (P2 - P1) = 3.5 W, so f = 2 P1 + 6 W >= 6 W, least at P1 = 0. The joint holds
+    while 6 k w8 <= T: k <= 0.98 / (6 * 0.029724) = 5.49. The plate under the 1x2 needs
+    only h = 2 W - 2 w2 / 3 on its far knob (holds up to k = 16). So k = 5 stands at
+    utilisation 30 w8 / T = 0.910 and k = 6 breaks at the 1x2-1x8 joint (1.092)."""
+    r5 = analyze(cantilever(5), "plate")
+    assert r5.stable
+    assert r5.max_utilisation == pytest.approx(30 * W8 / T, rel=1e-4)
+    assert r5.margin == pytest.approx(1 - 30 * W8 / T, rel=1e-3)
+    r6 = analyze(cantilever(6), "plate")
+    assert not r6.stable and len(r6.failing_bricks) == 0
+    (j,) = r6.failing_joints
+    assert (r6.joint_lower[j], r6.joint_upper[j]) == (0, 1)
+    assert r6.joint_utilisation[j] == pytest.approx(36 * W8 / T, rel=1e-4)
+    assert r6.joint_overload[j] == pytest.approx(36 * W8 - T, rel=1e-3)
+    for k in range(1, 5):
+        assert analyze(cantilever(k), "plate").stable
+
+
+def test_plate_hold_down_under_the_post():
+    """k = 1 on a plate, LP: the plate's far knob (x = 0.5) holds the 1x2 down with
+    2 w8 - 2 w2 / 3 (see the k = 6 test); that joint has 2 knobs."""
+    r = analyze(cantilever(1), "plate", method="lp")
+    ground = np.flatnonzero(r.joint_lower == -1)
+    (g,) = ground
+    assert r.joint_knobs[g] == 2
+    # the LP spreads nothing it does not need: total pull / (2 T)
+    assert r.joint_utilisation[g] == pytest.approx((2 * W8 - 2 * W2 / 3) / (2 * T), rel=1e-3)
+
+
+def test_a_floating_brick_is_unstable_and_named():
+    layout = lay([[0, 0, 0, 2, 2], [0, 0, 1, 2, 2], [4, 0, 2, 1, 1]], shape=(5, 2, 3))
+    for support in ("table", "plate"):
+        r = analyze(layout, support)
+        assert not r.stable
+        assert r.failing_bricks.tolist() == [2]
+        assert r.brick_slack[2] == pytest.approx(brick_weights(layout.bricks)[2], rel=1e-6)
+        rec = r.record(layout.bricks)
+        assert rec["failing_brick_list"][0]["brick"] == [4, 0, 2, 1, 1]
+
+
+def test_a_hanging_brick_is_held_by_the_knobs_above():
+    """A 1x1 hanging (nothing under it) from the far cell of a 2x1 that a tower of two
+    1x1s holds up. Everything's centre of mass is at x = (0.43 (0.5 + 0.5 + 1.5) + 0.81)
+    / 2.1 = 0.90, inside the tower's footprint [0, 1]: it stands; the hanging brick's one
+    knob carries exactly its weight."""
+    layout = lay([[0, 0, 0, 1, 1], [0, 0, 1, 1, 1], [0, 0, 2, 2, 1], [1, 0, 1, 1, 1]],
+                 shape=(2, 1, 3))
+    w1 = 0.43e-3 * 9.81
+    r = analyze(layout, "table", method="lp")
+    assert r.stable
+    (j,) = np.flatnonzero(r.joint_lower == 3)
+    assert r.joint_utilisation[j] == pytest.approx(w1 / T, rel=1e-4)
+    auto = analyze(layout, "table")
+    assert auto.stable and auto.method == "screen"
+
+
+# ---------------------------------------------------------------------------------------
+# properties
+
+
+def _forces(layout, support, scale=1.0):
+    c = contacts(layout, support)
+    c = dataclasses.replace(c, weight=c.weight * scale)
+    _, labels = components(layout)
+    return c, solve_forces(c, labels.astype(np.int64))
+
+
+@pytest.mark.parametrize("scale", [0.5, 2.0, 3.0])
+def test_scaling_masses_scales_forces(scale):
+    """Where no capacity binds, the LP's optimal pull and worst utilisation scale with the
+    masses (the objective's u and EPS terms are homogeneous, slack and overload stay 0)."""
+    layout = cantilever(1)
+    _, base = _forces(layout, "plate")
+    _, scaled = _forces(layout, "plate", scale)
+    assert base.slack.max() < 1e-9 and scaled.slack.max() < 1e-9
+    assert scaled.u.max() == pytest.approx(scale * base.u.max(), rel=1e-6)
+    assert scaled.objective == pytest.approx(scale * base.objective, rel=1e-6)
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_a_support_under_a_failing_cantilever_never_hurts(k):
+    """A 1x1 column under the tip (x = 8) of the table cantilever."""
+    before = analyze(cantilever(k), "table")
+    rows = cantilever(k).bricks.tolist() + [[8, 0, 0, 1, 1]]
+    after = analyze(lay(rows), "table")
+    assert not before.stable and after.stable
+    assert after.brick_slack.sum() <= before.brick_slack.sum() + 1e-12
+    assert after.max_utilisation <= before.max_utilisation + 1e-9
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_brick_order_does_not_matter(seed):
+    rows = np.array(cantilever(3).bricks.tolist() + [[0, 1, 0, 2, 1], [3, 1, 1, 2, 1]])
+    perm = np.random.default_rng(seed).permutation(len(rows))
+    a = _forces(lay(rows), "plate")[1]
+    b = _forces(lay(rows[perm]), "plate")[1]
+    assert a.objective == pytest.approx(b.objective, rel=1e-7, abs=1e-12)
+    ra, rb = analyze(lay(rows), "plate"), analyze(lay(rows[perm]), "plate")
+    assert ra.stable == rb.stable
+    assert ra.max_utilisation == pytest.approx(rb.max_utilisation, rel=1e-6, abs=1e-9)
+
+
+# ---------------------------------------------------------------------------------------
+# a second solution path: a dense LP written brick by brick, cell by cell
+
+
+def dense_objective(rows, support: str) -> float:
+    """The same model, assembled differently: a dense matrix filled by Python loops over
+    bricks and cells, press at the four corners of every shared *cell* (the same cone as
+    the rectangle's corners), joints found by comparing every pair of bricks' cell sets,
+    and components by a union-find of its own. (The torques are about each brick's centre
+    as in the sparse LP: the L1 size of a torque slack depends on the reference point.)"""
+    from scipy.optimize import linprog
+
+    rows = [tuple(int(v) for v in r) for r in rows]
+    n = len(rows)
+    zmin = min(r[2] for r in rows)
+    mass = {(1, 1): 0.43, (1, 2): 0.81, (1, 3): 1.19, (1, 4): 1.57, (1, 6): 2.28,
+            (1, 8): 3.03, (2, 2): 1.15, (2, 3): 1.66, (2, 4): 2.16, (2, 6): 3.23,
+            (2, 8): 4.30}
+    cells = [{(x, y) for x in range(r[0], r[0] + r[3]) for y in range(r[1], r[1] + r[4])}
+             for r in rows]
+    # joints as (lower or -1, upper, shared cells)
+    joints = [(-1, i, sorted(cells[i])) for i in range(n) if rows[i][2] == zmin]
+    for i in range(n):
+        for j in range(n):
+            if rows[j][2] == rows[i][2] + 1 and cells[i] & cells[j]:
+                joints.append((i, j, sorted(cells[i] & cells[j])))
+    comp = list(range(n))  # union-find over the joints for the u per component
+
+    def find(a):
+        while comp[a] != a:
+            a = comp[a]
+        return a
+
+    for lo, up, _ in joints:
+        if lo >= 0:
+            comp[find(lo)] = find(up)
+    roots = sorted({find(i) for i in range(n)})
+    cols = []  # (kind, joint, point, sign on upper)
+    for jid, (lo, up, shared) in enumerate(joints):
+        for (x, y) in shared:
+            for px, py in ((x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1)):
+                cols.append(("press", jid, (px, py)))
+        if lo >= 0 or support == "plate":
+            for (x, y) in shared:
+                cols.append(("pull", jid, (x + 0.5, y + 0.5)))
+                cols.append(("over", jid, (x + 0.5, y + 0.5)))
+    nf = len(cols)
+    nvar = nf + 6 * n + len(roots)
+    A = np.zeros((3 * n, nvar))
+    b = np.zeros(3 * n)
+    cost = np.zeros(nvar)
+    ub = [None] * nvar
+    npull = sum(1 for c in cols if c[0] == "pull")
+    for k, (kind, jid, (px, py)) in enumerate(cols):
+        lo, up, _ = joints[jid]
+        s = 1.0 if kind == "press" else -1.0
+        for brick, sign in ((up, s), (lo, -s)):
+            if brick < 0:
+                continue
+            bx, by = rows[brick][0] + rows[brick][3] / 2, rows[brick][1] + rows[brick][4] / 2
+            A[3 * brick, k] += sign
+            A[3 * brick + 1, k] += sign * (py - by)
+            A[3 * brick + 2, k] += sign * (px - bx)
+        if kind == "pull":
+            ub[k] = 1.0
+            cost[k] = EPS / max(npull, 1)
+        elif kind == "over":
+            cost[k] = W_OVER
+    for i, r in enumerate(rows):
+        w = mass[tuple(sorted(r[3:]))] * 9.81e-3 / T
+        b[3 * i] = w
+        for m in range(3):
+            A[3 * i + m, nf + 3 * i + m] = 1.0
+            A[3 * i + m, nf + 3 * n + 3 * i + m] = -1.0
+    cost[nf:nf + 6 * n] = W_SLACK
+    cost[nf + 6 * n:] = 1.0
+    Aub, bub = [], []
+    for jid, (lo, up, shared) in enumerate(joints):
+        if lo < 0 and support == "table":
+            continue
+        row = np.zeros(nvar)
+        for k, c in enumerate(cols):
+            if c[1] == jid and c[0] in ("pull", "over"):
+                row[k] = 1.0
+        row[nf + 6 * n + roots.index(find(up))] = -len(shared)
+        Aub.append(row)
+        bub.append(0.0)
+    res = linprog(cost, A_ub=np.array(Aub) if Aub else None, b_ub=bub if Aub else None,
+                  A_eq=A, b_eq=b, bounds=[(0, u) for u in ub], method="highs")
+    assert res.status == 0
+    return float(res.fun)
+
+
+TINY = {
+    "2x4": [[0, 0, 0, 2, 4]],
+    "cantilever1": cantilever(1).bricks.tolist(),
+    "cantilever6": cantilever(6).bricks.tolist(),
+    "t": [[3, 0, 0, 2, 1], [0, 0, 1, 8, 1]],
+    "bridge": [[0, 0, 0, 1, 2], [3, 0, 0, 1, 2], [0, 0, 1, 4, 2], [1, 1, 2, 2, 2]],
+    "floating": [[0, 0, 0, 2, 2], [3, 0, 1, 1, 1]],
+}
+
+
+@pytest.mark.parametrize("support", ["table", "plate"])
+@pytest.mark.parametrize("name", sorted(TINY))
+def test_dense_formulation_gives_the_same_objective(name, support):
+    rows = TINY[name]
+    _, sol = _forces(lay(rows), support)
+    assert sol.objective == pytest.approx(dense_objective(rows, support), rel=1e-6, abs=1e-9)
+
+
+# ---------------------------------------------------------------------------------------
+# the screen is sound: whenever it answers, the LP agrees
+
+
+@st.composite
+def stacks(draw):
+    """Random small stacks: each layer's bricks placed over the previous layer's cells."""
+    rng = np.random.default_rng(draw(st.integers(0, 10_000)))
+    from strategies import random_layout_rows
+
+    return random_layout_rows(rng, (6, 4, 4))
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stacks(), st.sampled_from(["table", "plate"]))
+def test_screen_answers_only_when_the_lp_says_stable(rows, support):
+    rows = np.asarray(rows)
+    if len(rows) == 0:
+        return
+    layout = Layout.from_bricks((6, 4, 4), rows)
+    c = contacts(layout, support)
+    pull = load_path(c, layout.bricks[:, 2])
+    lp = analyze(layout, support, method="lp")
+    if pull is not None:
+        assert lp.stable
+        auto = analyze(layout, support)
+        assert auto.method == "screen" and auto.stable
+        assert lp.max_utilisation <= auto.max_utilisation + 1e-6
+
+
+# ---------------------------------------------------------------------------------------
+# command line
+
+
+def test_analyze_command(tmp_path, capsys):
+    tip = tmp_path / "tip.json"
+    write_layout(tip, cantilever(1))
+    assert main(["analyze", str(tip)]) == EXIT_DISCONNECTED
+    assert "UNSTABLE" in capsys.readouterr().out
+    png, ldr = tmp_path / "h.png", tmp_path / "h.ldr"
+    assert main(["analyze", str(tip), "--support", "plate", "--json", "--heatmap",
+                 str(png)]) == EXIT_OK
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["stable"] is True and rec["failing_joints"] == 0
+    assert rec["max_utilisation"] == pytest.approx(6 * W8 / T, rel=1e-3)
+    assert png.stat().st_size > 0
+    assert main(["analyze", str(tip), "--heatmap", str(ldr)]) == EXIT_DISCONNECTED
+    text = ldr.read_text()
+    assert "3004.dat" in text and "3008.dat" in text
+    assert main(["analyze", str(tmp_path / "missing.json")]) == EXIT_BAD_INPUT
+    with pytest.raises(SystemExit) as exc:  # argparse's own one-line error
+        main(["analyze", str(tip), "--heatmap", str(tmp_path / "h.jpg")])
+    assert exc.value.code == EXIT_BAD_INPUT
+
+
+def test_solve_reports_physics(tmp_path, capsys):
+    box = tmp_path / "box.npy"
+    np.save(box, np.ones((4, 4, 3), dtype=bool))
+    base = ["solve", str(box), "--windows", "none", "--quiet", "--json"]
+    assert main(base + ["--physics-time", "30"]) == EXIT_OK
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["stable"] is True and rec["failing_joints"] == 0
+    assert rec["support"] == "table" and rec["physics_method"] in ("screen", "lp")
+    assert main(base + ["--no-physics"]) == EXIT_OK
+    assert "stable" not in json.loads(capsys.readouterr().out)
