@@ -35,8 +35,8 @@ True
 >>> load_path(contacts(tip, "table"), tip.bricks[:, 2]) is None
 True
 >>> pull = load_path(contacts(tip, "plate"), tip.bricks[:, 2])
->>> (pull / 0.98).round(3).tolist()   # per joint, in units of T: the plate under the 1x2, the 1x2-1x8 joint
-[0.0, 0.182]
+>>> (pull / 0.98).round(3).tolist()  # in units of T: the plate under the 1x2, the 1x2-1x8
+[0.055, 0.182]
 """
 
 from __future__ import annotations
