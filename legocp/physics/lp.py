@@ -139,26 +139,69 @@ def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N)
 
 def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                  time_limit: float | None = None) -> ForceSolution | None:
-    """Solve the force LP of ``c`` with HiGHS (dual simplex, scipy's ``linprog``).
+    """Solve the force LP of ``c`` with HiGHS (dual simplex): through ``highspy`` when it is
+    installed (it imports in 0.05 s, scipy.optimize in 0.3 to 1 s, which would dominate
+    small analyses), else scipy's ``linprog``.
 
     Returns None when ``time_limit`` (seconds of HiGHS) runs out first."""
-    from scipy.optimize import linprog
-
     n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
     cost, A_eq, b_eq, A_ub, b_ub, bounds = assemble(c, labels, capacity)
-    res = linprog(cost, A_ub=A_ub if A_ub.shape[0] else None,
-                  b_ub=b_ub if A_ub.shape[0] else None, A_eq=A_eq, b_eq=b_eq,
-                  bounds=bounds, method="highs-ds",
-                  options={} if time_limit is None else {"time_limit": float(time_limit)})
-    if res.status == 1:
-        return None
-    if res.x is None:  # pragma: no cover - the slack makes every instance feasible
-        raise RuntimeError(f"the force LP failed: {res.message}")
-    x = res.x
+    try:
+        import highspy
+    except ImportError:  # pragma: no cover - highspy is a dependency; scipy as a fallback
+        highspy = None
+    if highspy is not None:
+        x, fun, status = _highspy(highspy, cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit)
+        if x is None:
+            return None
+    else:  # pragma: no cover
+        from scipy.optimize import linprog
+
+        res = linprog(cost, A_ub=A_ub if A_ub.shape[0] else None,
+                      b_ub=b_ub if A_ub.shape[0] else None, A_eq=A_eq, b_eq=b_eq,
+                      bounds=bounds, method="highs-ds",
+                      options={} if time_limit is None else {"time_limit": float(time_limit)})
+        if res.status == 1:
+            return None
+        if res.x is None:
+            raise RuntimeError(f"the force LP failed: {res.message}")
+        x, fun, status = res.x, float(res.fun), str(res.message)
     n_press = 4 * J
     s0 = n_press + 2 * K
     over = x[n_press + K:s0]
     slack = (x[s0:s0 + 3 * n] - x[s0 + 3 * n:s0 + 6 * n]).reshape(n, 3)
     return ForceSolution(press=x[:n_press].reshape(J, 4), pull=x[n_press:n_press + K] + over,
-                         over=over, slack=slack, u=x[s0 + 6 * n:], objective=float(res.fun),
-                         status=str(res.message))
+                         over=over, slack=slack, u=x[s0 + 6 * n:], objective=fun,
+                         status=status)
+
+
+def _highspy(highspy, cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit):
+    """``(x, objective, status)`` from HiGHS's own Python interface; x None on time out."""
+    A = sp.vstack([A_eq, A_ub], format="csc")
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("solver", "simplex")
+    h.setOptionValue("simplex_strategy", 1)  # dual simplex, as linprog's highs-ds
+    if time_limit is not None:
+        h.setOptionValue("time_limit", float(max(time_limit, 1e-3)))
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
+    lp.col_cost_ = cost
+    lp.col_lower_, lp.col_upper_ = bounds[:, 0], bounds[:, 1]
+    lp.row_lower_ = np.concatenate([b_eq, np.full(len(b_ub), -np.inf)])
+    lp.row_upper_ = np.concatenate([b_eq, b_ub])
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = A.indptr
+    lp.a_matrix_.index_ = A.indices
+    lp.a_matrix_.value_ = A.data
+    h.passModel(lp)
+    h.run()
+    status = h.getModelStatus()
+    text = h.modelStatusToString(status)
+    if status != highspy.HighsModelStatus.kOptimal:
+        if status in (highspy.HighsModelStatus.kTimeLimit,
+                      highspy.HighsModelStatus.kIterationLimit):
+            return None, float("nan"), text
+        raise RuntimeError(f"the force LP failed: {text}")  # pragma: no cover
+    x = np.asarray(h.getSolution().col_value)
+    return x, float(h.getInfo().objective_function_value), text
