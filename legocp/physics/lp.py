@@ -178,7 +178,7 @@ def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACIT
 def _highspy(highspy, cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit):
     """``(x, objective, status)`` from HiGHS's own Python interface; x None on time out."""
     A = sp.vstack([A_eq, A_ub], format="csc")
-    h = highspy.Highs()
+    h = _quiet(highspy.Highs)
     h.setOptionValue("output_flag", False)
     h.setOptionValue("solver", "simplex")
     h.setOptionValue("simplex_strategy", 1)  # dual simplex, as linprog's highs-ds
@@ -205,3 +205,22 @@ def _highspy(highspy, cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit):
         raise RuntimeError(f"the force LP failed: {text}")  # pragma: no cover
     x = np.asarray(h.getSolution().col_value)
     return x, float(h.getInfo().objective_function_value), text
+
+
+def _quiet(make):
+    """``make()`` with file descriptor 1 pointed at /dev/null: HiGHS's constructor prints
+    its banner on the C level stdout, before any option can silence it, and stdout is the
+    JSON line's."""
+    import os
+    import sys
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        return make()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(null)
