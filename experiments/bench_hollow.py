@@ -49,7 +49,7 @@ def main(argv=None) -> int:
     ap.add_argument("--models", default="")
     ap.add_argument("--resolutions", default="low,medium")
     ap.add_argument("--ks", default="1,2,3")
-    ap.add_argument("--warm", default="solid")
+    ap.add_argument("--warm", default="pruned")
     ap.add_argument("--stable", action="store_true")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=None)

@@ -8,13 +8,15 @@ when ``stable``, bricks). The search works on an ordinary solid, the *built soli
 phase of the solid search (OP warm start, Algorithm 2, greedy and CP-SAT windows) is
 reused unchanged:
 
-1. **Warm start** (``warm_mode``): ``"solid"`` (default), OP on the whole solid, then
+1. **Warm start** (``warm_mode``): ``"pruned"`` (default), the solid solved as by
+   ``legocp solve`` in half the budget, then pruned (:func:`prune_supports`); on the 25
+   BRICKS models it gave the fewest bricks (medium, K=1: 0.86 of the solid layout's,
+   ``"solid"`` 0.93, ``"shell"`` 1.06). ``"solid"``, OP on the whole solid, then
    hollowed: bricks wholly inside the interior are dropped, bricks that reach the shell
    are kept with their interior cells as the first supports; ``"shell"``, OP on the shell
-   alone (far fewer voxels kept, but thin walls take small bricks: on kitten and
-   armadillo, low and medium, K = 1, 2, it gave 3% to 11% more bricks than ``"solid"``
-   in all 8 runs); ``"best"`` runs both and keeps the one better in (components, bricks)
-   after the first connecting search.
+   alone (far fewer voxels kept, but thin walls take small bricks); ``"best"`` runs
+   ``"solid"`` and ``"shell"`` and keeps the one better in (components, bricks) after
+   the first connecting search.
 2. **Connect**: while the layout has several components, the cheapest *columns* of
    interior voxels join them: a column is a vertical run of unused interior cells between
    two covered voxels of different components in the same (x, y) stack. Components are
@@ -324,7 +326,7 @@ def _stability(layout: Layout, support: str, time_limit: float):
 
 def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
                  support: str = "table", physics: bool = True,
-                 warm_mode: str = "solid", windows: str = "exact", seed: int = 0,
+                 warm_mode: str = "pruned", windows: str = "exact", seed: int = 0,
                  time_limit: float | None = None, workers: int = 1, progress=None,
                  bounds: bool = True, prove_time: float = 10.0, bound_time: float = 0.0,
                  surface: np.ndarray | None = None, schedule: str = "full",
@@ -498,8 +500,9 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
                                             workers, progress, **opts)
         if interrupted:
             break
-        state, dropped = prune_supports(state, shell, rng)
-        pruned += dropped
+        if state.objective()[0] == 1:  # a disconnected one keeps its whole solid (prover)
+            state, dropped = prune_supports(state, shell, rng)
+            pruned += dropped
         if stable:
             fresh = False
             state, rounds, columns_added = stand(state, rounds, columns_added)

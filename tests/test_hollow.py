@@ -129,7 +129,7 @@ def test_two_boxes_joined_by_a_neck_come_out_connected():
     vox = np.zeros((26, 8, 8), dtype=bool)
     vox[0:8], vox[18:26] = True, True
     vox[8:18, 2:6, 2:6] = True  # the solid neck
-    for mode in ("shell", "solid", "best"):
+    for mode in ("shell", "solid", "pruned", "best"):
         r = solve_hollow(vox, 1, seed=0, max_windows=30, bounds=False, warm_mode=mode)
         _check(vox, 1, r)
         assert r.metrics["components"] == 1, mode
@@ -139,7 +139,7 @@ def test_windows_none_is_still_legal_and_records_the_warm_start():
     box = np.ones((12, 12, 5), dtype=bool)
     r = solve_hollow(box, 2, windows="none", bounds=False)
     _check(box, 2, r)
-    assert r.metrics["hollow"]["warm_chosen"] == "solid"
+    assert r.metrics["hollow"]["warm_chosen"] == "pruned"
 
 
 def test_bad_arguments():
