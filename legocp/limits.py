@@ -6,27 +6,28 @@ before it imports numpy's consumers.
 Measured
 --------
 ``legocp solve CUBE.npy --json --quiet`` on all-filled cubes, fresh processes on the
-2-core CI machine while other jobs ran (load average about 10, so times are about 3 to 5
-times an idle machine's); peak memory is the maximum resident set size (``/usr/bin/time
--f %M``), wall clock the whole process, "outside" the wall clock minus the window search
-(``lns_seconds``):
+2-core CI machine while other jobs ran; peak memory is the maximum resident set size,
+wall clock the whole process, "outside" the wall clock minus the window search
+(``lns_seconds``). With the default stability analysis (``legocp.physics``, its force LP
+is most of the memory), from ``python experiments/bench_cli.py --sizes 30,50,70``
+(experiments/reports/cli/sizes.md, load average about 10 at the start):
 
-=========  ==========  ========  =======  ==========  =================
-side       voxels      peak MiB  wall s   outside s   settings
-=========  ==========  ========  =======  ==========  =================
-30         27,000      108       5.4      4.0         default
-50         125,000     132       21.1     11.0        default
-70         343,000     166       83.2     31.1        default
-100        1,000,000   184       84.2     75.1        ``--time-limit 5``
-=========  ==========  ========  =======  ==========  =================
+=========  ==========  ========  =======  ==========
+side       voxels      peak MiB  wall s   outside s
+=========  ==========  ========  =======  ==========
+30         27,000      230       1.7      0.7
+50         125,000     668       16.2     5.8
+70         343,000     1,574     65.2     14.8
+=========  ==========  ========  =======  ==========
 
-(the first three with the numba kernels of the day, the last with the C kernels; the
-fast brick bound is about half of "outside"). The issue that asked for this module
-measured 2.5 GB peak on a 300^3 cube. :func:`estimate` is affine in the filled voxels:
-:data:`BASE_MIB` + :data:`MIB_PER_VOXEL` a voxel (110 MiB + 100 bytes a voxel: 2.8 GB at
-300^3), and :data:`SECONDS_PER_VOXEL` a voxel for warm start, bounds and metrics, plus
-the window search's own budget (:func:`legocp.lns.auto_time_limit`, which the command
-line adds). ``python experiments/bench_cli.py --sizes 30,50,70`` re-measures the table.
+and earlier the same day, before the stability analysis existed (``/usr/bin/time -f %M``;
+the last with ``--time-limit 5``): 108, 132, 166 and 184 MiB at 27,000, 125,000, 343,000
+and 1,000,000 voxels. The issue that asked for this module measured 2.5 GB on a 300^3
+cube in the warm start. :func:`estimate` is affine in the filled voxels:
+:data:`BASE_MIB` + :data:`MIB_PER_VOXEL` a voxel (110 MiB + 100 bytes a voxel), plus
+:data:`PHYSICS_MIB_PER_VOXEL` (4.4 KB a voxel) with the stability analysis, and
+:data:`SECONDS_PER_VOXEL` a voxel for warm start, bounds and metrics, plus the window
+search's own budget (:func:`legocp.lns.auto_time_limit`, which the command line adds).
 """
 
 from __future__ import annotations
@@ -35,12 +36,15 @@ import os
 from dataclasses import dataclass
 
 __all__ = ["Estimate", "estimate", "memory_limit_mib", "WARN_VOXELS", "BASE_MIB",
-           "MIB_PER_VOXEL", "SECONDS_PER_VOXEL", "TooLarge", "check_size", "duration"]
+           "MIB_PER_VOXEL", "PHYSICS_MIB_PER_VOXEL", "SECONDS_PER_VOXEL", "TooLarge",
+           "check_size", "duration"]
 
 #: Resident memory of a solve without its grid: interpreter, numpy, scipy, OR-Tools.
 BASE_MIB = 110.0
 #: Peak memory a filled voxel adds (owner grids, run ids, placements, bound arrays).
 MIB_PER_VOXEL = 1.0e-4
+#: Peak memory a filled voxel adds with the stability analysis (``legocp.physics``).
+PHYSICS_MIB_PER_VOXEL = 4.3e-3
 #: Seconds a filled voxel adds outside the window search (warm start, bounds, metrics).
 SECONDS_PER_VOXEL = 5.0e-5
 #: Above this many filled voxels ``legocp solve`` prints its estimate before it starts
@@ -63,15 +67,18 @@ class Estimate:
                 f"{duration(self.seconds)} before the window search")
 
 
-def estimate(n_voxels: int) -> Estimate:
-    """The affine model of the module docstring.
+def estimate(n_voxels: int, physics: bool = True) -> Estimate:
+    """The affine model of the module docstring; ``physics``: with the stability analysis.
 
-    >>> e = estimate(27_000_000)
+    >>> e = estimate(27_000_000, physics=False)
     >>> round(e.mib / 1024, 1), round(e.seconds / 60)
     (2.7, 22)
+    >>> round(estimate(27_000_000).mib / 1024)
+    116
     """
     n = max(int(n_voxels), 0)
-    return Estimate(n, BASE_MIB + MIB_PER_VOXEL * n, SECONDS_PER_VOXEL * n)
+    per_voxel = MIB_PER_VOXEL + (PHYSICS_MIB_PER_VOXEL if physics else 0.0)
+    return Estimate(n, BASE_MIB + per_voxel * n, SECONDS_PER_VOXEL * n)
 
 
 def memory_limit_mib() -> float | None:
@@ -94,14 +101,16 @@ class TooLarge(ValueError):
 
 
 def check_size(n_voxels: int, *, force: bool = False, limit_mib: float | None = None,
-               warn=None) -> Estimate:
+               warn=None, physics: bool = True) -> Estimate:
     """Refuse a grid whose estimate exceeds the memory limit unless ``force``; above
     :data:`WARN_VOXELS`, pass the estimate to ``warn`` (one line)."""
-    est = estimate(n_voxels)
+    est = estimate(n_voxels, physics=physics)
     limit = memory_limit_mib() if limit_mib is None else limit_mib
     if limit is not None and est.mib > limit and not force:
+        hint = "" if not physics or estimate(n_voxels, physics=False).mib > limit else (
+            " (without the stability analysis, --no-physics, it would fit)")
         raise TooLarge(f"{est.describe()}, above the {limit / 1024:.1f} GiB this machine "
-                       f"can spare; use a coarser grid, or --force to try anyway")
+                       f"can spare{hint}; use a coarser grid, or --force to try anyway")
     if warn is not None and n_voxels > WARN_VOXELS:
         warn(f"large input: {est.describe()}")
     return est

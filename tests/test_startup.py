@@ -123,3 +123,14 @@ def test_a_large_grid_gets_a_warning_before_the_solve(tmp_path, monkeypatch, cap
     monkeypatch.setattr(limits, "WARN_VOXELS", 100)
     assert cli.main(["solve", str(path), "--json"]) == cli.EXIT_OK
     assert "large input: 256 voxels" in capsys.readouterr().err
+
+
+def test_the_stability_analysis_counts_in_the_estimate():
+    from legocp import limits
+
+    n = 27_000_000
+    assert limits.estimate(n).mib > limits.estimate(n, physics=False).mib
+    limit = (limits.estimate(n).mib + limits.estimate(n, physics=False).mib) / 2
+    with pytest.raises(limits.TooLarge, match="--no-physics"):
+        limits.check_size(n, limit_mib=limit)
+    limits.check_size(n, limit_mib=limit, physics=False)
