@@ -214,7 +214,9 @@ def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.nda
     edge_members: list[np.ndarray] = []
     if flow:
         # Star edges of each placement spanning several groups: (its lowest group, other).
-        pg = np.unique(np.column_stack([pidx, g_local]), axis=0)
+        # unique (placement, group) pairs, as one int64 key (np.unique(axis=0) is slower)
+        key = np.unique(pidx * k + g_local)
+        pg = np.column_stack([key // k, key % k])
         first = np.ones(len(pg), dtype=bool)
         first[1:] = pg[1:, 0] != pg[:-1, 0]
         lead = np.maximum.accumulate(np.where(first, np.arange(len(pg)), 0))
