@@ -95,3 +95,16 @@ def test_sigterm_during_the_bounds_writes_the_layout(tmp_path):
     layout, _ = read_layout(tmp_path / "layout.json")
     validate_layout(vox, layout)
     assert took < REACTION
+
+
+def test_interrupt_during_the_stability_analysis_still_returns_the_layout(monkeypatch):
+    import legocp.physics
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(legocp.physics, "analyze", interrupted)
+    vox = np.ones((6, 6, 3), dtype=bool)
+    r = solve(vox, warm="op", windows="none", bounds=False, physics="table")
+    assert r.interrupted and "physics" not in r.metrics
+    validate_layout(vox, r.layout)
