@@ -49,3 +49,29 @@ def test_one_voxel_more_connects_and_exits_0(tmp_path):
     path = tmp_path / "closed.npy"
     np.save(path, vox)
     assert main(["solve", str(path), "--time-limit", "2"]) == EXIT_OK
+
+
+def test_prove_optimal_certifies_and_never_returns_less_than_the_search():
+    vox = np.ones((4, 4, 3), dtype=bool)
+    plain = solve(vox, windows="exact", seed=2, max_windows=3, time_limit=30, physics=None)
+    r = solve(vox, windows="exact", seed=2, max_windows=3, time_limit=30, physics=None,
+              prove_optimal=30.0)
+    ws = r.solver_info["window_stats"]
+    assert (r.metrics["components"], r.metrics["bricks"]) <= \
+        (plain.metrics["components"], plain.metrics["bricks"])
+    assert ws["proven_optimal"] and r.metrics["bounds"]["gap_percent"] == 0
+    assert ws["certified_bricks_bound"] == r.metrics["bricks"] == 6
+
+
+def test_cli_windows_greedy_and_prove_optimal(tmp_path, capsys):
+    path = tmp_path / "box.npy"
+    np.save(path, np.ones((4, 4, 2), dtype=bool))
+    assert main(["solve", str(path), "--windows", "greedy", "--json", "--no-physics"]) == \
+        EXIT_OK
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["windows"] == "greedy" and out["windows_tried"] == 0
+    assert main(["solve", str(path), "--prove-optimal", "20", "--json", "--no-physics"]) == \
+        EXIT_OK
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["proven_optimal"] and out["bricks"] == out["bricks_bound"] == 4
+
