@@ -51,6 +51,8 @@ def main(argv=None) -> int:
     ap.add_argument("--ks", default="1,2,3")
     ap.add_argument("--warm", default="pruned")
     ap.add_argument("--stable", action="store_true")
+    ap.add_argument("--physics-time", type=float, default=None,
+                    help="seconds per stability analysis (default: as solve_hollow)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--pictures", type=Path, default=None,
@@ -69,7 +71,8 @@ def main(argv=None) -> int:
             for k in (int(s) for s in args.ks.split(",")):
                 t = time.perf_counter()
                 r = solve_hollow(vox, k, seed=args.seed, warm_mode=args.warm,
-                                 stable=args.stable, bounds=False)
+                                 stable=args.stable, bounds=False,
+                                 physics_time=args.physics_time)
                 secs = time.perf_counter() - t
                 validate_layout(vox, r.layout, optional=hollow(vox, k)[1])
                 h = r.metrics["hollow"]
@@ -94,7 +97,7 @@ def main(argv=None) -> int:
                     args.pictures.mkdir(parents=True, exist_ok=True)
                     half, rgb = cut_open(r.layout, hollow(vox, k)[1])
                     render_model(half, args.pictures / f"{short}_{res}_k{k}_cut.png",
-                                 brick_rgb=rgb, size=(800, 600), azimuth=-60.0,
+                                 brick_rgb=rgb, size=(800, 600), azimuth=60.0,
                                  caption=f"{short} {res} K={k} cut open: {r.metrics['bricks']}"
                                          f" bricks, supports orange")
                 print(" | ".join(str(row[f]) for f in FIELDS), flush=True)

@@ -287,7 +287,8 @@ def cut_open(layout: Layout, interior: np.ndarray, axis: int = 1):
 
     Returns ``(layout, rgb)``: the half layout and one ``uint8`` RGB per brick, for
     :func:`legocp.render.render_model` (``brick_rgb=rgb``), so a builder sees the
-    supports inside.
+    supports inside. The cut face looks towards +y (``axis=1``): a camera at azimuth 60
+    degrees faces it.
     """
     from .layout import expand_cells
 
