@@ -9,14 +9,15 @@ Three kinds of windows, cheapest first (see :func:`exact_lns` for the order of p
 * exact CP-SAT windows (:mod:`legocp.exact.window`). While the layout has more than one
   component, on a random secondary component (never the largest), centred on one of its
   bricks that touches another component in its layer (the paper's rule); once connected,
-  anywhere, centred on a brick drawn with probability inversely proportional to its area
-  (small bricks are where bricks can be saved).
+  once the greedy windows have stalled, centred on a brick drawn with probability
+  inversely proportional to its area (small bricks are where bricks can be saved) times
+  its layer's excess over the layer's lower bound (see :func:`_improve_centre`).
 
 A window's answer is accepted only if the re-validated whole layout is lexicographically
 no worse in (components, bricks). One window a solve: several disjoint windows in one
 CP-SAT model were measured no cheaper (BRICKS low, 6 x 6 x 4 windows, CPU time: three in
-one model 0.97 times the three solved apart, six 1.3 times). Window sides adapt (the CP-SAT Primer's LNS chapter):
-they grow while solves finish fast and nothing improves, and shrink when a solve hits its
+one model 0.97 times the three solved apart, six 1.3 times). Window sides adapt (the
+CP-SAT Primer's LNS chapter): they grow while solves finish fast and nothing improves, and shrink when a solve hits its
 time limit. The search stops on the time limit, an iteration limit, or ``patience``
 windows without improvement; Ctrl-C returns the best layout so far.
 
