@@ -9,9 +9,10 @@ search), ``warm_seconds`` and ``bound_seconds`` (bounds, outside ``seconds``).
 
 Two cache states:
 
-* **cold**: as right after ``pip install -e .``: empty bytecode and numba caches, given to
-  each process through ``PYTHONPYCACHEPREFIX`` and ``NUMBA_CACHE_DIR`` pointing at a new
-  empty folder (the working tree's own caches are left alone);
+* **cold**: as right after ``pip install -e .``: a new bytecode cache (and numba cache, for
+  versions that had numba kernels) through ``PYTHONPYCACHEPREFIX`` and ``NUMBA_CACHE_DIR``,
+  holding the dependencies' bytecode (pip compiles them at install) but none of legocp's
+  (an editable install compiles nothing); the working tree's own caches are left alone;
 * **warm**: the caches as they are (one untimed run first fills them).
 
 Usage::
@@ -73,10 +74,20 @@ def run_once(argv: list[str], env: dict) -> dict:
     return rec
 
 
+#: What ``pip install`` byte-compiles: the dependencies, not an editable legocp.
+DEPENDENCIES = ("numpy", "scipy.sparse.csgraph", "scipy.ndimage", "scipy.optimize",
+                "ortools.sat.python.cp_model", "argparse", "json")
+
+
 def cold_env() -> dict:
+    """An environment with a new, empty bytecode cache, into which the dependencies are
+    then compiled (as ``pip install`` does for them), but no module of legocp."""
     root = Path(tempfile.mkdtemp(prefix="legocp-cold-"))
-    return {**os.environ, "PYTHONPYCACHEPREFIX": str(root / "pyc"),
-            "NUMBA_CACHE_DIR": str(root / "numba")}
+    env = {**os.environ, "PYTHONPYCACHEPREFIX": str(root / "pyc"),
+           "NUMBA_CACHE_DIR": str(root / "numba")}
+    subprocess.run([sys.executable, "-c", "import " + ", ".join(DEPENDENCIES)], env=env,
+                   check=True)
+    return env
 
 
 def measure(label: str, argv: list[str], runs: int, cold_runs: int) -> list[dict]:
@@ -135,14 +146,14 @@ def main() -> None:
     args = ap.parse_args()
     extra = args.extra.split()
     notes = [f"Machine: {os.cpu_count()} cores, shared with other jobs (load average "
-             f"{os.getloadavg()[0]:.1f} at the start). wall_s: whole-process "
-             f"wall clock, median of the runs; cpu_s: its user + system CPU seconds, "
-             f"median (on a loaded machine the figure closest to an idle machine's wall "
-             f"clock for these single-threaded runs); peak_mib: largest resident set; seconds, "
-             f"warm_seconds, bound_seconds: medians of the solve's own --json figures. "
-             f"cold: empty bytecode and numba caches; warm: caches filled by an untimed "
-             f"run first. Command: python experiments/bench_cli.py "
-             + " ".join(sys.argv[1:])]
+             f"{os.getloadavg()[0]:.1f} at the start). wall_s: whole-process wall clock, "
+             "median of the runs; cpu_s: its user + system CPU seconds, median (on a "
+             "loaded machine the figure closest to an idle machine's wall clock for these "
+             "single-threaded runs); peak_mib: largest resident set; seconds, "
+             "warm_seconds, bound_seconds: medians of the solve's own --json figures "
+             "(in-process wall clock). cold: as after pip install -e . (dependencies "
+             "byte-compiled, legocp not); warm: caches filled by an untimed run first. "
+             "Command: python experiments/bench_cli.py " + " ".join(sys.argv[1:])]
     rows = []
     rows += measure("legocp --help", [str(LEGOCP), "--help"], args.runs, args.cold_runs)
     rows += measure("legocp solve --help", [str(LEGOCP), "solve", "--help"], args.runs,
