@@ -18,8 +18,9 @@ no worse in (components, bricks). One window a solve: several disjoint windows i
 CP-SAT model were measured no cheaper (BRICKS low, 6 x 6 x 4 windows, CPU time: three in
 one model 0.97 times the three solved apart, six 1.3 times). Window sides adapt (the
 CP-SAT Primer's LNS chapter): they grow while solves finish fast and nothing improves,
-and shrink when a solve hits its time limit. The search stops on the time limit, an iteration limit, or ``patience``
-windows without improvement; Ctrl-C returns the best layout so far.
+and shrink when a solve hits its time limit. The search stops on the time limit, an
+iteration limit, or ``patience`` windows without improvement; Ctrl-C returns the best
+layout so far.
 
 Examples
 --------
