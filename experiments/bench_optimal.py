@@ -10,9 +10,9 @@ budget), then :func:`legocp.exact.whole.prove_optimal` for ``--time`` seconds wi
 search's layout as a complete hint (what ``legocp solve --prove-optimal`` runs). Reports
 the LNS's bricks, the final bricks and components, the fast per-layer bound, the per-layer
 CP-SAT bound (a third of the time), the certified bound (that or CP-SAT's whole-model
-bound, whichever is higher, over layouts with the fewest components), the certified gap ``100 (bricks - bound) / bricks``, whether
-the layout is proven optimal, and the seconds (in-process wall clock). Writes ``OUT.csv``
-and ``OUT.md``.
+bound, whichever is higher, over layouts with the fewest components), the certified gap
+``100 (bricks - bound) / bricks``, whether the layout is proven optimal, and the seconds
+(in-process wall clock). Writes ``OUT.csv`` and ``OUT.md``.
 """
 
 from __future__ import annotations

@@ -46,8 +46,8 @@ from .outcome import WindowOutcome
 from .retile import greedy_windows
 from .text import plural
 
-__all__ = ["LnsState", "exact_lns", "greedy_lns", "auto_time_limit", "WindowSizer", "CONNECT_EXTENSION",
-           "CONNECT_EXTRA_SECONDS"]
+__all__ = ["LnsState", "exact_lns", "greedy_lns", "auto_time_limit", "WindowSizer",
+           "CONNECT_EXTENSION", "CONNECT_EXTRA_SECONDS"]
 
 #: (side, height) of the greedy windows, in the order they run; measured on BRICKS low
 #: and medium models, one-layer windows harvest fastest and 10 x 10 x 2 ones go deepest.
