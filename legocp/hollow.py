@@ -237,8 +237,10 @@ def prune_supports(state: Hollowed, shell: np.ndarray, rng=None,
     """Drop bricks wholly inside the interior whose removal keeps the component count:
     each is a brick saved and a support the model does not need.
 
-    Smallest bricks are tried first (ties in ``rng`` order); at most ``limit`` tries, each
-    one compiled component count (O(voxels)). Returns the new state and the bricks dropped.
+    Smallest bricks are tried first (ties in ``rng`` order), at most ``limit`` of them, in
+    groups: a group whose removal keeps the count goes at once, one that does not is
+    halved (each test one compiled component count, O(voxels)). Returns the new state and
+    the bricks dropped.
     """
     from .graphs import owner_components
     from .layout import expand_cells
@@ -255,20 +257,37 @@ def prune_supports(state: Hollowed, shell: np.ndarray, rng=None,
     area = b[cand, 3] * b[cand, 4]
     tie = rng.random(len(cand)) if rng is not None else np.zeros(len(cand))
     cand = cand[np.lexsort((tie, area))][:limit]
-    start = np.cumsum(b[:, 3] * b[:, 4]) - b[:, 3] * b[:, 4]  # row's first cell in x, y, z
     owner = state.layout.owner.copy()
     base = owner_components(owner, n)[0]
     dropped = np.zeros(n, dtype=bool)
-    k = 0
-    for i in cand.tolist():  # one compiled recount per candidate brick
-        cells = slice(start[i], start[i] + b[i, 3] * b[i, 4])
-        owner[x[cells], y[cells], z[cells]] = -1
-        # a removed brick stays a node without cells: one live root each
-        if owner_components(owner, n)[0] - (k + 1) <= base:
-            dropped[i] = True
-            k += 1
-        else:
-            owner[x[cells], y[cells], z[cells]] = i
+    # the cells of a group of bricks, as indices into the expanded cells
+    cell_of = np.repeat(np.arange(n), b[:, 3] * b[:, 4])
+    in_cand = np.zeros(n, dtype=bool)
+
+    def cells(group):
+        in_cand[:] = False
+        in_cand[group] = True
+        m = in_cand[cell_of]
+        return x[m], y[m], z[m], cell_of[m]
+
+    def try_drop(group) -> None:
+        # Group testing: drop the whole group, one compiled recount; if components rose,
+        # put it back and try its halves. Most supports come out in few recounts.
+        cx, cy, cz, rows = cells(group)
+        owner[cx, cy, cz] = -1
+        # a dropped brick stays a node without cells: one live root each
+        if owner_components(owner, n)[0] - int(dropped.sum()) - len(group) <= base:
+            dropped[group] = True
+            return
+        owner[cx, cy, cz] = rows
+        if len(group) > 1:
+            half = len(group) // 2
+            try_drop(group[:half])
+            try_drop(group[half:])
+
+    for lo in range(0, len(cand), 64):  # groups of 64, smallest bricks first
+        try_drop(cand[lo:lo + 64])
+    k = int(dropped.sum())
     if not k:
         return state, 0
     layout = Layout.from_bricks(state.layout.shape, b[~dropped])
@@ -402,6 +421,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     if progress:
         progress(f"hollow K={k}: warm start {warm_mode}")
     starts = []
+    pruned0 = 0  # bricks the pruning drops, over all phases
     if warm_mode in ("shell", "best"):
         lay = op_warm_start(shell, seed=seed, schedule=schedule)
         starts.append(("shell", Hollowed(shell.copy(), lay)))
@@ -412,7 +432,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         lay = op_warm_start(voxels, seed=seed, surface=surface, schedule=schedule)
         solid_state, _, interrupted = _search(Hollowed(voxels.copy(), lay), left(0.5), seed,
                                               True, workers, progress, **opts)
-        starts.append(("pruned", prune_supports(solid_state, shell, rng)[0]))
+        pruned_state, pruned0 = prune_supports(solid_state, shell, rng)
+        starts.append(("pruned", pruned_state))
     warm_seconds = time.perf_counter() - t0
     stats: dict = {}
     rounds = columns_added = 0
@@ -493,7 +514,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     # best stable layout is kept.
     best = (state, report) if report is not None and report.stable else None
     slices = 3
-    pruned = 0
+    pruned = pruned0
     for i in range(slices):
         if not search or interrupted:
             break
