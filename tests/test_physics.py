@@ -360,6 +360,15 @@ def test_analyze_command(tmp_path, capsys):
     assert exc.value.code == EXIT_BAD_INPUT
 
 
+def test_a_small_lp_budget_leaves_the_answer_undecided():
+    r = analyze(cantilever(2), "table", time_limit=0.01)
+    assert r.stable is None and r.method == "lp-skipped"
+    assert r.summary()["max_utilisation"] is None
+    assert "undecided" in r.human(cantilever(2).bricks)[0]
+    # the screen still answers where it can, whatever the budget
+    assert analyze(lay([[0, 0, 0, 2, 4]]), "table", time_limit=0.01).stable
+
+
 def test_solve_reports_physics(tmp_path, capsys):
     box = tmp_path / "box.npy"
     np.save(box, np.ones((4, 4, 3), dtype=bool))

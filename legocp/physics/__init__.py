@@ -58,6 +58,10 @@ __all__ = ["analyze", "StabilityReport", "Contacts", "contacts", "solve_forces",
            "KNOB_CAPACITY_N", "MASS_G", "G", "CELL_MM", "SUPPORTS", "SLACK_TOL", "OVER_TOL"]
 
 
+#: The least LP budget worth trying: the force LP took 0.5 s and more at 250 bricks.
+MIN_LP_SECONDS = 0.1
+
+
 def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPACITY_N,
             method: str = "auto", time_limit: float | None = None) -> StabilityReport:
     """The static stability of ``layout`` on ``support`` (``"table"`` or ``"plate"``).
@@ -76,7 +80,8 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
         bound on the LP's.
     time_limit : float, optional
         Seconds for the LP; when they run out the report is undecided (``stable`` None,
-        ``method`` ``"lp-timeout"``).
+        ``method`` ``"lp-timeout"``). Below :data:`MIN_LP_SECONDS` the LP is not tried
+        (``"lp-skipped"``): it needs more than that on anything but a handful of bricks.
 
     Returns
     -------
@@ -111,10 +116,12 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
                                 over=np.zeros(K), slack=np.zeros((n, 3)), u=np.zeros(1),
                                 objective=0.0, status="load-path screen")
             return _report(c, sol, capacity, "screen", time.perf_counter() - t0)
+    if time_limit is not None and time_limit < MIN_LP_SECONDS:
+        return _undecided(c, time.perf_counter() - t0, "lp-skipped")
     _, labels = components(layout)
     sol = solve_forces(c, labels.astype(np.int64), capacity, time_limit)
     if sol is None:
-        return _undecided(c, time.perf_counter() - t0)
+        return _undecided(c, time.perf_counter() - t0, "lp-timeout")
     return _report(c, sol, capacity, "lp", time.perf_counter() - t0)
 
 
@@ -143,10 +150,10 @@ def _report(c: Contacts, sol: ForceSolution, capacity: float, method: str,
         failing_bricks=failing_bricks, seconds=seconds0 + time.perf_counter() - t0)
 
 
-def _undecided(c: Contacts, seconds: float) -> StabilityReport:
+def _undecided(c: Contacts, seconds: float, method: str) -> StabilityReport:
     none = np.zeros(0, np.int64)
     return StabilityReport(
-        stable=None, support=c.support, method="lp-timeout", max_utilisation=float("nan"),
+        stable=None, support=c.support, method=method, max_utilisation=float("nan"),
         margin=float("nan"), joint_lower=c.lower, joint_upper=c.upper, joint_knobs=c.knobs,
         joint_utilisation=np.full(c.n_joints, np.nan), joint_overload=np.zeros(c.n_joints),
         brick_utilisation=np.zeros(c.n_bricks), brick_slack=np.zeros(c.n_bricks),

@@ -108,8 +108,10 @@ class StabilityReport:
 def describe(rec: dict, limit: int = 5) -> list[str]:
     """Terminal lines for a :meth:`StabilityReport.record`."""
     if rec["stable"] is None:
-        return [f"  physics ({rec['support']}): undecided, the force LP ran out of time "
-                f"({rec['physics_seconds']:.2f} s)"]
+        why = ("the force LP ran out of time" if rec["physics_method"] == "lp-timeout" else
+               "the screen found no load path and the LP's budget was too small to try")
+        return [f"  physics ({rec['support']}): undecided, {why} ({rec['physics_seconds']:.2f} "
+                f"s; --physics-time S gives the LP more)"]
     state = "stable" if rec["stable"] else "UNSTABLE"
     lines = [f"  physics ({rec['support']}, {rec['physics_method']}): {state}, worst joint at "
              f"{100 * rec['max_utilisation']:.1f}% of its knobs' capacity, "
