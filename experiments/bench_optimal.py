@@ -12,7 +12,9 @@ the LNS's bricks, the final bricks and components, the fast per-layer bound, the
 CP-SAT bound (a third of the time), the certified bound (that or CP-SAT's whole-model
 bound, whichever is higher, over layouts with the fewest components), the certified gap
 ``100 (bricks - bound) / bricks``, whether the layout is proven optimal, and the seconds
-(in-process wall clock). Writes ``OUT.csv`` and ``OUT.md``.
+(in-process wall clock). Writes ``OUT.csv`` and ``OUT.md``. ``--layers-only`` skips the
+whole model (for medium models, where it does not fit in the time): the certified bound
+is then the per-layer CP-SAT bound within ``--time``.
 """
 
 from __future__ import annotations
@@ -32,13 +34,32 @@ from legocp.solve import WINDOW_SOLVERS
 from legocp.warm import WARM_STARTS
 
 
-def run(vox, seconds, seed, bound_constraint):
+def _layers_only(vox, lns, seconds):
+    """The per-layer bounds alone (no whole model), shaped like prove_optimal's answer."""
+    from types import SimpleNamespace
+
+    from legocp.bounds import brick_lower_bound, component_lower_bound
+    from legocp.graphs import owner_components
+
+    t0 = time.perf_counter()
+    fast = int(brick_lower_bound(vox, fast=True)["bound"])
+    layer = max(fast, int(brick_lower_bound(vox, time_limit=seconds)["bound"]))
+    comps = component_lower_bound(vox)
+    ok = owner_components(lns.owner, lns.n_bricks)[0] == comps
+    return SimpleNamespace(layout=lns, optimal=lns.n_bricks == layer and ok,
+                           bricks_bound=layer if ok else None, components_bound=comps,
+                           status="layers-only", seconds=time.perf_counter() - t0,
+                           stats={"fast_brick_bound": fast, "layer_brick_bound": layer})
+
+
+def run(vox, seconds, seed, bound_constraint, whole=True):
     t0 = time.perf_counter()
     lay = WARM_STARTS["op"](vox, seed=seed)
     lns = WINDOW_SOLVERS["exact"](vox, lay, seed=seed, warm="op").layout
     t_lns = time.perf_counter() - t0
-    r = prove_optimal(vox, lns, time_limit=seconds, seed=seed, force=True,
-                      bound_constraint=bound_constraint)
+    r = (prove_optimal(vox, lns, time_limit=seconds, seed=seed, force=True,
+                       bound_constraint=bound_constraint) if whole
+         else _layers_only(vox, lns, seconds))
     validate_layout(vox, r.layout)
     from legocp.graphs import owner_components
 
@@ -86,6 +107,8 @@ def main(argv=None) -> int:
     ap.add_argument("--time", type=float, default=60.0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--bound-constraint", action="store_true")
+    ap.add_argument("--layers-only", action="store_true",
+                    help="no whole model: the per-layer CP-SAT bound gets all of --time")
     ap.add_argument("--out", type=Path, default=Path("experiments/reports/exact/optimal"))
     args = ap.parse_args(argv)
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -95,7 +118,8 @@ def main(argv=None) -> int:
         for name in model_names(args.data, args.models):
             vox, _ = load(args.data, name, args.resolution)
             r = {"model": name, "resolution": args.resolution,
-                 **run(vox, args.time, args.seed, args.bound_constraint)}
+                 **run(vox, args.time, args.seed, args.bound_constraint,
+                       whole=not args.layers_only)}
             rows.append(r)
             if writer is None:
                 writer = csv.DictWriter(fh, fieldnames=list(r))
