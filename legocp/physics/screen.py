@@ -63,119 +63,123 @@ def load_path(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_N):
     z = np.asarray(z, dtype=np.int64) - int(np.min(z))
     force = c.weight.astype(np.float64).copy()
     moment = force[:, None] * c.centre  # F * q, summed over the loads
-    supported = _supported(c, z)
-    if not supported.all() and not _hang(c, z, supported, force, moment, pull, capacity):
-        return None
-    # top down over the supported bricks, handing loads to supported bricks only
-    keep = np.flatnonzero(supported[c.upper]
-                          & ((c.lower < 0) | supported[np.maximum(c.lower, 0)]))
-    jz = z[c.upper[keep]]
-    order = keep[np.argsort(-jz, kind="stable")]
-    layers = np.arange(int(z.max()), -1, -1)
-    starts = np.searchsorted(-z[c.upper[order]], -layers, side="left")
-    ends = np.append(starts[1:], len(order))
-    # knobs holding each brick from below (the support counts as many)
-    held = np.bincount(c.upper[keep], weights=np.where(c.lower[keep] < 0, 1e6,
-                                                       c.rect[keep, 1] - c.rect[keep, 0])
-                       * (c.rect[keep, 3] - c.rect[keep, 2]), minlength=n)
-    for s, e in zip(starts, ends):
-        js = order[s:e]
+    d = _ground_distance(c, z)
+    if not np.isfinite(d).all():
+        return None  # a part that touches neither the support nor anything that does
+    d = d.astype(np.int64)
+    lower_d = np.where(c.lower >= 0, d[np.maximum(c.lower, 0)], -1)
+    down = lower_d == d[c.upper] - 1  # joints that hand a load towards the support
+    up_ok = (c.lower >= 0) & (d[c.upper] == lower_d - 1)  # joints a brick can hang from
+    # knobs holding each brick from below towards the support (the support counts a lot)
+    area = (c.rect[:, 1] - c.rect[:, 0]) * (c.rect[:, 3] - c.rect[:, 2])
+    held = np.bincount(c.upper[down], weights=np.where(c.lower[down] < 0, 1e6, area[down]),
+                       minlength=n)
+    for level in range(int(d.max()), -1, -1):
         done = np.zeros(n, dtype=bool)
-        lo, up, r = c.lower[js], c.upper[js], c.rect[js]
-        q = moment[up] / force[up][:, None]
-        # 1. press: per brick, of the joints whose rectangle contains q, the one onto the
-        # best-held brick (most knobs under it), so that loads go where they can go on
-        inside = ((r[:, 0] - _EPS <= q[:, 0]) & (q[:, 0] <= r[:, 1] + _EPS)
-                  & (r[:, 2] - _EPS <= q[:, 1]) & (q[:, 1] <= r[:, 3] + _EPS))
-        sc = np.where(lo >= 0, held[np.maximum(lo, 0)], np.inf)
-        best = np.full(n, -np.inf)
-        np.maximum.at(best, up[inside], sc[inside])
-        take = _first_per_brick(np.flatnonzero(inside & (sc == best[up])), up)
-        _hand(force, moment, lo[take], up[take], q[take], np.ones(len(take)))
-        done[up[take]] = True
-        # 2. bridge, along x then along y
-        for axis in (0, 1):
-            todo = np.flatnonzero(~done[up])
-            if len(todo):
-                _bridge(force, moment, lo[todo], up[todo], r[todo], q[todo], axis, done)
-        todo = np.flatnonzero(~done[up] & (lo >= 0))
-        if len(todo):
-            _ray_bridge(force, moment, lo[todo], up[todo], r[todo], q[todo], done)
-        # 3. lever through the joint needing the least pull
-        todo = np.flatnonzero(~done[up] & (c.knobs[js] > 0))
-        if len(todo):
-            t = _lever_t(r[todo], q[todo])
-            best = np.zeros(n)
-            np.maximum.at(best, up[todo], t)
-            pick = _first_per_brick(todo[(t > 0) & (t == best[up[todo]])], up)
-            t = best[up[pick]]
-            f = force[up[pick]] * (1.0 / t - 1.0)
-            if np.any(f > capacity):
-                return None
-            pull[js[pick]] = f
-            _hand(force, moment, lo[pick], up[pick], q[pick], np.ones(len(pick)))
-            done[up[pick]] = True
-        if not done[up].all():
+        js = np.flatnonzero(down & (d[c.upper] == level))
+        if len(js):
+            _press_steps(c, js, force, moment, pull, capacity, held, done)
+        # what cannot be handed down hangs from the knobs above
+        hang = np.flatnonzero(up_ok & (lower_d == level) & ~done[np.maximum(c.lower, 0)])
+        if len(hang):
+            _hang(c, hang, force, moment, pull, capacity, done)
+        if not done[d == level].all():
             return None
     return pull
 
 
-def _supported(c: Contacts, z: np.ndarray) -> np.ndarray:
-    """``(n,) bool``: bricks with a chain of joints down to the support (the lowest layer,
-    and every brick on top of a supported one)."""
-    sup = z == 0
-    pair = np.flatnonzero(c.lower >= 0)
-    pz = z[c.upper[pair]]
-    for layer in range(1, int(z.max()) + 1):
-        j = pair[pz == layer]
-        sup[c.upper[j[sup[c.lower[j]]]]] = True
-    return sup
+def _ground_distance(c: Contacts, z: np.ndarray) -> np.ndarray:
+    """``(n,) float``: joints between each brick and the support (0 for the lowest layer;
+    inf where there is no path). Loads flow from each brick to neighbours one closer, so
+    processing far to near meets every brick after all that hand it a load."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import shortest_path
 
-
-def _hang(c: Contacts, z, supported, force, moment, pull, capacity) -> bool:
-    """Bottom up, hang each brick without support from one joint above it. The knob
-    centre ``b`` nearest ``q`` (shared between the up to four knobs around it) pulls the
-    brick up with ``P``; when ``b`` is not ``q`` the upper brick also presses it down with
-    ``P - F`` where the ray from ``q`` through ``b`` leaves the rectangle, at ``b + s (b -
-    q)``: ``P = F (1 + 1/s)``. The joint needing the least pull per knob is chosen; the
-    brick above then carries ``F`` at ``q``. False when some brick has no joint above it or
-    a knob would go over ``capacity``."""
-    hanging = ~supported
-    cand = np.flatnonzero((c.lower >= 0) & hanging[np.maximum(c.lower, 0)])
     n = c.n_bricks
-    for layer in np.unique(z[hanging]):
-        js = cand[z[c.lower[cand]] == layer]
-        h = c.lower[js]
-        if len(np.unique(h)) != int(np.count_nonzero(hanging & (z == layer))):
-            return False
-        r = c.rect[js]
-        q = moment[h] / force[h][:, None]
-        lo = np.column_stack([r[:, 0], r[:, 2]]) + 0.5
-        hi = np.column_stack([r[:, 1], r[:, 3]]) - 0.5
-        b = np.clip(q, lo, hi)
-        d = b - q
-        s = np.full(len(js), np.inf)
-        for axis in (0, 1):
-            edge = np.where(d[:, axis] > 0, r[:, 2 * axis + 1], r[:, 2 * axis])
-            with np.errstate(divide="ignore", invalid="ignore"):
-                sa = np.where(np.abs(d[:, axis]) > _EPS, (edge - b[:, axis]) / d[:, axis],
-                              np.inf)
-            s = np.minimum(s, sa)
-        # bilinear shares of the knob centres around b; the largest one binds
-        t = b - np.floor(b - 0.5) - 0.5
-        share = np.prod(np.maximum(t, 1 - t), axis=1)
-        need = force[h] * (1.0 + 1.0 / s) * share  # pull on the busiest knob
-        best = np.full(n, np.inf)
-        np.minimum.at(best, h, need)
-        take = _first_per_brick(np.flatnonzero(need == best[h]), h)
-        if np.any(need[take] > capacity):
-            return False
-        pull[js[take]] = force[h[take]] * (1.0 + 1.0 / s[take])
-        up = c.upper[js[take]]
-        f = force[h[take]]
-        np.add.at(force, up, f)
-        np.add.at(moment, up, f[:, None] * q[take])
-    return True
+    pair = c.lower >= 0
+    ground = np.flatnonzero(z == 0)
+    a = np.concatenate([c.lower[pair], np.full(len(ground), n)])
+    b = np.concatenate([c.upper[pair], ground])
+    g = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(n + 1, n + 1)).tocsr()
+    return shortest_path(g, directed=False, unweighted=True, indices=n)[:n] - 1
+
+
+def _press_steps(c, js, force, moment, pull, capacity, held, done) -> None:
+    """Steps 1-3 for the joints ``js`` (each handing its upper brick's load down); marks
+    the bricks handled in ``done``."""
+    n = c.n_bricks
+    lo, up, r = c.lower[js], c.upper[js], c.rect[js]
+    q = moment[up] / force[up][:, None]
+    # 1. press: per brick, of the joints whose rectangle contains q, the one onto the
+    # best-held brick (most knobs under it), so that loads go where they can go on
+    inside = ((r[:, 0] - _EPS <= q[:, 0]) & (q[:, 0] <= r[:, 1] + _EPS)
+              & (r[:, 2] - _EPS <= q[:, 1]) & (q[:, 1] <= r[:, 3] + _EPS))
+    sc = np.where(lo >= 0, held[np.maximum(lo, 0)], np.inf)
+    best = np.full(n, -np.inf)
+    np.maximum.at(best, up[inside], sc[inside])
+    take = _first_per_brick(np.flatnonzero(inside & (sc == best[up])), up)
+    _hand(force, moment, lo[take], up[take], q[take], np.ones(len(take)))
+    done[up[take]] = True
+    # 2. bridge, along x then along y, then in any direction
+    for axis in (0, 1):
+        todo = np.flatnonzero(~done[up])
+        if len(todo):
+            _bridge(force, moment, lo[todo], up[todo], r[todo], q[todo], axis, done)
+    todo = np.flatnonzero(~done[up] & (lo >= 0))
+    if len(todo):
+        _ray_bridge(force, moment, lo[todo], up[todo], r[todo], q[todo], done)
+    # 3. lever through the joint needing the least pull, where that is within capacity
+    todo = np.flatnonzero(~done[up] & (c.knobs[js] > 0))
+    if len(todo):
+        t = _lever_t(r[todo], q[todo])
+        best = np.zeros(n)
+        np.maximum.at(best, up[todo], t)
+        pick = _first_per_brick(todo[(t > 0) & (t == best[up[todo]])], up)
+        t = best[up[pick]]
+        f = force[up[pick]] * (1.0 / t - 1.0)
+        ok = f <= capacity
+        pick, f = pick[ok], f[ok]
+        pull[js[pick]] = f
+        _hand(force, moment, lo[pick], up[pick], q[pick], np.ones(len(pick)))
+        done[up[pick]] = True
+
+
+def _hang(c: Contacts, js, force, moment, pull, capacity, done) -> None:
+    """Hang bricks from one of the joints ``js`` above them (their lower brick is the one
+    that hangs). The knob centre ``b`` nearest ``q`` (shared between the up to four knobs
+    around it) pulls the brick up with ``P``; when ``b`` is not ``q`` the upper brick also
+    presses it down with ``P - F`` where the ray from ``q`` through ``b`` leaves the
+    rectangle, at ``b + s (b - q)``: ``P = F (1 + 1/s)``. The joint needing the least pull
+    per knob is chosen, if within ``capacity``; the brick above then carries ``F`` at
+    ``q``. Marks the bricks handled in ``done``."""
+    n = c.n_bricks
+    h = c.lower[js]
+    r = c.rect[js]
+    q = moment[h] / force[h][:, None]
+    lo = np.column_stack([r[:, 0], r[:, 2]]) + 0.5
+    hi = np.column_stack([r[:, 1], r[:, 3]]) - 0.5
+    b = np.clip(q, lo, hi)
+    d = b - q
+    s = np.full(len(js), np.inf)
+    for axis in (0, 1):
+        edge = np.where(d[:, axis] > 0, r[:, 2 * axis + 1], r[:, 2 * axis])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sa = np.where(np.abs(d[:, axis]) > _EPS, (edge - b[:, axis]) / d[:, axis], np.inf)
+        s = np.minimum(s, sa)
+    # bilinear shares of the knob centres around b; the largest one binds
+    t = b - np.floor(b - 0.5) - 0.5
+    share = np.prod(np.maximum(t, 1 - t), axis=1)
+    need = force[h] * (1.0 + 1.0 / s) * share  # pull on the busiest knob
+    best = np.full(n, np.inf)
+    np.minimum.at(best, h, need)
+    take = _first_per_brick(np.flatnonzero(need == best[h]), h)
+    take = take[need[take] <= capacity]
+    pull[js[take]] = force[h[take]] * (1.0 + 1.0 / s[take])
+    up = c.upper[js[take]]
+    f = force[h[take]]
+    np.add.at(force, up, f)
+    np.add.at(moment, up, f[:, None] * q[take])
+    done[h[take]] = True
 
 
 def _first_per_brick(idx: np.ndarray, up: np.ndarray) -> np.ndarray:
