@@ -74,6 +74,11 @@ WARM_MODES = ("shell", "solid", "pruned", "best")
 #: At most this many connect / stand rounds (each adds columns, then re-runs the search).
 MAX_ROUNDS = 6
 
+#: Slices of the brick search (each followed by pruning, and with ``stable`` by an
+#: analysis); one fewer without ``stable``. Every slice restarts the window search, which
+#: costs about a second at 125k voxels.
+SLICES = 3
+
 
 @dataclass
 class Hollowed:
@@ -513,7 +518,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     # slices, each followed by an analysis (and columns where it broke the stand); the
     # best stable layout is kept.
     best = (state, report) if report is not None and report.stable else None
-    slices = 3
+    slices = SLICES if stable else max(1, SLICES - 1)
     pruned = pruned0
     for i in range(slices):
         if not search or interrupted:
