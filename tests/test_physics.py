@@ -335,6 +335,23 @@ def test_screen_answers_only_when_the_lp_says_stable(rows, support):
         assert lp.max_utilisation <= auto.max_utilisation + 1e-6
 
 
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data(), st.sampled_from(["table", "plate"]))
+def test_screen_is_sound_on_warm_start_layouts(data, support):
+    """Dense layouts of random shapes (OP warm start), where the screen often answers."""
+    from strategies import voxel_grids
+
+    from legocp.solve import solve
+
+    vox = data.draw(voxel_grids(max_side=6, max_height=4))
+    layout = solve(vox, warm="op", windows="none", bounds=False, physics=None).layout
+    auto = analyze(layout, support)
+    if auto.method == "screen":
+        lp = analyze(layout, support, method="lp")
+        assert auto.stable and lp.stable
+        assert lp.max_utilisation <= auto.max_utilisation + 1e-6
+
+
 # ---------------------------------------------------------------------------------------
 # command line
 
