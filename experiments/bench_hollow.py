@@ -3,7 +3,9 @@
 Usage::
 
     python experiments/bench_hollow.py [--data DIR] [--models A,B] [--resolutions low,medium]
-        [--ks 1,2,3] [--warm shell|solid|best] [--stable] [--seed N] [--out CSV]
+        [--ks 1,2,3] [--warm pruned|solid|shell|best] [--stable] [--physics-time S]
+        [--seed N] [--out CSV] [--pictures DIR]
+    python experiments/bench_hollow.py --summarize CSV [CSV ...]
 
 For each model, resolution and K: voxels kept (shell + supports), bricks, components,
 stable or not and the worst joint utilisation (the force analysis of :mod:`legocp.physics`
@@ -43,6 +45,42 @@ FIELDS = ("model", "resolution", "k", "voxels", "shell", "supports", "kept", "br
           "solid_seconds", "saved", "ratio", "brickr_bricks", "brickr_components")
 
 
+def summarize(paths) -> None:
+    """Print the per resolution and K tables (markdown) of the CSV files ``paths``."""
+    import statistics as st
+
+    for path in paths:
+        rows = list(csv.DictReader(open(path)))
+        print(f"{path}\n")
+        print("| res | K | models | 1 component | stable yes/no/undecided | kept / solid "
+              "voxels | bricks | solid bricks | hollow / solid (min-max) | s | solid s |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
+        for res in ("low", "medium", "high"):
+            for k in ("1", "2", "3"):
+                g = [r for r in rows if r["resolution"] == res and r["k"] == k]
+                if not g:
+                    continue
+                ratio = [float(r["ratio"]) for r in g]
+                stab = [r["stable"] for r in g]
+                yes, no = stab.count("True"), stab.count("False")
+                print(f"| {res} | {k} | {len(g)} | {sum(r['components'] == '1' for r in g)} | "
+                      f"{yes}/{no}/{len(g) - yes - no} | "
+                      f"{st.mean(int(r['kept']) / int(r['voxels']) for r in g):.3f} | "
+                      f"{st.mean(int(r['bricks']) for r in g):.1f} | "
+                      f"{st.mean(int(r['solid_bricks']) for r in g):.1f} | "
+                      f"{st.mean(ratio):.3f} ({min(ratio):.3f}-{max(ratio):.3f}) | "
+                      f"{st.mean(float(r['seconds']) for r in g):.3f} | "
+                      f"{st.mean(float(r['solid_seconds']) for r in g):.3f} |")
+        print()
+        for r in rows:
+            if r["brickr_bricks"]:
+                print(f"* {r['model']} {r['resolution']} K={r['k']}: {r['bricks']} bricks, "
+                      f"{r['components']} component(s), {r['seconds']} s; Brickr (issue 11) "
+                      f"{r['brickr_bricks']} bricks, {r['brickr_components']} component(s): "
+                      f"ratio {int(r['bricks']) / int(r['brickr_bricks']):.3f}")
+        print()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--data", type=Path, default=default_data())
@@ -55,9 +93,14 @@ def main(argv=None) -> int:
                     help="seconds per stability analysis (default: as solve_hollow)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--summarize", nargs="+", type=Path, metavar="CSV",
+                    help="only print the tables of these result files")
     ap.add_argument("--pictures", type=Path, default=None,
                     help="folder for cut-open pictures (supports orange) of every run")
     args = ap.parse_args(argv)
+    if args.summarize:
+        summarize(args.summarize)
+        return 0
     rows = []
     print(" | ".join(FIELDS))
     for res in args.resolutions.split(","):
