@@ -85,7 +85,11 @@ def test_progress_messages_name_the_stage(monkeypatch):
     monkeypatch.setattr(merge, "PROGRESS_SECONDS", 0.0)
     seen = []
     op_warm_start(np.ones((6, 6, 3), bool), seed=0, progress=seen.append)
-    assert seen and all(m.startswith("warm start op: stage ") for m in seen)
+    # the preparation steps first (each a second or more on 10^7 voxels), then the loop
+    assert seen[:3] == ["warm start op: preparing (border voxels)",
+                        "warm start op: preparing (1x1 bricks)",
+                        "warm start op: preparing (directions)"]
+    assert len(seen) > 3 and all(m.startswith("warm start op: stage ") for m in seen[3:])
     assert seen[-1].endswith("% merged") and "/11" in seen[-1]
 
 
@@ -247,6 +251,8 @@ def stop_during_warm_start(side: int, sig: int, after: float | None) -> tuple[fl
     try:
         if after is None:
             line = proc.stdout.readline()
+            while line.startswith("warm start op: preparing"):  # the setup before the loop
+                line = proc.stdout.readline()
             assert line.startswith("warm start op: stage"), line + proc.stderr.read()
         else:
             time.sleep(after)

@@ -67,11 +67,6 @@ def aggregate(voxels: np.ndarray, mode: int, seed: int = 0, surface: np.ndarray 
     ``labels`` and ``progress`` are passed to :func:`legocp.warm.merge.merge_bricks`;
     progress messages are prefixed with ``"warm start op: "`` (or ``random``).
     """
-    voxels = check_voxels(voxels)
-    border_vox = surface_voxels(voxels) if surface is None else (np.asarray(surface, bool)
-                                                                 & voxels)
-    rows, owner = unit_layout(voxels)
-    border = border_vox[voxels]
     report = None
     if progress is not None:
         name = "random" if mode == MODE_RANDOM else "op"
@@ -79,6 +74,19 @@ def aggregate(voxels: np.ndarray, mode: int, seed: int = 0, surface: np.ndarray 
         def report(msg: str) -> None:
             progress(f"warm start {name}: {msg}")
 
+    # On big grids (10^7 voxels) each preparation step takes a second or more: saying
+    # which one runs puts a progress line up from the first second, not after the setup.
+    if report:
+        report("preparing (border voxels)")
+    voxels = check_voxels(voxels)
+    border_vox = surface_voxels(voxels) if surface is None else (np.asarray(surface, bool)
+                                                                 & voxels)
+    if report:
+        report("preparing (1x1 bricks)")
+    rows, owner = unit_layout(voxels)
+    border = border_vox[voxels]
+    if report:
+        report("preparing (directions)")
     merged = merge_bricks(owner, rows, border, preferred_directions(voxels),
                           schedule=schedule, mode=mode, seed=seed, labels=labels,
                           progress=report)
