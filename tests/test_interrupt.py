@@ -22,7 +22,9 @@ def test_signal_writes_best_layout_and_exits_130(tmp_path, sig):
     proc = subprocess.Popen(
         [sys.executable, "-m", "legocp.cli", "solve", str(path), "--time-limit", "120",
          "--greedy-share", "0.01", "--out", str(out), "--json"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        # started with SIGINT ignored (a background job), Python would ignore Ctrl-C
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(6)  # interpreter start (slow on a loaded machine), warm start, a few windows
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)

@@ -25,10 +25,16 @@ from legocp.solve import solve
 REACTION = 15.0
 
 
+def _default_sigint():
+    # A child started with SIGINT ignored (as by a shell's background job, which CI may
+    # be) never turns Ctrl-C into KeyboardInterrupt: give it the default disposition.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(args, tmp_path):
     return subprocess.Popen([sys.executable, "-m", "legocp.cli", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=tmp_path)
+                            cwd=tmp_path, preexec_fn=_default_sigint)
 
 
 def _signal_and_wait(proc, sig, after: float):
