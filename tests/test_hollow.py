@@ -215,3 +215,17 @@ def test_cli_hollow_layout_file_is_read_back_by_render_export_analyze(tmp_path, 
     with pytest.raises(SystemExit) as exc:
         main(["solve", str(src), "--hollow", "0", "--quiet"])
     assert exc.value.code == EXIT_BAD_INPUT
+
+
+def test_bench_hollow_method_on_a_bricks_model(bricks_dir):
+    """``legocp bench --methods op+hollow2``: the job solves the hollow model and its
+    record carries the hollow statistics."""
+    from legocp.bench.jobs import HOLLOW_METHODS, METHODS, make_jobs, run_job
+
+    assert set(HOLLOW_METHODS) <= set(METHODS)
+    (job,) = make_jobs(bricks_dir, models=["kitten"], resolutions=["low"],
+                       methods=["op+hollow2"], runs=1, time_limit=0.2)
+    rec = run_job(job.spec())
+    assert rec["status"] == "ok" and rec["hollow"]["k"] == 2
+    assert rec["components"] == 1
+    assert rec["voxels"] == rec["hollow"]["built_voxels"]
