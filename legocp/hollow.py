@@ -354,7 +354,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
                  warm_mode: str = "pruned", windows: str = "exact", seed: int = 0,
                  time_limit: float | None = None, workers: int = 1, progress=None,
                  bounds: bool = True, prove_time: float = 10.0, bound_time: float = 0.0,
-                 surface: np.ndarray | None = None, schedule: str = "full",
+                 surface: np.ndarray | None = None, border: np.ndarray | None = None,
+                 schedule: str = "full",
                  physics_time: float | None = None, **window_options):
     """Solve the hollow model of ``voxels`` with a shell of thickness ``k``.
 
@@ -377,6 +378,9 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         The warm start, see the module docstring.
     windows : {"exact", "none"}
         ``"none"``: no search after the warm start and the columns.
+    surface, border : (X, Y, Z) bool, optional
+        As in :func:`legocp.solve.solve`: where the metrics look for secondary components,
+        and the border voxels of OP's Equation 1 on the solid.
     time_limit : float, optional
         The whole search's budget; default :func:`legocp.lns.auto_time_limit` of the
         *solid*'s voxel count (the budget a solid solve of the same shape gets).
@@ -431,10 +435,10 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         lay = op_warm_start(shell, seed=seed, schedule=schedule)
         starts.append(("shell", Hollowed(shell.copy(), lay)))
     if warm_mode in ("solid", "best"):
-        lay = op_warm_start(voxels, seed=seed, surface=surface, schedule=schedule)
+        lay = op_warm_start(voxels, seed=seed, surface=border, schedule=schedule)
         starts.append(("solid", hollow_from_solid(lay, shell)))
     if warm_mode == "pruned":  # the solid solved as by `legocp solve`, then pruned
-        lay = op_warm_start(voxels, seed=seed, surface=surface, schedule=schedule)
+        lay = op_warm_start(voxels, seed=seed, surface=border, schedule=schedule)
         solid_state, _, interrupted = _search(Hollowed(voxels.copy(), lay), left(0.5), seed,
                                               True, workers, progress, **opts)
         pruned_state, pruned0 = prune_supports(solid_state, shell, rng)
@@ -545,7 +549,10 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         report = _stability(state.layout, support,
                             0.2 * seconds if physics_time is None else physics_time)
     validate_layout(voxels, state.layout, optional=interior)
-    metrics = layout_metrics(state.solid, state.layout, surface=None, seed=seed)
+    # secondary components on the given surface, where it is built (default: the built
+    # solid's own border)
+    metrics = layout_metrics(state.solid, state.layout, seed=seed,
+                             surface=None if surface is None else surface & state.solid)
     used = int((state.solid & interior).sum())
     metrics["hollow"] = {
         "k": int(k), "shell_voxels": int(shell.sum()), "interior_voxels": int(interior.sum()),
