@@ -4,18 +4,21 @@ Each subcommand is a pair of functions, ``_add_NAME(parser)`` and ``_run_NAME(ar
 listed in :data:`COMMANDS`; the run function returns the exit code. Stages are called
 through :mod:`legocp.solve` and friends; nothing here computes layouts itself.
 
-Exit codes: 0 success (one connected component), 2 bad input, 3 more than one component,
-4 unbuildable proven, 130 interrupted.
+Exit codes: 0 success (one connected component), 2 bad input, 3 more than one component
+(or no layout at all: ``--warm none`` out of time), 4 unbuildable proven, 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 import time
 from pathlib import Path
+
+from .text import plural  # "1 brick", "2 bricks" in every message (imports nothing)
 
 __all__ = ["main", "COMMANDS", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_DISCONNECTED",
            "EXIT_UNBUILDABLE", "EXIT_INTERRUPTED", "Progress"]
@@ -30,6 +33,21 @@ EXIT_INTERRUPTED = 130
 
 class UserError(Exception):
     """Bad input: reported as one line on stderr, exit code 2, nothing written."""
+
+
+def _check_outputs(*pairs, folders=()) -> None:
+    """Refuse, before any work, output paths that must not or cannot be written:
+    ``pairs`` of (path, option) for files, ``folders`` likewise for output folders
+    (see legocp.outputs)."""
+    from .outputs import OutputError, check_output_dir, check_outputs
+
+    try:
+        check_outputs(*pairs)
+        for path, what in folders:
+            if path is not None:
+                check_output_dir(path, what)
+    except OutputError as exc:
+        raise UserError(str(exc)) from None
 
 
 class Progress:
@@ -70,52 +88,68 @@ def default_model() -> Path:
     return DEFAULT_MODEL
 
 
-def _add_solve(p: argparse.ArgumentParser) -> None:
-    from .exact.whole import MAX_WHOLE_VOXELS
-    from .solve import WARM_CHOICES, WINDOW_SOLVERS
+#: ``solve``'s choices and limits, hard-coded so that building the parser imports nothing
+#: (``legocp --help`` in under 0.3 s); tests/test_startup.py checks that they match
+#: legocp.solve.WARM_CHOICES, legocp.solve.WINDOW_SOLVERS and
+#: legocp.exact.whole.MAX_WHOLE_VOXELS.
+WARM_CHOICES = ("op", "random", "none")
+WINDOW_CHOICES = ("exact", "greedy", "heuristic", "none")
+MAX_WHOLE_VOXELS = 5000
 
+
+def _add_solve(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", nargs="?", help="voxel grid (.npy, .npz, .binvox) or mesh; "
                    "default: the bundled model")
     p.add_argument("--warm", choices=WARM_CHOICES, default="op",
                    help="warm start: op (outside-in priorities), random (the paper's "
-                        "baseline), or none: one exact CP-SAT model of the whole shape, "
-                        f"refused above {MAX_WHOLE_VOXELS} voxels without --force "
-                        "(default: op)")
-    p.add_argument("--windows", choices=sorted(WINDOW_SOLVERS), default="exact",
-                   help="window re-solving after the warm start: exact (CP-SAT LNS), "
-                        "heuristic (the paper's Algorithm 2) or none (default: exact)")
+                        "baseline), or none: the old name of --prove-optimal, with "
+                        "--time-limit its seconds (default: op)")
+    p.add_argument("--prove-optimal", type=_positive_float, nargs="?", const=60.0,
+                   default=None, metavar="S",
+                   help="after the search, one CP-SAT model of the whole shape for S "
+                        "seconds (default 60) from the search's layout: a proven optimum "
+                        "or a certified gap, never a worse layout; refused above "
+                        f"{MAX_WHOLE_VOXELS} voxels without --force")
+    p.add_argument("--windows", choices=sorted(WINDOW_CHOICES), default="exact",
+                   help="window re-solving after the warm start: exact (greedy and "
+                        "CP-SAT windows), greedy (greedy re-tiling and Algorithm 2 only, "
+                        "no CP-SAT), heuristic (the paper's Algorithm 2) or none "
+                        "(default: exact)")
     p.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
                    help="seconds for the window search (default: scaled to the shape, "
                         "0.4 of Brickr's time; 60 for --warm none)")
     p.add_argument("--window-time", type=_positive_float, default=1.0, metavar="S",
                    help="CP-SAT's limit per window (default: 1)")
-    p.add_argument("--max-windows", type=int, default=None, metavar="N",
+    p.add_argument("--max-windows", type=_int_at_least(0), default=None, metavar="N",
                    help="stop after N windows")
-    p.add_argument("--patience", type=int, default=None, metavar="K",
+    p.add_argument("--patience", type=_int_at_least(1), default=None, metavar="K",
                    help="stop after K windows in a row without improvement")
-    p.add_argument("--workers", type=int, default=1, metavar="N",
+    p.add_argument("--workers", type=_int_at_least(1), default=1, metavar="N",
                    help="CP-SAT workers per solve; more than one is not deterministic "
                         "(default: 1)")
     p.add_argument("--force", action="store_true",
-                   help="allow --warm none on shapes above its size limit")
+                   help="go past the size limits: --warm none above its voxel limit, and "
+                        "grids whose estimated memory is above what the machine can "
+                        "spare (see legocp.limits)")
     p.add_argument("--no-bounds", dest="bounds", action="store_false",
                    help="skip the lower bounds on bricks and components (and the proofs)")
-    p.add_argument("--bound-time", type=float, default=0.0, metavar="S",
+    p.add_argument("--bound-time", type=_nonnegative_float, default=0.0, metavar="S",
                    help="seconds for the per-layer CP-SAT brick bound; 0 (default): the "
                         "fast bound, no solver")
-    p.add_argument("--prove-time", type=float, default=10.0, metavar="S",
+    p.add_argument("--prove-time", type=_nonnegative_float, default=10.0, metavar="S",
                    help="seconds for proving detached components unavoidable, when any "
                         "remain (default: 10; 0 skips it)")
-    p.add_argument("--greedy-share", type=_positive_float, default=0.5, metavar="F",
-                   help="share of the time for greedy re-tiling windows before the exact "
-                        "ones (default: 0.5)")
+    p.add_argument("--greedy-share", type=_positive_float, default=1.0, metavar="F",
+                   help="share of the remaining time that greedy re-tiling cycles may use "
+                        "before the exact windows; they stop sooner once a cycle saves "
+                        "under 0.2%% (default: 1, until they stall)")
     p.add_argument("--schedule", choices=["full", "listing"], default="full",
                    help="Algorithm 1 merge schedule: all 11 sizes (full) or the listing's, "
                         "which stops at 2x4 partners (default: full)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     p.add_argument("--up", choices=["x", "y", "z"], default=None,
                    help="up axis of the input file (default: z for numpy, y for binvox)")
-    p.add_argument("--volume", type=float, default=0.7,
+    p.add_argument("--volume", type=_positive_float, default=0.7,
                    help="litres, for a mesh input: it is voxelized first as by "
                         "'legocp voxelize' (default: 0.7)")
     p.add_argument("--shell", help="surface voxels (.npy, e.g. BRICKS *_out.npy) for the "
@@ -128,19 +162,105 @@ def _add_solve(p: argparse.ArgumentParser) -> None:
                    help="also write an LDraw model, as by 'legocp export'")
     p.add_argument("--render", type=_PNG_PATH, metavar="OUT.png",
                    help="also write a picture of the model, as by 'legocp render'")
+    _add_physics_options(p)
+    g = p.add_argument_group("hollow models (legocp.hollow)")
+    g.add_argument("--hollow", type=_int_at_least(1), default=None, metavar="K",
+                   help="build the shell of thickness K (every voxel within K cells of an "
+                        "empty one, Brickr's pre-hollowing) and only the interior voxels "
+                        "it needs as supports")
+    g.add_argument("--hollow-warm", choices=["pruned", "solid", "shell", "best"],
+                   default="pruned",
+                   help="with --hollow: the solid solved then pruned (fewest bricks "
+                        "measured on BRICKS), OP on the solid then hollowed, OP on the "
+                        "shell alone (fewest voxels), or solid and shell, the better after "
+                        "connecting (default: pruned)")
+    if "--stable" not in p._option_string_actions:  # the physics options may define it
+        g.add_argument("--stable", action="store_true",
+                       help="with --hollow: add supports under bricks the stability "
+                            "analysis finds failing (on --support), keep a stable layout")
+        p.set_defaults(stable_needs_hollow=True)
+    p.add_argument("--no-physics", dest="physics", action="store_false",
+                   help="skip the static stability analysis of the result")
+    _add_colour_options(p)
+
+
+def _add_physics_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--support", choices=["table", "plate"], default="table",
+                   help="what the bottom layer stands on for the stability analysis: a "
+                        "table (pushes only) or a baseplate (its studs hold it down too; "
+                        "default: table)")
+    p.add_argument("--physics-time", type=_positive_float, default=None, metavar="S",
+                   help="seconds for the stability LP; past them the analysis is "
+                        "undecided (default: analyze none, solve a fifth of its time)")
+
+
+def _add_colour_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("colour (legocp.colour)")
+    g.add_argument("--colors", action="store_true",
+                   help="build in the input's colours: a textured or vertex-coloured mesh "
+                        "(.obj+.mtl+image, .glb, .ply), a coloured .npz (voxels + rgb) or a "
+                        "MagicaVoxel .vox (always coloured); visible voxels keep their "
+                        "nearest palette colour (CIEDE2000), each brick has one colour")
+    g.add_argument("--palette", default="bricks", metavar="NAME|FILE",
+                   help="LEGO colours to match: bricks (default: 12 colours all 11 bricks "
+                        "are made in), current (44 solid colours in production), grey, or "
+                        "an LDConfig.ldr / CSV file (ldraw,name,rgb)")
+    g.add_argument("--dither", action="store_true",
+                   help="ordered dithering between the two nearest palette colours")
+    g.add_argument("--interior-color", type=_color_type, default=None, metavar="N",
+                   help="LDraw colour of bricks that show no face (default: the colour "
+                        "most bricks have)")
+
+
+def _load_coloured_input(args):
+    """``(path, voxels, source record, ColouredShape)`` of a coloured input."""
+    from .colour.colored import coloured_input
+    from .colour.palette import PaletteError
+    from .mesh import PITCH, MeshError
+    from .source import MESH_KIND, source_record
+    from .voxels import VoxelError
+
+    src = Path(args.input) if args.input else default_model()
+    progress = Progress("voxelize")
+    try:
+        shape = coloured_input(src, palette=args.palette, dither=args.dither, up=args.up,
+                               volume=args.volume, progress=progress)
+    except (VoxelError, MeshError, PaletteError) as exc:
+        raise UserError(str(exc)) from None
+    finally:
+        progress.done()
+    if shape.voxelization is not None:
+        record = source_record(src, shape.solid, kind=MESH_KIND, up=args.up or "z",
+                               volume=args.volume, orient=True,
+                               angle=shape.voxelization.angle, pitch=PITCH)
+    else:
+        record = source_record(src, shape.solid, up=args.up)
+    return src, shape.solid, record, shape
 
 
 def _load_input(path: str | None, up: str | None, volume: float = 0.7):
-    from .mesh import MESH_SUFFIXES
-    from .voxels import VoxelError, load_voxels
+    """``(path, voxels)`` of a grid file or mesh (voxelized at ``volume`` litres)."""
+    src, voxels, _ = _load_input_source(path, up, volume)
+    return src, voxels
+
+
+def _load_input_source(path: str | None, up: str | None, volume: float = 0.7):
+    """``(path, voxels, source record)``; the record goes into layout files so that
+    ``export``, ``render``, ``prove`` and ``analyze`` re-create the same voxels
+    (legocp.source)."""
+    from .mesh import MeshError
+    from .source import load_input
+    from .voxels import VoxelError
 
     src = Path(path) if path else default_model()
-    if src.suffix.lower() in MESH_SUFFIXES:  # a mesh: voxelize it at `volume` litres first
-        return src, _voxelize_mesh(src, volume, up=up or "z").solid
+    progress = Progress("voxelize")
     try:
-        return src, load_voxels(src, up=up)
-    except VoxelError as exc:
+        voxels, record = load_input(src, up=up, volume=volume, progress=progress)
+    except (VoxelError, MeshError) as exc:
         raise UserError(str(exc)) from None
+    finally:
+        progress.done()
+    return src, voxels, record
 
 
 def _positive_float(text: str) -> float:
@@ -153,15 +273,87 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _nonnegative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not value >= 0:  # also refuses NaN
+        raise argparse.ArgumentTypeError(f"must be 0 or more, got {text}")
+    return value
+
+
+def _int_at_least(low: int):
+    """An argparse ``type``: an integer >= ``low``, refused at parse time (before any
+    work) rather than failing later with a misleading message."""
+
+    def check(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be at least {low}, got {value}")
+        return value
+
+    return check
+
+
+def _check_size(voxels, args) -> None:
+    """Refuse (UserError) a grid whose estimated memory is above what the machine can
+    spare unless --force; above legocp.limits.WARN_VOXELS print the estimate first."""
+    from .limits import TooLarge, check_size, duration
+
+    def warn(message: str) -> None:
+        if not args.quiet:
+            from .lns import auto_time_limit
+
+            n = int(voxels.sum())
+            search = args.time_limit if args.time_limit is not None else auto_time_limit(n)
+            print(f"legocp solve: {message}, then {duration(search)} of window search "
+                  f"(--time-limit); Ctrl-C stops it with the best layout so far",
+                  file=sys.stderr, flush=True)
+
+    try:
+        check_size(int(voxels.sum()), force=args.force, warn=warn,
+                   physics=getattr(args, "physics", True))
+    except TooLarge as exc:
+        raise UserError(str(exc)) from None
+
+
+def _hollow_solver(args):
+    """A stand-in for :func:`legocp.solve.solve` that solves the hollow model of
+    ``--hollow K`` (:func:`legocp.hollow.solve_hollow`) with the solve's options."""
+    if getattr(args, "colors", False) or str(args.input or "").lower().endswith(".vox"):
+        raise UserError("--hollow does not take coloured input (--colors, .vox) yet")
+    if args.warm != "op" or getattr(args, "prove_optimal", None) is not None:
+        raise UserError("--hollow starts from OP (--hollow-warm); it takes neither --warm "
+                        f"{args.warm} nor --prove-optimal")
+    if args.windows not in ("exact", "none"):
+        raise UserError(f"--hollow takes --windows exact or none, not {args.windows}")
+    from .hollow import solve_hollow
+
+    def run(voxels, *, warm, windows, labels=None, physics="table", physics_time=None,
+            prove_optimal=None, force=False, **options):
+        return solve_hollow(voxels, args.hollow, stable=args.stable,
+                            support=physics or "table", physics=physics is not None,
+                            physics_time=physics_time, warm_mode=args.hollow_warm,
+                            windows=windows, **options)
+
+    return run
+
+
 def _run_solve(args) -> int:
-    from .exact.whole import WholeModelTooLarge
     from .layout import write_layout
     from .solve import NoLayoutFound, solve
     from .voxels import VoxelError, load_voxels
 
-    if args.out and Path(args.out).is_dir():
-        raise UserError(f"--out {args.out} is a directory; give a file name")
-    src, voxels = _load_input(args.input, args.up, args.volume)
+    _check_outputs((args.out, "--out"), (args.ldraw, "--ldraw"), (args.render, "--render"))
+    shape = None  # the coloured shape, with --colors or a .vox input
+    if args.colors or str(args.input or "").lower().endswith(".vox"):
+        src, voxels, record, shape = _load_coloured_input(args)
+    else:
+        src, voxels, record = _load_input_source(args.input, args.up, args.volume)
     shell = None
     if args.shell:
         try:
@@ -170,6 +362,11 @@ def _run_solve(args) -> int:
             raise UserError(str(exc)) from None
         if shell.shape != voxels.shape:
             raise UserError(f"--shell grid {shell.shape} != input grid {voxels.shape}")
+    _check_size(voxels, args)
+    if args.hollow is not None:  # --hollow K: legocp.hollow, with the same options
+        solve = _hollow_solver(args)
+    elif args.stable and getattr(args, "stable_needs_hollow", False):
+        raise UserError("--stable needs --hollow K (supports come from the interior)")
     progress = Progress("solve", enabled=False if args.quiet else None)
     try:
         result = solve(voxels, warm=args.warm, windows=args.windows, seed=args.seed,
@@ -178,22 +375,49 @@ def _run_solve(args) -> int:
                        window_time=args.window_time, max_windows=args.max_windows,
                        patience=args.patience, greedy_share=args.greedy_share,
                        bounds=args.bounds, prove_time=args.prove_time,
-                       bound_time=args.bound_time)
-    except (WholeModelTooLarge, NoLayoutFound) as exc:
-        raise UserError(str(exc)) from None
+                       bound_time=args.bound_time,
+                       labels=None if shape is None else shape.labels,
+                       physics=args.support if args.physics else None,
+                       physics_time=args.physics_time, prove_optimal=args.prove_optimal)
+    except NoLayoutFound as exc:
+        # a search that ran out of time is not bad input: the "no connected layout" code
+        print(f"legocp solve: {exc}", file=sys.stderr)
+        return EXIT_DISCONNECTED
+    except ValueError as exc:
+        # legocp.exact.whole (and OR-Tools with it) is imported only for --warm none
+        whole = sys.modules.get("legocp.exact.whole")
+        if whole is not None and isinstance(exc, whole.WholeModelTooLarge):
+            raise UserError(str(exc)) from None
+        raise
     finally:
         progress.done()
+    codes = None  # LDraw colour per brick of a coloured solve
+    if shape is not None:
+        from .colour.colored import colour_layout
+        from .colour.palette import PaletteError
+
+        try:
+            codes, colour_stats = colour_layout(result.layout, shape, args.interior_color)
+        except PaletteError as exc:
+            raise UserError(f"--interior-color: {exc}") from None
+        result.metrics.setdefault("colour", {}).update(colour_stats)
     summary = {"input": str(src), **result.summary()}
     if args.out:
+        from .outputs import OutputError
+
         try:
             write_layout(args.out, result.layout, metrics=result.metrics,
-                         solver=result.solver_info, source={"path": str(src)})
+                         solver=result.solver_info, source=record, colors=codes,
+                         hollow=args.hollow)
+        except OutputError as exc:
+            raise UserError(str(exc)) from None
         except OSError as exc:
             raise UserError(f"cannot write {args.out}: {exc.strerror or exc}") from None
     if args.ldraw or args.render:  # shortcuts for 'legocp export' and 'legocp render'
         from .export import write_outputs
 
-        for path in write_outputs(result.layout, ldraw=args.ldraw, render=args.render):
+        for path in write_outputs(result.layout, ldraw=args.ldraw, render=args.render,
+                                  colors=codes):
             if not args.quiet:
                 print(f"legocp solve: {path} written", file=sys.stderr)
     if args.json:
@@ -203,6 +427,8 @@ def _run_solve(args) -> int:
         if args.out:
             print(f"layout written to {args.out}")
     if result.interrupted:
+        print("legocp solve: interrupted; the best complete layout so far is the result",
+              file=sys.stderr)
         return EXIT_INTERRUPTED
     if result.metrics["components"] == 1:
         return EXIT_OK
@@ -226,7 +452,7 @@ def _add_mesh_options(p: argparse.ArgumentParser) -> None:
 
 def _add_voxelize(p: argparse.ArgumentParser) -> None:
     p.add_argument("mesh", help="triangle mesh (.obj, .ply, .stl, .off)")
-    p.add_argument("--volume", type=float, required=True,
+    p.add_argument("--volume", type=_positive_float, required=True,
                    help="target volume in litres (BRICKS: 0.7, 7, 70)")
     _add_mesh_options(p)
     p.add_argument("--out", required=True, help="solid voxels (.npy, BRICKS *_fill.npy)")
@@ -255,6 +481,7 @@ def _run_voxelize(args) -> int:
     from .dataset import save_npy_atomic
 
     t0 = time.monotonic()
+    _check_outputs((args.out, "--out"), (args.shell, "--shell"))
     vox = _voxelize_mesh(args.mesh, args.volume, args.orient, args.up, args.allow_open)
     save_npy_atomic(args.out, vox.solid)
     if args.shell:
@@ -268,10 +495,13 @@ def _run_voxelize(args) -> int:
     else:
         x, y, z = vox.solid.shape
         print(f"{args.mesh}: {args.volume:g} L, grid {x} x {y} x {z}, "
-              f"rotated {-vox.angle:.2f} deg about z")
+              f"rotated {0.0 - vox.angle:.2f} deg about z")  # 0.0 -: no "-0.00"
         for r in vox.repairs:
             print(f"  repair: {r}")
-        print("  " + ", ".join(f"{k} {v}" for k, v in stats.items()))
+        from .mesh import describe_stats
+
+        for line in describe_stats(stats):  # each count says what it counts
+            print(f"  {line}")
         print(f"solid written to {args.out}" + (f", shell to {args.shell}" if args.shell else ""))
     return EXIT_OK
 
@@ -300,6 +530,7 @@ def _run_dataset(args) -> int:
         raise UserError(str(exc)) from None
     if args.jobs < 1:
         raise UserError(f"--jobs must be at least 1, got {args.jobs}")
+    _check_outputs(folders=[(args.out_dir, "output folder")])
 
     def progress(message: str) -> None:
         print(message, file=sys.stderr, flush=True)
@@ -310,8 +541,8 @@ def _run_dataset(args) -> int:
                             progress=progress)
     except MeshError as exc:
         raise UserError(str(exc)) from None
-    print(f"{res['done']} voxelizations made, {res['skipped']} already there, "
-          f"{len(res['failed'])} meshes failed; table in {res['csv']}")
+    print(f"{plural(res['done'], 'voxelization')} made, {res['skipped']} already there, "
+          f"{plural(len(res['failed']), 'mesh', 'meshes')} failed; table in {res['csv']}")
     for name, msg in res["failed"].items():
         print(f"  failed: {msg}", file=sys.stderr)
     return EXIT_BAD_INPUT if res["failed"] else EXIT_OK
@@ -385,18 +616,43 @@ def _add_export(p: argparse.ArgumentParser) -> None:
                         help="main component light bluish grey (71), each detached "
                              "component its own colour")
     colors.add_argument("--color", type=_color_type, metavar="N", default=None,
-                        help="LDraw colour code of every brick (default: 71)")
+                        help="LDraw colour code of every brick (default: the layout's own "
+                             "colours when it has them, else 71)")
+    p.add_argument("--bricklink", type=_suffix_type("a BrickLink wanted list", (".xml",)),
+                   metavar="OUT.xml", help="write a BrickLink wanted list (XML upload)")
+    p.add_argument("--rebrickable", type=_suffix_type("a Rebrickable parts list",
+                                                      (".csv",)),
+                   metavar="OUT.csv", help="write a Rebrickable parts CSV (Part,Color,Quantity)")
+
+
+def _stored_colors(args, layout):
+    """The layout file's own LDraw colour per brick (a coloured solve), or None."""
+    from .colour.colored import read_layout_colors
+
+    return read_layout_colors(args.layout, layout.n_bricks)
 
 
 def _run_export(args) -> int:
     from .export import write_outputs
+    from .export.bricklink import UnknownColourError
 
-    if not (args.ldraw or args.bom):
-        raise UserError("nothing to export: give --ldraw OUT.ldr and/or --bom PARTS.csv")
+    if not (args.ldraw or args.bom or args.bricklink or args.rebrickable):
+        raise UserError("nothing to export: give --ldraw OUT.ldr, --bom PARTS.csv, "
+                        "--bricklink OUT.xml and/or --rebrickable OUT.csv")
+    _check_outputs((args.ldraw, "--ldraw"), (args.bom, "--bom"),
+                   (args.bricklink, "--bricklink"), (args.rebrickable, "--rebrickable"))
     layout = _load_checked_layout(args)
-    for path in write_outputs(layout, ldraw=args.ldraw, bom=args.bom, color=args.color,
-                              color_components=args.color_components):
-        print(f"{path} written ({layout.n_bricks} bricks)")
+    stored = None
+    if args.color is None and not args.color_components:
+        stored = _stored_colors(args, layout)
+    try:
+        written = write_outputs(layout, ldraw=args.ldraw, bom=args.bom, color=args.color,
+                                color_components=args.color_components, colors=stored,
+                                bricklink=args.bricklink, rebrickable=args.rebrickable)
+    except UnknownColourError as exc:
+        raise UserError(str(exc)) from None
+    for path in written:
+        print(f"{path} written ({plural(layout.n_bricks, 'brick')})")
     return EXIT_OK
 
 
@@ -420,18 +676,94 @@ def _run_render(args) -> int:
 
     if not (args.out or args.layers):
         raise UserError("nothing to render: give --out MODEL.png and/or --layers DIR")
-    if args.layers and Path(args.layers).exists() and not Path(args.layers).is_dir():
-        raise UserError(f"--layers {args.layers}: exists and is not a folder")
+    _check_outputs((args.out, "--out"), folders=[(args.layers, "--layers")])
     layout = _load_checked_layout(args)
+    if args.layers and Path(args.layers).is_dir():  # the pictures it will write, first
+        _check_outputs(*[(Path(args.layers) / f"layer_{z:03d}.png", "--layers")
+                         for z in sorted(set(layout.bricks[:, 2].tolist()))])
     size = args.size or DEFAULT_SIZE
+    brick_rgb = None  # a coloured layout (JSON with 'colors') is drawn in its colours
+    if Path(args.layout).suffix.lower() not in (".ldr", ".mpd"):
+        stored = _stored_colors(args, layout)
+        if stored is not None:
+            from .colour.colored import colour_rgb_of_codes
+
+            brick_rgb = colour_rgb_of_codes(stored)
     if args.out:
         render_model(layout, args.out, size=size, azimuth=args.azimuth,
-                     elevation=30.0 if args.elevation is None else args.elevation)
+                     elevation=30.0 if args.elevation is None else args.elevation,
+                     brick_rgb=brick_rgb)
         print(f"{args.out} written ({size[0]}x{size[1]})")
     if args.layers:
         paths = render_layers(layout, args.layers, size=size, azimuth=args.azimuth,
-                              elevation=55.0 if args.elevation is None else args.elevation)
-        print(f"{len(paths)} layer pictures written to {args.layers}")
+                              elevation=55.0 if args.elevation is None else args.elevation,
+                              brick_rgb=brick_rgb)
+        print(f"{plural(len(paths), 'layer picture')} written to {args.layers} "
+              f"(layer_000.png is layer 0, the bottom one)")
+    return EXIT_OK
+
+
+def _add_analyze(p: argparse.ArgumentParser) -> None:
+    _add_layout_input(p)
+    _add_physics_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON line on stdout")
+    p.add_argument("--heatmap", type=_suffix_type("a heatmap", (".png", ".ldr", ".mpd")),
+                   metavar="OUT.png|OUT.ldr",
+                   help="write the bricks coloured by utilisation: a picture, or an LDraw "
+                        "model (green to red by band, magenta out of equilibrium)")
+
+
+def _run_analyze(args) -> int:
+    from .physics import analyze
+    from .physics.report import write_heatmap
+
+    _check_outputs((args.heatmap, "--heatmap"))
+    layout = _load_checked_layout(args)
+    if layout.n_bricks == 0:
+        raise UserError(f"{args.layout}: the layout has no bricks")
+    report = analyze(layout, args.support, time_limit=args.physics_time)
+    rec = report.record(layout.bricks)
+    if args.heatmap:
+        write_heatmap(layout, report, args.heatmap)
+    if args.json:
+        print(json.dumps({"layout": str(args.layout), "bricks": layout.n_bricks, **rec},
+                         separators=(",", ":")))
+    else:
+        from .physics.report import describe
+
+        print(f"{args.layout}: {plural(layout.n_bricks, 'brick')}")
+        print("\n".join(describe(rec, limit=10)))
+        if args.heatmap:
+            print(f"heatmap written to {args.heatmap}")
+    if report.stable is None:
+        return EXIT_DISCONNECTED
+    return EXIT_OK if report.stable else EXIT_DISCONNECTED
+
+
+def _add_instructions(p: argparse.ArgumentParser) -> None:
+    _add_layout_input(p)
+    p.add_argument("--out", required=True, type=_suffix_type("a booklet", (".html",)),
+                   metavar="BOOKLET.html", help="the booklet: one self-contained HTML file")
+    p.add_argument("--title", default=None, help="title on the cover (default: the file name)")
+    p.add_argument("--max-step-bricks", type=_int_at_least(1), default=20, metavar="N",
+                   help="split a layer with more bricks into sub-steps (default: 20)")
+    p.add_argument("--size", type=_size_type, default=(640, 480), metavar="WxH",
+                   help="step picture size in pixels (default: 640x480)")
+    p.add_argument("--color", type=_color_type, metavar="N", default=None,
+                   help="LDraw colour of every brick (default: the layout's own colours "
+                        "when it has them, else 71)")
+
+
+def _run_instructions(args) -> int:
+    from .instructions import write_booklet
+
+    _check_outputs((args.out, "--out"))
+    layout = _load_checked_layout(args)
+    colors = args.color if args.color is not None else _stored_colors(args, layout)
+    title = args.title or Path(args.layout).stem
+    steps = write_booklet(args.out, layout, colors, title=title, size=args.size,
+                          max_step_bricks=args.max_step_bricks)
+    print(f"{args.out} written ({steps} steps, {layout.n_bricks} bricks)")
     return EXIT_OK
 
 
@@ -457,13 +789,15 @@ def _add_prove(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     p.add_argument("--up", choices=["x", "y", "z"], default=None,
                    help="up axis of the input file (default: z for numpy, y for binvox)")
-    p.add_argument("--volume", type=float, default=0.7,
+    p.add_argument("--volume", type=_positive_float, default=0.7,
                    help="litres, for a mesh input (default: 0.7)")
     p.add_argument("--json", action="store_true", help="print one JSON line on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress display")
 
 
 def _run_prove(args) -> int:
+    import os
+
     from .certificate import certificate_document, write_certificate
     from .graphs import components
     from .layout import LayoutError, LayoutFormatError, read_layout, validate_layout, \
@@ -471,17 +805,21 @@ def _run_prove(args) -> int:
     from .prove import parse_region, prove
 
     t0 = time.monotonic()
-    for opt in (args.out, args.layout_out):
-        if opt and Path(opt).is_dir():
-            raise UserError(f"{opt} is a directory; give a file name")
-    src, voxels = _load_input(args.input, args.up, args.volume)
+    _check_outputs((args.out, "--out"), (args.layout_out, "--layout-out"))
+    src, voxels, record = _load_input_source(args.input, args.up, args.volume)
     layout = None
     if args.layout:
         try:
-            layout, _ = read_layout(args.layout)
+            layout, doc = read_layout(args.layout)
             validate_layout(voxels, layout)
         except (LayoutFormatError, LayoutError) as exc:
             raise UserError(f"--layout {args.layout}: {exc}") from None
+        made_for = doc["source"].get("sha256") if isinstance(doc.get("source"), dict) \
+            else None
+        if isinstance(made_for, str) and made_for != record["sha256"]:
+            raise UserError(f"--layout {args.layout} was made for other voxels than "
+                            f"{src} gives (sha256 {made_for[:12]}..., not "
+                            f"{record['sha256'][:12]}...)")
     regions = []
     if args.region:
         try:
@@ -499,13 +837,17 @@ def _run_prove(args) -> int:
                "component_lower_bound": res.component_bound, "proofs": len(res.proofs),
                "kinds": kinds, "prove_seconds": round(res.seconds, 4)}
     if res.unbuildable:
-        write_certificate(args.out, certificate_document(voxels, res, path=str(src)))
+        # paths relative to the certificate's folder, where 'legocp verify' looks
+        rel = os.path.relpath(os.path.abspath(src), os.path.dirname(os.path.abspath(args.out)))
+        write_certificate(args.out, certificate_document(voxels, res, path=rel,
+                                                         source={**record, "path": rel}))
         summary.update(result="unbuildable", certificate=args.out)
         if args.json:
             print(json.dumps(summary, separators=(",", ":")))
         else:
-            print(f"{src}: unbuildable: every layout has at least {res.component_bound} "
-                  f"components ({len(res.proofs)} proofs: {', '.join(kinds)}); "
+            print(f"{src}: unbuildable: every layout has at least "
+                  f"{plural(res.component_bound, 'component')} "
+                  f"({plural(len(res.proofs), 'proof')}: {', '.join(kinds)}); "
                   f"certificate written to {args.out}")
         return EXIT_UNBUILDABLE
     found = res.layout
@@ -527,13 +869,13 @@ def _run_prove(args) -> int:
         validate_layout(voxels, found)
     if found is not None and components(found)[0] == 1:
         if args.layout_out:
-            write_layout(args.layout_out, found, source={"path": str(src)},
+            write_layout(args.layout_out, found, source=record,
                          solver={"name": "legocp prove"})
         summary.update(result="connected", bricks=found.n_bricks)
         if args.json:
             print(json.dumps(summary, separators=(",", ":")))
         else:
-            print(f"{src}: buildable: a connected layout of {found.n_bricks} bricks"
+            print(f"{src}: buildable: a connected layout of {plural(found.n_bricks, 'brick')}"
                   + (f" written to {args.layout_out}" if args.layout_out else ""))
         return EXIT_OK
     summary.update(result="undecided")
@@ -559,24 +901,29 @@ def _add_verify(p: argparse.ArgumentParser) -> None:
 
 
 def _run_verify(args) -> int:
-    from .certificate import CertificateError, read_certificate, verify_certificate
+    from .certificate import (CertificateError, certificate_voxels, read_certificate,
+                              verify_certificate)
 
     try:
         doc = read_certificate(args.certificate)
     except CertificateError as exc:
         raise UserError(str(exc)) from None
-    path = args.voxels or doc["shape"].get("path")
-    if not path:
-        raise UserError("the certificate records no voxel file; give --voxels FILE")
-    src, voxels = _load_input(path, args.up)
+    if args.voxels:
+        src, voxels = _load_input(args.voxels, args.up)
+    else:
+        try:
+            src, voxels = certificate_voxels(doc, args.certificate, up=args.up)
+        except CertificateError as exc:
+            raise UserError(str(exc)) from None
     rep = verify_certificate(doc, voxels, time_limit=args.time_limit,
                              exhaustive=not args.no_exhaustive)
     if args.json:
         print(json.dumps(rep, separators=(",", ":")))
     else:
         state = "valid" if rep["valid"] else f"INVALID ({rep.get('error', '')})"
-        print(f"{args.certificate} for {src}: {state}; at least "
-              f"{rep.get('component_lower_bound', '?')} components")
+        bound = rep.get("component_lower_bound")  # absent when the shape did not match
+        print(f"{args.certificate} for {src}: {state}"
+              + (f"; at least {plural(bound, 'component')}" if bound is not None else ""))
         for i, r in enumerate(rep["proofs"]):
             checks = ", ".join(f"{k} {'ok' if v else 'FAILED'}"
                                for k, v in r.get("checks", {}).items()) or r.get("error", "")
@@ -604,7 +951,7 @@ def _add_bench(p: argparse.ArgumentParser) -> None:
     p.add_argument("--models", metavar="A,B", help="only these models (default: all)")
     p.add_argument("--resolutions", default=",".join(DEFAULT_RESOLUTIONS),
                    help=f"comma separated (default: {','.join(DEFAULT_RESOLUTIONS)})")
-    p.add_argument("--runs", type=int, default=10, help="runs per model and method; run r "
+    p.add_argument("--runs", type=_int_at_least(1), default=10, help="runs per model and method; run r "
                    "uses seed r (default: 10)")
     p.add_argument("--methods", default=",".join(DEFAULT_METHODS),
                    help=f"comma separated, from {', '.join(METHODS)} "
@@ -618,7 +965,7 @@ def _add_bench(p: argparse.ArgumentParser) -> None:
                         "(default: local)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="dask scheduler, e.g. "
                    "tcp://host:8786 (default with --executor dask: a LocalCluster)")
-    p.add_argument("--jobs", type=int, default=None, metavar="N",
+    p.add_argument("--jobs", type=_int_at_least(1), default=None, metavar="N",
                    help="jobs at a time: local processes or LocalCluster workers "
                         "(default: all cores)")
     p.add_argument("--job-timeout", type=_positive_float, default=DEFAULT_JOB_TIMEOUT,
@@ -643,8 +990,7 @@ def _run_bench(args) -> int:
         raise UserError(f"--jobs must be at least 1, got {args.jobs}")
     if args.scheduler and args.executor != "dask":
         raise UserError("--scheduler needs --executor dask")
-    if Path(args.out).exists() and not Path(args.out).is_dir():
-        raise UserError(f"--out {args.out} exists and is not a folder")
+    _check_outputs(folders=[(args.out, "--out")])
     n_jobs = args.jobs or os.cpu_count() or 1
     tty = sys.stderr.isatty()
     shown = [False]
@@ -657,7 +1003,8 @@ def _run_bench(args) -> int:
                 f"{c['error']} failed, {_clock(time.monotonic() - c['start'])} elapsed, "
                 f"ETA {_clock(c['eta'])} | {rec['model']} {rec['resolution']} "
                 f"{rec['method']} run {rec['run']}: " + (
-                    f"{rec['bricks']} bricks, {rec['components']} components, "
+                    f"{plural(rec['bricks'], 'brick')}, "
+                    f"{plural(rec['components'], 'component')}, "
                     f"{rec['seconds']:.2f} s" if rec.get("status") == "ok"
                     else f"{rec.get('status')}: {rec.get('error', '')}"))
         shown[0] = True
@@ -703,7 +1050,7 @@ def _run_bench(args) -> int:
 
 def _clock(seconds: float) -> str:
     if seconds != seconds:  # NaN: nothing to estimate from yet
-        return "?"
+        return "not known yet"
     seconds = max(0, int(round(seconds)))
     h, rest = divmod(seconds, 3600)
     return f"{h}:{rest // 60:02d}:{rest % 60:02d}" if h else f"{rest // 60}:{rest % 60:02d}"
@@ -719,6 +1066,10 @@ COMMANDS = {
                _run_export),
     "render": ("Draw a layout: shaded model and per-layer instruction pictures.",
                _add_render, _run_render),
+    "instructions": ("Write a building booklet: one offline HTML file, a step per layer.",
+                     _add_instructions, _run_instructions),
+    "analyze": ("Static stability of a layout: forces, failing joints, heatmap.",
+                _add_analyze, _run_analyze),
     "prove": ("Prove a shape unbuildable (certificate) or find a connected layout.",
               _add_prove, _run_prove),
     "verify": ("Re-check an unbuildability certificate from scratch.", _add_verify,
@@ -728,18 +1079,39 @@ COMMANDS = {
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line, like every other legocp error (exit 2); the
+    usage is one ``--help`` away. Subcommand parsers inherit the class."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} "
+                                  f"--help)\n")
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The whole parser, or with ``command`` one whose only subcommand with its options is
+    ``command`` (the others are listed, without options; "" for none): :func:`main` builds
+    just what the command line names, so ``legocp --help`` imports nothing of legocp's
+    stages and ``legocp solve`` nothing of ``bench``'s."""
     from . import __version__
 
-    parser = argparse.ArgumentParser(prog="legocp", description="Connected LEGO layouts of "
+    parser = _Parser(prog="legocp", description="Connected LEGO layouts of "
                                      "voxel shapes, with exact CP-SAT improvement and proofs.")
     parser.add_argument("--version", action="version", version=f"legocp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name, (help_text, add, run) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
-        add(p)
+        if command is None or command == name:
+            add(p)
         p.set_defaults(_run=run)
     return parser
+
+
+def _named_command(argv: list[str]) -> str:
+    """The subcommand ``argv`` names ("" if none): the first word that is not an option
+    (the top-level options, -h and --version, take no value)."""
+    word = next((a for a in argv if not a.startswith("-")), "")
+    return word if word in COMMANDS else ""
 
 
 def _sigterm(signum, frame):  # pragma: no cover - exercised by a subprocess test
@@ -747,16 +1119,32 @@ def _sigterm(signum, frame):  # pragma: no cover - exercised by a subprocess tes
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    code = _main(sys.argv[1:] if argv is None else list(argv))
+    cpsat = sys.modules.get("legocp.cpsat")
+    if argv is None and cpsat is not None and cpsat.stopped_by_interrupt:
+        # A process whose CP-SAT search was stopped by a signal sometimes aborted at exit,
+        # in OR-Tools' static destructors ("terminate called without an active
+        # exception", exit 134 instead of 130). Everything is written and flushed by now,
+        # so a command-line run leaves without them.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code
+
+
+def _main(argv: list[str]) -> int:
+    parser = build_parser(_named_command(argv))
     args = parser.parse_args(argv)
     # A terminated run ends like Ctrl-C: the best layout so far is returned and written.
     try:
         previous = signal.signal(signal.SIGTERM, _sigterm)
     except ValueError:  # not the main thread: leave signals alone
         previous = None
+    from .outputs import OutputError  # standard library only: costs nothing at start-up
+
     try:
         return int(args._run(args))
-    except UserError as exc:
+    except (UserError, OutputError) as exc:  # OutputError: an output changed mid-run
         print(f"legocp {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

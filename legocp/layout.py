@@ -175,13 +175,18 @@ def _check_bounds(shape, x, y, z) -> None:
         )
 
 
-def validate_layout(voxels: np.ndarray, layout: Layout) -> None:
+def validate_layout(voxels: np.ndarray, layout: Layout,
+                    optional: np.ndarray | None = None) -> None:
     """Raise :class:`LayoutError` unless ``layout`` is a legal layout of ``voxels``.
 
     Legal means: the grids have the same shape; every brick has one of the 11 sizes (either
     orientation) and lies inside the grid; every brick cell is a filled voxel; every filled
     voxel is covered by exactly one brick. Connectivity is a quality, not legality: it is
     measured by :mod:`legocp.metrics`.
+
+    ``optional`` (a boolean grid of the same shape, e.g. the interior of a hollow model,
+    :func:`legocp.shell.hollow`) marks filled voxels that may stay uncovered: they are
+    covered at most once, the other filled voxels (the mandatory ones) exactly once.
 
     Notes
     -----
@@ -206,10 +211,16 @@ def validate_layout(voxels: np.ndarray, layout: Layout) -> None:
     else:
         flat = np.zeros(0, dtype=np.int64)
     count = np.bincount(flat, minlength=voxels.size).reshape(voxels.shape)
+    mandatory = voxels
+    if optional is not None:
+        optional = np.asarray(optional, dtype=bool)
+        if optional.shape != voxels.shape:
+            raise LayoutError(f"optional mask {optional.shape} != voxel grid {voxels.shape}")
+        mandatory = voxels & ~optional
     for problem, where in (
         ("covered more than once", count > 1),
         ("covered but empty in the voxel grid", (count > 0) & ~voxels),
-        ("filled but not covered", (count == 0) & voxels),
+        ("filled but not covered", (count == 0) & mandatory),
     ):
         if where.any():
             first = tuple(int(c) for c in np.argwhere(where)[0])
@@ -221,8 +232,18 @@ def validate_layout(voxels: np.ndarray, layout: Layout) -> None:
 
 
 def layout_document(layout: Layout, metrics: dict | None = None,
-                    solver: dict | None = None, source: dict | None = None) -> dict:
-    """The JSON document of a layout (see README, "Layout file")."""
+                    solver: dict | None = None, source: dict | None = None,
+                    colors=None, hollow: int | None = None) -> dict:
+    """The JSON document of a layout (see README, "Layout file").
+
+    ``hollow``, optional, is the K of a hollow layout (``solve --hollow K``): stored as
+    ``{"hollow": {"k": K}}``. Its mandatory voxels are the shell of thickness K of the
+    source's voxels (:func:`legocp.shell.hollow`), the rest optional; which optional
+    voxels are used is which of them the bricks cover.
+
+    ``colors``, optional, is an LDraw colour code per brick (a coloured layout, see
+    :mod:`legocp.colour`); it is stored as the list ``colors``, parallel to ``bricks``.
+    """
     doc = {
         "format": FORMAT,
         "version": VERSION,
@@ -233,6 +254,13 @@ def layout_document(layout: Layout, metrics: dict | None = None,
     }
     if source:
         doc["source"] = source
+    if colors is not None:
+        colors = np.asarray(colors).astype(int).tolist()
+        if len(colors) != layout.n_bricks or any(c < 0 for c in colors):
+            raise LayoutError(f"colors must be {layout.n_bricks} non-negative LDraw codes")
+        doc["colors"] = colors
+    if hollow is not None:
+        doc["hollow"] = {"k": int(hollow)}
     return doc
 
 
@@ -246,9 +274,11 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
 
 
 def write_layout(path, layout: Layout, metrics: dict | None = None,
-                 solver: dict | None = None, source: dict | None = None) -> None:
-    """Write a layout file atomically."""
-    doc = layout_document(layout, metrics, solver, source)
+                 solver: dict | None = None, source: dict | None = None,
+                 colors=None, hollow: int | None = None) -> None:
+    """Write a layout file atomically (``colors``, ``hollow``: see
+    :func:`layout_document`)."""
+    doc = layout_document(layout, metrics, solver, source, colors, hollow)
     atomic_write_text(path, json.dumps(doc, separators=(",", ":")) + "\n")
 
 
@@ -282,6 +312,15 @@ def read_layout(path) -> tuple[Layout, dict]:
         layout = Layout.from_bricks(shape, np.asarray(bricks, dtype=object))
     except (LayoutError, ValueError, TypeError) as exc:
         raise LayoutFormatError(f"{path}: malformed 'bricks' ({exc})") from None
+    colors = doc.get("colors")  # optional (coloured layouts); older files have none
+    if colors is not None and (not isinstance(colors, list) or len(colors) != layout.n_bricks
+                               or not all(_is_json_int(c) and c >= 0 for c in colors)):
+        raise LayoutFormatError(f"{path}: malformed 'colors' (must be one non-negative "
+                                f"LDraw colour code per brick)")
+    hollow = doc.get("hollow")  # optional (solve --hollow K)
+    if hollow is not None and not (isinstance(hollow, dict) and _is_json_int(hollow.get("k"))
+                                   and hollow["k"] >= 1):
+        raise LayoutFormatError(f"{path}: malformed 'hollow' (must be {{\"k\": K}}, K >= 1)")
     return layout, doc
 
 

@@ -56,6 +56,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .bricks import FOOTPRINTS, LEGAL, MAX_SIDE
 from .layout import Layout
+from .regions import Box, island_labels, region_voxels  # noqa: F401 - re-exported
 from .voxels import check_voxels
 
 __all__ = [
@@ -84,7 +85,6 @@ KINDS = ("islands", "isolated-voxel", "isolated-run", "cp-sat-region")
 #: How far a brick can reach beyond the cell it covers.
 REACH = MAX_SIDE - 1
 
-Box = tuple[int, int, int, int, int, int]  # x0, x1, y0, y1, z0, z1 (half-open)
 
 
 @dataclass
@@ -153,13 +153,6 @@ class ProveResult:
 
 # ---------------------------------------------------------------------------------------
 # Islands, runs and placements
-
-
-def island_labels(voxels: np.ndarray) -> tuple[int, np.ndarray]:
-    """6-connected islands: ``(count, labels)``, labels ``int32`` of the grid's shape, 0 on
-    empty cells and 1..count on filled ones."""
-    labels, n = ndimage.label(voxels, structure=ndimage.generate_binary_structure(3, 1))
-    return int(n), labels.astype(np.int32)
 
 
 def run_labels(voxels: np.ndarray) -> tuple[int, np.ndarray]:
@@ -387,13 +380,6 @@ def _claim_for(labels: np.ndarray, island: int, box: Box, island_size: int) -> s
     return "detached" if inside < island_size else "split"
 
 
-def region_voxels(labels: np.ndarray, island: int, box: Box) -> np.ndarray:
-    """``(m, 3)`` coordinates of the island's voxels inside ``box``."""
-    x0, _, y0, _, z0, _ = box
-    sub = labels[box[0]:box[1], box[2]:box[3], box[4]:box[5]] == island
-    return np.argwhere(sub) + np.array([x0, y0, z0])
-
-
 # ---------------------------------------------------------------------------------------
 # The region model
 
@@ -570,7 +556,7 @@ def solve_region(model: RegionModel, time_limit: float = 10.0, workers: int = 1,
     share a chosen placement, and through the outside node into pieces whose run leaves
     the box or that a chosen leaving placement covers.
     """
-    from ortools.sat.python import cp_model
+    from .cpsat import cp_model, new_solver, run_solver  # Ctrl-C stops a solve
 
     t0 = time.perf_counter()
     m = model
@@ -636,11 +622,11 @@ def solve_region(model: RegionModel, time_limit: float = 10.0, workers: int = 1,
                                     m.need_outside, stats={"trivial": True})
             cp.add_bool_or([x[p] for p in touching[r]])
 
-    solver = cp_model.CpSolver()
+    solver = new_solver()
     solver.parameters.max_time_in_seconds = max(0.01, float(time_limit))
     solver.parameters.num_workers = int(workers)
     solver.parameters.random_seed = int(seed)
-    status = solver.solve(cp)
+    status = run_solver(solver, cp)
     name = solver.status_name(status)
     stats = {"status": name, "placements": len(m.rects), "cells": n_cells,
              "pieces": m.n_pieces, "wall_time": round(solver.wall_time, 4),

@@ -14,28 +14,21 @@ Examples
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
 from . import __version__
+from .colour.labels import label_kwargs
 from .layout import Layout, validate_layout
 from .metrics import layout_metrics
+from .outcome import WindowOutcome  # noqa: F401 - re-exported: solvers return it
 from .voxels import check_voxels
 from .warm import WARM_STARTS
 
 __all__ = ["solve", "SolveResult", "WARM_STARTS", "WARM_CHOICES", "WINDOW_SOLVERS",
            "no_windows", "NoLayoutFound", "add_bounds"]
-
-
-@dataclass
-class WindowOutcome:
-    """What a window solver returns: the best layout and its search statistics."""
-
-    layout: Layout
-    stats: dict = field(default_factory=dict)
-    interrupted: bool = False
 
 
 def no_windows(voxels, layout, **_kwargs) -> WindowOutcome:
@@ -49,6 +42,12 @@ def _exact(voxels, layout, **kw) -> WindowOutcome:
     return exact_lns(voxels, layout, **kw)
 
 
+def _greedy(voxels, layout, **kw) -> WindowOutcome:
+    from .lns import greedy_lns
+
+    return greedy_lns(voxels, layout, **kw)
+
+
 def _heuristic(voxels, layout, **kw) -> WindowOutcome:
     from .reassembly import heuristic_reassembly
 
@@ -58,6 +57,7 @@ def _heuristic(voxels, layout, **kw) -> WindowOutcome:
 WINDOW_SOLVERS: dict[str, Callable[..., WindowOutcome]] = {
     "none": no_windows,
     "exact": _exact,
+    "greedy": _greedy,
     "heuristic": _heuristic,
 }
 
@@ -95,26 +95,59 @@ class SolveResult:
                         "unavoidable": b["unavoidable"], "bound_seconds": b["seconds"]})
         out.update({k: v for k, v in self.solver_info.get("window_stats", {}).items()
                     if k != "trace"})
+        if "colour" in m:  # a coloured solve (labels): colours used, error, split bricks
+            out["colour"] = m["colour"]
+        if "hollow" in m:  # solve --hollow K: shell, supports, columns (legocp.hollow)
+            out["hollow"] = m["hollow"]
+        if "physics" in m:  # legocp.physics: stable, max_utilisation, failing joints
+            out.update({k: v for k, v in m["physics"].items() if not k.endswith("_list")})
         return out
 
     def human_summary(self, name: str) -> str:
+        from .text import plural
+
         m = self.metrics
         state = "one connected component" if m["components"] == 1 else (
             f"{m['components']} components ({m['secondary']['count']} detached, "
-            f"{sum(c['voxels'] for c in m['secondary']['components'])} voxels)")
-        lines = [f"{name}: {m['voxels']} voxels -> {m['bricks']} bricks, {state}",
+            f"{plural(sum(c['voxels'] for c in m['secondary']['components']), 'voxel')})")
+        lines = [f"{name}: {plural(m['voxels'], 'voxel')} -> {plural(m['bricks'], 'brick')}, "
+                 f"{state}",
                  f"  warm start {self.solver_info['warm']}, windows "
                  f"{self.solver_info['windows']}, seed {self.solver_info['seed']}: "
                  f"{self.seconds:.2f} s, SNC {m['snc']:.2f}, layout "
                  f"{'valid' if self.valid else 'INVALID'}"]
         if "bounds" in m:
             b = m["bounds"]
-            lines.append(f"  lower bounds: {b['bricks']} bricks (gap {b['gap_percent']:.1f}%), "
-                         f"{b['components']} component(s)")
+            lines.append(f"  lower bounds: {plural(b['bricks'], 'brick')} (gap "
+                         f"{b['gap_percent']:.1f}%), {plural(b['components'], 'component')}")
             for c in b["proven"]:
                 where = f", region {c['region']}" if c["region"] else ""
-                lines.append(f"  proven unavoidable: a detached component of {c['voxels']} "
-                             f"voxel(s) ({c['kind']} argument{where})")
+                lines.append(f"  proven unavoidable: a detached component of "
+                             f"{plural(c['voxels'], 'voxel')} ({c['kind']} argument{where})")
+        c = m.get("colour", {})
+        if "colors" in c:  # a coloured solve, coloured by legocp.colour.colored
+            lines.append(f"  colour: {plural(c['colors'], 'colour')} of palette "
+                         f"{c['palette']}; CIEDE2000 of visible faces mean "
+                         f"{c['delta_e_mean']:.2f}, 95th percentile {c['delta_e_p95']:.2f}"
+                         + (f"; {plural(c['split_bricks'], 'brick')} split"
+                            if c.get("split_bricks") else ""))
+        ws = self.solver_info.get("window_stats", {})
+        if "proven_optimal" in ws:
+            lines.append("  whole model: " + (
+                "proven optimal" if ws["proven_optimal"] else
+                f"not proven optimal in {ws['whole_seconds']:.1f} s ({ws['whole_status']})"
+                + ("" if ws["certified_bricks_bound"] is None else
+                   f", certified bound {plural(ws['certified_bricks_bound'], 'brick')}")))
+        if "physics" in m:
+            from .physics.report import describe
+
+            lines.extend(describe(m["physics"]))
+        if "hollow" in m:  # solve --hollow K (legocp.hollow)
+            h = m["hollow"]
+            lines.append(f"  hollow K={h['k']}: shell {plural(h['shell_voxels'], 'voxel')} + "
+                         f"{plural(h['support_voxels'], 'support voxel')} of "
+                         f"{h['interior_voxels']} interior ({plural(h['columns'], 'column')}"
+                         f", warm start {h['warm_chosen']})")
         if self.interrupted:
             lines.append("  interrupted: this is the best layout found so far")
         return "\n".join(lines)
@@ -126,13 +159,19 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
           progress: Callable[[str], None] | None = None, time_limit: float | None = None,
           workers: int = 1, force: bool = False, bounds: bool = True,
           prove_time: float = 10.0, bound_time: float = 0.0,
+          labels: np.ndarray | None = None, physics: str | None = "table",
+          physics_time: float | None = None, prove_optimal: float | None = None,
           **window_options) -> SolveResult:
     """Solve ``voxels``: warm start, then window re-solving, then metrics.
 
-    ``warm="none"`` solves one CP-SAT model of the whole shape within ``time_limit``
-    (default 60 s; refused above :data:`legocp.exact.whole.MAX_WHOLE_VOXELS` unless
-    ``force``). ``time_limit`` is otherwise the window search's budget (default: scaled to
-    the shape, see :func:`legocp.lns.auto_time_limit`). Every returned layout has passed
+    ``prove_optimal`` (seconds) ends the solve with one CP-SAT model of the whole shape
+    that starts from the search's layout as a complete hint
+    (:func:`legocp.exact.whole.prove_optimal`): it returns a proven optimum or a certified
+    brick bound, and never a worse layout (refused above
+    :data:`legocp.exact.whole.MAX_WHOLE_VOXELS` voxels unless ``force``). ``warm="none"``
+    is its alias: an OP warm start and the default search, then the whole model within
+    ``time_limit`` (default 60 s). ``time_limit`` is otherwise the window search's budget
+    (default: scaled to the shape, see :func:`legocp.lns.auto_time_limit`). Every returned layout has passed
     :func:`legocp.layout.validate_layout`.
 
     ``surface`` (e.g. a BRICKS ``*_out.npy`` shell) is where the metrics look for
@@ -145,6 +184,18 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     bricks (the fast per-layer tiling bound) and components (islands, plus what the prover
     shows unavoidable within ``prove_time`` seconds when the layout is disconnected). The
     solve's ``seconds`` do not include them; ``metrics["bounds"]["seconds"]`` does.
+
+    ``labels`` (an ``int32`` grid of the voxels' shape: -1 any colour, ``k >= 0`` colour
+    class ``k``; see :mod:`legocp.colour.labels`) makes the result colour-legal: every brick
+    covers at most one class. Warm starts and window solvers that take a ``labels``
+    argument get it; bricks that still cover two classes are split afterwards
+    (:func:`legocp.colour.labels.split_mixed_bricks`), counted in
+    ``metrics["colour"]["split_bricks"]``.
+
+    ``physics`` (``"table"``, ``"plate"`` or None to skip) runs the static stability
+    analysis (:func:`legocp.physics.analyze`) on the result: ``stable``,
+    ``max_utilisation`` and the failing counts go into ``metrics["physics"]``. Its LP gets
+    ``physics_time`` seconds (default: a fifth of the solve's); past them it is undecided.
     """
     if warm not in WARM_CHOICES:
         raise ValueError(f"unknown warm start {warm!r}; choose from {sorted(WARM_CHOICES)}")
@@ -156,30 +207,48 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     if progress:
         progress(f"warm start {warm}")
     whole_stats: dict = {}
-    if warm == "none":
-        from .exact.whole import solve_whole
+    start = warm
+    if warm == "none":  # alias of prove_optimal: the whole model gets the time limit
+        start, prove_optimal, time_limit = "op", (60.0 if time_limit is None
+                                                 else time_limit), None
+    if prove_optimal is not None:
+        from .exact.whole import check_size
 
-        layout, res = solve_whole(voxels, time_limit=60.0 if time_limit is None else time_limit,
-                                  workers=workers, seed=seed, force=force)
-        whole_stats = {"whole_status": res.status, "objective_bound": res.bound,
-                       "objective_weight": res.weight, "objective": res.objective}
-        if layout is None:
-            raise NoLayoutFound(f"CP-SAT found no layout of the whole shape in the time "
-                                f"limit ({res.status}); raise --time-limit or use --warm op")
-    else:
-        layout = WARM_STARTS[warm](voxels, seed=seed, surface=border, schedule=schedule)
+        check_size(voxels, force)  # refuse before any work
+    layout = WARM_STARTS[start](voxels, seed=seed, surface=border, schedule=schedule,
+                                progress=progress, **label_kwargs(WARM_STARTS[start], labels))
     warm_seconds = time.perf_counter() - t0
-    if warm == "none" and whole_stats["whole_status"] == "optimal":
-        outcome = WindowOutcome(layout)  # a proven optimum: nothing for windows to do
-    else:
-        # after a whole-model solve, the windows get what is left of its time limit
-        window_limit = time_limit if time_limit is None or warm != "none" else max(
-            0.0, time_limit - warm_seconds)
-        outcome = WINDOW_SOLVERS[windows](voxels, layout, seed=seed, surface=border,
-                                          schedule=schedule, progress=progress, warm=warm,
-                                          time_limit=window_limit, workers=workers,
-                                          **window_options)
+    outcome = WINDOW_SOLVERS[windows](voxels, layout, seed=seed, surface=border,
+                                      schedule=schedule, progress=progress, warm=start,
+                                      time_limit=time_limit, workers=workers,
+                                      **label_kwargs(WINDOW_SOLVERS[windows], labels),
+                                      **window_options)
+    if prove_optimal is not None and not outcome.interrupted:
+        from .exact.whole import prove_optimal as whole_model
+
+        if progress:
+            progress("whole model: proving the layout optimal or bounding its gap")
+        try:
+            po = whole_model(voxels, outcome.layout, time_limit=prove_optimal,
+                             workers=workers, seed=seed, force=force, labels=labels)
+        except KeyboardInterrupt:  # the search's layout is complete: return it
+            outcome.interrupted = True
+        else:
+            outcome.layout = po.layout
+            whole_stats = {"whole_status": po.status, "proven_optimal": po.optimal,
+                           "certified_bricks_bound": po.bricks_bound,
+                           "certified_components_bound": po.components_bound,
+                           "objective_bound": po.objective_bound,
+                           "whole_improved": po.improved,
+                           "whole_seconds": round(po.seconds, 4)}
     outcome.stats.update(whole_stats)
+    split = 0
+    if labels is not None:
+        from .colour.labels import split_mixed_bricks
+
+        before = outcome.layout.n_bricks
+        outcome.layout = split_mixed_bricks(outcome.layout, labels)
+        split = outcome.layout.n_bricks - before
     seconds = time.perf_counter() - t0
     validate_layout(voxels, outcome.layout)
     metrics = layout_metrics(voxels, outcome.layout, surface=surface, seed=seed)
@@ -187,14 +256,34 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
             "seed": seed, "schedule": schedule, "warm_seconds": warm_seconds,
             "seconds": seconds, "window_stats": outcome.stats}
     metrics["seconds"] = seconds
-    if bounds and not outcome.interrupted:
-        add_bounds(voxels, outcome.layout, metrics, prove_time=prove_time,
-                   bound_time=bound_time, seed=seed)
-    return SolveResult(outcome.layout, metrics, info, seconds, True, outcome.interrupted)
+    if labels is not None:
+        metrics["colour"] = {"classes": int(len(np.unique(labels[labels >= 0]))),
+                             "split_bricks": split}
+    interrupted = outcome.interrupted
+    if physics is not None and not interrupted:
+        from .physics import analyze
+
+        try:
+            report = analyze(outcome.layout, physics, time_limit=0.2 * seconds
+                             if physics_time is None else physics_time)
+            metrics["physics"] = report.record(outcome.layout.bricks)
+        except KeyboardInterrupt:  # the layout is complete: return it, without the analysis
+            interrupted = True
+    if bounds and not interrupted:
+        try:
+            add_bounds(voxels, outcome.layout, metrics, prove_time=prove_time,
+                       bound_time=bound_time, seed=seed,
+                       certified=whole_stats.get("certified_bricks_bound"),
+                       certified_components=whole_stats.get("certified_components_bound"))
+        except KeyboardInterrupt:  # the layout is complete: return it, without bounds
+            metrics.pop("bounds", None)
+            interrupted = True
+    return SolveResult(outcome.layout, metrics, info, seconds, True, interrupted)
 
 
 def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time: float = 10.0,
-               bound_time: float = 0.0, seed: int = 0) -> dict:
+               bound_time: float = 0.0, seed: int = 0, certified: int | None = None,
+               certified_components: int | None = None) -> dict:
     """Put lower bounds on bricks and components, and the gap, into ``metrics["bounds"]``.
 
     The brick bound is the fast one (no solver) unless ``bound_time`` > 0, which runs the
@@ -205,13 +294,18 @@ def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time:
     components than there are voxel islands, :func:`legocp.prove.prove` looks for proofs
     that the extra ones are unavoidable; ``unavoidable`` is True when the layout's count
     equals the proven bound (every extra component is proven), and ``proven`` names them.
+    ``certified`` and ``certified_components`` are bounds from the whole model
+    (:func:`legocp.exact.whole.prove_optimal`; bricks over the layouts with the fewest
+    components); the larger bound is reported.
     """
     from .bounds import brick_lower_bound, component_lower_bound
 
     t0 = time.perf_counter()
     bricks = brick_lower_bound(voxels, fast=bound_time <= 0,
                                time_limit=bound_time if bound_time > 0 else None)["bound"]
-    comps = component_lower_bound(voxels)
+    if certified is not None:
+        bricks = max(int(bricks), int(certified))
+    comps = max(component_lower_bound(voxels), int(certified_components or 0))
     proven: list[dict] = []
     if metrics["components"] > comps and prove_time > 0:
         from .prove import prove

@@ -244,11 +244,19 @@ def load_layout(path, voxels=None, up: str | None = None) -> LoadedLayout:
         except SourceError as exc:
             raise SourceError(f"{path}: {exc}") from None
         against = _find(source["path"], source.get("absolute"), path.parent)
+    optional = None
+    if grid is not None and isinstance(doc.get("hollow"), dict):
+        # a hollow layout (solve --hollow K): the shell is mandatory, the interior optional
+        from .shell import hollow
+
+        optional = hollow(grid, int(doc["hollow"]["k"]))[1]
     try:
-        validate_layout(layout.voxels() if grid is None else grid, layout)
+        validate_layout(layout.voxels() if grid is None else grid, layout, optional=optional)
     except LayoutError as exc:
         what = f"its voxel grid {against}" if against is not None else "itself"
         raise SourceError(f"{path}: not a legal layout of {what}: {exc}") from None
+    if optional is not None:  # what the readers work on: the solid actually built
+        grid = layout.voxels()
     if layout.n_bricks == 0:
         raise SourceError(f"{path}: the layout has no bricks")
     return LoadedLayout(layout=layout, voxels=grid, against=against, doc=doc)

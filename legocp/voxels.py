@@ -46,7 +46,7 @@ MAX_SIDE = 2048
 #: Largest grid accepted, in cells (x * y * z); the owner grid alone is 4 bytes a cell.
 MAX_CELLS = 64 * 1024 * 1024
 
-VOXEL_SUFFIXES = (".npy", ".npz", ".binvox")
+VOXEL_SUFFIXES = (".npy", ".npz", ".binvox", ".vox")  # .vox: MagicaVoxel (legocp.colour.grid)
 
 
 class VoxelError(ValueError):
@@ -121,6 +121,11 @@ def load_voxels(path, up: str | None = None) -> np.ndarray:
         elif suffix == ".binvox":
             arr = _read_binvox(path)
             default_up = "y"
+        elif suffix == ".vox":  # MagicaVoxel: the solid only; colours in legocp.colour
+            from .colour.grid import read_vox
+
+            arr = read_vox(path)[0]
+            default_up = "z"
         else:
             raise VoxelError(f"{path}: unknown voxel format {suffix!r} "
                              f"(expected {', '.join(VOXEL_SUFFIXES)})")

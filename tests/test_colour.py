@@ -229,3 +229,20 @@ def test_split_mixed_bricks_makes_any_layout_colour_legal(shape, seed, classes):
     validate_layout(shape, fixed)
     validate_colors(fixed, labels, assign_brick_colors(fixed, labels))
     assert fixed.n_bricks >= lay.n_bricks
+
+
+def test_whole_model_keeps_colours():
+    # --prove-optimal (alias --warm none) ends with one CP-SAT model of the whole shape:
+    # its placements are colour-legal too, so nothing is split afterwards.
+    shape = np.ones((4, 4, 2), dtype=bool)
+    index = np.zeros(shape.shape, dtype=np.int32)
+    index[2:] = 1
+    labels = colour_labels(shape, index)
+    r = solve(shape, warm="op", windows="greedy", labels=labels, bounds=False,
+              physics=None, prove_optimal=20.0)
+    assert r.metrics["colour"]["split_bricks"] == 0
+    assert r.solver_info["window_stats"]["proven_optimal"]
+    validate_colors(r.layout, labels, assign_brick_colors(r.layout, labels))
+    # no brick may span the two colours, so the halves never attach: one 2x4 brick a
+    # half and layer is the optimum
+    assert r.layout.n_bricks == 4

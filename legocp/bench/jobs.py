@@ -63,7 +63,14 @@ METHODS = {
     "op+exact": ("op", "exact"),
     "random+exact": ("random", "exact"),
     "random+heuristic": ("random", "heuristic"),
+    # hollow models (legocp.hollow, solve --hollow K): OP and exact windows on shell +
+    # supports; not run by default
+    "op+hollow1": ("op", "exact"),
+    "op+hollow2": ("op", "exact"),
+    "op+hollow3": ("op", "exact"),
 }
+#: The hollow methods' shell thickness K.
+HOLLOW_METHODS = {"op+hollow1": 1, "op+hollow2": 2, "op+hollow3": 3}
 DEFAULT_METHODS = ("random", "op", "op+heuristic", "op+exact", "random+exact")
 DEFAULT_RESOLUTIONS = ("low", "medium", "high")
 #: Seconds a job may take before it is killed (the paper's slowest mean is 274 s).
@@ -199,8 +206,15 @@ def run_job(spec: dict) -> dict:
     warm, windows = METHODS[spec["method"]]
     # No lower bounds or proofs per job: the paper's tables do not use them, and a proof
     # attempt on every disconnected warm start would cost seconds a job.
-    result = solve(voxels, warm=warm, windows=windows, seed=spec["run"], surface=surface,
-                   time_limit=spec["time_limit"], bounds=False)
+    k = HOLLOW_METHODS.get(spec["method"])
+    if k is not None:
+        from ..hollow import solve_hollow
+
+        result = solve_hollow(voxels, k, seed=spec["run"], surface=surface,
+                              time_limit=spec["time_limit"], bounds=False)
+    else:
+        result = solve(voxels, warm=warm, windows=windows, seed=spec["run"],
+                       surface=surface, time_limit=spec["time_limit"], bounds=False)
     m, s = result.metrics, result.summary()
     sec = m["secondary"]["components"]
     stats = result.solver_info.get("window_stats", {})
@@ -226,6 +240,8 @@ def run_job(spec: dict) -> dict:
                          if isinstance(v, (int, float, str, bool)) or v is None},
         "legocp": __version__,
     })
+    if "hollow" in m:  # shell, supports, stable, worst utilisation of a hollow method
+        rec["hollow"] = m["hollow"]
     return rec
 
 

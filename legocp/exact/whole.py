@@ -85,7 +85,8 @@ class OptimalityResult:
 def prove_optimal(voxels: np.ndarray, layout: Layout, *, time_limit: float = 60.0,
                   workers: int = 1, seed: int = 0, force: bool = False,
                   brick_bound: int | None = None, components_bound: int | None = None,
-                  bound_constraint: bool = False) -> OptimalityResult:
+                  bound_constraint: bool = False,
+                  labels: np.ndarray | None = None) -> OptimalityResult:
     """Prove ``layout`` optimal or improve it and certify the gap, within ``time_limit``
     seconds (wall clock).
 
@@ -103,6 +104,10 @@ def prove_optimal(voxels: np.ndarray, layout: Layout, *, time_limit: float = 60.
         made the solve 57 s instead of seconds (a bound constraint slows CP-SAT's own
         bound down, as noted in :func:`legocp.bounds.min_tiling`);
         ``experiments/bench_optimal.py --bound-constraint`` measures it on BRICKS.
+    labels : (X, Y, Z) int, optional
+        Colour classes (-1 any, see :mod:`legocp.colour.labels`): only placements of one
+        colour enter the model, so optimality is over colour-legal layouts. The per-layer
+        brick bound ignores colours and stays a valid (weaker) bound.
 
     Examples
     --------
@@ -132,6 +137,7 @@ def prove_optimal(voxels: np.ndarray, layout: Layout, *, time_limit: float = 60.
     res = solve_region(voxels, run_ids(voxels), np.full(voxels.shape, -1, np.int32), voxels,
                        hint_rows=layout.bricks, time_limit=left, wall_limit=left,
                        workers=workers, seed=seed, presolve=True, tuned=False,
+                       labels=labels,
                        # every placement: leaving out those that never attach (as the
                        # windows do) restricts the model, and its bound would be no proof
                        drop_unattachable=False,

@@ -3,6 +3,8 @@
 * :mod:`legocp.export.ldraw` writes ``.ldr`` / ``.mpd`` files of the 11 standard bricks,
   one ``0 STEP`` per layer, and reads them back (:func:`read_ldraw`).
 * :mod:`legocp.export.bom` counts the parts, overall and per layer (CSV or JSON).
+* :mod:`legocp.export.bricklink` and :mod:`legocp.export.rebrickable` write orderable parts
+  lists: a BrickLink wanted list (XML) and a Rebrickable parts CSV.
 
 :func:`write_outputs` is the one call the command line makes after a solve;
 :func:`load_checked_layout` reads a layout file for ``legocp export`` and
@@ -12,6 +14,8 @@
 from __future__ import annotations
 
 from pathlib import Path
+
+import numpy as np
 
 from ..layout import Layout
 from .bom import parts_list, write_parts_list
@@ -76,7 +80,8 @@ def load_checked_layout(path, voxels=None) -> tuple[Layout, Path | None]:
 
 def write_outputs(layout: Layout, *, ldraw=None, render=None, bom=None,
                   color: int | None = None, color_components: bool = False,
-                  size: tuple[int, int] | None = None) -> list[Path]:
+                  size: tuple[int, int] | None = None, colors=None,
+                  bricklink=None, rebrickable=None, palette=None) -> list[Path]:
     """Write any of an LDraw model, a picture and a parts list of ``layout``.
 
     Parameters
@@ -88,6 +93,12 @@ def write_outputs(layout: Layout, *, ldraw=None, render=None, bom=None,
         LDraw colours, see :func:`brick_colors`.
     size : (width, height), optional
         Picture size in pixels.
+    colors : (n,) int, optional
+        LDraw colour code per brick (a coloured layout); overrides ``color`` and
+        ``color_components``, and the picture shows the bricks in these colours.
+    bricklink, rebrickable : path-like, optional
+        A BrickLink wanted list (XML) and a Rebrickable parts CSV, with the colour numbers
+        of ``palette`` (default ``'current'``; see :mod:`legocp.colour.palette`).
 
     Returns
     -------
@@ -95,17 +106,34 @@ def write_outputs(layout: Layout, *, ldraw=None, render=None, bom=None,
         The files written.
     """
     written = []
-    colors = brick_colors(layout, color, color_components)
+    coloured = colors is not None
+    colors = brick_colors(layout, color, color_components) if colors is None \
+        else np.asarray(colors, dtype=np.int64)
     if ldraw is not None:
-        write_ldraw(ldraw, layout, color=color, color_components=color_components)
+        write_ldraw(ldraw, layout, colors=colors)
         written.append(Path(ldraw))
+    if bricklink is not None:
+        from .bricklink import write_wanted_list
+
+        write_wanted_list(bricklink, layout, colors, palette)
+        written.append(Path(bricklink))
+    if rebrickable is not None:
+        from .rebrickable import write_rebrickable_csv
+
+        write_rebrickable_csv(rebrickable, layout, colors, palette)
+        written.append(Path(rebrickable))
     if bom is not None:
         write_parts_list(bom, layout, colors)
         written.append(Path(bom))
     if render is not None:
         from ..render import DEFAULT_SIZE, render_model
 
-        render_model(layout, render, size=size or DEFAULT_SIZE)
+        brick_rgb = None
+        if coloured:
+            from ..colour.colored import colour_rgb_of_codes
+
+            brick_rgb = colour_rgb_of_codes(colors)
+        render_model(layout, render, size=size or DEFAULT_SIZE, brick_rgb=brick_rgb)
         written.append(Path(render))
     return written
 

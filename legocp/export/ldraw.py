@@ -46,6 +46,7 @@ from .. import __version__
 from ..bricks import LDRAW_PART, SIZES
 from ..graphs import components
 from ..layout import Layout, LayoutError, atomic_write_text
+from ..text import plural
 
 __all__ = [
     "LDrawError",
@@ -242,7 +243,7 @@ def ldraw_text(layout: Layout, colors=MAIN_COLOR, *, name: str = "model.ldr",
     layers, starts = np.unique(z_sorted, return_index=True)
     ends = np.append(starts[1:], len(order))
     for layer, s, e in zip(layers.tolist(), starts.tolist(), ends.tolist()):
-        body.append(f"0 // layer {layer}: {e - s} bricks")
+        body.append(f"0 // layer {layer}: {plural(e - s, 'brick')}")  # 0-based, the rows' z
         body.extend(lines[s:e])
         body.append("0 STEP")
     text = head + body
