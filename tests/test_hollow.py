@@ -135,6 +135,17 @@ def test_two_boxes_joined_by_a_neck_come_out_connected():
         assert r.metrics["components"] == 1, mode
 
 
+def test_a_shape_that_cannot_be_connected_gets_the_bound_and_the_proof():
+    """Two separate boxes: no support joins them; the bounds say the two components are
+    unavoidable (the solid's islands), as for a solid."""
+    vox = np.zeros((14, 6, 5), dtype=bool)
+    vox[0:6], vox[8:14] = True, True
+    r = solve_hollow(vox, 1, seed=0, max_windows=10, prove_time=5.0)
+    _check(vox, 1, r)
+    assert r.metrics["components"] == 2
+    assert r.metrics["bounds"]["components"] == 2 and r.metrics["bounds"]["unavoidable"]
+
+
 def test_windows_none_is_still_legal_and_records_the_warm_start():
     box = np.ones((12, 12, 5), dtype=bool)
     r = solve_hollow(box, 2, windows="none", bounds=False)
