@@ -41,8 +41,9 @@ BRICKR = {
 }
 
 FIELDS = ("model", "resolution", "k", "voxels", "shell", "supports", "kept", "bricks",
-          "components", "stable", "max_util", "seconds", "wall", "solid_bricks", "solid_components",
-          "solid_seconds", "saved", "ratio", "brickr_bricks", "brickr_components")
+          "components", "stable", "max_util", "seconds", "wall", "solid_bricks",
+          "solid_components", "solid_seconds", "saved", "ratio", "brickr_bricks",
+          "brickr_components")
 
 
 def summarize(paths) -> None:
