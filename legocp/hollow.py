@@ -497,10 +497,15 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     report = None
     fresh = False  # whether ``report`` is of the current layout
 
+    undecided = False  # an analysis ran out of time: later ones would too, stop asking
+
     def stand(state, rounds, columns_added):
-        nonlocal report, fresh
+        nonlocal report, fresh, undecided
         for _ in range(MAX_ROUNDS):
+            if undecided:
+                break
             report, fresh = analyse(state.layout, stand_time), True
+            undecided = report.stable is None
             if report.stable is not False:  # stable, or undecided in the time
                 break
             failing = np.unique(np.concatenate([
@@ -540,7 +545,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
             if fresh and report.stable and (best is None
                                             or state.objective() <= best[0].objective()):
                 best = (state, report)
-    if stable and not interrupted and not fresh:
+    if stable and not interrupted and not fresh and not undecided:
         report = analyse(state.layout, stand_time)
     if best is not None and (report is None or not report.stable):
         state, report = best
