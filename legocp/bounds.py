@@ -161,19 +161,30 @@ def fractional_bound(mask: np.ndarray) -> int:
     return -(-total // _UNIT)
 
 
-def _max_area_3d(v: np.ndarray) -> np.ndarray:
-    """:func:`_max_area` of every layer at once: per cell of the ``(X, Y, Z)`` bool grid,
-    the largest area of a legal all-filled placement of its layer covering it."""
+def _full_origins(v: np.ndarray) -> list[tuple[int, int, np.ndarray]]:
+    """Per footprint ``(sx, sy)`` with a legal all-filled placement somewhere in the
+    ``(X, Y, Z)`` bool grid, the mask of its origins ``(X-sx+1, Y-sy+1, Z)``: one
+    summed-area table over x and y for every layer at once, O(1) per position."""
     X, Y, Z = v.shape
     p = np.zeros((X + 1, Y + 1, Z), dtype=np.int32)
     p[1:, 1:] = v.cumsum(0, dtype=np.int32).cumsum(1, dtype=np.int32)
-    best = np.zeros(v.shape, dtype=np.int32)
+    out = []
     for sx, sy in FOOTPRINTS:
         if sx > X or sy > Y:
             continue
         full = (p[sx:, sy:] - p[:-sx, sy:] - p[sx:, :-sy] + p[:-sx, :-sy]) == sx * sy
-        if not full.any():
-            continue
+        if full.any():
+            out.append((sx, sy, full))
+    return out
+
+
+def _max_area_3d(v: np.ndarray, origins=None) -> np.ndarray:
+    """:func:`_max_area` of every layer at once: per cell of the ``(X, Y, Z)`` bool grid,
+    the largest area of a legal all-filled placement of its layer covering it.
+    ``origins``: :func:`_full_origins` of ``v``, when the caller has it already."""
+    X, Y, Z = v.shape
+    best = np.zeros(v.shape, dtype=np.int32)
+    for sx, sy, full in _full_origins(v) if origins is None else origins:
         # cells covered by some full origin: a box count over [x-sx+1, x] x [y-sy+1, y]
         q = np.zeros((X + 1, Y + 1, Z), dtype=np.int32)
         q[sx:X + 1, sy:Y + 1] = full.cumsum(0, dtype=np.int32).cumsum(1, dtype=np.int32)
@@ -186,24 +197,16 @@ def _max_area_3d(v: np.ndarray) -> np.ndarray:
     return best
 
 
-def _placements_3d(v: np.ndarray):
+def _placements_3d(v: np.ndarray, origins=None):
     """:func:`_layer_placements` of every layer at once (placements never span layers),
     over the filled cells in C order, which keeps each layer's cells in its own
-    ``np.argwhere`` order."""
-    X, Y, Z = v.shape
+    ``np.argwhere`` order. ``origins``: :func:`_full_origins` of ``v``, if known."""
     idx = np.full(v.shape, -1, dtype=np.int64)
     n = int(v.sum())
     idx[v] = np.arange(n)
-    p = np.zeros((X + 1, Y + 1, Z), dtype=np.int32)
-    p[1:, 1:] = v.cumsum(0, dtype=np.int32).cumsum(1, dtype=np.int32)
     pl_cells = []
-    for sx, sy in FOOTPRINTS:
-        if sx > X or sy > Y:
-            continue
-        full = (p[sx:, sy:] - p[:-sx, sy:] - p[sx:, :-sy] + p[:-sx, :-sy]) == sx * sy
+    for sx, sy, full in _full_origins(v) if origins is None else origins:
         ox, oy, oz = np.nonzero(full)
-        if not len(ox):
-            continue
         dx, dy = np.divmod(np.arange(sx * sy), sy)  # the 2-D version's (dx, dy) order
         pl_cells.append(idx[ox[:, None] + dx, oy[:, None] + dy, oz[:, None]])
     counts = np.concatenate([np.full(len(b), b.shape[1], np.int64) for b in pl_cells])
@@ -233,11 +236,12 @@ def _fast_bound_3d(voxels: np.ndarray, passes: int) -> dict:
     if n == 0:
         return {"bound": 0, "optimal_layers": 0, "layers": 0, "regions": 0,
                 "optimal_regions": 0, "fast_bound": 0}
-    best = _max_area_3d(v)
+    origins = _full_origins(v)  # shared by the areas and the placements
+    best = _max_area_3d(v, origins)
     cell_lab = lab[v]
     area = best[v]
     frac = np.bincount(cell_lab, weights=_UNIT // area, minlength=n + 1)[1:]
-    cell_ptr, cell_pl, pl_ptr, pl_cell = _placements_3d(v)
+    cell_ptr, cell_pl, pl_ptr, pl_cell = _placements_3d(v, origins)
     order = np.lexsort((np.arange(len(area)), area))  # small bricks only: raise first
     y = _dual_ascent(cell_ptr, cell_pl, pl_ptr, pl_cell, order, passes)
     dual = np.ceil(np.bincount(cell_lab, weights=y, minlength=n + 1)[1:] - 1e-6)
