@@ -221,7 +221,26 @@ def _placements_3d(v: np.ndarray, origins=None):
     return (inc.indptr.astype(np.int64), inc.indices.astype(np.int64), pl_ptr, pl_cell)
 
 
-def _fast_bound_3d(voxels: np.ndarray, passes: int) -> dict:
+#: (incidence size, passes): the fast bound's dual ascent makes 10 improvement passes up
+#: to 200,000 placement cells (BRICKS low: about 10^5), 2 above. Each pass
+#: costs O(placement cells): at high resolution (1.4 x 10^7) 10 passes took 3.9 s of a 10.8 s
+#: solve, 2 passes 1.2 s, for a bound 0.07 % lower (kitten: 8,157 against 8,163; medium
+#: 1,088 against 1,090); the passes after the second gain next to nothing.
+AUTO_PASSES = (200_000, 10, 2)
+
+
+def auto_passes(placement_cells: int) -> int:
+    """Dual-ascent passes for an incidence of ``placement_cells`` (see
+    :data:`AUTO_PASSES`): depends on the shape only, never on the clock.
+
+    >>> auto_passes(98_457), auto_passes(14_081_149)
+    (10, 2)
+    """
+    limit, small, large = AUTO_PASSES
+    return small if placement_cells <= limit else large
+
+
+def _fast_bound_3d(voxels: np.ndarray, passes: int | None) -> dict:
     """The fast bound of :func:`brick_lower_bound` with every layer at once: one labelling
     of the 4-connected regions of all layers, one placement incidence, one dual ascent
     (layers share no placement, so each layer's weights stay feasible on their own), no
@@ -243,6 +262,8 @@ def _fast_bound_3d(voxels: np.ndarray, passes: int) -> dict:
     frac = np.bincount(cell_lab, weights=_UNIT // area, minlength=n + 1)[1:]
     cell_ptr, cell_pl, pl_ptr, pl_cell = _placements_3d(v, origins)
     order = np.lexsort((np.arange(len(area)), area))  # small bricks only: raise first
+    if passes is None:
+        passes = auto_passes(len(pl_cell))
     y = _dual_ascent(cell_ptr, cell_pl, pl_ptr, pl_cell, order, passes)
     dual = np.ceil(np.bincount(cell_lab, weights=y, minlength=n + 1)[1:] - 1e-6)
     lows = np.maximum(dual.astype(np.int64), -(-frac.astype(np.int64) // _UNIT))
@@ -357,7 +378,7 @@ def min_tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1,
 
 def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
                       fast: bool = False, region_time_limit: float = 10.0,
-                      workers: int = 1, passes: int = 10, lp: bool = True,
+                      workers: int = 1, passes: int | None = None, lp: bool = True,
                       cp_sat_cells: int = 800) -> dict:
     """A lower bound on the bricks of any layout of ``voxels``.
 
@@ -376,6 +397,9 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
     cp_sat_cells : int
         In full mode, regions of more cells skip CP-SAT (with a short time limit it proves
         nothing on them: its presolve alone takes seconds) and keep the LP bound.
+    passes : int, optional
+        Improvement passes of the dual ascent; default :func:`auto_passes` of the shape
+        (fast mode) or 10 (per layer).
 
     Returns
     -------
@@ -393,6 +417,7 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
     voxels = np.asarray(voxels, dtype=bool)
     if fast:
         return {**_fast_bound_3d(voxels, passes), "seconds": time.perf_counter() - t0}
+    passes = 10 if passes is None else passes
     deadline = None if time_limit is None else t0 + float(time_limit)
     cache: dict[tuple, tuple[int, bool]] = {}
     four = ndimage.generate_binary_structure(2, 1)
