@@ -15,6 +15,7 @@ import json
 import os
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -52,7 +53,13 @@ def _check_outputs(*pairs, folders=()) -> None:
 
 class Progress:
     """A one-line progress display on stderr that appears only once work has taken more
-    than ``delay`` seconds, and only on a terminal unless ``force``."""
+    than ``delay`` seconds, and only on a terminal unless ``enabled``.
+
+    A daemon thread redraws the latest message with its clock (at ``delay``, then once a
+    second), so the line is up from the first second and keeps counting through a long
+    step that sends no message (preparing a 10^7-voxel grid, one CP-SAT solve). Call
+    :meth:`done` when the work ends: it stops the thread and clears the line.
+    """
 
     def __init__(self, label: str, delay: float = 1.0, enabled: bool | None = None):
         self.label = label
@@ -61,20 +68,45 @@ class Progress:
         self.enabled = sys.stderr.isatty() if enabled is None else enabled
         self._shown = False
         self._last = 0.0
+        self._message: str | None = None
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._ticker: threading.Thread | None = None
 
     def __call__(self, message: str) -> None:
-        now = time.monotonic()
-        if not self.enabled or now - self.start < self.delay or now - self._last < 0.2:
+        if not self.enabled:
             return
-        self._last = now
-        self._shown = True
-        sys.stderr.write(f"\r\x1b[K{self.label}: {message} [{now - self.start:.1f} s]")
-        sys.stderr.flush()
+        self._message = message
+        if self._ticker is None:
+            self._ticker = threading.Thread(target=self._tick, name="legocp-progress",
+                                            daemon=True)
+            self._ticker.start()
+        now = time.monotonic()
+        if now - self.start < self.delay or now - self._last < 0.2:
+            return
+        self._draw(now)
+
+    def _tick(self) -> None:
+        while not self._stop.wait(1.0 if self._shown else
+                                  max(0.05, self.delay - (time.monotonic() - self.start))):
+            self._draw(time.monotonic())
+
+    def _draw(self, now: float) -> None:
+        with self._lock:
+            if self._stop.is_set() or self._message is None:
+                return
+            self._last = now
+            self._shown = True
+            sys.stderr.write(f"\r\x1b[K{self.label}: {self._message} "
+                             f"[{now - self.start:.1f} s]")
+            sys.stderr.flush()
 
     def done(self) -> None:
-        if self._shown:
-            sys.stderr.write("\r\x1b[K")
-            sys.stderr.flush()
+        self._stop.set()
+        with self._lock:
+            if self._shown:
+                sys.stderr.write("\r\x1b[K")
+                sys.stderr.flush()
 
 
 # ---------------------------------------------------------------------------------------
