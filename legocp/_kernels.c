@@ -996,6 +996,9 @@ dual_ascent_k(PyObject *self, PyObject *args)
         release_all(&bs);
         return PyErr_NoMemory();
     }
+    /* Only raw buffers from here on (held by Py_buffer, so they cannot move): let other
+       threads run, so that legocp.solve can compute the bound beside the search. */
+    Py_BEGIN_ALLOW_THREADS
     int64_t *rank = iw, *stamp = iw + n, *nb = iw + 2 * n;
     for (int64_t i = 0; i < n; i++)
         y[i] = 0.0;
@@ -1069,6 +1072,7 @@ dual_ascent_k(PyObject *self, PyObject *args)
             worst = s[p];
     for (int64_t i = 0; i < n; i++)
         y[i] = y[i] / worst;
+    Py_END_ALLOW_THREADS
     free(s); free(iw); free(gain);
     release_all(&bs);
     Py_RETURN_NONE;

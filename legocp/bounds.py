@@ -30,6 +30,7 @@ An 8 x 8 layer needs four 2x8 bricks; an L of three cells needs two bricks:
 from __future__ import annotations
 
 import math
+import threading
 import time
 
 import numpy as np
@@ -40,6 +41,7 @@ from .bricks import FOOTPRINTS, LEGAL, MAX_SIDE
 
 __all__ = [
     "brick_lower_bound",
+    "BackgroundBound",
     "component_lower_bound",
     "layer_regions",
     "fractional_bound",
@@ -221,23 +223,23 @@ def _placements_3d(v: np.ndarray, origins=None):
     return (inc.indptr.astype(np.int64), inc.indices.astype(np.int64), pl_ptr, pl_cell)
 
 
-#: (incidence size, passes): the fast bound's dual ascent makes 10 improvement passes up
-#: to 200,000 placement cells (BRICKS low: about 10^5), 2 above. Each pass
-#: costs O(placement cells): at high resolution (1.4 x 10^7) 10 passes took 3.9 s of a 10.8 s
-#: solve, 2 passes 1.2 s, for a bound 0.07 % lower (kitten: 8,157 against 8,163; medium
-#: 1,088 against 1,090); the passes after the second gain next to nothing.
-AUTO_PASSES = (200_000, 10, 2)
+#: Improvement passes of the fast bound's dual ascent by the size of the placement
+#: incidence (placement cells): ``(limit, passes)`` pairs, the first that fits. Each pass
+#: costs O(placement cells) and the passes after the first two gain next to nothing:
+#: BRICKS low has about 10^5 cells (10 passes, a few ms); kitten medium 1.3 x 10^6
+#: (2 passes: 1,088 against 1,090 with 10); kitten high 1.4 x 10^7 (1 pass: 8,138 against
+#: 8,163, in 0.9 s where 10 passes took 3.9 s of a 10.8 s solve).
+AUTO_PASSES = ((200_000, 10), (2_000_000, 2), (float("inf"), 1))
 
 
 def auto_passes(placement_cells: int) -> int:
     """Dual-ascent passes for an incidence of ``placement_cells`` (see
     :data:`AUTO_PASSES`): depends on the shape only, never on the clock.
 
-    >>> auto_passes(98_457), auto_passes(14_081_149)
-    (10, 2)
+    >>> auto_passes(98_457), auto_passes(1_264_990), auto_passes(14_081_149)
+    (10, 2, 1)
     """
-    limit, small, large = AUTO_PASSES
-    return small if placement_cells <= limit else large
+    return next(passes for limit, passes in AUTO_PASSES if placement_cells <= limit)
 
 
 def _fast_bound_3d(voxels: np.ndarray, passes: int | None) -> dict:
@@ -469,6 +471,40 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
     return {"bound": int(bound), "optimal_layers": int(optimal_layers), "layers": layers,
             "seconds": time.perf_counter() - t0, "regions": regions,
             "optimal_regions": optimal_regions, "fast_bound": int(fast_total)}
+
+
+class BackgroundBound:
+    """The fast :func:`brick_lower_bound` of ``voxels``, computed in a daemon thread.
+
+    The bound depends on the voxels alone, so :func:`legocp.solve.solve` starts it before
+    the warm start and collects it after the search: its dual ascent (compiled, run
+    without the GIL) and most of its numpy work overlap the search on a second core
+    instead of adding to the wall clock (BRICKS high: 1 to 2 s of a 16 s solve).
+
+    >>> job = BackgroundBound(np.ones((2, 8, 3), dtype=bool))
+    >>> job.result()["bound"]
+    3
+    """
+
+    def __init__(self, voxels: np.ndarray):
+        self._out: dict | None = None
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, args=(voxels,), daemon=True,
+                                        name="legocp-brick-bound")
+        self._thread.start()
+
+    def _run(self, voxels: np.ndarray) -> None:
+        try:
+            self._out = brick_lower_bound(voxels, fast=True)
+        except BaseException as exc:  # re-raised in the caller's thread by result()
+            self._error = exc
+
+    def result(self) -> dict:
+        """The bound's dict (as :func:`brick_lower_bound` returns it); waits if needed."""
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._out
 
 
 def component_lower_bound(voxels: np.ndarray, proofs=(), labels: np.ndarray | None = None

@@ -92,7 +92,8 @@ class SolveResult:
             b = m["bounds"]
             out.update({"bricks_bound": b["bricks"], "gap_percent": b["gap_percent"],
                         "components_bound": b["components"],
-                        "unavoidable": b["unavoidable"], "bound_seconds": b["seconds"]})
+                        "unavoidable": b["unavoidable"], "bound_seconds": b["seconds"],
+                        "brick_bound_seconds": b["bricks_seconds"]})
         out.update({k: v for k, v in self.solver_info.get("window_stats", {}).items()
                     if k != "trace"})
         if "colour" in m:  # a coloured solve (labels): colours used, error, split bricks
@@ -183,7 +184,11 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     With ``bounds`` (default), the metrics also hold lower bounds (see :func:`add_bounds`):
     bricks (the fast per-layer tiling bound) and components (islands, plus what the prover
     shows unavoidable within ``prove_time`` seconds when the layout is disconnected). The
-    solve's ``seconds`` do not include them; ``metrics["bounds"]["seconds"]`` does.
+    fast brick bound runs in a background thread from the start
+    (:class:`legocp.bounds.BackgroundBound`), beside the search. The solve's ``seconds``
+    do not include the bounds; ``metrics["bounds"]["seconds"]`` is what they add after the
+    search (waiting for the brick bound, the prover), ``["bricks_seconds"]`` the brick
+    bound's own time.
 
     ``labels`` (an ``int32`` grid of the voxels' shape: -1 any colour, ``k >= 0`` colour
     class ``k``; see :mod:`legocp.colour.labels`) makes the result colour-legal: every brick
@@ -204,6 +209,11 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
                          f"{sorted(WINDOW_SOLVERS)}")
     voxels = check_voxels(voxels)
     t0 = time.perf_counter()
+    background = None
+    if bounds and bound_time <= 0:  # the fast brick bound needs the voxels only
+        from .bounds import BackgroundBound
+
+        background = BackgroundBound(voxels)
     if progress:
         progress(f"warm start {warm}")
     whole_stats: dict = {}
@@ -273,6 +283,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         try:
             add_bounds(voxels, outcome.layout, metrics, prove_time=prove_time,
                        bound_time=bound_time, seed=seed,
+                       brick_bound=None if background is None else background.result(),
                        certified=whole_stats.get("certified_bricks_bound"),
                        certified_components=whole_stats.get("certified_components_bound"))
         except KeyboardInterrupt:  # the layout is complete: return it, without bounds
@@ -283,7 +294,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
 
 def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time: float = 10.0,
                bound_time: float = 0.0, seed: int = 0, certified: int | None = None,
-               certified_components: int | None = None) -> dict:
+               certified_components: int | None = None,
+               brick_bound: dict | None = None) -> dict:
     """Put lower bounds on bricks and components, and the gap, into ``metrics["bounds"]``.
 
     The brick bound is the fast one (no solver) unless ``bound_time`` > 0, which runs the
@@ -296,13 +308,17 @@ def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time:
     equals the proven bound (every extra component is proven), and ``proven`` names them.
     ``certified`` and ``certified_components`` are bounds from the whole model
     (:func:`legocp.exact.whole.prove_optimal`; bricks over the layouts with the fewest
-    components); the larger bound is reported.
+    components); the larger bound is reported. ``brick_bound`` is the brick bound's
+    dict when it was computed already (:class:`legocp.bounds.BackgroundBound`): then
+    ``seconds`` counts only the rest, and ``bricks_seconds`` is the bound's own time.
     """
     from .bounds import brick_lower_bound, component_lower_bound
 
     t0 = time.perf_counter()
-    bricks = brick_lower_bound(voxels, fast=bound_time <= 0,
-                               time_limit=bound_time if bound_time > 0 else None)["bound"]
+    if brick_bound is None:
+        brick_bound = brick_lower_bound(voxels, fast=bound_time <= 0,
+                                        time_limit=bound_time if bound_time > 0 else None)
+    bricks = brick_bound["bound"]
     if certified is not None:
         bricks = max(int(bricks), int(certified))
     comps = max(component_lower_bound(voxels), int(certified_components or 0))
@@ -317,6 +333,7 @@ def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time:
     out = {"bricks": int(bricks), "components": int(comps),
            "gap_percent": round(100.0 * (metrics["bricks"] - bricks) / metrics["bricks"], 2),
            "unavoidable": metrics["components"] > 1 and metrics["components"] == comps,
-           "proven": proven, "seconds": round(time.perf_counter() - t0, 4)}
+           "proven": proven, "seconds": round(time.perf_counter() - t0, 4),
+           "bricks_seconds": round(brick_bound["seconds"], 4)}
     metrics["bounds"] = out
     return out

@@ -75,3 +75,21 @@ def test_cli_windows_greedy_and_prove_optimal(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert out["proven_optimal"] and out["bricks"] == out["bricks_bound"] == 4
 
+
+
+def test_background_brick_bound_equals_the_bound_computed_in_place():
+    # solve computes the fast brick bound in a thread beside the search; it is the same
+    # bound as brick_lower_bound's, and a failure there reaches the caller.
+    import numpy as np
+    import pytest
+
+    from legocp.bounds import BackgroundBound, brick_lower_bound
+    from legocp.solve import solve
+
+    vox = np.ones((7, 5, 4), dtype=bool)
+    vox[3:, 2:, 2:] = False
+    r = solve(vox, warm="op", windows="none", physics=None)
+    assert r.metrics["bounds"]["bricks"] == brick_lower_bound(vox, fast=True)["bound"]
+    assert r.metrics["bounds"]["bricks_seconds"] >= 0
+    with pytest.raises(RuntimeError, match="equal rank"):  # scipy's, from the thread
+        BackgroundBound(np.ones((2, 2), dtype=bool)).result()  # not a 3-D grid
