@@ -5,7 +5,8 @@ listed in :data:`COMMANDS`; the run function returns the exit code. Stages are c
 through :mod:`legocp.solve` and friends; nothing here computes layouts itself.
 
 Exit codes: 0 success (one connected component), 2 bad input, 3 more than one component
-(or no layout at all: ``--warm none`` out of time), 4 unbuildable proven, 130 interrupted.
+(or no layout at all: ``--warm none`` out of time), 4 unbuildable proven, 130 interrupted,
+141 the reader of standard output went away (``legocp ... --json | head -c 100``).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ EXIT_BAD_INPUT = 2
 EXIT_DISCONNECTED = 3
 EXIT_UNBUILDABLE = 4
 EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141
 
 
 
@@ -1182,6 +1184,11 @@ def _main(argv: list[str]) -> int:
     except KeyboardInterrupt:
         print(f"legocp {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # The reader of stdout is gone: leave quietly with the shell's code for SIGPIPE,
+        # and point stdout at /dev/null so that the flush at exit does not fail again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

@@ -222,3 +222,21 @@ def test_plural_helper_in_messages():
     from legocp.text import plural
 
     assert [plural(n, "voxel") for n in (0, 1, 2)] == ["0 voxels", "1 voxel", "2 voxels"]
+
+
+def test_a_reader_that_goes_away_ends_the_run_quietly(tmp_path):
+    # `legocp solve --json | head -c 10`: the reader closes the pipe before the summary
+    # is written; the run leaves with 141 (the shell's code for SIGPIPE), no traceback.
+    import subprocess
+    import sys
+
+    import numpy as np
+
+    np.save(tmp_path / "box.npy", np.ones((4, 4, 2), dtype=bool))
+    proc = subprocess.Popen([sys.executable, "-m", "legocp.cli", "solve", "box.npy",
+                             "--json", "--no-physics", "--no-bounds"], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # before the solve has printed anything
+    stderr = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141, stderr
+    assert "Traceback" not in stderr
