@@ -72,3 +72,14 @@ def test_a_headless_browser_renders_the_booklet(tmp_path):
     # not blank: the cover picture's blue bricks and dark text are there
     blue = (img[..., 2] > img[..., 0] + 0.2) & (img[..., 2] > 0.3)
     assert blue.sum() > 500 and (img.mean(axis=2) < 0.3).sum() > 200
+
+
+def test_step_headings_number_layers_from_0_like_every_other_output():
+    import numpy as np
+
+    from legocp.instructions.booklet import booklet_html
+    from legocp.layout import Layout
+
+    lay = Layout.from_bricks((2, 2, 2), [[0, 0, 0, 2, 2], [0, 0, 1, 2, 1], [0, 1, 1, 2, 1]])
+    html = booklet_html(lay, size=(120, 90))
+    assert "(layer 0 of 0-1: 1 brick)" in html and "(layer 1 of 0-1: 2 bricks)" in html

@@ -36,6 +36,7 @@ import numpy as np
 
 from ..bricks import LDRAW_PART, PART_NAME, SIZES
 from ..layout import Layout, atomic_write_text
+from ..text import plural
 
 __all__ = ["Step", "building_steps", "booklet_html", "write_booklet", "MAX_STEP_BRICKS"]
 
@@ -183,6 +184,7 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
                          supersample=supersample)
     all_rows = np.arange(layout.n_bricks)
     n_layers = len(np.unique(layout.bricks[:, 2]))
+    top = int(layout.bricks[:, 2].max()) if layout.n_bricks else 0
     esc = _html.escape
     parts = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
@@ -204,8 +206,9 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
         sub = f", part {step.part} of {step.parts}" if step.parts > 1 else ""
         parts += [
             f'<section class="step" id="step-{number}">',
-            f"<h2>Step {number} <small>(layer {step.layer + 1} of {n_layers}{sub}: "
-            f"{len(step.bricks)} brick{'s' * (len(step.bricks) != 1)})</small></h2>",
+            # layers are numbered from 0, as z in the layout, LDraw and the pictures
+            f"<h2>Step {number} <small>(layer {step.layer} of 0-{top}{sub}: "
+            f"{plural(len(step.bricks), 'brick')})</small></h2>",
             f'<img alt="step {number}" src="{_png_uri(img)}">',
             _table(_parts_rows(layout, codes, step.bricks, pal)), "</section>",
         ]
