@@ -396,3 +396,46 @@ def test_solve_reports_physics(tmp_path, capsys):
     assert rec["support"] == "table" and rec["physics_method"] in ("screen", "lp")
     assert main(base + ["--no-physics"]) == EXIT_OK
     assert "stable" not in json.loads(capsys.readouterr().out)
+
+
+# ---------------------------------------------------------------------------------------
+# the interior point feasibility LP (method "ipm") decides as the maximin LP does
+
+
+def test_interior_point_matches_linprog_on_a_small_lp():
+    from scipy.optimize import linprog
+
+    from legocp.physics.ipm import interior_point
+
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((5, 12))
+    b = A @ rng.random(12)
+    c = rng.random(12)
+    up = np.full(12, np.inf)
+    up[:4] = 1.0
+    r = interior_point(c, A, b, up, tol=1e-8)
+    ref = linprog(c, A_eq=A, b_eq=b, bounds=list(zip([0] * 12, up)), method="highs")
+    assert r.converged and r.objective == pytest.approx(ref.fun, rel=1e-6)
+
+
+def test_ipm_on_the_hand_checked_cantilever():
+    """On a table the 1x2 + 1x8 tips (a brick named); on a plate it holds."""
+    r = analyze(cantilever(1), "table", method="ipm")
+    assert r.method in ("ipm", "lp") and not r.stable and len(r.failing_bricks) >= 1
+    r = analyze(cantilever(1), "plate", method="ipm")
+    assert r.stable and r.method == "ipm" and np.isnan(r.max_utilisation)
+    assert r.summary()["max_utilisation"] is None
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stacks(), st.sampled_from(["table", "plate"]))
+def test_ipm_decides_as_the_maximin_lp(rows, support):
+    rows = np.asarray(rows)
+    if len(rows) == 0:
+        return
+    layout = Layout.from_bricks((6, 4, 4), rows)
+    lp = analyze(layout, support, method="lp")
+    ipm = analyze(layout, support, method="ipm")
+    assert ipm.stable == lp.stable
+    if not ipm.stable:  # which bricks fail is not unique across optima, that some do is
+        assert len(ipm.failing_bricks) + len(ipm.failing_joints) > 0

@@ -24,8 +24,12 @@ built from first principles (units: newtons, millimetres; g = 9.81 m/s^2; a stud
 A layout is **stable** when every brick's slack is below :data:`SLACK_TOL` (1e-5 T, about
 10 micronewtons) and no knob's overload is above :data:`OVER_TOL` (1e-3 T). The
 *utilisation* of a joint is its knobs' total pull divided by ``T`` times its number of
-knobs; a brick's is the worst of its joints'. ``max_utilisation`` is the LP's minimised
-worst joint utilisation (Luo et al. 2015's maximin; margin ``1 - max_utilisation``).
+knobs; a brick's is the worst of its joints'. ``max_utilisation`` is the worst joint
+utilisation of the force distribution that answered: with the maximin LP (``method``
+``"lp"``, small layouts) the least possible one (Luo et al. 2015's maximin; margin ``1 -
+max_utilisation``); with the screen that of its one load path, an upper bound on it;
+with the interior point feasibility LP (``"ipm"``, larger layouts, for speed) NaN: that
+answer decides stability and names the failing joints and bricks, nothing more.
 
 Examples
 --------
@@ -48,7 +52,7 @@ import time
 import numpy as np
 
 from ..layout import Layout
-from .lp import OVER_TOL, SLACK_TOL, ForceSolution, solve_forces
+from .lp import OVER_TOL, SLACK_TOL, ForceSolution, solve_feasibility, solve_forces
 from .model import (CELL_MM, G, KNOB_CAPACITY_N, MASS_G, SUPPORTS, Contacts, brick_weights,
                     contacts)
 from .report import StabilityReport, utilisation_ldraw_colors, utilisation_rgb
@@ -58,8 +62,15 @@ __all__ = ["analyze", "StabilityReport", "Contacts", "contacts", "solve_forces",
            "KNOB_CAPACITY_N", "MASS_G", "G", "CELL_MM", "SUPPORTS", "SLACK_TOL", "OVER_TOL"]
 
 
-#: The least LP budget worth trying: the force LP took 0.5 s and more at 250 bricks.
+#: The least LP budget worth trying (the interior point method takes about 0.05 s at 300
+#: bricks).
 MIN_LP_SECONDS = 0.1
+
+#: Up to this many bricks ``method="auto"`` solves the maximin LP (:func:`solve_forces`,
+#: HiGHS dual simplex: cubic in the bricks, about 0.05 s at 100); above, the feasibility LP
+#: by the interior point method (:func:`legocp.physics.lp.solve_feasibility`), which
+#: decides stability but reports the utilisation of one equilibrium, not the least worst.
+MAXIMIN_BRICKS = 100
 
 
 def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPACITY_N,
@@ -74,10 +85,15 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     capacity : float
         ``T``, the pull one knob holds, in newtons.
     method : str
-        ``"auto"``: the load-path screen (:mod:`legocp.physics.screen`) first, the LP
-        when the screen gives up; ``"lp"``: the LP always. When the screen answers, the
-        layout is stable (a sound certificate) and its ``max_utilisation`` is an upper
-        bound on the LP's.
+        ``"auto"``: the load-path screen (:mod:`legocp.physics.screen`) first; when it
+        gives up, the maximin LP up to :data:`MAXIMIN_BRICKS` bricks, above them the
+        feasibility LP by interior point (report ``method`` ``"ipm"``; the simplex LP
+        when that does not converge). ``"lp"``: the maximin LP always (HiGHS simplex);
+        ``"ipm"``: the feasibility LP always. When the screen answers, the layout is
+        stable (a sound certificate) and its ``max_utilisation`` is an upper bound on the
+        LP's; with ``"ipm"`` the utilisations are not computed (NaN; see
+        :func:`legocp.physics.lp.solve_feasibility`): that answer decides stability and
+        names the failing joints and bricks only.
     time_limit : float, optional
         Seconds for the LP; when they run out the report is undecided (``stable`` None,
         ``method`` ``"lp-timeout"``). Below :data:`MIN_LP_SECONDS` the LP is not tried
@@ -98,8 +114,8 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     t0 = time.perf_counter()
     if capacity <= 0:
         raise ValueError(f"knob capacity must be positive, got {capacity}")
-    if method not in ("auto", "lp"):
-        raise ValueError(f"unknown method {method!r}; choose 'auto' or 'lp'")
+    if method not in ("auto", "lp", "ipm"):
+        raise ValueError(f"unknown method {method!r}; choose 'auto', 'lp' or 'ipm'")
     c = contacts(layout, support)
     n = c.n_bricks
     if method == "auto" and n:
@@ -119,7 +135,17 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     if time_limit is not None and time_limit < MIN_LP_SECONDS:
         return _undecided(c, time.perf_counter() - t0, "lp-skipped")
     _, labels = components(layout)
-    sol = solve_forces(c, labels.astype(np.int64), capacity, time_limit)
+    labels = labels.astype(np.int64)
+    if method == "ipm" or (method == "auto" and n > MAXIMIN_BRICKS):
+        sol = solve_feasibility(c, labels, capacity, time_limit)
+        if sol is not None:
+            return _report(c, sol, capacity, "ipm", time.perf_counter() - t0)
+        # not converged on an unstable-looking layout: the simplex LP, in what time is left
+        if time_limit is not None:
+            time_limit -= time.perf_counter() - t0
+            if time_limit < MIN_LP_SECONDS:
+                return _undecided(c, time.perf_counter() - t0, "lp-timeout")
+    sol = solve_forces(c, labels, capacity, time_limit)
     if sol is None:
         return _undecided(c, time.perf_counter() - t0, "lp-timeout")
     return _report(c, sol, capacity, "lp", time.perf_counter() - t0)
@@ -141,6 +167,12 @@ def _report(c: Contacts, sol: ForceSolution, capacity: float, method: str,
     failing_joints = np.unique(c.knob_joint[knob_over])
     failing_bricks = np.flatnonzero(slack > SLACK_TOL)
     worst = float(util.max()) if J and c.knobs.any() else 0.0
+    if method == "ipm":
+        # the interior point's pulls sit mid-range: its utilisations are not a margin;
+        # reported unknown, as for an undecided layout (the failing sets stay exact)
+        util = np.full(J, np.nan)
+        brick_util = np.zeros(n)
+        worst = float("nan")
     return StabilityReport(
         stable=not len(failing_joints) and not len(failing_bricks), support=c.support,
         method=method, max_utilisation=worst, margin=1.0 - worst, joint_lower=c.lower,

@@ -41,7 +41,13 @@ import scipy.sparse as sp
 from .model import KNOB_CAPACITY_N, Contacts
 
 __all__ = ["W_SLACK", "W_OVER", "EPS", "SLACK_TOL", "OVER_TOL", "ForceSolution", "solve_forces",
-           "assemble"]
+           "solve_feasibility", "assemble", "W_SLACK_FEAS"]
+
+#: Slack weight of the feasibility LP (:func:`solve_feasibility`): a brick out of
+#: equilibrium by 1 T costs as much as 1000 T of overload; any weight > 0 decides
+#: stability (the optimum is 0 exactly when the layout can stand), and a moderate one keeps
+#: the interior point method well conditioned.
+W_SLACK_FEAS = 1e3
 
 W_SLACK = 1e6
 W_OVER = 1e4
@@ -173,6 +179,59 @@ def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACIT
     return ForceSolution(press=x[:n_press].reshape(J, 4), pull=x[n_press:n_press + K] + over,
                          over=over, slack=slack, u=x[s0 + 6 * n:], objective=fun,
                          status=status)
+
+
+def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
+                      time_limit: float | None = None, should_stop=None
+                      ) -> ForceSolution | None:
+    """Stage one of the analysis: ``min W_SLACK_FEAS * |slack| + over``
+    with every knob's pull in ``[0, T]`` and no worst-utilisation variable ``u``, by the interior point
+    method of :mod:`legocp.physics.ipm` (about 0.05 s at 300 bricks, 1 s at 2,700).
+
+    Its optimum is 0 exactly when the layout can stand, so it decides stability; its force
+    distribution is *one* equilibrium, near the centre of the optimal set (pulls mid-range),
+    so its utilisations say nothing about the margin: :func:`legocp.physics.analyze`
+    reports them as unknown (NaN); :func:`solve_forces` finds the least worst one. ``slack`` is measured from the returned press and pull themselves (the
+    equilibrium residual), so a "stable" verdict never rests on the solver's tolerances.
+    ``u`` is NaN.
+
+    Returns None when the time runs out or the method does not converge on a layout that it
+    cannot show stable (the caller then falls back on :func:`solve_forces`).
+    """
+    from .ipm import interior_point
+
+    n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
+    cost, A_eq, b_eq, _, _, bounds = assemble(c, labels, capacity)
+    C = int(labels.max()) + 1 if n else 0
+    nc = A_eq.shape[1] - C
+    A_eq = A_eq[:, :nc]
+    cost = cost[:nc].copy()
+    n_press = 4 * J
+    s0 = n_press + 2 * K
+    # no cost on the pulls: with any (1e-3 per knob, or the maximin LP's EPS / K) the
+    # method stalls on thousands of knobs (the primal residual grows past the tolerances);
+    # without, it converges in 13-25 iterations, but its pulls sit near the middle of
+    # their range, so the distribution's utilisations mean nothing and are not reported
+    cost[n_press:n_press + K] = 0.0
+    cost[n_press + K:s0] = 1.0
+    cost[s0:] = W_SLACK_FEAS
+    # gap 1e-6 relative: ample to tell an optimum of 0 from one past the tolerances, and
+    # reached before rounding error grows (the primal residual rises again after it)
+    r = interior_point(cost, A_eq, b_eq, bounds[:nc, 1], tol=1e-6, primal_tol=1e-6,
+                       max_iter=60, time_limit=time_limit, should_stop=should_stop)
+    if r.timed_out:
+        return None
+    x = np.maximum(r.x, 0.0)
+    x[n_press:n_press + K] = np.minimum(x[n_press:n_press + K], 1.0)
+    forces = A_eq[:, :s0] @ x[:s0]
+    slack = (b_eq - forces).reshape(n, 3)  # what the forces leave unbalanced, per row
+    over = x[n_press + K:s0]
+    stable = (np.abs(slack).sum(axis=1) <= SLACK_TOL).all() and (over <= OVER_TOL).all()
+    if not r.converged and not stable:
+        return None
+    return ForceSolution(press=x[:n_press].reshape(J, 4), pull=x[n_press:n_press + K] + over,
+                         over=over, slack=slack, u=np.full(C, np.nan), objective=r.objective,
+                         status="interior point" + ("" if r.converged else " (not converged)"))
 
 
 def _highspy(highspy, cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit):

@@ -22,11 +22,14 @@ class StabilityReport:
     support : str
         ``"table"`` or ``"plate"``.
     method : str
-        Which answered: ``"lp"`` (the force LP) or ``"screen"`` (a sufficient condition,
-        see :func:`legocp.physics.screen`).
+        Which answered: ``"lp"`` (the maximin force LP), ``"ipm"`` (the feasibility LP
+        by interior point, :func:`legocp.physics.lp.solve_feasibility`) or ``"screen"`` (a
+        sufficient condition, see :func:`legocp.physics.screen`).
     max_utilisation : float
         The worst joint utilisation (see ``joint_utilisation``); with ``"lp"`` on a stable
-        layout, the smallest worst utilisation that any force distribution achieves.
+        layout, the smallest worst utilisation that any force distribution achieves; with
+        ``"screen"`` that of its load path (an upper bound); NaN with ``"ipm"`` (not
+        computed) and when undecided.
     margin : float
         ``1 - max_utilisation``: Luo et al. 2015's maximin margin (negative when a joint
         is over capacity).
