@@ -568,6 +568,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         "stable": None if report is None or report.stable is None else bool(report.stable),
         "stability_method": None if report is None else report.method,
         "max_utilisation": None if report is None or report.stable is None
+        or not np.isfinite(report.max_utilisation)  # the "ipm" answer measures none
         else round(float(report.max_utilisation), 4),
         "failing_bricks": None if report is None else int(len(report.failing_bricks)),
     }

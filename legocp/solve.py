@@ -65,6 +65,13 @@ WINDOW_SOLVERS: dict[str, Callable[..., WindowOutcome]] = {
 WARM_CHOICES = (*WARM_STARTS, "none")
 
 
+#: The least time the stability analysis of a solve gets by default. A default solve of a
+#: BRICKS low model searches for 0.05 s, so a fifth of that decided nothing; 0.1 s is a
+#: fifth of the whole command's wall clock (0.5 s), and there the interior point method
+#: decided all 25 low models (0.04-0.11 s each).
+PHYSICS_MIN_SECONDS = 0.1
+
+
 class NoLayoutFound(RuntimeError):
     """The whole-model solve found no layout within its time limit."""
 
@@ -200,7 +207,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     ``physics`` (``"table"``, ``"plate"`` or None to skip) runs the static stability
     analysis (:func:`legocp.physics.analyze`) on the result: ``stable``,
     ``max_utilisation`` and the failing counts go into ``metrics["physics"]``. Its LP gets
-    ``physics_time`` seconds (default: a fifth of the solve's); past them it is undecided.
+    ``physics_time`` seconds (default: a fifth of the solve's, at least
+    :data:`PHYSICS_MIN_SECONDS`); past them it is undecided.
     """
     if warm not in WARM_CHOICES:
         raise ValueError(f"unknown warm start {warm!r}; choose from {sorted(WARM_CHOICES)}")
@@ -274,8 +282,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         from .physics import analyze
 
         try:
-            report = analyze(outcome.layout, physics, time_limit=0.2 * seconds
-                             if physics_time is None else physics_time)
+            report = analyze(outcome.layout, physics, time_limit=max(
+                0.2 * seconds, PHYSICS_MIN_SECONDS) if physics_time is None else physics_time)
             metrics["physics"] = report.record(outcome.layout.bricks)
         except KeyboardInterrupt:  # the layout is complete: return it, without the analysis
             interrupted = True

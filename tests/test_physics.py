@@ -439,3 +439,15 @@ def test_ipm_decides_as_the_maximin_lp(rows, support):
     assert ipm.stable == lp.stable
     if not ipm.stable:  # which bricks fail is not unique across optima, that some do is
         assert len(ipm.failing_bricks) + len(ipm.failing_joints) > 0
+
+
+def test_summary_lines_of_an_answer_without_utilisation():
+    # the interior point answer ("ipm", above 100 bricks) decides stability but measures
+    # no utilisation: the terminal line says so instead of failing on None
+    from legocp.physics.report import describe
+
+    rec = {"stable": True, "support": "table", "physics_method": "ipm",
+           "max_utilisation": None, "failing_joints": 0, "failing_bricks": 0,
+           "physics_seconds": 0.05}
+    (line,) = describe(rec)
+    assert "stable, worst joint not measured by this method" in line

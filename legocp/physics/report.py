@@ -116,8 +116,10 @@ def describe(rec: dict, limit: int = 5) -> list[str]:
         return [f"  physics ({rec['support']}): undecided, {why} ({rec['physics_seconds']:.2f} "
                 f"s; --physics-time S gives the LP more)"]
     state = "stable" if rec["stable"] else "UNSTABLE"
-    lines = [f"  physics ({rec['support']}, {rec['physics_method']}): {state}, worst joint at "
-             f"{100 * rec['max_utilisation']:.1f}% of its knobs' capacity, "
+    # the interior point answer ("ipm") decides stability but reports no utilisation
+    worst = ("worst joint not measured by this method" if rec["max_utilisation"] is None
+             else f"worst joint at {100 * rec['max_utilisation']:.1f}% of its knobs' capacity")
+    lines = [f"  physics ({rec['support']}, {rec['physics_method']}): {state}, {worst}, "
              f"{rec['failing_joints']} failing joint(s), {rec['failing_bricks']} brick(s) out "
              f"of equilibrium ({rec['physics_seconds']:.3f} s)"]
     for j in rec.get("failing_joint_list", [])[:limit]:
@@ -171,8 +173,9 @@ def write_heatmap(layout, report: StabilityReport, path) -> None:
 
         state = {True: "stable", False: "UNSTABLE", None: "undecided"}[report.stable]
         render_model(layout, path, brick_rgb=utilisation_rgb(report),
-                     caption=f"{layout.n_bricks} bricks, {state} on a {report.support}, "
-                             f"worst joint {100 * report.max_utilisation:.0f}%")
+                     caption=f"{layout.n_bricks} bricks, {state} on a {report.support}"
+                             + (f", worst joint {100 * report.max_utilisation:.0f}%"
+                                if np.isfinite(report.max_utilisation) else ""))
     else:
         from ..export.ldraw import ldraw_text
         from ..layout import atomic_write_text
