@@ -217,11 +217,6 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
                          f"{sorted(WINDOW_SOLVERS)}")
     voxels = check_voxels(voxels)
     t0 = time.perf_counter()
-    background = None
-    if bounds and bound_time <= 0:  # the fast brick bound needs the voxels only
-        from .bounds import BackgroundBound
-
-        background = BackgroundBound(voxels)
     if progress:
         progress(f"warm start {warm}")
     whole_stats: dict = {}
@@ -233,6 +228,12 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         from .exact.whole import check_size
 
         check_size(voxels, force)  # refuse before any work
+    # the fast brick bound needs the voxels only: beside the search, once they are accepted
+    background = None
+    if bounds and bound_time <= 0:
+        from .bounds import BackgroundBound
+
+        background = BackgroundBound(voxels)
     layout = WARM_STARTS[start](voxels, seed=seed, surface=border, schedule=schedule,
                                 progress=progress, **label_kwargs(WARM_STARTS[start], labels))
     warm_seconds = time.perf_counter() - t0
