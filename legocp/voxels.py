@@ -3,7 +3,9 @@
 A voxel grid is a 3-D ``bool`` numpy array indexed ``[x, y, z]`` with z the stacking axis;
 one voxel is one 1x1 brick cell (8 x 8 x 9.6 mm). Files: BRICKS ``.npy``
 (``np.load(allow_pickle=False)``), ``.npz`` (the array ``voxels``, or the only array), and
-``.binvox`` (run-length encoded; its own up axis is y).
+``.binvox`` (run-length encoded; its own up axis is y) and MagicaVoxel ``.vox``
+(:func:`read_vox`, :func:`write_vox`; the format is described in
+:mod:`legocp.colour.grid`, which reads its colours).
 
 Examples
 --------
@@ -39,6 +41,8 @@ __all__ = [
     "surface_voxels",
     "to_z_up",
     "VOXEL_SUFFIXES",
+    "read_vox",
+    "write_vox",
 ]
 
 #: Largest grid side accepted, in voxels.
@@ -122,8 +126,6 @@ def load_voxels(path, up: str | None = None) -> np.ndarray:
             arr = _read_binvox(path)
             default_up = "y"
         elif suffix == ".vox":  # MagicaVoxel: the solid only; colours in legocp.colour
-            from .colour.grid import read_vox
-
             arr = read_vox(path)[0]
             default_up = "z"
         else:
@@ -232,3 +234,93 @@ def surface_voxels(voxels: np.ndarray) -> np.ndarray:
     inner = ndimage.binary_erosion(v, structure=ndimage.generate_binary_structure(3, 1),
                                    border_value=0)
     return v & ~inner
+
+
+def _chunks(data: bytes, start: int, end: int, path):
+    """``(id, content, children_start, children_end)`` of the chunks in ``data[start:end]``."""
+    pos = start
+    while pos < end:
+        if pos + 12 > end:
+            raise VoxelError(f"{path}: truncated .vox chunk header at byte {pos}")
+        cid = data[pos:pos + 4].decode("latin-1")
+        n_content, n_children = struct.unpack_from("<ii", data, pos + 4)
+        if n_content < 0 or n_children < 0 or pos + 12 + n_content + n_children > end:
+            raise VoxelError(f"{path}: malformed .vox chunk {cid!r} at byte {pos}")
+        c0 = pos + 12
+        yield cid, data[c0:c0 + n_content], c0 + n_content, c0 + n_content + n_children
+        pos = c0 + n_content + n_children
+
+
+def read_vox(path) -> tuple[np.ndarray, np.ndarray]:
+    """``(solid, rgb)`` of a MagicaVoxel ``.vox`` file (see the module docstring)."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise VoxelError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if len(data) < 20 or data[:4] != b"VOX ":
+        raise VoxelError(f"{path}: not a MagicaVoxel .vox file (no 'VOX ' header)")
+    main = list(_chunks(data, 8, len(data), path))
+    if not main or main[0][0] != "MAIN":
+        raise VoxelError(f"{path}: .vox file without a MAIN chunk")
+    _, _, c0, c1 = main[0]
+    sizes, models, rgba = [], [], None
+    for cid, content, _, _ in _chunks(data, c0, c1, path):
+        if cid == "SIZE" and len(content) >= 12:
+            sizes.append(struct.unpack_from("<iii", content, 0))
+        elif cid == "XYZI" and len(content) >= 4:
+            (count,) = struct.unpack_from("<i", content, 0)
+            if count < 0 or 4 + 4 * count > len(content):
+                raise VoxelError(f"{path}: XYZI chunk shorter than its {count} voxels")
+            models.append(np.frombuffer(content, dtype=np.uint8, count=4 * count,
+                                        offset=4).reshape(count, 4))
+        elif cid == "RGBA" and len(content) >= 1024:
+            rgba = np.frombuffer(content, dtype=np.uint8, count=1024).reshape(256, 4)
+    if not models or len(sizes) < 1:
+        raise VoxelError(f"{path}: .vox file without a model (SIZE and XYZI chunks)")
+    if len(models) > 1:
+        raise VoxelError(f"{path}: .vox file with {len(models)} models; legocp reads "
+                         "files of one model (merge them in MagicaVoxel)")
+    if rgba is None:
+        raise VoxelError(f"{path}: .vox file without an RGBA palette chunk (MagicaVoxel's "
+                         "default palette); save it again from MagicaVoxel")
+    shape = tuple(int(s) for s in sizes[0])
+    xyzi = models[0].astype(np.int64)
+    if min(shape) <= 0 or (len(xyzi) and (xyzi[:, :3] >= np.array(shape)).any()):
+        raise VoxelError(f"{path}: voxels outside the model size {shape}")
+    solid = np.zeros(shape, dtype=bool)
+    rgb = np.zeros(shape + (3,), dtype=np.uint8)
+    x, y, z, i = xyzi.T
+    solid[x, y, z] = True
+    # colour index i (1..255) is palette entry i - 1
+    rgb[x, y, z] = rgba[(i - 1) % 256, :3]
+    return check_voxels(solid, name=str(path)), rgb
+
+
+def write_vox(path, solid: np.ndarray, rgb: np.ndarray) -> None:
+    """Write ``solid`` with colours ``rgb`` as a one-model MagicaVoxel file.
+
+    The palette holds the distinct colours of the filled voxels (at most 255; more raise
+    ValueError) and the grid must be at most 256 a side, as the format's byte coordinates
+    need.
+    """
+    solid = np.asarray(solid, bool)
+    if max(solid.shape) > 256:
+        raise ValueError(f"a .vox model is at most 256 voxels a side, got {solid.shape}")
+    cells = np.argwhere(solid)
+    colours = np.asarray(rgb, np.uint8)[solid]
+    uniq, inverse = np.unique(colours, axis=0, return_inverse=True)
+    if len(uniq) > 255:
+        raise ValueError(f"a .vox palette holds 255 colours, the grid has {len(uniq)}")
+    palette = np.zeros((256, 4), np.uint8)
+    palette[:len(uniq), :3] = uniq
+    palette[:, 3] = 255
+    xyzi = np.column_stack([cells, inverse.reshape(-1) + 1]).astype(np.uint8)
+
+    def chunk(cid: bytes, content: bytes, children: bytes = b"") -> bytes:
+        return cid + struct.pack("<ii", len(content), len(children)) + content + children
+
+    body = (chunk(b"SIZE", struct.pack("<iii", *solid.shape))
+            + chunk(b"XYZI", struct.pack("<i", len(cells)) + xyzi.tobytes())
+            + chunk(b"RGBA", palette.tobytes()))
+    Path(path).write_bytes(b"VOX " + struct.pack("<i", 150) + chunk(b"MAIN", b"", body))
