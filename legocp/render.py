@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .export.ldraw import component_ranks
+from .graphs import component_ranks
 from .layout import Layout, expand_cells
 from .text import plural
 

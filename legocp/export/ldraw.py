@@ -44,7 +44,7 @@ import numpy as np
 
 from .. import __version__
 from ..bricks import LDRAW_PART, SIZES
-from ..graphs import components
+from ..graphs import component_ranks
 from ..layout import Layout, LayoutError, atomic_write_text
 from ..text import plural
 
@@ -104,34 +104,6 @@ class LDrawError(ValueError):
 
 # ---------------------------------------------------------------------------------------
 # Colours
-
-
-def component_ranks(layout: Layout) -> np.ndarray:
-    """Per brick, the rank of its attachment component: 0 for the main (largest) one.
-
-    Components are ranked by voxel count, largest first (ties: lowest label first), the
-    main component being the one :func:`legocp.metrics.secondary_components` leaves out.
-
-    Returns
-    -------
-    (n,) int32 array
-
-    Examples
-    --------
-    >>> from legocp.layout import Layout
-    >>> lay = Layout.from_bricks((4, 1, 2), [[0, 0, 0, 1, 1], [2, 0, 0, 2, 1], [2, 0, 1, 2, 1]])
-    >>> component_ranks(lay).tolist()
-    [1, 0, 0]
-    """
-    count, labels = components(layout)
-    if count == 0:
-        return np.zeros(0, dtype=np.int32)
-    area = layout.bricks[:, 3].astype(np.int64) * layout.bricks[:, 4]
-    volume = np.bincount(labels, weights=area, minlength=count)
-    order = np.argsort(-volume, kind="stable")  # labels, largest first
-    rank = np.empty(count, dtype=np.int32)
-    rank[order] = np.arange(count, dtype=np.int32)
-    return rank[labels]
 
 
 def brick_colors(layout: Layout, color: int | None = None,
