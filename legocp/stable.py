@@ -1,0 +1,498 @@
+"""Stability-aware search for solids: change the layout where the force analysis says it breaks.
+
+:mod:`legocp.physics` says whether a layout stands under its own weight and names the
+joints that break (a knob pulled past its capacity) and the bricks out of equilibrium. A
+solid has no interior to add supports to (that is :mod:`legocp.hollow`'s ``--stable``),
+so here the *layout itself* changes: the same voxels, bricks bonded differently.
+
+:func:`make_stable` minimises, lexicographically,
+
+    (components, stability failures, total overload, bricks)
+
+where the failures are the failing joints plus the bricks out of equilibrium, and the
+total overload is the newtons of pull past the knobs' capacity plus the equilibrium
+shortfall (:class:`legocp.physics.StabilityReport`'s ``joint_overload`` and
+``brick_slack``). Each round takes the worst failure not yet tried, as Luo et al. (2015)
+refine around the weakest contact, frees the bricks of a window around it (the failing
+joint's two layers and one on each side) and re-solves the window:
+
+* by CP-SAT (:func:`legocp.exact.window.solve_region`) with a *crossing cost*
+  (:func:`crossing_cost`) between components and bricks: a brick over the failing
+  joint's rectangle costs more the closer that rectangle lies to its end, so the solver
+  prefers bricks that run across the weak interface with studs to spare on both sides;
+  the two bricks of the failing joint cost the most, so it is not rebuilt as it was;
+* by a greedy re-tiling of the window biased the same way (:func:`greedy_cover`: lowest
+  crossing cost first, then largest, random ties), twice, with different draws;
+* by CP-SAT again with only the failing joints' own bricks penalised.
+
+An answer is kept only when the whole layout passes :func:`legocp.layout.validate_layout`,
+has no more components, and a fresh :func:`legocp.physics.analyze` finds the objective
+above strictly lower; the next round then targets the new worst failure. When every
+failure has been tried, the windows grow (margins of :data:`MARGINS` studs around the
+joint), up to the largest, then the search stops.
+
+Some shapes cannot stand whatever the bricks: on a table a voxel island whose centre of
+mass lies outside its base tips for every layout (:func:`cannot_stand`, a sound test with
+every brick's mass per stud between the lightest and heaviest part's); the search then
+does not start and says so.
+
+Examples
+--------
+A 2x2 post with a 2-wide, 2-high arm of 24 studs on a baseplate. Built with the seams of
+its two arm layers one stud apart at the post's edge, the joint across them holds with 2
+knobs and breaks; :func:`make_stable` re-bonds the arm and it stands:
+
+>>> import numpy as np
+>>> from legocp.layout import Layout
+>>> vox = np.zeros((26, 2, 8), bool); vox[:2, :2] = True; vox[:, :, 6:] = True
+>>> rows = [[0, 0, z, 2, 2] for z in range(6)]
+>>> rows += [[0, 0, 6, 1, 2], [1, 0, 6, 6, 2], [7, 0, 6, 8, 2], [15, 0, 6, 8, 2],
+...          [23, 0, 6, 3, 2], [0, 0, 7, 8, 2], [8, 0, 7, 8, 2], [16, 0, 7, 8, 2],
+...          [24, 0, 7, 2, 2]]
+>>> weak = Layout.from_bricks(vox.shape, rows)
+>>> from legocp.physics import analyze
+>>> analyze(weak, "plate").stable
+False
+>>> lay, stats = make_stable(vox, weak, support="plate", time_limit=20, seed=0)
+>>> stats["stable_after"], analyze(lay, "plate").stable
+(True, True)
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .exact.placements import enumerate_placements, run_ids
+from .graphs import owner_components
+from .layout import Layout, LayoutError, expand_cells, validate_layout
+from .text import plural
+
+__all__ = ["make_stable", "describe_search", "crossing_cost", "greedy_cover", "cannot_stand", "physics_score",
+           "MARGINS", "CROSS_STUDS", "STABLE_SECONDS", "LIGHTEST_G_PER_STUD", "HEAVIEST_G_PER_STUD"]
+
+#: Studs of margin around a failing joint's rectangle, in x and y, for the windows of
+#: each level; a level is tried on every failure before the next, larger one.
+MARGINS = (3, 5, 8)
+
+#: A brick over a failing joint costs ``CROSS_STUDS - margin`` (at least 0), the margin
+#: being how far it runs past the joint's rectangle on its shorter side, along its better
+#: axis: bricks that overlap the weak interface by 3 studs or more on both sides are free.
+CROSS_STUDS = 3
+
+#: The most freed voxels in one window: CP-SAT proves 600-voxel windows within a second.
+MAX_FREE = 700
+
+#: Seconds for each force analysis unless told (the LP is undecided past them).
+PHYSICS_SECONDS = 10.0
+
+#: Default budget of ``legocp solve --stable``'s search (``--stable-time``): it stops as
+#: soon as the layout stands, so this is what a layout that cannot be repaired costs.
+STABLE_SECONDS = 10.0
+
+#: Mass per stud cell of the lightest (2x8: 4.30 g / 16) and heaviest (1x1) brick, from
+#: :data:`legocp.physics.model.MASS_G`: every layout's weight is spread over its cells
+#: between these two densities (each brick's weight acts at its centre, the mean of its
+#: cells' centres).
+LIGHTEST_G_PER_STUD = 4.30 / 16
+HEAVIEST_G_PER_STUD = 0.43
+
+#: Overloads within this many newtons count as equal (the LPs' answers differ by more
+#: than rounding only when the forces do).
+OVERLOAD_TOL_N = 1e-4
+
+
+def physics_score(report) -> tuple[int, float]:
+    """``(failures, overload)`` of a :class:`legocp.physics.StabilityReport`: failing joints
+    plus bricks out of equilibrium, and the newtons of overload plus equilibrium shortfall.
+    ``(0, 0.0)`` exactly when the layout is stable."""
+    fails = int(len(report.failing_joints) + len(report.failing_bricks))
+    over = float(report.joint_overload[report.failing_joints].sum()
+                 + report.brick_slack[report.failing_bricks].sum())
+    return fails, over
+
+
+def crossing_cost(P: np.ndarray, rect, layers, studs: int = CROSS_STUDS) -> np.ndarray:
+    """``(m,) int64``: how badly each placement of ``P`` bonds across the rectangle ``rect``.
+
+    ``rect`` is ``(x0, x1, y0, y1)`` in stud cells (a failing joint's knobs), ``layers``
+    the layers it joins. A placement in one of those layers that overlaps the rectangle
+    has a *margin*: along x, how far it extends past the rectangle on its shorter side
+    (``min(x0 - px0, px1 - x1)``, negative when it ends inside), likewise along y, and the
+    better of the two. Its cost is ``studs - margin`` clipped to ``[0, studs]``; every
+    other placement costs 0. Vectorised, O(m).
+
+    >>> P = np.array([[0, 0, 1, 8, 1], [4, 0, 1, 8, 1], [7, 0, 1, 1, 1], [7, 0, 3, 1, 1]])
+    >>> crossing_cost(P, (7, 8, 0, 1), layers=[0, 1]).tolist()   # ends at it, crosses, 1x1, elsewhere
+    [3, 0, 3, 0]
+    """
+    P = np.asarray(P, dtype=np.int64).reshape(-1, 5)
+    x0, x1, y0, y1 = (int(v) for v in rect)
+    px0, py0, pz = P[:, 0], P[:, 1], P[:, 2]
+    px1, py1 = px0 + P[:, 3], py0 + P[:, 4]
+    hits = (np.isin(pz, np.asarray(layers)) & (px0 < x1) & (px1 > x0)
+            & (py0 < y1) & (py1 > y0))
+    margin = np.maximum(np.minimum(x0 - px0, px1 - x1), np.minimum(y0 - py0, py1 - y1))
+    return np.where(hits, np.clip(studs - margin, 0, studs), 0).astype(np.int64)
+
+
+def greedy_cover(freed: np.ndarray, cost: np.ndarray | None = None, *, rng=None,
+                 labels: np.ndarray | None = None) -> np.ndarray:
+    """An exact cover of the ``freed`` voxels by legal bricks, greedily: placements by
+    increasing ``cost`` (a function of the placement rows, e.g. :func:`crossing_cost`),
+    then decreasing area, ties broken at random; each is taken when all its cells are
+    still free. 1x1 placements exist for every voxel, so the cover is always complete.
+
+    ``labels`` (colour classes, -1 any) keeps every brick within one class. The loop runs
+    over placements (the window's, a few thousand), never over voxels.
+
+    >>> freed = np.zeros((4, 2, 1), bool); freed[:, :, 0] = True
+    >>> greedy_cover(freed, rng=np.random.default_rng(0)).tolist()
+    [[0, 0, 0, 4, 2]]
+    """
+    rng = np.random.default_rng(0) if rng is None else rng
+    cells = np.argwhere(freed)
+    lo = cells.min(axis=0)
+    hi = cells.max(axis=0) + 1
+    sub = freed[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+    sub_labels = None if labels is None else labels[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+    P = enumerate_placements(sub, labels=sub_labels).astype(np.int64)
+    P[:, :3] += lo
+    c = np.zeros(len(P), np.int64) if cost is None else np.asarray(cost(P), np.int64)
+    order = np.lexsort((rng.random(len(P)), -(P[:, 3] * P[:, 4]), c))
+    pidx, x, y, z = expand_cells(P)
+    X, Y, Z = freed.shape
+    flat = (x * Y + y) * Z + z
+    start = np.concatenate([[0], np.cumsum(P[:, 3] * P[:, 4])])
+    taken = np.zeros(X * Y * Z, dtype=bool)
+    chosen = []
+    left = int(len(cells))
+    for p in order:
+        f = flat[start[p]:start[p + 1]]
+        if not taken[f].any():
+            taken[f] = True
+            chosen.append(p)
+            left -= len(f)
+            if left == 0:
+                break
+    return P[np.array(chosen, dtype=np.int64)].astype(np.int32)
+
+
+def cannot_stand(voxels: np.ndarray, support: str = "table") -> list[dict]:
+    """Voxel islands that no layout can make stand on ``support``: a sound test.
+
+    On a table (it only pushes) an island stands only if its centre of mass lies over the
+    convex hull of its cells in the lowest layer (the table's forces act there; the
+    bricks' pulls on one another are internal). Every layout spreads the weight over the
+    cells with a density between :data:`LIGHTEST_G_PER_STUD` and
+    :data:`HEAVIEST_G_PER_STUD`; the island is reported when, for some edge of that hull,
+    even the most favourable densities (heaviest over the base side, lightest beyond)
+    leave the centre of mass strictly outside. An island that does not reach the lowest
+    layer floats. On a baseplate (it holds the bottom layer down too) nothing is reported:
+    whether the knobs hold is the LP's question.
+
+    Returns a list of ``{"island": i, "voxels": n, "reason": text}`` (empty: none shown).
+
+    >>> vox = np.zeros((10, 1, 2), bool); vox[0, 0, 0] = True; vox[:, 0, 1] = True
+    >>> [r["reason"] for r in cannot_stand(vox)]   # a 1x1 post under a 10-stud arm
+    ['its centre of mass is outside its base on the table for every choice of bricks']
+    >>> cannot_stand(vox, "plate")
+    []
+    """
+    from scipy import ndimage
+    from scipy.spatial import ConvexHull
+
+    if support != "table":
+        return []
+    vox = np.asarray(voxels, dtype=bool)
+    if not vox.any():
+        return []
+    zmin = int(np.flatnonzero(vox.any(axis=(0, 1)))[0])
+    lab, n = ndimage.label(vox)  # face-connected: no joint joins two islands
+    out = []
+    for i in range(1, n + 1):
+        pts = np.argwhere(lab == i)
+        base = pts[pts[:, 2] == zmin][:, :2]
+        if not len(base):
+            out.append({"island": i, "voxels": int(len(pts)),
+                        "reason": "it does not reach the lowest layer: it floats"})
+            continue
+        corners = (base[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]])).reshape(-1, 2)
+        hull = ConvexHull(np.unique(corners, axis=0))
+        centres = pts[:, :2] + 0.5
+        # s > 0: beyond the edge; the favourable densities put the heavy weight inside
+        s = centres @ hull.equations[:, :2].T + hull.equations[:, 2]
+        w = np.where(s > 0, LIGHTEST_G_PER_STUD, HEAVIEST_G_PER_STUD)
+        if np.any((w * s).sum(axis=0) > 1e-9):
+            out.append({"island": i, "voxels": int(len(pts)),
+                        "reason": "its centre of mass is outside its base on the table "
+                                  "for every choice of bricks"})
+    return out
+
+
+def _targets(report, bricks: np.ndarray) -> list[tuple]:
+    """The failures, worst first: ``(key, rect, layers, newtons)``; a joint's key is its
+    two bricks' rows, a brick's its row (so a rebuilt joint is a new target)."""
+    out = []
+    z = bricks[:, 2]
+    for j in report.failing_joints:
+        lo, up = int(report.joint_lower[j]), int(report.joint_upper[j])
+        b = bricks[up]
+        if lo >= 0:
+            a = bricks[lo]
+            rect = (max(a[0], b[0]), min(a[0] + a[3], b[0] + b[3]),
+                    max(a[1], b[1]), min(a[1] + a[4], b[1] + b[4]))
+            key = ("joint", tuple(int(v) for v in a), tuple(int(v) for v in b))
+            layers = (int(z[lo]), int(z[up]))
+        else:  # the support's joint: the bottom brick's footprint
+            rect = (b[0], b[0] + b[3], b[1], b[1] + b[4])
+            key = ("ground", tuple(int(v) for v in b))
+            layers = (int(z[up]),)
+        out.append((key, rect, layers, float(report.joint_overload[j])))
+    for i in report.failing_bricks:
+        b = bricks[i]
+        out.append((("brick", tuple(int(v) for v in b)), (b[0], b[0] + b[3], b[1], b[1] + b[4]),
+                    (int(z[i]),), float(report.brick_slack[i])))
+    out.sort(key=lambda t: -t[3])
+    return out
+
+
+class _Layouts:
+    """The current layout with its objective parts."""
+
+    def __init__(self, voxels, rows, report):
+        self.rows = np.asarray(rows, dtype=np.int32)
+        self.layout = Layout.from_bricks(voxels.shape, self.rows)
+        self.components = owner_components(self.layout.owner, len(self.rows))[0]
+        self.report = report
+        self.fails, self.overload = physics_score(report)
+
+    def objective(self) -> tuple:
+        return (int(self.components), self.fails, round(self.overload / OVERLOAD_TOL_N),
+                len(self.rows))
+
+
+def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
+                time_limit: float = 10.0, seed: int = 0, workers: int = 1, progress=None,
+                physics_time: float | None = None, window_time: float = 0.5,
+                labels: np.ndarray | None = None, report=None) -> tuple[Layout, dict]:
+    """Re-bond ``layout`` of the solid ``voxels`` until it stands on ``support`` or
+    ``time_limit`` seconds are spent; returns ``(layout, stats)``.
+
+    Parameters
+    ----------
+    voxels : (X, Y, Z) bool
+    layout : Layout
+        A legal layout of ``voxels`` (:func:`legocp.layout.validate_layout`).
+    support : {"table", "plate"}
+    time_limit : float
+        Seconds for the whole search, analyses included (a window started is finished).
+    seed, workers : int
+        Draws of the greedy windows and CP-SAT's seeds; CP-SAT workers per window.
+    progress : callable, optional
+        Called with one line of text per window.
+    physics_time : float, optional
+        Seconds for each force analysis (default :data:`PHYSICS_SECONDS`, never more than
+        the time left): an undecided candidate is refused.
+    window_time : float
+        CP-SAT's deterministic limit per window.
+    labels : (X, Y, Z) int32, optional
+        Colour classes (-1 any) that every new brick respects.
+    report : StabilityReport, optional
+        The analysis of ``layout`` on ``support`` when already computed.
+
+    Returns
+    -------
+    (Layout, dict)
+        The layout (never worse than ``layout`` in (components, failures, overload,
+        bricks); it passed ``validate_layout``) and the stats: ``result`` (``"stable"``:
+        it stood already; ``"repaired"``; ``"unstable"``: time or windows ran out;
+        ``"impossible"``: :func:`cannot_stand` shows no layout stands; ``"undecided"``:
+        the first analysis ran out of time), ``rounds``, ``windows_tried``,
+        ``windows_accepted`` (and per kind ``cpsat_*``, ``greedy_*``), ``analyses``,
+        ``undecided``, ``failing_before`` / ``failing_after`` (failures),
+        ``overload_before_n`` / ``overload_after_n``, ``bricks_before`` / ``bricks_after``,
+        ``stable_before`` / ``stable_after``, ``impossible`` (what :func:`cannot_stand`
+        found), ``interrupted`` and ``seconds``.
+
+    Notes
+    -----
+    Each window costs one CP-SAT solve or one greedy cover (milliseconds) and one force
+    analysis of the whole layout (:func:`legocp.physics.analyze`: milliseconds for the
+    screen, 0.05-1 s for the LP at hundreds to thousands of bricks), which dominates.
+    """
+    from .physics import analyze
+
+    t0 = time.perf_counter()
+    voxels = np.asarray(voxels, dtype=bool)
+    validate_layout(voxels, layout)
+    ptime = PHYSICS_SECONDS if physics_time is None else float(physics_time)
+    rng = np.random.default_rng(seed)
+
+    def left() -> float:
+        return time_limit - (time.perf_counter() - t0)
+
+    stats = {"support": support, "time_limit": time_limit, "rounds": 0, "windows_tried": 0,
+             "windows_accepted": 0, "cpsat_tried": 0, "cpsat_accepted": 0,
+             "greedy_tried": 0, "greedy_accepted": 0, "analyses": 0, "undecided": 0,
+             "bricks_before": layout.n_bricks, "impossible": [], "interrupted": False}
+    if report is None:
+        report = analyze(layout, support, time_limit=ptime)
+        stats["analyses"] += 1
+    cur = _Layouts(voxels, layout.bricks, report)
+    stats.update(stable_before=report.stable, failing_before=cur.fails,
+                 overload_before_n=round(cur.overload, 6))
+
+    def finish(result: str):
+        rep = cur.report
+        stats.update(result=result, stable_after=rep.stable, failing_after=cur.fails,
+                     overload_after_n=round(cur.overload, 6), bricks_after=len(cur.rows),
+                     seconds=round(time.perf_counter() - t0, 4))
+        validate_layout(voxels, cur.layout)
+        return cur.layout, stats
+
+    if report.stable is None:
+        return finish("undecided")
+    if report.stable:
+        return finish("stable")
+    stats["impossible"] = cannot_stand(voxels, support)
+    if stats["impossible"]:
+        return finish("impossible")
+
+    runs = run_ids(voxels)
+    tried: set = set()
+    level = 0
+    try:
+        while left() > 0 and not cur.report.stable:
+            targets = [t for t in _targets(cur.report, cur.rows) if (t[0], level) not in tried]
+            if not targets:
+                if level + 1 >= len(MARGINS):
+                    break
+                level += 1
+                continue
+            key, rect, layers, _ = targets[0]
+            tried.add((key, level))
+            stats["rounds"] += 1
+            freed_ids = _window(cur, rect, layers, MARGINS[level], voxels.shape)
+            if len(freed_ids) < 2:
+                continue
+            before = cur.objective()
+            for kind in ("cpsat-cross", "greedy", "greedy", "cpsat-avoid"):
+                if left() <= 0:
+                    break
+                rows = _candidate(kind, voxels, runs, cur, freed_ids, rect, layers,
+                                  labels=labels, rng=rng, window_time=window_time,
+                                  wall=max(left(), 0.01), workers=workers)
+                family = "cpsat" if kind.startswith("cpsat") else "greedy"
+                stats["windows_tried"] += 1
+                stats[f"{family}_tried"] += 1
+                if rows is None:
+                    continue
+                new_rows = np.concatenate([np.delete(cur.rows, freed_ids, axis=0), rows])
+                try:
+                    validate_layout(voxels, Layout.from_bricks(voxels.shape, new_rows))
+                except LayoutError:  # a window answer that is no exact cover: never kept
+                    continue
+                lay = Layout.from_bricks(voxels.shape, new_rows)
+                if owner_components(lay.owner, len(new_rows))[0] > cur.components:
+                    continue
+                rep = analyze(lay, support, time_limit=max(min(ptime, left()), 0.1))
+                stats["analyses"] += 1
+                if rep.stable is None:
+                    stats["undecided"] += 1
+                    continue
+                cand = _Layouts(voxels, new_rows, rep)
+                if cand.objective() < before:
+                    cur = cand
+                    stats["windows_accepted"] += 1
+                    stats[f"{family}_accepted"] += 1
+                    level = 0  # a new layout: its failures start from the small windows
+                    break
+            if progress:
+                progress(f"stable: {plural(cur.fails, 'failure')} "
+                         f"({cur.overload:.3f} N over), {plural(len(cur.rows), 'brick')}, "
+                         f"windows {stats['windows_accepted']}/{stats['windows_tried']}")
+    except KeyboardInterrupt:
+        stats["interrupted"] = True
+    if cur.report.stable:
+        return finish("repaired")
+    return finish("unstable")
+
+
+def _window(cur: _Layouts, rect, layers, margin: int, shape) -> np.ndarray:
+    """Ids of the bricks meeting the box of ``rect`` grown by ``margin`` studs in x and y,
+    over ``layers`` and one layer on each side, shrunk until at most :data:`MAX_FREE`
+    voxels are freed."""
+    x0, x1, y0, y1 = rect
+    z0 = max(min(layers) - 1, 0)
+    z1 = min(max(layers) + 2, shape[2])
+    area = cur.rows[:, 3].astype(np.int64) * cur.rows[:, 4]
+    for m in range(margin, -1, -1):
+        sub = cur.layout.owner[max(x0 - m, 0):min(x1 + m, shape[0]),
+                               max(y0 - m, 0):min(y1 + m, shape[1]), z0:z1]
+        ids = np.unique(sub)
+        ids = ids[ids >= 0]
+        if area[ids].sum() <= MAX_FREE or m == 0:
+            return ids
+    return ids
+
+
+def _candidate(kind, voxels, runs, cur: _Layouts, freed_ids, rect, layers, *, labels, rng,
+               window_time, wall, workers):
+    """New bricks for the freed cells by one window kind, or None."""
+    is_freed = np.zeros(len(cur.rows) + 1, dtype=bool)
+    is_freed[freed_ids] = True
+    freed = is_freed[cur.layout.owner]  # owner -1 maps to the last, False entry
+    # the failing joints' own bricks inside the window: rebuilt as they were, they fail
+    fail_rows = np.unique(np.concatenate([
+        cur.report.joint_lower[cur.report.failing_joints],
+        cur.report.joint_upper[cur.report.failing_joints]]))
+    fail_rows = fail_rows[(fail_rows >= 0)]
+    fail_rows = cur.rows[fail_rows[is_freed[fail_rows]]].astype(np.int64)
+
+    def same_as_failing(P):
+        if not len(fail_rows):
+            return np.zeros(len(P), bool)
+        return (P[:, None, :] == fail_rows[None, :, :]).all(axis=2).any(axis=1)
+
+    def cross(P):
+        P = np.asarray(P, np.int64)
+        return np.maximum(crossing_cost(P, rect, layers),
+                          np.where(same_as_failing(P), CROSS_STUDS, 0))
+
+    def avoid(P):
+        return same_as_failing(np.asarray(P, np.int64)).astype(np.int64)
+
+    if kind == "greedy":
+        return greedy_cover(freed, cross, rng=rng, labels=labels)
+    from .exact.window import solve_region
+
+    fixed_owner = np.where(freed, -1, cur.layout.owner)
+    res = solve_region(voxels, runs, fixed_owner, freed, hint_rows=cur.rows[freed_ids],
+                       time_limit=window_time, wall_limit=min(4 * window_time, wall),
+                       workers=workers, seed=int(rng.integers(1 << 30)), labels=labels,
+                       placement_cost=cross if kind == "cpsat-cross" else avoid)
+    return res.rows
+
+
+def describe_search(stats: dict) -> str:
+    """One summary line for the stats of :func:`make_stable`.
+
+    >>> describe_search({"support": "plate", "result": "repaired", "failing_before": 1,
+    ...     "failing_after": 0, "bricks_before": 15, "bricks_after": 16, "rounds": 2,
+    ...     "windows_accepted": 2, "windows_tried": 8, "seconds": 1.09, "impossible": []})
+    '  stable search (plate): repaired, 1 -> 0 failures, 15 -> 16 bricks, windows 2/8 accepted in 2 rounds, 1.09 s'
+    """
+    what = {"stable": "stood already", "repaired": "repaired",
+            "unstable": "still unstable (time or windows ran out)",
+            "impossible": "no layout of this shape stands",
+            "undecided": "undecided (the analysis ran out of time)"}[stats["result"]]
+    line = (f"  stable search ({stats['support']}): {what}, {stats['failing_before']} -> "
+            f"{stats['failing_after']} failures, {stats['bricks_before']} -> "
+            f"{plural(stats['bricks_after'], 'brick')}, windows {stats['windows_accepted']}/"
+            f"{stats['windows_tried']} accepted in {plural(stats['rounds'], 'round')}, "
+            f"{stats['seconds']:.2f} s")
+    for r in stats.get("impossible", [])[:3]:
+        line += f"; voxel island {r['island']} ({r['voxels']} voxels): {r['reason']}"
+    return line
