@@ -96,13 +96,15 @@ def _max_area(mask: np.ndarray) -> np.ndarray:
     return best
 
 
-def _layer_placements(layer: np.ndarray):
+def _layer_placements(layer: np.ndarray, mandatory: np.ndarray | None = None):
     """All legal all-filled placements of a 2-D layer as two CSR incidence structures:
     ``(cell_ptr, cell_pl, pl_ptr, pl_cell)`` over the layer's cells in ``np.argwhere``
-    order."""
+    order. ``mandatory`` (a subset of ``layer``): the incidence lists only those cells,
+    numbered over ``mandatory`` (see :func:`_placements_3d`)."""
+    cells = layer if mandatory is None else mandatory
     idx = np.full(layer.shape, -1, dtype=np.int64)
-    n = int(layer.sum())
-    idx[layer] = np.arange(n)
+    n = int(cells.sum())
+    idx[cells] = np.arange(n)
     pl_cells = []
     for sx, sy in FOOTPRINTS:
         full = _window_full(layer, sx, sy)
@@ -116,9 +118,10 @@ def _layer_placements(layer: np.ndarray):
                 block[:, k] = idx[ox + dx, oy + dy]
                 k += 1
         pl_cells.append(block)
-    counts = np.concatenate([np.full(len(b), b.shape[1], np.int64) for b in pl_cells])
+    counts = np.concatenate([(b >= 0).sum(axis=1) for b in pl_cells]).astype(np.int64)
     pl_ptr = np.concatenate([[0], np.cumsum(counts)])
     pl_cell = np.concatenate([b.ravel() for b in pl_cells])
+    pl_cell = pl_cell[pl_cell >= 0]  # optional cells (-1) carry no weight
     pl_of = np.repeat(np.arange(len(counts)), counts)
     order = np.argsort(pl_cell, kind="stable")
     cell_pl = pl_of[order]
@@ -138,15 +141,19 @@ def _dual_ascent(cell_ptr, cell_pl, pl_ptr, pl_cell, order, passes):
     return y
 
 
-def dual_bounds(layer: np.ndarray, labels: np.ndarray, n: int, passes: int = 10) -> np.ndarray:
+def dual_bounds(layer: np.ndarray, labels: np.ndarray, n: int, passes: int = 10,
+                optional: np.ndarray | None = None) -> np.ndarray:
     """Per 4-connected region of a 2-D layer (``labels`` 1..n), a lower bound on its bricks
     from a dual-feasible solution of the tiling LP (weak duality: any exact tiling has at
-    least ``sum of y`` bricks). ``(n,) int``."""
-    cell_ptr, cell_pl, pl_ptr, pl_cell = _layer_placements(layer)
-    area = _max_area(layer)[layer]
+    least ``sum of y`` bricks). ``(n,) int``. ``optional`` (2-D, a subset of ``layer``):
+    cells covered at most once, not exactly once; they carry no weight."""
+    mand = layer if optional is None else layer & ~optional
+    cell_ptr, cell_pl, pl_ptr, pl_cell = _layer_placements(
+        layer, None if optional is None else mand)
+    area = _max_area(layer)[mand]
     order = np.lexsort((np.arange(len(area)), area))  # small bricks only: raise first
     y = _dual_ascent(cell_ptr, cell_pl, pl_ptr, pl_cell, order, passes)
-    per = np.bincount(labels[layer], weights=y, minlength=n + 1)[1:]
+    per = np.bincount(labels[mand], weights=y, minlength=n + 1)[1:]
     return np.ceil(per - 1e-6).astype(np.int64)
 
 
@@ -199,21 +206,30 @@ def _max_area_3d(v: np.ndarray, origins=None) -> np.ndarray:
     return best
 
 
-def _placements_3d(v: np.ndarray, origins=None):
+def _placements_3d(v: np.ndarray, origins=None, mandatory: np.ndarray | None = None):
     """:func:`_layer_placements` of every layer at once (placements never span layers),
     over the filled cells in C order, which keeps each layer's cells in its own
-    ``np.argwhere`` order. ``origins``: :func:`_full_origins` of ``v``, if known."""
+    ``np.argwhere`` order. ``origins``: :func:`_full_origins` of ``v``, if known.
+    ``mandatory`` (a subset of ``v``): placements still lie anywhere in ``v``, but the
+    incidence lists only their mandatory cells, numbered over ``mandatory`` (the dual of
+    a cover where the other cells are optional: their weights are fixed at 0)."""
+    cells = v if mandatory is None else mandatory
     idx = np.full(v.shape, -1, dtype=np.int64)
-    n = int(v.sum())
-    idx[v] = np.arange(n)
+    n = int(cells.sum())
+    idx[cells] = np.arange(n)
     pl_cells = []
     for sx, sy, full in _full_origins(v) if origins is None else origins:
         ox, oy, oz = np.nonzero(full)
         dx, dy = np.divmod(np.arange(sx * sy), sy)  # the 2-D version's (dx, dy) order
         pl_cells.append(idx[ox[:, None] + dx, oy[:, None] + dy, oz[:, None]])
-    counts = np.concatenate([np.full(len(b), b.shape[1], np.int64) for b in pl_cells])
+    if mandatory is None:
+        counts = np.concatenate([np.full(len(b), b.shape[1], np.int64) for b in pl_cells])
+        pl_cell = np.concatenate([b.ravel() for b in pl_cells])
+    else:  # drop the optional cells (-1) from each placement's list
+        counts = np.concatenate([(b >= 0).sum(axis=1) for b in pl_cells]).astype(np.int64)
+        pl_cell = np.concatenate([b.ravel() for b in pl_cells])
+        pl_cell = pl_cell[pl_cell >= 0]
     pl_ptr = np.concatenate([[0], np.cumsum(counts)])
-    pl_cell = np.concatenate([b.ravel() for b in pl_cells])
     # the transpose by a linear-time CSR -> CSC conversion, not a sort: each cell's
     # placements in increasing order, as the stable argsort of the 2-D version gives
     import scipy.sparse as sp
@@ -242,27 +258,36 @@ def auto_passes(placement_cells: int) -> int:
     return next(passes for limit, passes in AUTO_PASSES if placement_cells <= limit)
 
 
-def _fast_bound_3d(voxels: np.ndarray, passes: int | None) -> dict:
+def _fast_bound_3d(voxels: np.ndarray, passes: int | None,
+                   optional: np.ndarray | None = None) -> dict:
     """The fast bound of :func:`brick_lower_bound` with every layer at once: one labelling
     of the 4-connected regions of all layers, one placement incidence, one dual ascent
     (layers share no placement, so each layer's weights stay feasible on their own), no
     Python loop per layer. The passes stop only when no layer gains, so a layer may get
     more passes than alone: its bound is the same or higher (higher on 1 of 300 random
     shapes). CPU time on BRICKS: 0.006 to 0.009 s a low model against 0.04 to 0.05 s
-    layer by layer, 0.11 to 0.14 s a medium one against 0.16 to 0.21 s."""
+    layer by layer, 0.11 to 0.14 s a medium one against 0.16 to 0.21 s.
+
+    ``optional`` (a subset of ``voxels``, e.g. a hollow model's interior): cells a layout
+    may cover or not. Regions and placements are those of ``voxels``; only the other,
+    mandatory cells carry weights (an optional cell's dual weight is at most 0), so the
+    bound holds for every layout covering the mandatory cells exactly once and the
+    optional ones at most once."""
     v = voxels
+    mand = v if optional is None else v & ~np.asarray(optional, dtype=bool)
     struct = np.zeros((3, 3, 3), dtype=bool)
     struct[:, :, 1] = ndimage.generate_binary_structure(2, 1)
     lab, n = ndimage.label(v, structure=struct)
-    if n == 0:
-        return {"bound": 0, "optimal_layers": 0, "layers": 0, "regions": 0,
+    if n == 0 or not mand.any():
+        return {"bound": 0, "optimal_layers": 0, "layers": 0, "regions": int(n),
                 "optimal_regions": 0, "fast_bound": 0}
     origins = _full_origins(v)  # shared by the areas and the placements
     best = _max_area_3d(v, origins)
-    cell_lab = lab[v]
-    area = best[v]
+    cell_lab = lab[mand]
+    area = best[mand]
     frac = np.bincount(cell_lab, weights=_UNIT // area, minlength=n + 1)[1:]
-    cell_ptr, cell_pl, pl_ptr, pl_cell = _placements_3d(v, origins)
+    cell_ptr, cell_pl, pl_ptr, pl_cell = _placements_3d(
+        v, origins, mandatory=None if optional is None else mand)
     order = np.lexsort((np.arange(len(area)), area))  # small bricks only: raise first
     if passes is None:
         passes = auto_passes(len(pl_cell))
@@ -273,11 +298,13 @@ def _fast_bound_3d(voxels: np.ndarray, passes: int | None) -> dict:
     objs = ndimage.find_objects(lab)
     ext = np.array([[sl[0].stop - sl[0].start, sl[1].stop - sl[1].start, sl[2].start]
                     for sl in objs], dtype=np.int64)
-    size = np.bincount(cell_lab, minlength=n + 1)[1:]
+    size = np.bincount(lab[v], minlength=n + 1)[1:]
     ok = (ext[:, 0] <= MAX_SIDE) & (ext[:, 1] <= MAX_SIDE)
     one = ok & (size == ext[:, 0] * ext[:, 1])
     one[ok] &= LEGAL[ext[ok, 0], ext[ok, 1]].astype(bool)
-    per = np.where(one, 1, lows)
+    # (a region without mandatory cells needs none: its ``lows`` are 0)
+    per = np.where(one & (np.bincount(cell_lab, minlength=n + 1)[1:] > 0), 1, lows)
+    one |= lows == 0
     layers = np.unique(ext[:, 2])
     all_one = np.bincount(ext[:, 2], weights=~one, minlength=v.shape[2])[layers] == 0
     total = int(per.sum())
@@ -302,11 +329,14 @@ def layer_fractional_bounds(voxels: np.ndarray) -> np.ndarray:
     return -(-units // _UNIT)
 
 
-def lp_bound(mask: np.ndarray, time_limit: float = 10.0) -> int | None:
+def lp_bound(mask: np.ndarray, time_limit: float = 10.0,
+             optional: np.ndarray | None = None) -> int | None:
     """The tiling LP's bound for a 2-D region, from a dual solution checked here: HiGHS
     (through scipy) solves the LP, and its dual values ``y`` are scaled down until every
     placement's cells sum to at most 1, so ``ceil(sum of y)`` is a valid bound whatever
     the solver's tolerances. None when HiGHS does not finish in ``time_limit``.
+    ``optional`` (a subset of ``mask``): cells covered at most once (rows ``<= 1``, dual
+    weights clipped to at most 0).
 
     >>> lp_bound(np.ones((3, 3), dtype=bool))
     2
@@ -319,15 +349,22 @@ def lp_bound(mask: np.ndarray, time_limit: float = 10.0) -> int | None:
     n, m = int(mask.sum()), len(pl_ptr) - 1
     cols = np.repeat(np.arange(m), np.diff(pl_ptr))
     a = sp.csr_matrix((np.ones(len(pl_cell)), (pl_cell, cols)), shape=(n, m))
+    opt = np.zeros(n, dtype=bool) if optional is None else np.asarray(optional, bool)[mask]
+    ub = {} if not opt.any() else {"A_ub": a[opt], "b_ub": np.ones(int(opt.sum()))}
+    if opt.all():
+        return 0
     try:  # interior point (with crossover) is the faster on big regions
-        res = linprog(np.ones(m), A_eq=a, b_eq=np.ones(n), bounds=(0, None),
-                      method="highs-ipm" if n > 300 else "highs-ds",
-                      options={"time_limit": max(0.01, float(time_limit))})
+        res = linprog(np.ones(m), A_eq=a[~opt], b_eq=np.ones(int((~opt).sum())),
+                      bounds=(0, None), method="highs-ipm" if n > 300 else "highs-ds",
+                      options={"time_limit": max(0.01, float(time_limit))}, **ub)
     except ValueError:  # pragma: no cover - malformed options on an old scipy
         return None
     if res.status != 0 or getattr(res, "eqlin", None) is None:
         return None
-    y = np.asarray(res.eqlin.marginals, dtype=np.float64)
+    y = np.zeros(n, dtype=np.float64)
+    y[~opt] = np.asarray(res.eqlin.marginals, dtype=np.float64)
+    if opt.any():  # a "<= 1" row's dual is <= 0 in a minimisation; clip what is not
+        y[opt] = np.minimum(np.asarray(res.ineqlin.marginals, dtype=np.float64), 0.0)
     worst = max(1.0, float((a.T @ y).max()))
     return int(math.ceil(float(y.sum()) / worst - 1e-9))
 
@@ -338,50 +375,73 @@ def _is_one_brick(mask: np.ndarray) -> bool:
 
 
 def min_tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1,
-               lower: int = 0) -> tuple[int, bool]:
+               lower: int = 0, optional: np.ndarray | None = None) -> tuple[int, bool]:
     """The fewest legal bricks tiling a 2-D region exactly: ``(bound, optimal)``.
 
     CP-SAT, one Boolean per placement, exactly one per cell, minimising the count; when
     the time runs out, ``bound`` is the solver's proven bound rounded up (at least
-    ``lower``) and ``optimal`` is False.
+    ``lower``) and ``optimal`` is False. ``optional`` (a subset of ``mask``): cells
+    covered at most once (the others exactly once).
     """
+    bound, optimal, _ = _tiling(mask, time_limit, workers, lower, optional=optional)
+    return bound, optimal
+
+
+def _tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1, lower: int = 0,
+            seed: int = 0, optional: np.ndarray | None = None
+            ) -> tuple[int, bool, np.ndarray | None]:
+    """:func:`min_tiling` and its best tiling as ``(k, 4)`` rows ``(x, y, sx, sy)`` of the
+    mask (None when CP-SAT found none in time)."""
     from .cpsat import cp_model, new_solver, run_solver  # no pandas; Ctrl-C stops a solve
 
     mask = np.asarray(mask, dtype=bool)
+    opt = np.zeros(mask.shape, bool) if optional is None else np.asarray(optional, bool)
+    if not (mask & ~opt).any():  # nothing mandatory: no brick
+        return 0, True, np.zeros((0, 4), dtype=np.int64)
     if _is_one_brick(mask):
-        return 1, True
+        return 1, True, np.array([[0, 0, *mask.shape]], dtype=np.int64)
     cells = np.argwhere(mask)
     idx = np.full(mask.shape, -1, dtype=np.int64)
     idx[mask] = np.arange(len(cells))
     by_cell: list[list] = [[] for _ in range(len(cells))]
     model = cp_model.CpModel()
     xs = []
+    rows = []
     for sx, sy in FOOTPRINTS:
         full = _window_full(mask, sx, sy)
         for ox, oy in np.argwhere(full).tolist():
             v = model.new_bool_var("")
             xs.append(v)
+            rows.append((ox, oy, sx, sy))
             for c in idx[ox:ox + sx, oy:oy + sy].ravel().tolist():
                 by_cell[c].append(v)
-    for vs in by_cell:
-        model.add_exactly_one(vs)
+    for vs, o in zip(by_cell, opt[mask].tolist()):
+        if o:  # an optional cell: at most once
+            model.add_at_most_one(vs)
+        else:
+            model.add_exactly_one(vs)
     # No "total >= lower" constraint: it slows CP-SAT's own bound down; ``lower`` is
     # applied to the answer instead.
     model.minimize(sum(xs))
     solver = new_solver()
     solver.parameters.max_time_in_seconds = max(0.01, float(time_limit))
     solver.parameters.num_workers = int(workers)
+    solver.parameters.random_seed = int(seed)
     status = run_solver(solver, model)
+    found = None
+    if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        found = np.array([r for r, x in zip(rows, xs) if solver.boolean_value(x)],
+                         dtype=np.int64).reshape(-1, 4)
     if status == cp_model.OPTIMAL:
-        return max(int(round(solver.objective_value)), int(lower)), True
+        return max(int(round(solver.objective_value)), int(lower)), True, found
     bound = math.ceil(solver.best_objective_bound - 1e-6)
-    return max(int(bound), int(lower)), False
+    return max(int(bound), int(lower)), False, found
 
 
 def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
                       fast: bool = False, region_time_limit: float = 10.0,
                       workers: int = 1, passes: int | None = None, lp: bool = True,
-                      cp_sat_cells: int = 800) -> dict:
+                      cp_sat_cells: int = 800, optional: np.ndarray | None = None) -> dict:
     """A lower bound on the bricks of any layout of ``voxels``.
 
     Parameters
@@ -402,6 +462,11 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
     passes : int, optional
         Improvement passes of the dual ascent; default :func:`auto_passes` of the shape
         (fast mode) or 10 (per layer).
+    optional : (X, Y, Z) bool, optional
+        Voxels a layout may cover or leave empty (a hollow model's interior,
+        :func:`legocp.shell.hollow`): the bound is then on layouts covering the other
+        voxels exactly once and these at most once (placements may use them), per layer
+        and 4-connected region of ``voxels``.
 
     Returns
     -------
@@ -417,8 +482,11 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
     """
     t0 = time.perf_counter()
     voxels = np.asarray(voxels, dtype=bool)
+    if optional is not None:
+        optional = np.asarray(optional, dtype=bool) & voxels
     if fast:
-        return {**_fast_bound_3d(voxels, passes), "seconds": time.perf_counter() - t0}
+        return {**_fast_bound_3d(voxels, passes, optional),
+                "seconds": time.perf_counter() - t0}
     passes = 10 if passes is None else passes
     deadline = None if time_limit is None else t0 + float(time_limit)
     cache: dict[tuple, tuple[int, bool]] = {}
@@ -430,21 +498,27 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
             continue
         layers += 1
         lab, n = ndimage.label(layer, structure=four)
-        frac = np.bincount(lab[layer], weights=_UNIT // _max_area(layer)[layer],
+        olay = None if optional is None else optional[:, :, z]
+        mand = layer if olay is None else layer & ~olay
+        frac = np.bincount(lab[mand], weights=_UNIT // _max_area(layer)[mand],
                            minlength=n + 1)[1:]
-        lows = np.maximum(dual_bounds(layer, lab, n, passes),
+        lows = np.maximum(dual_bounds(layer, lab, n, passes, optional=olay),
                           -(-frac.astype(np.int64) // _UNIT))
         layer_ok = True
         for i, sl in enumerate(ndimage.find_objects(lab)):
             mask = lab[sl] == i + 1
+            omask = None if olay is None else olay[sl] & mask
             regions += 1
             lo = quick = int(lows[i])
-            if _is_one_brick(mask):
+            if omask is not None and not (mask & ~omask).any():
+                b, opt, quick = 0, True, 0  # nothing mandatory: no brick needed
+            elif _is_one_brick(mask):
                 b, opt, quick = 1, True, 1
             elif fast:
                 b, opt = lo, False
             else:
-                key = (mask.shape, np.packbits(mask).tobytes())
+                key = (mask.shape, np.packbits(mask).tobytes(),
+                       None if omask is None else np.packbits(omask).tobytes())
                 if key not in cache:
                     left = None if deadline is None else deadline - time.perf_counter()
                     if left is not None and left <= 0:
@@ -453,11 +527,12 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
                         limit = region_time_limit if left is None else min(
                             region_time_limit, left)
                         t_lp = time.perf_counter()
-                        b_lp = lp_bound(mask, limit) if lp else None
+                        b_lp = lp_bound(mask, limit, optional=omask) if lp else None
                         lo = max(lo, b_lp or 0)
                         limit -= time.perf_counter() - t_lp
                         if int(mask.sum()) <= cp_sat_cells and limit > 0:
-                            cache[key] = min_tiling(mask, limit, workers, lower=lo)
+                            cache[key] = min_tiling(mask, limit, workers, lower=lo,
+                                                    optional=omask)
                         else:
                             cache[key] = (lo, False)
                 if key in cache:
@@ -486,16 +561,16 @@ class BackgroundBound:
     3
     """
 
-    def __init__(self, voxels: np.ndarray):
+    def __init__(self, voxels: np.ndarray, optional: np.ndarray | None = None):
         self._out: dict | None = None
         self._error: BaseException | None = None
-        self._thread = threading.Thread(target=self._run, args=(voxels,), daemon=True,
-                                        name="legocp-brick-bound")
+        self._thread = threading.Thread(target=self._run, args=(voxels, optional),
+                                        daemon=True, name="legocp-brick-bound")
         self._thread.start()
 
-    def _run(self, voxels: np.ndarray) -> None:
-        try:
-            self._out = brick_lower_bound(voxels, fast=True)
+    def _run(self, voxels: np.ndarray, optional: np.ndarray | None = None) -> None:
+        try:  # ``optional``: as in brick_lower_bound (a hollow model's interior)
+            self._out = brick_lower_bound(voxels, fast=True, optional=optional)
         except BaseException as exc:  # re-raised in the caller's thread by result()
             self._error = exc
 
@@ -557,3 +632,269 @@ def _distinct(a, b) -> bool:
     if ta == tb == "lonely-brick":
         return cb not in ka  # no placement covers both voxels
     return not (ka & kb)
+
+
+
+def _run_components(rows: np.ndarray, runs: np.ndarray, n_runs: int) -> np.ndarray:
+    """Component label per run under the bricks ``rows`` (two runs are joined when one
+    brick covers cells of both): ``(n_runs,) int``."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    from .layout import expand_cells
+
+    rows = np.asarray(rows, dtype=np.int64).reshape(-1, 5)
+    idx, x, y, z = expand_cells(rows)
+    r = runs[x, y, z].astype(np.int64)
+    first = np.concatenate([[0], np.cumsum(rows[:, 3] * rows[:, 4])[:-1]]).astype(np.int64)
+    lead = r[first][idx]
+    g = sp.csr_matrix((np.ones(len(r), np.int8), (lead, r)), shape=(n_runs, n_runs))
+    return connected_components(g, directed=False)[1]
+
+
+def _row_key(rows: np.ndarray, shape) -> np.ndarray:
+    r = np.asarray(rows, dtype=np.int64).reshape(-1, 5)
+    return (((r[:, 0] * shape[1] + r[:, 1]) * shape[2] + r[:, 2]) * 9 + r[:, 3]) * 9 + r[:, 4]
+
+
+def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
+                          hint: np.ndarray | None = None, workers: int = 1, seed: int = 0,
+                          region_time_limit: float = 5.0) -> dict:
+    """A lower bound on the bricks of every layout with one component per island, from
+    the per-layer minimum tilings and the cuts that connectivity implies; often with a
+    proven optimal layout.
+
+    **Cuts.** A *run* is a vertical chain of voxels: its bricks always hold together, and
+    a layout is connected exactly when its runs are, two runs being joined by a brick
+    that covers cells of both. So for every set ``Q`` of runs of one island, neither
+    empty nor all of them, a layout with one component per island has a brick covering a
+    cell of a run in ``Q`` and a cell of a run outside ``Q`` (else ``Q`` is cut off).
+
+    **Method.** (1) Each 4-connected region of each layer gets its fewest bricks
+    (CP-SAT, :func:`min_tiling`; a proven bound when out of time): every layout has at
+    least their sum ``L``. If those tilings together have one component per island, they
+    are an optimal layout. (2) Otherwise the *relaxation*: every voxel covered exactly
+    once, the fewest bricks, and only the cuts found so far. Every layout with one
+    component per island meets every cut, so the relaxation's optimum (and CP-SAT's
+    proven bound on it) bounds its bricks. Rounds: solve; if the answer splits an
+    island, each of its components there is a cut it violates: add them, solve again. An
+    optimal answer that splits no island is an optimal layout. Cuts present from the
+    start: each run alone, the components of the tilings of (1), and no placement with
+    nothing above or below unless it is its whole island (such a brick is a component
+    on its own). A round stops as soon as its answer meets the best bound so far.
+
+    Parameters
+    ----------
+    voxels : (X, Y, Z) bool
+    time_limit : float
+        Wall-clock seconds for everything.
+    hint : (n, 5) int, optional
+        A layout with one component per island (the LNS's), given to every round as a
+        complete hint: it meets every cut, so each round starts from a solution.
+    region_time_limit : float
+        At most this long for each region's minimum tiling.
+
+    Returns
+    -------
+    dict
+        ``bound`` (int, over layouts with one component per island: if there is none,
+        it bounds nothing), ``optimal`` (``rows`` attains ``bound``), ``rows`` (the best
+        layout with one component per island found, or None), ``layer_bound`` (``L``),
+        ``rounds`` (CP-SAT solves after the tilings), ``cuts``, ``status`` (what ended it:
+        ``tilings``, ``connected``, ``time``), ``seconds``.
+
+    Examples
+    --------
+    Two 8 x 4 layers: each alone takes two 2x8 bricks, but stacked they make two towers;
+    no connected layout has 4 bricks, and one has 5:
+
+    >>> r = connected_brick_bound(np.ones((8, 4, 2), dtype=bool), 20)
+    >>> r["layer_bound"], r["bound"], r["optimal"], len(r["rows"])
+    (4, 5, True, 5)
+    """
+    from .cpsat import cp_model, new_solver, run_solver
+    from .exact.placements import enumerate_placements, never_attachable, run_ids
+    from .layout import expand_cells
+    from .regions import island_labels
+
+    t0 = time.perf_counter()
+    deadline = t0 + float(time_limit)
+    v = np.asarray(voxels, dtype=bool)
+    n_vox = int(v.sum())
+    out = {"bound": 0, "optimal": True, "rows": np.zeros((0, 5), np.int64),
+           "layer_bound": 0, "rounds": 0, "cuts": 0, "status": "tilings", "seconds": 0.0}
+    if n_vox == 0:
+        return out
+
+    # (1) per region, the fewest bricks and a tiling
+    struct = np.zeros((3, 3, 3), dtype=bool)
+    struct[:, :, 1] = ndimage.generate_binary_structure(2, 1)
+    reg, n_reg = ndimage.label(v, structure=struct)
+    tiles: list[np.ndarray] = []
+    L = 0
+    all_tiled = all_opt = True
+    cache: dict[tuple, tuple] = {}
+    for i, sl in enumerate(ndimage.find_objects(reg), start=1):
+        mask = reg[sl][:, :, 0] == i
+        key = (mask.shape, np.packbits(mask).tobytes())
+        if key not in cache:
+            left = deadline - time.perf_counter()
+            if left <= 0.01:
+                cache[key] = (fractional_bound(mask), False, None)
+            else:
+                cache[key] = _tiling(mask, min(region_time_limit, left), workers,
+                                     lower=fractional_bound(mask), seed=seed)
+        b, opt, rows2 = cache[key]
+        L += int(b)
+        all_opt &= bool(opt)
+        if rows2 is None:
+            all_tiled = False
+        else:
+            o = np.array([sl[0].start, sl[1].start], dtype=np.int64)
+            tiles.append(np.column_stack([rows2[:, :2] + o, np.full(len(rows2), sl[2].start),
+                                          rows2[:, 2:]]))
+    out.update(bound=L, layer_bound=L, optimal=False, rows=None)
+
+    runs = run_ids(v)
+    n_runs = int(runs.max()) + 1
+    _, isl = island_labels(v)
+    island_size = np.bincount(isl[v])
+    run_island = np.zeros(n_runs, dtype=np.int64)
+    run_island[runs[v]] = isl[v]
+    n_isl = len(island_size)
+
+    def split_islands(rows):
+        """Component per run, and per component label whether its island is split."""
+        comp = _run_components(rows, runs, n_runs)
+        first = np.full(comp.max() + 1, -1, dtype=np.int64)
+        first[comp[::-1]] = np.arange(n_runs)[::-1]
+        labels = np.flatnonzero(first >= 0)
+        per_isl = np.bincount(run_island[first[labels]], minlength=n_isl)
+        bad = np.zeros(len(first), dtype=bool)
+        bad[labels] = per_isl[run_island[first[labels]]] > 1
+        return comp, bad
+
+    best_rows = None
+    if hint is not None:
+        hint = np.asarray(hint, dtype=np.int64).reshape(-1, 5)
+        if split_islands(hint)[1].any():
+            raise ValueError("the hint must have one component per island")
+        best_rows = hint
+    rows0 = np.concatenate(tiles) if all_tiled and tiles else None
+    if rows0 is not None and not split_islands(rows0)[1].any():
+        if all_opt or best_rows is None or len(rows0) < len(best_rows):
+            best_rows = rows0
+        if all_opt:
+            out.update(optimal=True, rows=rows0, status="tilings",
+                       seconds=time.perf_counter() - t0)
+            return out
+    if best_rows is not None and len(best_rows) <= L:
+        out.update(optimal=True, rows=best_rows, bound=len(best_rows), status="tilings",
+                   seconds=time.perf_counter() - t0)
+        return out
+
+    # (2) the relaxation: exact cover, fewest bricks, the cuts found so far
+    P = enumerate_placements(v).astype(np.int64)
+    area = P[:, 3] * P[:, 4]
+    starts = np.concatenate([[0], np.cumsum(area)[:-1]])
+    _, px, py, pz = expand_cells(P)
+    p_island = isl[px[starts], py[starts], pz[starts]]
+    keep = ~(never_attachable(v, P) & (area < island_size[p_island]))
+    P, area = P[keep], area[keep]
+    pidx, px, py, pz = expand_cells(P)
+    prun = runs[px, py, pz].astype(np.int64)
+    m = len(P)
+
+    model = cp_model.CpModel()
+    xs = [model.new_bool_var("") for _ in range(m)]
+    cell = np.full(v.shape, -1, dtype=np.int64)
+    cell[v] = np.arange(n_vox)
+    cid = cell[px, py, pz]
+    order = np.argsort(cid, kind="stable")
+    for lits in np.split(pidx[order], np.searchsorted(cid[order], np.arange(1, n_vox))):
+        model.add_exactly_one([xs[i] for i in lits.tolist()])
+    # no "bricks >= L" constraint: it slows CP-SAT down (see min_tiling); L is applied
+    # to the answer, and a round stops when its solution meets it
+    model.minimize(sum(xs))
+
+    n_cuts = 0
+
+    def add_cuts(groups: np.ndarray, members: np.ndarray) -> None:
+        """One cut per group: ``members`` (placements) sorted by ``groups``."""
+        nonlocal n_cuts
+        for mem in np.split(members, np.searchsorted(groups, np.unique(groups)[1:])):
+            model.add_bool_or([xs[i] for i in mem.tolist()])
+            n_cuts += 1
+
+    # each run of an island of several runs: some brick of 2+ cells covers one of its cells
+    sel = (area[pidx] >= 2) & (np.bincount(run_island, minlength=n_isl)[run_island[prun]] > 1)
+    pairs = np.unique(prun[sel] * m + pidx[sel])
+    add_cuts(pairs // m, pairs % m)
+
+    def cuts_from(rows) -> bool:
+        """Add the cuts ``rows`` violates; False if it violates none."""
+        comp, bad = split_islands(rows)
+        if not bad.any():
+            return False
+        pc = np.unique(pidx * n_runs + comp[prun])  # (placement, component) pairs
+        pp, cl = pc // n_runs, pc % n_runs
+        cross = (np.bincount(pp, minlength=m)[pp] > 1) & bad[cl]
+        o = np.argsort(cl[cross], kind="stable")
+        add_cuts(cl[cross][o], pp[cross][o])
+        return True
+
+    if rows0 is not None:
+        cuts_from(rows0)
+    if best_rows is not None:
+        keys = _row_key(P, v.shape)
+        key_order = np.argsort(keys)
+        hk = _row_key(best_rows, v.shape)
+        pos = np.minimum(np.searchsorted(keys[key_order], hk), m - 1)
+        used = np.zeros(m, dtype=bool)
+        used[key_order[pos[keys[key_order][pos] == hk]]] = True
+        for x, u in zip(xs, used.tolist()):
+            model.add_hint(x, u)
+
+    class _StopAtBound(cp_model.CpSolverSolutionCallback):
+        """Ends a round once a solution meets a known bound: nothing better exists."""
+
+        def __init__(self, target: int):
+            super().__init__()
+            self.target = target
+
+        def on_solution_callback(self) -> None:
+            if self.objective_value <= self.target + 1e-9:
+                self.stop_search()
+
+    status_name = "time"
+    while True:
+        left = deadline - time.perf_counter()
+        if left <= 0.01:
+            break
+        solver = new_solver()
+        solver.parameters.max_time_in_seconds = left
+        solver.parameters.num_workers = int(workers)
+        solver.parameters.random_seed = int(seed)
+        status = run_solver(solver, model, _StopAtBound(out["bound"]))
+        out["rounds"] += 1
+        if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            break  # infeasible only if no layout joins every island, or out of time
+        value = int(round(solver.objective_value))
+        done = status == cp_model.OPTIMAL or value <= out["bound"]
+        out["bound"] = max(out["bound"], value if done else
+                           math.ceil(solver.best_objective_bound - 1e-6))
+        sol = np.array([solver.boolean_value(x) for x in xs], dtype=bool)
+        rows = P[sol]
+        if not cuts_from(rows):
+            if best_rows is None or len(rows) < len(best_rows):
+                best_rows = rows
+            if done:
+                status_name = "connected"
+                break
+        if not done:
+            break  # out of time: its bound stands
+    if best_rows is not None and len(best_rows) <= out["bound"]:
+        out["optimal"] = True
+    out.update(rows=best_rows, cuts=n_cuts, status=status_name,
+               seconds=time.perf_counter() - t0)
+    return out
