@@ -49,7 +49,8 @@ def _layers_only(vox, lns, seconds):
     return SimpleNamespace(layout=lns, optimal=lns.n_bricks == layer and ok,
                            bricks_bound=layer if ok else None, components_bound=comps,
                            status="layers-only", seconds=time.perf_counter() - t0,
-                           stats={"fast_brick_bound": fast, "layer_brick_bound": layer})
+                           stats={"fast_brick_bound": fast, "layer_brick_bound": layer,
+                                  "bound_kind": "layers"})
 
 
 def run(vox, seconds, seed, bound_constraint, whole=True):
@@ -57,9 +58,11 @@ def run(vox, seconds, seed, bound_constraint, whole=True):
     lay = WARM_STARTS["op"](vox, seed=seed)
     lns = WINDOW_SOLVERS["exact"](vox, lay, seed=seed, warm="op").layout
     t_lns = time.perf_counter() - t0
+    c0 = time.process_time()
     r = (prove_optimal(vox, lns, time_limit=seconds, seed=seed, force=True,
                        bound_constraint=bound_constraint) if whole
          else _layers_only(vox, lns, seconds))
+    cpu = time.process_time() - c0
     validate_layout(vox, r.layout)
     from legocp.graphs import owner_components
 
@@ -70,21 +73,26 @@ def run(vox, seconds, seed, bound_constraint, whole=True):
     return {"voxels": int(vox.sum()), "lns_bricks": lns.n_bricks, "bricks": b,
             "components": comps, "components_bound": r.components_bound,
             "fast_bound": r.stats["fast_brick_bound"],
-            "layer_bound": r.stats["layer_brick_bound"], "certified_bound": r.bricks_bound,
+            "layer_bound": r.stats["layer_brick_bound"],
+            "connected_bound": r.stats.get("connected_brick_bound"),
+            "certified_bound": r.bricks_bound, "bound_kind": r.stats.get("bound_kind"),
             "fast_gap_percent": fast_gap, "gap_percent": gap, "optimal": r.optimal,
             "status": r.status, "lns_seconds": round(t_lns, 3),
-            "prove_seconds": round(r.seconds, 3)}
+            "prove_seconds": round(r.seconds, 3), "prove_cpu_seconds": round(cpu, 3)}
 
 
 def markdown(rows) -> str:
     out = ["| model | voxels | LNS bricks | bricks | CC | fast bound | layer bound | "
-           "certified bound | gap (fast) | gap (certified) | optimal | seconds |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "connected bound | certified bound (kind) | gap (fast) | gap (certified) | optimal | "
+           "seconds |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         gap = "-" if r["gap_percent"] is None else f"{r['gap_percent']:.2f} %"
         cb = "-" if r["certified_bound"] is None else r["certified_bound"]
         out.append(f"| {r['model']} | {r['voxels']} | {r['lns_bricks']} | {r['bricks']} | "
-                   f"{r['components']} | {r['fast_bound']} | {r['layer_bound']} | {cb} | "
+                   f"{r['components']} | {r['fast_bound']} | {r['layer_bound']} | "
+                   f"{'-' if r['connected_bound'] is None else r['connected_bound']} | "
+                   f"{cb} ({r['bound_kind'] or '-'}) | "
                    f"{r['fast_gap_percent']:.2f} % | {gap} | "
                    f"{'yes' if r['optimal'] else 'no'} | "
                    f"{r['lns_seconds'] + r['prove_seconds']:.1f} |")
@@ -94,6 +102,7 @@ def markdown(rows) -> str:
                f"gap median {np.median(gaps) if gaps else float('nan'):.2f} %, max "
                f"{max(gaps) if gaps else float('nan'):.2f} % (fast per-layer bound alone: "
                f"median {np.median([r['fast_gap_percent'] for r in rows]):.2f} %); "
+               f"{sum(g <= 3 for g in gaps)} of {len(rows)} within 3 %; "
                f"{sum(r['bricks'] < r['lns_bricks'] for r in rows)} layouts improved on "
                "the LNS's.")
     return "\n".join(out)

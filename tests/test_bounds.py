@@ -242,3 +242,105 @@ def test_fast_bound_of_all_layers_at_once_is_dual_feasible_and_no_weaker(seed):
     per_layer = sum(brick_lower_bound(vox[:, :, z:z + 1], fast=True)["bound"]
                     for z in range(vox.shape[2]))
     assert brick_lower_bound(vox, fast=True)["bound"] >= per_layer
+
+
+def _islands(vox) -> int:
+    from legocp.regions import island_labels
+
+    return island_labels(vox)[0]
+
+
+def _connected_optimum(vox):
+    """The fewest bricks of a layout with one component per island (None if none), by
+    enumerating every exact cover."""
+    from legocp.layout import Layout
+
+    n = _islands(vox)
+    sizes = [len(r) for r in _all_covers(vox)
+             if components(Layout.from_bricks(vox.shape, r))[0] == n]
+    return min(sizes) if sizes else None
+
+
+def _check_connected_answer(vox, r):
+    from legocp.layout import Layout, validate_layout
+
+    if r["rows"] is not None:
+        lay = Layout.from_bricks(vox.shape, r["rows"])
+        validate_layout(vox, lay)
+        assert components(lay)[0] == _islands(vox)
+    if r["optimal"]:
+        assert r["rows"] is not None and len(r["rows"]) == r["bound"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_connected_bound_is_sound_against_exhaustive_search(seed):
+    """On tiny random shapes: the per-layer bound <= the connected bound <= the fewest
+    bricks of any layout with one component per island (every exact cover enumerated),
+    and a claimed optimum is a valid connected layout with exactly that many bricks."""
+    from legocp.bounds import connected_brick_bound
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 5)), int(rng.integers(1, 4)), int(rng.integers(2, 5)))
+    vox = rng.random(shape) < rng.uniform(0.5, 0.9)
+    if vox.sum() > 13:
+        vox &= np.random.default_rng(seed + 1).random(shape) < 0.6
+    if vox.sum() == 0:
+        vox[0, 0, :2] = True
+    truth = _connected_optimum(vox)
+    r = connected_brick_bound(vox, 20, seed=1)
+    _check_connected_answer(vox, r)
+    assert r["layer_bound"] == brick_lower_bound(vox)["bound"] <= r["bound"]
+    if truth is not None:
+        assert r["bound"] <= truth
+        assert r["optimal"] and r["bound"] == truth  # tiny shapes are solved to the end
+    else:
+        assert not r["optimal"]
+
+
+def test_connected_bound_counts_the_bond_between_layers():
+    """8 x 4 x 2: two 2x8 bricks a layer tile it, but stacked they make two towers; the
+    whole-model CP-SAT optimum (a different exact method) is 5, and so is the bound."""
+    from legocp.bounds import connected_brick_bound
+    from legocp.exact.whole import solve_whole
+
+    vox = np.ones((8, 4, 2), dtype=bool)
+    lay, res = solve_whole(vox, time_limit=30, seed=1)
+    assert res.status == "optimal" and lay.n_bricks == 5 and components(lay)[0] == 1
+    r = connected_brick_bound(vox, 20)
+    assert (r["layer_bound"], r["bound"], r["optimal"]) == (4, 5, True)
+    _check_connected_answer(vox, r)
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_connected_bound_on_boxes_and_towers_matches_the_whole_model(seed):
+    """Small boxes and stacked slabs (too big to enumerate) against the whole model's
+    proven optimum, and never above a given hint, which is never made worse."""
+    from legocp.bounds import connected_brick_bound
+    from legocp.exact.whole import solve_whole
+    from legocp.warm import op_warm_start
+
+    rng = np.random.default_rng(seed)
+    vox = np.zeros((int(rng.integers(2, 5)), int(rng.integers(2, 5)), int(rng.integers(2, 4))),
+                   dtype=bool)
+    vox[:] = True
+    vox &= rng.random(vox.shape) < rng.uniform(0.8, 1.0)
+    vox[:, :, 0] = True  # one island: a full bottom layer holds every column
+    lay, res = solve_whole(vox, time_limit=30, seed=1)
+    assert res.status == "optimal" and components(lay)[0] == 1
+    hint = op_warm_start(vox, seed=1)
+    r = connected_brick_bound(vox, 30, hint=hint.bricks if components(hint)[0] == 1 else None)
+    _check_connected_answer(vox, r)
+    assert r["bound"] <= lay.n_bricks
+    assert r["optimal"] and r["bound"] == lay.n_bricks
+    if components(hint)[0] == 1:
+        assert len(r["rows"]) <= hint.n_bricks
+
+
+def test_connected_bound_with_little_time_is_still_a_bound():
+    from legocp.bounds import connected_brick_bound
+
+    vox = np.ones((8, 8, 3), dtype=bool)
+    r = connected_brick_bound(vox, 1e-6)
+    assert r["bound"] <= 12 and not r["optimal"] and r["status"] == "time"

@@ -119,19 +119,24 @@ def prove_optimal(voxels: np.ndarray, layout: Layout, *, time_limit: float = 60.
     """
     from ..bounds import brick_lower_bound, component_lower_bound
     from ..graphs import owner_components
+    from ..regions import island_labels
 
     t0 = time.perf_counter()
     n = check_size(voxels, force)
     weight = n + 1
     fast_bound = int(brick_lower_bound(voxels, fast=True)["bound"])
+    if components_bound is None:
+        components_bound = int(component_lower_bound(voxels))
+    comps0 = int(owner_components(layout.owner, layout.n_bricks)[0])
+    islands = island_labels(voxels)[0]
+    if comps0 == islands:
+        return _prove_connected(voxels, layout, t0, time_limit, workers, seed, fast_bound,
+                                brick_bound, labels)
     if brick_bound is None:
         # the per-layer CP-SAT minimum tilings, in up to a third of the time: on Spot 216
         # against 188 for the fast bound (see legocp.solve.add_bounds)
         brick_bound = int(brick_lower_bound(voxels, time_limit=time_limit / 3)["bound"])
     brick_bound = max(int(brick_bound), fast_bound)
-    if components_bound is None:
-        components_bound = int(component_lower_bound(voxels))
-    comps0 = int(owner_components(layout.owner, layout.n_bricks)[0])
     before = (comps0, layout.n_bricks)
     left = max(float(time_limit) - (time.perf_counter() - t0), 0.01)
     res = solve_region(voxels, run_ids(voxels), np.full(voxels.shape, -1, np.int32), voxels,
@@ -157,18 +162,57 @@ def prove_optimal(voxels: np.ndarray, layout: Layout, *, time_limit: float = 60.
     # CP-SAT's bound over every layout; one over layouts with the fewest components
     obj_bound = res.bound if res.bound is not None else None
     bricks_bound = None
+    kind = "layers"
     if comps == components_bound:  # no layout has fewer components: bound its bricks
         cp_bound = (int(np.ceil(obj_bound - 1e-6)) - weight * comps
                     if obj_bound is not None else 0)
         bricks_bound = max(int(brick_bound), cp_bound)
+        kind = "whole" if cp_bound > brick_bound else "layers"
         if optimal:
             bricks_bound = best.n_bricks
     elif optimal:
         # proven lexicographic optimum with more components than islands
         components_bound = comps
         bricks_bound = best.n_bricks
+        kind = "whole"
     return OptimalityResult(best, optimal, bricks_bound, int(components_bound), obj_bound,
                             res.status, time.perf_counter() - t0, improved,
                             {"placements": res.n_placements, "free": res.n_free,
                              "fast_brick_bound": fast_bound,
-                             "layer_brick_bound": int(brick_bound)})
+                             "layer_brick_bound": int(brick_bound), "bound_kind": kind})
+
+
+def _prove_connected(voxels, layout, t0, time_limit, workers, seed, fast_bound,
+                     brick_bound, labels) -> OptimalityResult:
+    """:func:`prove_optimal` for a layout with one component per island (the usual
+    case): no layout has fewer components, so only its bricks need a bound, and
+    :func:`legocp.bounds.connected_brick_bound` gives one (per-layer tilings, then exact
+    covers under connectivity cuts) from the layout as a complete hint. Its layout is
+    taken only if it is valid, has one component per island and fewer bricks; with
+    colour ``labels`` it is not taken (it ignores colours; its bound stays valid)."""
+    from ..bounds import connected_brick_bound
+    from ..graphs import owner_components
+    from ..regions import island_labels
+
+    islands = island_labels(voxels)[0]
+    left = max(float(time_limit) - (time.perf_counter() - t0), 0.01)
+    r = connected_brick_bound(voxels, left, hint=layout.bricks, workers=workers, seed=seed)
+    best, improved = layout, False
+    if labels is None and r["rows"] is not None and len(r["rows"]) < layout.n_bricks:
+        cand = Layout.from_bricks(voxels.shape, r["rows"])
+        validate_layout(voxels, cand)
+        if int(owner_components(cand.owner, cand.n_bricks)[0]) == islands:
+            best, improved = cand, True
+    layer = max(int(r["layer_bound"]), fast_bound, int(brick_bound or 0))
+    bound = max(int(r["bound"]), layer)
+    bound = min(bound, best.n_bricks)  # never above a layout that exists
+    kind = "connected" if r["bound"] > layer else (
+        "layers" if layer > fast_bound else "layers-fast")
+    optimal = best.n_bricks <= bound
+    return OptimalityResult(best, optimal, bound, int(islands), None,
+                            "optimal" if optimal else r["status"],
+                            time.perf_counter() - t0, improved,
+                            {"fast_brick_bound": fast_bound, "layer_brick_bound": layer,
+                             "connected_brick_bound": int(r["bound"]), "bound_kind": kind,
+                             "rounds": r["rounds"], "cuts": r["cuts"],
+                             "connected_status": r["status"]})
