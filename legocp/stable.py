@@ -17,10 +17,12 @@ refine around the weakest contact, frees the bricks of a window around it (the f
 joint's two layers and one on each side) and re-solves the window:
 
 * by CP-SAT (:func:`legocp.exact.window.solve_region`) with a *crossing cost*
-  (:func:`crossing_cost`) between components and bricks: a brick over the failing
-  joint's rectangle costs more the closer that rectangle lies to its end, so the solver
-  prefers bricks that run across the weak interface with studs to spare on both sides;
-  the two bricks of the failing joint cost the most, so it is not rebuilt as it was;
+  (:func:`crossing_cost`): a brick over the failing joint's rectangle costs more the
+  closer that rectangle lies to its end, so the solver prefers bricks that run across the
+  weak interface with studs to spare on both sides; the two bricks of the failing joint
+  cost the most, so it is not rebuilt as it was. First with the cost counted in bricks
+  (a bad brick costs up to :data:`CROSS_STUDS` bricks: the repair adds few), then with
+  the cost before the bricks;
 * by a greedy re-tiling of the window biased the same way (:func:`greedy_cover`: lowest
   crossing cost first, then largest, random ties), twice, with different draws;
 * by CP-SAT again with only the failing joints' own bricks penalised.
@@ -32,9 +34,11 @@ failure has been tried, the windows grow (margins of :data:`MARGINS` studs aroun
 joint), up to the largest, then the search stops.
 
 Some shapes cannot stand whatever the bricks: on a table a voxel island whose centre of
-mass lies outside its base tips for every layout (:func:`cannot_stand`, a sound test with
-every brick's mass per stud between the lightest and heaviest part's); the search then
-does not start and says so.
+mass lies outside its base tips for every layout, and a thin post or neck may have too few
+knobs to hold what is above it (on a table or a baseplate). :func:`cannot_stand` tests
+every horizontal cut of every island with a three-row LP that holds for any layout (each
+brick's mass per stud lies between the lightest and the heaviest part's); when a cut
+cannot hold, the search does not start and says so.
 
 Examples
 --------
@@ -97,6 +101,12 @@ STABLE_SECONDS = 10.0
 #: cells' centres).
 LIGHTEST_G_PER_STUD = 4.30 / 16
 HEAVIEST_G_PER_STUD = 0.43
+
+#: The window kinds of a round, in order (the first answer that improves is kept):
+#: CP-SAT with the crossing cost counted in bricks (a bad brick over the joint costs up
+#: to :data:`CROSS_STUDS` bricks: the fewest extra bricks), CP-SAT with the crossing cost
+#: before bricks, two biased greedy covers, CP-SAT avoiding the failing joints' bricks.
+KINDS = ("cpsat-trade", "cpsat-cross", "greedy", "greedy", "cpsat-avoid")
 
 #: Overloads within this many newtons count as equal (the LPs' answers differ by more
 #: than rounding only when the forces do).
@@ -179,32 +189,43 @@ def greedy_cover(freed: np.ndarray, cost: np.ndarray | None = None, *, rng=None,
     return P[np.array(chosen, dtype=np.int64)].astype(np.int32)
 
 
-def cannot_stand(voxels: np.ndarray, support: str = "table") -> list[dict]:
+def cannot_stand(voxels: np.ndarray, support: str = "table",
+                 capacity: float | None = None) -> list[dict]:
     """Voxel islands that no layout can make stand on ``support``: a sound test.
 
-    On a table (it only pushes) an island stands only if its centre of mass lies over the
-    convex hull of its cells in the lowest layer (the table's forces act there; the
-    bricks' pulls on one another are internal). Every layout spreads the weight over the
-    cells with a density between :data:`LIGHTEST_G_PER_STUD` and
-    :data:`HEAVIEST_G_PER_STUD`; the island is reported when, for some edge of that hull,
-    even the most favourable densities (heaviest over the base side, lightest beyond)
-    leave the centre of mass strictly outside. An island that does not reach the lowest
-    layer floats. On a baseplate (it holds the bottom layer down too) nothing is reported:
-    whether the knobs hold is the LP's question.
+    Cut an island between layers z and z + 1 (or between the support and its lowest
+    layer). Whatever the bricks, every force on the bricks above the cut comes from
+    gravity or through the joints that cross it, and those have their knobs on exactly the
+    cells filled on both sides of the cut: the upper part can stand only if presses
+    (upwards, anywhere on those cells), pulls (downwards, at most ``capacity`` per knob,
+    at the cells' centres; none from a table) and its weight balance in force and in both
+    torques. Every layout spreads the weight over the cells with a density between
+    :data:`LIGHTEST_G_PER_STUD` and :data:`HEAVIEST_G_PER_STUD` (each brick's weight at
+    its centre, the mean of its cells' centres), so one small LP per cut, with the
+    density of each column of cells above it free in that range, decides whether *some*
+    layout could balance there: when none can, the island is reported. The LP allows the
+    tolerances of :func:`legocp.physics.analyze` (a knob 1e-3 T over, a brick 1e-5 T out of
+    balance) and a little more, so a report is never contradicted by a stable layout.
 
-    Returns a list of ``{"island": i, "voxels": n, "reason": text}`` (empty: none shown).
+    On a table the cut under the lowest layer is the centre-of-mass test (the centre of
+    mass over the base's convex hull); on a baseplate that cut holds with the plate's
+    knobs. An island that does not reach the lowest layer floats.
+
+    Returns a list of ``{"island": i, "voxels": n, "layer": z, "reason": text}`` (empty:
+    none shown; ``layer`` -1 is the cut under the lowest layer). O(islands x layers) LPs
+    of three rows; milliseconds each.
 
     >>> vox = np.zeros((10, 1, 2), bool); vox[0, 0, 0] = True; vox[:, 0, 1] = True
     >>> [r["reason"] for r in cannot_stand(vox)]   # a 1x1 post under a 10-stud arm
     ['its centre of mass is outside its base on the table for every choice of bricks']
-    >>> cannot_stand(vox, "plate")
+    >>> cannot_stand(vox, "plate")   # the post's one knob holds the arm down
     []
     """
     from scipy import ndimage
-    from scipy.spatial import ConvexHull
 
-    if support != "table":
-        return []
+    from .physics import KNOB_CAPACITY_N
+
+    T = KNOB_CAPACITY_N if capacity is None else float(capacity)
     vox = np.asarray(voxels, dtype=bool)
     if not vox.any():
         return []
@@ -212,23 +233,66 @@ def cannot_stand(voxels: np.ndarray, support: str = "table") -> list[dict]:
     lab, n = ndimage.label(vox)  # face-connected: no joint joins two islands
     out = []
     for i in range(1, n + 1):
-        pts = np.argwhere(lab == i)
-        base = pts[pts[:, 2] == zmin][:, :2]
-        if not len(base):
-            out.append({"island": i, "voxels": int(len(pts)),
+        isl = lab == i
+        size = int(isl.sum())
+        zs = np.flatnonzero(isl.any(axis=(0, 1)))
+        if zs[0] != zmin:
+            out.append({"island": i, "voxels": size, "layer": int(zs[0]) - 1,
                         "reason": "it does not reach the lowest layer: it floats"})
             continue
-        corners = (base[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]])).reshape(-1, 2)
-        hull = ConvexHull(np.unique(corners, axis=0))
-        centres = pts[:, :2] + 0.5
-        # s > 0: beyond the edge; the favourable densities put the heavy weight inside
-        s = centres @ hull.equations[:, :2].T + hull.equations[:, 2]
-        w = np.where(s > 0, LIGHTEST_G_PER_STUD, HEAVIEST_G_PER_STUD)
-        if np.any((w * s).sum(axis=0) > 1e-9):
-            out.append({"island": i, "voxels": int(len(pts)),
-                        "reason": "its centre of mass is outside its base on the table "
-                                  "for every choice of bricks"})
+        for z in range(zmin - 1, int(zs[-1])):
+            if z < zmin:  # the support's cut: the lowest layer's cells
+                cut = isl[:, :, zmin]
+            else:
+                cut = isl[:, :, z] & isl[:, :, z + 1]
+            pull = 0.0 if (z < zmin and support == "table") else T
+            if not _cut_can_hold(isl[:, :, z + 1:], cut, pull):
+                if z < zmin:
+                    why = ("its centre of mass is outside its base on the table for every "
+                           "choice of bricks" if support == "table" else
+                           "the baseplate's knobs cannot hold it for any choice of bricks")
+                else:
+                    why = (f"the {int(cut.sum())} knob(s) between layers {z} and {z + 1} "
+                           f"cannot hold what is above them for any choice of bricks")
+                out.append({"island": i, "voxels": size, "layer": z, "reason": why})
+                break
     return out
+
+
+def _cut_can_hold(above: np.ndarray, cut: np.ndarray, pull: float) -> bool:
+    """Whether presses on the ``cut`` cells, pulls of at most ``pull`` N at their centres
+    and some density of the ``above`` cells within the brick range balance (the LP of
+    :func:`cannot_stand`; True when unsure)."""
+    from scipy.optimize import linprog
+
+    from .physics import G, OVER_TOL, SLACK_TOL
+
+    if not cut.any():
+        return False  # nothing joins the part above to the rest
+    col = above.sum(axis=2)  # cells above the cut per (x, y) column
+    cx, cy = np.nonzero(col)
+    n_col = col[cx, cy].astype(float)
+    kx, ky = np.nonzero(cut)
+    corners = np.unique(np.concatenate([np.column_stack([kx + dx, ky + dy])
+                                        for dx in (0, 1) for dy in (0, 1)]), axis=0)
+    g = G * 1e-3  # newtons per gram
+    # columns: presses at the corners (>= 0), pulls at the knob centres, column weights
+    px, py = corners[:, 0].astype(float), corners[:, 1].astype(float)
+    qx, qy = kx + 0.5, ky + 0.5
+    wx, wy = cx + 0.5, cy + 0.5
+    A = np.vstack([np.concatenate([np.ones(len(px)), -np.ones(len(qx)), -np.ones(len(wx))]),
+                   np.concatenate([px, -qx, -wx]), np.concatenate([py, -qy, -wy])])
+    # generous tolerances: never claim what a stable verdict could contradict
+    loose = 1e-3
+    bounds = ([(0, None)] * len(px) + [(0, pull * (1 + 2 * OVER_TOL / 1.0) + 1e-9)] * len(qx)
+              + [(n * LIGHTEST_G_PER_STUD * g * (1 - loose), n * HEAVIEST_G_PER_STUD * g
+                  * (1 + loose)) for n in n_col])
+    slack = (SLACK_TOL * 0.98 * int(above.sum()) * (above.shape[0] + above.shape[1] + 1)
+             + 1e-9)
+    A_ub = np.vstack([A, -A])
+    b_ub = np.full(6, slack)
+    res = linprog(np.zeros(A.shape[1]), A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs")
+    return res.status != 2  # 2: infeasible; anything else (solved, numerical trouble): unsure
 
 
 def _targets(report, bricks: np.ndarray) -> list[tuple]:
@@ -335,7 +399,8 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
 
     stats = {"support": support, "time_limit": time_limit, "rounds": 0, "windows_tried": 0,
              "windows_accepted": 0, "cpsat_tried": 0, "cpsat_accepted": 0,
-             "greedy_tried": 0, "greedy_accepted": 0, "analyses": 0, "undecided": 0,
+             "greedy_tried": 0, "greedy_accepted": 0, "tidy_tried": 0, "tidy_accepted": 0,
+             "analyses": 0, "undecided": 0,
              "bricks_before": layout.n_bricks, "impossible": [], "interrupted": False}
     if report is None:
         report = analyze(layout, support, time_limit=ptime)
@@ -361,7 +426,40 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
         return finish("impossible")
 
     runs = run_ids(voxels)
+
+    def attempt(kind, freed_ids, rect, layers):
+        """The layout with the freed bricks re-solved by ``kind``, analysed; None when it
+        is no legal cover, has more components, or its analysis is undecided."""
+        family = "cpsat" if kind.startswith("cpsat") else "greedy"
+        stats["windows_tried"] += 1
+        stats[f"{family}_tried"] += 1
+        rows = _candidate(kind, voxels, runs, cur, freed_ids, rect, layers, labels=labels,
+                          rng=rng, window_time=window_time, wall=max(left(), 0.01),
+                          workers=workers)
+        if rows is None:
+            return None
+        new_rows = np.concatenate([np.delete(cur.rows, freed_ids, axis=0), rows])
+        lay = Layout.from_bricks(voxels.shape, new_rows)
+        try:
+            validate_layout(voxels, lay)
+        except LayoutError:  # a window answer that is no exact cover: never kept
+            return None
+        if owner_components(lay.owner, len(new_rows))[0] > cur.components:
+            return None
+        rep = analyze(lay, support, time_limit=max(min(ptime, left()), 0.1))
+        stats["analyses"] += 1
+        if rep.stable is None:
+            stats["undecided"] += 1
+            return None
+        return _Layouts(voxels, new_rows, rep)
+
+    def accept(cand, kind):
+        stats["windows_accepted"] += 1
+        stats[("cpsat" if kind.startswith("cpsat") else "greedy") + "_accepted"] += 1
+        return cand
+
     tried: set = set()
+    repairs = []  # the windows that were kept: (rect, layers, margin), for the tidy pass
     level = 0
     try:
         while left() > 0 and not cur.report.stable:
@@ -377,42 +475,32 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
             freed_ids = _window(cur, rect, layers, MARGINS[level], voxels.shape)
             if len(freed_ids) < 2:
                 continue
-            before = cur.objective()
-            for kind in ("cpsat-cross", "greedy", "greedy", "cpsat-avoid"):
+            for kind in KINDS:
                 if left() <= 0:
                     break
-                rows = _candidate(kind, voxels, runs, cur, freed_ids, rect, layers,
-                                  labels=labels, rng=rng, window_time=window_time,
-                                  wall=max(left(), 0.01), workers=workers)
-                family = "cpsat" if kind.startswith("cpsat") else "greedy"
-                stats["windows_tried"] += 1
-                stats[f"{family}_tried"] += 1
-                if rows is None:
-                    continue
-                new_rows = np.concatenate([np.delete(cur.rows, freed_ids, axis=0), rows])
-                try:
-                    validate_layout(voxels, Layout.from_bricks(voxels.shape, new_rows))
-                except LayoutError:  # a window answer that is no exact cover: never kept
-                    continue
-                lay = Layout.from_bricks(voxels.shape, new_rows)
-                if owner_components(lay.owner, len(new_rows))[0] > cur.components:
-                    continue
-                rep = analyze(lay, support, time_limit=max(min(ptime, left()), 0.1))
-                stats["analyses"] += 1
-                if rep.stable is None:
-                    stats["undecided"] += 1
-                    continue
-                cand = _Layouts(voxels, new_rows, rep)
-                if cand.objective() < before:
-                    cur = cand
-                    stats["windows_accepted"] += 1
-                    stats[f"{family}_accepted"] += 1
+                cand = attempt(kind, freed_ids, rect, layers)
+                if cand is not None and cand.objective() < cur.objective():
+                    cur = accept(cand, kind)
+                    repairs.append((rect, layers, MARGINS[level]))
                     level = 0  # a new layout: its failures start from the small windows
                     break
             if progress:
                 progress(f"stable: {plural(cur.fails, 'failure')} "
                          f"({cur.overload:.3f} N over), {plural(len(cur.rows), 'brick')}, "
                          f"windows {stats['windows_accepted']}/{stats['windows_tried']}")
+        # Tidy: the repairs traded bricks for bonds; where a plain window (bricks only)
+        # finds fewer bricks that the analysis still finds no worse, keep them.
+        for rect, layers, margin in reversed(repairs):
+            if left() <= 0:
+                break
+            freed_ids = _window(cur, rect, layers, margin, voxels.shape)
+            if len(freed_ids) < 2:
+                continue
+            stats["tidy_tried"] += 1
+            cand = attempt("cpsat-plain", freed_ids, rect, layers)
+            if cand is not None and cand.objective() < cur.objective():
+                cur = accept(cand, "cpsat-plain")
+                stats["tidy_accepted"] += 1
     except KeyboardInterrupt:
         stats["interrupted"] = True
     if cur.report.stable:
@@ -468,11 +556,15 @@ def _candidate(kind, voxels, runs, cur: _Layouts, freed_ids, rect, layers, *, la
         return greedy_cover(freed, cross, rng=rng, labels=labels)
     from .exact.window import solve_region
 
+    # solve_region counts a cost in bricks; times (freed voxels + 1) it outweighs them all
+    lex = int(freed.sum()) + 1
+    cost = {"cpsat-trade": cross, "cpsat-cross": lambda P: lex * cross(P),
+            "cpsat-avoid": lambda P: lex * avoid(P), "cpsat-plain": None}[kind]
     fixed_owner = np.where(freed, -1, cur.layout.owner)
     res = solve_region(voxels, runs, fixed_owner, freed, hint_rows=cur.rows[freed_ids],
                        time_limit=window_time, wall_limit=min(4 * window_time, wall),
                        workers=workers, seed=int(rng.integers(1 << 30)), labels=labels,
-                       placement_cost=cross if kind == "cpsat-cross" else avoid)
+                       placement_cost=cost)
     return res.rows
 
 

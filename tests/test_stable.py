@@ -97,9 +97,9 @@ def test_a_weak_joint_is_rebonded_until_the_layout_stands(case, support):
     assert stats["bricks_after"] == lay.n_bricks
 
 
-def test_the_arm_breaks_on_its_weak_joint_and_the_repair_spans_it():
-    """The failing joint is the 2-knob one at x = 7; in the repaired layout every brick
-    over x = 7 in the arm's layers runs past it on both sides."""
+def test_the_arm_breaks_on_its_weak_joint_and_the_repair_rebuilds_it():
+    """The failing joint is the 2-knob one at x = 7; the repaired layout no longer has
+    it."""
     vox, weak = arm_on_a_post()
     rep = analyze(weak, "plate")
     (j,) = rep.failing_joints
@@ -107,8 +107,9 @@ def test_the_arm_breaks_on_its_weak_joint_and_the_repair_spans_it():
     assert weak.bricks[rep.joint_upper[j]].tolist() == [0, 0, 7, 8, 2]
     assert rep.joint_knobs[j] == 2
     lay, _ = make_stable(vox, weak, support="plate", time_limit=60, seed=0)
-    fixed = analyze(lay, "plate")
-    assert fixed.stable and fixed.max_utilisation < 1.0
+    assert analyze(lay, "plate").stable
+    rows = lay.bricks.tolist()
+    assert not ([7, 0, 6, 8, 2] in rows and [0, 0, 7, 8, 2] in rows)
 
 
 def test_a_layout_that_stands_is_returned_as_it_is():
@@ -133,6 +134,46 @@ def test_a_cantilever_that_tips_on_a_table_is_reported_impossible():
     assert np.array_equal(lay.bricks, weak.bricks)
     rep = analyze(lay, "table")
     assert rep.stable is False and len(rep.failing_bricks) + len(rep.failing_joints) >= 1
+
+
+def test_a_post_too_thin_for_its_arm_is_reported_on_a_plate():
+    """A 2x2 post carrying a 3-high arm of 24 studs: its 4 knobs on the baseplate hold at
+    most 0.98 N x (2 x 1.5 + 2 x 0.5) studs = 3.9 N stud, the arm weighs at least
+    144 x 0.269 g at a lever of about 13 studs (5 N stud)."""
+    vox = np.zeros((26, 2, 9), bool)
+    vox[:2, :2] = True
+    vox[:, :, 6:] = True
+    (why,) = cannot_stand(vox, "plate")
+    assert why["layer"] == -1 and "baseplate" in why["reason"]
+    lay = Layout.from_owner(np.where(vox, np.arange(vox.size).reshape(vox.shape), -1))
+    _, stats = make_stable(vox, lay, support="plate", time_limit=60)
+    assert stats["result"] == "impossible" and stats["windows_tried"] == 0
+
+
+def test_a_one_knob_neck_under_a_heavy_arm_is_reported_at_its_layer():
+    """A 16x4 base two layers high (so the whole stands over it), a 1x1 neck at its corner
+    (layers 2-3), then a 2-wide arm of 16 studs over the base: the one knob between layers
+    1 and 2 cannot hold the arm, on either support."""
+    vox = np.zeros((16, 4, 6), bool)
+    vox[:, :, :2] = True
+    vox[0, 0, 2:4] = True
+    vox[:, :2, 4:] = True
+    for support in ("table", "plate"):
+        (why,) = cannot_stand(vox, support)
+        assert why["layer"] == 1 and "1 knob(s) between layers 1 and 2" in why["reason"]
+
+
+@settings(max_examples=40, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(layout_rows(max_side=6, max_height=4), st.sampled_from(["table", "plate"]))
+def test_cannot_stand_never_contradicts_the_analysis(drawn, support):
+    """Whenever some cut is reported, the analysis of a random layout of those voxels
+    does not find it stable."""
+    shape, rows = drawn
+    layout = Layout.from_bricks(shape, rows)
+    vox = layout.voxels()
+    if vox.any() and cannot_stand(vox, support):
+        assert analyze(layout, support).stable is not True
 
 
 def test_cannot_stand_is_sound_on_shapes_that_stand():
