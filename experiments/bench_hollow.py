@@ -3,8 +3,8 @@
 Usage::
 
     python experiments/bench_hollow.py [--data DIR] [--models A,B] [--resolutions low,medium]
-        [--ks 1,2,3] [--warm pruned|solid|shell|best] [--stable] [--physics-time S]
-        [--seed N] [--out CSV] [--pictures DIR]
+        [--ks 1,2,3] [--warm pruned|solid|shell|best] [--interior-windows] [--stable]
+        [--physics-time S] [--time-limit S] [--seed N] [--out CSV] [--pictures DIR]
     python experiments/bench_hollow.py --summarize CSV [CSV ...]
 
 For each model, resolution and K: voxels kept (shell + supports), bricks, components,
@@ -12,7 +12,12 @@ stable or not and the worst joint utilisation (the force analysis of :mod:`legoc
 on a table, as every solve runs it: None when undecided in its time), the solve's
 in-process time (``seconds``, without the analysis and bounds; ``wall``: the call with
 them), and the bricks saved against the default solid solve of the same model and seed
-(``legocp solve``, same budget rule).
+(``legocp solve``, same budget rule). ``bound`` is the hollow brick bound (per layer, the
+shell covered exactly once and the interior at most once: ``brick_lower_bound(voxels,
+fast=True, optional=interior)``), a lower bound on every hollow layout whatever its
+supports: ``bound / solid_bricks`` above 0.6 proves the target "0.6 x the solid layout"
+out of reach, ``bound / Brickr`` above 0.5 the target "0.5 x Brickr". ``cpu`` is the
+process time of the hollow solve (both cores: the bound's thread included).
 Brickr's hollow figures quoted in issue 11 are printed beside ours where the issue gives
 them; there is no Brickr hollow harness in this repository, so they are quoted, not
 re-measured.
@@ -28,6 +33,7 @@ from pathlib import Path
 
 from common import default_data, load, model_names
 
+from legocp.bounds import brick_lower_bound
 from legocp.hollow import solve_hollow
 from legocp.layout import validate_layout
 from legocp.shell import hollow
@@ -41,44 +47,57 @@ BRICKR = {
 }
 
 FIELDS = ("model", "resolution", "k", "voxels", "shell", "supports", "kept", "bricks",
-          "components", "stable", "max_util", "seconds", "wall", "solid_bricks",
-          "solid_components", "solid_seconds", "saved", "ratio", "brickr_bricks",
-          "brickr_components")
+          "components", "stable", "max_util", "seconds", "wall", "cpu", "solid_bricks",
+          "solid_components", "solid_seconds", "saved", "ratio", "bound", "bound_solid",
+          "bricks_bound", "brickr_bricks", "brickr_components")
 
 
 def summarize(paths) -> None:
     """Print the per resolution and K tables (markdown) of the CSV files ``paths``."""
     import statistics as st
 
+    def mean(g, f, fmt=".3f"):
+        vals = [float(r[f]) for r in g if r.get(f) not in (None, "")]
+        return format(st.mean(vals), fmt) if vals else "-"
+
     for path in paths:
         rows = list(csv.DictReader(open(path)))
         print(f"{path}\n")
         print("| res | K | models | 1 component | stable yes/no/undecided | kept / solid "
-              "voxels | bricks | solid bricks | hollow / solid (min-max) | s | solid s |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|")
+              "voxels | bricks | solid bricks | hollow / solid (min-max) | bound / solid "
+              "(min-max) | bricks / bound | worst util | s | CPU s | solid s |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for res in ("low", "medium", "high"):
             for k in ("1", "2", "3"):
                 g = [r for r in rows if r["resolution"] == res and r["k"] == k]
                 if not g:
                     continue
                 ratio = [float(r["ratio"]) for r in g]
+                bs = [float(r["bound_solid"]) for r in g if r.get("bound_solid")]
                 stab = [r["stable"] for r in g]
                 yes, no = stab.count("True"), stab.count("False")
+                util = [float(r["max_util"]) for r in g if r.get("max_util")]
                 print(f"| {res} | {k} | {len(g)} | {sum(r['components'] == '1' for r in g)} | "
                       f"{yes}/{no}/{len(g) - yes - no} | "
                       f"{st.mean(int(r['kept']) / int(r['voxels']) for r in g):.3f} | "
                       f"{st.mean(int(r['bricks']) for r in g):.1f} | "
                       f"{st.mean(int(r['solid_bricks']) for r in g):.1f} | "
                       f"{st.mean(ratio):.3f} ({min(ratio):.3f}-{max(ratio):.3f}) | "
-                      f"{st.mean(float(r['seconds']) for r in g):.3f} | "
-                      f"{st.mean(float(r['solid_seconds']) for r in g):.3f} |")
+                      + (f"{st.mean(bs):.3f} ({min(bs):.3f}-{max(bs):.3f}) | " if bs else "- | ")
+                      + f"{mean(g, 'bricks_bound')} | "
+                      + (f"{max(util):.3f} | " if util else "- | ")
+                      + f"{mean(g, 'seconds')} | {mean(g, 'cpu')} | "
+                      f"{mean(g, 'solid_seconds')} |")
         print()
         for r in rows:
             if r["brickr_bricks"]:
+                b = int(r["brickr_bricks"])
+                bound = f"; hollow bound {r['bound']} = {int(r['bound']) / b:.3f} x Brickr" \
+                    if r.get("bound") else ""
                 print(f"* {r['model']} {r['resolution']} K={r['k']}: {r['bricks']} bricks, "
                       f"{r['components']} component(s), {r['seconds']} s; Brickr (issue 11) "
-                      f"{r['brickr_bricks']} bricks, {r['brickr_components']} component(s): "
-                      f"ratio {int(r['bricks']) / int(r['brickr_bricks']):.3f}")
+                      f"{b} bricks, {r['brickr_components']} component(s): "
+                      f"ratio {int(r['bricks']) / b:.3f}{bound}")
         print()
 
 
@@ -89,6 +108,10 @@ def main(argv=None) -> int:
     ap.add_argument("--resolutions", default="low,medium")
     ap.add_argument("--ks", default="1,2,3")
     ap.add_argument("--warm", default="pruned")
+    ap.add_argument("--interior-windows", action="store_true",
+                    help="exact windows that add and drop interior voxels (phase 4)")
+    ap.add_argument("--time-limit", type=float, default=None,
+                    help="search budget of the solid and hollow solves (default: auto)")
     ap.add_argument("--stable", action="store_true")
     ap.add_argument("--physics-time", type=float, default=None,
                     help="seconds per stability analysis (default: as solve_hollow)")
@@ -110,15 +133,22 @@ def main(argv=None) -> int:
             vox, _ = load(args.data, name, res)
             vox = vox.astype(bool)
             t = time.perf_counter()
-            sol = solve(vox, windows="exact", seed=args.seed, bounds=False)
+            sol = solve(vox, windows="exact", seed=args.seed, bounds=False,
+                        time_limit=args.time_limit)
             solid_s = time.perf_counter() - t
             for k in (int(s) for s in args.ks.split(",")):
-                t = time.perf_counter()
+                t, c = time.perf_counter(), time.process_time()
+                # bounds on: the hollow brick bound (beside the search), no proofs
                 r = solve_hollow(vox, k, seed=args.seed, warm_mode=args.warm,
-                                 stable=args.stable, bounds=False,
-                                 physics_time=args.physics_time)
-                secs = time.perf_counter() - t
-                validate_layout(vox, r.layout, optional=hollow(vox, k)[1])
+                                 stable=args.stable, bounds=True, prove_time=0.0,
+                                 physics_time=args.physics_time,
+                                 time_limit=args.time_limit,
+                                 interior_windows=args.interior_windows)
+                secs, cpu = time.perf_counter() - t, time.process_time() - c
+                interior = hollow(vox, k)[1]
+                validate_layout(vox, r.layout, optional=interior)
+                bound = r.metrics["hollow"]["bricks_bound"]
+                assert bound == brick_lower_bound(vox, fast=True, optional=interior)["bound"]
                 h = r.metrics["hollow"]
                 brickr = BRICKR.get((short, res, k), (None, None))
                 row = dict(model=short, resolution=res, k=k, voxels=int(vox.sum()),
@@ -126,12 +156,14 @@ def main(argv=None) -> int:
                            kept=h["built_voxels"], bricks=r.metrics["bricks"],
                            components=r.metrics["components"], stable=h["stable"],
                            max_util=h["max_utilisation"], seconds=round(r.seconds, 3),
-                           wall=round(secs, 3),
+                           wall=round(secs, 3), cpu=round(cpu, 3),
                            solid_bricks=sol.metrics["bricks"],
                            solid_components=sol.metrics["components"],
                            solid_seconds=round(sol.seconds, 3),
                            saved=sol.metrics["bricks"] - r.metrics["bricks"],
                            ratio=round(r.metrics["bricks"] / sol.metrics["bricks"], 3),
+                           bound=bound, bound_solid=round(bound / sol.metrics["bricks"], 3),
+                           bricks_bound=round(r.metrics["bricks"] / bound, 3),
                            brickr_bricks=brickr[0], brickr_components=brickr[1])
                 rows.append(row)
                 if args.pictures:

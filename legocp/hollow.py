@@ -38,8 +38,22 @@ reused unchanged:
    ``stable``, each slice is followed by an analysis (columns where it broke the stand)
    and the best stable layout is kept.
 
-Where the shell stays disconnected, the summary says so; the prover is run by
-:func:`legocp.solve.add_bounds` on the built solid like on any solid.
+With ``interior_windows``, phase 4 runs on the whole solid with the interior optional
+(``exact_lns(voxels, layout, optional=interior)``): its exact windows free the unused
+interior cells of their box too, and may add or drop interior voxels
+(:mod:`legocp.exact.optional`); the greedy windows and Algorithm 2 re-tile the covered
+voxels. Measured on the 25 BRICKS models at medium, K=2 (seed 0, default budget): 0.9997
+of the bricks without it (12 models better, 6 worse), 1.0002 with a 2 s budget on 8
+models; so it is not the default. The shell warm start with these windows took 1.077 of
+``"pruned"``'s bricks.
+
+Bounds: the brick bound of a hollow solve is the *hollow* bound,
+``brick_lower_bound(voxels, optional=interior)`` (per layer, the shell covered exactly
+once and the interior at most once; computed beside the search), valid whatever the
+supports; ``metrics["bounds"]["gap_percent"]`` is the gap to it and
+``metrics["hollow"]["bricks_bound"]`` the bound. Where the shell stays disconnected, the
+summary says so; the prover is run by :func:`legocp.solve.add_bounds` on the built solid
+like on any solid.
 
 Examples
 --------
@@ -66,7 +80,8 @@ from .layout import Layout, validate_layout
 from .shell import hollow
 
 __all__ = ["solve_hollow", "column_edges", "connect_columns", "support_columns",
-           "hollow_from_solid", "prune_supports", "cut_open", "WARM_MODES", "Hollowed"]
+           "hollow_from_solid", "prune_supports", "cut_open", "layout_interior",
+           "WARM_MODES", "Hollowed"]
 
 #: ``warm_mode`` choices, see the module docstring.
 WARM_MODES = ("shell", "solid", "pruned", "best")
@@ -305,20 +320,26 @@ SHELL_RGB = (160, 165, 169)
 SUPPORT_RGB = (254, 138, 24)
 
 
-def cut_open(layout: Layout, interior: np.ndarray, axis: int = 1):
+#: Camera azimuth (degrees, :class:`legocp.render.Camera`) facing the cut of
+#: :func:`cut_open` along each axis: towards +x, +y, from a little aside.
+CUT_AZIMUTH = {0: -30.0, 1: 60.0}
+
+
+def cut_open(layout: Layout, interior: np.ndarray | None, axis: int = 1):
     """The model cut open for a picture: the bricks wholly on the low side of the middle
     of ``axis`` (0: x, 1: y), shell bricks grey, bricks that use interior voxels orange.
 
     Returns ``(layout, rgb)``: the half layout and one ``uint8`` RGB per brick, for
     :func:`legocp.render.render_model` (``brick_rgb=rgb``), so a builder sees the
     supports inside. The cut face looks towards +y (``axis=1``): a camera at azimuth 60
-    degrees faces it.
+    degrees faces it (:data:`CUT_AZIMUTH`); towards +x for ``axis=0`` (azimuth -30).
     """
     from .layout import expand_cells
 
     b = layout.bricks
     row, x, y, z = expand_cells(b)
-    inside = np.bincount(row, weights=interior[x, y, z], minlength=len(b)) > 0
+    inside = np.zeros(len(b), dtype=bool) if interior is None else np.bincount(
+        row, weights=interior[x, y, z], minlength=len(b)) > 0
     covered = np.argwhere(layout.owner >= 0)[:, axis]
     mid = (int(covered.min()) + int(covered.max()) + 1) / 2.0
     side = (3, 4)[axis]
@@ -327,15 +348,57 @@ def cut_open(layout: Layout, interior: np.ndarray, axis: int = 1):
     return Layout.from_bricks(layout.shape, b[keep]), rgb.astype(np.uint8)
 
 
+def layout_interior(path, voxels=None) -> np.ndarray | None:
+    """The interior (optional voxels) of a hollow layout file (``solve --hollow K --out``),
+    re-created from its recorded input or from the grid ``voxels``; None for a layout
+    that is not hollow (LDraw, or a solid's JSON). For ``legocp render --cut``, after the
+    layout was checked against the same input (:func:`legocp.source.load_layout`).
+    Raises :class:`legocp.source.SourceError` for an input that cannot be re-created."""
+    from pathlib import Path
+
+    from .layout import read_layout
+    from .source import MESH_KIND, SourceError, load_input, source_voxels
+
+    path = Path(path)
+    if path.suffix.lower() in (".ldr", ".mpd"):
+        return None
+    _, doc = read_layout(path)
+    h = doc.get("hollow")
+    if not isinstance(h, dict):
+        return None
+    source = doc.get("source") if isinstance(doc.get("source"), dict) else {}
+    if voxels is not None:
+        rec = source if source.get("kind") == MESH_KIND else {}
+        grid, _ = load_input(voxels, up=rec.get("up"), volume=rec.get("volume", 0.7),
+                             orient=rec.get("orient", True))
+    elif source.get("path"):
+        grid = source_voxels(source, base=path.parent)
+    else:
+        raise SourceError(f"{path}: a hollow layout without its input: give --voxels")
+    return hollow(np.asarray(grid, dtype=bool), int(h["k"]))[1]
+
+
 def _search(state: Hollowed, time_limit: float, seed: int, improve: bool, workers: int,
-            progress, **window_options) -> tuple[Hollowed, dict, bool]:
+            progress, optional: tuple | None = None, **window_options
+            ) -> tuple[Hollowed, dict, bool]:
+    """The window search on the built solid; with ``optional`` = ``(voxels, interior)``,
+    on the whole solid with the interior optional, so the exact windows may add and drop
+    interior voxels (:mod:`legocp.exact.optional`)."""
     from .lns import exact_lns
 
     if time_limit <= 0:
         return state, {}, False
-    out = exact_lns(state.solid, state.layout, time_limit=time_limit, seed=seed,
-                    improve=improve, workers=workers, progress=progress, **window_options)
-    new = Hollowed(state.solid, out.layout)
+    if optional is None:
+        out = exact_lns(state.solid, state.layout, time_limit=time_limit, seed=seed,
+                        improve=improve, workers=workers, progress=progress,
+                        **window_options)
+        new = Hollowed(state.solid, out.layout)
+    else:
+        voxels, interior = optional
+        out = exact_lns(voxels, state.layout, time_limit=time_limit, seed=seed,
+                        improve=improve, workers=workers, progress=progress,
+                        optional=interior, **window_options)
+        new = Hollowed(out.layout.owner >= 0, out.layout)
     # the windows accept only answers no worse in (components, bricks); keep it so
     return (new if new.objective() <= state.objective() else state), out.stats, \
         out.interrupted
@@ -355,7 +418,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
                  time_limit: float | None = None, workers: int = 1, progress=None,
                  bounds: bool = True, prove_time: float = 10.0, bound_time: float = 0.0,
                  surface: np.ndarray | None = None, border: np.ndarray | None = None,
-                 schedule: str = "full",
+                 schedule: str = "full", interior_windows: bool = False,
                  physics_time: float | None = None, **window_options):
     """Solve the hollow model of ``voxels`` with a shell of thickness ``k``.
 
@@ -384,6 +447,11 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     time_limit : float, optional
         The whole search's budget; default :func:`legocp.lns.auto_time_limit` of the
         *solid*'s voxel count (the budget a solid solve of the same shape gets).
+    interior_windows : bool
+        The brick search (phase 4) on the whole solid with the interior optional: its
+        exact windows may add and drop interior voxels (:mod:`legocp.exact.optional`;
+        CP-SAT's limit per window 0.25 unless ``window_time`` says otherwise), instead
+        of re-tiling the built solid.
 
     Returns
     -------
@@ -408,6 +476,13 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     voxels = check_voxels(voxels)
     t0 = time.perf_counter()
     shell, interior = hollow(voxels, k)
+    # The hollow brick bound (the shell exactly once, the interior at most once; per
+    # layer, legocp.bounds) depends on the shape alone: computed beside the search.
+    hollow_bound = None
+    if bounds and bound_time <= 0:
+        from .bounds import BackgroundBound
+
+        hollow_bound = BackgroundBound(voxels, optional=interior)
     budget = auto_time_limit(int(voxels.sum())) if time_limit is None else float(time_limit)
     deadline = t0 + budget
     stand_time = max(10.0, budget) if physics_time is None else float(physics_time)
@@ -529,11 +604,15 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     best = (state, report) if report is not None and report.stable else None
     slices = SLICES if stable else max(1, SLICES - 1)
     pruned = pruned0
+    brick_opts = dict(opts)
+    if interior_windows:
+        brick_opts.setdefault("window_time", 0.25)
     for i in range(slices):
         if not search or interrupted:
             break
-        state, stats, interrupted = _search(state, left(1.0 / (slices - i)), seed + i, True,
-                                            workers, progress, **opts)
+        state, stats, interrupted = _search(
+            state, left(1.0 / (slices - i)), seed + i, True, workers, progress,
+            optional=(voxels, interior) if interior_windows else None, **brick_opts)
         if interrupted:
             break
         if state.objective()[0] == 1:  # a disconnected one keeps its whole solid (prover)
@@ -580,8 +659,17 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
             "seconds": seconds, "window_stats": stats, "hollow": int(k)}
     if bounds and not interrupted:
         try:
+            if hollow_bound is not None:
+                hb = hollow_bound.result()
+            else:
+                from .bounds import brick_lower_bound
+
+                hb = brick_lower_bound(voxels, time_limit=bound_time, optional=interior)
+            # bricks: the hollow bound (valid for every choice of supports), not the
+            # bound of the built solid; components: the built solid's islands and proofs
             add_bounds(state.solid, state.layout, metrics, prove_time=prove_time,
-                       bound_time=bound_time, seed=seed)
+                       bound_time=bound_time, seed=seed, brick_bound=hb)
+            metrics["hollow"]["bricks_bound"] = int(hb["bound"])
         except KeyboardInterrupt:
             metrics.pop("bounds", None)
             interrupted = True

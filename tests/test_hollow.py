@@ -220,7 +220,6 @@ def test_cli_hollow_layout_file_is_read_back_by_render_export_analyze(tmp_path, 
     assert main(["render", str(tmp_path / "solid.json"), "--out",
                  str(tmp_path / "x.png")]) == EXIT_BAD_INPUT
     assert "filled but not covered" in capsys.readouterr().err
-    assert main(["solve", str(src), "--stable", "--quiet"]) == EXIT_BAD_INPUT
     assert main(["solve", str(src), "--hollow", "1", "--warm", "random",
                  "--quiet"]) == EXIT_BAD_INPUT
     with pytest.raises(SystemExit) as exc:
@@ -240,3 +239,258 @@ def test_bench_hollow_method_on_a_bricks_model(bricks_dir):
     assert rec["status"] == "ok" and rec["hollow"]["k"] == 2
     assert rec["components"] == 1
     assert rec["voxels"] == rec["hollow"]["built_voxels"]
+
+
+def test_cli_render_cut_shows_the_supports(tmp_path, capsys):
+    """``legocp render LAYOUT --cut [x|y]``: the section view of a hollow layout."""
+    from legocp.cli import EXIT_BAD_INPUT, EXIT_OK, main
+    from legocp.hollow import cut_open
+    from legocp.layout import read_layout
+
+    box = np.ones((12, 10, 6), dtype=bool)
+    src = tmp_path / "box.npy"
+    np.save(src, box)
+    out = tmp_path / "h.json"
+    assert main(["solve", str(src), "--hollow", "1", "--max-windows", "5", "--no-bounds",
+                 "--quiet", "--out", str(out)]) == EXIT_OK
+    for axis in ("x", "y"):
+        png = tmp_path / f"cut_{axis}.png"
+        assert main(["render", str(out), "--cut", axis, "--out", str(png),
+                     "--size", "320x240"]) == EXIT_OK
+        assert png.stat().st_size > 0
+    assert main(["render", str(out), "--cut", "--layers", str(tmp_path / "cut_layers"),
+                 "--size", "320x240"]) == EXIT_OK
+    assert (tmp_path / "cut_layers" / "layer_000.png").exists()
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exc:
+        main(["render", str(out), "--cut", "z", "--out", str(tmp_path / "z.png")])
+    assert exc.value.code == EXIT_BAD_INPUT
+    # the half: bricks wholly below the middle, supports (interior cells) flagged
+    layout, _ = read_layout(out)
+    _, interior = hollow(box, 1)
+    half, rgb = cut_open(layout, interior, axis=1)
+    assert 0 < half.n_bricks < layout.n_bricks
+    assert (half.bricks[:, 1] + half.bricks[:, 4] <= 5).all()
+    uses = np.array([interior[x:x + sx, y:y + sy, z].any() for x, y, z, sx, sy in
+                     half.bricks.tolist()])
+    assert (rgb[uses] == np.array([254, 138, 24])).all()
+    assert (rgb[~uses] == np.array([160, 165, 169])).all()
+
+
+def test_cli_hollow_stable_supports_a_wide_flat_roof(tmp_path, capsys):
+    """The issue's case on the command line: ``--hollow 1`` alone may leave the roof
+    hanging; ``--hollow 1 --stable`` gives a layout the force analysis finds standing."""
+    from legocp.cli import EXIT_OK, main
+    from legocp.physics import analyze
+    from legocp.layout import read_layout
+
+    box = np.ones((18, 18, 4), dtype=bool)
+    src = tmp_path / "roof.npy"
+    np.save(src, box)
+    out = tmp_path / "s.json"
+    assert main(["solve", str(src), "--hollow", "1", "--stable", "--max-windows", "20",
+                 "--no-bounds", "--quiet", "--json", "--out", str(out)]) == EXIT_OK
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["hollow"]["stable"] is True and line["components"] == 1
+    layout, _ = read_layout(out)
+    validate_layout(box, layout, optional=hollow(box, 1)[1])
+    assert analyze(layout, support="table").stable
+
+
+# --- the hollow brick bound (legocp.bounds, optional=) -------------------------------------
+
+
+def _fewest_bricks_2d(mask, opt):
+    """Exhaustive: the fewest bricks covering ``mask & ~opt`` exactly once and ``opt`` at
+    most once (one layer, every legal placement inside ``mask``)."""
+    from legocp.bricks import FOOTPRINTS
+
+    X, Y = mask.shape
+    pls = [frozenset((x + i, y + j) for i in range(sx) for j in range(sy))
+           for sx, sy in FOOTPRINTS for x in range(X - sx + 1) for y in range(Y - sy + 1)
+           if mask[x:x + sx, y:y + sy].all()]
+    mand = [tuple(c) for c in np.argwhere(mask & ~opt).tolist()]
+    best = [len(mand)]
+
+    def rec(used, k):
+        if k >= best[0]:
+            return
+        left = [c for c in mand if c not in used]
+        if not left:
+            best[0] = k
+            return
+        for p in pls:
+            if left[0] in p and not (p & used):
+                rec(used | p, k + 1)
+
+    rec(frozenset(), 0)
+    return best[0]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st_seed=__import__("hypothesis").strategies.integers(0, 2**32 - 1))
+def test_hollow_bound_is_exact_on_tiny_layers_and_the_fast_one_below(st_seed):
+    from legocp.bounds import brick_lower_bound
+
+    rng = np.random.default_rng(st_seed)
+    X, Y = int(rng.integers(1, 5)), int(rng.integers(1, 6))
+    mask = rng.random((X, Y)) < 0.85
+    opt = mask & (rng.random((X, Y)) < 0.4)
+    best = _fewest_bricks_2d(mask, opt)
+    full = brick_lower_bound(mask[:, :, None], optional=opt[:, :, None])
+    fast = brick_lower_bound(mask[:, :, None], fast=True, optional=opt[:, :, None])
+    assert fast["bound"] <= best
+    assert full["bound"] <= best
+    if full["optimal_layers"] == full["layers"]:  # CP-SAT proved every region
+        assert full["bound"] == best
+
+
+def test_hollow_bound_examples():
+    from legocp.bounds import brick_lower_bound, lp_bound, min_tiling
+
+    # a 1 x 8 strip whose second row is optional: one 2x8 brick, not a 1x8 ... still one
+    strip = np.ones((2, 8, 1), dtype=bool)
+    opt = np.zeros_like(strip)
+    opt[1] = True
+    assert brick_lower_bound(strip, optional=opt)["bound"] == 1
+    # a ring of mandatory cells around an optional core: the core lets 2x bricks in
+    sq = np.ones((4, 4), dtype=bool)
+    core = np.zeros_like(sq)
+    core[1:3, 1:3] = True
+    assert min_tiling(sq & ~core) == (4, True)  # the ring alone: 4 bricks
+    assert min_tiling(sq, optional=core) == (2, True)  # two 2x4 bricks over the core
+    assert lp_bound(sq, optional=core) == 2
+    assert brick_lower_bound(sq[:, :, None], fast=True, optional=core[:, :, None])[
+        "bound"] == 2
+    # all optional: nothing to cover
+    assert brick_lower_bound(sq[:, :, None], optional=sq[:, :, None])["bound"] == 0
+    assert brick_lower_bound(sq[:, :, None], fast=True, optional=sq[:, :, None])[
+        "bound"] == 0
+
+
+@pytest.mark.parametrize("mode", ["pruned", "shell"])
+def test_hollow_bound_below_every_hollow_layout_and_in_the_summary(mode):
+    from legocp.bounds import brick_lower_bound
+
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        vox = np.zeros((10, 9, 6), dtype=bool)
+        vox[1:9, 1:8, :5] = rng.random((8, 7, 5)) < 0.9
+        for k in (1, 2):
+            r = solve_hollow(vox, k, seed=0, max_windows=5, warm_mode=mode, prove_time=0)
+            _check(vox, k, r)
+            interior = hollow(vox, k)[1]
+            bound = brick_lower_bound(vox, fast=True, optional=interior)["bound"]
+            assert r.metrics["hollow"]["bricks_bound"] == bound
+            assert r.metrics["bounds"]["bricks"] == bound <= r.metrics["bricks"]
+            # the hollow bound never exceeds the solid one (fewer cells must be covered)
+            assert bound <= brick_lower_bound(vox, fast=True)["bound"] + 0
+
+
+# --- windows that choose optional voxels (legocp.exact.optional) --------------------------
+
+
+def test_window_covers_an_optional_voxel_to_join_two_pieces():
+    from legocp.exact.window import solve_region
+
+    vox = np.ones((1, 1, 3), dtype=bool)
+    opt = np.zeros_like(vox)
+    opt[0, 0, 1] = True
+    r = solve_region(vox, None, np.full(vox.shape, -1, np.int32), vox, time_limit=5,
+                     optional=opt)
+    assert (r.status, r.components, len(r.rows)) == ("optimal", 1, 3)
+    # left out, the two ends are two components: the model counts them so
+    r2 = solve_region(vox, None, np.full(vox.shape, -1, np.int32), vox & ~opt,
+                      time_limit=5, optional=opt & False)
+    assert r2.components == 2
+
+
+def test_window_drops_optional_voxels_it_does_not_need():
+    """A 2 x 8 x 2 slab whose second row is optional, tiled by 1x1 bricks everywhere: the
+    window covers the mandatory row of each layer with one 1x8 brick and drops the
+    optional row (or uses 2x8 bricks): two bricks, one component, never a cell twice."""
+    from legocp.exact.window import solve_region
+
+    vox = np.ones((2, 8, 2), dtype=bool)
+    opt = np.zeros_like(vox)
+    opt[1] = True
+    hint = np.array([[x, y, z, 1, 1] for x in range(2) for y in range(8) for z in range(2)])
+    r = solve_region(vox, None, np.full(vox.shape, -1, np.int32), vox, hint_rows=hint,
+                     time_limit=5, optional=opt)
+    assert r.status == "optimal" and len(r.rows) == 2 and r.components == 1
+    validate_layout(vox, Layout.from_bricks(vox.shape, r.rows), optional=opt)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=__import__("hypothesis").strategies.integers(0, 2**32 - 1))
+def test_optional_windows_predict_components_and_never_break_the_cover(seed):
+    """Random grids, optional masks and layouts (1x1 bricks on every mandatory voxel and
+    some optional ones), a random window: the answer covers the freed mandatory cells
+    once and optional ones at most once, predicts the whole layout's components exactly,
+    and (solved to optimality from the layout as hint) is no worse than it."""
+    from legocp.exact.window import solve_region
+    from legocp.graphs import owner_components
+    from legocp.layout import owner_grid
+
+    rng = np.random.default_rng(seed)
+    shape = tuple(int(v) for v in rng.integers(2, 6, size=3))
+    vox = rng.random(shape) < 0.8
+    opt = vox & (rng.random(shape) < 0.4)
+    use = vox & (~opt | (rng.random(shape) < 0.5))
+    cells = np.argwhere(use)
+    if not len(cells):
+        return
+    rows = np.column_stack([cells, np.ones((len(cells), 2), dtype=int)])
+    owner = owner_grid(shape, rows)
+    lo = rng.integers(0, np.array(shape))
+    hi = np.minimum(lo + rng.integers(2, 5, size=3), shape)
+    box = np.zeros(shape, dtype=bool)
+    box[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]] = True
+    ids = np.unique(owner[box])
+    ids = ids[ids >= 0]
+    is_freed = np.zeros(len(rows) + 1, dtype=bool)
+    is_freed[ids] = True
+    freed = is_freed[owner] | (box & opt & (owner < 0))
+    if not freed.any():
+        return
+    fixed = np.where(is_freed[owner], -1, owner).astype(np.int32)
+    r = solve_region(vox, None, fixed, freed, hint_rows=rows[ids], time_limit=5, seed=1,
+                     optional=opt)
+    assert r.rows is not None
+    validate_layout(freed, Layout.from_bricks(shape, r.rows), optional=freed & opt)
+    new = np.concatenate([rows[~is_freed[:-1]], r.rows])
+    lay = Layout.from_bricks(shape, new)
+    validate_layout(vox, lay, optional=opt)
+    comps = owner_components(lay.owner, len(new))[0]
+    assert comps == r.components
+    if r.status == "optimal":
+        before = owner_components(owner, len(rows))[0]
+        assert (comps, len(new)) <= (before, len(rows))
+
+
+def test_exact_lns_with_optional_voxels_stays_legal_and_no_worse():
+    from legocp.graphs import owner_components
+    from legocp.lns import exact_lns
+    from legocp.warm import op_warm_start
+
+    box = np.ones((8, 8, 5), dtype=bool)
+    shell, interior = hollow(box, 1)
+    start = op_warm_start(box, seed=0)  # the interior all covered
+    out = exact_lns(box, start, time_limit=30, max_windows=6, seed=0, optional=interior,
+                    window_time=0.2)
+    validate_layout(box, out.layout, optional=interior)
+    assert (out.layout.owner[shell] >= 0).all()
+    before = (owner_components(start.owner, start.n_bricks)[0], start.n_bricks)
+    after = (owner_components(out.layout.owner, out.layout.n_bricks)[0],
+             out.layout.n_bricks)
+    assert after <= before and after[0] == 1
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(voxel_grids(max_side=6, max_height=4))
+def test_every_hollow_layout_with_interior_windows_passes_the_validator(vox):
+    for k in (1, 2):
+        r = solve_hollow(vox, k, seed=0, max_windows=3, bounds=False,
+                         interior_windows=True, window_time=0.2)
+        _check(vox, k, r)
+        assert r.metrics["components"] == components(r.layout)[0]
