@@ -73,7 +73,8 @@ def test_a_centred_t_stands_and_an_offset_one_tips_on_the_table():
     centred = lay([[3, 0, 0, 2, 1], [0, 0, 1, 8, 1]])
     r = analyze(centred, "table", method="lp")
     assert r.stable and r.max_utilisation == pytest.approx(0, abs=1e-6)
-    assert analyze(centred, "table").method == "screen"
+    assert analyze(centred, "table").method == "witness"
+    assert analyze(centred, "table", method="screen").method == "screen"
     offset = lay([[0, 0, 0, 2, 1], [0, 0, 1, 8, 1]])
     r = analyze(offset, "table")
     assert not r.stable and r.method == "lp" and len(r.failing_bricks) >= 1
@@ -145,7 +146,9 @@ def test_a_hanging_brick_is_held_by_the_knobs_above():
     (j,) = np.flatnonzero(r.joint_lower == 3)
     assert r.joint_utilisation[j] == pytest.approx(w1 / T, rel=1e-4)
     auto = analyze(layout, "table")
-    assert auto.stable and auto.method == "screen"
+    assert auto.stable and auto.method == "witness"
+    # the witness's forces: the hanging brick's knob carries at least its weight
+    assert auto.joint_utilisation[j] >= w1 / T - 1e-9
 
 
 # ---------------------------------------------------------------------------------------
@@ -330,15 +333,15 @@ def test_screen_answers_only_when_the_lp_says_stable(rows, support):
     lp = analyze(layout, support, method="lp")
     if pull is not None:
         assert lp.stable
-        auto = analyze(layout, support)
-        assert auto.method == "screen" and auto.stable
-        assert lp.max_utilisation <= auto.max_utilisation + 1e-6
+        scr = analyze(layout, support, method="screen")
+        assert scr.method == "screen" and scr.stable
+        assert lp.max_utilisation <= scr.max_utilisation + 1e-6
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data(), st.sampled_from(["table", "plate"]))
 def test_screen_is_sound_on_warm_start_layouts(data, support):
-    """Dense layouts of random shapes (OP warm start), where the screen often answers."""
+    """Dense layouts of random shapes (OP warm start), where the witness often answers."""
     from strategies import voxel_grids
 
     from legocp.solve import solve
@@ -346,10 +349,11 @@ def test_screen_is_sound_on_warm_start_layouts(data, support):
     vox = data.draw(voxel_grids(max_side=6, max_height=4))
     layout = solve(vox, warm="op", windows="none", bounds=False, physics=None).layout
     auto = analyze(layout, support)
-    if auto.method == "screen":
+    if auto.method == "witness":  # stable, or a part in the air
         lp = analyze(layout, support, method="lp")
-        assert auto.stable and lp.stable
-        assert lp.max_utilisation <= auto.max_utilisation + 1e-6
+        assert auto.stable == lp.stable
+        if auto.stable:
+            assert lp.max_utilisation <= auto.max_utilisation + 1e-6
 
 
 # ---------------------------------------------------------------------------------------
@@ -393,7 +397,7 @@ def test_solve_reports_physics(tmp_path, capsys):
     assert main(base + ["--physics-time", "30"]) == EXIT_OK
     rec = json.loads(capsys.readouterr().out)
     assert rec["stable"] is True and rec["failing_joints"] == 0
-    assert rec["support"] == "table" and rec["physics_method"] in ("screen", "lp")
+    assert rec["support"] == "table" and rec["physics_method"] in ("witness", "lp")
     assert main(base + ["--no-physics"]) == EXIT_OK
     assert "stable" not in json.loads(capsys.readouterr().out)
 
@@ -451,3 +455,103 @@ def test_summary_lines_of_an_answer_without_utilisation():
            "physics_seconds": 0.05}
     (line,) = describe(rec)
     assert "stable, worst joint not measured by this method" in line
+
+
+# ---------------------------------------------------------------------------------------
+# the layered witness (the first answer of method "auto") and the local refutation
+
+
+def _witness(layout, support):
+    from legocp.physics.witness import layered_witness
+
+    return layered_witness(contacts(layout, support), layout.bricks[:, 2])
+
+
+def test_witness_forces_balance_every_brick_in_the_lps_own_matrix():
+    """Soundness, checked through the sparse LP's assembly (not the witness's own rows):
+    the witness's press and pull satisfy A_eq x = b_eq with zero slack, pulls in [0, 1]."""
+    from legocp.physics.lp import assemble
+
+    layout = lay([[0, 0, 0, 1, 2], [3, 0, 0, 1, 2], [0, 0, 1, 4, 2], [1, 1, 2, 2, 2],
+                  [1, 1, 3, 2, 1]])
+    for support in ("table", "plate"):
+        w = _witness(layout, support)
+        assert w.balanced
+        c = contacts(layout, support)
+        _, A_eq, b_eq, *_ = assemble(c, np.zeros(c.n_bricks, np.int64))
+        x = np.concatenate([w.press.ravel(), w.pull])
+        assert np.abs(A_eq[:, :len(x)] @ x - b_eq).max() < 1e-9
+        assert w.pull.min() >= 0 and w.pull.max() <= 1 and w.press.min() >= 0
+
+
+@pytest.mark.parametrize("k", [1, 3, 5])
+def test_witness_on_the_plate_cantilever_finds_the_hand_computed_pull(k):
+    """Each 1x8 rests fully on the one below; the lowest one's single shared knob needs
+    f = 6 k w8 (see the k = 6 test), which the witness's level LP reaches exactly."""
+    r = analyze(cantilever(k), "plate")
+    assert r.stable and r.method == "witness"
+    assert r.max_utilisation == pytest.approx(6 * k * W8 / T, rel=1e-4)
+    assert not _witness(cantilever(6), "plate").balanced
+
+
+def test_a_floating_part_is_named_by_the_witness():
+    layout = lay([[0, 0, 0, 2, 2], [0, 0, 1, 2, 2], [4, 0, 2, 1, 1]], shape=(5, 2, 3))
+    r = analyze(layout, "table")
+    assert r.method == "witness" and not r.stable and r.failing_bricks.tolist() == [2]
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stacks(), st.sampled_from(["table", "plate"]))
+def test_witness_answers_only_when_the_lp_says_stable(rows, support):
+    """Whenever the witness balances every brick the exact LP agrees, and the witness's
+    worst utilisation is an upper bound on the LP's maximin one."""
+    rows = np.asarray(rows)
+    if len(rows) == 0:
+        return
+    layout = Layout.from_bricks((6, 4, 4), rows)
+    w = _witness(layout, support)
+    if w.balanced:
+        lp = analyze(layout, support, method="lp")
+        assert lp.stable
+        auto = analyze(layout, support)
+        assert auto.method == "witness" and auto.stable
+        assert auto.max_utilisation >= lp.max_utilisation - 1e-6
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stacks(), st.sampled_from(["table", "plate"]))
+def test_local_refutation_only_when_the_lp_says_unstable(rows, support):
+    from legocp.physics.local import refute
+
+    rows = np.asarray(rows)
+    if len(rows) == 0:
+        return
+    layout = Layout.from_bricks((6, 4, 4), rows)
+    c = contacts(layout, support)
+    w = _witness(layout, support)
+    seeds = np.setdiff1d(w.failing, w.floating)
+    if not len(seeds):
+        return
+    skip = np.zeros(c.n_bricks, bool)
+    skip[w.floating] = True
+    sol = refute(c, seeds, skip)
+    if sol is not None:
+        assert analyze(layout, support, method="lp").stable is False
+
+
+def test_a_large_layout_with_a_tipping_cantilever_is_refuted_locally():
+    """110 1x1s on the table and, apart, the 1x2 + 1x8 that tips: above
+    MAXIMIN_BRICKS the witness fails on the cantilever and the relaxation around it
+    proves the layout unstable (method "local"), as the exact LP does."""
+    from legocp.physics import MAXIMIN_BRICKS
+
+    floor = [[x, y, 0, 1, 1] for x in range(10) for y in range(11)]
+    rows = floor + [[12, 0, 0, 2, 1], [13, 0, 1, 8, 1]]
+    layout = lay(rows)
+    assert layout.n_bricks > MAXIMIN_BRICKS
+    r = analyze(layout, "table")
+    assert r.method == "local" and r.stable is False
+    assert set(r.failing_bricks.tolist()) <= {110, 111} and len(r.failing_bricks) >= 1
+    assert analyze(layout, "table", method="lp").stable is False
+    ok = analyze(lay(floor + [[12, 0, 0, 2, 1], [12, 0, 1, 2, 1]]), "table")
+    assert ok.stable and ok.method == "witness"

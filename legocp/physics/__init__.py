@@ -72,9 +72,13 @@ MIN_LP_SECONDS = 0.1
 #: decides stability but reports the utilisation of one equilibrium, not the least worst.
 MAXIMIN_BRICKS = 100
 
+#: Share of the time left after the witness that the local refutation may use.
+REFUTE_SHARE = 0.3
+
 
 def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPACITY_N,
-            method: str = "auto", time_limit: float | None = None) -> StabilityReport:
+            method: str = "auto", time_limit: float | None = None,
+            should_stop=None) -> StabilityReport:
     """The static stability of ``layout`` on ``support`` (``"table"`` or ``"plate"``).
 
     Parameters
@@ -85,40 +89,55 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     capacity : float
         ``T``, the pull one knob holds, in newtons.
     method : str
-        ``"auto"``: the load-path screen (:mod:`legocp.physics.screen`) first; when it
-        gives up, the maximin LP up to :data:`MAXIMIN_BRICKS` bricks, above them the
-        feasibility LP by interior point (report ``method`` ``"ipm"``; the simplex LP
-        when that does not converge). ``"lp"``: the maximin LP always (HiGHS simplex);
-        ``"ipm"``: the feasibility LP always. When the screen answers, the layout is
-        stable (a sound certificate) and its ``max_utilisation`` is an upper bound on the
-        LP's; with ``"ipm"`` the utilisations are not computed (NaN; see
-        :func:`legocp.physics.lp.solve_feasibility`): that answer decides stability and
-        names the failing joints and bricks only.
+        ``"auto"``: the layered LP witness (:mod:`legocp.physics.witness`) first; when it
+        leaves bricks unbalanced, the maximin LP up to :data:`MAXIMIN_BRICKS` bricks,
+        above them exact LPs on the failing bricks' neighbourhood
+        (:mod:`legocp.physics.local`), and when those do not decide, the feasibility LP
+        by interior point over everything (then the simplex LP if that does not
+        converge). ``"lp"``: the maximin LP always (HiGHS simplex); ``"ipm"``: the
+        feasibility LP always; ``"screen"``: the older one-load-path screen
+        (:mod:`legocp.physics.screen`) and then as ``"auto"``.
     time_limit : float, optional
-        Seconds for the LP; when they run out the report is undecided (``stable`` None,
-        ``method`` ``"lp-timeout"``). Below :data:`MIN_LP_SECONDS` the LP is not tried
-        (``"lp-skipped"``): it needs more than that on anything but a handful of bricks.
+        Seconds for the whole analysis, checked between the witness's levels and before
+        each LP (one LP is not cut); when they run out the report is undecided
+        (``stable`` None, ``method`` ``"lp-timeout"``). Past the witness, with less than
+        :data:`MIN_LP_SECONDS` left the LPs are not tried (``"lp-skipped"``).
+    should_stop : callable, optional
+        Polled between the witness's levels and the interior point iterations; True
+        raises :class:`legocp.physics.ipm.Interrupted` (Ctrl-C raises between them anyway).
 
     Returns
     -------
     StabilityReport
+        ``method`` says which answered: ``"witness"`` (stable: a sound certificate whose
+        ``max_utilisation`` is an upper bound on the maximin one; or unstable because a
+        part touches no support), ``"local"`` (the witness repaired, or the instability
+        proved, on a neighbourhood of its failing bricks; utilisations as for the
+        witness, see :mod:`legocp.physics.local`), ``"lp"`` (the maximin LP: exact
+        utilisations), ``"ipm"`` (utilisations not computed: NaN), ``"screen"``.
 
     Notes
     -----
-    The screen is O(voxels) numpy work in a loop over layers (milliseconds). The LP is one sparse LP
+    The witness is one small block-diagonal LP per level of distance from the support
+    (about 0.01-0.05 s at 300 bricks, 0.15 s at 2,700). The maximin LP is one sparse LP
     (the components' LPs side by side), HiGHS dual simplex, with about 4 columns per joint
     and 2 per knob, 3 rows per brick: it takes seconds at a few hundred bricks.
     """
     from ..graphs import components
+    from .ipm import Interrupted
 
     t0 = time.perf_counter()
     if capacity <= 0:
         raise ValueError(f"knob capacity must be positive, got {capacity}")
-    if method not in ("auto", "lp", "ipm"):
-        raise ValueError(f"unknown method {method!r}; choose 'auto', 'lp' or 'ipm'")
+    if method not in ("auto", "lp", "ipm", "screen"):
+        raise ValueError(f"unknown method {method!r}; choose 'auto', 'lp', 'ipm' or 'screen'")
     c = contacts(layout, support)
     n = c.n_bricks
-    if method == "auto" and n:
+
+    def left():
+        return None if time_limit is None else time_limit - (time.perf_counter() - t0)
+
+    if method == "screen" and n:
         from .screen import load_path
 
         joint_pull = load_path(c, layout.bricks[:, 2], capacity)
@@ -132,20 +151,46 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
                                 over=np.zeros(K), slack=np.zeros((n, 3)), u=np.zeros(1),
                                 objective=0.0, status="load-path screen")
             return _report(c, sol, capacity, "screen", time.perf_counter() - t0)
-    if time_limit is not None and time_limit < MIN_LP_SECONDS:
-        return _undecided(c, time.perf_counter() - t0, "lp-skipped")
+        method = "auto"
+    if method == "auto" and n:
+        from .local import refute, residuals
+        from .witness import layered_witness
+
+        w = layered_witness(c, layout.bricks[:, 2], capacity, time_limit, should_stop)
+        if w.timed_out:
+            return _undecided(c, time.perf_counter() - t0, "lp-timeout")
+        grounded_fail = np.setdiff1d(w.failing, w.floating)
+        if not len(grounded_fail):
+            # balanced, but for parts that touch no support (unstable whatever the rest)
+            sol = ForceSolution(press=w.press, pull=w.pull, over=np.zeros(len(w.pull)),
+                                slack=residuals(c, w.press, w.pull, capacity),
+                                u=np.zeros(1), objective=0.0, status="layered witness")
+            return _report(c, sol, capacity, "witness", time.perf_counter() - t0)
+        if n > MAXIMIN_BRICKS:
+            skip = np.zeros(n, bool)
+            skip[w.floating] = True
+            sol = refute(c, grounded_fail, skip, capacity,
+                         None if left() is None else min(left(), REFUTE_SHARE * left()))
+            if sol is not None:
+                if len(w.floating):  # the parts in the air fail by their whole weight
+                    sol.slack[w.floating, 0] = c.weight[w.floating] / capacity
+                return _report(c, sol, capacity, "local", time.perf_counter() - t0)
+    if left() is not None and left() < MIN_LP_SECONDS:
+        return _undecided(c, time.perf_counter() - t0,
+                          "lp-skipped" if time_limit < MIN_LP_SECONDS else "lp-timeout")
     _, labels = components(layout)
     labels = labels.astype(np.int64)
     if method == "ipm" or (method == "auto" and n > MAXIMIN_BRICKS):
-        sol = solve_feasibility(c, labels, capacity, time_limit)
+        try:
+            sol = solve_feasibility(c, labels, capacity, left(), should_stop)
+        except Interrupted:
+            raise
         if sol is not None:
             return _report(c, sol, capacity, "ipm", time.perf_counter() - t0)
         # not converged on an unstable-looking layout: the simplex LP, in what time is left
-        if time_limit is not None:
-            time_limit -= time.perf_counter() - t0
-            if time_limit < MIN_LP_SECONDS:
-                return _undecided(c, time.perf_counter() - t0, "lp-timeout")
-    sol = solve_forces(c, labels, capacity, time_limit)
+        if left() is not None and left() < MIN_LP_SECONDS:
+            return _undecided(c, time.perf_counter() - t0, "lp-timeout")
+    sol = solve_forces(c, labels, capacity, left())
     if sol is None:
         return _undecided(c, time.perf_counter() - t0, "lp-timeout")
     return _report(c, sol, capacity, "lp", time.perf_counter() - t0)

@@ -74,10 +74,17 @@ class ForceSolution:
     status: str
 
 
-def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N):
+def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
+             load: np.ndarray | None = None, free: np.ndarray | None = None):
     """The LP of :mod:`legocp.physics.lp` for contacts ``c``: ``(cost, A_eq, b_eq, A_ub,
     b_ub, bounds)`` in the form of ``scipy.optimize.linprog``. ``labels`` is the component
     of each brick (0..C-1).
+
+    ``load`` ``(n, 3)`` (units of T, optional) is added to the right-hand sides (force,
+    then the torque rows in the order of the module docstring): forces fixed elsewhere
+    (:mod:`legocp.physics.local`). ``free`` ``(n,) bool`` marks bricks whose balance is not
+    asked for (their slack costs nothing): the neighbours of a sub-structure, whose joints
+    then take any force within their bounds.
 
     Notes
     -----
@@ -120,6 +127,8 @@ def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N)
     A_eq = sp.hstack([A, A_over, eye, -eye, sp.csc_matrix((3 * n, C))], format="csr")
     b_eq = np.zeros(3 * n)
     b_eq[0::3] = c.weight / capacity
+    if load is not None:
+        b_eq += np.asarray(load, dtype=float).reshape(-1)
     # joint capacity rows: sum of its knobs' pull + over <= knobs * u[component]
     with_knobs = np.flatnonzero(c.knobs > 0)
     row_of = np.full(J, -1, np.int64)
@@ -136,6 +145,10 @@ def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N)
     cost[kcols] = EPS / max(K, 1)
     cost[over_cols] = W_OVER
     cost[s0:s0 + 6 * n] = W_SLACK
+    if free is not None:
+        f3 = np.repeat(np.asarray(free, dtype=bool), 3)
+        cost[s0:s0 + 3 * n][f3] = 0.0
+        cost[s0 + 3 * n:s0 + 6 * n][f3] = 0.0
     cost[s0 + 6 * n:] = 1.0
     upper = np.full(len(cost), np.inf)
     upper[kcols] = 1.0
@@ -144,14 +157,15 @@ def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N)
 
 
 def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
-                 time_limit: float | None = None) -> ForceSolution | None:
+                 time_limit: float | None = None, load: np.ndarray | None = None,
+                 free: np.ndarray | None = None) -> ForceSolution | None:
     """Solve the force LP of ``c`` with HiGHS (dual simplex): through ``highspy`` when it is
     installed (it imports in 0.05 s, scipy.optimize in 0.3 to 1 s, which would dominate
-    small analyses), else scipy's ``linprog``.
+    small analyses), else scipy's ``linprog``. ``load`` and ``free``: see :func:`assemble`.
 
     Returns None when ``time_limit`` (seconds of HiGHS) runs out first."""
     n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
-    cost, A_eq, b_eq, A_ub, b_ub, bounds = assemble(c, labels, capacity)
+    cost, A_eq, b_eq, A_ub, b_ub, bounds = assemble(c, labels, capacity, load, free)
     try:
         import highspy
     except ImportError:  # pragma: no cover - highspy is a dependency; scipy as a fallback
@@ -182,7 +196,8 @@ def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACIT
 
 
 def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
-                      time_limit: float | None = None, should_stop=None
+                      time_limit: float | None = None, should_stop=None,
+                      load: np.ndarray | None = None, free: np.ndarray | None = None
                       ) -> ForceSolution | None:
     """Stage one of the analysis: ``min W_SLACK_FEAS * |slack| + over``
     with every knob's pull in ``[0, T]`` and no worst-utilisation variable ``u``, by the interior point
@@ -195,13 +210,16 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     equilibrium residual), so a "stable" verdict never rests on the solver's tolerances.
     ``u`` is NaN.
 
+    ``load`` and ``free``: see :func:`assemble` (a free brick's residual is reported as
+    slack but does not count against stability).
+
     Returns None when the time runs out or the method does not converge on a layout that it
     cannot show stable (the caller then falls back on :func:`solve_forces`).
     """
     from .ipm import interior_point
 
     n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
-    cost, A_eq, b_eq, _, _, bounds = assemble(c, labels, capacity)
+    cost, A_eq, b_eq, _, _, bounds = assemble(c, labels, capacity, load)
     C = int(labels.max()) + 1 if n else 0
     nc = A_eq.shape[1] - C
     A_eq = A_eq[:, :nc]
@@ -215,6 +233,10 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     cost[n_press:n_press + K] = 0.0
     cost[n_press + K:s0] = 1.0
     cost[s0:] = W_SLACK_FEAS
+    if free is not None:
+        f3 = np.repeat(np.asarray(free, dtype=bool), 3)
+        cost[s0:s0 + 3 * n][f3] = 0.0
+        cost[s0 + 3 * n:s0 + 6 * n][f3] = 0.0
     # gap 1e-6 relative: ample to tell an optimum of 0 from one past the tolerances, and
     # reached before rounding error grows (the primal residual rises again after it)
     r = interior_point(cost, A_eq, b_eq, bounds[:nc, 1], tol=1e-6, primal_tol=1e-6,
@@ -226,7 +248,9 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     forces = A_eq[:, :s0] @ x[:s0]
     slack = (b_eq - forces).reshape(n, 3)  # what the forces leave unbalanced, per row
     over = x[n_press + K:s0]
-    stable = (np.abs(slack).sum(axis=1) <= SLACK_TOL).all() and (over <= OVER_TOL).all()
+    counted = slice(None) if free is None else ~np.asarray(free, dtype=bool)
+    stable = ((np.abs(slack[counted]).sum(axis=1) <= SLACK_TOL).all()
+              and (over <= OVER_TOL).all())
     if not r.converged and not stable:
         return None
     return ForceSolution(press=x[:n_press].reshape(J, 4), pull=x[n_press:n_press + K] + over,
