@@ -19,10 +19,15 @@ share of models connected, and writes one CSV row per run.
 ``--one-window N`` times single exact windows instead: per model, an OP warm start (seed
 1) and one greedy cycle, then ``N`` windows of ``--window`` sides centred as the LNS
 centres them (a brick drawn inversely to its area), each solved with the LNS's options
-and *not* applied, so the same windows are solved whatever the solver's version. Prints
-per resolution the median seconds of one window (build and solve, in process: wall clock
-and the process's CPU time, which a loaded machine distorts less), the median freed voxels
-and placements, and the share proven optimal.
+and *not* applied, so the same windows are solved whatever the solver's version. As in
+the LNS, a window whose bricks meet the region bound of its voxels
+(``legocp.exact.window.region_brick_bound``) is not solved (its time is the bound's), and
+the others get the bound. ``--before FILE`` also solves every window with the
+``solve_region`` of an older copy of ``legocp/exact/window.py`` (for example
+``git show 581e390:legocp/exact/window.py > /tmp/window_581e390.py``), without the bound.
+Prints per resolution the median seconds of one window (build and solve, in process: wall
+clock and the process's CPU time, which a loaded machine distorts less), the median freed
+voxels and placements, the share proven optimal and the bricks saved.
 """
 
 from __future__ import annotations
@@ -68,9 +73,22 @@ def run_one(vox, shell, warm, windows, seed, budget):
             "time_to_one_component": out.stats.get("time_to_one_component")}
 
 
-def one_window_rows(vox, n, dims, seed=1):
-    """``n`` exact windows of ``dims`` on a greedy-improved OP layout: one dict each."""
-    from legocp.exact.window import solve_region
+def load_solver(path: Path):
+    """``solve_region`` of a copy of ``legocp/exact/window.py`` at ``path``, loaded as a
+    module of ``legocp.exact`` so that its relative imports resolve."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("legocp.exact._bench_before", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod.solve_region
+
+
+def one_window_rows(vox, n, dims, seed=1, before=None):
+    """``n`` exact windows of ``dims`` on a greedy-improved OP layout: one dict each.
+    ``before``: another ``solve_region``, timed on the same windows without the bound."""
+    from legocp.exact.window import region_brick_bound, solve_region
     from legocp.lns import LnsState, _improve_centre, _window_box
     from legocp.retile import greedy_windows
 
@@ -89,18 +107,35 @@ def one_window_rows(vox, n, dims, seed=1):
         is_freed[ids] = True
         freed = is_freed[state.owner]
         fixed = np.where(freed, -1, state.owner)
-        cpu = time.process_time()
-        res = solve_region(vox, state.runs, fixed, freed, hint_rows=state.rows[ids],
-                           time_limit=1.0, seed=int(rng.integers(1 << 30)))
+        wseed = int(rng.integers(1 << 30))
+        row = {}
+        if before is not None:
+            cpu = time.process_time()
+            res = before(vox, state.runs, fixed, freed, hint_rows=state.rows[ids],
+                         time_limit=1.0, seed=wseed)
+            row = {"before_seconds": res.seconds,
+                   "before_cpu_seconds": time.process_time() - cpu,
+                   "before_status": res.status,
+                   "before_saved": len(ids) - (res.bricks or len(ids))}
+        t0, cpu = time.perf_counter(), time.process_time()
+        bound = region_brick_bound(freed)  # as LnsState.region_bound, on the freed box
+        closed = bound >= len(ids)
+        if not closed:
+            res = solve_region(vox, state.runs, fixed, freed, hint_rows=state.rows[ids],
+                               time_limit=1.0, seed=wseed, brick_bound=bound)
         cpu = time.process_time() - cpu
-        out.append({"seconds": res.seconds, "cpu_seconds": cpu, "free": res.n_free,
-                    "placements": res.n_placements, "groups": res.n_groups,
-                    "status": res.status, "saved": len(ids) - (res.bricks or len(ids))})
+        out.append({"seconds": time.perf_counter() - t0, "cpu_seconds": cpu,
+                    "free": int(freed.sum()),
+                    "placements": 0 if closed else res.n_placements,
+                    "groups": 0 if closed else res.n_groups,
+                    "status": "optimal" if closed else res.status, "closed": closed,
+                    "saved": 0 if closed else len(ids) - (res.bricks or len(ids)), **row})
     return out
 
 
 def one_window_main(args, names, resolutions) -> int:
     dims = tuple(int(v) for v in args.window.split(","))
+    before = load_solver(args.before) if args.before else None
     args.out.parent.mkdir(parents=True, exist_ok=True)
     allrows = []
     with open(args.out, "w", newline="") as fh:
@@ -108,7 +143,8 @@ def one_window_main(args, names, resolutions) -> int:
         for res in resolutions:
             for name in names:
                 vox, _ = load(args.data, name, res)
-                for i, r in enumerate(one_window_rows(vox, args.one_window, dims)):
+                for i, r in enumerate(one_window_rows(vox, args.one_window, dims,
+                                                      before=before)):
                     r = {"model": name, "resolution": res, "window": i, **r}
                     allrows.append(r)
                     if writer is None:
@@ -121,16 +157,25 @@ def one_window_main(args, names, resolutions) -> int:
                       f"{np.median([r['free'] for r in mine]):.0f} free voxels",
                       file=sys.stderr, flush=True)
     print(f"{'res':7} {'windows':>7} {'median s':>9} {'mean s':>8} {'median cpu':>10} "
-          f"{'free':>6} {'placements':>10} {'optimal':>8} {'saved':>6}")
+          f"{'free':>6} {'placements':>10} {'optimal':>8} {'closed':>7} {'saved':>6}"
+          + ("  before: median s, mean s, median cpu, optimal, saved" if before else ""))
     for res in resolutions:
         rs = [r for r in allrows if r["resolution"] == res]
-        print(f"{res:7} {len(rs):7d} {np.median([r['seconds'] for r in rs]):9.4f} "
-              f"{np.mean([r['seconds'] for r in rs]):8.4f} "
-              f"{np.median([r['cpu_seconds'] for r in rs]):10.4f} "
-              f"{np.median([r['free'] for r in rs]):6.0f} "
-              f"{np.median([r['placements'] for r in rs]):10.0f} "
-              f"{100 * np.mean([r['status'] == 'optimal' for r in rs]):7.0f}% "
-              f"{sum(r['saved'] for r in rs):6d}")
+        line = (f"{res:7} {len(rs):7d} {np.median([r['seconds'] for r in rs]):9.4f} "
+                f"{np.mean([r['seconds'] for r in rs]):8.4f} "
+                f"{np.median([r['cpu_seconds'] for r in rs]):10.4f} "
+                f"{np.median([r['free'] for r in rs]):6.0f} "
+                f"{np.median([r['placements'] for r in rs]):10.0f} "
+                f"{100 * np.mean([r['status'] == 'optimal' for r in rs]):7.0f}% "
+                f"{100 * np.mean([r['closed'] for r in rs]):6.0f}% "
+                f"{sum(r['saved'] for r in rs):6d}")
+        if before:
+            line += (f"  {np.median([r['before_seconds'] for r in rs]):.4f} "
+                     f"{np.mean([r['before_seconds'] for r in rs]):.4f} "
+                     f"{np.median([r['before_cpu_seconds'] for r in rs]):.4f} "
+                     f"{100 * np.mean([r['before_status'] == 'optimal' for r in rs]):.0f}% "
+                     f"{sum(r['before_saved'] for r in rs)}")
+        print(line)
     print(f"window {dims}, rows written to {args.out}")
     return 0
 
@@ -175,6 +220,8 @@ def main(argv=None) -> int:
     ap.add_argument("--one-window", type=int, default=0, metavar="N",
                     help="time N single exact windows per model instead")
     ap.add_argument("--window", default="6,6,4", help="sides of --one-window's windows")
+    ap.add_argument("--before", type=Path, default=None,
+                    help="with --one-window: also time an older window.py's solve_region")
     ap.add_argument("--out", type=Path, default=Path("experiments/results/windows.csv"))
     args = ap.parse_args(argv)
     resolutions = args.resolutions.split(",")

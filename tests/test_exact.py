@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from legocp.bricks import FOOTPRINTS
 from legocp.exact.placements import enumerate_placements, never_attachable, run_ids
 from legocp.exact.whole import MAX_WHOLE_VOXELS, WholeModelTooLarge, solve_whole
-from legocp.exact.window import run_groups, solve_region
+from legocp.exact.window import region_brick_bound, run_groups, solve_region
 from legocp.graphs import components
 from legocp.layout import Layout, expand_cells, owner_grid, validate_layout
 from legocp.warm import op_warm_start, random_warm_start
@@ -209,3 +209,31 @@ def test_objective_bound_is_a_constraint_that_cuts_nothing():
     # 2x4 crossing 2x4: 4 bricks and one component; objective (voxels + 1) * 1 + 4
     r = _solve_from_scratch(vox, time_limit=30, seed=1, objective_bound=33 + 4)
     assert r.status == "optimal" and (len(r.rows), r.components) == (4, 1)
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**31 - 1))
+def test_region_brick_bound_never_exceeds_a_window_optimum(seed):
+    # the bound holds for every cover of the freed voxels, whatever the fixed bricks; a
+    # window solved with it as brick_bound reaches the same optimum as without it
+    vox, lay, freed, fixed, ids = _window_case(seed)
+    bound = region_brick_bound(freed)
+    runs = run_ids(vox)
+    plain = solve_region(vox, runs, fixed, freed, hint_rows=lay.bricks[ids], time_limit=5,
+                         seed=1)
+    bounded = solve_region(vox, runs, fixed, freed, hint_rows=lay.bricks[ids],
+                           time_limit=5, seed=1, brick_bound=bound)
+    free = solve_region(vox, runs, fixed, freed, hint_rows=lay.bricks[ids], time_limit=5,
+                        seed=1, connectivity=False)  # fewest bricks, connected or not
+    assert bound <= free.bricks <= plain.bricks
+    if plain.status == bounded.status == "optimal":
+        assert (bounded.components, bounded.bricks) == (plain.components, plain.bricks)
+    validate_layout(freed, Layout.from_bricks(vox.shape, bounded.rows))
+
+
+def test_region_brick_bound_of_known_layers():
+    assert region_brick_bound(np.zeros((3, 3, 2), dtype=bool)) == 0
+    assert region_brick_bound(np.ones((8, 8, 2), dtype=bool)) == 8  # four 2x8 a layer
+    L = np.zeros((4, 4, 1), dtype=bool)
+    L[0, :2, 0] = L[1, 0, 0] = True
+    assert region_brick_bound(L) == 2  # an L of three cells: no 3-cell brick

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 import legocp.lns as lns
 from legocp.graphs import components
-from legocp.layout import validate_layout
+from legocp.layout import Layout, validate_layout
 from legocp.lns import LnsState, auto_time_limit, exact_lns
 from legocp.reassembly import heuristic_reassembly
 from legocp.solve import WINDOW_SOLVERS, solve
@@ -72,6 +72,8 @@ def test_interruption_returns_valid_best_layout(monkeypatch):
         return real(*args, **kwargs)
 
     monkeypatch.setattr(lns, "solve_region", interrupt_on_third)
+    # a solid box meets its region bound almost everywhere: solve every window drawn
+    monkeypatch.setattr(lns.LnsState, "region_bound", lambda self, ids: 0)
     out = exact_lns(vox, warm, time_limit=30, seed=0)
     assert out.interrupted
     validate_layout(vox, out.layout)
@@ -164,3 +166,25 @@ def test_exact_lns_targets_stay_valid(target):
     assert out.stats["windows_tried"] == 6
     with pytest.raises(ValueError):
         exact_lns(vox, warm, max_windows=1, target="nowhere")
+
+
+def test_brick_saving_windows_stop_where_the_layout_meets_its_bound():
+    # a solid 8 x 8 x 2 box tiled by 2x8 bricks crossing between layers is optimal and
+    # meets its region bound in every window: the search skips them all and ends early
+    rows = [(0, 2 * i, 0, 8, 2) for i in range(4)] + [(2 * i, 0, 1, 2, 8) for i in range(4)]
+    vox = np.ones((8, 8, 2), dtype=bool)
+    lay = Layout.from_bricks(vox.shape, np.array(rows, dtype=np.int32))
+    out = exact_lns(vox, lay, time_limit=60, seed=1)
+    validate_layout(vox, out.layout)
+    assert out.stats["bricks"] == 8 and out.stats["components"] == 1
+    assert out.stats["windows_closed"] == out.stats["windows_tried"] >= lns.CLOSED_STOP
+    assert out.stats["lns_seconds"] < 30
+
+
+def test_brick_saving_windows_with_the_adaptive_sizer():
+    vox = np.ones((8, 6, 4), dtype=bool)
+    warm = op_warm_start(vox, seed=1)
+    out = exact_lns(vox, warm, time_limit=120, max_windows=4, seed=1, improve_shapes=None,
+                    candidates=1)
+    validate_layout(vox, out.layout)
+    assert out.stats["bricks"] <= warm.n_bricks and out.stats["components"] == 1
