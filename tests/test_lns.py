@@ -188,3 +188,35 @@ def test_brick_saving_windows_with_the_adaptive_sizer():
                     candidates=1)
     validate_layout(vox, out.layout)
     assert out.stats["bricks"] <= warm.n_bricks and out.stats["components"] == 1
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**32 - 1))
+def test_accepted_windows_update_owner_and_run_graph_as_a_rebuild_would(seed):
+    vox = _blob(seed)
+    state = LnsState(vox, random_warm_start(vox, seed=seed % 100))
+    rng = np.random.default_rng(seed)
+    for _ in range(4):
+        c = np.argwhere(vox)[rng.integers(vox.sum())]
+        ids = state.box_bricks(np.maximum(c - 2, 0), c + 3)
+        state.try_region(ids, time_limit=2, seed=1)
+        fresh = LnsState(vox, state.layout())
+        assert np.array_equal(state.owner, fresh.owner)
+        assert state.objective == fresh.objective
+        assert np.array_equal(state.labels, fresh.labels)
+        none = np.zeros(len(state.rows) + 1, dtype=bool)
+        if state._pairs is not None:  # the same edges, whatever their order
+            def edges(s):
+                a, b, who = s._pairs
+                return sorted(zip(a.tolist(), b.tolist(), who.tolist()))
+            fresh.fixed_groups(none)
+            assert edges(state) == edges(fresh)
+        # groups of the fixed bricks, as run_groups computes them from the grids
+        from legocp.exact.window import run_groups
+        free = np.zeros(len(state.rows) + 1, dtype=bool)
+        free[ids[ids < len(state.rows)]] = True
+        fixed = np.where(free[state.owner], -1, state.owner)
+        n, lab = run_groups(state.runs, fixed)
+        m, lab2 = state.fixed_groups(free)
+        assert n == m
+        assert len(set(zip(lab.tolist(), lab2.tolist()))) == n  # the same partition
