@@ -657,9 +657,14 @@ def _row_key(rows: np.ndarray, shape) -> np.ndarray:
     return (((r[:, 0] * shape[1] + r[:, 1]) * shape[2] + r[:, 2]) * 9 + r[:, 3]) * 9 + r[:, 4]
 
 
+_TILINGS_HINT = False
+_ROUND_PARAMETERS: dict = {}
+
+
 def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
                           hint: np.ndarray | None = None, workers: int = 1, seed: int = 0,
-                          region_time_limit: float = 5.0) -> dict:
+                          region_time_limit: float = 5.0, repair=None,
+                          repair_share: float = 0.5) -> dict:
     """A lower bound on the bricks of every layout with one component per island, from
     the per-layer minimum tilings and the cuts that connectivity implies; often with a
     proven optimal layout.
@@ -693,6 +698,14 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         complete hint: it meets every cut, so each round starts from a solution.
     region_time_limit : float
         At most this long for each region's minimum tiling.
+    repair : callable, optional
+        ``repair(rows, seconds)`` -> rows: a search that turns the tilings of (1), when
+        they split an island, into a layout with fewer components (``seconds`` None: its
+        default budget; then, unless that reached ``L``, ``repair_share`` of the time
+        left, from its answer). :func:`legocp.exact.whole.prove_optimal` passes the
+        window search (:func:`legocp.lns.exact_lns`): from the tilings it finds far
+        better layouts than from its usual warm start. Its answer counts only if it is a
+        valid layout with one component per island; it never affects the bound.
 
     Returns
     -------
@@ -788,6 +801,26 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
             out.update(optimal=True, rows=rows0, status="tilings",
                        seconds=time.perf_counter() - t0)
             return out
+    if repair is not None and rows0 is not None:
+        from .layout import Layout, validate_layout
+
+        cand = rows0
+        for share in (None, repair_share):
+            if best_rows is not None and len(best_rows) <= L:
+                break
+            left = deadline - time.perf_counter()
+            if left <= 0.05:
+                break
+            got = repair(cand, None if share is None else share * left)
+            if got is None:
+                break
+            got = np.asarray(got, dtype=np.int64).reshape(-1, 5)
+            validate_layout(v, Layout.from_bricks(v.shape, got))
+            cand = got
+            if not split_islands(got)[1].any() and (best_rows is None
+                                                     or len(got) < len(best_rows)):
+                best_rows = got
+                out["repaired"] = len(got)
     if best_rows is not None and len(best_rows) <= L:
         out.update(optimal=True, rows=best_rows, bound=len(best_rows), status="tilings",
                    seconds=time.perf_counter() - t0)
@@ -845,10 +878,11 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
 
     if rows0 is not None:
         cuts_from(rows0)
-    if best_rows is not None:
+    start = rows0 if _TILINGS_HINT and rows0 is not None else best_rows
+    if start is not None:
         keys = _row_key(P, v.shape)
         key_order = np.argsort(keys)
-        hk = _row_key(best_rows, v.shape)
+        hk = _row_key(start, v.shape)
         pos = np.minimum(np.searchsorted(keys[key_order], hk), m - 1)
         used = np.zeros(m, dtype=bool)
         used[key_order[pos[keys[key_order][pos] == hk]]] = True
@@ -875,6 +909,8 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         solver.parameters.max_time_in_seconds = left
         solver.parameters.num_workers = int(workers)
         solver.parameters.random_seed = int(seed)
+        for k_, v_ in _ROUND_PARAMETERS.items():
+            setattr(solver.parameters, k_, v_)
         status = run_solver(solver, model, _StopAtBound(out["bound"]))
         out["rounds"] += 1
         if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):

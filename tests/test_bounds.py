@@ -326,7 +326,8 @@ def test_connected_bound_on_boxes_and_towers_matches_the_whole_model(seed):
                    dtype=bool)
     vox[:] = True
     vox &= rng.random(vox.shape) < rng.uniform(0.8, 1.0)
-    vox[:, :, 0] = True  # one island: a full bottom layer holds every column
+    vox[:, :, 0] = True  # one island: a full bottom layer holds every column,
+    vox = np.cumprod(vox, axis=2).astype(bool)  # and every column stands on it
     lay, res = solve_whole(vox, time_limit=30, seed=1)
     assert res.status == "optimal" and components(lay)[0] == 1
     hint = op_warm_start(vox, seed=1)
@@ -344,3 +345,44 @@ def test_connected_bound_with_little_time_is_still_a_bound():
     vox = np.ones((8, 8, 3), dtype=bool)
     r = connected_brick_bound(vox, 1e-6)
     assert r["bound"] <= 12 and not r["optimal"] and r["status"] == "time"
+
+
+def test_prove_optimal_certifies_the_bond_between_layers():
+    """prove_optimal on 8 x 4 x 2 from the OP layout: the connected bound (5, above the
+    per-layer 4) certifies the optimum, and the layout it returns has 5 bricks."""
+    from legocp.exact.whole import prove_optimal
+    from legocp.layout import validate_layout
+    from legocp.warm import op_warm_start
+
+    vox = np.ones((8, 4, 2), dtype=bool)
+    start = op_warm_start(vox, seed=1)
+    if components(start)[0] != 1:
+        pytest.skip("the OP layout is not connected here")
+    r = prove_optimal(vox, start, time_limit=20, seed=1)
+    validate_layout(vox, r.layout)
+    assert r.optimal and r.layout.n_bricks == r.bricks_bound == 5
+    assert components(r.layout)[0] == 1
+    assert r.stats["layer_brick_bound"] == 4 and r.stats["bound_kind"] == "connected"
+
+
+def test_prove_optimal_repairs_disconnected_tilings_on_a_bricks_model(bricks_dir):
+    """On a BRICKS low model the per-layer tilings split the model; the window search from
+    them gives a connected layout no worse than the search's, within the certified bound."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
+    from common import load
+
+    from legocp.exact.whole import prove_optimal
+    from legocp.layout import validate_layout
+    from legocp.lns import exact_lns
+    from legocp.warm import op_warm_start
+
+    vox, _ = load(bricks_dir, "david", "low")
+    lns = exact_lns(vox, op_warm_start(vox, seed=1), seed=1, warm="op").layout
+    r = prove_optimal(vox, lns, time_limit=15, seed=1, force=True)
+    validate_layout(vox, r.layout)
+    assert components(r.layout)[0] == 1 and r.layout.n_bricks <= lns.n_bricks
+    assert r.stats["layer_brick_bound"] <= r.bricks_bound <= r.layout.n_bricks
+    assert r.stats["repaired_bricks"] is not None

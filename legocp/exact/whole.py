@@ -196,7 +196,18 @@ def _prove_connected(voxels, layout, t0, time_limit, workers, seed, fast_bound,
 
     islands = island_labels(voxels)[0]
     left = max(float(time_limit) - (time.perf_counter() - t0), 0.01)
-    r = connected_brick_bound(voxels, left, hint=layout.bricks, workers=workers, seed=seed)
+    def repair(rows, seconds):
+        """The window search from the per-layer tilings (colour-blind, so not with
+        ``labels``): they are optimal layer by layer and often a few bonds from one
+        component, where the OP warm start is 5-10 % above the optimum."""
+        from ..lns import exact_lns
+
+        start = Layout.from_bricks(voxels.shape, rows)
+        return exact_lns(voxels, start, time_limit=seconds, workers=workers, seed=seed,
+                         warm="op").layout.bricks
+
+    r = connected_brick_bound(voxels, left, hint=layout.bricks, workers=workers, seed=seed,
+                              repair=None if labels is not None else repair)
     best, improved = layout, False
     if labels is None and r["rows"] is not None and len(r["rows"]) < layout.n_bricks:
         cand = Layout.from_bricks(voxels.shape, r["rows"])
@@ -215,4 +226,5 @@ def _prove_connected(voxels, layout, t0, time_limit, workers, seed, fast_bound,
                             {"fast_brick_bound": fast_bound, "layer_brick_bound": layer,
                              "connected_brick_bound": int(r["bound"]), "bound_kind": kind,
                              "rounds": r["rounds"], "cuts": r["cuts"],
-                             "connected_status": r["status"]})
+                             "connected_status": r["status"],
+                             "repaired_bricks": r.get("repaired")})
