@@ -3,14 +3,18 @@
 For each model and resolution, three layouts: the OP warm start alone (``--windows
 none``), the paper's heuristic reassembly (``--windows heuristic``) and legocp's default
 solve (``--windows exact``); each is analysed on a table and on a plate by
-:func:`legocp.physics.analyze` (the load-path screen, then the LP within ``--lp-time``
-seconds; past them the row is "undecided"). Times are in-process (the analysis alone).
+:func:`legocp.physics.analyze` (``method="auto"``: the layered witness, then the exact
+LPs, within ``--lp-time`` seconds in all; past them the row is "undecided"). Times are
+in-process, the analysis alone: wall clock (``analysis_s``) and CPU (``analysis_cpu_s``,
+``time.process_time``, the better figure on a loaded machine).
 
     .venv/bin/python experiments/bench_physics.py --resolutions low --lp-time 30 \\
         --out experiments/reports/physics
 
 writes ``rows.csv`` (one row per model, resolution, method, support), ``summary.md`` (the
-tables) and ``time_vs_bricks.png`` (with a power-law fit over the decided LP rows).
+tables) and ``time_vs_bricks.png`` (with a power-law fit over the decided rows).
+``--summarise A.csv,B.csv`` only re-reads earlier ``rows.csv`` files and writes the
+summary and plot of all of them together.
 """
 
 from __future__ import annotations
@@ -32,8 +36,8 @@ from legocp.solve import solve  # noqa: E402
 
 METHODS = ("none", "heuristic", "exact")
 FIELDS = ["model", "resolution", "method", "support", "bricks", "components", "solve_s",
-          "analysis_s", "answer", "stable", "max_utilisation", "failing_joints",
-          "failing_bricks"]
+          "analysis_s", "analysis_cpu_s", "answer", "stable", "max_utilisation",
+          "failing_joints", "failing_bricks"]
 
 
 def run(args) -> list[dict]:
@@ -54,14 +58,17 @@ def run(args) -> list[dict]:
                               physics=None)
                     solve_s = time.perf_counter() - t0
                     for support in ("table", "plate"):
+                        c0 = time.process_time()
                         a = analyze(r.layout, support, time_limit=args.lp_time)
+                        cpu = time.process_time() - c0
                         row = {"model": name, "resolution": res, "method": method,
                                "support": support, "bricks": r.layout.n_bricks,
                                "components": r.metrics["components"],
                                "solve_s": round(solve_s, 4), "analysis_s": round(a.seconds, 4),
+                               "analysis_cpu_s": round(cpu, 4),
                                "answer": a.method,
                                "stable": "" if a.stable is None else int(a.stable),
-                               "max_utilisation": "" if a.stable is None
+                               "max_utilisation": "" if not np.isfinite(a.max_utilisation)
                                else round(a.max_utilisation, 5),
                                "failing_joints": len(a.failing_joints),
                                "failing_bricks": len(a.failing_bricks)}
@@ -72,55 +79,77 @@ def run(args) -> list[dict]:
     return rows
 
 
+def _q(v, p):
+    return f"{np.percentile(v, p):.4f}" if len(v) else "-"
+
+
 def summarise(rows: list[dict], out: Path) -> None:
+    for r in rows:  # rows read back from CSV are strings
+        for k in ("bricks", "failing_joints", "failing_bricks"):
+            r[k] = int(r[k])
+        for k in ("analysis_s", "analysis_cpu_s"):
+            r[k] = float(r[k])
+        r["stable"] = "" if r["stable"] in ("", None) else int(r["stable"])
     lines = ["# Static stability on BRICKS", "",
-             "Share of stable layouts (decided rows only; undecided = the LP ran out of "
-             "its time), and the worst joint utilisation (median, max) of the decided "
-             "layouts.", "",
+             "Share of stable layouts (undecided = no answer within the time), who "
+             "answered, and the worst joint utilisation (median, p90, max) over the rows "
+             "that report one (the witness's, an upper bound on the maximin; the maximin "
+             "LP's; none for the interior point answers).", "",
              "| resolution | method | support | layouts | stable | unstable | undecided | "
-             "screen answered | median worst util. | max worst util. | median analysis s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    keys = sorted({(r["resolution"], r["method"], r["support"]) for r in rows})
+             "witness | local | ipm | lp | worst util. median | p90 | max | median "
+             "analysis s (CPU s) | max analysis s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    order = {"low": 0, "medium": 1, "high": 2}
+    keys = sorted({(r["resolution"], r["method"], r["support"]) for r in rows},
+                  key=lambda k: (order.get(k[0], 9), k[1], k[2]))
     for key in keys:
         g = [r for r in rows if (r["resolution"], r["method"], r["support"]) == key]
         dec = [r for r in g if r["stable"] != ""]
-        util = [float(r["max_utilisation"]) for r in dec]
+        util = [float(r["max_utilisation"]) for r in g if r["max_utilisation"] != ""]
         st = sum(int(r["stable"]) for r in dec)
+        ans = [sum(r["answer"] == a for r in g) for a in ("witness", "local", "ipm", "lp")]
         lines.append(
             f"| {key[0]} | {key[1]} | {key[2]} | {len(g)} | {st} | {len(dec) - st} | "
-            f"{len(g) - len(dec)} | {sum(r['answer'] == 'screen' for r in g)} | "
-            f"{np.median(util) if util else float('nan'):.4f} | "
-            f"{max(util) if util else float('nan'):.4f} | "
-            f"{np.median([r['analysis_s'] for r in g]):.3f} |")
-    lp = [r for r in rows if r["answer"] == "lp"]
-    if len(lp) >= 3:
-        x = np.log([r["bricks"] for r in lp])
-        y = np.log([r["analysis_s"] for r in lp])
-        k, c = np.polyfit(x, y, 1)
-        lines += ["", f"Power-law fit over the {len(lp)} decided LP rows: seconds = "
-                  f"{np.exp(c):.3g} * bricks^{k:.2f} (in-process, this 2-core machine "
-                  f"shared with other jobs); at 300 / 2,000 / 13,000 bricks: "
-                  + ", ".join(f"{np.exp(c) * b ** k:.2f} s" for b in (300, 2000, 13000))]
-        try:
-            import matplotlib
-            matplotlib.use("Agg")
-            import matplotlib.pyplot as plt
+            f"{len(g) - len(dec)} | " + " | ".join(str(a) for a in ans) + " | "
+            f"{_q(util, 50)} | {_q(util, 90)} | {_q(util, 100)} | "
+            f"{np.median([r['analysis_s'] for r in g]):.3f} "
+            f"({np.median([r['analysis_cpu_s'] for r in g]):.3f}) | "
+            f"{max(r['analysis_s'] for r in g):.2f} |")
+    dec = [r for r in rows if r["stable"] != ""]
+    fits = {}
+    for name, sel in (("all decided", dec),
+                      ("witness", [r for r in dec if r["answer"] == "witness"])):
+        if len(sel) >= 3:
+            x = np.log([r["bricks"] for r in sel])
+            y = np.log([max(r["analysis_cpu_s"], 1e-4) for r in sel])
+            k, c = np.polyfit(x, y, 1)
+            fits[name] = (k, c)
+            lines += ["", f"Power-law fit over the {len(sel)} {name} rows (CPU seconds): "
+                      f"{np.exp(c):.3g} * bricks^{k:.2f}; at 300 / 2,000 / 13,000 bricks: "
+                      + ", ".join(f"{np.exp(c) * b ** k:.3f} s" for b in (300, 2000, 13000))]
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
 
-            fig, ax = plt.subplots(figsize=(6, 4))
-            for ans, mk in (("lp", "o"), ("screen", "s"), ("lp-timeout", "x")):
-                g = [r for r in rows if r["answer"] == ans]
-                if g:
-                    ax.loglog([r["bricks"] for r in g], [r["analysis_s"] for r in g], mk,
-                              label=ans, alpha=0.7)
-            bx = np.geomspace(min(r["bricks"] for r in rows), 13000, 50)
-            ax.loglog(bx, np.exp(c) * bx ** k, "-", label=f"fit ~ n^{k:.2f}")
-            ax.set_xlabel("bricks")
-            ax.set_ylabel("analysis seconds (in-process)")
-            ax.legend()
-            fig.tight_layout()
-            fig.savefig(out / "time_vs_bricks.png", dpi=120)
-        except ImportError:  # pragma: no cover
-            pass
+        fig, ax = plt.subplots(figsize=(6.5, 4.2))
+        for ans, mk in (("witness", "o"), ("local", "s"), ("ipm", "^"), ("lp", "v"),
+                        ("lp-timeout", "x"), ("lp-skipped", "+")):
+            g = [r for r in rows if r["answer"] == ans]
+            if g:
+                ax.loglog([r["bricks"] for r in g], [r["analysis_cpu_s"] for r in g], mk,
+                          label=ans, alpha=0.6, ms=4)
+        bx = np.geomspace(min(r["bricks"] for r in rows), 30000, 50)
+        for name, (k, c) in fits.items():
+            ax.loglog(bx, np.exp(c) * bx ** k, "-", label=f"fit {name} ~ n^{k:.2f}")
+        ax.loglog([300, 2000, 13000], [0.1, 1, 10], "k*", ms=9, label="targets")
+        ax.set_xlabel("bricks")
+        ax.set_ylabel("analysis CPU seconds (in-process)")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / "time_vs_bricks.png", dpi=120)
+    except ImportError:  # pragma: no cover
+        pass
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
@@ -134,9 +163,19 @@ def main() -> None:
     p.add_argument("--methods", default=",".join(METHODS))
     p.add_argument("--lp-time", type=float, default=30.0)
     p.add_argument("--out", default="experiments/reports/physics")
+    p.add_argument("--summarise", default="",
+                   help="comma-separated rows.csv files: only summarise them")
     args = p.parse_args()
+    if args.summarise:
+        rows = []
+        for f in args.summarise.split(","):
+            with open(f) as fh:
+                rows += list(csv.DictReader(fh))
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        summarise(rows, Path(args.out))
+        return
     rows = run(args)
-    summarise(rows, Path(args.out))
+    summarise([{k: str(v) for k, v in r.items()} for r in rows], Path(args.out))
 
 
 if __name__ == "__main__":

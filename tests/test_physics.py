@@ -383,7 +383,7 @@ def test_analyze_command(tmp_path, capsys):
 
 def test_a_small_lp_budget_leaves_the_answer_undecided():
     r = analyze(cantilever(2), "table", time_limit=0.01)
-    assert r.stable is None and r.method == "lp-skipped"
+    assert r.stable is None and r.method in ("lp-skipped", "lp-timeout")
     assert r.summary()["max_utilisation"] is None
     assert "undecided" in r.human(cantilever(2).bricks)[0]
     # the screen still answers where it can, whatever the budget
@@ -539,16 +539,18 @@ def test_local_refutation_only_when_the_lp_says_unstable(rows, support):
         assert analyze(layout, support, method="lp").stable is False
 
 
-def test_a_large_layout_with_a_tipping_cantilever_is_refuted_locally():
+def test_a_large_layout_with_a_tipping_cantilever_is_refuted_locally(monkeypatch):
     """110 1x1s on the table and, apart, the 1x2 + 1x8 that tips: above
-    MAXIMIN_BRICKS the witness fails on the cantilever and the relaxation around it
+    MAXIMIN_BRICKS (and REFUTE_BRICKS, lowered here) the witness fails on the cantilever
+    and the relaxation around it
     proves the layout unstable (method "local"), as the exact LP does."""
-    from legocp.physics import MAXIMIN_BRICKS
+    import legocp.physics as physics
 
     floor = [[x, y, 0, 1, 1] for x in range(10) for y in range(11)]
     rows = floor + [[12, 0, 0, 2, 1], [13, 0, 1, 8, 1]]
     layout = lay(rows)
-    assert layout.n_bricks > MAXIMIN_BRICKS
+    assert layout.n_bricks > physics.MAXIMIN_BRICKS
+    monkeypatch.setattr(physics, "REFUTE_BRICKS", 100)
     r = analyze(layout, "table")
     assert r.method == "local" and r.stable is False
     assert set(r.failing_bricks.tolist()) <= {110, 111} and len(r.failing_bricks) >= 1

@@ -72,8 +72,19 @@ MIN_LP_SECONDS = 0.1
 #: decides stability but reports the utilisation of one equilibrium, not the least worst.
 MAXIMIN_BRICKS = 100
 
+#: Share of the time left after the witness that polishing its utilisation may use
+#: (:func:`legocp.physics.local.polish`), and never more than the witness took.
+POLISH_SHARE = 0.5
+
 #: Share of the time left after the witness that the local refutation may use.
 REFUTE_SHARE = 0.3
+
+#: Above this many bricks, when the witness fails, ``method="auto"`` first tries to
+#: prove the layout unstable on small neighbourhoods (:func:`legocp.physics.local.refute`)
+#: before the interior point LP over everything, which takes 1 s at 2,700 bricks but does
+#: not converge in minutes at 24,000 (its sparse LU fills in). Below, the interior point
+#: method is cheaper than the refutation's many small LPs.
+REFUTE_BRICKS = 5000
 
 
 def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPACITY_N,
@@ -90,11 +101,11 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
         ``T``, the pull one knob holds, in newtons.
     method : str
         ``"auto"``: the layered LP witness (:mod:`legocp.physics.witness`) first; when it
-        leaves bricks unbalanced, the maximin LP up to :data:`MAXIMIN_BRICKS` bricks,
-        above them exact LPs on the failing bricks' neighbourhood
-        (:mod:`legocp.physics.local`), and when those do not decide, the feasibility LP
-        by interior point over everything (then the simplex LP if that does not
-        converge). ``"lp"``: the maximin LP always (HiGHS simplex); ``"ipm"``: the
+        leaves bricks unbalanced, the maximin LP up to :data:`MAXIMIN_BRICKS` bricks;
+        above them, from :data:`REFUTE_BRICKS` on, relaxation LPs on the failing bricks'
+        neighbourhoods that can prove it unstable (:mod:`legocp.physics.local`), and when
+        those do not decide, the feasibility LP by interior point over everything (then
+        the simplex LP if that does not converge). ``"lp"``: the maximin LP always (HiGHS simplex); ``"ipm"``: the
         feasibility LP always; ``"screen"``: the older one-load-path screen
         (:mod:`legocp.physics.screen`) and then as ``"auto"``.
     time_limit : float, optional
@@ -110,8 +121,9 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     -------
     StabilityReport
         ``method`` says which answered: ``"witness"`` (stable: a sound certificate whose
-        ``max_utilisation`` is an upper bound on the maximin one; or unstable because a
-        part touches no support), ``"local"`` (the witness repaired, or the instability
+        ``max_utilisation`` is an upper bound on the maximin one, often a loose one even
+        after :func:`legocp.physics.local.polish`; or unstable because a part touches no
+        support), ``"local"`` (the witness repaired, or the instability
         proved, on a neighbourhood of its failing bricks; utilisations as for the
         witness, see :mod:`legocp.physics.local`), ``"lp"`` (the maximin LP: exact
         utilisations), ``"ipm"`` (utilisations not computed: NaN), ``"screen"``.
@@ -161,12 +173,21 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
             return _undecided(c, time.perf_counter() - t0, "lp-timeout")
         grounded_fail = np.setdiff1d(w.failing, w.floating)
         if not len(grounded_fail):
-            # balanced, but for parts that touch no support (unstable whatever the rest)
-            sol = ForceSolution(press=w.press, pull=w.pull, over=np.zeros(len(w.pull)),
-                                slack=residuals(c, w.press, w.pull, capacity),
+            # balanced, but for parts that touch no support (unstable whatever the rest);
+            # a few exact LPs around the worst joints tighten the witness's utilisation
+            press, pull = w.press, w.pull
+            if not len(w.floating):
+                from .local import polish
+
+                # at most as long again as the witness took
+                spent = time.perf_counter() - t0
+                budget = spent if left() is None else min(spent, POLISH_SHARE * left())
+                press, pull = polish(c, press, pull, capacity, time_limit=max(budget, 0.0))
+            sol = ForceSolution(press=press, pull=pull, over=np.zeros(len(pull)),
+                                slack=residuals(c, press, pull, capacity),
                                 u=np.zeros(1), objective=0.0, status="layered witness")
             return _report(c, sol, capacity, "witness", time.perf_counter() - t0)
-        if n > MAXIMIN_BRICKS:
+        if n > REFUTE_BRICKS:
             skip = np.zeros(n, bool)
             skip[w.floating] = True
             sol = refute(c, grounded_fail, skip, capacity,

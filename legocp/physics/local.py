@@ -29,7 +29,7 @@ import scipy.sparse as sp
 from .lp import OVER_TOL, SLACK_TOL, ForceSolution, solve_forces
 from .model import KNOB_CAPACITY_N, Contacts
 
-__all__ = ["residuals", "support_forces", "refute", "SIMPLEX_BRICKS"]
+__all__ = ["residuals", "support_forces", "refute", "polish", "SIMPLEX_BRICKS"]
 
 #: Clusters up to this many bricks get a relaxation (HiGHS simplex); larger ones none.
 SIMPLEX_BRICKS = 120
@@ -169,3 +169,76 @@ def _pack(found, press, pull, over, slack):
         return None
     return ForceSolution(press=press, pull=pull, over=over, slack=slack, u=np.zeros(1),
                          objective=float("nan"), status="refuted on a neighbourhood")
+
+
+def polish(c: Contacts, press: np.ndarray, pull: np.ndarray,
+           capacity: float = KNOB_CAPACITY_N, rounds: int = 8, hops: int = 3,
+           time_limit: float | None = None):
+    """Lower the worst joint utilisation of a balanced force distribution, soundly.
+
+    Each round takes the worst joint's two bricks and the bricks within ``hops`` joints
+    (fewer hops while that is above :data:`SIMPLEX_BRICKS` bricks) and solves the maximin
+    LP there with every joint leaving the region fixed at its current forces (a constant
+    load): outside nothing changes, inside the LP balances every brick again, so the
+    result is still one balanced distribution of the whole layout (checked again on the
+    forces themselves) with every knob within ``T``. Kept only when the worst
+    utilisation of the whole layout drops. Returns the new ``(press, pull)``.
+    """
+    t0 = time.perf_counter()
+    n = c.n_bricks
+    pair = c.lower >= 0
+    lower0 = np.maximum(c.lower, 0)
+    adj = sp.coo_matrix((np.ones(int(pair.sum())), (c.lower[pair], c.upper[pair])),
+                        shape=(n, n)).tocsr()
+    adj = (adj + adj.T).tocsr()
+    has = c.knobs > 0
+    if not has.any():
+        return press, pull
+
+    def worst(k):
+        tot = np.bincount(c.knob_joint, weights=k, minlength=c.n_joints)
+        u = np.divide(tot, c.knobs, out=np.zeros(c.n_joints), where=has)
+        return u
+
+    u = worst(pull)
+    tried = set()
+    for _ in range(rounds):
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            break
+        order = np.argsort(-u)
+        j = next((int(q) for q in order[:8] if int(q) not in tried), None)
+        if j is None or u[j] <= 0:
+            break
+        tried.add(j)
+        start = np.zeros(n, bool)
+        start[c.upper[j]] = True
+        if c.lower[j] >= 0:
+            start[c.lower[j]] = True
+        region = start
+        for _h in range(hops):
+            grown = region | ((adj @ region.astype(np.float64)) > 0)
+            if grown.sum() > SIMPLEX_BRICKS:
+                break
+            region = grown
+        inner = region[c.upper] & np.where(pair, region[lower0], True)
+        touch = region[c.upper] | (pair & region[lower0])
+        sub, bricks, jid, kid = _sub_contacts(c, region, inner)
+        load = -support_forces(c, press, pull, touch & ~inner)[bricks]
+        left = None if time_limit is None else time_limit - (time.perf_counter() - t0)
+        sol = solve_forces(sub, _labels(sub), capacity, left, load=load)
+        if sol is None or (sol.over > OVER_TOL).any() or \
+                (np.abs(sol.slack).sum(axis=1) > SLACK_TOL).any():
+            continue
+        p2, k2 = press.copy(), pull.copy()
+        p2[jid] = np.maximum(sol.press, 0.0)
+        k2[kid] = np.clip(sol.pull, 0.0, 1.0)
+        near = region.copy()
+        near[c.upper[touch]] = True
+        near[c.lower[touch & pair]] = True
+        if (np.abs(residuals(c, p2, k2, capacity)[near]).sum(axis=1) > SLACK_TOL).any():
+            continue
+        u2 = worst(k2)
+        if u2.max() < u.max() - 1e-9:
+            press, pull, u = p2, k2, u2
+            tried.clear()
+    return press, pull
