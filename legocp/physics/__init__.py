@@ -27,9 +27,19 @@ A layout is **stable** when every brick's slack is below :data:`SLACK_TOL` (1e-5
 knobs; a brick's is the worst of its joints'. ``max_utilisation`` is the worst joint
 utilisation of the force distribution that answered: with the maximin LP (``method``
 ``"lp"``, small layouts) the least possible one (Luo et al. 2015's maximin; margin ``1 -
-max_utilisation``); with the screen that of its one load path, an upper bound on it;
-with the interior point feasibility LP (``"ipm"``, larger layouts, for speed) NaN: that
-answer decides stability and names the failing joints and bricks, nothing more.
+max_utilisation``); with the layered witness (``"witness"``, the first answer at every
+size) that of its distribution, an upper bound on the maximin and often a loose one
+(several times it: its greedy level-by-level splits pile lever on lever); with the
+interior point feasibility LP (``"ipm"``, larger layouts the witness cannot balance) NaN:
+that answer decides stability and names the failing joints and bricks, nothing more.
+
+Which answers, and what it costs (:func:`analyze`, ``method="auto"``): the witness
+(:mod:`legocp.physics.witness`, one small LP per level of distance from the support) and,
+when it balances everything, a few maximin LPs around its worst joints to tighten the
+utilisation (:func:`legocp.physics.local.polish`). When it leaves bricks unbalanced it
+proves nothing: up to :data:`MAXIMIN_BRICKS` bricks the maximin LP decides; above
+:data:`REFUTE_BRICKS` relaxations around the failing bricks may prove the layout unstable
+(:func:`legocp.physics.local.refute`); otherwise the interior point LP over everything.
 
 Examples
 --------

@@ -22,14 +22,21 @@ class StabilityReport:
     support : str
         ``"table"`` or ``"plate"``.
     method : str
-        Which answered: ``"lp"`` (the maximin force LP), ``"ipm"`` (the feasibility LP
-        by interior point, :func:`legocp.physics.lp.solve_feasibility`) or ``"screen"`` (a
-        sufficient condition, see :func:`legocp.physics.screen`).
+        Which answered: ``"witness"`` (the layered LP witness,
+        :mod:`legocp.physics.witness`: stable, or a part that touches no support),
+        ``"local"`` (relaxation LPs around the witness's failing bricks proved it
+        unstable, :mod:`legocp.physics.local`), ``"lp"`` (the maximin force LP),
+        ``"ipm"`` (the feasibility LP by interior point,
+        :func:`legocp.physics.lp.solve_feasibility`) or ``"screen"`` (the older one load
+        path, :mod:`legocp.physics.screen`, on request); ``"lp-timeout"`` and
+        ``"lp-skipped"`` when undecided.
     max_utilisation : float
         The worst joint utilisation (see ``joint_utilisation``); with ``"lp"`` on a stable
         layout, the smallest worst utilisation that any force distribution achieves; with
-        ``"screen"`` that of its load path (an upper bound); NaN with ``"ipm"`` (not
-        computed) and when undecided.
+        ``"witness"`` and ``"screen"`` that of their force distribution (an upper bound,
+        often several times the maximin); with ``"local"`` that of the refuting
+        relaxations (joints around the failure only); NaN with ``"ipm"`` (not computed)
+        and when undecided.
     margin : float
         ``1 - max_utilisation``: Luo et al. 2015's maximin margin (negative when a joint
         is over capacity).
@@ -111,8 +118,8 @@ class StabilityReport:
 def describe(rec: dict, limit: int = 5) -> list[str]:
     """Terminal lines for a :meth:`StabilityReport.record`."""
     if rec["stable"] is None:
-        why = ("the force LP ran out of time" if rec["physics_method"] == "lp-timeout" else
-               "the screen found no load path and the LP's budget was too small to try")
+        why = ("the analysis ran out of time" if rec["physics_method"] == "lp-timeout" else
+               "the witness left bricks unbalanced and the LP's budget was too small to try")
         return [f"  physics ({rec['support']}): undecided, {why} ({rec['physics_seconds']:.2f} "
                 f"s; --physics-time S gives the LP more)"]
     state = "stable" if rec["stable"] else "UNSTABLE"
