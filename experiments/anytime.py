@@ -9,6 +9,7 @@ One OP warm start per resolution, then ``exact_lns`` with a trace of every accep
 and beside it greedy-only (``--windows greedy``: no CP-SAT window) from the same warm
 start; greedy-only stops once a greedy cycle saves under 0.2 %, and its curve is drawn
 flat from there. Marks legocp's default budget and Brickr's measured bricks for reference.
+``--clock cpu`` counts the process's CPU seconds for every limit and on the x axis.
 Writes the PNG and a CSV of the traces beside it.
 """
 
@@ -80,7 +81,11 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("experiments/figures/anytime.png"))
     ap.add_argument("--replot", action="store_true",
                     help="redraw the PNG from the CSV beside it, without solving")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="cpu: time limits and the curve's seconds count CPU seconds")
     args = ap.parse_args(argv)
+    if args.clock == "cpu":  # as in bench_budget.py: equal CPU on a loaded machine
+        time.perf_counter = time.process_time
     csv_path = args.out.with_suffix(".csv")
     defaults = {}
     if args.replot:

@@ -12,7 +12,10 @@ strict limit (less the warm start's time). Greedy-only may stop before its budge
 when a greedy cycle saves under 0.2 %. Writes ``OUT.csv`` (one row per run) and
 ``OUT.md`` (per resolution and budget: mean bricks, components, seconds of each solver,
 and the default's bricks against greedy-only's, in per cent, over the same models).
-Times are in-process wall clock of the window search and warm start.
+Times are in-process wall clock of the window search and warm start (CPU seconds of the
+process in the CSV); with ``--clock cpu`` every time limit, and the times, are the
+process's CPU seconds, so that both solvers get equal CPU on a loaded machine; exact windows closed are those skipped because their bricks met the
+region bound of their voxels.
 """
 
 from __future__ import annotations
@@ -36,18 +39,20 @@ SOLVERS = ("greedy", "exact")
 
 
 def run(vox, windows, seed, budget):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     lay = WARM_STARTS["op"](vox, seed=seed)
     t_warm = time.perf_counter() - t0
     limit = None if budget == 1 else max(budget * auto_time_limit(int(vox.sum())) - t_warm,
                                           0.0)
     out = WINDOW_SOLVERS[windows](vox, lay, seed=seed, warm="op", time_limit=limit)
-    dt = time.perf_counter() - t0
+    dt, cpu = time.perf_counter() - t0, time.process_time() - c0
     validate_layout(vox, out.layout)
     m = layout_metrics(vox, out.layout, seed=seed)
     return {"bricks": m["bricks"], "components": m["components"], "seconds": round(dt, 4),
+            "cpu_seconds": round(cpu, 4),
             "exact_windows": out.stats.get("windows_tried", 0),
-            "exact_improved": out.stats.get("windows_improved", 0)}
+            "exact_improved": out.stats.get("windows_improved", 0),
+            "exact_closed": out.stats.get("windows_closed", 0)}
 
 
 def markdown(rows) -> str:
@@ -89,7 +94,15 @@ def main(argv=None) -> int:
     ap.add_argument("--models", default="")
     ap.add_argument("--seeds", default="1")
     ap.add_argument("--out", type=Path, default=Path("experiments/reports/exact/budget"))
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="cpu: every time limit counts this process's CPU seconds")
     args = ap.parse_args(argv)
+    if args.clock == "cpu":
+        # Every budget of the search (LNS phases, greedy batches, Algorithm 2) is read
+        # from time.perf_counter: counting CPU seconds instead gives both solvers the same
+        # CPU however many other processes share the machine (CP-SAT's own limit is
+        # deterministic; its wall-clock guard then only grows).
+        time.perf_counter = time.process_time
     names = model_names(args.data, args.models)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     rows = []
