@@ -4,7 +4,8 @@ Usage::
 
     python experiments/bench_stable.py [--data DIR] [--cases constructed,bricks]
         [--resolutions low,medium] [--models A,B] [--supports table,plate]
-        [--seeds 0,1,2,3] [--bricks-seeds 0] [--stable-time S] [--physics-time S]
+        [--seeds 0,1,2,3] [--bricks-seeds 0,1,2] [--medium-seeds 0] [--stable-time S]
+        [--physics-time S]
         [--runs N] [--process-cases K] [--hollow-cases K] [--out DIR]
 
 Three parts, written to ``--out`` (default ``experiments/reports/stable``):
@@ -193,7 +194,9 @@ def main() -> int:
     ap.add_argument("--models", default="")
     ap.add_argument("--supports", default="table,plate")
     ap.add_argument("--seeds", default="0,1,2,3", help="seeds of the constructed cases")
-    ap.add_argument("--bricks-seeds", default="0", help="seeds of the BRICKS cases")
+    ap.add_argument("--bricks-seeds", default="0,1,2", help="seeds of the BRICKS low cases")
+    ap.add_argument("--medium-seeds", default="0",
+                    help="seeds of the BRICKS cases above low (each analysis takes seconds)")
     ap.add_argument("--stable-time", type=float, default=20.0)
     ap.add_argument("--physics-time", type=float, default=10.0)
     ap.add_argument("--runs", type=int, default=3)
@@ -222,7 +225,8 @@ def main() -> int:
                 vox, _ = load(args.data, model, res)
                 shapes[f"{model}_{res}"] = vox
                 for support in args.supports.split(","):
-                    for seed in (int(s) for s in args.bricks_seeds.split(",")):
+                    seeds = args.bricks_seeds if res == "low" else args.medium_seeds
+                    for seed in (int(s) for s in seeds.split(",")):
                         rows.append(run_case(f"{model}_{res}", "bricks", res, vox, support,
                                              seed, args))
                         print(rows[-1], flush=True)
