@@ -262,3 +262,27 @@ def test_solve_stable_on_the_command_line(tmp_path, capsys):
     assert "no layout of this shape stands" in text and "UNSTABLE" in text
     assert main(["solve", str(src), "--stable", "--no-physics", "--quiet"]) == EXIT_BAD_INPUT
     assert "--stable needs the stability analysis" in capsys.readouterr().err
+
+
+def test_solve_region_counts_a_placement_cost_in_bricks():
+    """The hook of legocp.exact.window.solve_region that the crossing cost uses, on two
+    rows of four: a cost of 2 on a 1x4 in the top row makes two bricks there (cost 2)
+    cheaper than it (3); a cost of 1 ties; a cost times (freed voxels + 1) outweighs any
+    count of bricks. Components still come first."""
+    from legocp.exact.placements import run_ids
+    from legocp.exact.window import solve_region
+
+    vox = np.ones((4, 1, 2), bool)
+    free = np.full(vox.shape, -1, np.int32)
+
+    def run(cost):
+        r = solve_region(vox, run_ids(vox), free, vox, time_limit=5, seed=0,
+                         placement_cost=lambda P: np.where((P[:, 3] == 4) & (P[:, 2] == 1),
+                                                           cost, 0))
+        validate_layout(vox, Layout.from_bricks(vox.shape, r.rows))
+        top = r.rows[r.rows[:, 2] == 1]
+        return int((top[:, 3] == 4).sum()), len(r.rows), r.components
+
+    assert run(0) == (1, 2, 1)
+    assert run(2) == (0, 3, 1)
+    assert run(9) == (0, 3, 1)
