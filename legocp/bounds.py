@@ -388,10 +388,12 @@ def min_tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1,
 
 
 def _tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1, lower: int = 0,
-            seed: int = 0, optional: np.ndarray | None = None
-            ) -> tuple[int, bool, np.ndarray | None]:
+            seed: int = 0, optional: np.ndarray | None = None,
+            hint: np.ndarray | None = None) -> tuple[int, bool, np.ndarray | None]:
     """:func:`min_tiling` and its best tiling as ``(k, 4)`` rows ``(x, y, sx, sy)`` of the
-    mask (None when CP-SAT found none in time)."""
+    mask (None when CP-SAT found none in time). ``hint``: a tiling in the same rows, given
+    as a complete hint (without one, CP-SAT found no tiling at all in 5 s on 450-cell
+    regions of BRICKS low)."""
     from .cpsat import cp_model, new_solver, run_solver  # no pandas; Ctrl-C stops a solve
 
     mask = np.asarray(mask, dtype=bool)
@@ -423,6 +425,10 @@ def _tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1, lower:
     # No "total >= lower" constraint: it slows CP-SAT's own bound down; ``lower`` is
     # applied to the answer instead.
     model.minimize(sum(xs))
+    if hint is not None and len(hint):
+        wanted = set(map(tuple, np.asarray(hint, dtype=np.int64).tolist()))
+        for r, x in zip(rows, xs):
+            model.add_hint(x, r in wanted)
     solver = new_solver()
     solver.parameters.max_time_in_seconds = max(0.01, float(time_limit))
     solver.parameters.num_workers = int(workers)
@@ -657,10 +663,6 @@ def _row_key(rows: np.ndarray, shape) -> np.ndarray:
     return (((r[:, 0] * shape[1] + r[:, 1]) * shape[2] + r[:, 2]) * 9 + r[:, 3]) * 9 + r[:, 4]
 
 
-_TILINGS_HINT = False
-_ROUND_PARAMETERS: dict = {}
-
-
 def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
                           hint: np.ndarray | None = None, workers: int = 1, seed: int = 0,
                           region_time_limit: float = 5.0, repair=None,
@@ -747,17 +749,26 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     L = 0
     all_tiled = all_opt = True
     cache: dict[tuple, tuple] = {}
+    if hint is not None:
+        hint = np.asarray(hint, dtype=np.int64).reshape(-1, 5)
+        hint_reg = reg[hint[:, 0], hint[:, 1], hint[:, 2]]  # each brick lies in one region
     for i, sl in enumerate(ndimage.find_objects(reg), start=1):
         mask = reg[sl][:, :, 0] == i
         key = (mask.shape, np.packbits(mask).tobytes())
+        mine = None
+        if hint is not None:  # the hint's bricks of this region: a tiling of it
+            h = hint[hint_reg == i]
+            mine = np.column_stack([h[:, 0] - sl[0].start, h[:, 1] - sl[1].start, h[:, 3:]])
         if key not in cache:
             left = deadline - time.perf_counter()
             if left <= 0.01:
                 cache[key] = (fractional_bound(mask), False, None)
             else:
                 cache[key] = _tiling(mask, min(region_time_limit, left), workers,
-                                     lower=fractional_bound(mask), seed=seed)
+                                     lower=fractional_bound(mask), seed=seed, hint=mine)
         b, opt, rows2 = cache[key]
+        if rows2 is None and mine is not None:
+            rows2 = mine  # out of time without a tiling: the hint's will do
         L += int(b)
         all_opt &= bool(opt)
         if rows2 is None:
@@ -878,7 +889,7 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
 
     if rows0 is not None:
         cuts_from(rows0)
-    start = rows0 if _TILINGS_HINT and rows0 is not None else best_rows
+    start = best_rows  # feasible in every round (rows0 is not: CP-SAT found no answer)
     if start is not None:
         keys = _row_key(P, v.shape)
         key_order = np.argsort(keys)
@@ -909,8 +920,6 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         solver.parameters.max_time_in_seconds = left
         solver.parameters.num_workers = int(workers)
         solver.parameters.random_seed = int(seed)
-        for k_, v_ in _ROUND_PARAMETERS.items():
-            setattr(solver.parameters, k_, v_)
         status = run_solver(solver, model, _StopAtBound(out["bound"]))
         out["rounds"] += 1
         if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
