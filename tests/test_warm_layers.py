@@ -14,7 +14,7 @@ from legocp.layout import expand_cells, validate_layout
 from legocp.lns import exact_lns
 from legocp.solve import solve
 from legocp.warm import WARM_STARTS, layers_warm_start, op_warm_start
-from legocp.warm.layers import tile_region
+from legocp.warm.layers import op_then_layers, tile_region
 
 try:
     import strategies as S
@@ -112,3 +112,14 @@ def test_layers_then_lns_no_worse_in_components_than_op(vox, seed):
                   time_limit=30.0)
     validate_layout(vox, a.layout)
     assert components(a.layout)[0] <= max(components(b.layout)[0], 1)
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(S.voxel_grids(max_side=6, max_height=3), st.integers(0, 2))
+def test_op_then_layers_valid_and_no_worse_than_its_first_search(vox, seed):
+    stats = {}
+    lay = op_then_layers(vox, time_limit=0.5, seed=seed, stats=stats)
+    validate_layout(vox, lay)
+    assert _covers_once(vox, lay)
+    # the kept layout is the better of the two searches in (components, bricks)
+    assert lay.n_bricks in (stats["first_bricks"], stats["second_bricks"])

@@ -14,8 +14,10 @@ the fallback: a region keeps its OP bricks unless CP-SAT found fewer. Regions wh
 already meets the fractional bound, or that are one brick, skip the solver. The model is
 built from numpy arrays straight into CP-SAT's protocol buffer (no Python call per
 variable). The time is split over the remaining regions in proportion to their cells,
-biggest first; what a region leaves unused passes on to the next. Every limit is
-CP-SAT's *deterministic* time, so with one worker a seed gives the same layout however
+biggest first; what a region leaves unused passes on to the next. Solving the regions
+of a model together as one CP-SAT model (side by side on one canvas) was measured and
+dropped: on BRICKS pug low it saved no brick in 0.5 deterministic seconds, where the
+regions solved one by one saved 5 in 0.02. Every limit is CP-SAT's *deterministic* time, so with one worker a seed gives the same layout however
 loaded the machine (a wall-clock guard of :data:`WALL_GUARD` times the limit only stops
 runaway solves; past it the regions left keep their OP bricks).
 
@@ -41,11 +43,19 @@ from ..layout import Layout, validate_layout
 from ..voxels import check_voxels
 from .op import op_warm_start
 
-__all__ = ["layers_warm_start", "tile_region", "LAYERS_SHARE", "WALL_GUARD"]
+__all__ = ["layers_warm_start", "op_then_layers", "tile_region", "LAYERS_SHARE", "WALL_GUARD",
+           "DET_PER_SECOND", "SOLVE_OVERHEAD"]
 
 #: Share of the solve's budget the ``layers`` warm start takes when ``legocp.solve`` gives
 #: it one (the window search gets the rest).
 LAYERS_SHARE = 0.5
+
+#: CP-SAT's deterministic seconds per CPU second on these models, and the CPU seconds
+#: of a solve beyond them (measured on the 2-core machine: a 95-cell region 11 ms of CPU
+#: for 0.0045 deterministic seconds, a 14-cell one 1.5 ms). ``time_limit`` is spent in
+#: these estimated seconds, so that the warm start keeps to about its share of the CPU.
+DET_PER_SECOND = 0.4
+SOLVE_OVERHEAD = 0.002
 
 #: A region's solve is also stopped after this many times its deterministic limit in
 #: wall-clock seconds (plus 0.5 s), and the whole warm start after this many times
@@ -165,7 +175,8 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
     ----------
     voxels : (X, Y, Z) bool
     time_limit : float, optional
-        CP-SAT's deterministic seconds over all regions (default:
+        Seconds for the tilings, spent as estimated from CP-SAT's deterministic time
+        (:data:`DET_PER_SECOND`, :data:`SOLVE_OVERHEAD`; default:
         :data:`LAYERS_SHARE` of :func:`legocp.lns.auto_time_limit`). The OP warm start
         (hint and fallback) comes on top.
     seed, workers : int
@@ -225,6 +236,10 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
             continue  # OP meets a lower bound: optimal already
         todo.append(i)
     # biggest regions first; each takes its share of what is left, by cells
+    # (measured on BRICKS pug, 3_holes and armadillo low at 0.02-0.5 s: biggest first
+    # saved more bricks than smallest first or most bricks above the bound per cell
+    # first in 10 of 12 cases, e.g. 8 of 363 against 0 and 0 on pug at 0.02 s; on
+    # armadillo at 0.5 s 99 of 519 against 97 and 100)
     todo.sort(key=lambda i: (-cells[i], i))
     left_time = float(time_limit)
     left_cells = int(cells[todo].sum()) if todo else 0
@@ -238,7 +253,8 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
     for i in todo:
         share = left_time * cells[i] / max(left_cells, 1)
         left_cells -= int(cells[i])
-        if share < 1e-3 or time.perf_counter() > wall_end:
+        det = (share - SOLVE_OVERHEAD) * DET_PER_SECOND  # CP-SAT's deterministic share
+        if det < 1e-3 or time.perf_counter() > wall_end:
             continue
         sl = slices[i]
         mask = reg[sl][:, :, 0] == i + 1
@@ -249,9 +265,11 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
         if key in cache:  # same region shape again: the same tiling
             rows, opt = cache[key]
         else:
-            rows, opt, used = tile_region(mask, hint, time_limit=share, seed=seed,
+            rows, opt, used = tile_region(mask, hint, time_limit=det, seed=seed,
                                           workers=workers)
-            left_time = max(left_time - used, 0.0)
+            # charged in estimated seconds, from deterministic figures only: the same
+            # regions are solved however loaded the machine
+            left_time = max(left_time - used / DET_PER_SECOND - SOLVE_OVERHEAD, 0.0)
             info["deterministic_time"] += used
             info["solved"] += 1
             info["optimal"] += bool(opt)
@@ -269,3 +287,42 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
     if stats is not None:
         stats.update(info)
     return layout
+
+
+def op_then_layers(voxels: np.ndarray, *, time_limit: float, seed: int = 0,
+                   workers: int = 1, first_share: float = 0.4, tiling_share: float = 0.3,
+                   search: Callable | None = None, stats: dict | None = None) -> Layout:
+    """OP and the window search for the first component count, then the tilings from its
+    layout, then the search again: the better of the two searched layouts.
+
+    The window search (``search``, default :func:`legocp.lns.exact_lns`) from the OP warm
+    start gets ``first_share`` of ``time_limit`` (components come first); its layout is
+    then the hint and fallback of :func:`layers_warm_start` within ``tiling_share`` (its
+    regions are far better tiled than OP's, so CP-SAT starts near the optimum), and the
+    search runs again from the tilings in what is left. The second answer is kept only
+    if no worse in (components, bricks) than the first, so the components are never
+    worse than the first search's. ``time_limit`` is strict (``time.perf_counter``).
+    """
+    from ..graphs import owner_components
+
+    if search is None:
+        from ..lns import exact_lns as search
+    t0 = time.perf_counter()
+    first = search(voxels, op_warm_start(voxels, seed=seed), seed=seed, workers=workers,
+                   time_limit=first_share * time_limit).layout
+    st: dict = {}
+    tiled = layers_warm_start(voxels, time_limit=tiling_share * time_limit, seed=seed,
+                              workers=workers, hint=first, stats=st)
+    second = search(voxels, tiled, seed=seed, workers=workers,
+                    time_limit=max(time_limit - (time.perf_counter() - t0),
+                                   0.05 * time_limit)).layout
+
+    def objective(lay):
+        return int(owner_components(lay.owner, lay.n_bricks)[0]), lay.n_bricks
+
+    best = second if objective(second) <= objective(first) else first
+    if stats is not None:
+        stats.update(first_bricks=first.n_bricks, tiled_bricks=st["bricks"],
+                     regions_solved=st["solved"], regions_optimal=st["optimal"],
+                     second_bricks=second.n_bricks, seconds=time.perf_counter() - t0)
+    return best

@@ -1,0 +1,219 @@
+"""The ``layers`` warm start (per-layer minimum tilings) against OP and greedy-only.
+
+Usage::
+
+    python experiments/bench_layers.py [--data DIR] [--resolutions low,medium]
+        [--budgets 1,10] [--models a,b] [--seed 1] [--clock cpu]
+        [--out experiments/reports/exact/layers]
+
+For every BRICKS model, resolution and budget ``b`` (``b`` x :func:`legocp.lns.auto_time_limit`
+of the model, a strict limit covering warm start and search), four strategies at equal time:
+
+* ``op``: the default, OP warm start then the window search (``--windows exact``);
+* ``greedy``: OP then greedy-only (``--windows greedy``; it may stop before its budget);
+* ``layers``: :func:`legocp.warm.layers.layers_warm_start` (CP-SAT tilings of every
+  region within :data:`legocp.warm.layers.LAYERS_SHARE` of the budget, OP bricks as hint
+  and fallback), then the window search in what is left;
+* ``op+layers``: OP and the window search in ``A`` of the budget (the components come
+  first), then the tilings with *that* layout as hint and fallback in ``B``, then the
+  window search again in what is left; the second answer is kept only if no worse in
+  (components, bricks) than the first.
+
+Also the fast per-layer lower bound (no solver) and, where
+``experiments/reports/exact/optimal_low_60s.csv`` has it, the CP-SAT per-layer bound,
+and each strategy's gap to the best of them. With ``--clock cpu`` (default) every time
+limit and time is the process's CPU seconds (``time.perf_counter`` is replaced by
+``time.process_time``, as in bench_budget.py), so that the strategies get equal CPU on a
+loaded machine; CP-SAT's limits are deterministic time anyway. Writes ``OUT.csv`` (one
+row per run, appended as it goes) and ``OUT.md`` (summary per resolution and budget).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from common import default_data, load, model_names
+
+from legocp.bounds import brick_lower_bound
+from legocp.graphs import owner_components
+from legocp.layout import validate_layout
+from legocp.lns import auto_time_limit, exact_lns, greedy_lns
+from legocp.warm import op_warm_start
+from legocp.warm.layers import LAYERS_SHARE, layers_warm_start, op_then_layers
+
+STRATEGIES = ("op", "greedy", "layers", "op+layers")
+#: op+layers: the first search's and the tilings' shares of the budget (measured on four
+#: low models at 10 x: 0.4 / 0.3 saved 1-7 bricks a model against op).
+COMBO_A, COMBO_B = 0.4, 0.3
+
+
+def _objective(lay):  # (components, bricks)
+    return int(owner_components(lay.owner, lay.n_bricks)[0]), int(lay.n_bricks)
+
+
+def run(vox, strategy, seed, limit):
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    extra = {}
+    if strategy in ("op", "greedy"):
+        lay = op_warm_start(vox, seed=seed)
+        solver = exact_lns if strategy == "op" else greedy_lns
+        out = solver(vox, lay, seed=seed, time_limit=max(limit - (time.perf_counter() - t0),
+                                                         0.01)).layout
+    elif strategy == "layers":
+        st: dict = {}
+        lay = layers_warm_start(vox, time_limit=LAYERS_SHARE * limit, seed=seed, stats=st)
+        extra = {"tiled_bricks": st["bricks"], "regions_solved": st["solved"],
+                 "regions_optimal": st["optimal"], "warm_seconds": round(st["seconds"], 4)}
+        out = exact_lns(vox, lay, seed=seed,
+                        time_limit=max(limit - (time.perf_counter() - t0), 0.01)).layout
+    else:
+        st = {}
+        out = op_then_layers(vox, time_limit=limit, seed=seed, first_share=COMBO_A,
+                             tiling_share=COMBO_B, stats=st)
+        extra = {k: st[k] for k in ("tiled_bricks", "regions_solved", "regions_optimal",
+                                    "first_bricks")}
+    dt, cpu = time.perf_counter() - t0, time.process_time() - c0
+    validate_layout(vox, out)
+    comps, bricks = _objective(out)
+    return {"bricks": bricks, "components": comps, "seconds": round(dt, 4),
+            "cpu_seconds": round(cpu, 4), **extra}
+
+
+def layer_bounds(root: Path) -> dict:
+    """CP-SAT per-layer bounds by (model, resolution) from an earlier report, if any."""
+    out = {}
+    for name in ("optimal_low_60s.csv", "optimal_medium_layers_20s.csv"):
+        p = root / "experiments/reports/exact" / name
+        if p.exists():
+            with open(p) as f:
+                for r in csv.DictReader(f):
+                    if r.get("layer_bound"):
+                        out[(r["model"], r.get("resolution") or "medium")] = int(r["layer_bound"])
+    return out
+
+
+def markdown(rows, load_avg: str) -> str:
+    out = [f"Load average at the end: {load_avg}.", "",
+           "| resolution | budget | models | op bricks | greedy | layers | op+layers "
+           "| op vs greedy | op+layers vs greedy | op+layers vs op | CC op / greedy / layers "
+           "/ op+layers | gap to bound op / op+layers | cpu s op / layers / op+layers |",
+           "|" + "---|" * 13]
+    keys = sorted({(r["resolution"], r["budget"]) for r in rows},
+                  key=lambda k: (["low", "medium", "high"].index(k[0]), k[1]))
+    for res, b in keys:
+        by = {}
+        for r in rows:
+            if r["resolution"] == res and r["budget"] == b:
+                by.setdefault(r["model"], {})[r["strategy"]] = r
+        models = [m for m, d in by.items() if all(s in d for s in STRATEGIES)]
+        if not models:
+            continue
+
+        def tot(s, k="bricks"):
+            return sum(int(by[m][s][k]) for m in models)
+
+        def gap(s):
+            return np.mean([100.0 * (int(by[m][s]["bricks"]) - int(by[m][s]["bound"]))
+                            / int(by[m][s]["bricks"]) for m in models])
+
+        def cpu(s):
+            return np.mean([float(by[m][s]["cpu_seconds"]) for m in models])
+
+        g = tot("greedy")
+        out.append(
+            f"| {res} | {b} x | {len(models)} | {tot('op')} | {g} | {tot('layers')} | "
+            f"{tot('op+layers')} | {100 * (tot('op') - g) / g:+.2f} % | "
+            f"{100 * (tot('op+layers') - g) / g:+.2f} % | "
+            f"{100 * (tot('op+layers') - tot('op')) / tot('op'):+.2f} % | "
+            f"{tot('op', 'components')} / {tot('greedy', 'components')} / "
+            f"{tot('layers', 'components')} / {tot('op+layers', 'components')} | "
+            f"{gap('op'):.2f} / {gap('op+layers'):.2f} % | "
+            f"{cpu('op'):.2f} / {cpu('layers'):.2f} / {cpu('op+layers'):.2f} |")
+        worse = [m for m in models if int(by[m]["op+layers"]["components"])
+                 > int(by[m]["op"]["components"])
+                 or int(by[m]["layers"]["components"]) > int(by[m]["op"]["components"])]
+        if worse:
+            out.append(f"|  | components worse than op: {', '.join(worse)} |" + " |" * 11)
+    out += ["", "Bricks and components (CC) are sums over the models; bricks against greedy-only"
+            " in per cent (negative: fewer); the gap is the mean over models of "
+            "(bricks - bound) / bricks, the bound the best per-layer bound known."]
+    return "\n".join(out) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", type=Path, default=None)
+    ap.add_argument("--resolutions", default="low,medium")
+    ap.add_argument("--budgets", default="1,10")
+    ap.add_argument("--models", default="")
+    ap.add_argument("--limit-models", type=int, default=0, help="first N models only")
+    ap.add_argument("--strategies", default=",".join(STRATEGIES))
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="cpu")
+    ap.add_argument("--out", type=Path, default=Path("experiments/reports/exact/layers"))
+    ap.add_argument("--summarise", action="store_true", help="only rewrite OUT.md from OUT.csv")
+    args = ap.parse_args(argv)
+    csv_path, md_path = args.out.with_suffix(".csv"), args.out.with_suffix(".md")
+    fields = ["model", "resolution", "voxels", "budget", "limit", "strategy", "bricks",
+              "components", "bound", "fast_bound", "seconds", "cpu_seconds", "tiled_bricks",
+              "regions_solved", "regions_optimal", "warm_seconds", "first_bricks", "clock",
+              "load"]
+    if not args.summarise:
+        if args.clock == "cpu":
+            time.perf_counter = time.process_time  # every limit in CPU seconds
+        data = args.data or default_data()
+        # load OR-Tools and compile the kernels before timing (a process pays it once:
+        # the command-line wall clock in the report includes it)
+        warm_box = np.ones((6, 6, 2), dtype=bool)
+        exact_lns(warm_box, layers_warm_start(warm_box, time_limit=0.05), time_limit=0.2)
+        known = layer_bounds(Path(__file__).resolve().parents[1])
+        names = model_names(data, args.models)
+        if args.limit_models:
+            names = names[:args.limit_models]
+        new = not csv_path.exists()
+        with open(csv_path, "a", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=fields)
+            if new:
+                w.writeheader()
+            for res in args.resolutions.split(","):
+                for name in names:
+                    try:
+                        vox = load(data, name, res)[0].astype(bool)
+                    except KeyError:
+                        continue
+                    n = int(vox.sum())
+                    fast = int(brick_lower_bound(vox, fast=True)["bound"])
+                    bound = max(fast, known.get((name, res), 0))
+                    for b in (float(x) for x in args.budgets.split(",")):
+                        limit = b * auto_time_limit(n)
+                        for s in args.strategies.split(","):
+                            r = run(vox, s, args.seed, limit)
+                            row = {"model": name, "resolution": res, "voxels": n,
+                                   "budget": b, "limit": round(limit, 4), "strategy": s,
+                                   "bound": bound, "fast_bound": fast, "clock": args.clock,
+                                   "load": round(os.getloadavg()[0], 2), **r}
+                            w.writerow(row)
+                            f.flush()
+                            print(name, res, b, s, r["bricks"], r["components"],
+                                  r["cpu_seconds"], flush=True)
+    with open(csv_path) as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        r["budget"] = float(r["budget"])
+    md_path.write_text("# layers warm start against OP and greedy-only\n\n"
+                       "Command: `python experiments/bench_layers.py "
+                       + " ".join(argv if argv is not None else sys.argv[1:]) + "`\n\n"
+                       + markdown(rows, "%.2f %.2f %.2f" % os.getloadavg()))
+    print(md_path.read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
