@@ -138,17 +138,17 @@ def main(argv=None) -> int:
             solid_s = time.perf_counter() - t
             for k in (int(s) for s in args.ks.split(",")):
                 t, c = time.perf_counter(), time.process_time()
-                # bounds on: the hollow brick bound (beside the search), no proofs
+                # no bounds in the solve (as for the solid: its bound thread would share
+                # the cores with a search of 0.05 to 0.4 s); the hollow bound after it
                 r = solve_hollow(vox, k, seed=args.seed, warm_mode=args.warm,
-                                 stable=args.stable, bounds=True, prove_time=0.0,
+                                 stable=args.stable, bounds=False,
                                  physics_time=args.physics_time,
                                  time_limit=args.time_limit,
                                  interior_windows=args.interior_windows)
                 secs, cpu = time.perf_counter() - t, time.process_time() - c
                 interior = hollow(vox, k)[1]
                 validate_layout(vox, r.layout, optional=interior)
-                bound = r.metrics["hollow"]["bricks_bound"]
-                assert bound == brick_lower_bound(vox, fast=True, optional=interior)["bound"]
+                bound = brick_lower_bound(vox, fast=True, optional=interior)["bound"]
                 h = r.metrics["hollow"]
                 brickr = BRICKR.get((short, res, k), (None, None))
                 row = dict(model=short, resolution=res, k=k, voxels=int(vox.sum()),
