@@ -82,6 +82,9 @@ MIN_LP_SECONDS = 0.1
 #: decides stability but reports the utilisation of one equilibrium, not the least worst.
 MAXIMIN_BRICKS = 100
 
+#: Share of ``time_limit`` the witness may use (the LPs get the rest when it fails).
+WITNESS_SHARE = 0.5
+
 #: Share of the time left after the witness that polishing its utilisation may use
 #: (:func:`legocp.physics.local.polish`), and never more than the witness took.
 POLISH_SHARE = 0.5
@@ -119,10 +122,11 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
         feasibility LP always; ``"screen"``: the older one-load-path screen
         (:mod:`legocp.physics.screen`) and then as ``"auto"``.
     time_limit : float, optional
-        Seconds for the whole analysis, checked between the witness's levels and before
-        each LP (one LP is not cut); when they run out the report is undecided
-        (``stable`` None, ``method`` ``"lp-timeout"``). Past the witness, with less than
-        :data:`MIN_LP_SECONDS` left the LPs are not tried (``"lp-skipped"``).
+        Seconds for the whole analysis: the witness gets :data:`WITNESS_SHARE` of them
+        (checked between its levels), the LPs what is left (an interior point iteration
+        or a HiGHS run is not cut); when they run out the report is undecided (``stable``
+        None, ``method`` ``"lp-timeout"``). Below :data:`MIN_LP_SECONDS` only the witness
+        is tried, with all of them (``"lp-skipped"`` when it does not answer).
     should_stop : callable, optional
         Polled between the witness's levels and the interior point iterations; True
         raises :class:`legocp.physics.ipm.Interrupted` (Ctrl-C raises between them anyway).
@@ -178,11 +182,16 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
         from .local import refute, residuals
         from .witness import layered_witness
 
-        w = layered_witness(c, layout.bricks[:, 2], capacity, time_limit, should_stop)
-        if w.timed_out:
-            return _undecided(c, time.perf_counter() - t0, "lp-timeout")
+        # with a budget the LPs need, the witness gets a share of it: when it runs out the
+        # interior point LP still has the rest (at low resolution it is as fast)
+        tiny = time_limit is not None and time_limit < MIN_LP_SECONDS
+        w = layered_witness(c, layout.bricks[:, 2], capacity,
+                            None if time_limit is None else
+                            time_limit if tiny else WITNESS_SHARE * time_limit, should_stop)
         grounded_fail = np.setdiff1d(w.failing, w.floating)
-        if not len(grounded_fail):
+        if w.timed_out:
+            grounded_fail = np.zeros(0, np.int64)
+        elif not len(grounded_fail):
             # balanced, but for parts that touch no support (unstable whatever the rest);
             # a few exact LPs around the worst joints tighten the witness's utilisation
             press, pull = w.press, w.pull
@@ -197,7 +206,7 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
                                 slack=residuals(c, press, pull, capacity),
                                 u=np.zeros(1), objective=0.0, status="layered witness")
             return _report(c, sol, capacity, "witness", time.perf_counter() - t0)
-        if n > REFUTE_BRICKS:
+        if n > REFUTE_BRICKS and len(grounded_fail):
             skip = np.zeros(n, bool)
             skip[w.floating] = True
             sol = refute(c, grounded_fail, skip, capacity,
@@ -206,9 +215,10 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
                 if len(w.floating):  # the parts in the air fail by their whole weight
                     sol.slack[w.floating, 0] = c.weight[w.floating] / capacity
                 return _report(c, sol, capacity, "local", time.perf_counter() - t0)
-    if left() is not None and left() < MIN_LP_SECONDS:
-        return _undecided(c, time.perf_counter() - t0,
-                          "lp-skipped" if time_limit < MIN_LP_SECONDS else "lp-timeout")
+    if time_limit is not None and time_limit < MIN_LP_SECONDS:
+        return _undecided(c, time.perf_counter() - t0, "lp-skipped")
+    if left() is not None and left() <= 0:
+        return _undecided(c, time.perf_counter() - t0, "lp-timeout")
     _, labels = components(layout)
     labels = labels.astype(np.int64)
     if method == "ipm" or (method == "auto" and n > MAXIMIN_BRICKS):
@@ -219,7 +229,7 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
         if sol is not None:
             return _report(c, sol, capacity, "ipm", time.perf_counter() - t0)
         # not converged on an unstable-looking layout: the simplex LP, in what time is left
-        if left() is not None and left() < MIN_LP_SECONDS:
+        if left() is not None and left() <= 0:
             return _undecided(c, time.perf_counter() - t0, "lp-timeout")
     sol = solve_forces(c, labels, capacity, left())
     if sol is None:

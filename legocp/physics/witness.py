@@ -506,7 +506,7 @@ class _LevelSolver:
         # clip to the model's bounds: the balance is measured on these very forces
         v = np.maximum(v, 0.0)
         v[pk] = np.minimum(v[pk], self.cap)
-        Af = sp.csr_matrix((A_vals, (A_rows, A_cols)), shape=(3 * nb, m))
-        res = np.abs(rhs - Af @ v).reshape(nb, 3).sum(axis=1)
+        got = np.bincount(A_rows, weights=A_vals * v[A_cols], minlength=3 * nb)
+        res = np.abs(rhs - got).reshape(nb, 3).sum(axis=1)
         gpos[B] = -1
         return v, res
