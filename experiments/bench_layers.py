@@ -12,10 +12,10 @@ of the model, a strict limit covering warm start and search), four strategies at
 * ``op``: the default, OP warm start then the window search (``--windows exact``);
 * ``greedy``: OP then greedy-only (``--windows greedy``; it may stop before its budget);
 * ``layers``: :func:`legocp.warm.layers.layers_warm_start` (CP-SAT tilings of every
-  region within :data:`legocp.warm.layers.LAYERS_SHARE` of the budget, OP bricks as hint
-  and fallback), then the window search in what is left;
+  region within :data:`legocp.warm.layers.LAYERS_SHARE` of the budget, OP bricks as
+  fallback), then the window search in what is left;
 * ``op+layers``: OP and the window search in ``A`` of the budget (the components come
-  first), then the tilings with *that* layout as hint and fallback in ``B``, then the
+  first), then the tilings with *that* layout as fallback in ``B``, then the
   window search again in what is left; the second answer is kept only if no worse in
   (components, bricks) than the first.
 

@@ -37,7 +37,7 @@ def test_layers_valid_and_exact_cover(vox, seed, limit):
     validate_layout(vox, lay)
     assert _covers_once(vox, lay)
     assert (lay.bricks[:, 3:] >= 1).all()
-    # the OP bricks are the hint and the fallback: never more bricks than OP
+    # the OP bricks are the fallback: never more bricks than OP
     assert lay.n_bricks <= op_warm_start(vox, seed=seed).n_bricks
     assert stats["bricks"] == lay.n_bricks <= stats["op_bricks"]
 
@@ -62,10 +62,10 @@ def test_layers_reaches_the_per_layer_bound_with_time():
     assert stats["optimal"] == stats["solved"]
 
 
-def test_hint_is_the_fallback():
+def test_fallback_when_out_of_time():
     vox = np.ones((5, 7, 2), dtype=bool)
     hint = op_warm_start(vox, seed=2)
-    lay = layers_warm_start(vox, time_limit=1e-6, seed=2, hint=hint)  # no time at all
+    lay = layers_warm_start(vox, time_limit=1e-6, seed=2, fallback=hint)  # no time at all
     validate_layout(vox, lay)
     assert lay.n_bricks <= hint.n_bricks
 

@@ -9,8 +9,8 @@ search's acceptance rules put components first, so it reconnects before it saves
 
 Method. Each 4-connected region of each layer is one small exact-cover model: a Boolean
 per legal all-filled placement, exactly one per cell, minimising the count. The OP warm
-start's bricks of the region are a complete hint (so CP-SAT starts from a solution) and
-the fallback: a region keeps its OP bricks unless CP-SAT found fewer. Regions where OP
+start's bricks of the region are the fallback: a region keeps them unless CP-SAT found
+fewer (they are not given as a hint: measured, that slowed CP-SAT down). Regions where OP
 already meets the fractional bound, or that are one brick, skip the solver. The model is
 built from numpy arrays straight into CP-SAT's protocol buffer (no Python call per
 variable). The time is split over the remaining regions in proportion to their cells,
@@ -147,7 +147,7 @@ def tile_region(mask: np.ndarray, hint: np.ndarray | None = None, *,
     # Measured on the biggest regions of BRICKS 3_holes (CPU seconds to the optimum, low:
     # 102 cells, medium: 410): CP-SAT's defaults 0.09 / 1.8, no presolve 0.03 / 0.6, no
     # presolve and no probing 0.01-0.02 / 0.4-0.7. Presolve and probing pay off on long
-    # solves from scratch; these models are small and hinted.
+    # solves; these models are small.
     prm.cp_model_presolve = False
     prm.cp_model_probing_level = 0
     wrapper = cmh.SolveWrapper()
@@ -168,7 +168,7 @@ def _is_one_brick(mask: np.ndarray) -> bool:
 def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, seed: int = 0,
                       workers: int = 1, surface: np.ndarray | None = None,
                       schedule: str = "full", progress: Callable[[str], None] | None = None,
-                      stats: dict | None = None, hint: Layout | None = None) -> Layout:
+                      stats: dict | None = None, fallback: Layout | None = None) -> Layout:
     """Every 4-connected region of every layer tiled with its fewest bricks.
 
     Parameters
@@ -189,10 +189,10 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
         Filled with ``regions``, ``solved`` (regions given to CP-SAT), ``optimal``
         (of those, proven), ``improved`` (regions with fewer bricks than OP),
         ``op_bricks``, ``bricks``, ``deterministic_time``, ``seconds``.
-    hint : Layout, optional
-        A layout of ``voxels`` to use instead of the OP warm start as hint and fallback
-        (for example the window search's answer from OP: its regions are far better
-        tiled than OP's, so CP-SAT starts nearer the optimum).
+    fallback : Layout, optional
+        A layout of ``voxels`` whose bricks a region keeps unless CP-SAT finds fewer,
+        instead of the OP warm start's (for example the window search's answer from OP,
+        whose regions are far better tiled than OP's).
 
     Returns
     -------
@@ -211,8 +211,8 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
 
         time_limit = LAYERS_SHARE * auto_time_limit(int(voxels.sum()))
     if progress:
-        progress("warm start layers: OP bricks (hint and fallback)")
-    op = hint if hint is not None else op_warm_start(voxels, seed=seed, surface=surface,
+        progress("warm start layers: OP bricks (the fallback)")
+    op = fallback if fallback is not None else op_warm_start(voxels, seed=seed, surface=surface,
                                                      schedule=schedule)
     # regions: 4-connected within a layer (a 3-D label with an in-plane structure)
     struct = np.zeros((3, 3, 3), dtype=bool)
@@ -259,13 +259,15 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
         sl = slices[i]
         mask = reg[sl][:, :, 0] == i + 1
         own = bricks[order_b[bounds_b[i]:bounds_b[i + 1]]]
-        hint = np.column_stack([own[:, 0] - sl[0].start, own[:, 1] - sl[1].start,
-                                own[:, 3], own[:, 4]])
         key = mask.shape, np.packbits(mask).tobytes()
         if key in cache:  # same region shape again: the same tiling
             rows, opt = cache[key]
         else:
-            rows, opt, used = tile_region(mask, hint, time_limit=det, seed=seed,
+            # No hint: measured on BRICKS 3_holes, pug and armadillo low with 0.2-0.4 s,
+            # the OP bricks as a complete hint left 331-435 bricks where CP-SAT alone
+            # reached 241-388 in the same time (3_holes 241 = its per-layer optimum):
+            # without presolve, the search stays near the hint's poor tiling.
+            rows, opt, used = tile_region(mask, None, time_limit=det, seed=seed,
                                           workers=workers)
             # charged in estimated seconds, from deterministic figures only: the same
             # regions are solved however loaded the machine
@@ -297,8 +299,8 @@ def op_then_layers(voxels: np.ndarray, *, time_limit: float, seed: int = 0,
 
     The window search (``search``, default :func:`legocp.lns.exact_lns`) from the OP warm
     start gets ``first_share`` of ``time_limit`` (components come first); its layout is
-    then the hint and fallback of :func:`layers_warm_start` within ``tiling_share`` (its
-    regions are far better tiled than OP's, so CP-SAT starts near the optimum), and the
+    then the fallback of :func:`layers_warm_start` within ``tiling_share`` (its regions
+    are far better tiled than OP's, so regions CP-SAT does not solve lose less), and the
     search runs again from the tilings in what is left. The second answer is kept only
     if no worse in (components, bricks) than the first, so the components are never
     worse than the first search's. ``time_limit`` is strict (``time.perf_counter``).
@@ -312,7 +314,7 @@ def op_then_layers(voxels: np.ndarray, *, time_limit: float, seed: int = 0,
                    time_limit=first_share * time_limit).layout
     st: dict = {}
     tiled = layers_warm_start(voxels, time_limit=tiling_share * time_limit, seed=seed,
-                              workers=workers, hint=first, stats=st)
+                              workers=workers, fallback=first, stats=st)
     second = search(voxels, tiled, seed=seed, workers=workers,
                     time_limit=max(time_limit - (time.perf_counter() - t0),
                                    0.05 * time_limit)).layout
