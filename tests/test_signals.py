@@ -48,9 +48,14 @@ def _signal_and_wait(proc, sig, after: float):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_stops_a_long_cp_sat_solve(tmp_path, sig):
-    # One CP-SAT model of a whole 2,000-voxel box does not finish in 60 s; before
+    # One CP-SAT model of this ragged 764-voxel blob does not finish in 60 s (a box does:
+    # its per-layer tilings stack into a proven optimum in a second); before
     # legocp.cpsat.run_solver, a signal waited for the solve's end.
-    vox = np.ones((14, 14, 10), dtype=bool)
+    from scipy import ndimage
+
+    blob = ndimage.binary_opening(np.random.default_rng(5).random((18, 18, 10)) < 0.7)
+    labels, _ = ndimage.label(blob)
+    vox = labels == 1 + np.bincount(labels.ravel())[1:].argmax()
     np.save(tmp_path / "blob.npy", vox)
     proc = _start(["solve", "blob.npy", "--warm", "none", "--force", "--time-limit", "60",
                    "--json", "--out", "layout.json"], tmp_path)
