@@ -86,37 +86,45 @@ def run(vox, strategy, seed, limit):
             "cpu_seconds": round(cpu, 4), **extra}
 
 
-def layer_bounds(root: Path) -> dict:
-    """CP-SAT per-layer bounds by (model, resolution) from an earlier report, if any."""
-    out = {}
-    for name in ("optimal_low_60s.csv", "optimal_medium_layers_20s.csv"):
-        p = root / "experiments/reports/exact" / name
+def layer_bounds(root: Path, own: Path | None = None) -> dict:
+    """CP-SAT per-layer bounds by (model, resolution) from earlier reports, if any, and
+    from ``own`` (``--bounds``); the largest wins."""
+    out: dict = {}
+    paths = [root / "experiments/reports/exact" / name
+             for name in ("optimal_low_60s.csv", "optimal_medium_layers_20s.csv")]
+    for p in paths + ([own] if own else []):
         if p.exists():
             with open(p) as f:
                 for r in csv.DictReader(f):
                     if r.get("layer_bound"):
-                        out[(r["model"], r.get("resolution") or "medium")] = int(r["layer_bound"])
+                        k = (r["model"], r.get("resolution") or "medium")
+                        out[k] = max(out.get(k, 0), int(r["layer_bound"]))
     return out
 
 
 def markdown(rows, load_avg: str) -> str:
     out = [f"Load average at the end: {load_avg}.", "",
            "| resolution | budget | models | op bricks | greedy | layers | op+layers "
-           "| op vs greedy | op+layers vs greedy | op+layers vs op | CC op / greedy / layers "
-           "/ op+layers | gap to bound op / op+layers | cpu s op / layers / op+layers |",
-           "|" + "---|" * 13]
+           "| op vs greedy | layers vs greedy | layers vs op | op+layers vs op "
+           "| CC op / greedy / layers / op+layers | gap to bound op / layers "
+           "| cpu s op / layers |",
+           "|" + "---|" * 14]
     keys = sorted({(r["resolution"], r["budget"]) for r in rows},
                   key=lambda k: (["low", "medium", "high"].index(k[0]), k[1]))
+    worse_lines = []
     for res, b in keys:
         by = {}
         for r in rows:
             if r["resolution"] == res and r["budget"] == b:
                 by.setdefault(r["model"], {})[r["strategy"]] = r
-        models = [m for m, d in by.items() if all(s in d for s in STRATEGIES)]
+        models = [m for m, d in by.items() if all(s in d for s in ("op", "greedy", "layers"))]
         if not models:
             continue
+        combo = all("op+layers" in by[m] for m in models)
 
         def tot(s, k="bricks"):
+            if s == "op+layers" and not combo:
+                return None
             return sum(int(by[m][s][k]) for m in models)
 
         def gap(s):
@@ -126,24 +134,35 @@ def markdown(rows, load_avg: str) -> str:
         def cpu(s):
             return np.mean([float(by[m][s]["cpu_seconds"]) for m in models])
 
-        g = tot("greedy")
+        def pct(a, b_):
+            return "-" if a is None or b_ is None else f"{100 * (a - b_) / b_:+.2f} %"
+
+        def show(v):
+            return "-" if v is None else str(v)
+
+        g, o = tot("greedy"), tot("op")
         out.append(
-            f"| {res} | {b} x | {len(models)} | {tot('op')} | {g} | {tot('layers')} | "
-            f"{tot('op+layers')} | {100 * (tot('op') - g) / g:+.2f} % | "
-            f"{100 * (tot('op+layers') - g) / g:+.2f} % | "
-            f"{100 * (tot('op+layers') - tot('op')) / tot('op'):+.2f} % | "
+            f"| {res} | {b:g} x | {len(models)} | {o} | {g} | {tot('layers')} | "
+            f"{show(tot('op+layers'))} | {pct(o, g)} | {pct(tot('layers'), g)} | "
+            f"{pct(tot('layers'), o)} | {pct(tot('op+layers'), o)} | "
             f"{tot('op', 'components')} / {tot('greedy', 'components')} / "
-            f"{tot('layers', 'components')} / {tot('op+layers', 'components')} | "
-            f"{gap('op'):.2f} / {gap('op+layers'):.2f} % | "
-            f"{cpu('op'):.2f} / {cpu('layers'):.2f} / {cpu('op+layers'):.2f} |")
-        worse = [m for m in models if int(by[m]["op+layers"]["components"])
-                 > int(by[m]["op"]["components"])
-                 or int(by[m]["layers"]["components"]) > int(by[m]["op"]["components"])]
-        if worse:
-            out.append(f"|  | components worse than op: {', '.join(worse)} |" + " |" * 11)
-    out += ["", "Bricks and components (CC) are sums over the models; bricks against greedy-only"
-            " in per cent (negative: fewer); the gap is the mean over models of "
-            "(bricks - bound) / bricks, the bound the best per-layer bound known."]
+            f"{tot('layers', 'components')} / {show(tot('op+layers', 'components'))} | "
+            f"{gap('op'):.2f} / {gap('layers'):.2f} % | "
+            f"{cpu('op'):.2f} / {cpu('layers'):.2f} |")
+        for m in models:
+            for s in ("layers", "op+layers"):
+                if s in by[m] and int(by[m][s]["components"]) > int(by[m]["op"]["components"]):
+                    worse_lines.append(f"* {res} {b:g} x {m}: {s} has "
+                                       f"{by[m][s]['components']} components, op "
+                                       f"{by[m]['op']['components']}")
+    out += ["", "Bricks and components (CC) are sums over the models (op+layers: low only); "
+            "against greedy-only or op in per cent (negative: fewer bricks); the gap is the "
+            "mean over models of (bricks - bound) / bricks, the bound the best per-layer "
+            "bound known (the fast bound, or the CP-SAT per-layer bound of an earlier "
+            "report where it has one). Times are CPU seconds of the process (warm start and "
+            "search).", "",
+            "Components worse than op: " + ("none." if not worse_lines else "")]
+    out += worse_lines
     return "\n".join(out) + "\n"
 
 
@@ -159,8 +178,30 @@ def main(argv=None) -> int:
     ap.add_argument("--clock", choices=("wall", "cpu"), default="cpu")
     ap.add_argument("--out", type=Path, default=Path("experiments/reports/exact/layers"))
     ap.add_argument("--summarise", action="store_true", help="only rewrite OUT.md from OUT.csv")
+    ap.add_argument("--note", default="", help="Markdown put above the table (--summarise: "
+                    "the commands that wrote the CSV, findings)")
+    ap.add_argument("--bounds", type=float, default=0.0, metavar="S",
+                    help="only compute the CP-SAT per-layer bound of every model (S seconds "
+                         "each) into OUT_bounds.csv, which the summary then uses")
     args = ap.parse_args(argv)
     csv_path, md_path = args.out.with_suffix(".csv"), args.out.with_suffix(".md")
+    bounds_path = args.out.with_name(args.out.name + "_bounds.csv")
+    if args.bounds > 0:
+        data = args.data or default_data()
+        with open(bounds_path, "a", newline="") as f:
+            w = csv.writer(f)
+            if f.tell() == 0:
+                w.writerow(["model", "resolution", "layer_bound", "optimal_regions",
+                            "regions", "seconds"])
+            for res in args.resolutions.split(","):
+                for name in model_names(data, args.models):
+                    vox = load(data, name, res)[0].astype(bool)
+                    b = brick_lower_bound(vox, time_limit=args.bounds)
+                    w.writerow([name, res, b["bound"], b["optimal_regions"], b["regions"],
+                                round(b["seconds"], 2)])
+                    f.flush()
+                    print(name, res, b["bound"], flush=True)
+        return 0
     fields = ["model", "resolution", "voxels", "budget", "limit", "strategy", "bricks",
               "components", "bound", "fast_bound", "seconds", "cpu_seconds", "tiled_bricks",
               "regions_solved", "regions_optimal", "warm_seconds", "first_bricks", "clock",
@@ -205,11 +246,14 @@ def main(argv=None) -> int:
                                   r["cpu_seconds"], flush=True)
     with open(csv_path) as f:
         rows = list(csv.DictReader(f))
+    known = layer_bounds(Path(__file__).resolve().parents[1], bounds_path)
     for r in rows:
         r["budget"] = float(r["budget"])
+        r["bound"] = max(int(r["bound"]), known.get((r["model"], r["resolution"]), 0))
+    command = ("Command: `python experiments/bench_layers.py "
+               + " ".join(argv if argv is not None else sys.argv[1:]) + "`\n\n")
     md_path.write_text("# layers warm start against OP and greedy-only\n\n"
-                       "Command: `python experiments/bench_layers.py "
-                       + " ".join(argv if argv is not None else sys.argv[1:]) + "`\n\n"
+                       + (args.note + "\n\n" if args.note else command)
                        + markdown(rows, "%.2f %.2f %.2f" % os.getloadavg()))
     print(md_path.read_text())
     return 0
