@@ -44,7 +44,7 @@ from ..voxels import check_voxels
 from .op import op_warm_start
 
 __all__ = ["layers_warm_start", "op_then_layers", "tile_region", "LAYERS_SHARE", "WALL_GUARD",
-           "DET_PER_SECOND", "SOLVE_OVERHEAD"]
+           "DET_PER_SECOND", "SOLVE_OVERHEAD", "CELL_OVERHEAD"]
 
 #: Share of the solve's budget the ``layers`` warm start takes when ``legocp.solve`` gives
 #: it one (the window search gets the rest).
@@ -54,8 +54,12 @@ LAYERS_SHARE = 0.5
 #: of a solve beyond them (measured on the 2-core machine: a 95-cell region 11 ms of CPU
 #: for 0.0045 deterministic seconds, a 14-cell one 1.5 ms). ``time_limit`` is spent in
 #: these estimated seconds, so that the warm start keeps to about its share of the CPU.
+#: The overhead grows faster than the region (loading the model and its LP): fitted as
+#: ``CELL_OVERHEAD * cells ** 2`` to a 415-cell region of 3_holes medium (0.03 s of CPU
+#: for 0.003 deterministic seconds) and the 95-cell one of 3_holes low above.
 DET_PER_SECOND = 0.4
-SOLVE_OVERHEAD = 0.002
+SOLVE_OVERHEAD = 0.001
+CELL_OVERHEAD = 1.3e-7
 
 #: A region's solve is also stopped after this many times its deterministic limit in
 #: wall-clock seconds (plus 0.5 s), and the whole warm start after this many times
@@ -176,7 +180,7 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
     voxels : (X, Y, Z) bool
     time_limit : float, optional
         Seconds for the tilings, spent as estimated from CP-SAT's deterministic time
-        (:data:`DET_PER_SECOND`, :data:`SOLVE_OVERHEAD`; default:
+        (:data:`DET_PER_SECOND`, :data:`SOLVE_OVERHEAD`, :data:`CELL_OVERHEAD`; default:
         :data:`LAYERS_SHARE` of :func:`legocp.lns.auto_time_limit`). The OP warm start
         (hint and fallback) comes on top.
     seed, workers : int
@@ -253,7 +257,8 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
     for i in todo:
         share = left_time * cells[i] / max(left_cells, 1)
         left_cells -= int(cells[i])
-        det = (share - SOLVE_OVERHEAD) * DET_PER_SECOND  # CP-SAT's deterministic share
+        overhead = SOLVE_OVERHEAD + CELL_OVERHEAD * int(cells[i]) ** 2
+        det = (share - overhead) * DET_PER_SECOND  # CP-SAT's deterministic share
         if det < 1e-3 or time.perf_counter() > wall_end:
             continue
         sl = slices[i]
@@ -271,7 +276,7 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
                                           workers=workers)
             # charged in estimated seconds, from deterministic figures only: the same
             # regions are solved however loaded the machine
-            left_time = max(left_time - used / DET_PER_SECOND - SOLVE_OVERHEAD, 0.0)
+            left_time = max(left_time - used / DET_PER_SECOND - overhead, 0.0)
             info["deterministic_time"] += used
             info["solved"] += 1
             info["optimal"] += bool(opt)
