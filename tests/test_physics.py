@@ -551,9 +551,25 @@ def test_a_large_layout_with_a_tipping_cantilever_is_refuted_locally(monkeypatch
     layout = lay(rows)
     assert layout.n_bricks > physics.MAXIMIN_BRICKS
     monkeypatch.setattr(physics, "REFUTE_BRICKS", 100)
+    monkeypatch.setattr(physics, "IPM_FIRST_BRICKS", 100)  # else the interior point decides
     r = analyze(layout, "table")
     assert r.method == "local" and r.stable is False
     assert set(r.failing_bricks.tolist()) <= {110, 111} and len(r.failing_bricks) >= 1
     assert analyze(layout, "table", method="lp").stable is False
     ok = analyze(lay(floor + [[12, 0, 0, 2, 1], [12, 0, 1, 2, 1]]), "table")
     assert ok.stable and ok.method == "witness"
+
+
+def test_mid_size_layouts_are_decided_by_the_interior_point_first():
+    """Between MAXIMIN_BRICKS and IPM_FIRST_BRICKS the interior point LP decides (fast at
+    BRICKS low size) and the witness, when it balances, only adds utilisations: the
+    answer agrees with the exact LP either way."""
+    import legocp.physics as physics
+
+    floor = [[x, y, 0, 1, 1] for x in range(10) for y in range(11)]
+    assert physics.MAXIMIN_BRICKS < len(floor) + 2 <= physics.IPM_FIRST_BRICKS
+    tips = analyze(lay(floor + [[12, 0, 0, 2, 1], [13, 0, 1, 8, 1]]), "table")
+    assert tips.method == "ipm" and tips.stable is False
+    assert set(tips.failing_bricks.tolist()) <= {110, 111} and len(tips.failing_bricks) >= 1
+    ok = analyze(lay(floor + [[12, 0, 0, 2, 1], [12, 0, 1, 2, 1]]), "table")
+    assert ok.stable and ok.method == "witness" and ok.max_utilisation == ok.max_utilisation

@@ -99,6 +99,15 @@ REFUTE_SHARE = 0.3
 #: method is cheaper than the refutation's many small LPs.
 REFUTE_BRICKS = 5000
 
+#: Up to this many bricks (above :data:`MAXIMIN_BRICKS`) ``method="auto"`` decides with the
+#: interior point LP first and asks the witness only for utilisations afterwards: at BRICKS
+#: low size the interior point method decides in 0.03-0.09 s, where the witness and its
+#: polishing take 0.1-0.4 s (measured on kitten, armadillo, dino0 and buddha low, load
+#: about 2.5), so a default solve's analysis (a fifth of its time, at least 0.1 s) decides
+#: instead of running out of time. Above, the witness is the faster (0.15 s against 1 s at
+#: 2,700 bricks).
+IPM_FIRST_BRICKS = 1000
+
 
 def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPACITY_N,
             method: str = "auto", time_limit: float | None = None,
@@ -113,7 +122,11 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     capacity : float
         ``T``, the pull one knob holds, in newtons.
     method : str
-        ``"auto"``: the layered LP witness (:mod:`legocp.physics.witness`) first; when it
+        ``"auto"``: above :data:`MAXIMIN_BRICKS` and up to :data:`IPM_FIRST_BRICKS`
+        bricks, the interior point LP decides first and the witness (when it balances in
+        the time left) supplies the utilisations of a stable answer; otherwise, and when
+        the interior point method does not converge, the layered LP witness
+        (:mod:`legocp.physics.witness`) first; when it
         leaves bricks unbalanced, the maximin LP up to :data:`MAXIMIN_BRICKS` bricks;
         above them, from :data:`REFUTE_BRICKS` on, relaxation LPs on the failing bricks'
         neighbourhoods that can prove it unstable (:mod:`legocp.physics.local`), and when
@@ -178,6 +191,10 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
                                 objective=0.0, status="load-path screen")
             return _report(c, sol, capacity, "screen", time.perf_counter() - t0)
         method = "auto"
+    if method == "auto" and MAXIMIN_BRICKS < n <= IPM_FIRST_BRICKS:
+        first = _ipm_first(layout, c, capacity, t0, left, should_stop)
+        if first is not None:
+            return first
     if method == "auto" and n:
         from .local import refute, residuals
         from .witness import layered_witness
@@ -235,6 +252,32 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     if sol is None:
         return _undecided(c, time.perf_counter() - t0, "lp-timeout")
     return _report(c, sol, capacity, "lp", time.perf_counter() - t0)
+
+
+def _ipm_first(layout: Layout, c: Contacts, capacity: float, t0: float, left, should_stop):
+    """:func:`analyze`'s order for mid-size layouts: the interior point LP decides; on a
+    stable answer the witness, in the time left, supplies utilisations (an upper bound on
+    the maximin ones, as always with the witness). None when the interior point method does
+    not converge (the usual order then runs)."""
+    from ..graphs import components
+    from .local import residuals
+    from .witness import layered_witness
+
+    _, labels = components(layout)
+    sol = solve_feasibility(c, labels.astype(np.int64), capacity, left(), should_stop)
+    if sol is None:
+        return None
+    decided = _report(c, sol, capacity, "ipm", time.perf_counter() - t0)
+    rest = left()
+    if not decided.stable or (rest is not None and rest <= 0):
+        return decided
+    w = layered_witness(c, layout.bricks[:, 2], capacity, rest, should_stop)
+    if w.timed_out or len(w.failing):
+        return decided
+    sol = ForceSolution(press=w.press, pull=w.pull, over=np.zeros(len(w.pull)),
+                        slack=residuals(c, w.press, w.pull, capacity), u=np.zeros(1),
+                        objective=0.0, status="layered witness after the interior point")
+    return _report(c, sol, capacity, "witness", time.perf_counter() - t0)
 
 
 def _report(c: Contacts, sol: ForceSolution, capacity: float, method: str,
