@@ -9,15 +9,30 @@ Three kinds of windows, cheapest first (see :func:`exact_lns` for the order of p
 * exact CP-SAT windows (:mod:`legocp.exact.window`). While the layout has more than one
   component, on a random secondary component (never the largest), centred on one of its
   bricks that touches another component in its layer (the paper's rule); once connected,
-  once the greedy windows have stalled, centred on a brick drawn with probability
-  inversely proportional to its area (small bricks are where bricks can be saved) times
-  its layer's excess over the layer's lower bound (see :func:`_improve_centre`).
+  once the greedy windows have stalled, brick-saving windows (the rule below).
+
+Brick-saving exact windows: the greedy re-tiler stalls because it tiles a layer largest
+brick first, which is not a minimum tiling, and it keeps only strict improvements. An
+exact window of one layer, 12 x 12 (:data:`IMPROVE_SHAPES`), re-tiles a region optimally
+under the connectivity the whole layout needs, in tens of milliseconds. Rule: draw
+:data:`IMPROVE_CANDIDATES` windows, each centred on a brick drawn with probability
+inversely proportional to its area (small bricks are where bricks can be saved) times its
+layer's excess over the layer's lower bound (:func:`_improve_centre`); for each, the
+region bound of its voxels (:func:`legocp.exact.window.region_brick_bound`, 2 to 3 ms);
+solve the one whose bricks exceed it the most, with the bound given to CP-SAT (it stops
+as soon as a solution meets it); if every candidate meets its bound, solve none (no
+window there can save a brick). Measured with equal CPU for both
+(experiments/bench_budget.py --clock cpu, experiments/reports/exact): at 10 x the default
+budget 1.8 % fewer bricks than greedy-only on the 25 BRICKS low models, 1.5 % on the 25
+medium ones, 1.7 % on 5 high ones; 4.1 % at 100 x on low; with the adaptive cube-like
+windows of before (6 x 6 x 4 growing while nothing improves) 0.1 to 0.4 % at 10 x.
 
 A window's answer is accepted only if the re-validated whole layout is lexicographically
 no worse in (components, bricks). One window a solve: several disjoint windows in one
 CP-SAT model were measured no cheaper (BRICKS low, 6 x 6 x 4 windows, CPU time: three in
-one model 0.97 times the three solved apart, six 1.3 times). Window sides adapt (the
-CP-SAT Primer's LNS chapter): they grow while solves finish fast and nothing improves,
+one model 0.97 times the three solved apart, six 1.3 times). Connecting windows' sides
+adapt (the CP-SAT Primer's LNS chapter), and brick-saving ones' with
+``improve_shapes=None``: they grow while solves finish fast and nothing improves,
 and shrink when a solve hits its time limit. The search stops on the time limit, an
 iteration limit, or ``patience`` windows without improvement; Ctrl-C returns the best
 layout so far.
@@ -41,7 +56,7 @@ import numpy as np
 
 from .exact.placements import run_ids
 from .graphs import owner_components, touching_other_component
-from .layout import Layout, LayoutError, owner_grid, validate_layout
+from .layout import Layout, LayoutError, expand_cells, owner_grid, validate_layout
 from .outcome import WindowOutcome
 from .retile import greedy_windows
 from .text import plural
@@ -52,6 +67,27 @@ __all__ = ["LnsState", "exact_lns", "greedy_lns", "auto_time_limit", "WindowSize
 #: (side, height) of the greedy windows, in the order they run; measured on BRICKS low
 #: and medium models, one-layer windows harvest fastest and 10 x 10 x 2 ones go deepest.
 GREEDY_SHAPES = ((8, 1), (10, 2), (6, 2))
+
+#: (x, y, z) sides of the brick-saving exact windows, in turn, once the greedy has stalled.
+#: One layer, 12 x 12: what the greedy cannot do is tile a layer's region optimally (it
+#: lays the largest brick first) while keeping every bond the layout needs, and CP-SAT
+#: closes such a window in 10 to 40 ms. Measured from greedy-stalled layouts of three
+#: BRICKS medium models, 90 windows each, 4 candidates (bricks saved / CPU seconds):
+#: 12x12x1 31 / 4.6 s, 16x16x1 59 / 10.3 s, 24x24x1 83 / 62 s, 6x6x4 11 / 4.5 s,
+#: 12x12x3 53 / 23 s, 16x16x2 80 / 36 s; the adaptive cube-like windows of before
+#: (6x6x4 growing to 16x16x6) 39 / 51 s. Windows across 2 or 3 layers (interfaces
+#: re-bonded) find savings too, but fewer per CPU second than one-layer windows.
+IMPROVE_SHAPES = ((12, 12, 1),)
+
+#: Brick-saving windows drawn per solve; the one whose bricks exceed the bound of their
+#: voxels the most is solved (:meth:`_Search._improve_window`). Measured as above on
+#: 16x16x1 windows: 1 candidate 33 bricks saved in 90 windows, 4: 59, 8: 72 (the bound
+#: costs 2 to 3 ms a candidate); 2 was worse than 4 at 10 x the default budget.
+IMPROVE_CANDIDATES = 4
+
+#: The brick-saving phase ends after this many draws in a row whose every candidate met
+#: its region bound (the layout is then at the bound wherever windows go: a solid box).
+CLOSED_STOP = 25
 
 #: Under the automatic budget, how many times longer the connecting phases may go on while
 #: the layout is disconnected (a few hard OP starts at low resolution connect only after
@@ -100,10 +136,15 @@ class LnsState:
     """The current layout as flat arrays: brick rows, owner grid, and a component label
     (a representative brick) per brick."""
 
-    def __init__(self, voxels: np.ndarray, layout: Layout, colour: np.ndarray | None = None):
+    def __init__(self, voxels: np.ndarray, layout: Layout, colour: np.ndarray | None = None,
+                 optional: np.ndarray | None = None):
         self.voxels = voxels
         self.colour = colour  # colour classes per voxel (legocp.colour.labels) or None
+        # voxels covered at most once (a hollow model's interior), or None: windows then
+        # also free the unused optional cells of their box (legocp.exact.optional)
+        self.optional = optional
         self.runs = run_ids(voxels)
+        self.n_runs = int(self.runs.max()) + 1
         self.rejected_invalid = 0  # window answers refused by the validator (a model bug)
         self.set_rows(layout.bricks)
 
@@ -111,6 +152,33 @@ class LnsState:
         self.rows = np.asarray(rows, dtype=np.int32)
         self.owner = owner_grid(self.voxels.shape, self.rows)
         self.n_components, self.labels = owner_components(self.owner, len(self.rows))
+        self._pairs = None  # the run graph's edges, built on the first window that needs it
+
+    def fixed_groups(self, is_freed: np.ndarray) -> tuple[int, np.ndarray]:
+        """:func:`legocp.exact.window.run_groups` of the bricks not freed (``is_freed``
+        per brick, one more False entry): from the run graph of the whole layout, built
+        once per layout, less the freed bricks' edges, with no pass over the grid (a
+        window on a BRICKS high model: 34 ms a window in ``run_groups``, 4 ms here)."""
+        import scipy.sparse as sp
+        from scipy.sparse.csgraph import connected_components
+
+        if self._pairs is None:
+            a, b, who = [], [], []
+            for axis in (0, 1):  # horizontal neighbours under one brick join their runs
+                o = np.moveaxis(self.owner, axis, 0)
+                r = np.moveaxis(self.runs, axis, 0)
+                same = (o[:-1] >= 0) & (o[:-1] == o[1:])
+                a.append(r[:-1][same])
+                b.append(r[1:][same])
+                who.append(o[:-1][same])
+            self._pairs = (np.concatenate(a), np.concatenate(b), np.concatenate(who))
+        a, b, who = self._pairs
+        keep = ~is_freed[who]
+        n = self.n_runs
+        g = sp.csr_matrix((np.ones(int(keep.sum()), np.int8), (a[keep], b[keep])),
+                          shape=(n, n))
+        count, labels = connected_components(g, directed=False)
+        return int(count), labels
 
     @property
     def objective(self) -> tuple[int, int]:
@@ -124,13 +192,37 @@ class LnsState:
         ids = np.unique(sub)
         return ids[ids >= 0]
 
-    def try_region(self, freed_ids: np.ndarray, **solve_options):
+    def region_bound(self, freed_ids: np.ndarray) -> int:
+        """:func:`legocp.exact.window.region_brick_bound` of the cells of ``freed_ids``,
+        computed on the bounding box of those bricks only (no pass over the whole grid)."""
+        from .exact.window import region_brick_bound
+
+        r = self.rows[freed_ids]
+        lo = r[:, :3].min(axis=0)
+        hi = np.max(r[:, :3] + np.column_stack([r[:, 3], r[:, 4], np.ones(len(r), r.dtype)]),
+                    axis=0)
+        is_freed = np.zeros(len(self.rows) + 1, dtype=bool)
+        is_freed[freed_ids] = True
+        return region_brick_bound(is_freed[self.owner[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]])
+
+    def try_region(self, freed_ids: np.ndarray, box=None, **solve_options):
         """Re-solve the cells of ``freed_ids``; apply the answer if no worse. Returns
-        ``(accepted, improved, result)``."""
+        ``(accepted, improved, result)``. With optional voxels, ``box`` (``(lo, hi)``)
+        adds the unused optional cells inside it to the freed cells."""
         is_freed = np.zeros(len(self.rows) + 1, dtype=bool)
         is_freed[freed_ids] = True
         freed = is_freed[self.owner]  # owner -1 maps to the last, False entry
         fixed_owner = np.where(freed, -1, self.owner)
+        opt = None
+        if self.optional is not None:
+            if box is not None:
+                (x0, y0, z0), (x1, y1, z1) = box
+                sl = np.s_[x0:x1, y0:y1, z0:z1]
+                freed[sl] |= self.optional[sl] & (self.owner[sl] < 0)
+            opt = self.optional
+            solve_options["optional"] = opt
+        else:
+            solve_options.setdefault("groups", self.fixed_groups(is_freed))
         res = solve_region(self.voxels, self.runs, fixed_owner, freed,
                            hint_rows=self.rows[freed_ids], labels=self.colour,
                            **solve_options)
@@ -139,7 +231,8 @@ class LnsState:
         # The whole layout stays legal exactly when the new bricks are a legal exact cover
         # of the freed voxels: check that with the one validator before anything changes.
         try:
-            validate_layout(freed, Layout.from_bricks(self.voxels.shape, res.rows))
+            validate_layout(freed, Layout.from_bricks(self.voxels.shape, res.rows),
+                            optional=None if opt is None else freed & opt)
         except LayoutError:
             self.rejected_invalid += 1
             return False, False, res
@@ -148,11 +241,55 @@ class LnsState:
         if (res.components, len(new_rows)) > before:
             return False, False, res
         old = self.rows
-        self.set_rows(new_rows)
+        if self.optional is None:
+            self._replace(is_freed, res.rows)
+        else:
+            self.set_rows(new_rows)
         if self.objective > before:  # the model predicted wrongly: never accept worse
             self.set_rows(old)
             return False, False, res
         return True, self.objective < before, res
+
+    def _replace(self, is_freed: np.ndarray, new: np.ndarray) -> None:
+        """:meth:`set_rows` with the kept bricks first and ``new`` after them, updating
+        the owner grid and the run graph's edges instead of rebuilding them from every
+        brick: only the kept bricks' ids shift (a gather) and the new bricks' cells are
+        written. On a BRICKS high model this took an accepted window's bookkeeping from
+        about 30 ms (every brick's cells expanded) to a few."""
+        keep = ~is_freed[:-1]
+        n_keep = int(keep.sum())
+        remap = np.append(np.cumsum(keep) - 1, -1).astype(np.int32)
+        remap[:-1][~keep] = -1  # freed cells: empty until the new bricks are written
+        owner = remap[self.owner]  # owner -1 maps to the appended -1
+        new = np.asarray(new, dtype=np.int32)
+        idx, x, y, z = expand_cells(new)
+        owner[x, y, z] = n_keep + idx
+        pairs = None
+        if self._pairs is not None:
+            a, b, who = self._pairs
+            k = keep[who]
+            na, nb, nw = _brick_pairs(self.runs, new, idx, x, y, z)
+            pairs = (np.concatenate([a[k], na]), np.concatenate([b[k], nb]),
+                     np.concatenate([remap[who[k]], n_keep + nw]))
+        self.rows = np.concatenate([self.rows[keep], new])
+        self.owner = owner
+        self.n_components, self.labels = owner_components(self.owner, len(self.rows))
+        self._pairs = pairs
+
+
+def _brick_pairs(runs, rows, idx, x, y, z):
+    """The run graph's edges that ``rows`` make (cells ``idx, x, y, z`` of
+    :func:`legocp.layout.expand_cells`): each pair of horizontally adjacent cells of one
+    brick joins their runs, as in :meth:`LnsState.fixed_groups`."""
+    r = rows[idx]
+    a, b, who = [], [], []
+    for axis in (0, 1):
+        inner = (x if axis == 0 else y) < r[:, axis] + r[:, 3 + axis] - 1
+        xs, ys, zs = x[inner], y[inner], z[inner]
+        a.append(runs[xs, ys, zs])
+        b.append(runs[xs + (axis == 0), ys + (axis == 1), zs])
+        who.append(idx[inner])
+    return np.concatenate(a), np.concatenate(b), np.concatenate(who).astype(np.int32)
 
 
 @dataclass
@@ -210,9 +347,7 @@ def _improve_centre(state: LnsState, rng, layer_bound: np.ndarray | None = None)
     the layer's own tiling, :func:`legocp.bounds.layer_fractional_bounds`), shared among
     the layer's bricks: a layer far above its bound is where a window can still save
     bricks, while a layer at its bound can only gain when its neighbours change (the
-    1/4). The window (6 x 6 x 4 by default) spans the layers around the centre, so it
-    re-bonds the interfaces of the layer, which the one- and two-layer greedy windows
-    cannot.
+    1/4).
     """
     rows = state.rows
     w = 1.0 / (rows[:, 3] * rows[:, 4]).astype(float)
@@ -229,9 +364,10 @@ class _Search:
     """Counters, clock, trace and the current layout of one LNS run."""
 
     def __init__(self, voxels, layout, time_limit, rng, deterministic, progress, trace,
-                 connect_limit=None, colour=None):
+                 connect_limit=None, colour=None, optional=None):
         self.voxels = voxels
         self.colour = colour  # colour classes that every window keeps, or None
+        self.optional = optional  # voxels covered at most once (hollow), or None
         self.t0 = time.perf_counter()
         self.time_limit = time_limit
         # the deadline of the phases that connect (components come first)
@@ -248,9 +384,21 @@ class _Search:
         self.t_connected = None
         self.trace: list | None = [] if trace else None
         self.layer_bound: np.ndarray | None = None  # per-layer bounds guiding the windows
+        self.candidates = 1  # brick-saving windows drawn per solve, the largest gap solved
+        self.shapes: tuple | None = None  # brick-saving window sides in turn (None: sizer)
+        self.closed = 0  # brick-saving windows skipped: their bricks met the region bound
+        self.n_drawn = 0
+        self.closed_run = 0  # consecutive draws whose every candidate met its bound
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.t0
+
+    def built(self, rows) -> np.ndarray:
+        """The voxels the greedy windows and Algorithm 2 re-tile: all of them, or with
+        optional voxels the covered ones (those kinds neither add nor drop voxels)."""
+        if self.optional is None:
+            return self.voxels
+        return owner_grid(self.voxels.shape, rows) >= 0
 
     def _mark(self, components: int, bricks: int) -> None:
         if components == 1 and self.t_connected is None:
@@ -277,7 +425,7 @@ class _Search:
                 if left <= 0 and not first:
                     break
                 first = False
-                self.rows, st = greedy_windows(self.voxels, self.rows,
+                self.rows, st = greedy_windows(self.built(self.rows), self.rows,
                                                n_windows=max(1000, len(self.rows)),
                                                side=side, height=height,
                                                time_limit=max(left, 1e-3),
@@ -293,7 +441,7 @@ class _Search:
             if len(self.rows) > 0.998 * before or self.elapsed() >= limit:
                 break
         self.state = LnsState(self.voxels, Layout.from_bricks(self.voxels.shape, self.rows),
-                              self.colour)
+                              self.colour, self.optional)
 
     def reassemble(self, warm: str) -> None:
         """While disconnected: the paper's Algorithm 2 windows (milliseconds each), kept
@@ -307,7 +455,8 @@ class _Search:
         # up to 40% of the budget from the start (at least one window); no clock when
         # deterministic: Algorithm 2's own bound of components + 20 windows then
         limit = None if self.deterministic else 0.4 * self.connect_limit - self.elapsed()
-        out = heuristic_reassembly(self.voxels, state.layout(), warm=warm, monotone=True,
+        out = heuristic_reassembly(self.built(state.rows), state.layout(), warm=warm,
+                                   monotone=True,
                                    labels=self.colour,
                                    seed=int(self.rng.integers(1 << 30)),
                                    time_limit=None if limit is None else max(limit, 0.0))
@@ -318,6 +467,32 @@ class _Search:
         self._mark(state.n_components, len(state.rows))
         if out.interrupted:
             raise KeyboardInterrupt
+
+    def _improve_window(self, state, rng, sizer):
+        """The brick-saving window to solve: ``(lo, hi, brick ids, region bound)``, or None.
+
+        Draws :attr:`candidates` windows (centres by :func:`_improve_centre`, sides from
+        :attr:`shapes` in turn or the sizer) and keeps the one whose bricks exceed the
+        region bound of their voxels (:func:`legocp.exact.window.region_brick_bound`) the
+        most; None when every one meets its bound (no window there can save a brick).
+        Without a bound (optional voxels) the first candidate, bound None.
+        """
+        best = None
+        for _ in range(max(1, self.candidates)):
+            dims = sizer.dims()
+            if self.shapes:
+                dims = self.shapes[self.n_drawn % len(self.shapes)]
+            self.n_drawn += 1
+            lo, hi = _window_box(_improve_centre(state, rng, self.layer_bound), dims,
+                                 self.voxels.shape)
+            ids = state.box_bricks(lo, hi)
+            if state.optional is not None or len(ids) == 0:
+                return lo, hi, ids, None
+            bound = state.region_bound(ids)
+            gap = len(ids) - bound
+            if gap > 0 and (best is None or gap > best[0]):
+                best = (gap, lo, hi, ids, bound)
+        return None if best is None else best[1:]
 
     def exact(self, sizer, connect_only: bool, window_time, workers, max_windows, patience,
               parameters) -> None:
@@ -340,15 +515,29 @@ class _Search:
             if connect_only and not connecting:
                 break
             rng = self.rng
-            centre = (_connect_centre(state, rng) if connecting
-                      else _improve_centre(state, rng, self.layer_bound))
-            lo, hi = _window_box(centre, sizer.dims(), self.voxels.shape)
+            bound = None
+            if connecting:
+                lo, hi = _window_box(_connect_centre(state, rng), sizer.dims(),
+                                     self.voxels.shape)
+                ids = state.box_bricks(lo, hi)
+            else:
+                pick = self._improve_window(state, rng, sizer)
+                if pick is None:  # every candidate already meets its bound: nothing to save
+                    self.tried += 1
+                    self.closed += 1
+                    self.since += 1
+                    self.closed_run += 1
+                    if self.closed_run >= CLOSED_STOP:
+                        break  # the layout meets the bound wherever windows are drawn
+                    continue
+                self.closed_run = 0
+                lo, hi, ids, bound = pick
             wall = 1e9 if self.deterministic else remaining
-            ok, better, res = state.try_region(state.box_bricks(lo, hi),
+            ok, better, res = state.try_region(ids, box=(lo, hi),
                                                time_limit=window_time, wall_limit=wall,
                                                workers=workers,
                                                seed=int(rng.integers(1 << 30)),
-                                               parameters=parameters)
+                                               parameters=parameters, brick_bound=bound)
             self.tried += 1
             self.spent += res.seconds
             self.accepted += ok
@@ -370,12 +559,18 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
               parameters: dict | None = None, sizer: "WindowSizer | None" = None,
               greedy: bool = True, greedy_share: float = 1.0, warm: str = "op",
               labels: np.ndarray | None = None, exact: bool = True,
-              target: str = "gap", **_ignored):
+              target: str = "gap", optional: np.ndarray | None = None,
+              candidates: int | None = None, improve_shapes: tuple | None = (),
+              **_ignored):
     """Improve ``layout`` with greedy, then exact CP-SAT windows. Returns a ``WindowOutcome``.
 
     exact : bool
         False: no CP-SAT window at all (``--windows greedy``): Algorithm 2 while
         disconnected, then greedy cycles until one saves under 0.2 %.
+    candidates, improve_shapes : int, tuple
+        Brick-saving windows drawn per solve (default :data:`IMPROVE_CANDIDATES`) and
+        their sides in turn (default :data:`IMPROVE_SHAPES`; None: the adaptive
+        ``sizer``), see the module docstring.
     target : str
         Where brick-saving exact windows are centred: ``"gap"`` (default), bricks drawn
         inversely to their area and in proportion to their layer's excess over its lower
@@ -414,6 +609,13 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         Continue reducing bricks once connected.
     greedy, greedy_share : bool, float
         Run greedy re-tiling windows (:mod:`legocp.retile`) within this share of the time.
+    optional : (X, Y, Z) bool, optional
+        Voxels a layout covers at most once (a hollow model's interior); the others
+        exactly once. ``layout`` covers a subset of them; the exact windows may add or
+        drop optional voxels (:mod:`legocp.exact.optional`), the greedy windows and
+        Algorithm 2 re-tile the covered voxels only. Acceptance is unchanged: the whole
+        layout is re-validated (``validate_layout(voxels, layout, optional=optional)``)
+        and kept only if no worse in (components, bricks).
     """
     if target not in ("gap", "area"):
         raise ValueError(f"unknown window target {target!r}; choose 'gap' or 'area'")
@@ -424,7 +626,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
                                          CONNECT_EXTRA_SECONDS)
     search = _Search(voxels, layout, time_limit, np.random.default_rng(seed),
                      deterministic=max_windows is not None, progress=progress, trace=trace,
-                     connect_limit=connect_limit, colour=labels)
+                     connect_limit=connect_limit, colour=labels, optional=optional)
     search._mark(owner_components(layout.owner, layout.n_bricks)[0], layout.n_bricks)
     # Connect windows start small: under a tight budget the first one must finish (5 x 5 x 3
     # connected 40 of 40 OP runs of five hard BRICKS low models in 0.055 s, 6 x 6 x 4 37).
@@ -434,7 +636,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
                 patience=patience, parameters=parameters)
     interrupted = False
     try:
-        search.state = LnsState(voxels, layout, labels)
+        search.state = LnsState(voxels, layout, labels, optional)
         search.reassemble(warm)  # components come first: connecting gets the first time
         if greedy:
             # half the share while exact connect windows must follow, else the whole share:
@@ -452,16 +654,19 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
             if target == "gap":
                 from .bounds import layer_fractional_bounds
 
-                search.layer_bound = layer_fractional_bounds(voxels)
+                search.layer_bound = layer_fractional_bounds(search.built(search.state.rows))
+            search.candidates = IMPROVE_CANDIDATES if candidates is None else candidates
+            search.shapes = IMPROVE_SHAPES if improve_shapes == () else improve_shapes
             search.exact(sizer, connect_only=False, **opts)
     except KeyboardInterrupt:
         interrupted = True
     state = search.state or LnsState(voxels, Layout.from_bricks(voxels.shape, search.rows),
-                                     labels)
+                                     labels, optional)
     layout_out = state.layout()
-    validate_layout(voxels, layout_out)
+    validate_layout(voxels, layout_out, optional=optional)
     stats = {"windows_tried": search.tried, "windows_accepted": search.accepted,
-             "windows_improved": search.improved, "greedy_windows_tried": search.g_tried,
+             "windows_improved": search.improved, "windows_closed": search.closed,
+             "greedy_windows_tried": search.g_tried,
              "greedy_windows_accepted": search.g_accepted,
              "reassembly_windows_tried": search.r_tried,
              "reassembly_windows_accepted": search.r_accepted,

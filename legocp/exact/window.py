@@ -53,7 +53,7 @@ from ..layout import expand_cells
 from .placements import enumerate_placements, never_attachable
 
 __all__ = ["RegionResult", "WindowModel", "build_region_model", "solve_region", "run_groups",
-           "DEFAULT_PARAMETERS", "WINDOW_PARAMETERS"]
+           "region_brick_bound", "DEFAULT_PARAMETERS", "WINDOW_PARAMETERS"]
 
 #: CP-SAT parameters of every region solve, over CP-SAT's defaults. Measured on BRICKS
 #: low models: the LP relaxation is what proves windows optimal (at linearization level 0
@@ -155,14 +155,28 @@ class WindowModel:
 def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
                        freed: np.ndarray, hint_rows: np.ndarray | None = None, *,
                        drop_unattachable: bool = True, connectivity: bool = True,
-                       labels: np.ndarray | None = None) -> WindowModel:
+                       labels: np.ndarray | None = None,
+                       placement_cost=None, optional: np.ndarray | None = None,
+                       groups: tuple | None = None) -> WindowModel:
     """The CP-SAT model of :func:`solve_region`, written straight into its protocol buffer.
 
     Every block of variables, the exact covers, the flow and the hint are filled from
     numpy arrays with one call per constraint at most (a variable block is one
     ``extend``), never one Python call per variable: on BRICKS low windows of 6 x 6 x 4
     that took the build from about 40 % of a window's time to a few per cent.
+
+    ``placement_cost`` (see :func:`solve_region`) maps the ``(m, 5)`` placements to ``(m,)``
+    non-negative integer costs, added to each placement's cost of one brick.
+    ``groups``: :func:`run_groups` of ``(runs, fixed_owner)`` when the caller has it (the
+    LNS computes it from its run graph without a pass over the grid).
     """
+    if optional is not None:  # hollow models (runs of the covered cells, not voxels)
+        if placement_cost is not None:
+            raise ValueError("placement_cost is not supported with optional cells")
+        from .optional import build_optional_model
+
+        return build_optional_model(voxels, fixed_owner, freed, optional, hint_rows,
+                                    drop_unattachable=drop_unattachable, labels=labels)
     shape = voxels.shape
     cells = np.argwhere(freed)
     n_free = len(cells)
@@ -189,14 +203,15 @@ def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.nda
         hint_idx = remap[hint_idx]
     m = len(P)
 
-    # Cells of placements, numbered as freed voxels.
+    # Cells of placements, numbered as freed voxels (C order: the same numbers on the
+    # freed voxels' box as on the whole grid, which a window must not pay for).
     pidx, x, y, z = expand_cells(P)
-    cell_id = np.full(shape, -1, dtype=np.int64)
-    cell_id[freed] = np.arange(n_free)
-    cid = cell_id[x, y, z]
+    cell_id = np.full(sub.shape, -1, dtype=np.int64)
+    cell_id[sub] = np.arange(n_free)
+    cid = cell_id[x - lo[0], y - lo[1], z - lo[2]]
 
     # Groups: components of the fixed run graph; touched groups become flow nodes.
-    n_groups, group_of_run = run_groups(runs, fixed_owner)
+    n_groups, group_of_run = run_groups(runs, fixed_owner) if groups is None else groups
     g_cell = group_of_run[runs[x, y, z]]
     touched, g_local = np.unique(g_cell, return_inverse=True)
     k = len(touched)
@@ -271,9 +286,16 @@ def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.nda
             lin.coeffs.extend(cs.tolist())
             lin.domain.extend([1, 1])
     weight = n_free + 1
+    coeffs = [1] * m
+    cost = None if placement_cost is None or not m else np.asarray(placement_cost(P), np.int64)
+    if cost is not None and cost.any():
+        # a placement costs 1 + cost; a component outweighs the most that an exact cover
+        # can pick (n_free placements at most)
+        coeffs = (cost + 1).tolist()
+        weight = n_free * (int(cost.max()) + 1) + 1
     obj = proto.objective
     obj.vars.extend(range(m))
-    obj.coeffs.extend([1] * m)
+    obj.coeffs.extend(coeffs)
     if flow:
         obj.vars.extend(range(r0, r0 + k))
         obj.coeffs.extend([weight] * k)
@@ -309,7 +331,9 @@ def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
                  presolve: bool | None = None, drop_unattachable: bool = True,
                  connectivity: bool = True, parameters: dict | None = None,
                  wall_limit: float | None = None, labels: np.ndarray | None = None,
-                 objective_bound: int | None = None, tuned: bool | None = None
+                 objective_bound: int | None = None, tuned: bool | None = None,
+                 placement_cost=None, optional: np.ndarray | None = None,
+                 brick_bound: int | None = None, groups: tuple | None = None
                  ) -> RegionResult:
     """Re-solve the ``freed`` voxels exactly, the bricks of ``fixed_owner`` staying as they are.
 
@@ -347,13 +371,37 @@ def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
         solution meets it.
     tuned : bool, optional
         Apply :data:`WINDOW_PARAMETERS`; default: when a hint is given.
+    placement_cost : callable, optional
+        ``(m, 5)`` placement rows -> ``(m,)`` non-negative integer costs, in bricks: the
+        objective becomes (components, bricks + total cost of the chosen placements);
+        costs multiplied by (freed voxels + 1) make it (components, cost, bricks). Used
+        by :mod:`legocp.stable` to steer windows towards bonds across a failing joint.
+    optional : (X, Y, Z) bool, optional
+        Freed cells in this mask are covered at most once, the others exactly once (a
+        hollow model's interior): :func:`legocp.exact.optional.build_optional_model`,
+        which ignores ``runs`` and ``connectivity`` (it always minimises components).
+    brick_bound : int, optional
+        A lower bound on the bricks of any exact cover of ``freed``
+        (:func:`region_brick_bound`): with one component's weight it bounds the objective
+        (the objective's domain), so a solve stops as soon as its solution meets it.
+        Ignored with ``optional`` or ``placement_cost``.
+    groups : (int, (runs,) int), optional
+        :func:`run_groups` of ``(runs, fixed_owner)``, if the caller has it.
     """
     t0 = time.perf_counter()
     wm = build_region_model(voxels, runs, fixed_owner, freed, hint_rows,
                             drop_unattachable=drop_unattachable, connectivity=connectivity,
-                            labels=labels)
+                            labels=labels, placement_cost=placement_cost,
+                            optional=optional, groups=groups)
     proto = wm.proto
     t_build = time.perf_counter() - t0
+    if brick_bound is not None and optional is None and placement_cost is None and wm.k:
+        # Some touched group holds a root (k >= 1), so the objective is at least one
+        # component's weight plus the bricks. Given as the objective's domain: as a linear
+        # constraint over the objective's terms it made 6 x 6 x 4 windows (BRICKS low,
+        # CPU) 1.8 x slower; as the domain, no slower.
+        obj = proto.objective
+        obj.domain.extend([int(wm.weight + int(brick_bound) - obj.offset), 1 << 40])
     if objective_bound is not None:
         lin = proto.constraints.add().linear
         lin.vars.extend(proto.objective.vars)
@@ -393,6 +441,29 @@ def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
     return RegionResult(name, rows, comps, obj, bnd, wm.weight, time.perf_counter() - t0,
                         wm.n_free, len(wm.placements), wm.k, t_build,
                         resp.deterministic_time)
+
+
+def region_brick_bound(freed: np.ndarray) -> int:
+    """A lower bound on the bricks of every exact cover of the ``freed`` voxels.
+
+    The fast bound of :func:`legocp.bounds.brick_lower_bound` (per 4-connected region of
+    each layer, the larger of the fractional and the dual-ascent bound; no solver) on the
+    freed voxels' bounding box. It holds whatever the fixed bricks, the colour classes or
+    the connectivity (each only removes covers). A window whose current bricks already
+    meet it cannot save a brick: the LNS skips it without building a model (about 3 ms
+    against 10 to 100 ms for a solve; see :func:`legocp.lns._Search.exact`).
+
+    >>> region_brick_bound(np.ones((8, 8, 2), dtype=bool))
+    8
+    """
+    from ..bounds import brick_lower_bound  # bounds loads no OR-Tools for the fast bound
+
+    cells = np.argwhere(freed)
+    if len(cells) == 0:
+        return 0
+    lo, hi = cells.min(axis=0), cells.max(axis=0) + 1
+    crop = np.ascontiguousarray(freed[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]], dtype=bool)
+    return int(brick_lower_bound(crop, fast=True)["bound"])
 
 
 def _hint_flows(k, edges, edge_members, used):
