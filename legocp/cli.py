@@ -126,7 +126,7 @@ def default_model() -> Path:
 #: (``legocp --help`` in under 0.3 s); tests/test_startup.py checks that they match
 #: legocp.solve.WARM_CHOICES, legocp.solve.WINDOW_SOLVERS and
 #: legocp.exact.whole.MAX_WHOLE_VOXELS.
-WARM_CHOICES = ("op", "random", "none")
+WARM_CHOICES = ("op", "random", "layers", "none")
 WINDOW_CHOICES = ("exact", "greedy", "heuristic", "none")
 MAX_WHOLE_VOXELS = 5000
 
@@ -136,7 +136,9 @@ def _add_solve(p: argparse.ArgumentParser) -> None:
                    "default: the bundled model")
     p.add_argument("--warm", choices=WARM_CHOICES, default="op",
                    help="warm start: op (outside-in priorities), random (the paper's "
-                        "baseline), or none: the old name of --prove-optimal, with "
+                        "baseline), layers (each layer's fewest bricks by CP-SAT in half "
+                        "the budget, OP where unsolved), or none: the old name of "
+                        "--prove-optimal, with "
                         "--time-limit its seconds (default: op)")
     p.add_argument("--prove-optimal", type=_positive_float, nargs="?", const=60.0,
                    default=None, metavar="S",
@@ -208,11 +210,19 @@ def _add_solve(p: argparse.ArgumentParser) -> None:
                         "measured on BRICKS), OP on the solid then hollowed, OP on the "
                         "shell alone (fewest voxels), or solid and shell, the better after "
                         "connecting (default: pruned)")
+    g.add_argument("--hollow-interior-windows", action="store_true",
+                   help="with --hollow: exact windows that may add and drop interior "
+                        "voxels in the brick search (legocp.exact.optional; measured no "
+                        "better on BRICKS at the default budget)")
     if "--stable" not in p._option_string_actions:  # the physics options may define it
         g.add_argument("--stable", action="store_true",
-                       help="with --hollow: add supports under bricks the stability "
-                            "analysis finds failing (on --support), keep a stable layout")
-        p.set_defaults(stable_needs_hollow=True)
+                       help="make the layout stand on --support: a solid's bricks are "
+                            "re-bonded where the stability analysis finds it failing "
+                            "(legocp.stable); with --hollow, supports are added under "
+                            "failing bricks")
+    p.add_argument("--stable-time", type=_positive_float, default=None, metavar="S",
+                   help="with --stable on a solid: seconds for the re-bonding search "
+                        "(default: 10; it stops once the layout stands)")
     p.add_argument("--no-physics", dest="physics", action="store_false",
                    help="skip the static stability analysis of the result")
     _add_colour_options(p)
@@ -372,6 +382,7 @@ def _hollow_solver(args):
         return solve_hollow(voxels, args.hollow, stable=args.stable,
                             support=physics or "table", physics=physics is not None,
                             physics_time=physics_time, warm_mode=args.hollow_warm,
+                            interior_windows=getattr(args, "hollow_interior_windows", False),
                             windows=windows, **options)
 
     return run
@@ -399,8 +410,11 @@ def _run_solve(args) -> int:
     _check_size(voxels, args)
     if args.hollow is not None:  # --hollow K: legocp.hollow, with the same options
         solve = _hollow_solver(args)
-    elif args.stable and getattr(args, "stable_needs_hollow", False):
-        raise UserError("--stable needs --hollow K (supports come from the interior)")
+    if args.stable and not args.physics:
+        raise UserError("--stable needs the stability analysis: drop --no-physics")
+    # --stable on a solid: legocp.stable inside legocp.solve.solve (hollow: its own stand)
+    stable_options = ({"stable": True, "stable_time": args.stable_time}
+                      if args.stable and args.hollow is None else {})
     progress = Progress("solve", enabled=False if args.quiet else None)
     try:
         result = solve(voxels, warm=args.warm, windows=args.windows, seed=args.seed,
@@ -412,7 +426,8 @@ def _run_solve(args) -> int:
                        bound_time=args.bound_time,
                        labels=None if shape is None else shape.labels,
                        physics=args.support if args.physics else None,
-                       physics_time=args.physics_time, prove_optimal=args.prove_optimal)
+                       physics_time=args.physics_time, prove_optimal=args.prove_optimal,
+                       **stable_options)
     except NoLayoutFound as exc:
         # a search that ran out of time is not bad input: the "no connected layout" code
         print(f"legocp solve: {exc}", file=sys.stderr)
@@ -699,10 +714,15 @@ def _add_render(p: argparse.ArgumentParser) -> None:
                         "the faded layer below")
     p.add_argument("--size", type=_size_type, default=None, metavar="WxH",
                    help="picture size in pixels (default: 1200x900)")
-    p.add_argument("--azimuth", type=float, default=-120.0,
-                   help="view direction about the vertical, degrees (default: -120)")
+    p.add_argument("--azimuth", type=float, default=None,
+                   help="view direction about the vertical, degrees (default: -120; with "
+                        "--cut, facing the cut: -30 for x, 60 for y)")
     p.add_argument("--elevation", type=float, default=None,
                    help="view elevation, degrees (default: 30 for the model, 55 for layers)")
+    p.add_argument("--cut", nargs="?", const="y", choices=["x", "y"], default=None,
+                   help="section view: only the bricks on the low side of the middle of x "
+                        "or y (default y), seen from the cut; a hollow layout's shell grey, "
+                        "its supports (bricks using interior voxels) orange")
 
 
 def _run_render(args) -> int:
@@ -723,13 +743,31 @@ def _run_render(args) -> int:
             from .colour.colored import colour_rgb_of_codes
 
             brick_rgb = colour_rgb_of_codes(stored)
+    azimuth = -120.0 if args.azimuth is None else args.azimuth
+    caption: bool | str = True
+    if args.cut:  # section view (legocp.hollow.cut_open): shell grey, supports orange
+        from .hollow import CUT_AZIMUTH, cut_open, layout_interior
+        from .source import SourceError
+
+        axis = "xy".index(args.cut)
+        try:
+            interior = layout_interior(args.layout, args.voxels)
+        except SourceError as exc:
+            raise UserError(str(exc)) from None
+        total = layout.n_bricks
+        layout, brick_rgb = cut_open(layout, interior, axis)
+        if not layout.n_bricks:
+            raise UserError(f"--cut {args.cut}: no brick lies wholly below the middle")
+        azimuth = CUT_AZIMUTH[axis] if args.azimuth is None else args.azimuth
+        caption = (f"cut at the middle of {args.cut}: {layout.n_bricks} of {total} bricks"
+                   + (", supports orange" if interior is not None else ""))
     if args.out:
-        render_model(layout, args.out, size=size, azimuth=args.azimuth,
+        render_model(layout, args.out, size=size, azimuth=azimuth,
                      elevation=30.0 if args.elevation is None else args.elevation,
-                     brick_rgb=brick_rgb)
+                     brick_rgb=brick_rgb, caption=caption)
         print(f"{args.out} written ({size[0]}x{size[1]})")
     if args.layers:
-        paths = render_layers(layout, args.layers, size=size, azimuth=args.azimuth,
+        paths = render_layers(layout, args.layers, size=size, azimuth=azimuth,
                               elevation=55.0 if args.elevation is None else args.elevation,
                               brick_rgb=brick_rgb)
         print(f"{plural(len(paths), 'layer picture')} written to {args.layers} "

@@ -101,12 +101,16 @@ class SolveResult:
                         "components_bound": b["components"],
                         "unavoidable": b["unavoidable"], "bound_seconds": b["seconds"],
                         "brick_bound_seconds": b["bricks_seconds"]})
+        # the search's own counts of bricks and components describe its layout, which
+        # --stable and --prove-optimal may change afterwards: the metrics' figures win
         out.update({k: v for k, v in self.solver_info.get("window_stats", {}).items()
-                    if k != "trace"})
+                    if k != "trace" and k not in out})
         if "colour" in m:  # a coloured solve (labels): colours used, error, split bricks
             out["colour"] = m["colour"]
         if "hollow" in m:  # solve --hollow K: shell, supports, columns (legocp.hollow)
             out["hollow"] = m["hollow"]
+        if "stable_search" in m:  # solve --stable on a solid (legocp.stable)
+            out["stable_search"] = m["stable_search"]
         if "physics" in m:  # legocp.physics: stable, max_utilisation, failing joints
             out.update({k: v for k, v in m["physics"].items() if not k.endswith("_list")})
         return out
@@ -145,11 +149,17 @@ class SolveResult:
                 "proven optimal" if ws["proven_optimal"] else
                 f"not proven optimal in {ws['whole_seconds']:.1f} s ({ws['whole_status']})"
                 + ("" if ws["certified_bricks_bound"] is None else
-                   f", certified bound {plural(ws['certified_bricks_bound'], 'brick')}")))
+                   f", certified bound {plural(ws['certified_bricks_bound'], 'brick')}"
+                   + (f" ({ws['certified_bound_kind']})" if ws.get("certified_bound_kind")
+                      else ""))))
         if "physics" in m:
             from .physics.report import describe
 
             lines.extend(describe(m["physics"]))
+        if "stable_search" in m:  # solve --stable (legocp.stable)
+            from .stable import describe_search
+
+            lines.append(describe_search(m["stable_search"]))
         if "hollow" in m:  # solve --hollow K (legocp.hollow)
             h = m["hollow"]
             lines.append(f"  hollow K={h['k']}: shell {plural(h['shell_voxels'], 'voxel')} + "
@@ -169,6 +179,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
           prove_time: float = 10.0, bound_time: float = 0.0,
           labels: np.ndarray | None = None, physics: str | None = "table",
           physics_time: float | None = None, prove_optimal: float | None = None,
+          stable: bool = False, stable_time: float | None = None,
           **window_options) -> SolveResult:
     """Solve ``voxels``: warm start, then window re-solving, then metrics.
 
@@ -209,6 +220,11 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     ``max_utilisation`` and the failing counts go into ``metrics["physics"]``. Its LP gets
     ``physics_time`` seconds (default: a fifth of the solve's, at least
     :data:`PHYSICS_MIN_SECONDS`); past them it is undecided.
+
+    ``stable`` (with ``physics``) re-bonds the searched layout where the analysis finds it
+    failing (:func:`legocp.stable.make_stable`, within ``stable_time`` seconds, default
+    :data:`legocp.stable.STABLE_SECONDS`; inside the solve's ``seconds``); what it did goes
+    into ``metrics["stable_search"]``.
     """
     if warm not in WARM_CHOICES:
         raise ValueError(f"unknown warm start {warm!r}; choose from {sorted(WARM_CHOICES)}")
@@ -234,12 +250,22 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         from .bounds import BackgroundBound
 
         background = BackgroundBound(voxels)
+    warm_kw = {}
+    if start == "layers":  # CP-SAT tilings: a share of the budget (legocp.warm.layers)
+        from .warm.layers import LAYERS_SHARE
+
+        warm_kw = {"workers": workers, "time_limit": None if time_limit is None
+                   else LAYERS_SHARE * time_limit}
     layout = WARM_STARTS[start](voxels, seed=seed, surface=border, schedule=schedule,
-                                progress=progress, **label_kwargs(WARM_STARTS[start], labels))
+                                progress=progress, **label_kwargs(WARM_STARTS[start], labels),
+                                **warm_kw)
     warm_seconds = time.perf_counter() - t0
+    search_limit = time_limit
+    if start == "layers" and time_limit is not None:  # a given limit covers both
+        search_limit = max(time_limit - warm_seconds, 0.1 * time_limit)
     outcome = WINDOW_SOLVERS[windows](voxels, layout, seed=seed, surface=border,
                                       schedule=schedule, progress=progress, warm=start,
-                                      time_limit=time_limit, workers=workers,
+                                      time_limit=search_limit, workers=workers,
                                       **label_kwargs(WINDOW_SOLVERS[windows], labels),
                                       **window_options)
     if prove_optimal is not None and not outcome.interrupted:
@@ -259,8 +285,24 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
                            "certified_components_bound": po.components_bound,
                            "objective_bound": po.objective_bound,
                            "whole_improved": po.improved,
+                           # which bound certifies: layers-fast, layers, connected, whole
+                           "certified_bound_kind": po.stats.get("bound_kind"),
                            "whole_seconds": round(po.seconds, 4)}
     outcome.stats.update(whole_stats)
+    stable_stats = None
+    stable_reports: list = []  # the analysis of the layout --stable returns
+    if stable and physics is not None and not outcome.interrupted:
+        from .stable import STABLE_SECONDS, make_stable
+
+        try:
+            outcome.layout, stable_stats = make_stable(
+                voxels, outcome.layout, support=physics, seed=seed, workers=workers,
+                time_limit=STABLE_SECONDS if stable_time is None else stable_time,
+                progress=progress, physics_time=physics_time, labels=labels,
+                reports=stable_reports)
+            outcome.interrupted = stable_stats["interrupted"]
+        except KeyboardInterrupt:  # in its first analysis: the searched layout stays
+            outcome.interrupted = True
     split = 0
     if labels is not None:
         from .colour.labels import split_mixed_bricks
@@ -275,6 +317,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
             "seed": seed, "schedule": schedule, "warm_seconds": warm_seconds,
             "seconds": seconds, "window_stats": outcome.stats}
     metrics["seconds"] = seconds
+    if stable_stats is not None:
+        metrics["stable_search"] = stable_stats
     if labels is not None:
         metrics["colour"] = {"classes": int(len(np.unique(labels[labels >= 0]))),
                              "split_bricks": split}
@@ -283,8 +327,12 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         from .physics import analyze
 
         try:
-            report = analyze(outcome.layout, physics, time_limit=max(
-                0.2 * seconds, PHYSICS_MIN_SECONDS) if physics_time is None else physics_time)
+            if stable_reports and not split:  # --stable analysed this very layout
+                report = stable_reports[0]
+            else:
+                report = analyze(outcome.layout, physics, time_limit=max(
+                    0.2 * seconds, PHYSICS_MIN_SECONDS) if physics_time is None
+                    else physics_time)
             metrics["physics"] = report.record(outcome.layout.bricks)
         except KeyboardInterrupt:  # the layout is complete: return it, without the analysis
             interrupted = True
