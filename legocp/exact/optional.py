@@ -50,7 +50,7 @@ from ortools.sat.python import cp_model_helper as cmh
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from ..layout import expand_cells
-from .placements import enumerate_placements, never_attachable, run_ids
+from .placements import run_ids
 
 __all__ = ["build_optional_model"]
 
@@ -79,34 +79,14 @@ def build_optional_model(voxels: np.ndarray, fixed_owner: np.ndarray, freed: np.
     -------
     legocp.exact.window.WindowModel
     """
-    from .window import WindowModel, _add_vars, _row_keys, run_groups
+    from .window import WindowModel, _add_vars, run_groups, window_placements
 
     shape = voxels.shape
     fo = freed & optional
     fm = freed & ~optional
-    cells = np.argwhere(freed)
-    n_free = len(cells)
-    lo = cells.min(axis=0)
-    hi = cells.max(axis=0) + 1
-    sub = freed[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
-    sub_labels = None if labels is None else labels[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
-    P = enumerate_placements(sub, labels=sub_labels)
-    P[:, :3] += lo.astype(np.int32)
-    hint_idx = np.zeros(0, dtype=np.int64)
-    if hint_rows is not None and len(hint_rows):
-        keys = _row_keys(P, shape)
-        order = np.argsort(keys)
-        hk = _row_keys(np.asarray(hint_rows), shape)
-        pos = np.searchsorted(keys[order], hk)
-        if np.any(pos >= len(P)) or np.any(keys[order][np.minimum(pos, len(P) - 1)] != hk):
-            raise ValueError("hint bricks must be placements inside the freed voxels")
-        hint_idx = order[pos]
-    if drop_unattachable and len(P):
-        keep = ~never_attachable(voxels, P)
-        keep[hint_idx] = True
-        remap = np.cumsum(keep) - 1
-        P = P[keep]
-        hint_idx = remap[hint_idx]
+    P, hint_idx, _, sub = window_placements(voxels, freed, hint_rows, drop_unattachable,
+                                            labels)
+    n_free = int(np.count_nonzero(sub))
     m = len(P)
     pidx, x, y, z = expand_cells(P)
 

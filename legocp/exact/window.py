@@ -152,6 +152,43 @@ class WindowModel:
     hinted: bool
 
 
+def window_placements(voxels: np.ndarray, freed: np.ndarray, hint_rows, drop_unattachable: bool,
+                      labels: np.ndarray | None):
+    """The placements of a window: ``(P, hint_idx, lo, sub)``.
+
+    ``P`` every legal placement inside ``freed`` (in grid coordinates; with
+    ``drop_unattachable``, less those that can never attach to anything in ``voxels``,
+    hint bricks always kept), ``hint_idx`` the rows of ``hint_rows`` in ``P`` (ValueError
+    when a hint brick is not one of them), ``lo`` the corner of the freed cells' box and
+    ``sub`` ``freed`` cropped to that box. Shared by the solid and the optional-cell
+    (:mod:`legocp.exact.optional`) window models.
+    """
+    shape = voxels.shape
+    cells = np.argwhere(freed)
+    lo = cells.min(axis=0)
+    hi = cells.max(axis=0) + 1
+    sub = freed[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+    sub_labels = None if labels is None else labels[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+    P = enumerate_placements(sub, labels=sub_labels)
+    P[:, :3] += lo.astype(np.int32)
+    hint_idx = np.zeros(0, dtype=np.int64)
+    if hint_rows is not None and len(hint_rows):
+        keys = _row_keys(P, shape)
+        order = np.argsort(keys)
+        hk = _row_keys(np.asarray(hint_rows), shape)
+        pos = np.searchsorted(keys[order], hk)
+        if np.any(pos >= len(P)) or np.any(keys[order][np.minimum(pos, len(P) - 1)] != hk):
+            raise ValueError("hint bricks must be placements inside the freed voxels")
+        hint_idx = order[pos]
+    if drop_unattachable and len(P):
+        keep = ~never_attachable(voxels, P)
+        keep[hint_idx] = True
+        remap = np.cumsum(keep) - 1
+        P = P[keep]
+        hint_idx = remap[hint_idx]
+    return P, hint_idx, lo, sub
+
+
 def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
                        freed: np.ndarray, hint_rows: np.ndarray | None = None, *,
                        drop_unattachable: bool = True, connectivity: bool = True,
@@ -177,30 +214,9 @@ def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.nda
 
         return build_optional_model(voxels, fixed_owner, freed, optional, hint_rows,
                                     drop_unattachable=drop_unattachable, labels=labels)
-    shape = voxels.shape
-    cells = np.argwhere(freed)
-    n_free = len(cells)
-    lo = cells.min(axis=0)
-    hi = cells.max(axis=0) + 1
-    sub = freed[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
-    sub_labels = None if labels is None else labels[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
-    P = enumerate_placements(sub, labels=sub_labels)
-    P[:, :3] += lo.astype(np.int32)
-    hint_idx = np.zeros(0, dtype=np.int64)
-    if hint_rows is not None and len(hint_rows):
-        keys = _row_keys(P, shape)
-        order = np.argsort(keys)
-        hk = _row_keys(np.asarray(hint_rows), shape)
-        pos = np.searchsorted(keys[order], hk)
-        if np.any(pos >= len(P)) or np.any(keys[order][np.minimum(pos, len(P) - 1)] != hk):
-            raise ValueError("hint bricks must be placements inside the freed voxels")
-        hint_idx = order[pos]
-    if drop_unattachable and len(P):
-        keep = ~never_attachable(voxels, P)
-        keep[hint_idx] = True
-        remap = np.cumsum(keep) - 1
-        P = P[keep]
-        hint_idx = remap[hint_idx]
+    P, hint_idx, lo, sub = window_placements(voxels, freed, hint_rows, drop_unattachable,
+                                             labels)
+    n_free = int(np.count_nonzero(sub))
     m = len(P)
 
     # Cells of placements, numbered as freed voxels (C order: the same numbers on the
