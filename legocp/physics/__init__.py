@@ -260,7 +260,7 @@ def _ipm_first(layout: Layout, c: Contacts, capacity: float, t0: float, left, sh
     the maximin ones, as always with the witness). None when the interior point method does
     not converge (the usual order then runs)."""
     from ..graphs import components
-    from .local import residuals
+    from .local import polish, residuals
     from .witness import layered_witness
 
     _, labels = components(layout)
@@ -271,11 +271,18 @@ def _ipm_first(layout: Layout, c: Contacts, capacity: float, t0: float, left, sh
     rest = left()
     if not decided.stable or (rest is not None and rest <= 0):
         return decided
+    t1 = time.perf_counter()
     w = layered_witness(c, layout.bricks[:, 2], capacity, rest, should_stop)
     if w.timed_out or len(w.failing):
         return decided
-    sol = ForceSolution(press=w.press, pull=w.pull, over=np.zeros(len(w.pull)),
-                        slack=residuals(c, w.press, w.pull, capacity), u=np.zeros(1),
+    # as in analyze: exact LPs around the worst joints tighten the witness's utilisation,
+    # for at most as long again as the witness took
+    spent = time.perf_counter() - t1
+    rest = left()
+    budget = spent if rest is None else min(spent, POLISH_SHARE * rest)
+    press, pull = polish(c, w.press, w.pull, capacity, time_limit=max(budget, 0.0))
+    sol = ForceSolution(press=press, pull=pull, over=np.zeros(len(pull)),
+                        slack=residuals(c, press, pull, capacity), u=np.zeros(1),
                         objective=0.0, status="layered witness after the interior point")
     return _report(c, sol, capacity, "witness", time.perf_counter() - t0)
 
