@@ -436,7 +436,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         few hundred bricks, minutes at thousands; undecided stops the supports).
     physics : bool
         Without ``stable``, analyse the result once, as :func:`legocp.solve.solve` does
-        (``physics_time`` default: a fifth of the solve's time).
+        (``physics_time`` default: a fifth of the solve's time, at least
+        :data:`legocp.solve.PHYSICS_MIN_SECONDS`, as for solids).
     warm_mode : {"shell", "solid", "best"}
         The warm start, see the module docstring.
     windows : {"exact", "none"}
@@ -630,8 +631,11 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         state, report = best
     seconds = time.perf_counter() - t0
     if report is None and physics and not interrupted:  # the solve's analysis
-        report = _stability(state.layout, support,
-                            0.2 * seconds if physics_time is None else physics_time)
+        from .solve import PHYSICS_MIN_SECONDS
+
+        # as a solid solve's: a fifth of the solve's time, at least PHYSICS_MIN_SECONDS
+        report = _stability(state.layout, support, max(0.2 * seconds, PHYSICS_MIN_SECONDS)
+                            if physics_time is None else physics_time)
     validate_layout(voxels, state.layout, optional=interior)
     # secondary components on the given surface, where it is built (default: the built
     # solid's own border)
