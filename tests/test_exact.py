@@ -90,6 +90,19 @@ def test_whole_model_small_shape_optimal():
     assert lay.n_bricks == 6  # two 2x4 a layer is optimal for 16 cells
 
 
+def test_whole_model_keeps_a_brick_that_is_an_island_alone():
+    # a flat 1x2 with nothing above, below or beside it can attach to nothing, but it is
+    # its whole island: the whole model must keep its placement (it was dropped as never
+    # attachable, and the model had no layout)
+    vox = np.zeros((6, 3, 3), dtype=bool)
+    vox[0:2, 0, 1] = True
+    vox[4:6, 0:2, :] = True
+    lay, res = solve_whole(vox, time_limit=30, seed=1)
+    assert res.status == "optimal"
+    validate_layout(vox, lay)
+    assert components(lay)[0] == 2 and lay.n_bricks == 4
+
+
 def _random_shape(rng, shape=(6, 6, 4), density=0.7):
     vox = rng.random(shape) < density
     vox[0, 0, 0] = True

@@ -27,7 +27,8 @@ import numpy as np
 from ..bricks import FOOTPRINTS
 from ..layout import expand_cells
 
-__all__ = ["enumerate_placements", "single_label", "run_ids", "never_attachable"]
+__all__ = ["enumerate_placements", "single_label", "run_ids", "never_attachable",
+           "whole_island"]
 
 
 def enumerate_placements(mask: np.ndarray, footprints=FOOTPRINTS,
@@ -103,3 +104,39 @@ def never_attachable(voxels: np.ndarray, rows: np.ndarray) -> np.ndarray:
                                                                 & (z > 0))
     touched = np.bincount(idx, weights=support, minlength=len(rows))
     return touched == 0
+
+
+def whole_island(voxels: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``(m,) bool``: placements whose cells are a whole voxel island of ``voxels``.
+
+    True when no filled voxel lies directly above or below any cell, nor beside the
+    footprint in its layer (4-neighbours): the brick is then an island alone, a
+    component of its own that no layout can avoid, so :func:`never_attachable` must not
+    drop it (a whole model of a shape with such an island would have no layout). Looked
+    up at the cells around each placement only.
+
+    >>> v = np.zeros((4, 1, 1), bool); v[:2] = True
+    >>> whole_island(v, np.array([[0, 0, 0, 2, 1], [0, 0, 0, 1, 1]])).tolist()
+    [True, False]
+    """
+    v = np.asarray(voxels, dtype=bool)
+    b = np.asarray(rows, dtype=np.int64).reshape(-1, 5)
+    alone = never_attachable(v, b)
+    if not alone.any():
+        return alone
+    c = b[alone]
+    # the footprint grown by one cell along x, and along y: their cells outside the
+    # footprint are its 4-neighbours in the layer
+    grown = np.concatenate([c + [-1, 0, 0, 2, 0], c + [0, -1, 0, 0, 2]])
+    idx, x, y, z = expand_cells(grown)
+    idx = idx % len(c)
+    own = c[idx]
+    outside = ((x < own[:, 0]) | (x >= own[:, 0] + own[:, 3])
+               | (y < own[:, 1]) | (y >= own[:, 1] + own[:, 4]))
+    inside_grid = (x >= 0) & (y >= 0) & (x < v.shape[0]) & (y < v.shape[1])
+    look = outside & inside_grid
+    filled = np.zeros(len(idx), dtype=bool)
+    filled[look] = v[x[look], y[look], z[look]]
+    out = alone.copy()
+    out[alone] = np.bincount(idx, weights=filled, minlength=len(c)) == 0
+    return out

@@ -50,7 +50,7 @@ from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from ..cpsat import run_solver  # Ctrl-C stops a solve
 from ..layout import expand_cells
-from .placements import enumerate_placements, never_attachable
+from .placements import enumerate_placements, never_attachable, whole_island
 
 __all__ = ["RegionResult", "WindowModel", "build_region_model", "solve_region", "run_groups",
            "region_brick_bound", "DEFAULT_PARAMETERS", "WINDOW_PARAMETERS"]
@@ -181,7 +181,8 @@ def window_placements(voxels: np.ndarray, freed: np.ndarray, hint_rows, drop_una
             raise ValueError("hint bricks must be placements inside the freed voxels")
         hint_idx = order[pos]
     if drop_unattachable and len(P):
-        keep = ~never_attachable(voxels, P)
+        # a brick that is a whole island alone stays (it must: nothing else covers it)
+        keep = ~never_attachable(voxels, P) | whole_island(voxels, P)
         keep[hint_idx] = True
         remap = np.cumsum(keep) - 1
         P = P[keep]
