@@ -45,9 +45,7 @@ optimum uses it (one component of three 1x1 bricks):
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 from ortools.sat.python import cp_model_helper as cmh
-from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from ..layout import expand_cells
 from .placements import run_ids
@@ -79,7 +77,7 @@ def build_optional_model(voxels: np.ndarray, fixed_owner: np.ndarray, freed: np.
     -------
     legocp.exact.window.WindowModel
     """
-    from .window import WindowModel, _add_vars, run_groups, window_placements
+    from .window import WindowModel, _add_vars, forest_flows, run_groups, window_placements
 
     shape = voxels.shape
     fo = freed & optional
@@ -265,7 +263,7 @@ def build_optional_model(voxels: np.ndarray, fixed_owner: np.ndarray, freed: np.
         on = np.concatenate([np.array([bool(used[mem].any()) for mem in members],
                                       dtype=bool),
                              present[vpair[:, 0]] & present[vpair[:, 1]]])
-        fl, root, supply = _forest_flows(k, edges, on, present)
+        fl, root, supply = forest_flows(k, edges, on, present)
         hint = proto.solution_hint
         hint.vars.extend(range(m))
         hint.values.extend(used.astype(np.int64).tolist())
@@ -273,41 +271,3 @@ def build_optional_model(voxels: np.ndarray, fixed_owner: np.ndarray, freed: np.
         hint.values.extend(np.concatenate([on, fl, root, supply, cov]).astype(
             np.int64).tolist())
     return WindowModel(proto, P, outside, k, n_free, weight, r0, True, bool(len(hint_idx)))
-
-
-def _forest_flows(k, edges, on, present):
-    """Hint flows along a spanning forest of the present nodes over the active edges
-    (arc ``2e`` is ``u -> v``): each present node consumes one unit, its component's
-    first node supplies them."""
-    live = edges[on]
-    g = sp.csr_matrix((np.ones(2 * len(live), np.int8),
-                       (np.concatenate([live[:, 0], live[:, 1]]),
-                        np.concatenate([live[:, 1], live[:, 0]]))), shape=(k, k))
-    _, labels = connected_components(g, directed=False)
-    parent = np.full(k, -1)
-    is_root = np.zeros(k, dtype=bool)
-    size = present.astype(np.int64)
-    for comp in np.unique(labels[present]):
-        root = int(np.flatnonzero((labels == comp) & present)[0])
-        is_root[root] = True
-        order, pred = breadth_first_order(g, root, directed=False)
-        parent[order[1:]] = pred[order[1:]]
-        for v in order[::-1][:-1]:
-            size[pred[v]] += size[v]
-    fl = np.zeros(2 * len(edges), dtype=np.int64)
-    if len(edges):
-        u, v = edges[:, 0], edges[:, 1]
-        down = on & (parent[v] == u)  # u is v's parent: flow u -> v on arc 2e
-        up = on & (parent[u] == v)
-        # parallel edges (a placement and a vertical pair between the same nodes): the
-        # tree edge's flow goes on the first of them only
-        for mask in (down, up):
-            idx = np.flatnonzero(mask)
-            pair = u[idx] * k + v[idx]
-            _, first = np.unique(pair, return_index=True)
-            keep = np.zeros(len(idx), dtype=bool)
-            keep[first] = True
-            mask[idx[~keep]] = False
-        fl[0::2] = np.where(down, size[v], 0)
-        fl[1::2] = np.where(up, size[u], 0)
-    return fl, is_root, np.where(is_root, size, 0)

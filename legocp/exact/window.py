@@ -485,8 +485,17 @@ def region_brick_bound(freed: np.ndarray) -> int:
 
 def _hint_flows(k, edges, edge_members, used):
     """Hint values from the used placements: indicators, a spanning forest's arc flows
-    (arc ``2e`` is ``u -> v``), roots (the first node of each component) and supplies."""
+    (arc ``2e`` is ``u -> v``), roots (the first node of each component) and supplies.
+    Every node of a solid window is present (covered); the edges are distinct pairs."""
     on = np.array([used[mem].any() for mem in edge_members], dtype=bool)
+    return (on, *forest_flows(k, edges, on, np.ones(k, dtype=bool)))
+
+
+def forest_flows(k, edges, on, present):
+    """Hint flows along a spanning forest of the present nodes over the active edges
+    (arc ``2e`` is ``u -> v``): each present node consumes one unit, its component's
+    first node supplies them. Returns ``(flows, is_root, supply)``; shared by the solid
+    window model and the optional-cell one (:mod:`legocp.exact.optional`)."""
     live = edges[on]
     g = sp.csr_matrix((np.ones(2 * len(live), np.int8),
                        (np.concatenate([live[:, 0], live[:, 1]]),
@@ -494,18 +503,28 @@ def _hint_flows(k, edges, edge_members, used):
     _, labels = connected_components(g, directed=False)
     parent = np.full(k, -1)
     is_root = np.zeros(k, dtype=bool)
-    size = np.ones(k, dtype=np.int64)
-    for comp in np.unique(labels):
-        root = int(np.flatnonzero(labels == comp)[0])
+    size = present.astype(np.int64)
+    for comp in np.unique(labels[present]):
+        root = int(np.flatnonzero((labels == comp) & present)[0])
         is_root[root] = True
         order, pred = breadth_first_order(g, root, directed=False)
         parent[order[1:]] = pred[order[1:]]
         for v in order[::-1][:-1]:
             size[pred[v]] += size[v]
-    # flow on u -> v is the subtree size of v when u is v's parent
     fl = np.zeros(2 * len(edges), dtype=np.int64)
     if len(edges):
         u, v = edges[:, 0], edges[:, 1]
-        fl[0::2] = np.where(parent[v] == u, size[v], 0)
-        fl[1::2] = np.where(parent[u] == v, size[u], 0)
-    return on, fl, is_root, np.where(is_root, size, 0)
+        down = on & (parent[v] == u)  # u is v's parent: flow u -> v on arc 2e
+        up = on & (parent[u] == v)
+        # parallel edges (a placement and a vertical pair between the same nodes): the
+        # tree edge's flow goes on the first of them only
+        for mask in (down, up):
+            idx = np.flatnonzero(mask)
+            pair = u[idx] * k + v[idx]
+            _, first = np.unique(pair, return_index=True)
+            keep = np.zeros(len(idx), dtype=bool)
+            keep[first] = True
+            mask[idx[~keep]] = False
+        fl[0::2] = np.where(down, size[v], 0)
+        fl[1::2] = np.where(up, size[u], 0)
+    return fl, is_root, np.where(is_root, size, 0)
