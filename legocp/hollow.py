@@ -437,7 +437,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     physics : bool
         Without ``stable``, analyse the result once, as :func:`legocp.solve.solve` does
         (``physics_time`` default: a fifth of the solve's time, at least
-        :data:`legocp.solve.PHYSICS_MIN_SECONDS`, as for solids).
+        :data:`legocp.solve.PHYSICS_MIN_SECONDS`, as for solids:
+        :func:`legocp.solve.physics_budget`).
     warm_mode : {"shell", "solid", "best"}
         The warm start, see the module docstring.
     windows : {"exact", "none"}
@@ -631,10 +632,9 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         state, report = best
     seconds = time.perf_counter() - t0
     if report is None and physics and not interrupted:  # the solve's analysis
-        from .solve import PHYSICS_MIN_SECONDS
+        from .solve import physics_budget
 
-        # as a solid solve's: a fifth of the solve's time, at least PHYSICS_MIN_SECONDS
-        report = _stability(state.layout, support, max(0.2 * seconds, PHYSICS_MIN_SECONDS)
+        report = _stability(state.layout, support, physics_budget(seconds)
                             if physics_time is None else physics_time)
     validate_layout(voxels, state.layout, optional=interior)
     # secondary components on the given surface, where it is built (default: the built

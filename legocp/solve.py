@@ -28,7 +28,7 @@ from .voxels import check_voxels
 from .warm import WARM_STARTS
 
 __all__ = ["solve", "SolveResult", "WARM_STARTS", "WARM_CHOICES", "WINDOW_SOLVERS",
-           "no_windows", "NoLayoutFound", "add_bounds"]
+           "no_windows", "NoLayoutFound", "add_bounds", "physics_budget"]
 
 
 def no_windows(voxels, layout, **_kwargs) -> WindowOutcome:
@@ -70,6 +70,16 @@ WARM_CHOICES = (*WARM_STARTS, "none")
 #: fifth of the whole command's wall clock (0.5 s), and there the interior point method
 #: decided all 25 low models (0.04-0.11 s each).
 PHYSICS_MIN_SECONDS = 0.1
+
+
+def physics_budget(seconds: float) -> float:
+    """The stability analysis's default time after a solve of ``seconds``: a fifth of it,
+    at least :data:`PHYSICS_MIN_SECONDS` (solid and hollow solves alike).
+
+    >>> physics_budget(0.05), physics_budget(10.0)
+    (0.1, 2.0)
+    """
+    return max(0.2 * seconds, PHYSICS_MIN_SECONDS)
 
 
 class NoLayoutFound(RuntimeError):
@@ -330,9 +340,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
             if stable_reports and not split:  # --stable analysed this very layout
                 report = stable_reports[0]
             else:
-                report = analyze(outcome.layout, physics, time_limit=max(
-                    0.2 * seconds, PHYSICS_MIN_SECONDS) if physics_time is None
-                    else physics_time)
+                report = analyze(outcome.layout, physics, time_limit=physics_budget(
+                    seconds) if physics_time is None else physics_time)
             metrics["physics"] = report.record(outcome.layout.bricks)
         except KeyboardInterrupt:  # the layout is complete: return it, without the analysis
             interrupted = True
