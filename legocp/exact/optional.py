@@ -77,7 +77,8 @@ def build_optional_model(voxels: np.ndarray, fixed_owner: np.ndarray, freed: np.
     -------
     legocp.exact.window.WindowModel
     """
-    from .window import WindowModel, _add_vars, forest_flows, run_groups, window_placements
+    from .window import (WindowModel, _add_vars, forest_flows, run_groups, star_edges,
+                         window_placements)
 
     shape = voxels.shape
     fo = freed & optional
@@ -156,23 +157,7 @@ def build_optional_model(voxels: np.ndarray, fixed_owner: np.ndarray, freed: np.
 
     # Edges: one per pair of nodes some placement joins (star edges, as in the solid
     # model), then one per vertical pair (joined when both ends are present).
-    kk = max(k, 1)
-    key = np.unique(pidx * kk + p_node)
-    pg = np.column_stack([key // kk, key % kk])
-    first = np.ones(len(pg), dtype=bool)
-    first[1:] = pg[1:, 0] != pg[:-1, 0]
-    lead = np.maximum.accumulate(np.where(first, np.arange(len(pg)), 0))
-    other = ~first
-    trip = np.column_stack([pg[lead[other], 1], pg[other, 1], pg[other, 0]])
-    members: list[np.ndarray] = []
-    p_edges = np.zeros((0, 2), dtype=np.int64)
-    if len(trip):
-        ekey = trip[:, 0] * kk + trip[:, 1]
-        ukeys, einv = np.unique(ekey, return_inverse=True)
-        p_edges = np.column_stack([ukeys // kk, ukeys % kk])
-        eorder = np.argsort(einv, kind="stable")
-        ecuts = np.searchsorted(einv[eorder], np.arange(1, len(ukeys)))
-        members = np.split(trip[eorder, 2], ecuts)
+    p_edges, members = star_edges(pidx, p_node, k)
     vpair = np.unique(np.column_stack([np.minimum(va_node, vb_node),
                                        np.maximum(va_node, vb_node)]), axis=0)
     vpair = vpair[vpair[:, 0] != vpair[:, 1]].astype(np.int64)

@@ -190,6 +190,33 @@ def window_placements(voxels: np.ndarray, freed: np.ndarray, hint_rows, drop_una
     return P, hint_idx, lo, sub
 
 
+def star_edges(pidx: np.ndarray, node: np.ndarray, k: int):
+    """The flow edges of a window model: ``(edges, members)``.
+
+    ``pidx`` and ``node`` pair each placement cell with its placement and its flow node
+    (of ``k``). Each placement spanning several nodes gives the star edges (its lowest
+    node, each other one); ``edges`` are the distinct ``(u, v)`` pairs, ``u < v``,
+    ``(E, 2) int64``, and ``members[e]`` the placements that give edge ``e``. Shared by
+    the solid and the optional-cell (:mod:`legocp.exact.optional`) models.
+    """
+    kk = max(int(k), 1)
+    # unique (placement, node) pairs, as one int64 key (np.unique(axis=0) is slower)
+    key = np.unique(pidx * kk + node)
+    pg = np.column_stack([key // kk, key % kk])
+    first = np.ones(len(pg), dtype=bool)
+    first[1:] = pg[1:, 0] != pg[:-1, 0]
+    lead = np.maximum.accumulate(np.where(first, np.arange(len(pg)), 0))
+    other = ~first
+    trip = np.column_stack([pg[lead[other], 1], pg[other, 1], pg[other, 0]])
+    if not len(trip):
+        return np.zeros((0, 2), dtype=np.int64), []
+    ukeys, einv = np.unique(trip[:, 0] * kk + trip[:, 1], return_inverse=True)
+    eorder = np.argsort(einv, kind="stable")
+    ecuts = np.searchsorted(einv[eorder], np.arange(1, len(ukeys)))
+    return (np.column_stack([ukeys // kk, ukeys % kk]).astype(np.int64),
+            np.split(trip[eorder, 2], ecuts))
+
+
 def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
                        freed: np.ndarray, hint_rows: np.ndarray | None = None, *,
                        drop_unattachable: bool = True, connectivity: bool = True,
@@ -245,22 +272,7 @@ def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.nda
     edges = np.zeros((0, 2), dtype=np.int64)
     edge_members: list[np.ndarray] = []
     if flow:
-        # Star edges of each placement spanning several groups: (its lowest group, other).
-        # unique (placement, group) pairs, as one int64 key (np.unique(axis=0) is slower)
-        key = np.unique(pidx * k + g_local)
-        pg = np.column_stack([key // k, key % k])
-        first = np.ones(len(pg), dtype=bool)
-        first[1:] = pg[1:, 0] != pg[:-1, 0]
-        lead = np.maximum.accumulate(np.where(first, np.arange(len(pg)), 0))
-        other = ~first
-        trip = np.column_stack([pg[lead[other], 1], pg[other, 1], pg[other, 0]])
-        if len(trip):
-            ekey = trip[:, 0] * k + trip[:, 1]
-            ukeys, einv = np.unique(ekey, return_inverse=True)
-            edges = np.column_stack([ukeys // k, ukeys % k])
-            eorder = np.argsort(einv, kind="stable")
-            ecuts = np.searchsorted(einv[eorder], np.arange(1, len(ukeys)))
-            edge_members = np.split(trip[eorder, 2], ecuts)
+        edges, edge_members = star_edges(pidx, g_local, k)
     n_e = len(edges)
     e0 = m
     f0 = e0 + n_e
