@@ -6,14 +6,23 @@ each costing time linear in the size: cubic overall (0.35 s at 300 bricks, about
 2,700). HiGHS's interior point code (IPX) solves its linear systems by preconditioned
 conjugate gradients, which converge slowly here (22 s at 2,700 bricks). But the
 equilibrium rows couple only bricks that touch, so the normal matrix ``A D A^T`` (three
-rows per brick) is as sparse as the attachment graph and its sparse LU factor (SuperLU,
-minimum degree ordering on ``A + A^T``, no pivoting: the matrix is symmetric positive
-definite) stays small: 0.07 s at 2,700 bricks. Mehrotra's predictor-corrector then needs
-15-30 factorisations whatever the size.
+rows per brick) is as sparse as the attachment graph, and Mehrotra's predictor-corrector
+needs 10-30 factorisations of it whatever the size.
+
+How it is factorised (:class:`NormalSolver`): the pattern of ``A D A^T`` is the same in
+every iteration, so its fill-reducing ordering and symbolic analysis are done once per LP
+and each iteration only refactorises numerically. The ordering is the caller's (for the
+force LP, nested dissection of the brick graph, :func:`legocp.physics.lp.brick_ordering`)
+or CHOLMOD's own; the factor is CHOLMOD's supernodal Cholesky (through ``cvxopt``), with
+SuperLU (symmetric mode, no pivoting: the matrix is symmetric positive definite) as the
+fallback when ``cvxopt`` is missing or a Cholesky breaks down. Measured on an 11,309-brick
+layout (33,927 rows, 824k nonzeros): SuperLU with its minimum degree ordering 1.8-2.0 s a
+factorisation, CHOLMOD with the nested dissection ordering 0.19 s.
 
 The problem solved is ``min c x`` subject to ``A x = b``, ``0 <= x``, ``x[i] <= upper[i]``
 where ``upper`` is finite. The result is an approximate optimum (relative residuals and
-gap below ``tol``); :func:`legocp.physics.lp.solve_forces` measures what the answer means
+gap below ``tol``), or, with ``certify``, the first iterate the caller's own measurement
+accepts; :func:`legocp.physics.lp.solve_feasibility` measures what the answer means
 (equilibrium residuals, overloads) from ``x`` itself, so nothing rests on the solver's
 own claims.
 
@@ -30,13 +39,17 @@ Examples
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
-__all__ = ["IPMResult", "interior_point", "Interrupted"]
+__all__ = ["IPMResult", "interior_point", "Interrupted", "NormalSolver", "BACKENDS"]
+
+#: Factorisation back ends of :class:`NormalSolver`: ``"cholmod"`` (cvxopt's CHOLMOD,
+#: supernodal Cholesky) and ``"superlu"`` (scipy's SuperLU, the previous code's).
+BACKENDS = ("cholmod", "superlu")
 
 
 class Interrupted(Exception):
@@ -46,7 +59,9 @@ class Interrupted(Exception):
 @dataclass
 class IPMResult:
     """``x`` the primal point, ``y`` the equality duals, ``objective`` ``c x``,
-    ``iterations``, ``converged`` (residuals and gap within tolerance) and ``timed_out``."""
+    ``iterations``, ``converged`` (residuals and gap within tolerance), ``certified``
+    (stopped because ``certify`` accepted ``x``), ``timed_out``, and ``seconds``: where the
+    time went (``order``, ``form``, ``factor``, ``solve``, ``total``)."""
 
     x: np.ndarray
     y: np.ndarray
@@ -54,11 +69,140 @@ class IPMResult:
     iterations: int
     converged: bool
     timed_out: bool
+    certified: bool = False
+    backend: str = ""
+    seconds: dict = field(default_factory=dict)
+
+
+def _cholmod():
+    try:
+        from cvxopt import cholmod, matrix, spmatrix
+    except ImportError:  # pragma: no cover - cvxopt is a dependency; SuperLU as a fallback
+        return None
+    return cholmod, matrix, spmatrix
+
+
+class NormalSolver:
+    """Solves ``(A diag(theta) A^T + delta I) v = r`` for a fixed ``A`` and changing
+    ``theta``: the pattern, its ordering and the symbolic factorisation once, then one
+    numeric factorisation per :meth:`factor`.
+
+    ``A`` is ``(m, n)`` CSR with its rows already in the elimination order wanted (the
+    caller permutes them), unless ``ordered`` is False: then the back end orders (CHOLMOD:
+    AMD, once; SuperLU: minimum degree on ``A + A^T``, every factorisation, as the previous
+    code did). ``backend`` is one of :data:`BACKENDS` (``"cholmod"`` falls back on
+    ``"superlu"`` when cvxopt is not installed).
+
+    >>> import numpy as np, scipy.sparse as sp
+    >>> A = sp.csr_matrix(np.array([[1.0, 2.0, 0.0], [0.0, 1.0, 1.0]]))
+    >>> ns = NormalSolver(A)
+    >>> ns.factor(np.array([1.0, 1.0, 1.0]))
+    >>> ns.solve(np.array([5.0, 2.0])).round(6).tolist()   # [[5, 2], [2, 2]] v = r
+    [1.0, 0.0]
+    """
+
+    def __init__(self, A: sp.csr_matrix, backend: str = "cholmod", ordered: bool = True):
+        if backend not in BACKENDS:
+            raise ValueError(f"unknown backend {backend!r}; choose from {list(BACKENDS)}")
+        self.A = A
+        self.At = A.T.tocsr()
+        self.m = m = A.shape[0]
+        # the structural pattern: |A| |A|^T has no cancellations, A D A^T may have some
+        # (a brick's force and torque rows at a symmetric start), which scipy would drop
+        absA = abs(A)
+        P = (absA @ absA.T).tocsr()
+        P.sort_indices()
+        self.indptr, self.indices = P.indptr, P.indices
+        rows = np.repeat(np.arange(m), np.diff(P.indptr))
+        self.keys = rows.astype(np.int64) * m + P.indices
+        # CSR upper triangle, row-major = CSC lower triangle, column-major
+        self.upper = np.flatnonzero(P.indices >= rows)
+        self.diag = np.flatnonzero(P.indices == rows)
+        self.lower_diag = np.searchsorted(self.upper, self.diag)
+        self.backend = backend
+        self._F = self._S = self._lu = self._M = None
+        self.failed = 0  # Cholesky breakdowns (handled by SuperLU)
+        self.form_seconds = 0.0  # of factor(): forming A diag(theta) A^T
+        lib = _cholmod() if backend == "cholmod" else None
+        if lib is None:
+            self.backend = "superlu"
+        else:
+            cholmod, matrix, spmatrix = lib
+            self._cm, self._matrix = cholmod, matrix
+            lo_rows = P.indices[self.upper]  # row of the lower entry = CSR column
+            lo_cols = rows[self.upper]
+            # cvxopt stores column-compressed; read back where each entry went
+            S = spmatrix(matrix(np.arange(len(self.upper), dtype=float)),
+                         matrix(lo_rows.astype(np.int64)), matrix(lo_cols.astype(np.int64)),
+                         (m, m))
+            self._where = np.asarray(S.V, dtype=float).ravel().astype(np.int64)
+            self._S = S
+            self._F = (cholmod.symbolic(S, p=matrix(np.arange(m, dtype=np.int64))) if ordered
+                       else cholmod.symbolic(S))
+        self._permc = "NATURAL" if ordered else "MMD_AT_PLUS_A"
+
+    def values(self, theta: np.ndarray) -> np.ndarray:
+        """The entries of ``A diag(theta) A^T`` on the fixed pattern (CSR order)."""
+        At = self.A.copy()
+        At.data = At.data * theta[At.indices]
+        M = (At @ self.At).tocsr()
+        M.sort_indices()
+        if M.nnz == len(self.keys):  # no cancellation: the same pattern
+            return M.data
+        rows = np.repeat(np.arange(self.m), np.diff(M.indptr))
+        out = np.zeros(len(self.keys))
+        out[np.searchsorted(self.keys, rows.astype(np.int64) * self.m + M.indices)] = M.data
+        return out
+
+    def factor(self, theta: np.ndarray, rel_delta: float = 1e-12) -> None:
+        """Factorise ``A diag(theta) A^T + delta I``, ``delta`` = ``rel_delta`` times its
+        largest diagonal entry (a Cholesky that breaks down is retried with a larger one,
+        then by SuperLU)."""
+        t0 = time.perf_counter()
+        vals = self.values(theta)
+        self.form_seconds += time.perf_counter() - t0
+        delta = rel_delta * max(float(vals[self.diag].max(initial=0.0)), 1e-300)
+        vals[self.diag] += delta
+        self._M = sp.csr_matrix((vals, self.indices, self.indptr), shape=(self.m, self.m))
+        self._lu = None
+        if self.backend == "cholmod":
+            lower = vals[self.upper]
+            for extra in (0.0, 1e3, 1e6):
+                v = lower.copy()
+                v[self.lower_diag] += extra * delta
+                self._S.V = self._matrix(v[np.argsort(self._where)])
+                try:
+                    self._cm.numeric(self._S, self._F)
+                    if extra:
+                        self._M = self._M + sp.identity(self.m, format="csr") * (extra * delta)
+                    return
+                except ArithmeticError:
+                    self.failed += 1
+        self._lu = sla.splu(self._M.tocsc(), permc_spec=self._permc, diag_pivot_thresh=0.0,
+                            options=dict(SymmetricMode=True))
+
+    def _solve1(self, r: np.ndarray) -> np.ndarray:
+        if self._lu is not None:
+            return self._lu.solve(r)
+        B = self._matrix(np.ascontiguousarray(r, dtype=float))
+        self._cm.solve(self._F, B)
+        return np.asarray(B).ravel()
+
+    def solve(self, r: np.ndarray, refine: int = 2) -> np.ndarray:
+        """``M^-1 r`` with ``refine`` steps of iterative refinement: late iterations make
+        ``M`` ill-conditioned and the plain solve's error would show up as a growing primal
+        residual."""
+        v = self._solve1(r)
+        for _ in range(refine):
+            v += self._solve1(r - self._M @ v)
+        return v
 
 
 def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarray,
-                   tol: float = 1e-9, primal_tol: float = 1e-7, max_iter: int = 100, time_limit: float | None = None,
-                   should_stop=None) -> IPMResult:
+                   tol: float = 1e-9, primal_tol: float = 1e-7, max_iter: int = 100,
+                   time_limit: float | None = None, should_stop=None,
+                   ordering: np.ndarray | None = None, certify=None,
+                   backend: str = "cholmod") -> IPMResult:
     """Mehrotra's predictor-corrector on ``min c x, A x = b, 0 <= x <= upper``.
 
     Parameters
@@ -75,11 +219,28 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
     should_stop : callable, optional
         Called once an iteration; when it returns True, :class:`Interrupted` is raised
         (signal handlers run between iterations, so Ctrl-C stops within one of them).
+    ordering : ndarray, optional
+        ``(m,)``, a permutation of the rows: the elimination order of the normal matrix
+        (fill-reducing: nested dissection of the structure's graph). Default: the
+        back end's own (CHOLMOD: AMD on the first pattern; SuperLU: minimum degree).
+    certify : callable, optional
+        ``certify(x) -> bool``, asked once an iteration before the factorisation: True
+        stops with ``certified`` (the caller has measured that ``x`` already answers its
+        question; the solver claims nothing about it).
+    backend : str
+        See :class:`NormalSolver`.
     """
     t0 = time.perf_counter()
+    secs = dict(order=0.0, form=0.0, factor=0.0, solve=0.0)
     A = sp.csr_matrix(A, dtype=float)
-    At = A.T.tocsr()
     m, n = A.shape
+    b = np.asarray(b, dtype=float)
+    if ordering is not None:
+        ordering = np.asarray(ordering, dtype=np.int64)
+        A, b = A[ordering], b[ordering]
+    At = A.T.tocsr()
+    ns = NormalSolver(A, backend, ordered=ordering is not None)
+    secs["order"] = time.perf_counter() - t0
     U = np.flatnonzero(np.isfinite(upper))
     u = upper[U]
     # start: every variable at 1 (bounded ones at the middle of their range), the reduced
@@ -91,7 +252,7 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
     s = np.maximum(-c[U], 0.0) + 1.0
     y = np.zeros(m)
     bn, cn = 1.0 + np.abs(b).max(initial=0.0), 1.0 + np.abs(c).max(initial=0.0)
-    converged = timed_out = False
+    converged = timed_out = certified = False
     it = 0
     for it in range(1, max_iter + 1):
         if should_stop is not None and should_stop():
@@ -113,28 +274,24 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
                 and abs(pobj - dobj) <= tol * (1.0 + abs(pobj))):
             converged = True
             break
+        if certify is not None and certify(x):
+            certified = True
+            break
         if mu < 1e-30:
             break
         d_inv = z / x
         d_inv[U] += s / w
         theta = 1.0 / d_inv
-        M = (A @ sp.diags(theta) @ At).tocsc()
-        M = M + sp.identity(m, format="csc") * (1e-12 * M.diagonal().max(initial=1.0))
-        lu = sla.splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                      options=dict(SymmetricMode=True))
-
-        def solve(rhs, lu=lu, M=M):
-            # two steps of iterative refinement: late iterations make M ill-conditioned
-            # and the plain solve's error would show up as a growing primal residual
-            v = lu.solve(rhs)
-            for _ in range(2):
-                v += lu.solve(rhs - M @ v)
-            return v
+        t1 = time.perf_counter()
+        ns.factor(theta)
+        secs["factor"] += time.perf_counter() - t1
 
         def direction(r_xz, r_ws):
             g = -rc + r_xz / x
             g[U] -= (r_ws - s * ru) / w
-            dy = solve(rb - A @ (theta * g))
+            t2 = time.perf_counter()
+            dy = ns.solve(rb - A @ (theta * g))
+            secs["solve"] += time.perf_counter() - t2
             dx = theta * (At @ dy + g)
             dz = (r_xz - z * dx) / x
             dw = ru - dx[U]
@@ -159,5 +316,13 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
         y += ad * dy
         z += ad * dz
         s += ad * ds
-    return IPMResult(x=x, y=y, objective=float(c @ x), iterations=it, converged=converged,
-                     timed_out=timed_out)
+    y_out = y
+    if ordering is not None:
+        y_out = np.empty(m)
+        y_out[ordering] = y
+    secs["form"] = ns.form_seconds
+    secs["factor"] -= ns.form_seconds
+    secs["total"] = time.perf_counter() - t0
+    return IPMResult(x=x, y=y_out, objective=float(c @ x), iterations=it, converged=converged,
+                     timed_out=timed_out, certified=certified, backend=ns.backend,
+                     seconds=secs)

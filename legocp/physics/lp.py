@@ -41,7 +41,7 @@ import scipy.sparse as sp
 from .model import KNOB_CAPACITY_N, Contacts
 
 __all__ = ["W_SLACK", "W_OVER", "EPS", "SLACK_TOL", "OVER_TOL", "ForceSolution", "solve_forces",
-           "solve_feasibility", "assemble", "W_SLACK_FEAS"]
+           "solve_feasibility", "assemble", "W_SLACK_FEAS", "brick_ordering"]
 
 #: Slack weight of the feasibility LP (:func:`solve_feasibility`): a brick out of
 #: equilibrium by 1 T costs as much as 1000 T of overload; any weight > 0 decides
@@ -197,8 +197,9 @@ def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACIT
 
 def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                       time_limit: float | None = None, should_stop=None,
-                      load: np.ndarray | None = None, free: np.ndarray | None = None
-                      ) -> ForceSolution | None:
+                      load: np.ndarray | None = None, free: np.ndarray | None = None,
+                      backend: str = "cholmod", ordering: str = "metis",
+                      early: bool = True) -> ForceSolution | None:
     """Stage one of the analysis: ``min W_SLACK_FEAS * |slack| + over``
     with every knob's pull in ``[0, T]`` and no worst-utilisation variable ``u``, by the interior point
     method of :mod:`legocp.physics.ipm` (about 0.05 s at 300 bricks, 1 s at 2,700).
@@ -212,6 +213,13 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
 
     ``load`` and ``free``: see :func:`assemble` (a free brick's residual is reported as
     slack but does not count against stability).
+
+    ``backend`` is the interior point method's factorisation (:class:`legocp.physics.ipm.
+    NormalSolver`); ``ordering`` its elimination order: ``"metis"`` (nested dissection of
+    the brick graph, :func:`brick_ordering`) or ``"auto"`` (the back end's own). With
+    ``early``, the method stops at the first iterate whose measured forces already balance
+    every brick within :data:`SLACK_TOL` with no knob past its capacity (stable, measured
+    exactly as the final answer is; typically a few iterations before the tolerances).
 
     Returns None when the time runs out or the method does not converge on a layout that it
     cannot show stable (the caller then falls back on :func:`solve_forces`).
@@ -237,25 +245,81 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
         f3 = np.repeat(np.asarray(free, dtype=bool), 3)
         cost[s0:s0 + 3 * n][f3] = 0.0
         cost[s0 + 3 * n:s0 + 6 * n][f3] = 0.0
+    counted = slice(None) if free is None else ~np.asarray(free, dtype=bool)
+    A_forces = A_eq[:, :s0].tocsr()
+
+    def measure(x):
+        """The forces of ``x`` as they are: press >= 0; each knob's force ``f = pull +
+        over`` >= 0 split into ``min(f, 1)`` and the overload beyond; the slack what they
+        leave unbalanced. The same forces, so the same physics, whatever the iterate."""
+        x = np.maximum(x[:s0], 0.0)
+        f = x[n_press:n_press + K] + x[n_press + K:s0]
+        x[n_press:n_press + K] = np.minimum(f, 1.0)
+        x[n_press + K:s0] = f - x[n_press:n_press + K]
+        slack = (b_eq - A_forces @ x).reshape(n, 3)
+        return x, slack
+
+    def stable_at(x):
+        x, slack = measure(x)
+        return bool((np.abs(slack[counted]).sum(axis=1) <= SLACK_TOL).all()
+                    and (x[n_press + K:s0] <= OVER_TOL).all())
+
     # gap 1e-6 relative: ample to tell an optimum of 0 from one past the tolerances, and
     # reached before rounding error grows (the primal residual rises again after it)
+    order = brick_ordering(c) if ordering == "metis" else None
     r = interior_point(cost, A_eq, b_eq, bounds[:nc, 1], tol=1e-6, primal_tol=1e-6,
-                       max_iter=60, time_limit=time_limit, should_stop=should_stop)
+                       max_iter=60, time_limit=time_limit, should_stop=should_stop,
+                       ordering=order, certify=stable_at if early else None,
+                       backend=backend)
     if r.timed_out:
         return None
-    x = np.maximum(r.x, 0.0)
-    x[n_press:n_press + K] = np.minimum(x[n_press:n_press + K], 1.0)
-    forces = A_eq[:, :s0] @ x[:s0]
-    slack = (b_eq - forces).reshape(n, 3)  # what the forces leave unbalanced, per row
+    x, slack = measure(r.x)
     over = x[n_press + K:s0]
-    counted = slice(None) if free is None else ~np.asarray(free, dtype=bool)
-    stable = ((np.abs(slack[counted]).sum(axis=1) <= SLACK_TOL).all()
-              and (over <= OVER_TOL).all())
+    stable = bool((np.abs(slack[counted]).sum(axis=1) <= SLACK_TOL).all()
+                  and (over <= OVER_TOL).all())
     if not r.converged and not stable:
         return None
+    how = ("" if r.converged else " (stable before convergence)" if r.certified
+           else " (not converged)")
     return ForceSolution(press=x[:n_press].reshape(J, 4), pull=x[n_press:n_press + K] + over,
                          over=over, slack=slack, u=np.full(C, np.nan), objective=r.objective,
-                         status="interior point" + ("" if r.converged else " (not converged)"))
+                         status=f"interior point, {r.iterations} iterations, {r.backend}{how}")
+
+
+def brick_ordering(c: Contacts) -> np.ndarray | None:
+    """The elimination order of the force LP's normal matrix: METIS's nested dissection
+    (``pymetis``) of the brick graph (bricks joined when they touch), each brick's three
+    equilibrium rows kept together. The normal matrix couples exactly the rows of touching
+    bricks, so ordering the 3x3 blocks orders it, on a graph a ninth of the size (0.07 s at
+    11,000 bricks; the Cholesky factor has 3 times fewer nonzeros than with minimum degree
+    on the rows). None without pymetis or for tiny layouts (the back end's own order).
+
+    >>> from legocp.layout import Layout
+    >>> from legocp.physics.model import contacts
+    >>> lay = Layout.from_bricks((2, 1, 3), [[0, 0, 0, 2, 1], [0, 0, 1, 2, 1], [0, 0, 2, 2, 1]])
+    >>> sorted(brick_ordering(contacts(lay)).tolist()) == list(range(9))
+    True
+    """
+    n = c.n_bricks
+    if n < 3:
+        return None if n == 0 else np.arange(3 * n)
+    try:
+        import pymetis
+    except ImportError:  # pragma: no cover - pymetis is a dependency
+        return None
+    m = c.lower >= 0
+    G = sp.coo_matrix((np.ones(int(m.sum())), (c.lower[m], c.upper[m])), shape=(n, n)).tocsr()
+    G = (G + G.T).tocsr()
+    G.setdiag(0)
+    G.eliminate_zeros()
+    G.sort_indices()
+    if hasattr(pymetis, "CSRAdjacency"):
+        perm, _ = pymetis.nested_dissection(pymetis.CSRAdjacency(G.indptr.astype(np.int64),
+                                                                 G.indices.astype(np.int64)))
+    else:  # pragma: no cover - pymetis before 2025
+        perm, _ = pymetis.nested_dissection(xadj=G.indptr, adjncy=G.indices)
+    perm = np.asarray(perm, dtype=np.int64)
+    return (3 * perm[:, None] + np.arange(3)).ravel()
 
 
 def _highspy(highspy, cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit):
