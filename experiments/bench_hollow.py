@@ -4,7 +4,8 @@ Usage::
 
     python experiments/bench_hollow.py [--data DIR] [--models A,B] [--resolutions low,medium]
         [--ks 1,2,3] [--warm pruned|solid|shell|best] [--interior-windows] [--stable]
-        [--physics-time S] [--time-limit S] [--seed N] [--out CSV] [--pictures DIR]
+        [--physics-time S] [--analysis-time S] [--time-limit S] [--seed N] [--out CSV]
+        [--pictures DIR] [--no-solid]
     python experiments/bench_hollow.py --summarize CSV [CSV ...]
 
 For each model, resolution and K: voxels kept (shell + supports), bricks, components,
@@ -18,6 +19,14 @@ fast=True, optional=interior)``), a lower bound on every hollow layout whatever 
 supports: ``bound / solid_bricks`` above 0.6 proves the target "0.6 x the solid layout"
 out of reach, ``bound / Brickr`` above 0.5 the target "0.5 x Brickr". ``cpu`` is the
 process time of the hollow solve (both cores: the bound's thread included).
+With ``--analysis-time S`` the stability on a table is *decided* apart from the solve:
+the solve runs without its own short analysis (unless ``--stable``, whose analyses are
+part of it), then ``legocp.physics.analyze(layout, support="table", time_limit=S)`` judges
+the final layout; ``stable``, ``method`` (which LP answered: ``ipm``, ``witness``, ``lp``,
+``local``; ``lp-timeout`` undecided), ``failing`` (failing joints + bricks out of
+balance), ``max_util`` (where the answer measures it: not ``ipm``) and ``analysis_s`` /
+``analysis_cpu`` (the analysis's own wall and CPU seconds, not the solve's) come from it.
+``--no-solid`` skips the solid solve (the ratio columns stay empty).
 Brickr's hollow figures quoted in issue 11 are printed beside ours where the issue gives
 them; there is no Brickr hollow harness in this repository, so they are quoted, not
 re-measured.
@@ -27,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import sys
 import time
 from pathlib import Path
@@ -47,7 +57,8 @@ BRICKR = {
 }
 
 FIELDS = ("model", "resolution", "k", "voxels", "shell", "supports", "kept", "bricks",
-          "components", "stable", "max_util", "seconds", "wall", "cpu", "solid_bricks",
+          "components", "stable", "method", "failing", "max_util", "analysis_s", "analysis_cpu",
+          "stand_s", "seconds", "wall", "cpu", "solid_bricks",
           "solid_components", "solid_seconds", "saved", "ratio", "bound", "bound_solid",
           "bricks_bound", "brickr_bricks", "brickr_components")
 
@@ -55,6 +66,7 @@ FIELDS = ("model", "resolution", "k", "voxels", "shell", "supports", "kept", "br
 def summarize(paths) -> None:
     """Print the per resolution and K tables (markdown) of the CSV files ``paths``."""
     import statistics as st
+    from collections import Counter
 
     def mean(g, f, fmt=".3f"):
         vals = [float(r[f]) for r in g if r.get(f) not in (None, "")]
@@ -63,31 +75,38 @@ def summarize(paths) -> None:
     for path in paths:
         rows = list(csv.DictReader(open(path)))
         print(f"{path}\n")
-        print("| res | K | models | 1 component | stable yes/no/undecided | kept / solid "
-              "voxels | bricks | solid bricks | hollow / solid (min-max) | bound / solid "
-              "(min-max) | bricks / bound | worst util | s | CPU s | solid s |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        print("| res | K | models | 1 component | stable yes/no/undecided | answered by | "
+              "kept / solid voxels | bricks | solid bricks | hollow / solid (min-max) | "
+              "bound / solid (min-max) | bricks / bound | worst util | s | CPU s | "
+              "analysis s (max) | solid s |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for res in ("low", "medium", "high"):
             for k in ("1", "2", "3"):
                 g = [r for r in rows if r["resolution"] == res and r["k"] == k]
                 if not g:
                     continue
-                ratio = [float(r["ratio"]) for r in g]
+                ratio = [float(r["ratio"]) for r in g if r.get("ratio")]
                 bs = [float(r["bound_solid"]) for r in g if r.get("bound_solid")]
                 stab = [r["stable"] for r in g]
                 yes, no = stab.count("True"), stab.count("False")
                 util = [float(r["max_util"]) for r in g if r.get("max_util")]
+                methods = Counter(r.get("method") or "-" for r in g)
+                an = [float(r["analysis_s"]) for r in g if r.get("analysis_s")]
+                solid = [int(r["solid_bricks"]) for r in g if r.get("solid_bricks")]
                 print(f"| {res} | {k} | {len(g)} | {sum(r['components'] == '1' for r in g)} | "
                       f"{yes}/{no}/{len(g) - yes - no} | "
+                      + ", ".join(f"{m} {c}" for m, c in methods.most_common()) + " | "
                       f"{st.mean(int(r['kept']) / int(r['voxels']) for r in g):.3f} | "
                       f"{st.mean(int(r['bricks']) for r in g):.1f} | "
-                      f"{st.mean(int(r['solid_bricks']) for r in g):.1f} | "
-                      f"{st.mean(ratio):.3f} ({min(ratio):.3f}-{max(ratio):.3f}) | "
+                      + (f"{st.mean(solid):.1f} | " if solid else "- | ")
+                      + (f"{st.mean(ratio):.3f} ({min(ratio):.3f}-{max(ratio):.3f}) | "
+                         if ratio else "- | ")
                       + (f"{st.mean(bs):.3f} ({min(bs):.3f}-{max(bs):.3f}) | " if bs else "- | ")
                       + f"{mean(g, 'bricks_bound')} | "
                       + (f"{max(util):.3f} | " if util else "- | ")
                       + f"{mean(g, 'seconds')} | {mean(g, 'cpu')} | "
-                      f"{mean(g, 'solid_seconds')} |")
+                      + (f"{st.mean(an):.2f} ({max(an):.2f}) | " if an else "- | ")
+                      + f"{mean(g, 'solid_seconds')} |")
         print()
         for r in rows:
             if r["brickr_bricks"]:
@@ -115,6 +134,11 @@ def main(argv=None) -> int:
     ap.add_argument("--stable", action="store_true")
     ap.add_argument("--physics-time", type=float, default=None,
                     help="seconds per stability analysis (default: as solve_hollow)")
+    ap.add_argument("--analysis-time", type=float, default=None, metavar="S",
+                    help="decide the final layout's stability on a table apart from the "
+                         "solve, with S seconds (columns method, analysis_s)")
+    ap.add_argument("--no-solid", action="store_true",
+                    help="skip the solid solve (no ratio columns)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--summarize", nargs="+", type=Path, metavar="CSV",
@@ -132,16 +156,16 @@ def main(argv=None) -> int:
             short = name.removesuffix(".ply")
             vox, _ = load(args.data, name, res)
             vox = vox.astype(bool)
-            t = time.perf_counter()
-            sol = solve(vox, windows="exact", seed=args.seed, bounds=False,
-                        time_limit=args.time_limit)
-            solid_s = time.perf_counter() - t
+            sol = None if args.no_solid else solve(
+                vox, windows="exact", seed=args.seed, bounds=False, time_limit=args.time_limit,
+                physics=None)
             for k in (int(s) for s in args.ks.split(",")):
                 t, c = time.perf_counter(), time.process_time()
                 # no bounds in the solve (as for the solid: its bound thread would share
                 # the cores with a search of 0.05 to 0.4 s); the hollow bound after it
                 r = solve_hollow(vox, k, seed=args.seed, warm_mode=args.warm,
                                  stable=args.stable, bounds=False,
+                                 physics=args.analysis_time is None,
                                  physics_time=args.physics_time,
                                  time_limit=args.time_limit,
                                  interior_windows=args.interior_windows)
@@ -150,19 +174,40 @@ def main(argv=None) -> int:
                 validate_layout(vox, r.layout, optional=interior)
                 bound = brick_lower_bound(vox, fast=True, optional=interior)["bound"]
                 h = r.metrics["hollow"]
+                stable, method = h["stable"], h["stability_method"]
+                util, failing = h["max_utilisation"], h["failing_bricks"]
+                an_s = an_cpu = None
+                if args.analysis_time is not None:  # decided apart from the solve
+                    from legocp.physics import analyze
+
+                    ta, ca = time.perf_counter(), time.process_time()
+                    rep = analyze(r.layout, support="table", time_limit=args.analysis_time)
+                    an_s = round(time.perf_counter() - ta, 3)
+                    an_cpu = round(time.process_time() - ca, 3)
+                    stable, method = rep.stable, rep.method
+                    failing = None if rep.stable is None else \
+                        int(len(rep.failing_joints) + len(rep.failing_bricks))
+                    util = (round(float(rep.max_utilisation), 4)
+                            if rep.stable is not None and math.isfinite(rep.max_utilisation)
+                            else None)
+                solid_bricks = None if sol is None else sol.metrics["bricks"]
                 brickr = BRICKR.get((short, res, k), (None, None))
                 row = dict(model=short, resolution=res, k=k, voxels=int(vox.sum()),
                            shell=h["shell_voxels"], supports=h["support_voxels"],
                            kept=h["built_voxels"], bricks=r.metrics["bricks"],
-                           components=r.metrics["components"], stable=h["stable"],
-                           max_util=h["max_utilisation"], seconds=round(r.seconds, 3),
+                           components=r.metrics["components"], stable=stable,
+                           method=method, failing=failing, max_util=util,
+                           analysis_s=an_s, analysis_cpu=an_cpu,
+                           stand_s=h.get("stand_seconds"), seconds=round(r.seconds, 3),
                            wall=round(secs, 3), cpu=round(cpu, 3),
-                           solid_bricks=sol.metrics["bricks"],
-                           solid_components=sol.metrics["components"],
-                           solid_seconds=round(sol.seconds, 3),
-                           saved=sol.metrics["bricks"] - r.metrics["bricks"],
-                           ratio=round(r.metrics["bricks"] / sol.metrics["bricks"], 3),
-                           bound=bound, bound_solid=round(bound / sol.metrics["bricks"], 3),
+                           solid_bricks=solid_bricks,
+                           solid_components=None if sol is None else sol.metrics["components"],
+                           solid_seconds=None if sol is None else round(sol.seconds, 3),
+                           saved=None if sol is None else solid_bricks - r.metrics["bricks"],
+                           ratio=None if sol is None else
+                           round(r.metrics["bricks"] / solid_bricks, 3),
+                           bound=bound, bound_solid=None if sol is None else
+                           round(bound / solid_bricks, 3),
                            bricks_bound=round(r.metrics["bricks"] / bound, 3),
                            brickr_bricks=brickr[0], brickr_components=brickr[1])
                 rows.append(row)
