@@ -26,19 +26,22 @@ reused unchanged:
    then connected wherever a column exists, before any search. Components that no column
    reaches are left to the solid search's connect windows (with the extension a solid
    solve gets under the automatic budget); if they stay apart, every interior voxel is
-   made available and the windows try again (phase 4 prunes what is not needed).
-3. **Stand** (``stable``): the force LP of :mod:`legocp.physics` on a table; under each
-   failing brick, a column down to the covered voxel below through unused interior
-   cells, shortest first; repeated while bricks fail and columns can be found.
-4. **Bricks**: :func:`legocp.lns.exact_lns` on the built solid, in three slices. Its
+   made available and the windows try again (phase 3 prunes what is not needed).
+3. **Bricks**: :func:`legocp.lns.exact_lns` on the built solid, in two slices. Its
    windows accept only answers no worse in (components, bricks), so connectivity is never
    lost. After each slice, bricks wholly inside the interior whose removal keeps the
    component count are dropped (:func:`prune_supports`): supports the model turned out
-   not to need, and a brick saved each; the built solid shrinks with them. With
-   ``stable``, each slice is followed by an analysis (columns where it broke the stand)
-   and the best stable layout is kept.
+   not to need, and a brick saved each; the built solid shrinks with them.
+4. **Stand** (``stable``), on the final bricks: the force analysis of
+   :mod:`legocp.physics` on a table (the expensive part: seconds at medium, so a layout
+   that stands costs one analysis); under each failing brick, a column down to the
+   covered voxel below through unused interior cells, shortest first, repeated while
+   bricks fail and columns can be found; then one more window slice (a third of the
+   budget, kept for it) that tiles the columns into larger bricks, kept only if it still
+   stands. Where no column helps, :func:`legocp.stable.make_stable` re-bonds the bricks
+   of the built solid around the failures.
 
-With ``interior_windows``, phase 4 runs on the whole solid with the interior optional
+With ``interior_windows``, phase 3 runs on the whole solid with the interior optional
 (``exact_lns(voxels, layout, optional=interior)``): its exact windows free the unused
 interior cells of their box too, and may add or drop interior voxels
 (:mod:`legocp.exact.optional`); the greedy windows and Algorithm 2 re-tile the covered
@@ -419,7 +422,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
                  bounds: bool = True, prove_time: float = 10.0, bound_time: float = 0.0,
                  surface: np.ndarray | None = None, border: np.ndarray | None = None,
                  schedule: str = "full", interior_windows: bool = False,
-                 physics_time: float | None = None, **window_options):
+                 physics_time: float | None = None, stable_time: float | None = None,
+                 **window_options):
     """Solve the hollow model of ``voxels`` with a shell of thickness ``k``.
 
     Parameters
@@ -432,8 +436,12 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         Add supports under bricks that the force LP (:mod:`legocp.physics`) finds failing
         on ``support`` (``"table"`` or ``"plate"``), and keep a stable layout once found.
         The analyses are not part of ``time_limit``: each gets ``physics_time`` seconds
-        (default: the larger of 10 s and the search's budget; the LP takes seconds at a
-        few hundred bricks, minutes at thousands; undecided stops the supports).
+        (default: the larger of 10 s and the search's budget; undecided stops the
+        supports).
+    stable_time : float, optional
+        With ``stable``: seconds for :func:`legocp.stable.make_stable`'s re-bonding where
+        the columns do not make the layout stand (default
+        :data:`legocp.stable.STABLE_SECONDS`).
     physics : bool
         Without ``stable``, analyse the result once, as :func:`legocp.solve.solve` does
         (``physics_time`` default: a fifth of the solve's time, at least
@@ -450,7 +458,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         The whole search's budget; default :func:`legocp.lns.auto_time_limit` of the
         *solid*'s voxel count (the budget a solid solve of the same shape gets).
     interior_windows : bool
-        The brick search (phase 4) on the whole solid with the interior optional: its
+        The brick search (phase 3) on the whole solid with the interior optional: its
         exact windows may add and drop interior voxels (:mod:`legocp.exact.optional`;
         CP-SAT's limit per window 0.25 unless ``window_time`` says otherwise), instead
         of re-tiling the built solid.
@@ -461,7 +469,9 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         ``metrics`` are those of the built solid, plus ``metrics["hollow"]``: ``k``,
         ``shell_voxels``, ``interior_voxels``, ``support_voxels``, ``built_voxels``,
         ``rounds``, ``columns``, ``warm_mode``, ``stable`` and ``max_utilisation`` (None
-        when not checked or undecided), ``failing_bricks``. The layout has passed
+        when not checked or undecided), ``failing_bricks``, ``analyses`` and
+        ``stand_seconds`` (the count and seconds of the ``stable`` phase's analyses and
+        re-bonding), ``repair`` (:func:`legocp.stable.make_stable`'s result where it ran). The layout has passed
         ``validate_layout(voxels, layout, optional=interior)``.
     """
     from . import __version__
@@ -493,12 +503,17 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     interrupted = False
     opts = dict(window_options)
 
+    stand_seconds, analyses = 0.0, 0  # the stand phase's analyses (``stable``)
+
     def analyse(layout: Layout, limit: float):
         # the analyses are not the search's time: the search's deadline moves by theirs
-        nonlocal deadline
+        nonlocal deadline, stand_seconds, analyses
         t = time.perf_counter()
         rep = _stability(layout, support, limit)
-        deadline += time.perf_counter() - t
+        spent = time.perf_counter() - t
+        deadline += spent
+        stand_seconds += spent
+        analyses += 1
         return rep
 
     def left(share: float = 1.0) -> float:
@@ -553,7 +568,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     # What no column joins goes to the connect windows, with the extension a solid solve
     # gets under the automatic budget (components come first); if that fails, every
     # interior voxel is made available (as 1x1 bricks) and the windows try again: the
-    # pruning of phase 4 takes back what is not needed.
+    # pruning of phase 3 takes back what is not needed.
     for fallback in (False, True):
         if not search or interrupted or state.objective()[0] <= 1:
             break
@@ -597,14 +612,9 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
                 progress(f"hollow K={k}: {len(cols)} columns under failing bricks")
         return state, rounds, columns_added
 
-    if stable and not interrupted:
-        state, rounds, columns_added = stand(state, rounds, columns_added)
-
-    # 4. bricks. The windows know nothing of forces, so with ``stable`` the search runs in
-    # slices, each followed by an analysis (and columns where it broke the stand); the
-    # best stable layout is kept.
-    best = (state, report) if report is not None and report.stable else None
-    slices = SLICES if stable else max(1, SLICES - 1)
+    # 4. bricks, as without ``stable``; with it, one more slice is kept for after the
+    # stand phase (the windows tile the columns it adds into larger bricks).
+    slices = max(1, SLICES - 1)
     pruned = pruned0
     brick_opts = dict(opts)
     if interior_windows:
@@ -613,23 +623,44 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         if not search or interrupted:
             break
         state, stats, interrupted = _search(
-            state, left(1.0 / (slices - i)), seed + i, True, workers, progress,
+            state, left(1.0 / (slices - i + int(stable))), seed + i, True, workers, progress,
             optional=(voxels, interior) if interior_windows else None, **brick_opts)
         if interrupted:
             break
         if state.objective()[0] == 1:  # a disconnected one keeps its whole solid (prover)
             state, dropped = prune_supports(state, shell, rng)
             pruned += dropped
-        if stable:
-            fresh = False
-            state, rounds, columns_added = stand(state, rounds, columns_added)
-            if fresh and report.stable and (best is None
-                                            or state.objective() <= best[0].objective()):
-                best = (state, report)
-    if stable and not interrupted and not fresh and not undecided:
-        report = analyse(state.layout, stand_time)
-    if best is not None and (report is None or not report.stable):
-        state, report = best
+
+    # 3. stand, on the final bricks: the analyses are the expensive part (seconds each at
+    # medium; an analysis of the layout before the brick search would be thrown away), so
+    # a layout that stands costs one. Unstable: columns under the failing bricks, analysed
+    # again; then one window slice (without pruning, which would take the columns back)
+    # and its analysis, kept only if it still stands. Where no column helps, the bricks
+    # are re-bonded on the built solid (legocp.stable.make_stable).
+    repair: dict = {}
+    if stable and not interrupted:
+        bricks_before = state.layout.n_bricks
+        state, rounds, columns_added = stand(state, rounds, columns_added)
+        if not fresh and not undecided:  # the last columns went in unanalysed
+            report, fresh = analyse(state.layout, stand_time), True
+        if report.stable and state.layout.n_bricks > bricks_before and search:
+            cand, _, interrupted = _search(state, left(1.0), seed + slices, True, workers,
+                                           progress, **opts)
+            if not interrupted and cand.objective() < state.objective():
+                rep = analyse(cand.layout, stand_time)
+                if rep.stable:
+                    state, report = cand, rep
+        elif report.stable is False and not interrupted:
+            from .stable import STABLE_SECONDS, make_stable
+
+            reps: list = []
+            lay, repair = make_stable(
+                state.solid, state.layout, support=support, seed=seed, workers=workers,
+                time_limit=STABLE_SECONDS if stable_time is None else float(stable_time),
+                physics_time=stand_time, report=report, reports=reps, progress=progress)
+            analyses += int(repair.get("analyses", 0))
+            stand_seconds += float(repair.get("seconds", 0.0))
+            state, report = Hollowed(state.solid, lay), reps[-1]
     seconds = time.perf_counter() - t0
     if report is None and physics and not interrupted:  # the solve's analysis
         from .solve import physics_budget
@@ -654,6 +685,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         or not np.isfinite(report.max_utilisation)  # the "ipm" answer measures none
         else round(float(report.max_utilisation), 4),
         "failing_bricks": None if report is None else int(len(report.failing_bricks)),
+        "analyses": analyses, "stand_seconds": round(stand_seconds, 3),
+        "repair": repair.get("result"),
     }
     metrics["seconds"] = seconds
     if report is not None:

@@ -180,6 +180,18 @@ def test_stable_supports_a_wide_roof():
     assert analyze(r.layout, support="table").stable
 
 
+
+def test_stable_layout_that_stands_costs_one_analysis():
+    """The stand phase runs on the final bricks: a layout that stands is analysed once
+    (no columns, no re-bonding)."""
+    box = np.ones((6, 6, 4), dtype=bool)  # every voxel within 2 of the outside: no interior
+    r = solve_hollow(box, 2, seed=0, max_windows=10, bounds=False, stable=True)
+    _check(box, 2, r)
+    h = r.metrics["hollow"]
+    assert h["interior_voxels"] == 0 and h["stable"] is True
+    assert h["analyses"] == 1 and h["columns"] == 0 and h["repair"] is None
+    assert h["stand_seconds"] >= 0
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(voxel_grids(max_side=7, max_height=5))
 def test_every_hollow_layout_passes_the_validator(vox):
