@@ -573,3 +573,140 @@ def test_mid_size_layouts_are_decided_by_the_interior_point_first():
     assert set(tips.failing_bricks.tolist()) <= {110, 111} and len(tips.failing_bricks) >= 1
     ok = analyze(lay(floor + [[12, 0, 0, 2, 1], [12, 0, 1, 2, 1]]), "table")
     assert ok.stable and ok.method == "witness" and ok.max_utilisation == ok.max_utilisation
+
+
+# ---------------------------------------------------------------------------------------
+# the interior point method's factorisation (CHOLMOD, METIS ordering, once per LP), its
+# early stop, and its certificate of instability
+
+
+def _feasibility(layout, support, **kw):
+    from legocp.physics.lp import solve_feasibility
+
+    c = contacts(layout, support)
+    _, labels = components(layout)
+    return solve_feasibility(c, labels.astype(np.int64), **kw)
+
+
+def _verdict(sol):
+    from legocp.physics.lp import OVER_TOL, SLACK_TOL
+
+    if sol is None:
+        return None
+    return bool((np.abs(sol.slack).sum(axis=1) <= SLACK_TOL).all() and (sol.over <= OVER_TOL).all())
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_normal_solver_back_ends_agree_with_a_dense_solve(seed):
+    import scipy.sparse as sp
+
+    from legocp.physics.ipm import NormalSolver
+
+    rng = np.random.default_rng(seed)
+    A = sp.random(30, 80, density=0.1, random_state=seed, format="csr") + sp.eye(30, 80)
+    A = sp.csr_matrix(A)
+    theta = np.exp(rng.normal(size=80) * 3)
+    r = rng.normal(size=30)
+    dense = np.linalg.solve((A.toarray() * theta) @ A.toarray().T, r)
+    for backend in ("cholmod", "superlu"):
+        for ordered in (True, False):
+            ns = NormalSolver(A, backend, ordered=ordered)
+            ns.factor(theta)
+            assert np.allclose(ns.solve(r), dense, rtol=1e-6, atol=1e-9), (backend, ordered)
+            ns.factor(theta * 2.0)  # a second numeric factorisation on the same analysis
+            assert np.allclose(ns.solve(r), dense / 2.0, rtol=1e-6, atol=1e-9)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stacks(), st.sampled_from(["table", "plate"]))
+def test_new_factorisation_path_decides_as_the_old_one_and_the_simplex(rows, support):
+    """CHOLMOD with the METIS ordering and the early stops against SuperLU with its own
+    ordering run to convergence (the previous code path) and the exact simplex LP."""
+    rows = np.asarray(rows)
+    if len(rows) == 0:
+        return
+    layout = Layout.from_bricks((6, 4, 4), rows)
+    exact = analyze(layout, support, method="lp").stable
+    new = _feasibility(layout, support)
+    old = _feasibility(layout, support, backend="superlu", ordering="auto", early=False)
+    assert _verdict(new) == exact
+    if old is not None:
+        assert _verdict(old) == exact
+    if not exact:
+        assert "unstable certified" in new.status or new.status.endswith("cholmod")
+
+
+def _certificate_inputs(layout, support):
+    from legocp.physics.lp import _height_potential, assemble
+
+    c = contacts(layout, support)
+    _, labels = components(layout)
+    cost, A, b, *_ = assemble(c, labels.astype(np.int64))
+    J, K = c.n_joints, len(c.knob_joint)
+    s0 = 4 * J + 2 * K
+    return A[:, :s0].T.tocsr(), b, 4 * J, _height_potential(c)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stacks(), st.sampled_from(["table", "plate"]), st.integers(0, 2**31 - 1),
+       st.floats(1e-3, 1e4))
+def test_no_dual_vector_certifies_a_stable_layout_unstable(rows, support, seed, scale):
+    """The instability certificate is sound: on layouts the exact LP finds stable, no dual
+    vector whatever (random ones here, of any scale) gives a positive bound."""
+    from legocp.physics.lp import infeasibility_bound
+
+    rows = np.asarray(rows)
+    if len(rows) == 0:
+        return
+    layout = Layout.from_bricks((6, 4, 4), rows)
+    if not analyze(layout, support, method="lp").stable:
+        return
+    At, b, n_press, h = _certificate_inputs(layout, support)
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        y = rng.normal(size=len(b)) * scale
+        assert infeasibility_bound(At, b, y, n_press, h)[0] <= 0
+
+
+def test_the_certificate_of_a_floating_brick_and_of_the_tipping_cantilever():
+    from legocp.physics.lp import infeasibility_bound
+
+    # a brick in the air: y = 1 on its force row proves it (its weight, nothing holds it)
+    floating = lay([[0, 0, 0, 2, 2], [4, 0, 1, 2, 1]])
+    At, b, n_press, h = _certificate_inputs(floating, "table")
+    y = np.zeros(len(b))
+    y[3] = 1.0
+    bound, _ = infeasibility_bound(At, b, y, n_press, h)
+    assert bound == pytest.approx(b[3] - 1e-5)
+    # the interior point method certifies the cantilever unstable on its own
+    sol = _feasibility(cantilever(1), "table")
+    assert "unstable certified" in sol.status and not _verdict(sol)
+    assert analyze(cantilever(1), "table", method="ipm").method == "ipm"
+
+
+def test_heights_without_layers_match_the_layers():
+    from legocp.physics.lp import _height_potential
+
+    layout = lay([[0, 0, 0, 2, 2], [0, 0, 1, 2, 4], [0, 2, 2, 2, 2], [5, 0, 2, 1, 1],
+                  [5, 0, 3, 1, 2]])
+    c = contacts(layout, "table")
+    h = _height_potential(c)
+    assert h[0::3].tolist() == [1.0, 2.0, 3.0, 3.0, 4.0]
+    h2 = _height_potential(dataclasses.replace(c, layer=None))
+    # the floating pair gets an arbitrary offset; differences along joints are what count
+    assert h2[0:9:3].tolist() == [1.0, 2.0, 3.0] and h2[12] - h2[9] == 1.0
+
+
+def test_a_perforated_layout_is_decided_unstable_by_the_interior_point_alone():
+    """Hollow shells with holes leave parts hanging: the interior point method proves them
+    unstable itself (its primal residual stalls near 3e-6 on such layouts, so before the
+    certificate it fell back on the cubic simplex LP)."""
+    from strategies import random_layout_rows
+
+    rng = np.random.default_rng(3)
+    rows = np.asarray(random_layout_rows(rng, (12, 10, 8)))
+    keep = np.random.default_rng(4).random(len(rows)) > 0.15
+    layout = Layout.from_bricks((12, 10, 8), rows[keep])
+    r = analyze(layout, "table", method="ipm")
+    assert r.method == "ipm"
+    assert r.stable == analyze(layout, "table", method="lp").stable

@@ -202,7 +202,7 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
                    tol: float = 1e-9, primal_tol: float = 1e-7, max_iter: int = 100,
                    time_limit: float | None = None, should_stop=None,
                    ordering: np.ndarray | None = None, certify=None,
-                   backend: str = "cholmod") -> IPMResult:
+                   backend: str = "cholmod", trace: list | None = None) -> IPMResult:
     """Mehrotra's predictor-corrector on ``min c x, A x = b, 0 <= x <= upper``.
 
     Parameters
@@ -224,11 +224,15 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
         (fill-reducing: nested dissection of the structure's graph). Default: the
         back end's own (CHOLMOD: AMD on the first pattern; SuperLU: minimum degree).
     certify : callable, optional
-        ``certify(x) -> bool``, asked once an iteration before the factorisation: True
-        stops with ``certified`` (the caller has measured that ``x`` already answers its
-        question; the solver claims nothing about it).
+        ``certify(x, y) -> bool``, asked once an iteration before the factorisation, with
+        the current primal point and equality duals: True stops with ``certified`` (the
+        caller has measured that ``x`` or ``y`` already answers its question; the solver
+        claims nothing about them).
     backend : str
         See :class:`NormalSolver`.
+    trace : list, optional
+        When given, one dict per iteration is appended (residuals, ``mu``, objectives,
+        step lengths): for profiling and tests.
     """
     t0 = time.perf_counter()
     secs = dict(order=0.0, form=0.0, factor=0.0, solve=0.0)
@@ -274,7 +278,11 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
                 and abs(pobj - dobj) <= tol * (1.0 + abs(pobj))):
             converged = True
             break
-        if certify is not None and certify(x):
+        if trace is not None:
+            trace.append(dict(it=it, rb=float(np.abs(rb).max(initial=0) / bn),
+                              rc=float(np.abs(rc).max(initial=0) / cn), mu=float(mu),
+                              pobj=float(pobj), dobj=float(dobj)))
+        if certify is not None and certify(x, _unpermute(y, ordering)):
             certified = True
             break
         if mu < 1e-30:
@@ -311,18 +319,26 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
                                        sigma * mu - w * s - dw * ds)
         ap = 0.995 * min(step(x, dx), step(w, dw))
         ad = 0.995 * min(step(z, dz), step(s, ds))
+        if trace is not None:
+            trace[-1].update(ap=ap, ad=ad, sigma=float(sigma))
         x += ap * dx
         w += ap * dw
         y += ad * dy
         z += ad * dz
         s += ad * ds
-    y_out = y
-    if ordering is not None:
-        y_out = np.empty(m)
-        y_out[ordering] = y
+    y_out = _unpermute(y, ordering)
     secs["form"] = ns.form_seconds
     secs["factor"] -= ns.form_seconds
     secs["total"] = time.perf_counter() - t0
     return IPMResult(x=x, y=y_out, objective=float(c @ x), iterations=it, converged=converged,
                      timed_out=timed_out, certified=certified, backend=ns.backend,
                      seconds=secs)
+
+
+def _unpermute(y: np.ndarray, ordering: np.ndarray | None) -> np.ndarray:
+    """``y`` (in the elimination order) back in the caller's row order."""
+    if ordering is None:
+        return y
+    out = np.empty(len(y))
+    out[ordering] = y
+    return out

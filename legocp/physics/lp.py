@@ -41,7 +41,8 @@ import scipy.sparse as sp
 from .model import KNOB_CAPACITY_N, Contacts
 
 __all__ = ["W_SLACK", "W_OVER", "EPS", "SLACK_TOL", "OVER_TOL", "ForceSolution", "solve_forces",
-           "solve_feasibility", "assemble", "W_SLACK_FEAS", "brick_ordering"]
+           "solve_feasibility", "assemble", "W_SLACK_FEAS", "brick_ordering",
+           "infeasibility_bound"]
 
 #: Slack weight of the feasibility LP (:func:`solve_feasibility`): a brick out of
 #: equilibrium by 1 T costs as much as 1000 T of overload; any weight > 0 decides
@@ -202,7 +203,7 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
                       early: bool = True) -> ForceSolution | None:
     """Stage one of the analysis: ``min W_SLACK_FEAS * |slack| + over``
     with every knob's pull in ``[0, T]`` and no worst-utilisation variable ``u``, by the interior point
-    method of :mod:`legocp.physics.ipm` (about 0.05 s at 300 bricks, 1 s at 2,700).
+    method of :mod:`legocp.physics.ipm` (about 0.05 s at 300 bricks, 3 s at 11,000).
 
     Its optimum is 0 exactly when the layout can stand, so it decides stability; its force
     distribution is *one* equilibrium, near the centre of the optimal set (pulls mid-range),
@@ -211,18 +212,27 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     equilibrium residual), so a "stable" verdict never rests on the solver's tolerances.
     ``u`` is NaN.
 
+    An "unstable" verdict rests on a certificate measured from the duals ``y`` (Farkas'
+    lemma, :func:`infeasibility_bound`): a positive bound proves that no force
+    distribution balances every brick within :data:`SLACK_TOL` with every knob within
+    ``1 + OVER_TOL`` of its capacity, whatever the solver's tolerances; the returned forces
+    (then near optimal: the iterate's objective within 1e-3 of the dual objective, or the
+    method stalled) name the failing bricks and joints. Without a certificate, an
+    unconverged run returns None; a converged run whose measured forces fail is reported
+    unstable, as before (the optimum is past the tolerances up to the gap 1e-6).
+
     ``load`` and ``free``: see :func:`assemble` (a free brick's residual is reported as
-    slack but does not count against stability).
+    slack but does not count against stability; no certificate is looked for).
 
     ``backend`` is the interior point method's factorisation (:class:`legocp.physics.ipm.
     NormalSolver`); ``ordering`` its elimination order: ``"metis"`` (nested dissection of
     the brick graph, :func:`brick_ordering`) or ``"auto"`` (the back end's own). With
     ``early``, the method stops at the first iterate whose measured forces already balance
     every brick within :data:`SLACK_TOL` with no knob past its capacity (stable, measured
-    exactly as the final answer is; typically a few iterations before the tolerances).
+    exactly as the final answer is; typically a few iterations before the tolerances), or
+    whose duals certify "unstable" with the forces near optimal.
 
-    Returns None when the time runs out or the method does not converge on a layout that it
-    cannot show stable (the caller then falls back on :func:`solve_forces`).
+    Returns None when the time runs out or the method neither converges nor certifies.
     """
     from .ipm import interior_point
 
@@ -247,6 +257,8 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
         cost[s0 + 3 * n:s0 + 6 * n][f3] = 0.0
     counted = slice(None) if free is None else ~np.asarray(free, dtype=bool)
     A_forces = A_eq[:, :s0].tocsr()
+    A_forces_t = A_forces.T.tocsr()
+    height = _height_potential(c)
 
     def measure(x):
         """The forces of ``x`` as they are: press >= 0; each knob's force ``f = pull +
@@ -259,31 +271,120 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
         slack = (b_eq - A_forces @ x).reshape(n, 3)
         return x, slack
 
-    def stable_at(x):
-        x, slack = measure(x)
+    def is_stable(x, slack):
         return bool((np.abs(slack[counted]).sum(axis=1) <= SLACK_TOL).all()
                     and (x[n_press + K:s0] <= OVER_TOL).all())
+
+    state = dict(bound=-np.inf)
+
+    def judge(x, y):
+        xm, slack = measure(x)
+        if is_stable(xm, slack):
+            return True
+        if free is not None:
+            return False
+        bound, dual = infeasibility_bound(A_forces_t, b_eq, y, n_press, height)
+        state["bound"] = max(state["bound"], bound)
+        if bound <= 0:
+            return False
+        # certified unstable; stop once the iterate is near optimal: its objective within
+        # 1e-3 of the dual one (the method's own test asks 1e-6 and a primal residual
+        # below 1e-6, which stalls near 3e-6 on such layouts; the slack columns absorb it,
+        # and the measured forces are what is reported)
+        pobj = float(cost @ x)
+        return abs(pobj - dual) <= 1e-3 * (1.0 + abs(pobj))
 
     # gap 1e-6 relative: ample to tell an optimum of 0 from one past the tolerances, and
     # reached before rounding error grows (the primal residual rises again after it)
     order = brick_ordering(c) if ordering == "metis" else None
     r = interior_point(cost, A_eq, b_eq, bounds[:nc, 1], tol=1e-6, primal_tol=1e-6,
                        max_iter=60, time_limit=time_limit, should_stop=should_stop,
-                       ordering=order, certify=stable_at if early else None,
+                       ordering=order, certify=judge if early else None,
                        backend=backend)
-    if r.timed_out:
+    if r.timed_out and not state["bound"] > 0:
         return None
     x, slack = measure(r.x)
-    over = x[n_press + K:s0]
-    stable = bool((np.abs(slack[counted]).sum(axis=1) <= SLACK_TOL).all()
-                  and (over <= OVER_TOL).all())
-    if not r.converged and not stable:
+    stable = is_stable(x, slack)
+    proved = not stable and free is None and state["bound"] > 0
+    if not early and not stable and free is None:
+        proved = infeasibility_bound(A_forces_t, b_eq, r.y, n_press, height)[0] > 0
+    if not r.converged and not stable and not proved:
         return None
-    how = ("" if r.converged else " (stable before convergence)" if r.certified
+    how = ("" if r.converged else " (stable before convergence)" if stable and r.certified
            else " (not converged)")
+    if proved:
+        how += f", unstable certified (bound {state['bound']:.3g})"
+    over = x[n_press + K:s0]
     return ForceSolution(press=x[:n_press].reshape(J, 4), pull=x[n_press:n_press + K] + over,
                          over=over, slack=slack, u=np.full(C, np.nan), objective=r.objective,
                          status=f"interior point, {r.iterations} iterations, {r.backend}{how}")
+
+
+def _height_potential(c: Contacts) -> np.ndarray:
+    """``(3 n,)``: each brick's layer above the support (1 for the lowest) on its force
+    row, 0 on its torque rows. Every press column of the force LP has exactly 1 against it
+    (the upper brick one layer above the lower one, or the lowest layer above the support)
+    and every pull column -1: the direction :func:`infeasibility_bound` moves the duals
+    along to make them exactly dual feasible."""
+    n = c.n_bricks
+    h = np.zeros(3 * n)
+    if not n:
+        return h
+    if c.layer is not None:
+        h[0::3] = np.asarray(c.layer, dtype=float) + 1.0
+        return h
+    # no layers given: propagate them along the joints (one layer per pass); a part that
+    # touches no support gets an arbitrary offset (only differences matter there)
+    z = np.full(n, np.nan)
+    z[c.upper[c.lower < 0]] = 1.0
+    lo = c.lower >= 0
+    lower, upper = c.lower[lo], c.upper[lo]
+    for _ in range(2 * n + 1):
+        up = np.isfinite(z[lower]) & ~np.isfinite(z[upper])
+        down = ~np.isfinite(z[lower]) & np.isfinite(z[upper])
+        if up.any() or down.any():
+            z[upper[up]] = z[lower[up]] + 1.0
+            z[lower[down]] = z[upper[down]] - 1.0
+        elif np.isnan(z).any():
+            z[np.flatnonzero(np.isnan(z))[0]] = 0.0
+        else:
+            break
+    h[0::3] = z
+    return h
+
+
+def infeasibility_bound(A_forces_t: sp.csr_matrix, b: np.ndarray, y: np.ndarray,
+                        n_press: int, height: np.ndarray) -> tuple[float, float]:
+    """``(bound, dual)`` from equality duals ``y`` of the feasibility LP.
+
+    ``bound > 0`` proves (Farkas' lemma) that no forces (press >= 0, knob forces in
+    ``[0, 1 + OVER_TOL]``) balance every brick within :data:`SLACK_TOL` (L1 per brick):
+    for any such forces ``A x = b - s``, so ``y' b = y' A x + y' s`` where ``y' A x <= (1 +
+    OVER_TOL) sum(max(a_k y', 0))`` over the knob columns once ``a_j y' <= 0`` on every
+    press column, and ``y' s <= SLACK_TOL sum over bricks of max |y'|``. ``y' = y - delta
+    h`` with ``h`` the height potential (:func:`_height_potential`: ``a_j h = 1`` on every
+    press column) and ``delta`` the largest violation, so the press condition holds
+    exactly, whatever the solver's accuracy. ``dual`` is ``b y - sum(max(a_k y, 0))``, the
+    LP's dual objective at ``y`` (near the optimum; not a proof of anything).
+
+    ``A_forces_t`` is the transpose of the press and knob columns (press first, then pull,
+    then overload: overload columns equal the pull ones and are skipped).
+    """
+    ay = A_forces_t @ y
+    K = (len(ay) - n_press) // 2
+    dual = float(b @ y - np.maximum(ay[n_press:n_press + K], 0.0).sum())
+    delta = max(float(ay[:n_press].max(initial=0.0)), 0.0)
+    if delta > 0:
+        # with margin for the rounding of this product
+        delta = delta * (1 + 1e-9) + 1e-300
+        y = y - delta * height
+        ay = A_forces_t @ y
+        if ay[:n_press].max(initial=0.0) > 0:  # pragma: no cover - rounding
+            return -np.inf, dual
+    yb = np.abs(y).reshape(-1, 3).max(axis=1)
+    bound = (float(b @ y) - SLACK_TOL * float(yb.sum())
+             - (1.0 + OVER_TOL) * float(np.maximum(ay[n_press:n_press + K], 0.0).sum()))
+    return bound, dual
 
 
 def brick_ordering(c: Contacts) -> np.ndarray | None:

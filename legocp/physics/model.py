@@ -72,7 +72,9 @@ class Contacts:
     ``rect[j]`` is its rectangle ``(x0, x1, y0, y1)`` in stud cells, ``knobs[j]`` the
     number of knobs that can pull (0 for the table). ``knob_joint``, ``knob_x`` and
     ``knob_y`` list every knob: its joint and its centre. ``centre`` is ``(n, 2)``, each
-    brick's centre in stud cells; ``weight`` is ``(n,)`` in newtons.
+    brick's centre in stud cells; ``weight`` is ``(n,)`` in newtons; ``layer`` ``(n,)``
+    each brick's layer above the lowest one (None when a caller built the contacts of a
+    sub-structure without it).
     """
 
     n_bricks: int
@@ -86,6 +88,7 @@ class Contacts:
     knob_y: np.ndarray
     centre: np.ndarray
     weight: np.ndarray
+    layer: np.ndarray | None = None
 
     @property
     def n_joints(self) -> int:
@@ -148,4 +151,5 @@ def contacts(layout: Layout, support: str = "table") -> Contacts:
     return Contacts(n_bricks=n, support=support, lower=lower, upper=upper, rect=rect,
                     knobs=knobs.astype(np.int64), knob_joint=knob_joint.astype(np.int64),
                     knob_x=knob_x + 0.5, knob_y=knob_y + 0.5, centre=centre,
-                    weight=brick_weights(b))
+                    weight=brick_weights(b),
+                    layer=b[:, 2] - (b[:, 2].min() if n else 0))
