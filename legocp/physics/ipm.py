@@ -202,7 +202,8 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
                    tol: float = 1e-9, primal_tol: float = 1e-7, max_iter: int = 100,
                    time_limit: float | None = None, should_stop=None,
                    ordering: np.ndarray | None = None, certify=None,
-                   backend: str = "cholmod", trace: list | None = None) -> IPMResult:
+                   backend: str = "cholmod", trace: list | None = None,
+                   start: str = "centred") -> IPMResult:
     """Mehrotra's predictor-corrector on ``min c x, A x = b, 0 <= x <= upper``.
 
     Parameters
@@ -233,7 +234,11 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
     trace : list, optional
         When given, one dict per iteration is appended (residuals, ``mu``, objectives,
         step lengths): for profiling and tests.
+    start : str
+        The starting point: ``"centred"`` or ``"ones"`` (see the code's comment).
     """
+    if start not in ("centred", "ones"):
+        raise ValueError(f"unknown start {start!r}; choose 'centred' or 'ones'")
     t0 = time.perf_counter()
     secs = dict(order=0.0, form=0.0, factor=0.0, solve=0.0)
     A = sp.csr_matrix(A, dtype=float)
@@ -247,14 +252,20 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
     secs["order"] = time.perf_counter() - t0
     U = np.flatnonzero(np.isfinite(upper))
     u = upper[U]
-    # start: every variable at 1 (bounded ones at the middle of their range), the reduced
-    # costs z near c (a start with z = 1 against costs of 1000 crawls: tiny steps)
+    # start: bounded variables at the middle of their range, the reduced costs z near c
+    # (a start with z = 1 against costs of 1000 crawls: tiny steps), and the unbounded
+    # variables at 1 ("ones") or at 1 / z ("centred": every product x z at 1, so a slack
+    # of cost 1000 starts at 1e-3; 5-6 iterations instead of 8-10 on BRICKS medium)
     x = np.ones(n)
     x[U] = 0.5 * u
     w = u - x[U]
     z = np.maximum(c, 0.0) + 1.0
     s = np.maximum(-c[U], 0.0) + 1.0
     y = np.zeros(m)
+    if start == "centred":
+        unbounded = np.ones(n, bool)
+        unbounded[U] = False
+        x[unbounded] = 1.0 / z[unbounded]
     bn, cn = 1.0 + np.abs(b).max(initial=0.0), 1.0 + np.abs(c).max(initial=0.0)
     converged = timed_out = certified = False
     it = 0
@@ -268,8 +279,8 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
         ru = u - x[U] - w
         rc = c - At @ y - z
         rc[U] += s
-        mu = (x @ z + w @ s) / (n + len(U))
-        pobj, dobj = c @ x, b @ y - u @ s
+        mu = (_dot(x, z) + _dot(w, s)) / (n + len(U))
+        pobj, dobj = _dot(c, x), _dot(b, y) - _dot(u, s)
         # the primal residual stalls near 1e-8 (the normal equations square the
         # condition number), hence its own looser tolerance; mu underflowing means stalled
         if (np.abs(rb).max(initial=0) <= primal_tol * bn
@@ -313,7 +324,7 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
         dx, dy, dz, dw, ds = direction(-x * z, -w * s)
         ap = min(step(x, dx), step(w, dw))
         ad = min(step(z, dz), step(s, ds))
-        mu_aff = ((x + ap * dx) @ (z + ad * dz) + (w + ap * dw) @ (s + ad * ds)) / (n + len(U))
+        mu_aff = (_dot(x + ap * dx, z + ad * dz) + _dot(w + ap * dw, s + ad * ds)) / (n + len(U))
         sigma = (mu_aff / mu) ** 3
         dx, dy, dz, dw, ds = direction(sigma * mu - x * z - dx * dz,
                                        sigma * mu - w * s - dw * ds)
@@ -330,7 +341,7 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
     secs["form"] = ns.form_seconds
     secs["factor"] -= ns.form_seconds
     secs["total"] = time.perf_counter() - t0
-    return IPMResult(x=x, y=y_out, objective=float(c @ x), iterations=it, converged=converged,
+    return IPMResult(x=x, y=y_out, objective=_dot(c, x), iterations=it, converged=converged,
                      timed_out=timed_out, certified=certified, backend=ns.backend,
                      seconds=secs)
 
@@ -342,3 +353,10 @@ def _unpermute(y: np.ndarray, ordering: np.ndarray | None) -> np.ndarray:
     out = np.empty(len(y))
     out[ordering] = y
     return out
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    """``a @ b`` without BLAS: numpy's multi-threaded ``ddot`` on vectors of 10^5-10^6
+    entries wakes its threads for every call, which on a loaded 2-core machine cost twice
+    the CPU time of the whole method (kitten medium: 1.1 s against 0.5 s)."""
+    return float(np.multiply(a, b).sum())

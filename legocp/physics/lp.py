@@ -217,7 +217,7 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     distribution balances every brick within :data:`SLACK_TOL` with every knob within
     ``1 + OVER_TOL`` of its capacity, whatever the solver's tolerances; the returned forces
     (then near optimal: the iterate's objective within 1e-3 of the dual objective, or the
-    method stalled) name the failing bricks and joints. Without a certificate, an
+    dual objective stalled) name the failing bricks and joints. Without a certificate, an
     unconverged run returns None; a converged run whose measured forces fail is reported
     unstable, as before (the optimum is past the tolerances up to the gap 1e-6).
 
@@ -275,7 +275,7 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
         return bool((np.abs(slack[counted]).sum(axis=1) <= SLACK_TOL).all()
                     and (x[n_press + K:s0] <= OVER_TOL).all())
 
-    state = dict(bound=-np.inf)
+    state = dict(bound=-np.inf, dual=np.nan)
 
     def judge(x, y):
         xm, slack = measure(x)
@@ -288,11 +288,14 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
         if bound <= 0:
             return False
         # certified unstable; stop once the iterate is near optimal: its objective within
-        # 1e-3 of the dual one (the method's own test asks 1e-6 and a primal residual
-        # below 1e-6, which stalls near 3e-6 on such layouts; the slack columns absorb it,
-        # and the measured forces are what is reported)
-        pobj = float(cost @ x)
-        return abs(pobj - dual) <= 1e-3 * (1.0 + abs(pobj))
+        # 1e-3 of the dual one, or the dual objective no longer moving (the method's own
+        # test asks 1e-6 and a primal residual below 1e-6, which stalls near 3e-6 to 2e-5
+        # on such layouts; the slack columns absorb it, and the measured forces are what
+        # is reported)
+        pobj = float(np.multiply(cost, x).sum())  # no BLAS dot: see ipm._dot
+        stalled = abs(dual - state["dual"]) <= 1e-7 * (1.0 + abs(dual))
+        state["dual"] = dual
+        return stalled or abs(pobj - dual) <= 1e-3 * (1.0 + abs(pobj))
 
     # gap 1e-6 relative: ample to tell an optimum of 0 from one past the tolerances, and
     # reached before rounding error grows (the primal residual rises again after it)
@@ -372,17 +375,19 @@ def infeasibility_bound(A_forces_t: sp.csr_matrix, b: np.ndarray, y: np.ndarray,
     """
     ay = A_forces_t @ y
     K = (len(ay) - n_press) // 2
-    dual = float(b @ y - np.maximum(ay[n_press:n_press + K], 0.0).sum())
+    by = float(np.multiply(b, y).sum())  # no BLAS dot: see legocp.physics.ipm._dot
+    dual = by - float(np.maximum(ay[n_press:n_press + K], 0.0).sum())
     delta = max(float(ay[:n_press].max(initial=0.0)), 0.0)
     if delta > 0:
-        # with margin for the rounding of this product
-        delta = delta * (1 + 1e-9) + 1e-300
+        # with margin for the rounding of this product (entries of A are lever arms of a
+        # few cells: its rounding is below 1e-12 of the largest |y|)
+        delta = delta * (1 + 1e-9) + 1e-12 * (1.0 + float(np.abs(y).max(initial=0.0)))
         y = y - delta * height
         ay = A_forces_t @ y
         if ay[:n_press].max(initial=0.0) > 0:  # pragma: no cover - rounding
             return -np.inf, dual
     yb = np.abs(y).reshape(-1, 3).max(axis=1)
-    bound = (float(b @ y) - SLACK_TOL * float(yb.sum())
+    bound = (float(np.multiply(b, y).sum()) - SLACK_TOL * float(yb.sum())
              - (1.0 + OVER_TOL) * float(np.maximum(ay[n_press:n_press + K], 0.0).sum()))
     return bound, dual
 
