@@ -33,13 +33,17 @@ size) that of its distribution, an upper bound on the maximin and often a loose 
 interior point feasibility LP (``"ipm"``, larger layouts the witness cannot balance) NaN:
 that answer decides stability and names the failing joints and bricks, nothing more.
 
-Which answers, and what it costs (:func:`analyze`, ``method="auto"``): the witness
-(:mod:`legocp.physics.witness`, one small LP per level of distance from the support) and,
-when it balances everything, a few maximin LPs around its worst joints to tighten the
-utilisation (:func:`legocp.physics.local.polish`). When it leaves bricks unbalanced it
-proves nothing: up to :data:`MAXIMIN_BRICKS` bricks the maximin LP decides; above
-:data:`REFUTE_BRICKS` relaxations around the failing bricks may prove the layout unstable
-(:func:`legocp.physics.local.refute`); otherwise the interior point LP over everything.
+Which answers, and what it costs (:func:`analyze`, ``method="auto"``): above
+:data:`MAXIMIN_BRICKS` bricks the interior point feasibility LP decides first (a stable
+iterate measured from its forces, or an instability certificate from its duals; 0.03 s
+at 400 bricks, about 3 s at 11,300), and on a stable answer the witness
+(:mod:`legocp.physics.witness`, one small LP per level of distance from the support), in
+at most as much time again, supplies utilisations, tightened by a few maximin LPs around
+its worst joints (:func:`legocp.physics.local.polish`). Up to :data:`MAXIMIN_BRICKS`, or
+when the interior point method neither converges nor certifies, the witness first; when
+it leaves bricks unbalanced it proves nothing: up to :data:`MAXIMIN_BRICKS` bricks the
+maximin LP decides; above :data:`REFUTE_BRICKS` relaxations around the failing bricks may
+prove the layout unstable (:func:`legocp.physics.local.refute`); last the simplex LP.
 
 Examples
 --------
@@ -100,13 +104,22 @@ REFUTE_SHARE = 0.3
 REFUTE_BRICKS = 5000
 
 #: Up to this many bricks (above :data:`MAXIMIN_BRICKS`) ``method="auto"`` decides with the
-#: interior point LP first and asks the witness only for utilisations afterwards: at BRICKS
-#: low size the interior point method decides in 0.03-0.09 s, where the witness and its
-#: polishing take 0.1-0.4 s (measured on kitten, armadillo, dino0 and buddha low, load
-#: about 2.5), so a default solve's analysis (a fifth of its time, at least 0.1 s) decides
-#: instead of running out of time. Above, the witness is the faster (0.15 s against 1 s at
-#: 2,700 bricks).
-IPM_FIRST_BRICKS = 1000
+#: interior point LP first and asks the witness only for utilisations afterwards. Since
+#: the interior point method factorises with CHOLMOD on a nested dissection ordering and
+#: stops at the first measurably stable iterate, it is the faster at every size measured
+#: (CPU seconds, load 3-4: BRICKS low 0.03-0.06 against the witness's 0.06-0.09; medium
+#: 0.25-0.4 against 0.4-0.8; high, 11,300 bricks, 2.4-3.4 against 7.6, where the witness
+#: also leaves bricks unbalanced), and it decides "unstable" too (a certificate from its
+#: duals), which the witness cannot. Above, the witness first (kept as a bound should a
+#: layout ever be too large for one factorisation).
+IPM_FIRST_BRICKS = 200_000
+
+#: After a stable interior point answer the witness, which supplies the utilisations (the
+#: interior point's are not a margin), may take this many times as long as the interior
+#: point method took (and never more than the time left): at BRICKS high it takes longer
+#: than the decision and often leaves bricks unbalanced, so it must not double the
+#: analysis for nothing.
+WITNESS_AFTER_IPM = 1.0
 
 
 def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPACITY_N,
@@ -124,8 +137,9 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     method : str
         ``"auto"``: above :data:`MAXIMIN_BRICKS` and up to :data:`IPM_FIRST_BRICKS`
         bricks, the interior point LP decides first and the witness (when it balances in
-        the time left) supplies the utilisations of a stable answer; otherwise, and when
-        the interior point method does not converge, the layered LP witness
+        the time left, at most :data:`WITNESS_AFTER_IPM` times the interior point's
+        time) supplies the utilisations of a stable answer; otherwise, and when the
+        interior point method neither converges nor certifies, the layered LP witness
         (:mod:`legocp.physics.witness`) first; when it
         leaves bricks unbalanced, the maximin LP up to :data:`MAXIMIN_BRICKS` bricks;
         above them, from :data:`REFUTE_BRICKS` on, relaxation LPs on the failing bricks'
@@ -191,10 +205,14 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
                                 objective=0.0, status="load-path screen")
             return _report(c, sol, capacity, "screen", time.perf_counter() - t0)
         method = "auto"
+    ipm_tried = False
     if method == "auto" and MAXIMIN_BRICKS < n <= IPM_FIRST_BRICKS:
         first = _ipm_first(layout, c, capacity, t0, left, should_stop)
         if first is not None:
             return first
+        ipm_tried = True  # neither converged nor certified: not again below
+        if left() is not None and left() <= 0:
+            return _undecided(c, time.perf_counter() - t0, "lp-timeout")
     if method == "auto" and n:
         from .local import refute, residuals
         from .witness import layered_witness
@@ -238,7 +256,7 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
         return _undecided(c, time.perf_counter() - t0, "lp-timeout")
     _, labels = components(layout)
     labels = labels.astype(np.int64)
-    if method == "ipm" or (method == "auto" and n > MAXIMIN_BRICKS):
+    if method == "ipm" or (method == "auto" and n > MAXIMIN_BRICKS and not ipm_tried):
         try:
             sol = solve_feasibility(c, labels, capacity, left(), should_stop)
         except Interrupted:
@@ -255,10 +273,11 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
 
 
 def _ipm_first(layout: Layout, c: Contacts, capacity: float, t0: float, left, should_stop):
-    """:func:`analyze`'s order for mid-size layouts: the interior point LP decides; on a
-    stable answer the witness, in the time left, supplies utilisations (an upper bound on
-    the maximin ones, as always with the witness). None when the interior point method does
-    not converge (the usual order then runs)."""
+    """:func:`analyze`'s order above :data:`MAXIMIN_BRICKS`: the interior point LP decides;
+    on a stable answer the witness, in the time left and at most :data:`WITNESS_AFTER_IPM`
+    times the interior point's time, supplies utilisations (an upper bound on the maximin
+    ones, as always with the witness). None when the interior point method neither
+    converges nor certifies (the usual order then runs, without it)."""
     from ..graphs import components
     from .local import polish, residuals
     from .witness import layered_witness
@@ -272,8 +291,11 @@ def _ipm_first(layout: Layout, c: Contacts, capacity: float, t0: float, left, sh
     if not decided.stable or (rest is not None and rest <= 0):
         return decided
     t1 = time.perf_counter()
-    w = layered_witness(c, layout.bricks[:, 2], capacity, rest, should_stop)
+    share = WITNESS_AFTER_IPM * (t1 - t0)
+    w = layered_witness(c, layout.bricks[:, 2], capacity,
+                        share if rest is None else min(rest, share), should_stop)
     if w.timed_out or len(w.failing):
+        decided.seconds = time.perf_counter() - t0  # the witness's time counts too
         return decided
     # as in analyze: exact LPs around the worst joints tighten the witness's utilisation,
     # for at most as long again as the witness took
