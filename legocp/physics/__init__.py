@@ -121,6 +121,10 @@ IPM_FIRST_BRICKS = 200_000
 #: analysis for nothing.
 WITNESS_AFTER_IPM = 1.0
 
+#: ... but never less than this many seconds (within the time left): small layouts'
+#: witnesses take 0.01-0.05 s, which an interior point answer of 0.01 s would not allow.
+WITNESS_MIN_SECONDS = 0.25
+
 
 def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPACITY_N,
             method: str = "auto", time_limit: float | None = None,
@@ -291,7 +295,7 @@ def _ipm_first(layout: Layout, c: Contacts, capacity: float, t0: float, left, sh
     if not decided.stable or (rest is not None and rest <= 0):
         return decided
     t1 = time.perf_counter()
-    share = WITNESS_AFTER_IPM * (t1 - t0)
+    share = max(WITNESS_AFTER_IPM * (t1 - t0), WITNESS_MIN_SECONDS)
     w = layered_witness(c, layout.bricks[:, 2], capacity,
                         share if rest is None else min(rest, share), should_stop)
     if w.timed_out or len(w.failing):
