@@ -48,6 +48,8 @@ __all__ = [
     "layer_fractional_bounds",
     "dual_bounds",
     "lp_bound",
+    "cover_lp",
+    "lp_tiling",
     "min_tiling",
 ]
 
@@ -369,6 +371,159 @@ def lp_bound(mask: np.ndarray, time_limit: float = 10.0,
     return int(math.ceil(float(y.sum()) / worst - 1e-9))
 
 
+#: One HiGHS instance per thread for :func:`cover_lp` (a new ``Highs()`` costs about as
+#: much as a small window's LP).
+_HIGHS = threading.local()
+
+
+def cover_lp(voxels: np.ndarray, with_part: bool = False):
+    """The tiling LP of every layer of ``voxels`` at once: ``(bound, rows)``.
+
+    ``min sum x_p`` over the legal placements ``p`` (one layer each: layers share no
+    placement, so one LP holds them all) subject to every voxel covered exactly once,
+    ``x >= 0``, solved by HiGHS's dual simplex, no presolve, one thread. ``bound`` is
+    ``ceil`` of a dual solution checked here (scaled down until every placement's cells
+    sum to at most 1, as :func:`lp_bound` does), so it is a lower bound on the bricks of
+    every exact cover of ``voxels`` whatever the solver's tolerances; 0 when HiGHS gives
+    no optimum. ``rows`` is the LP's optimal solution as ``(k, 5)`` brick rows ``(x, y, z,
+    sx, sy)`` when it is integral (then an exact cover with ``bound`` bricks), else None;
+    ``with_part``: ``(bound, rows, integral)``, ``rows`` the placements at 1 in any case.
+    The bound is rounded up per 4-connected region of each layer (placements never span
+    two), which a fractional optimum over several regions can make larger than ``ceil``
+    of the LP's value.
+
+    Why: on the windows the LNS draws once the greedy has stalled (one layer, 12 x 12, 100
+    on BRICKS kitten medium) this bound equalled the exact minimum tiling of every window,
+    and no window at it could be improved, where the fast bound closes a third of them;
+    it costs about 4 ms there (the fast bound 1.5 ms, a CP-SAT window 14 ms).
+
+    >>> b, rows = cover_lp(np.ones((8, 8, 2), dtype=bool)); b, len(rows)
+    (8, 8)
+    >>> cover_lp(np.ones((3, 3, 1), dtype=bool))[0]
+    2
+    """
+    import highspy
+
+    v = np.ascontiguousarray(voxels, dtype=bool)
+    n = int(v.sum())
+    if n == 0:
+        empty = np.zeros((0, 5), dtype=np.int32)
+        return (0, empty) if not with_part else (0, empty, True)
+    # placements as CSC columns (cells of each, in footprint then C order), built here
+    # without _placements_3d's cell-to-placement transpose, which the LP does not need
+    idx = np.full(v.shape, -1, dtype=np.int32)
+    idx[v] = np.arange(n, dtype=np.int32)
+    cols, geo = [], []
+    for sx, sy, full in _full_origins(v):
+        ox, oy, oz = np.nonzero(full)
+        dx, dy = np.divmod(np.arange(sx * sy), sy)
+        cols.append(idx[ox[:, None] + dx, oy[:, None] + dy, oz[:, None]].ravel())
+        geo.append((ox, oy, oz, sx, sy))
+    sizes = np.concatenate([np.full(len(g[0]), g[3] * g[4], np.int32) for g in geo])
+    pl_cell = np.concatenate(cols)
+    pl_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int32)
+    m = len(sizes)
+    h = getattr(_HIGHS, "h", None)
+    if h is None:
+        h = _HIGHS.h = _quiet_highs(highspy)
+        for key, value in (("output_flag", False), ("threads", 1), ("solver", "simplex"),
+                           ("presolve", "off")):
+            h.setOptionValue(key, value)
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = m, n
+    lp.col_cost_ = np.ones(m)
+    lp.col_lower_ = np.zeros(m)
+    lp.col_upper_ = np.full(m, highspy.kHighsInf)
+    lp.row_lower_ = lp.row_upper_ = np.ones(n)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = pl_ptr  # placement j's cells: one CSC column
+    lp.a_matrix_.index_ = pl_cell
+    lp.a_matrix_.value_ = np.ones(len(pl_cell))
+    h.passModel(lp)
+    h.run()
+    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        return (0, None) if not with_part else (0, None, False)
+    sol = h.getSolution()
+    y = np.asarray(sol.row_dual, dtype=np.float64)
+    worst = max(1.0, float(np.add.reduceat(y[pl_cell], pl_ptr[:-1]).max()))
+    # no placement spans two 4-connected regions of a layer: each region's weights bound
+    # its own bricks, rounded up region by region
+    struct = np.zeros((3, 3, 3), dtype=bool)
+    struct[:, :, 1] = ndimage.generate_binary_structure(2, 1)
+    lab, n_reg = ndimage.label(v, structure=struct)
+    per = np.bincount(lab[v], weights=y / worst, minlength=n_reg + 1)[1:]
+    bound = int(np.ceil(per - 1e-9).sum())
+    x = np.asarray(sol.col_value, dtype=np.float64)
+    integral = not np.any(np.abs(x - np.round(x)) > 1e-6)
+    if not (integral or with_part):
+        return bound, None
+    use = x > 1 - 1e-6  # the bricks of an integral optimum, or its integral part
+    rows = np.column_stack([np.concatenate([g[i] for g in geo])[use] for i in range(3)]
+                           + [np.repeat([g[3] for g in geo], [len(g[0]) for g in geo])[use],
+                              np.repeat([g[4] for g in geo], [len(g[0]) for g in geo])[use]])
+    rows = rows.astype(np.int32)
+    return (bound, rows) if not with_part else (bound, rows, integral)
+
+
+def lp_tiling(voxels: np.ndarray, rest_time: float = 0.02,
+              max_rest: int = 48) -> tuple[int, np.ndarray | None]:
+    """:func:`cover_lp`'s bound and an exact cover of ``voxels`` from its optimum:
+    ``(bound, rows)``, ``rows`` ``(k, 5)`` ``(x, y, z, sx, sy)`` or None.
+
+    An integral optimum is the cover (``bound`` bricks, a minimum tiling of every layer).
+    A fractional one keeps its bricks at 1 and tiles the cells they leave by CP-SAT
+    (:func:`min_tiling`'s model, at most ``rest_time`` of deterministic time per layer),
+    if they are at most ``max_rest``: else, or when CP-SAT finds no tiling of them in
+    time, None. (On 14 x 14 one-layer windows of BRICKS kitten medium a tenth of the LPs
+    are fractional; left-over regions of hundreds of cells took CP-SAT 0.1 s each.)
+
+    >>> b, rows = lp_tiling(np.ones((3, 3, 1), dtype=bool)); b, len(rows)
+    (2, 3)
+    """
+    bound, rows, integral = cover_lp(voxels, with_part=True)
+    if integral or rows is None:
+        return bound, rows
+    v = np.asarray(voxels, dtype=bool)
+    rest = v.copy()
+    from .layout import expand_cells
+
+    _, x, y, z = expand_cells(rows)
+    rest[x, y, z] = False
+    if int(rest.sum()) > max_rest:
+        return bound, None
+    parts = [rows]
+    for zz in np.flatnonzero(rest.any(axis=(0, 1))):
+        layer = rest[:, :, zz]
+        cells = np.argwhere(layer)
+        lo, hi = cells.min(axis=0), cells.max(axis=0) + 1
+        _, _, found = _tiling(layer[lo[0]:hi[0], lo[1]:hi[1]], deterministic_time=rest_time)
+        if found is None:
+            return bound, None
+        found = np.asarray(found, dtype=np.int32)
+        parts.append(np.column_stack([found[:, 0] + lo[0], found[:, 1] + lo[1],
+                                      np.full(len(found), zz, np.int32), found[:, 2:4]]))
+    return bound, np.concatenate(parts).astype(np.int32)
+
+
+def _quiet_highs(highspy):
+    """``highspy.Highs()`` with file descriptor 1 pointed at /dev/null: its constructor
+    prints a banner on the C level stdout before any option can silence it, and stdout
+    carries ``legocp solve --json``'s line (as :func:`legocp.physics.lp._quiet`)."""
+    import os
+    import sys
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        return highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(null)
+
+
 def _is_one_brick(mask: np.ndarray) -> bool:
     sx, sy = mask.shape
     return sx <= MAX_SIDE and sy <= MAX_SIDE and bool(LEGAL[sx, sy]) and bool(mask.all())
@@ -389,7 +544,8 @@ def min_tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1,
 
 def _tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1, lower: int = 0,
             seed: int = 0, optional: np.ndarray | None = None,
-            hint: np.ndarray | None = None) -> tuple[int, bool, np.ndarray | None]:
+            hint: np.ndarray | None = None, deterministic_time: float | None = None
+            ) -> tuple[int, bool, np.ndarray | None]:
     """:func:`min_tiling` and its best tiling as ``(k, 4)`` rows ``(x, y, sx, sy)`` of the
     mask (None when CP-SAT found none in time). ``hint``: a tiling in the same rows, given
     as a complete hint (without one, CP-SAT found no tiling at all in 5 s on 450-cell
@@ -431,6 +587,8 @@ def _tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1, lower:
             model.add_hint(x, r in wanted)
     solver = new_solver()
     solver.parameters.max_time_in_seconds = max(0.01, float(time_limit))
+    if deterministic_time is not None:  # the same answer however loaded the machine is
+        solver.parameters.max_deterministic_time = float(deterministic_time)
     solver.parameters.num_workers = int(workers)
     solver.parameters.random_seed = int(seed)
     status = run_solver(solver, model)

@@ -77,13 +77,17 @@ GREEDY_SHAPES = ((8, 1), (10, 2), (6, 2))
 #: 12x12x3 53 / 23 s, 16x16x2 80 / 36 s; the adaptive cube-like windows of before
 #: (6x6x4 growing to 16x16x6) 39 / 51 s. Windows across 2 or 3 layers (interfaces
 #: re-bonded) find savings too, but fewer per CPU second than one-layer windows.
-IMPROVE_SHAPES = ((12, 12, 1),)
+IMPROVE_SHAPES = ((14, 14, 1),)
 
 #: Brick-saving windows drawn per solve; the one whose bricks exceed the bound of their
 #: voxels the most is solved (:meth:`_Search._improve_window`). Measured as above on
 #: 16x16x1 windows: 1 candidate 33 bricks saved in 90 windows, 4: 59, 8: 72 (the bound
 #: costs 2 to 3 ms a candidate); 2 was worse than 4 at 10 x the default budget.
 IMPROVE_CANDIDATES = 4
+
+#: With ``window_lp``, a brick inside a window already found at its tiling LP bound is
+#: drawn as a centre with this weight times the others' (see :func:`_improve_centre`).
+CHECKED_WEIGHT = 0.2
 
 #: The brick-saving phase ends after this many draws in a row whose every candidate met
 #: its region bound (the layout is then at the bound wherever windows go: a solid box).
@@ -146,6 +150,10 @@ class LnsState:
         self.runs = run_ids(voxels)
         self.n_runs = int(self.runs.max()) + 1
         self.rejected_invalid = 0  # window answers refused by the validator (a model bug)
+        self._lp_cache: dict = {}  # region_lp's answers by the freed cells
+        self.checked: np.ndarray | None = None  # cells of windows found at their LP bound
+        self.checked_weight = CHECKED_WEIGHT  # a centre's weight there (_improve_centre)
+        self.lp_solved = 0  # tiling LPs solved (cache misses)
         self.set_rows(layout.bricks)
 
     def set_rows(self, rows: np.ndarray) -> None:
@@ -192,18 +200,66 @@ class LnsState:
         ids = np.unique(sub)
         return ids[ids >= 0]
 
-    def region_bound(self, freed_ids: np.ndarray) -> int:
-        """:func:`legocp.exact.window.region_brick_bound` of the cells of ``freed_ids``,
-        computed on the bounding box of those bricks only (no pass over the whole grid)."""
-        from .exact.window import region_brick_bound
-
+    def _freed_box(self, freed_ids: np.ndarray):
+        """``(lo, cells)``: the corner of the bounding box of the bricks ``freed_ids`` and
+        their cells on that box (no pass over the whole grid)."""
         r = self.rows[freed_ids]
         lo = r[:, :3].min(axis=0)
         hi = np.max(r[:, :3] + np.column_stack([r[:, 3], r[:, 4], np.ones(len(r), r.dtype)]),
                     axis=0)
         is_freed = np.zeros(len(self.rows) + 1, dtype=bool)
         is_freed[freed_ids] = True
-        return region_brick_bound(is_freed[self.owner[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]])
+        return lo, is_freed[self.owner[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]]
+
+    def region_bound(self, freed_ids: np.ndarray) -> int:
+        """:func:`legocp.exact.window.region_brick_bound` of the cells of ``freed_ids``,
+        computed on the bounding box of those bricks only (no pass over the whole grid)."""
+        from .exact.window import region_brick_bound
+
+        return region_brick_bound(self._freed_box(freed_ids)[1])
+
+    def region_lp(self, freed_ids: np.ndarray) -> tuple[int, np.ndarray | None]:
+        """:func:`legocp.bounds.lp_tiling` of the cells of ``freed_ids``: ``(bound,
+        rows)``, ``rows`` a cover from the LP's optimum in grid coordinates, or None."""
+        from .bounds import lp_tiling
+
+        lo, cells = self._freed_box(freed_ids)
+        # the LP depends on the cells alone: a window drawn again over the same cells
+        # (the same bricks) is answered from the cache
+        key = (*lo.tolist(), *cells.shape, np.packbits(cells).tobytes())
+        hit = self._lp_cache.get(key)
+        if hit is None:
+            hit = self._lp_cache[key] = lp_tiling(cells)
+            self.lp_solved += 1
+        bound, rows = hit
+        if self.checked is not None and bound >= len(freed_ids):
+            x, y, z = np.nonzero(cells)
+            self.checked[x + lo[0], y + lo[1], z + lo[2]] = True
+        if rows is not None:
+            rows = rows + np.concatenate([lo, [0, 0]]).astype(np.int32)
+        return bound, rows
+
+    def try_rows(self, freed_ids: np.ndarray, rows: np.ndarray) -> tuple[bool, bool]:
+        """Replace the bricks ``freed_ids`` by ``rows`` (meant to cover their cells
+        exactly) if the re-validated whole layout is no worse in (components, bricks).
+        Returns ``(accepted, improved)``; a refused answer leaves everything as it was."""
+        is_freed = np.zeros(len(self.rows) + 1, dtype=bool)
+        is_freed[freed_ids] = True
+        try:
+            validate_layout(is_freed[self.owner], Layout.from_bricks(self.voxels.shape, rows))
+        except LayoutError:
+            self.rejected_invalid += 1
+            return False, False
+        before = self.objective
+        if (before[0], len(self.rows) - len(freed_ids) + len(rows)) > before:
+            return False, False
+        # _replace makes new arrays: the old ones are the snapshot to go back to
+        saved = (self.rows, self.owner, self.n_components, self.labels, self._pairs)
+        self._replace(is_freed, rows)
+        if self.objective > before:
+            self.rows, self.owner, self.n_components, self.labels, self._pairs = saved
+            return False, False
+        return True, self.objective < before
 
     def try_region(self, freed_ids: np.ndarray, box=None, **solve_options):
         """Re-solve the cells of ``freed_ids``; apply the answer if no worse. Returns
@@ -264,6 +320,8 @@ class LnsState:
         new = np.asarray(new, dtype=np.int32)
         idx, x, y, z = expand_cells(new)
         owner[x, y, z] = n_keep + idx
+        if self.checked is not None:
+            self.checked[x, y, z] = False  # new bricks: worth a window again
         pairs = None
         if self._pairs is not None:
             a, b, who = self._pairs
@@ -356,6 +414,11 @@ def _improve_centre(state: LnsState, rng, layer_bound: np.ndarray | None = None)
         count = np.bincount(z, minlength=len(layer_bound)).astype(float)
         excess = np.maximum(count - layer_bound[:len(count)], 0.0) + 0.25
         w = w * (excess / np.maximum(count, 1.0))[z]
+    if state.checked is not None:
+        # bricks inside a window whose tiling LP met its bricks: tried, most likely
+        # nothing to save there until something near them changes
+        seen = state.checked[rows[:, 0], rows[:, 1], rows[:, 2]]
+        w = w * np.where(seen, state.checked_weight, 1.0)
     brick = rows[rng.choice(len(rows), p=w / w.sum())]
     return (int(brick[0]), int(brick[1]), int(brick[2]))
 
@@ -389,6 +452,8 @@ class _Search:
         self.closed = 0  # brick-saving windows skipped: their bricks met the region bound
         self.n_drawn = 0
         self.closed_run = 0  # consecutive draws whose every candidate met its bound
+        self.window_lp = False  # choose brick-saving windows by their tiling LP
+        self.lp_applied = 0  # windows answered by the LP's integral optimum
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.t0
@@ -487,11 +552,21 @@ class _Search:
                                  self.voxels.shape)
             ids = state.box_bricks(lo, hi)
             if state.optional is not None or len(ids) == 0:
-                return lo, hi, ids, None
+                return lo, hi, ids, None, None
+            if self.window_lp:
+                # The LP bound is at least the fast bound (both are dual solutions of the
+                # same LP) and (nearly) the window's own minimum: the first window above
+                # it is the one to solve, one at it cannot save a brick.
+                lp, rows = state.region_lp(ids)
+                if lp < len(ids):
+                    return lo, hi, ids, lp, rows
+                if not self.deterministic and self.elapsed() >= self.time_limit:
+                    return None
+                continue
             bound = state.region_bound(ids)
             gap = len(ids) - bound
             if gap > 0 and (best is None or gap > best[0]):
-                best = (gap, lo, hi, ids, bound)
+                best = (gap, lo, hi, ids, bound, None)
         return None if best is None else best[1:]
 
     def exact(self, sizer, connect_only: bool, window_time, workers, max_windows, patience,
@@ -531,7 +606,21 @@ class _Search:
                         break  # the layout meets the bound wherever windows are drawn
                     continue
                 self.closed_run = 0
-                lo, hi, ids, bound = pick
+                lo, hi, ids, bound, rows = pick
+                if rows is not None and self.colour is None and len(rows) < len(ids):
+                    # a cover from the LP's optimum with fewer bricks (at the bound when
+                    # the LP is integral); kept if the whole layout stays no worse (it
+                    # may split a component: then CP-SAT solves the window under
+                    # connectivity)
+                    ok, better = state.try_rows(ids, rows)
+                    if better:
+                        self.tried += 1
+                        self.accepted += 1
+                        self.improved += 1
+                        self.lp_applied += 1
+                        self.since = 0
+                        self._mark(state.n_components, len(state.rows))
+                        continue
             wall = 1e9 if self.deterministic else remaining
             ok, better, res = state.try_region(ids, box=(lo, hi),
                                                time_limit=window_time, wall_limit=wall,
@@ -561,7 +650,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
               labels: np.ndarray | None = None, exact: bool = True,
               target: str = "gap", optional: np.ndarray | None = None,
               candidates: int | None = None, improve_shapes: tuple | None = (),
-              **_ignored):
+              window_lp: bool = True, checked_weight: float = CHECKED_WEIGHT, **_ignored):
     """Improve ``layout`` with greedy, then exact CP-SAT windows. Returns a ``WindowOutcome``.
 
     exact : bool
@@ -657,6 +746,10 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
                 search.layer_bound = layer_fractional_bounds(search.built(search.state.rows))
             search.candidates = IMPROVE_CANDIDATES if candidates is None else candidates
             search.shapes = IMPROVE_SHAPES if improve_shapes == () else improve_shapes
+            search.window_lp = window_lp
+            if window_lp and checked_weight < 1:
+                search.state.checked = np.zeros(voxels.shape, dtype=bool)
+                search.state.checked_weight = float(checked_weight)
             search.exact(sizer, connect_only=False, **opts)
     except KeyboardInterrupt:
         interrupted = True
@@ -666,6 +759,8 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     validate_layout(voxels, layout_out, optional=optional)
     stats = {"windows_tried": search.tried, "windows_accepted": search.accepted,
              "windows_improved": search.improved, "windows_closed": search.closed,
+             "windows_lp": search.lp_applied,
+             "window_lps": 0 if search.state is None else search.state.lp_solved,
              "greedy_windows_tried": search.g_tried,
              "greedy_windows_accepted": search.g_accepted,
              "reassembly_windows_tried": search.r_tried,

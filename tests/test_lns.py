@@ -74,7 +74,7 @@ def test_interruption_returns_valid_best_layout(monkeypatch):
     monkeypatch.setattr(lns, "solve_region", interrupt_on_third)
     # a solid box meets its region bound almost everywhere: solve every window drawn
     monkeypatch.setattr(lns.LnsState, "region_bound", lambda self, ids: 0)
-    out = exact_lns(vox, warm, time_limit=30, seed=0)
+    out = exact_lns(vox, warm, time_limit=30, seed=0, window_lp=False)
     assert out.interrupted
     validate_layout(vox, out.layout)
     assert out.layout.n_bricks <= warm.n_bricks
