@@ -14,7 +14,8 @@ in-process, the analysis alone: wall clock (``analysis_s``) and CPU (``analysis_
 writes ``rows.csv`` (one row per model, resolution, method, support), ``summary.md`` (the
 tables) and ``time_vs_bricks.png`` (with a power-law fit over the decided rows).
 ``--summarise A.csv,B.csv`` only re-reads earlier ``rows.csv`` files and writes the
-summary and plot of all of them together.
+summary and plot of all of them together. ``--layouts A.json,B.json --label high``
+analyses saved layouts instead of solving (the "method" column is then ``file``).
 """
 
 from __future__ import annotations
@@ -76,6 +77,44 @@ def run(args) -> list[dict]:
                         fh.flush()
                         rows.append(row)
                         print(" ".join(f"{k}={v}" for k, v in row.items()), flush=True)
+    return rows
+
+
+def run_files(args) -> list[dict]:
+    """The analysis of layouts read from files (``--layouts``), e.g. earlier default solves
+    saved with ``legocp solve ... --no-physics --out``: no solve; the resolution column is
+    ``--label``, the method ``file``."""
+    from legocp.layout import read_layout
+
+    rows = []
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "rows.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, FIELDS)
+        w.writeheader()
+        for path in args.layouts.split(","):
+            layout, _ = read_layout(path)
+            from legocp.graphs import components
+
+            ncomp, _ = components(layout)
+            for support in ("table", "plate"):
+                c0 = time.process_time()
+                a = analyze(layout, support, time_limit=args.lp_time)
+                cpu = time.process_time() - c0
+                row = {"model": Path(path).stem, "resolution": args.label, "method": "file",
+                       "support": support, "bricks": layout.n_bricks,
+                       "components": int(ncomp), "solve_s": "",
+                       "analysis_s": round(a.seconds, 4), "analysis_cpu_s": round(cpu, 4),
+                       "answer": a.method,
+                       "stable": "" if a.stable is None else int(a.stable),
+                       "max_utilisation": "" if not np.isfinite(a.max_utilisation)
+                       else round(a.max_utilisation, 5),
+                       "failing_joints": len(a.failing_joints),
+                       "failing_bricks": len(a.failing_bricks)}
+                w.writerow(row)
+                fh.flush()
+                rows.append(row)
+                print(" ".join(f"{k}={v}" for k, v in row.items()), flush=True)
     return rows
 
 
@@ -163,6 +202,9 @@ def main() -> None:
     p.add_argument("--methods", default=",".join(METHODS))
     p.add_argument("--lp-time", type=float, default=30.0)
     p.add_argument("--out", default="experiments/reports/physics")
+    p.add_argument("--layouts", default="",
+                   help="comma-separated layout files: analyse these instead of solving")
+    p.add_argument("--label", default="files", help="the resolution column for --layouts")
     p.add_argument("--summarise", default="",
                    help="comma-separated rows.csv files: only summarise them")
     args = p.parse_args()
@@ -174,7 +216,7 @@ def main() -> None:
         Path(args.out).mkdir(parents=True, exist_ok=True)
         summarise(rows, Path(args.out))
         return
-    rows = run(args)
+    rows = run_files(args) if args.layouts else run(args)
     summarise([{k: str(v) for k, v in r.items()} for r in rows], Path(args.out))
 
 

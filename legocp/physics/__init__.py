@@ -36,9 +36,10 @@ that answer decides stability and names the failing joints and bricks, nothing m
 Which answers, and what it costs (:func:`analyze`, ``method="auto"``): above
 :data:`MAXIMIN_BRICKS` bricks the interior point feasibility LP decides first (a stable
 iterate measured from its forces, or an instability certificate from its duals; 0.03 s
-at 400 bricks, about 3 s at 11,300), and on a stable answer the witness
-(:mod:`legocp.physics.witness`, one small LP per level of distance from the support), in
-at most as much time again, supplies utilisations, tightened by a few maximin LPs around
+at 400 bricks, about 3 s at 11,300), and on a stable answer up to
+:data:`WITNESS_AFTER_IPM_BRICKS` bricks the witness (:mod:`legocp.physics.witness`, one
+small LP per level of distance from the support), in at most three times as long again,
+supplies utilisations, tightened by a few maximin LPs around
 its worst joints (:func:`legocp.physics.local.polish`). Up to :data:`MAXIMIN_BRICKS`, or
 when the interior point method neither converges nor certifies, the witness first; when
 it leaves bricks unbalanced it proves nothing: up to :data:`MAXIMIN_BRICKS` bricks the
@@ -116,10 +117,15 @@ IPM_FIRST_BRICKS = 200_000
 
 #: After a stable interior point answer the witness, which supplies the utilisations (the
 #: interior point's are not a margin), may take this many times as long as the interior
-#: point method took (and never more than the time left): at BRICKS high it takes longer
-#: than the decision and often leaves bricks unbalanced, so it must not double the
-#: analysis for nothing.
-WITNESS_AFTER_IPM = 1.0
+#: point method took (and never more than the time left): on BRICKS medium default
+#: layouts the interior point decides in 0.3-0.5 CPU s and the witness with its polishing
+#: needs 0.4-0.9 s where it balances.
+WITNESS_AFTER_IPM = 3.0
+
+#: Above this many bricks the witness is not asked after a stable interior point answer:
+#: at BRICKS high (11,300 bricks) it took 7.6 s against the interior point's 3 s and left
+#: 63 bricks unbalanced (no utilisations for it to add).
+WITNESS_AFTER_IPM_BRICKS = 5000
 
 #: ... but never less than this many seconds (within the time left): small layouts'
 #: witnesses take 0.01-0.05 s, which an interior point answer of 0.01 s would not allow.
@@ -142,7 +148,8 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
         ``"auto"``: above :data:`MAXIMIN_BRICKS` and up to :data:`IPM_FIRST_BRICKS`
         bricks, the interior point LP decides first and the witness (when it balances in
         the time left, at most :data:`WITNESS_AFTER_IPM` times the interior point's
-        time) supplies the utilisations of a stable answer; otherwise, and when the
+        time, up to :data:`WITNESS_AFTER_IPM_BRICKS` bricks) supplies the utilisations
+        of a stable answer; otherwise, and when the
         interior point method neither converges nor certifies, the layered LP witness
         (:mod:`legocp.physics.witness`) first; when it
         leaves bricks unbalanced, the maximin LP up to :data:`MAXIMIN_BRICKS` bricks;
@@ -278,8 +285,9 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
 
 def _ipm_first(layout: Layout, c: Contacts, capacity: float, t0: float, left, should_stop):
     """:func:`analyze`'s order above :data:`MAXIMIN_BRICKS`: the interior point LP decides;
-    on a stable answer the witness, in the time left and at most :data:`WITNESS_AFTER_IPM`
-    times the interior point's time, supplies utilisations (an upper bound on the maximin
+    on a stable answer up to :data:`WITNESS_AFTER_IPM_BRICKS` bricks the witness, in the
+    time left and at most :data:`WITNESS_AFTER_IPM` times the interior point's time,
+    supplies utilisations (an upper bound on the maximin
     ones, as always with the witness). None when the interior point method neither
     converges nor certifies (the usual order then runs, without it)."""
     from ..graphs import components
@@ -292,7 +300,8 @@ def _ipm_first(layout: Layout, c: Contacts, capacity: float, t0: float, left, sh
         return None
     decided = _report(c, sol, capacity, "ipm", time.perf_counter() - t0)
     rest = left()
-    if not decided.stable or (rest is not None and rest <= 0):
+    if (not decided.stable or (rest is not None and rest <= 0)
+            or c.n_bricks > WITNESS_AFTER_IPM_BRICKS):
         return decided
     t1 = time.perf_counter()
     share = max(WITNESS_AFTER_IPM * (t1 - t0), WITNESS_MIN_SECONDS)
