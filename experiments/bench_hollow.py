@@ -5,7 +5,7 @@ Usage::
     python experiments/bench_hollow.py [--data DIR] [--models A,B] [--resolutions low,medium]
         [--ks 1,2,3] [--warm pruned|solid|shell|best] [--interior-windows] [--stable]
         [--physics-time S] [--analysis-time S] [--time-limit S] [--seed N] [--out CSV]
-        [--pictures DIR] [--no-solid]
+        [--pictures DIR] [--layouts DIR] [--no-solid]
     python experiments/bench_hollow.py --summarize CSV [CSV ...]
 
 For each model, resolution and K: voxels kept (shell + supports), bricks, components,
@@ -58,7 +58,7 @@ BRICKR = {
 
 FIELDS = ("model", "resolution", "k", "voxels", "shell", "supports", "kept", "bricks",
           "components", "stable", "method", "failing", "max_util", "analysis_s", "analysis_cpu",
-          "stand_s", "seconds", "wall", "cpu", "solid_bricks",
+          "stand_s", "stand_added", "repair", "seconds", "wall", "cpu", "solid_bricks",
           "solid_components", "solid_seconds", "saved", "ratio", "bound", "bound_solid",
           "bricks_bound", "brickr_bricks", "brickr_components")
 
@@ -78,8 +78,8 @@ def summarize(paths) -> None:
         print("| res | K | models | 1 component | stable yes/no/undecided | answered by | "
               "kept / solid voxels | bricks | solid bricks | hollow / solid (min-max) | "
               "bound / solid (min-max) | bricks / bound | worst util | s | CPU s | "
-              "analysis s (max) | solid s |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+              "analysis s (max) | stand s (max) | solid s |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for res in ("low", "medium", "high"):
             for k in ("1", "2", "3"):
                 g = [r for r in rows if r["resolution"] == res and r["k"] == k]
@@ -93,6 +93,7 @@ def summarize(paths) -> None:
                 methods = Counter(r.get("method") or "-" for r in g)
                 an = [float(r["analysis_s"]) for r in g if r.get("analysis_s")]
                 solid = [int(r["solid_bricks"]) for r in g if r.get("solid_bricks")]
+                sd = [float(r["stand_s"]) for r in g if r.get("stand_s") not in (None, "", "None")]
                 print(f"| {res} | {k} | {len(g)} | {sum(r['components'] == '1' for r in g)} | "
                       f"{yes}/{no}/{len(g) - yes - no} | "
                       + ", ".join(f"{m} {c}" for m, c in methods.most_common()) + " | "
@@ -106,8 +107,16 @@ def summarize(paths) -> None:
                       + (f"{max(util):.3f} | " if util else "- | ")
                       + f"{mean(g, 'seconds')} | {mean(g, 'cpu')} | "
                       + (f"{st.mean(an):.2f} ({max(an):.2f}) | " if an else "- | ")
+                      + (f"{st.mean(sd):.2f} ({max(sd):.2f}) | " if sd else "- | ")
                       + f"{mean(g, 'solid_seconds')} |")
         print()
+        for r in rows:
+            if r.get("stand_added") not in (None, "", "None", "0") or \
+                    r.get("repair") not in (None, "", "None"):
+                print(f"* stand phase changed {r['model']} {r['resolution']} K={r['k']}: "
+                      f"{r['stand_added']} bricks added, re-bonding {r['repair']}, "
+                      f"stand {r['stand_s']} s of {r['seconds']} s, final: stable "
+                      f"{r['stable']} ({r['method']})")
         for r in rows:
             if r["brickr_bricks"]:
                 b = int(r["brickr_bricks"])
@@ -137,6 +146,9 @@ def main(argv=None) -> int:
     ap.add_argument("--analysis-time", type=float, default=None, metavar="S",
                     help="decide the final layout's stability on a table apart from the "
                          "solve, with S seconds (columns method, analysis_s)")
+    ap.add_argument("--layouts", type=Path, default=None,
+                    help="folder for the layout file of every hollow run "
+                         "(MODEL_RES_kK.json: render, analyze, prove read them)")
     ap.add_argument("--no-solid", action="store_true",
                     help="skip the solid solve (no ratio columns)")
     ap.add_argument("--seed", type=int, default=0)
@@ -198,7 +210,8 @@ def main(argv=None) -> int:
                            components=r.metrics["components"], stable=stable,
                            method=method, failing=failing, max_util=util,
                            analysis_s=an_s, analysis_cpu=an_cpu,
-                           stand_s=h.get("stand_seconds"), seconds=round(r.seconds, 3),
+                           stand_s=h.get("stand_seconds"),
+                           stand_added=h.get("stand_bricks_added"), repair=h.get("repair"), seconds=round(r.seconds, 3),
                            wall=round(secs, 3), cpu=round(cpu, 3),
                            solid_bricks=solid_bricks,
                            solid_components=None if sol is None else sol.metrics["components"],
@@ -211,6 +224,12 @@ def main(argv=None) -> int:
                            bricks_bound=round(r.metrics["bricks"] / bound, 3),
                            brickr_bricks=brickr[0], brickr_components=brickr[1])
                 rows.append(row)
+                if args.layouts:
+                    from legocp.layout import write_layout
+
+                    args.layouts.mkdir(parents=True, exist_ok=True)
+                    write_layout(args.layouts / f"{short}_{res}_k{k}.json", r.layout,
+                                 r.metrics, r.solver_info, hollow=k)
                 if args.pictures:
                     from legocp.hollow import cut_open
                     from legocp.render import render_model

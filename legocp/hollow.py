@@ -471,7 +471,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         ``rounds``, ``columns``, ``warm_mode``, ``stable`` and ``max_utilisation`` (None
         when not checked or undecided), ``failing_bricks``, ``analyses`` and
         ``stand_seconds`` (the count and seconds of the ``stable`` phase's analyses and
-        re-bonding), ``repair`` (:func:`legocp.stable.make_stable`'s result where it ran). The layout has passed
+        re-bonding), ``repair`` (:func:`legocp.stable.make_stable`'s result where it ran),
+        ``stand_bricks_added`` (bricks the stand phase added, net of its tidy slice). The layout has passed
         ``validate_layout(voxels, layout, optional=interior)``.
     """
     from . import __version__
@@ -638,6 +639,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     # and its analysis, kept only if it still stands. Where no column helps, the bricks
     # are re-bonded on the built solid (legocp.stable.make_stable).
     repair: dict = {}
+    bricks_before = None  # bricks when the stand phase began
     if stable and not interrupted:
         bricks_before = state.layout.n_bricks
         state, rounds, columns_added = stand(state, rounds, columns_added)
@@ -687,6 +689,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         "failing_bricks": None if report is None else int(len(report.failing_bricks)),
         "analyses": analyses, "stand_seconds": round(stand_seconds, 3),
         "repair": repair.get("result"),
+        "stand_bricks_added": None if bricks_before is None
+        else int(state.layout.n_bricks - bricks_before),
     }
     metrics["seconds"] = seconds
     if report is not None:
