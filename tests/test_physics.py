@@ -710,3 +710,10 @@ def test_a_perforated_layout_is_decided_unstable_by_the_interior_point_alone():
     r = analyze(layout, "table", method="ipm")
     assert r.method == "ipm"
     assert r.stable == analyze(layout, "table", method="lp").stable
+
+
+@pytest.mark.parametrize("rows", [[], [[0, 0, 0, 1, 1]], [[0, 0, 0, 2, 1], [1, 0, 1, 2, 1]]])
+def test_the_interior_point_on_empty_and_tiny_layouts(rows):
+    layout = Layout.from_bricks((4, 2, 3), np.asarray(rows, dtype=np.int64).reshape(-1, 5))
+    for support in ("table", "plate"):
+        assert analyze(layout, support, method="ipm").stable is True

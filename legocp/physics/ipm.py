@@ -244,6 +244,9 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
     A = sp.csr_matrix(A, dtype=float)
     m, n = A.shape
     b = np.asarray(b, dtype=float)
+    if n == 0:  # nothing to choose (an empty layout): feasible exactly when b is 0
+        return IPMResult(x=np.zeros(0), y=np.zeros(m), objective=0.0, iterations=0,
+                         converged=not np.any(b), timed_out=False, backend=backend)
     if ordering is not None:
         ordering = np.asarray(ordering, dtype=np.int64)
         A, b = A[ordering], b[ordering]
