@@ -4,7 +4,7 @@ Usage::
 
     python experiments/bench_hollow.py [--data DIR] [--models A,B] [--resolutions low,medium]
         [--ks 1,2,3] [--warm pruned|solid|shell|best] [--interior-windows] [--stable]
-        [--physics-time S] [--analysis-time S] [--time-limit S] [--seed N] [--out CSV]
+        [--physics-time S] [--stable-time S] [--analysis-time S] [--time-limit S] [--seed N] [--out CSV]
         [--pictures DIR] [--layouts DIR] [--no-solid]
     python experiments/bench_hollow.py --summarize CSV [CSV ...]
 
@@ -143,6 +143,9 @@ def main(argv=None) -> int:
     ap.add_argument("--stable", action="store_true")
     ap.add_argument("--physics-time", type=float, default=None,
                     help="seconds per stability analysis (default: as solve_hollow)")
+    ap.add_argument("--stable-time", type=float, default=None, metavar="S",
+                    help="with --stable: seconds for the re-bonding where columns do not "
+                         "help (default: as solve_hollow)")
     ap.add_argument("--analysis-time", type=float, default=None, metavar="S",
                     help="decide the final layout's stability on a table apart from the "
                          "solve, with S seconds (columns method, analysis_s)")
@@ -179,6 +182,7 @@ def main(argv=None) -> int:
                                  stable=args.stable, bounds=False,
                                  physics=args.analysis_time is None,
                                  physics_time=args.physics_time,
+                                 stable_time=args.stable_time,
                                  time_limit=args.time_limit,
                                  interior_windows=args.interior_windows)
                 secs, cpu = time.perf_counter() - t, time.process_time() - c

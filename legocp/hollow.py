@@ -35,8 +35,8 @@ reused unchanged:
 4. **Stand** (``stable``), on the final bricks: the force analysis of
    :mod:`legocp.physics` on a table (the expensive part: seconds at medium, so a layout
    that stands costs one analysis); under each failing brick, a column down to the
-   covered voxel below through unused interior cells, shortest first, repeated while
-   bricks fail and columns can be found; then one more window slice (a third of the
+   covered voxel below through unused interior cells, shortest first, kept while each
+   round leaves strictly fewer failures (and a decided answer); then one more window slice (a third of the
    budget, kept for it) that tiles the columns into larger bricks, kept only if it still
    stands. Where no column helps, :func:`legocp.stable.make_stable` re-bonds the bricks
    of the built solid around the failures.
@@ -586,29 +586,36 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
             limit = max(limit, min(CONNECT_EXTENSION * budget, budget + CONNECT_EXTRA_SECONDS))
         state, _, interrupted = _search(state, limit, seed, False, workers, progress, **opts)
 
-    # 3. stand: columns under failing bricks, until the LP finds none (or none can be had)
+    # 3. stand: columns under failing bricks, while the analysis finds fewer failures
     report = None
-    fresh = False  # whether ``report`` is of the current layout
-
-    undecided = False  # an analysis ran out of time: later ones would too, stop asking
 
     def stand(state, rounds, columns_added):
-        nonlocal report, fresh, undecided
+        # ``report`` is always the current state's analysis. Columns are kept only when
+        # they leave strictly fewer failures (then less overload) and a decided answer:
+        # under many failing bricks they add bricks by the thousand (armadillo high: 3,662
+        # for nothing) and a bigger layout may be undecided where the smaller was not.
+        from .stable import physics_score
+
+        nonlocal report
+        report = analyse(state.layout, stand_time)
         for _ in range(MAX_ROUNDS):
-            if undecided:
-                break
-            report, fresh = analyse(state.layout, stand_time), True
-            undecided = report.stable is None
             if report.stable is not False:  # stable, or undecided in the time
                 break
             failing = np.unique(np.concatenate([
                 report.failing_bricks,
                 report.joint_upper[report.failing_joints]])).astype(np.int64)
             cols = support_columns(state.layout, failing, free_mask & ~state.solid)
-            state, added = _add_columns(state, cols)
+            cand, added = _add_columns(state, cols)
             if not added:
                 break
-            rounds, columns_added, fresh = rounds + 1, columns_added + len(cols), False
+            rep = analyse(cand.layout, stand_time)
+            if rep.stable is None or physics_score(rep) >= physics_score(report):
+                if progress:
+                    progress(f"hollow K={k}: {len(cols)} columns under failing bricks "
+                             "did not help; not kept")
+                break
+            state, report = cand, rep
+            rounds, columns_added = rounds + 1, columns_added + len(cols)
             if progress:
                 progress(f"hollow K={k}: {len(cols)} columns under failing bricks")
         return state, rounds, columns_added
@@ -643,8 +650,6 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     if stable and not interrupted:
         bricks_before = state.layout.n_bricks
         state, rounds, columns_added = stand(state, rounds, columns_added)
-        if not fresh and not undecided:  # the last columns went in unanalysed
-            report, fresh = analyse(state.layout, stand_time), True
         if report.stable and state.layout.n_bricks > bricks_before and search:
             cand, _, interrupted = _search(state, left(1.0), seed + slices, True, workers,
                                            progress, **opts)
