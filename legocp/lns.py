@@ -89,6 +89,11 @@ IMPROVE_CANDIDATES = 4
 #: drawn as a centre with this weight times the others' (see :func:`_improve_centre`).
 CHECKED_WEIGHT = 0.2
 
+#: LP-chosen windows that met their bound :data:`CLOSED_STOP` times in a row grow by this
+#: much a side, up to :data:`LP_MAX_SIDE` (a 24 x 24 layer window's LP: about 50 ms).
+LP_GROW = 4
+LP_MAX_SIDE = 26
+
 #: The brick-saving phase ends after this many draws in a row whose every candidate met
 #: its region bound (the layout is then at the bound wherever windows go: a solid box).
 CLOSED_STOP = 25
@@ -569,6 +574,23 @@ class _Search:
                 best = (gap, lo, hi, ids, bound, None)
         return None if best is None else best[1:]
 
+    def _grow_lp_windows(self) -> bool:
+        """After :data:`CLOSED_STOP` draws in a row at their LP bound: LP-chosen windows
+        grow by :data:`LP_GROW` a side (up to :data:`LP_MAX_SIDE`), and every cell may be
+        drawn again; False when they cannot grow (the phase then ends). A BRICKS high
+        model (kitten, 10 x the budget) otherwise ended the phase at 60 % of its time."""
+        if not self.window_lp or not self.shapes:
+            return False
+        grown = tuple((min(sx + LP_GROW, LP_MAX_SIDE), min(sy + LP_GROW, LP_MAX_SIDE), sz)
+                      for sx, sy, sz in self.shapes)
+        if grown == tuple(self.shapes):
+            return False
+        self.shapes = grown
+        self.closed_run = 0
+        if self.state.checked is not None:
+            self.state.checked[:] = False
+        return True
+
     def exact(self, sizer, connect_only: bool, window_time, workers, max_windows, patience,
               parameters) -> None:
         """Exact windows until the time limit, the window limits, or (``connect_only``) the
@@ -603,7 +625,8 @@ class _Search:
                     self.since += 1
                     self.closed_run += 1
                     if self.closed_run >= CLOSED_STOP:
-                        break  # the layout meets the bound wherever windows are drawn
+                        if not self._grow_lp_windows():
+                            break  # the layout meets the bound wherever windows are drawn
                     continue
                 self.closed_run = 0
                 lo, hi, ids, bound, rows = pick

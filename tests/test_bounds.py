@@ -386,3 +386,43 @@ def test_prove_optimal_repairs_disconnected_tilings_on_a_bricks_model(bricks_dir
     assert components(r.layout)[0] == 1 and r.layout.n_bricks <= lns.n_bricks
     assert r.stats["layer_brick_bound"] <= r.bricks_bound <= r.layout.n_bricks
     assert r.stats["repaired_bricks"] is not None
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([0.5, 0.75, 0.95]))
+def test_cover_lp_bound_is_sound_and_its_covers_are_legal(seed, density):
+    """cover_lp's bound is below the exhaustive minimum of every layer (summed), its
+    integral optimum and lp_tiling's cover are legal exact covers (validate_layout) with
+    at least the bound's bricks, and an integral optimum has exactly the bound's."""
+    from legocp.bounds import cover_lp, lp_tiling
+    from legocp.layout import Layout, validate_layout
+
+    vox = np.random.default_rng(seed).random((5, 4, 3)) < density
+    if not vox.any():
+        vox[0, 0, 0] = True
+    truth = sum(min_bricks_exhaustive(vox[:, :, z]) for z in range(3) if vox[:, :, z].any())
+    bound, rows = cover_lp(vox)
+    assert brick_lower_bound(vox, fast=True)["bound"] <= bound <= truth
+    if rows is not None:
+        validate_layout(vox, Layout.from_bricks(vox.shape, rows))
+        assert len(rows) == bound == truth
+    b2, cover = lp_tiling(vox, max_rest=60)
+    assert b2 == bound
+    if cover is not None:
+        validate_layout(vox, Layout.from_bricks(vox.shape, cover))
+        assert len(cover) >= truth
+
+
+def test_cover_lp_on_rectangles_and_empty():
+    from legocp.bounds import cover_lp, lp_tiling
+
+    assert cover_lp(np.zeros((3, 3, 1), dtype=bool))[0] == 0
+    b, rows = cover_lp(np.ones((8, 8, 2), dtype=bool))
+    assert b == 8 and len(rows) == 8
+    # two separate 1 x 3 strips in one layer: rounded up per region, 1 + 1
+    v = np.zeros((3, 5, 1), dtype=bool)
+    v[0, :3] = v[2, :3] = True
+    assert cover_lp(v)[0] == 2
+    # left-over cells above max_rest: no cover, the bound stays
+    b, cover = lp_tiling(np.ones((3, 3, 1), dtype=bool), max_rest=0)
+    assert b == 2

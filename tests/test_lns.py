@@ -220,3 +220,75 @@ def test_accepted_windows_update_owner_and_run_graph_as_a_rebuild_would(seed):
         m, lab2 = state.fixed_groups(free)
         assert n == m
         assert len(set(zip(lab.tolist(), lab2.tolist()))) == n  # the same partition
+
+
+def _tower_state():
+    """1 x 4 x 2: two 1x2 bricks below, a 1x2 bridge and two 1x1 above (5 bricks, one
+    component)."""
+    vox = np.ones((1, 4, 2), dtype=bool)
+    rows = np.array([[0, 0, 0, 1, 2], [0, 2, 0, 1, 2],
+                     [0, 1, 1, 1, 2], [0, 0, 1, 1, 1], [0, 3, 1, 1, 1]], dtype=np.int32)
+    state = LnsState(vox, Layout.from_bricks(vox.shape, rows))
+    assert state.objective == (1, 5)
+    return vox, state
+
+
+def test_try_rows_accepts_a_better_cover_and_refuses_worse_or_illegal_ones():
+    vox, state = _tower_state()
+    top = np.array([2, 3, 4])
+    before = (state.rows.copy(), state.owner.copy())
+    # two 1x2 bricks stacked on the lower ones: two towers, two components -> refused
+    split = np.array([[0, 0, 1, 1, 2], [0, 2, 1, 1, 2]], dtype=np.int32)
+    assert state.try_rows(top, split) == (False, False)
+    assert np.array_equal(state.rows, before[0]) and np.array_equal(state.owner, before[1])
+    # not a cover of the freed cells (one cell left out) -> refused by the validator
+    assert state.try_rows(top, split[:1]) == (False, False)
+    assert state.rejected_invalid == 1
+    # one 1x4 brick bonding both lower bricks: accepted, one brick fewer than before
+    assert state.try_rows(top, np.array([[0, 0, 1, 1, 4]], dtype=np.int32)) == (True, True)
+    validate_layout(vox, state.layout())
+    assert state.objective == (1, 3)
+    assert components(state.layout())[0] == 1
+
+
+def test_region_lp_caches_by_cells_and_marks_closed_windows():
+    vox = np.ones((8, 8, 2), dtype=bool)
+    state = LnsState(vox, op_warm_start(vox, seed=1))
+    state.checked = np.zeros(vox.shape, dtype=bool)
+    ids = state.box_bricks(np.array([0, 0, 0]), np.array([8, 8, 1]))
+    b1, rows = state.region_lp(ids)
+    b2, _ = state.region_lp(ids)
+    assert b1 == b2 == 4 and state.lp_solved == 1  # an 8 x 8 layer: four 2 x 8 bricks
+    assert rows is not None and len(rows) == 4
+    if len(ids) == 4:  # already at the bound: its cells are marked as tried
+        assert state.checked[:, :, 0].all()
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**31 - 1), st.booleans())
+def test_lp_windows_keep_every_layout_legal_and_no_worse(seed, colour):
+    """The default brick-saving windows (tiling LP, its covers applied directly, CP-SAT
+    otherwise) on random height maps (one island: the search reaches its brick-saving
+    phase), with and without colour classes: every layout passes the validator and is no
+    worse than the warm start in (components, bricks)."""
+    heights = np.random.default_rng(seed).integers(1, 5, size=(10, 9))
+    vox = np.arange(4)[None, None, :] < heights[:, :, None]
+    warm = op_warm_start(vox, seed=1)
+    labels = None
+    if colour:  # stripes of two colours, 3 wide in x, shifted by one a layer (so that
+        # bricks can bond across them); the warm start made colour-legal first
+        from legocp.colour.labels import brick_label_range, split_mixed_bricks
+
+        x, _, z = np.indices(vox.shape)
+        labels = np.where(vox, (x + z) // 3 % 2, -1).astype(np.int32)
+        warm = split_mixed_bricks(warm, labels)
+    out = exact_lns(vox, warm, time_limit=60, max_windows=12, seed=seed % 7,
+                    labels=labels, window_lp=True, window_time=0.3)
+    validate_layout(vox, out.layout)
+    start = (components(warm)[0], warm.n_bricks)
+    assert (components(out.layout)[0], out.layout.n_bricks) <= start
+    assert out.stats["bricks"] == out.layout.n_bricks
+    if colour:  # LP covers are never applied under colour classes: still one class a brick
+        lo, hi = brick_label_range(out.layout, labels)
+        assert np.array_equal(lo, hi)
+        assert out.stats["windows_lp"] == 0
