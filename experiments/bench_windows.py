@@ -25,6 +25,8 @@ the LNS, a window whose bricks meet the region bound of its voxels
 the others get the bound. ``--before FILE`` also solves every window with the
 ``solve_region`` of an older copy of ``legocp/exact/window.py`` (for example
 ``git show 581e390:legocp/exact/window.py > /tmp/window_581e390.py``), without the bound.
+``--lp`` also times each window as today's default brick-saving window treats it
+(``legocp.lns``'s tiling LP, its cover, CP-SAT when neither settles it; not applied).
 Prints per resolution the median seconds of one window (build and solve, in process: wall
 clock and the process's CPU time, which a loaded machine distorts less), the median freed
 voxels and placements, the share proven optimal and the bricks saved.
@@ -85,9 +87,41 @@ def load_solver(path: Path):
     return mod.solve_region
 
 
-def one_window_rows(vox, n, dims, seed=1, before=None):
+def lp_window(state, vox, ids, is_freed, freed, fixed, wseed):
+    """The default brick-saving window of ``legocp.lns`` (``window_lp``) on the bricks
+    ``ids``, *not* applied: the tiling LP (``LnsState.region_lp``, uncached here); at its
+    bound the window is closed (no cover of its cells has fewer bricks, and the layout is
+    connected: proven optimal); else its cover when the re-validated layout is no worse
+    (``LnsState.try_rows``, undone after), else CP-SAT under connectivity with the LP
+    bound. Returns ``(how, bricks saved, CPU seconds)``."""
+    from legocp.exact.window import solve_region
+
+    state._lp_cache.clear()
+    cpu = time.process_time()
+    bound, rows = state.region_lp(ids)
+    how, saved = "closed", 0
+    if bound < len(ids):
+        how = "cpsat"
+        if rows is not None and len(rows) < len(ids):
+            saved_state = (state.rows, state.owner, state.n_components, state.labels,
+                           state._pairs)
+            ok, better = state.try_rows(ids, rows)
+            (state.rows, state.owner, state.n_components, state.labels,
+             state._pairs) = saved_state
+            if better:
+                how, saved = "cover", len(ids) - len(rows)
+        if how == "cpsat":
+            res = solve_region(vox, state.runs, fixed, freed, hint_rows=state.rows[ids],
+                               time_limit=1.0, seed=wseed, brick_bound=bound,
+                               groups=state.fixed_groups(is_freed))
+            saved = len(ids) - (res.bricks or len(ids))
+    return how, saved, time.process_time() - cpu
+
+
+def one_window_rows(vox, n, dims, seed=1, before=None, lp=False):
     """``n`` exact windows of ``dims`` on a greedy-improved OP layout: one dict each.
-    ``before``: another ``solve_region``, timed on the same windows without the bound."""
+    ``before``: another ``solve_region``, timed on the same windows without the bound.
+    ``lp``: also the LP-chosen window of today's default (:func:`lp_window`)."""
     from legocp.exact.window import region_brick_bound, solve_region
     from legocp.lns import LnsState, _improve_centre, _window_box
     from legocp.retile import greedy_windows
@@ -124,6 +158,9 @@ def one_window_rows(vox, n, dims, seed=1, before=None):
             res = solve_region(vox, state.runs, fixed, freed, hint_rows=state.rows[ids],
                                time_limit=1.0, seed=wseed, brick_bound=bound)
         cpu = time.process_time() - cpu
+        if lp:
+            how, lp_saved, lp_cpu = lp_window(state, vox, ids, is_freed, freed, fixed, wseed)
+            row.update(lp_how=how, lp_saved=lp_saved, lp_cpu_seconds=lp_cpu)
         out.append({"seconds": time.perf_counter() - t0, "cpu_seconds": cpu,
                     "free": int(freed.sum()),
                     "placements": 0 if closed else res.n_placements,
@@ -144,7 +181,7 @@ def one_window_main(args, names, resolutions) -> int:
             for name in names:
                 vox, _ = load(args.data, name, res)
                 for i, r in enumerate(one_window_rows(vox, args.one_window, dims,
-                                                      before=before)):
+                                                      before=before, lp=args.lp)):
                     r = {"model": name, "resolution": res, "window": i, **r}
                     allrows.append(r)
                     if writer is None:
@@ -175,6 +212,13 @@ def one_window_main(args, names, resolutions) -> int:
                      f"{np.median([r['before_cpu_seconds'] for r in rs]):.4f} "
                      f"{100 * np.mean([r['before_status'] == 'optimal' for r in rs]):.0f}% "
                      f"{sum(r['before_saved'] for r in rs)}")
+        if args.lp:
+            line += (f"  LP: median cpu {np.median([r['lp_cpu_seconds'] for r in rs]):.4f}, "
+                     f"mean {np.mean([r['lp_cpu_seconds'] for r in rs]):.4f}, closed / cover / "
+                     f"CP-SAT {sum(r['lp_how'] == 'closed' for r in rs)} / "
+                     f"{sum(r['lp_how'] == 'cover' for r in rs)} / "
+                     f"{sum(r['lp_how'] == 'cpsat' for r in rs)}, "
+                     f"saved {sum(r['lp_saved'] for r in rs)}")
         print(line)
     print(f"window {dims}, rows written to {args.out}")
     return 0
@@ -222,6 +266,8 @@ def main(argv=None) -> int:
     ap.add_argument("--window", default="6,6,4", help="sides of --one-window's windows")
     ap.add_argument("--before", type=Path, default=None,
                     help="with --one-window: also time an older window.py's solve_region")
+    ap.add_argument("--lp", action="store_true",
+                    help="with --one-window: also time the LP-chosen window of the default")
     ap.add_argument("--out", type=Path, default=Path("experiments/results/windows.csv"))
     args = ap.parse_args(argv)
     resolutions = args.resolutions.split(",")

@@ -12,20 +12,29 @@ Three kinds of windows, cheapest first (see :func:`exact_lns` for the order of p
   once the greedy windows have stalled, brick-saving windows (the rule below).
 
 Brick-saving exact windows: the greedy re-tiler stalls because it tiles a layer largest
-brick first, which is not a minimum tiling, and it keeps only strict improvements. An
-exact window of one layer, 12 x 12 (:data:`IMPROVE_SHAPES`), re-tiles a region optimally
-under the connectivity the whole layout needs, in tens of milliseconds. Rule: draw
+brick first, which is not a minimum tiling, and it keeps only strict improvements. Once
+it has stalled, windows of one layer, 14 x 14 (:data:`IMPROVE_SHAPES`), are chosen by
+their *tiling LP* (``window_lp``, the default; :func:`legocp.bounds.cover_lp`: HiGHS, 4 to
+10 ms on such a window). The LP of exact covers of a layer region is nearly integral: on
+120 windows of a greedy-stalled BRICKS medium layout (kitten, 12 x 12) its bound equalled
+the window's exact minimum tiling every time, and no window at its bound could be
+improved, where the fast bound closes only a third of them. Rule: draw up to
 :data:`IMPROVE_CANDIDATES` windows, each centred on a brick drawn with probability
 inversely proportional to its area (small bricks are where bricks can be saved) times its
-layer's excess over the layer's lower bound (:func:`_improve_centre`); for each, the
-region bound of its voxels (:func:`legocp.exact.window.region_brick_bound`, 2 to 3 ms);
-solve the one whose bricks exceed it the most, with the bound given to CP-SAT (it stops
-as soon as a solution meets it); if every candidate meets its bound, solve none (no
-window there can save a brick). Measured with equal CPU for both
-(experiments/bench_budget.py --clock cpu, experiments/reports/exact): at 10 x the default
-budget 1.8 % fewer bricks than greedy-only on the 25 BRICKS low models, 1.5 % on the 25
-medium ones, 1.7 % on 5 high ones; 4.1 % at 100 x on low; with the adaptive cube-like
-windows of before (6 x 6 x 4 growing while nothing improves) 0.1 to 0.4 % at 10 x.
+layer's excess over the layer's lower bound, less where a window was already found at its
+LP bound (:func:`_improve_centre`, :data:`CHECKED_WEIGHT`); the first whose bricks exceed
+its LP bound is the window. Its cover from the LP (the optimum when integral, else its
+integral part plus CP-SAT on a few left-over cells: :func:`legocp.bounds.lp_tiling`) is
+applied directly when the re-validated whole layout stays no worse (:meth:`LnsState.
+try_rows`); otherwise (the cover splits a component, or there is none) CP-SAT solves the
+window under connectivity with the LP bound as its objective's floor. After
+:data:`CLOSED_STOP` draws in a row at their bound the windows grow (:data:`LP_GROW`).
+Measured with equal CPU for both (experiments/bench_budget.py --clock cpu,
+experiments/reports/exact): see the report's section 2 for the figures. Before (the same
+windows, 12 x 12, chosen among 4 by their excess over the fast region bound
+:func:`legocp.exact.window.region_brick_bound`, every one solved by CP-SAT; still
+``window_lp=False``): at 10 x the default budget 1.8 % fewer bricks than greedy-only on
+the 25 BRICKS low models, 1.5 % on the 25 medium ones, 1.7 % on 5 high ones.
 
 A window's answer is accepted only if the re-validated whole layout is lexicographically
 no worse in (components, bricks). One window a solve: several disjoint windows in one
@@ -69,14 +78,14 @@ __all__ = ["LnsState", "exact_lns", "greedy_lns", "auto_time_limit", "WindowSize
 GREEDY_SHAPES = ((8, 1), (10, 2), (6, 2))
 
 #: (x, y, z) sides of the brick-saving exact windows, in turn, once the greedy has stalled.
-#: One layer, 12 x 12: what the greedy cannot do is tile a layer's region optimally (it
-#: lays the largest brick first) while keeping every bond the layout needs, and CP-SAT
-#: closes such a window in 10 to 40 ms. Measured from greedy-stalled layouts of three
-#: BRICKS medium models, 90 windows each, 4 candidates (bricks saved / CPU seconds):
-#: 12x12x1 31 / 4.6 s, 16x16x1 59 / 10.3 s, 24x24x1 83 / 62 s, 6x6x4 11 / 4.5 s,
-#: 12x12x3 53 / 23 s, 16x16x2 80 / 36 s; the adaptive cube-like windows of before
-#: (6x6x4 growing to 16x16x6) 39 / 51 s. Windows across 2 or 3 layers (interfaces
-#: re-bonded) find savings too, but fewer per CPU second than one-layer windows.
+#: One layer: what the greedy cannot do is tile a layer's region optimally (it lays the
+#: largest brick first) while keeping every bond the layout needs. Measured with CP-SAT
+#: alone from greedy-stalled layouts of three BRICKS medium models, 90 windows each, 4
+#: candidates (bricks saved / CPU seconds): 12x12x1 31 / 4.6 s, 16x16x1 59 / 10.3 s,
+#: 24x24x1 83 / 62 s, 6x6x4 11 / 4.5 s, 12x12x3 53 / 23 s, 16x16x2 80 / 36 s. With the
+#: tiling LP choosing them (10 x the budget, 6 medium models, bricks in all): 12 x 12
+#: 8,979-8,944, 14 x 14 8,971, 16 x 16 8,957-8,984, 20 x 20 9,119 (the LP's time grows
+#: faster than the windows' savings; greedy-only 9,239).
 IMPROVE_SHAPES = ((14, 14, 1),)
 
 #: Brick-saving windows drawn per solve; the one whose bricks exceed the bound of their
