@@ -17,11 +17,18 @@ clusters connected through joints inside ``R``):
   brick on a table whose load lies beyond its footprint.
 
 When no cluster is refuted nothing is proved; the caller then solves the whole LP.
+
+:func:`repair` goes the other way: it re-solves, exactly, the sub-structure around the
+failing bricks (with everything under it down to the support) with the forces on the
+joints crossing its boundary fixed, so that the witness's distribution becomes balanced
+everywhere; the verdict is measured from the spliced forces. :func:`polish` lowers the
+worst utilisation of a balanced distribution in the same way.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -29,7 +36,8 @@ import scipy.sparse as sp
 from .lp import OVER_TOL, SLACK_TOL, ForceSolution, solve_forces
 from .model import KNOB_CAPACITY_N, Contacts
 
-__all__ = ["residuals", "support_forces", "refute", "polish", "SIMPLEX_BRICKS"]
+__all__ = ["residuals", "support_forces", "refute", "polish", "repair", "Repair",
+           "SIMPLEX_BRICKS", "REPAIR_HOPS"]
 
 #: Clusters up to this many bricks get a relaxation (HiGHS simplex); larger ones none.
 SIMPLEX_BRICKS = 120
@@ -242,3 +250,229 @@ def polish(c: Contacts, press: np.ndarray, pull: np.ndarray,
             press, pull, u = p2, k2, u2
             tried.clear()
     return press, pull
+
+
+#: Rounds of :func:`repair`: per round, the joints its region reaches around the failing
+#: bricks and the margin (stud cells, None: no limit) of the part under them that it takes
+#: in (see :func:`repair_region`).
+REPAIR_HOPS = ((1, None), (1, None), (2, None), (4, None), (8, None))
+
+
+@dataclass
+class Repair:
+    """What :func:`repair` did: the new ``press`` ``(J, 4)`` and ``pull`` ``(K,)`` (units
+    of T, within their bounds), ``residual`` ``(n,)`` each brick's L1 equilibrium residual
+    measured from them, ``balanced`` (every residual below :data:`SLACK_TOL`), ``rounds``
+    LPs solved and ``region`` the bricks of each."""
+
+    press: np.ndarray
+    pull: np.ndarray
+    residual: np.ndarray
+    balanced: bool
+    rounds: int
+    region: list
+
+
+def _downward_graph(c: Contacts, d: np.ndarray) -> sp.csr_matrix:
+    """``(n + 1, n + 1)`` CSR: an edge from each brick to every brick it touches that is
+    nearer the support (smaller ground distance ``d``: the one under it, or the one it
+    hangs from); row ``n`` is free for a virtual source."""
+    n = c.n_bricks
+    pair = c.lower >= 0
+    lo, up = c.lower[pair], c.upper[pair]
+    dl, du = d[lo], d[up]
+    m = np.isfinite(dl) & np.isfinite(du) & (dl != du)
+    a = np.where(du > dl, up, lo)[m]
+    b = np.where(du > dl, lo, up)[m]
+    return sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(n + 1, n + 1)).tocsr()
+
+
+def _shadow(c: Contacts, region: np.ndarray, margin: int) -> np.ndarray:
+    """``(n,) bool``: the bricks whose footprint meets the footprint of some brick of
+    ``region`` grown by ``margin`` stud cells on every side (in any layer)."""
+    lo = np.floor(c.centre).astype(np.int64)  # a cell inside each brick
+    # footprints from the joints' rectangles would miss bricks without joints: use the
+    # bounding box of each brick's joint rectangles and its centre
+    n = c.n_bricks
+    x0 = np.full(n, np.inf)
+    x1 = np.full(n, -np.inf)
+    y0 = np.full(n, np.inf)
+    y1 = np.full(n, -np.inf)
+    for side in (c.upper, np.maximum(c.lower, 0)):
+        m = np.ones(len(side), bool) if side is c.upper else c.lower >= 0
+        np.minimum.at(x0, side[m], c.rect[m, 0])
+        np.maximum.at(x1, side[m], c.rect[m, 1])
+        np.minimum.at(y0, side[m], c.rect[m, 2])
+        np.maximum.at(y1, side[m], c.rect[m, 3])
+    x0 = np.minimum(x0, lo[:, 0]).astype(np.int64)
+    x1 = np.maximum(x1, lo[:, 0] + 1).astype(np.int64)
+    y0 = np.minimum(y0, lo[:, 1]).astype(np.int64)
+    y1 = np.maximum(y1, lo[:, 1] + 1).astype(np.int64)
+    ox, oy = int(x0.min()) - margin, int(y0.min()) - margin
+    W, H = int(x1.max()) + margin - ox + 1, int(y1.max()) + margin - oy + 1
+    r = np.flatnonzero(region)
+    # mark the grown footprints with a 2-D difference array, then prefix sums
+    diff = np.zeros((W + 1, H + 1))
+    ax, bx = x0[r] - margin - ox, x1[r] + margin - ox
+    ay, by = y0[r] - margin - oy, y1[r] + margin - oy
+    np.add.at(diff, (ax, ay), 1)
+    np.add.at(diff, (bx, ay), -1)
+    np.add.at(diff, (ax, by), -1)
+    np.add.at(diff, (bx, by), 1)
+    marked = (np.cumsum(np.cumsum(diff, 0), 1) > 0).astype(np.int64)
+    # any marked cell in a brick's footprint: a 2-D prefix sum of the marks
+    P = np.zeros((W + 2, H + 2), np.int64)
+    P[1:, 1:] = np.cumsum(np.cumsum(marked, 0), 1)
+    X0, X1, Y0, Y1 = x0 - ox, x1 - ox, y0 - oy, y1 - oy
+    return (P[X1, Y1] - P[X0, Y1] - P[X1, Y0] + P[X0, Y0]) > 0
+
+
+def repair_region(c: Contacts, seeds: np.ndarray, hops: int, down: sp.csr_matrix,
+                  adj: sp.csr_matrix, margin: int | None = None) -> np.ndarray:
+    """``(n,) bool``: the bricks ``seeds``, those within ``hops`` joints of them (the
+    bricks above that hand them their loads and their neighbours, which can take some of
+    it), and the bricks under all of these down to the support (``down``, see
+    :func:`_downward_graph`), only those within ``margin`` stud cells of them in plan
+    when ``margin`` is given. The region must reach the support: the net force and torque
+    that a region's forces leave unbalanced do not depend on its inner forces when every
+    joint crossing its boundary is fixed."""
+    from scipy.sparse.csgraph import breadth_first_order
+
+    n = c.n_bricks
+    region = np.zeros(n, bool)
+    region[seeds] = True
+    for _ in range(hops):
+        region |= (adj @ region.astype(np.float64)) > 0
+    src = np.flatnonzero(region)
+    g = down[:n]
+    if margin is not None:
+        keep = _shadow(c, region, margin)
+        g = g @ sp.diags(np.append(keep, False).astype(np.float64))
+    g = sp.vstack([g, sp.csr_matrix((np.ones(len(src)), (np.zeros(len(src), np.int64), src)),
+                                    shape=(1, n + 1))], format="csr")
+    g.eliminate_zeros()
+    reach = breadth_first_order(g, n, directed=True, return_predecessors=False)
+    region[reach[reach < n]] = True
+    return region
+
+
+def _clusters(seeds: np.ndarray, hops: int, adj: sp.csr_matrix) -> list:
+    """The bricks ``seeds`` in groups: two are in one group when they are within ``2 hops``
+    joints of each other (their regions would overlap); larger groups first."""
+    from scipy.sparse.csgraph import connected_components
+
+    n = adj.shape[0]
+    grown = np.zeros(n, bool)
+    grown[seeds] = True
+    for _ in range(hops):
+        grown |= (adj @ grown.astype(np.float64)) > 0
+    idx = np.flatnonzero(grown)
+    _, lab = connected_components(adj[idx][:, idx], directed=False)
+    pos = np.searchsorted(idx, seeds)
+    groups = [seeds[lab[pos] == k] for k in np.unique(lab[pos])]
+    return sorted(groups, key=len, reverse=True)
+
+
+def repair(c: Contacts, press: np.ndarray, pull: np.ndarray, d: np.ndarray,
+           capacity: float = KNOB_CAPACITY_N, time_limit: float | None = None,
+           hops=REPAIR_HOPS, max_bricks: int | None = None, should_stop=None,
+           skip: np.ndarray | None = None) -> Repair:
+    """Balance a force distribution that leaves some bricks out of equilibrium, soundly.
+
+    Each round takes the bricks whose residual (measured from ``press`` and ``pull``) is
+    above :data:`SLACK_TOL` (minus ``skip``: parts in the air, which nothing balances),
+    the region of :func:`repair_region` around them (``hops[k]`` joints in round ``k``;
+    ``d`` is :func:`legocp.physics.witness.ground_distance`) and solves the feasibility
+    LP there (:func:`legocp.physics.lp.solve_feasibility`, interior point) with every joint
+    crossing the region's boundary fixed at its current forces (a constant load on the
+    brick inside): outside the region nothing changes, so every brick there keeps its
+    balance. The LP's press and pull, clipped to their bounds (press ``>= 0``, pull in
+    ``[0, 1]`` T), replace the region's inner joints; every brick's residual is measured
+    again from the whole distribution and the round is kept only if their sum drops. When
+    the region's LP is infeasible (the fixed boundary asks too much) its least-slack answer
+    still shrinks the failing set, and the next round starts from it.
+
+    Soundness: the result is balanced only when every measured residual is below
+    :data:`SLACK_TOL` with every knob within ``T``: a feasible point of the global force LP
+    with zero slack and zero overload, whatever the solver claimed.
+
+    Parameters
+    ----------
+    max_bricks : int, optional
+        No round on a region larger than this (it would cost about as much as the LP of
+        the whole layout).
+    time_limit : float, optional
+        Seconds for all rounds (the interior point method checks it between iterations).
+
+    Examples
+    --------
+    >>> from legocp.layout import Layout
+    >>> from legocp.physics.model import contacts
+    >>> from legocp.physics.witness import ground_distance
+    >>> lay = Layout.from_bricks((2, 1, 2), [[0, 0, 0, 2, 1], [0, 0, 1, 2, 1]])
+    >>> c = contacts(lay, "table")
+    >>> r = repair(c, np.zeros((c.n_joints, 4)), np.zeros(len(c.knob_joint)),
+    ...            ground_distance(c, lay.bricks[:, 2]))
+    >>> r.balanced, r.rounds        # from no forces at all: the tower's LP, once
+    (True, 1)
+    """
+    from .lp import solve_feasibility
+
+    t0 = time.perf_counter()
+    n = c.n_bricks
+    pair = c.lower >= 0
+    lower0 = np.maximum(c.lower, 0)
+    press = np.maximum(np.asarray(press, float), 0.0)
+    pull = np.clip(np.asarray(pull, float), 0.0, 1.0)
+    counted = np.ones(n, bool) if skip is None else ~np.asarray(skip, bool)
+    res = np.abs(residuals(c, press, pull, capacity)).sum(axis=1)
+    res_c = np.where(counted, res, 0.0)
+    regions = []
+    rounds = 0
+    if n and (res_c > SLACK_TOL).any():
+        adj = sp.coo_matrix((np.ones(int(pair.sum())), (c.lower[pair], c.upper[pair])),
+                            shape=(n, n)).tocsr()
+        adj = (adj + adj.T).tocsr()
+        down = _downward_graph(c, d)
+        # the LP's knobs may pull up to 1 + OVER_TOL of its unit (what the analysis counts
+        # as within capacity): in a unit that much smaller than T, they stay within T
+        scale = 1.0 / (1.0 + OVER_TOL)
+        for hop, margin in hops:
+            seeds = np.flatnonzero(res_c > SLACK_TOL)
+            if not len(seeds):
+                break
+            # with a margin, one LP per cluster of failing bricks (joined within the
+            # round's hops): the interior point's cost grows faster than the region; without,
+            # one LP (every region reaches down to the support: they would overlap)
+            for cl in ([seeds] if margin is None else _clusters(seeds, hop, adj)):
+                left = None if time_limit is None else time_limit - (time.perf_counter() - t0)
+                if (left is not None and left <= 0) or \
+                        (should_stop is not None and should_stop()):
+                    break
+                region = repair_region(c, cl, hop, down, adj, margin) & counted
+                if max_bricks is not None and region.sum() > max_bricks:
+                    continue
+                inner = region[c.upper] & np.where(pair, region[lower0], True)
+                touch = region[c.upper] | (pair & region[lower0])
+                sub, bricks, jid, kid = _sub_contacts(c, region, inner)
+                load = -support_forces(c, press, pull, touch & ~inner)[bricks]
+                sol = solve_feasibility(sub, _labels(sub), capacity * scale, left, should_stop,
+                                        load=load / scale)
+                rounds += 1
+                regions.append(bricks)
+                if sol is None:
+                    continue
+                p_new = np.maximum(sol.press, 0.0) * scale
+                k_new = np.clip(sol.pull * scale, 0.0, 1.0)
+                # the region's bricks are the only ones whose balance moves: compare them
+                before = np.abs(residuals(sub, press[jid], pull[kid], capacity) + load).sum()
+                after = np.abs(residuals(sub, p_new, k_new, capacity) + load).sum()
+                if after < before:
+                    press[jid], pull[kid] = p_new, k_new
+            res = np.abs(residuals(c, press, pull, capacity)).sum(axis=1)
+            res_c = np.where(counted, res, 0.0)
+            if time_limit is not None and time.perf_counter() - t0 > time_limit:
+                break
+    balanced = not (res_c > SLACK_TOL).any() and not (res > SLACK_TOL).any()
+    return Repair(press=press, pull=pull, residual=res, balanced=bool(balanced),
+                  rounds=rounds, region=regions)

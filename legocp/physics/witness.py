@@ -15,9 +15,24 @@ but for the guide rows: every brick's force and both torques balance, and the ob
 is ``W_SLACK_LEVEL * |slack| + sum_i u_i + EPS_PULL * pull + W_GUIDE * lever`` where
 ``u_i`` bounds the utilisation of brick ``i``'s joints and ``lever`` is how far each
 receiving brick's load sits from the centre of the joints it will hand it on through (a
-one-level look-ahead). Where a brick still needs slack, the level is solved again
-together with the bricks above joined to it (:data:`UPSTREAM_ROUNDS` rounds): their joints
-to this level and below become free again, the rest stays as it was.
+one-level look-ahead). Where a brick still needs slack, its part of the level is solved
+again together with the bricks above joined to it (:data:`UPSTREAM_ROUNDS` rounds, each
+one joint further up along the loads): their joints to this level and below become free
+again, the rest stays as it was. Only the failing bricks, the bricks above and the level's
+bricks those touch are in that LP (the whole level in it cost half the witness's time at
+BRICKS high: kitten high 7.1 s of CPU against 3.9-5 s now, as many bricks left failing).
+
+Where the witness leaves bricks unbalanced, :func:`repaired_witness` re-solves them
+exactly, with everything under them down to the support and the joints crossing that
+region's boundary fixed (:func:`legocp.physics.local.repair`).
+
+Why the witness fails at high resolution (kitten high, 11,309 bricks, 349 T of weight):
+the failing bricks carry 10-90 T each (a quarter of the model through one brick in the
+legs, layers 0-20, and where the body meets them, layers 34-39), most on 4-7 joints, so
+they are not weak spots: at such loads a load centre a tenth of a stud outside the box of
+a brick's onward joints is a torque no knob can hold, and the one-level guide does not see
+two levels down. Their residuals are force as well as torque (pulls at capacity from the
+bricks above, which use them for force couples).
 
 Soundness: the forces of all levels together are *one* force distribution of the whole
 layout in which every joint carries press ``>= 0`` and pulls within ``[0, T]`` (joints
@@ -55,7 +70,8 @@ import scipy.sparse as sp
 from .lp import SLACK_TOL
 from .model import KNOB_CAPACITY_N, Contacts
 
-__all__ = ["Witness", "layered_witness", "ground_distance", "W_SLACK_LEVEL"]
+__all__ = ["Witness", "layered_witness", "repaired_witness", "ground_distance",
+           "W_SLACK_LEVEL"]
 
 #: Slack weight in each level's LP. It must beat what a unit of slack could save in
 #: utilisation (at most the ratio of the longest lever to the shortest, ~10-20 stud cells);
@@ -72,8 +88,13 @@ EPS_PULL = 1.0
 #: (low, medium): 0.1 leaves 0-21 bricks unbalanced where no guide left 1-46, and a box
 #: guide (free inside the box) at weight 10 fewer still, but with knobs at full capacity.
 W_GUIDE = 0.1
-#: Rounds of re-solving a level together with the bricks above its failing ones.
+#: Rounds of re-solving a level's failing bricks together with the bricks above them.
 UPSTREAM_ROUNDS = 2
+#: Slack weight (relative to the level's bricks) on the bricks above in those rounds.
+W_SLACK_UP = 2.0
+#: A brick joins the upward cone of a failure (beyond its direct neighbours) when it hands
+#: the cone at least this much force (units of T) through one point.
+CONE_FORCE = 1e-3
 
 
 @dataclass
@@ -100,6 +121,7 @@ class Witness:
     knob_joint: np.ndarray
     n_joints: int
     knobs: np.ndarray
+    repair_rounds: int = 0
 
     def joint_pull(self) -> np.ndarray:
         """``(J,)``: each joint's utilisation, its knobs' total pull over their number."""
@@ -245,6 +267,7 @@ def layered_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_
     timed_out = False
     levels = 0
     val = np.zeros(cols.m)  # every column's force, units of T
+    resid = np.zeros(n)  # each processed brick's residual in its last LP
     for level in range(top, -1, -1):
         if level < top and ((should_stop is not None and should_stop()) or (
                 time_limit is not None and time.perf_counter() - t0 > time_limit)):
@@ -253,32 +276,58 @@ def layered_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_
         B = brick_order[brick_start[level]:brick_end[level]]
         free = np.arange(col_start[level], col_end[level])
         v, res = solver.solve(B, free, _load_rows(c, B, F, Mx, My), F, Mx, My)
+        val[free] = v
         levels += 1
+        resid[B] = res
         group = B
+        inG = np.zeros(n, bool)
+        inG[B] = True
+        cone = np.zeros(0, np.int64)
         for _ in range(UPSTREAM_ROUNDS):
-            if not (res > SLACK_TOL).any():
+            bad = group[resid[group] > SLACK_TOL]
+            if not len(bad):
                 break
-            # a brick this level cannot balance: solve the level again together with
-            # the bricks above joined to the failing ones; their joints to bricks of
-            # this level and below are free, those to other processed bricks stay fixed
-            up = np.setdiff1d(_touching(nbr, group[res > SLACK_TOL]), group)
+            # a brick this level cannot balance (or one above it that took the slack in
+            # an earlier round): solve again the failing bricks together with the bricks
+            # above joined to them; their joints to bricks of this level and below are
+            # free, those to other processed bricks stay fixed
+            # each round reaches one joint further up: the bricks above joined to the
+            # failing ones, or to those added before (the upward cone of the failure)
+            if not len(cone):
+                up = np.setdiff1d(_touching(nbr, bad), group)
+            else:  # further up only along the loads: who hands force to the cone
+                rc = cols.by_other(cone)
+                up = np.setdiff1d(cols.owner[rc[val[rc] > CONE_FORCE]], group)
             up = up[di[up] > level]
             if not len(up):
                 break
-            group = np.concatenate([group, up])
-            inG = np.zeros(n, bool)
-            inG[group] = True
+            cone = np.concatenate([cone, up])
+            inG[up] = True
             oc = cols.by_owner(up)
             oth = cols.other[oc]
             oc = oc[(oth < 0) | inG[np.maximum(oth, 0)] | (di[np.maximum(oth, 0)] < level)]
             # their old forces on pending bricks come off those bricks' loads
             _hand(cols, oc, -val[oc], F, Mx, My, di, level)
             free = np.concatenate([free, oc])
-            rhs = _fixed_rows(c, cols, group, inG, free, val, capacity)
-            v, res = solver.solve(group, free, rhs, F, Mx, My)
+            group = np.concatenate([group, up])
+            # only the part that can change is solved again: the failing bricks, the ones
+            # above and the group bricks those touch; every other group brick keeps its
+            # forces (its columns stay fixed, so its balance does not move)
+            S = np.union1d(np.union1d(bad, cone), np.intersect1d(_touching(nbr, cone), group))
+            inS = np.zeros(n, bool)
+            inS[S] = True
+            fo, fr = cols.owner[free], cols.other[free]
+            sub = free[inS[fo] & ((fr < 0) | inS[np.maximum(fr, 0)] |
+                                  (di[np.maximum(fr, 0)] < level))]
+            rhs = _fixed_rows(c, cols, S, inS, sub, val, capacity)
+            # slack on a brick above costs more than on this level's: moving a residual
+            # up onto a brick processed earlier (a hanging 1x1 made to push) gains nothing
+            v, res = solver.solve(S, sub, rhs, F, Mx, My,
+                                  slack_weight=np.where(di[S] > level, W_SLACK_UP, 1.0))
             levels += 1
-        val[free] = v
-        _hand(cols, free, v, F, Mx, My, di, level)
+            val[sub] = v
+            resid[S] = res
+        _hand(cols, free, val[free], F, Mx, My, di, level)
     press.ravel()[cols.index[cols.kind == 0]] = val[cols.kind == 0]
     pull[cols.index[cols.kind == 1]] = val[cols.kind == 1]
     # the verdict rests on the forces themselves: every brick's balance measured again
@@ -286,10 +335,49 @@ def layered_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_
 
     residual = np.abs(residuals(c, press, pull, capacity)).sum(axis=1)
     if timed_out:
-        residual[di < level] = np.maximum(residual[di < level], 1.0)
+        residual[di <= level] = np.maximum(residual[di <= level], 1.0)
     fail = np.flatnonzero(residual > SLACK_TOL)
     return Witness(press, pull, residual, fail, balanced=not len(fail) and not timed_out,
                    timed_out=timed_out, levels=levels, **base)
+
+
+def repaired_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_N,
+                     time_limit: float | None = None, should_stop=None,
+                     max_bricks: int | None = None) -> Witness:
+    """The layered witness, then, where it leaves bricks unbalanced, the exact repair of
+    :func:`legocp.physics.local.repair` on the failing bricks and what lies under them.
+
+    ``time_limit`` (seconds) is for both: the witness checks it between levels, the repair
+    gets what is left. ``max_bricks``: no repair round on a larger region. The result is
+    a :class:`Witness` whose ``balanced`` is measured from its forces as always
+    (``repair_rounds``: the LPs the repair solved; 0 when the witness balanced alone or
+    timed out, or when only parts in the air fail: nothing balances them).
+
+    Examples
+    --------
+    >>> from legocp.layout import Layout
+    >>> from legocp.physics.model import contacts
+    >>> lay = Layout.from_bricks((9, 1, 2), [[0, 0, 0, 2, 1], [1, 0, 1, 8, 1]])
+    >>> repaired_witness(contacts(lay, "table"), lay.bricks[:, 2]).balanced  # it tips
+    False
+    """
+    from .local import repair
+
+    t0 = time.perf_counter()
+    d = ground_distance(c, z) if c.n_bricks else np.zeros(0)
+    w = layered_witness(c, z, capacity, time_limit, should_stop, d=d)
+    grounded_fail = np.setdiff1d(w.failing, w.floating)
+    if w.balanced or w.timed_out or not len(grounded_fail):
+        return w
+    left = None if time_limit is None else time_limit - (time.perf_counter() - t0)
+    skip = np.zeros(c.n_bricks, bool)
+    skip[w.floating] = True
+    r = repair(c, w.press, w.pull, d, capacity, left, should_stop=should_stop, skip=skip,
+               max_bricks=max_bricks)
+    fail = np.flatnonzero(r.residual > SLACK_TOL)
+    return Witness(r.press, r.pull, r.residual, fail, w.floating, balanced=r.balanced,
+                   timed_out=False, levels=w.levels, knob_joint=w.knob_joint,
+                   n_joints=w.n_joints, knobs=w.knobs, repair_rounds=r.rounds)
 
 
 class _Columns:
@@ -414,7 +502,7 @@ class _LevelSolver:
         mx, my = (box[:, 0] + box[:, 1]) / 2, (box[:, 2] + box[:, 3]) / 2
         self.box = np.column_stack([mx, mx, my, my])
 
-    def solve(self, B, free, rhs, F, Mx, My):
+    def solve(self, B, free, rhs, F, Mx, My, slack_weight=None):
         """The forces of columns ``free`` (clipped to their bounds) that balance the bricks
         ``B`` (rows ``rhs``, see :func:`_load_rows`), and each brick's L1 residual measured
         from them. A column whose receiver is in ``B`` acts on both bricks."""
@@ -481,6 +569,8 @@ class _LevelSolver:
         cost[:m] = cols.cost[free]
         cost[pk] += EPS_PULL
         cost[m:u0] = W_SLACK_LEVEL
+        if slack_weight is not None:  # columns m.. are +slack of 3 nb rows, then -slack
+            cost[m:u0] *= np.tile(np.repeat(slack_weight, 3), 2)
         cost[u0:t0] = 1.0
         cost[t0:] = W_GUIDE
         upper = np.full(ncol, np.inf)
