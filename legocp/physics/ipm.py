@@ -97,7 +97,7 @@ class NormalSolver:
     >>> A = sp.csr_matrix(np.array([[1.0, 2.0, 0.0], [0.0, 1.0, 1.0]]))
     >>> ns = NormalSolver(A)
     >>> ns.factor(np.array([1.0, 1.0, 1.0]))
-    >>> ns.solve(np.array([5.0, 2.0])).round(6).tolist()   # [[5, 2], [2, 2]] v = r
+    >>> (ns.solve(np.array([5.0, 2.0])).round(6) + 0.0).tolist()   # [[5, 2], [2, 2]] v = r
     [1.0, 0.0]
     """
 
@@ -135,7 +135,8 @@ class NormalSolver:
             S = spmatrix(matrix(np.arange(len(self.upper), dtype=float)),
                          matrix(lo_rows.astype(np.int64)), matrix(lo_cols.astype(np.int64)),
                          (m, m))
-            self._where = np.asarray(S.V, dtype=float).ravel().astype(np.int64)
+            where = np.asarray(S.V, dtype=float).ravel().astype(np.int64)
+            self._order_v = np.argsort(where)  # our lower-triangle order -> cvxopt's
             self._S = S
             self._F = (cholmod.symbolic(S, p=matrix(np.arange(m, dtype=np.int64))) if ordered
                        else cholmod.symbolic(S))
@@ -155,30 +156,39 @@ class NormalSolver:
         return out
 
     def factor(self, theta: np.ndarray, rel_delta: float = 1e-12) -> None:
-        """Factorise ``A diag(theta) A^T + delta I``, ``delta`` = ``rel_delta`` times its
-        largest diagonal entry (a Cholesky that breaks down is retried with a larger one,
-        then by SuperLU)."""
+        """Factorise ``A diag(theta) A^T + E``, ``E`` diagonal: ``rel_delta`` times each
+        row's own diagonal entry (a Cholesky that breaks down is retried with 1e3 and 1e6
+        times more, then by SuperLU). :meth:`solve` refines against the matrix without
+        ``E``, so the regularisation costs accuracy only in directions where the matrix is
+        singular anyway. Why per row: late iterations spread the diagonal over 20 orders
+        of magnitude; one ``delta`` relative to the largest entry swamped the rows of
+        bricks whose columns all sit at their bounds, and the primal residual stalled at
+        5e-3 (armadillo high, 13,040 bricks, stable: never measurably so in 60
+        iterations)."""
         t0 = time.perf_counter()
         vals = self.values(theta)
         self.form_seconds += time.perf_counter() - t0
-        delta = rel_delta * max(float(vals[self.diag].max(initial=0.0)), 1e-300)
-        vals[self.diag] += delta
         self._M = sp.csr_matrix((vals, self.indices, self.indptr), shape=(self.m, self.m))
+        diag = vals[self.diag]
+        tiny = 1e-300 + 1e-30 * float(diag.max(initial=0.0))
         self._lu = None
-        if self.backend == "cholmod":
-            lower = vals[self.upper]
-            for extra in (0.0, 1e3, 1e6):
-                v = lower.copy()
-                v[self.lower_diag] += extra * delta
-                self._S.V = self._matrix(v[np.argsort(self._where)])
+        for extra in (1.0, 1e3, 1e6):
+            # a row without any weight (every column at theta 0) gets 1: its solution is
+            # then 0, as it should be, instead of a breakdown
+            reg = np.where(diag > 0, extra * rel_delta * diag, 1.0) + tiny
+            if self.backend == "cholmod":
+                v = vals[self.upper]
+                v[self.lower_diag] += reg
+                self._S.V = self._matrix(v[self._order_v])
                 try:
                     self._cm.numeric(self._S, self._F)
-                    if extra:
-                        self._M = self._M + sp.identity(self.m, format="csr") * (extra * delta)
                     return
                 except ArithmeticError:
                     self.failed += 1
-        self._lu = sla.splu(self._M.tocsc(), permc_spec=self._permc, diag_pivot_thresh=0.0,
+                    continue
+            break
+        M = self._M + sp.diags(reg, format="csr")
+        self._lu = sla.splu(M.tocsc(), permc_spec=self._permc, diag_pivot_thresh=0.0,
                             options=dict(SymmetricMode=True))
 
     def _solve1(self, r: np.ndarray) -> np.ndarray:

@@ -276,6 +276,7 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
                     and (x[n_press + K:s0] <= OVER_TOL).all())
 
     state = dict(bound=-np.inf, dual=np.nan)
+    order = brick_ordering(c) if ordering == "metis" else None
 
     def judge(x, y):
         xm, slack = measure(x)
@@ -299,7 +300,6 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
 
     # gap 1e-6 relative: ample to tell an optimum of 0 from one past the tolerances, and
     # reached before rounding error grows (the primal residual rises again after it)
-    order = brick_ordering(c) if ordering == "metis" else None
     r = interior_point(cost, A_eq, b_eq, bounds[:nc, 1], tol=1e-6, primal_tol=1e-6,
                        max_iter=60, time_limit=time_limit, should_stop=should_stop,
                        ordering=order, certify=judge if early else None,
