@@ -506,3 +506,24 @@ def test_every_hollow_layout_with_interior_windows_passes_the_validator(vox):
                          interior_windows=True, window_time=0.2)
         _check(vox, k, r)
         assert r.metrics["components"] == components(r.layout)[0]
+
+
+def test_stable_rebonds_where_no_column_can_help():
+    """A T on a table: a 2x2 post under a 34-stud arm, too thin to have an interior, so no
+    support column exists. OP's shell layout leaves seams where the arm breaks; ``stable``
+    re-bonds the bricks (legocp.stable.make_stable) and the layout stands."""
+    from legocp.physics import analyze
+
+    vox = np.zeros((34, 2, 8), dtype=bool)
+    vox[16:18, :2] = True
+    vox[:, :, 6:] = True
+    plain = solve_hollow(vox, 3, seed=0, windows="none", warm_mode="shell", bounds=False,
+                         physics=False)
+    assert analyze(plain.layout, support="table").stable is False
+    r = solve_hollow(vox, 3, seed=0, windows="none", warm_mode="shell", bounds=False,
+                     stable=True, stable_time=20)
+    _check(vox, 3, r)
+    h = r.metrics["hollow"]
+    assert h["interior_voxels"] == 0 and h["columns"] == 0
+    assert h["repair"] == "repaired" and h["stable"] is True
+    assert analyze(r.layout, support="table").stable
