@@ -15,7 +15,8 @@ and the default's bricks against greedy-only's, in per cent, over the same model
 Times are in-process wall clock of the window search and warm start (CPU seconds of the
 process in the CSV); with ``--clock cpu`` every time limit, and the times, are the
 process's CPU seconds, so that both solvers get equal CPU on a loaded machine; exact windows closed are those skipped because their bricks met the
-region bound of their voxels.
+region bound of their voxels (or their tiling LP bound), and ``exact_lp`` the improving
+windows answered by the tiling LP's cover without CP-SAT (``legocp.lns``).
 """
 
 from __future__ import annotations
@@ -52,7 +53,9 @@ def run(vox, windows, seed, budget):
             "cpu_seconds": round(cpu, 4),
             "exact_windows": out.stats.get("windows_tried", 0),
             "exact_improved": out.stats.get("windows_improved", 0),
-            "exact_closed": out.stats.get("windows_closed", 0)}
+            "exact_closed": out.stats.get("windows_closed", 0),
+            # of the improving ones, answered by the tiling LP's cover (no CP-SAT)
+            "exact_lp": out.stats.get("windows_lp", 0)}
 
 
 def markdown(rows) -> str:

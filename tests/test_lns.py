@@ -292,3 +292,24 @@ def test_lp_windows_keep_every_layout_legal_and_no_worse(seed, colour):
         lo, hi = brick_label_range(out.layout, labels)
         assert np.array_equal(lo, hi)
         assert out.stats["windows_lp"] == 0
+
+
+def test_lp_windows_grow_when_every_draw_meets_its_bound(monkeypatch):
+    """Every LP window at its bound: after CLOSED_STOP closed draws the sides grow by
+    LP_GROW up to LP_MAX_SIDE, then the phase ends (not the time limit)."""
+    vox = np.ones((30, 30, 2), dtype=bool)
+    monkeypatch.setattr(lns.LnsState, "region_lp", lambda self, ids: (len(ids), None))
+    seen = []
+    real = lns._window_box
+
+    def spy(centre, dims, shape):
+        seen.append(tuple(dims))
+        return real(centre, dims, shape)
+
+    monkeypatch.setattr(lns, "_window_box", spy)
+    out = exact_lns(vox, op_warm_start(vox, seed=1), time_limit=60, seed=1, window_lp=True)
+    validate_layout(vox, out.layout)
+    steps = (lns.LP_MAX_SIDE - lns.IMPROVE_SHAPES[0][0] + lns.LP_GROW - 1) // lns.LP_GROW
+    assert out.stats["windows_closed"] == lns.CLOSED_STOP * (steps + 1)
+    assert max(d[0] for d in seen) == lns.LP_MAX_SIDE
+    assert out.stats["lns_seconds"] < 60
