@@ -4,8 +4,8 @@ Usage::
 
     python experiments/bench_hollow.py [--data DIR] [--models A,B] [--resolutions low,medium]
         [--ks 1,2,3] [--warm pruned|solid|shell|best] [--interior-windows] [--stable]
-        [--physics-time S] [--stable-time S] [--analysis-time S] [--time-limit S] [--seed N] [--out CSV]
-        [--pictures DIR] [--layouts DIR] [--no-solid]
+        [--physics-time S] [--stable-time S] [--analysis-time S] [--time-limit S]
+        [--seed N] [--out CSV] [--pictures DIR] [--layouts DIR] [--no-solid]
     python experiments/bench_hollow.py --summarize CSV [CSV ...]
 
 For each model, resolution and K: voxels kept (shell + supports), bricks, components,
@@ -57,10 +57,10 @@ BRICKR = {
 }
 
 FIELDS = ("model", "resolution", "k", "voxels", "shell", "supports", "kept", "bricks",
-          "components", "stable", "method", "failing", "max_util", "analysis_s", "analysis_cpu",
-          "stand_s", "stand_added", "repair", "seconds", "wall", "cpu", "solid_bricks",
-          "solid_components", "solid_seconds", "saved", "ratio", "bound", "bound_solid",
-          "bricks_bound", "brickr_bricks", "brickr_components")
+          "components", "stable", "method", "failing", "max_util", "analysis_s",
+          "analysis_cpu", "stand_s", "stand_added", "repair", "slabs", "seconds", "wall",
+          "cpu", "solid_bricks", "solid_components", "solid_seconds", "saved", "ratio",
+          "bound", "bound_solid", "bricks_bound", "brickr_bricks", "brickr_components")
 
 
 def summarize(paths) -> None:
@@ -93,7 +93,8 @@ def summarize(paths) -> None:
                 methods = Counter(r.get("method") or "-" for r in g)
                 an = [float(r["analysis_s"]) for r in g if r.get("analysis_s")]
                 solid = [int(r["solid_bricks"]) for r in g if r.get("solid_bricks")]
-                sd = [float(r["stand_s"]) for r in g if r.get("stand_s") not in (None, "", "None")]
+                sd = [float(r["stand_s"]) for r in g
+                      if r.get("stand_s") not in (None, "", "None")]
                 print(f"| {res} | {k} | {len(g)} | {sum(r['components'] == '1' for r in g)} | "
                       f"{yes}/{no}/{len(g) - yes - no} | "
                       + ", ".join(f"{m} {c}" for m, c in methods.most_common()) + " | "
@@ -115,6 +116,7 @@ def summarize(paths) -> None:
                     r.get("repair") not in (None, "", "None"):
                 print(f"* stand phase changed {r['model']} {r['resolution']} K={r['k']}: "
                       f"{r['stand_added']} bricks added, re-bonding {r['repair']}, "
+                      f"slab rounds {r.get('slabs')}, "
                       f"stand {r['stand_s']} s of {r['seconds']} s, final: stable "
                       f"{r['stable']} ({r['method']})")
         for r in rows:
@@ -215,7 +217,8 @@ def main(argv=None) -> int:
                            method=method, failing=failing, max_util=util,
                            analysis_s=an_s, analysis_cpu=an_cpu,
                            stand_s=h.get("stand_seconds"),
-                           stand_added=h.get("stand_bricks_added"), repair=h.get("repair"), seconds=round(r.seconds, 3),
+                           stand_added=h.get("stand_bricks_added"), repair=h.get("repair"),
+                           slabs=h.get("slabs"), seconds=round(r.seconds, 3),
                            wall=round(secs, 3), cpu=round(cpu, 3),
                            solid_bricks=solid_bricks,
                            solid_components=None if sol is None else sol.metrics["components"],

@@ -36,10 +36,13 @@ reused unchanged:
    :mod:`legocp.physics` on a table (the expensive part: seconds at medium, so a layout
    that stands costs one analysis); under each failing brick, a column down to the
    covered voxel below through unused interior cells, shortest first, kept while each
-   round leaves strictly fewer failures (and a decided answer); then one more window slice (a third of the
-   budget, kept for it) that tiles the columns into larger bricks, kept only if it still
-   stands. Where no column helps, :func:`legocp.stable.make_stable` re-bonds the bricks
-   of the built solid around the failures.
+   round leaves strictly fewer failures (and a decided answer); then one more window
+   slice (a third of the budget, kept for it) that tiles the columns into larger
+   bricks, kept only if it still stands. Where no column helps,
+   :func:`legocp.stable.make_stable` re-bonds the bricks of the built solid around the
+   failures; where that does not do it either, :func:`slab_supports` fills the interior
+   around the failing joints (a few layers, a few studs around) and the windows tile it
+   into a thick floor bonded to the walls, kept while each round leaves fewer failures.
 
 With ``interior_windows``, phase 3 runs on the whole solid with the interior optional
 (``exact_lns(voxels, layout, optional=interior)``): its exact windows free the unused
@@ -79,18 +82,26 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import minimum_spanning_tree
 
-from .layout import Layout, validate_layout
+from .layout import Layout, expand_cells, validate_layout
 from .shell import hollow
 
 __all__ = ["solve_hollow", "column_edges", "connect_columns", "support_columns",
-           "hollow_from_solid", "prune_supports", "cut_open", "layout_interior",
-           "WARM_MODES", "Hollowed"]
+           "slab_supports", "hollow_from_solid", "prune_supports", "cut_open",
+           "layout_interior", "WARM_MODES", "Hollowed"]
 
 #: ``warm_mode`` choices, see the module docstring.
 WARM_MODES = ("shell", "solid", "pruned", "best")
 
 #: At most this many connect / stand rounds (each adds columns, then re-runs the search).
 MAX_ROUNDS = 6
+
+#: Slab rounds of the stand phase (each fills the interior around the failing joints and
+#: re-tiles it); the share of the search budget each gets at least; the layers above and
+#: below a failing joint's bricks, and the studs around them, that a slab fills.
+SLAB_ROUNDS = 3
+SLAB_SHARE = 0.5
+SLAB_SPAN = 1
+SLAB_MARGIN = 8
 
 #: Slices of the brick search (each followed by pruning, and with ``stable`` by an
 #: analysis); one fewer without ``stable``. Every slice restarts the window search, which
@@ -196,8 +207,6 @@ def support_columns(layout: Layout, bricks: np.ndarray, free: np.ndarray) -> np.
     """For each brick in ``bricks`` (row ids), the shortest column of ``free`` cells from
     under one of its cells down to a covered voxel; ``(C, 4)`` rows as
     :func:`connect_columns` (bricks with no free cell under them get none)."""
-    from .layout import expand_cells
-
     if not len(bricks):
         return np.zeros((0, 4), dtype=np.int64)
     covered = layout.owner >= 0
@@ -220,6 +229,57 @@ def support_columns(layout: Layout, bricks: np.ndarray, free: np.ndarray) -> np.
     first[1:] = row[order][1:] != row[order][:-1]
     k = order[first]
     return np.column_stack([x[k], y[k], z[k] - d[k] - 1, z[k]]).astype(np.int64)
+
+
+def slab_supports(state: Hollowed, report, free: np.ndarray, span: int = SLAB_SPAN,
+                  margin: int = SLAB_MARGIN) -> Hollowed | None:
+    """The state with the ``free`` cells around every failing joint and brick of
+    ``report`` filled as 1x1 bricks (None when there are none): per failing joint, the box
+    of its two bricks' footprints grown by ``margin`` studs, over their layers and
+    ``span`` more above and below. Cells that would join nothing (a run of new cells
+    with nothing covered above or below it) are left out, so the component count does
+    not rise; the window search then tiles the slab into large bricks bonded to the
+    walls.
+
+    >>> from legocp.layout import Layout
+    >>> lay = Layout.from_bricks((4, 1, 3), [[0, 0, 0, 1, 1], [3, 0, 0, 1, 1],
+    ...                                     [0, 0, 1, 4, 1], [0, 0, 2, 4, 1]])
+    >>> free = np.zeros((4, 1, 3), bool); free[1:3, 0, 0] = True
+    >>> from types import SimpleNamespace
+    >>> rep = SimpleNamespace(failing_joints=np.array([0]), joint_lower=np.array([0]),
+    ...                       joint_upper=np.array([2]), failing_bricks=np.zeros(0, int))
+    >>> slab_supports(Hollowed(lay.owner >= 0, lay), rep, free).layout.n_bricks
+    6
+    """
+    b = state.layout.bricks
+    j = np.asarray(report.failing_joints, dtype=np.int64)
+    ids = np.concatenate([report.joint_lower[j], report.joint_upper[j],
+                          np.asarray(report.failing_bricks, dtype=np.int64)])
+    ids = np.unique(ids[ids >= 0]).astype(np.int64)
+    if not len(ids):
+        return None
+    X, Y, Z = state.solid.shape
+    box = np.zeros((X, Y, Z), dtype=bool)
+    for x, y, z, w, d in b[ids].astype(np.int64):  # one slice per failing brick
+        box[max(x - margin, 0):x + w + margin, max(y - margin, 0):y + d + margin,
+            max(z - span, 0):z + span + 1] = True
+    new = box & free
+    # a new cell joins something when its vertical run of new cells touches a covered
+    # voxel at either end (side contacts carry no joint)
+    covered = state.layout.owner >= 0
+    up = np.zeros_like(new)  # joined through the run above it
+    down = np.zeros_like(new)  # through the run below it
+    for z in range(Z - 2, -1, -1):  # one vector step per layer
+        up[:, :, z] = new[:, :, z] & (covered[:, :, z + 1] | up[:, :, z + 1])
+    for z in range(1, Z):
+        down[:, :, z] = new[:, :, z] & (covered[:, :, z - 1] | down[:, :, z - 1])
+    cells = np.argwhere(up | down)
+    if not len(cells):
+        return None
+    solid = state.solid.copy()
+    solid[cells[:, 0], cells[:, 1], cells[:, 2]] = True
+    ones = np.column_stack([cells, np.ones((len(cells), 2), dtype=np.int64)])
+    return Hollowed(solid, Layout.from_bricks(solid.shape, np.vstack([b, ones])))
 
 
 def _add_columns(state: Hollowed, columns: np.ndarray) -> tuple[Hollowed, int]:
@@ -246,8 +306,6 @@ def _add_columns(state: Hollowed, columns: np.ndarray) -> tuple[Hollowed, int]:
 def hollow_from_solid(layout: Layout, shell: np.ndarray) -> Hollowed:
     """A solid layout hollowed: bricks wholly inside the interior dropped, the others kept
     with their interior cells as supports."""
-    from .layout import expand_cells
-
     row, x, y, z = expand_cells(layout.bricks)
     touches = np.zeros(layout.n_bricks, dtype=bool)
     touches[row[shell[x, y, z]]] = True
@@ -266,8 +324,6 @@ def prune_supports(state: Hollowed, shell: np.ndarray, rng=None,
     the bricks dropped.
     """
     from .graphs import owner_components
-    from .layout import expand_cells
-
     b = state.layout.bricks
     n = len(b)
     if not n:
@@ -337,8 +393,6 @@ def cut_open(layout: Layout, interior: np.ndarray | None, axis: int = 1):
     supports inside. The cut face looks towards +y (``axis=1``): a camera at azimuth 60
     degrees faces it (:data:`CUT_AZIMUTH`); towards +x for ``axis=0`` (azimuth -30).
     """
-    from .layout import expand_cells
-
     b = layout.bricks
     row, x, y, z = expand_cells(b)
     inside = np.zeros(len(b), dtype=bool) if interior is None else np.bincount(
@@ -472,7 +526,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         when not checked or undecided), ``failing_bricks``, ``analyses`` and
         ``stand_seconds`` (the count and seconds of the ``stable`` phase's analyses and
         re-bonding), ``repair`` (:func:`legocp.stable.make_stable`'s result where it ran),
-        ``stand_bricks_added`` (bricks the stand phase added, net of its tidy slice). The layout has passed
+        ``stand_bricks_added`` (bricks the stand phase added, net of its tidy slice),
+        ``slabs`` (slab rounds kept). The layout has passed
         ``validate_layout(voxels, layout, optional=interior)``.
     """
     from . import __version__
@@ -646,6 +701,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     # and its analysis, kept only if it still stands. Where no column helps, the bricks
     # are re-bonded on the built solid (legocp.stable.make_stable).
     repair: dict = {}
+    slabs = 0  # slab rounds kept
     bricks_before = None  # bricks when the stand phase began
     if stable and not interrupted:
         bricks_before = state.layout.n_bricks
@@ -658,7 +714,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
                 if rep.stable:
                     state, report = cand, rep
         elif report.stable is False and not interrupted:
-            from .stable import STABLE_SECONDS, make_stable
+            from .stable import STABLE_SECONDS, make_stable, physics_score
+            from .text import plural
 
             reps: list = []
             lay, repair = make_stable(
@@ -668,6 +725,30 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
             analyses += int(repair.get("analyses", 0))
             stand_seconds += float(repair.get("seconds", 0.0))
             state, report = Hollowed(state.solid, lay), reps[-1]
+            # Slabs: where re-bonding did not do it either, the interior around the
+            # failing joints is filled (a few layers, a few studs around their bricks) and
+            # the windows tile it: the hanging part then rests on a thick floor bonded to
+            # the walls (kitten high K=2: 14 failing joints -> stable, +770 bricks).
+            for _ in range(SLAB_ROUNDS):
+                if report.stable is not False or interrupted:
+                    break
+                t = time.perf_counter()
+                cand = slab_supports(state, report, free_mask & ~state.solid)
+                if cand is None:
+                    break
+                cand, _, interrupted = _search(cand, max(left(1.0), SLAB_SHARE * budget),
+                                               seed + 7, True, workers, progress, **opts)
+                stand_seconds += time.perf_counter() - t
+                if interrupted or cand.objective()[0] > state.objective()[0]:
+                    break
+                rep = analyse(cand.layout, stand_time)
+                if rep.stable is None or physics_score(rep) >= physics_score(report):
+                    break
+                slabs += 1
+                state, report = cand, rep
+                if progress:
+                    progress(f"hollow K={k}: slabs under failing joints: "
+                             f"{plural(len(rep.failing_joints), 'joint')} failing")
     seconds = time.perf_counter() - t0
     if report is None and physics and not interrupted:  # the solve's analysis
         from .solve import physics_budget
@@ -693,7 +774,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         else round(float(report.max_utilisation), 4),
         "failing_bricks": None if report is None else int(len(report.failing_bricks)),
         "analyses": analyses, "stand_seconds": round(stand_seconds, 3),
-        "repair": repair.get("result"),
+        "repair": repair.get("result"), "slabs": slabs,
         "stand_bricks_added": None if bricks_before is None
         else int(state.layout.n_bricks - bricks_before),
     }
