@@ -255,7 +255,7 @@ def polish(c: Contacts, press: np.ndarray, pull: np.ndarray,
 #: Rounds of :func:`repair`: per round, the joints its region reaches around the failing
 #: bricks and the margin (stud cells, None: no limit) of the part under them that it takes
 #: in (see :func:`repair_region`).
-REPAIR_HOPS = ((1, None), (1, None), (2, None), (4, None), (8, None))
+REPAIR_HOPS = ((3, None), (1, None), (3, None), (8, None))
 
 
 @dataclass
@@ -375,13 +375,14 @@ def _clusters(seeds: np.ndarray, hops: int, adj: sp.csr_matrix) -> list:
 
 def repair(c: Contacts, press: np.ndarray, pull: np.ndarray, d: np.ndarray,
            capacity: float = KNOB_CAPACITY_N, time_limit: float | None = None,
-           hops=REPAIR_HOPS, max_bricks: int | None = None, should_stop=None,
+           hops=None, max_bricks: int | None = None, should_stop=None,
            skip: np.ndarray | None = None) -> Repair:
     """Balance a force distribution that leaves some bricks out of equilibrium, soundly.
 
     Each round takes the bricks whose residual (measured from ``press`` and ``pull``) is
     above :data:`SLACK_TOL` (minus ``skip``: parts in the air, which nothing balances),
-    the region of :func:`repair_region` around them (``hops[k]`` joints in round ``k``;
+    the region of :func:`repair_region` around them (``hops[k]``: the joints and the margin
+    of round ``k``, default :data:`REPAIR_HOPS`;
     ``d`` is :func:`legocp.physics.witness.ground_distance`) and solves the feasibility
     LP there (:func:`legocp.physics.lp.solve_feasibility`, interior point) with every joint
     crossing the region's boundary fixed at its current forces (a constant load on the
@@ -419,6 +420,7 @@ def repair(c: Contacts, press: np.ndarray, pull: np.ndarray, d: np.ndarray,
     from .lp import solve_feasibility
 
     t0 = time.perf_counter()
+    hops = REPAIR_HOPS if hops is None else hops
     n = c.n_bricks
     pair = c.lower >= 0
     lower0 = np.maximum(c.lower, 0)

@@ -90,6 +90,10 @@ EPS_PULL = 1.0
 W_GUIDE = 0.1
 #: Rounds of re-solving a level's failing bricks together with the bricks above them.
 UPSTREAM_ROUNDS = 2
+#: Upstream rounds in :func:`repaired_witness`, whose exact repair does the rest: at BRICKS
+#: high (load 3.5) one round took kitten 4.9 s CPU with the repair, two 6.5 s (armadillo
+#: 12.5 s against 15.0 s); at medium both balance all of 20 layouts in about the same time.
+REPAIRED_UPSTREAM_ROUNDS = 1
 #: Slack weight (relative to the level's bricks) on the bricks above in those rounds.
 W_SLACK_UP = 2.0
 #: A brick joins the upward cone of a failure (beyond its direct neighbours) when it hands
@@ -199,7 +203,8 @@ def _columns(c: Contacts, d: np.ndarray):
 def layered_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                     time_limit: float | None = None, should_stop=None,
                     d: np.ndarray | None = None,
-                    penalty: np.ndarray | None = None, cap: float = 1.0) -> Witness:
+                    penalty: np.ndarray | None = None, cap: float = 1.0,
+                    rounds: int | None = None) -> Witness:
     """Build the layered witness of ``c`` (bricks in layers ``z``) level by level.
 
     Parameters
@@ -222,6 +227,8 @@ def layered_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_
         The most any knob may pull, as a share of ``T`` (at most 1): a witness found with
         ``cap`` < 1 has every joint's utilisation at most ``cap``, and the greedy
         splits cannot pile lever upon lever.
+    rounds : int, optional
+        Upstream rounds per level (default :data:`UPSTREAM_ROUNDS`).
 
     Notes
     -----
@@ -283,7 +290,7 @@ def layered_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_
         inG = np.zeros(n, bool)
         inG[B] = True
         cone = np.zeros(0, np.int64)
-        for _ in range(UPSTREAM_ROUNDS):
+        for _ in range(UPSTREAM_ROUNDS if rounds is None else rounds):
             bad = group[resid[group] > SLACK_TOL]
             if not len(bad):
                 break
@@ -365,7 +372,8 @@ def repaired_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY
 
     t0 = time.perf_counter()
     d = ground_distance(c, z) if c.n_bricks else np.zeros(0)
-    w = layered_witness(c, z, capacity, time_limit, should_stop, d=d)
+    w = layered_witness(c, z, capacity, time_limit, should_stop, d=d,
+                        rounds=REPAIRED_UPSTREAM_ROUNDS)
     grounded_fail = np.setdiff1d(w.failing, w.floating)
     if w.balanced or w.timed_out or not len(grounded_fail):
         return w
