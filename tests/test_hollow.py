@@ -527,3 +527,32 @@ def test_stable_rebonds_where_no_column_can_help():
     assert h["interior_voxels"] == 0 and h["columns"] == 0
     assert h["repair"] == "repaired" and h["stable"] is True
     assert analyze(r.layout, support="table").stable
+
+
+def test_slab_supports_fills_around_failing_joints_and_never_adds_a_component():
+    """The slab fills free cells in the box around the failing joint's bricks; a run of
+    free cells touching nothing covered above or below it would be a new component and
+    is left out; the result passes the validator with the interior optional."""
+    from types import SimpleNamespace
+
+    from legocp.hollow import Hollowed, slab_supports
+
+    vox = np.ones((6, 4, 5), dtype=bool)
+    # keep the walls x = 0 and x = 5 and the roof z = 4; free the rest of x = 1..4 below it
+    keep = np.zeros(vox.shape, bool)
+    keep[[0, 5]] = True
+    keep[:, :, 4] = True
+    ones = np.argwhere(keep)
+    lay = Layout.from_bricks(vox.shape, np.column_stack([ones, np.ones((len(ones), 2), int)]))
+    free = vox & ~keep
+    free[:, :, 2] = False  # layer 2 stays empty: the runs at z = 0..1 touch nothing above
+    roof = int(lay.owner[2, 1, 4])
+    wall = int(lay.owner[0, 1, 3])
+    rep = SimpleNamespace(failing_joints=np.array([0]), joint_lower=np.array([wall]),
+                          joint_upper=np.array([roof]), failing_bricks=np.zeros(0, int))
+    out = slab_supports(Hollowed(lay.owner >= 0, lay), rep, free, span=4, margin=8)
+    added = (out.layout.owner >= 0) & ~(lay.owner >= 0)
+    assert added[1:5, :, 3].all()  # under the roof: joined through it
+    assert not added[1:5, :, :2].any()  # floating runs below the empty layer: left out
+    validate_layout(vox, out.layout, optional=vox & ~keep)
+    assert components(out.layout)[0] <= components(lay)[0]
