@@ -90,10 +90,13 @@ EPS_PULL = 1.0
 W_GUIDE = 0.1
 #: Rounds of re-solving a level's failing bricks together with the bricks above them.
 UPSTREAM_ROUNDS = 2
-#: Upstream rounds in :func:`repaired_witness`, whose exact repair does the rest: at BRICKS
-#: high (load 3.5) one round took kitten 4.9 s CPU with the repair, two 6.5 s (armadillo
-#: 12.5 s against 15.0 s); at medium both balance all of 20 layouts in about the same time.
+#: Upstream rounds in :func:`repaired_witness` above :data:`FEWER_ROUNDS_BRICKS` bricks,
+#: where the exact repair does the rest: at BRICKS high (load 3.5) one round took kitten
+#: 4.9 s CPU with the repair, two 6.5 s (armadillo 12.5 s against 15.0 s). Below, the
+#: default: at low and medium a second round often balances without a repair, whose
+#: interior point forces leave joints near capacity (worst utilisation 0.86-0.99).
 REPAIRED_UPSTREAM_ROUNDS = 1
+FEWER_ROUNDS_BRICKS = 5000
 #: Slack weight (relative to the level's bricks) on the bricks above in those rounds.
 W_SLACK_UP = 2.0
 #: A brick joins the upward cone of a failure (beyond its direct neighbours) when it hands
@@ -373,7 +376,8 @@ def repaired_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY
     t0 = time.perf_counter()
     d = ground_distance(c, z) if c.n_bricks else np.zeros(0)
     w = layered_witness(c, z, capacity, time_limit, should_stop, d=d,
-                        rounds=REPAIRED_UPSTREAM_ROUNDS)
+                        rounds=REPAIRED_UPSTREAM_ROUNDS
+                        if c.n_bricks > FEWER_ROUNDS_BRICKS else None)
     grounded_fail = np.setdiff1d(w.failing, w.floating)
     if w.balanced or w.timed_out or not len(grounded_fail):
         return w
