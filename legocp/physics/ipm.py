@@ -344,7 +344,9 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
         ap = 0.995 * min(step(x, dx), step(w, dw))
         ad = 0.995 * min(step(z, dz), step(s, ds))
         if trace is not None:
-            trace[-1].update(ap=ap, ad=ad, sigma=float(sigma))
+            neg = dx < 0
+            block = int(np.flatnonzero(neg)[np.argmin(-x[neg] / dx[neg])]) if neg.any() else -1
+            trace[-1].update(ap=ap, ad=ad, sigma=float(sigma), block=block)
         x += ap * dx
         w += ap * dw
         y += ad * dy
