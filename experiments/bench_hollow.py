@@ -77,7 +77,8 @@ def summarize(paths) -> None:
         print(f"{path}\n")
         print("| res | K | models | 1 component | stable yes/no/undecided | answered by | "
               "kept / solid voxels | bricks | solid bricks | hollow / solid (min-max) | "
-              "bound / solid (min-max) | bricks / bound | worst util | s | CPU s | "
+              "bound / solid (min-max) | bricks / bound | worst util median / max (runs) | s | "
+              "CPU s | "
               "analysis s (max) | stand s (max) | solid s |")
         print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for res in ("low", "medium", "high"):
@@ -105,7 +106,8 @@ def summarize(paths) -> None:
                          if ratio else "- | ")
                       + (f"{st.mean(bs):.3f} ({min(bs):.3f}-{max(bs):.3f}) | " if bs else "- | ")
                       + f"{mean(g, 'bricks_bound')} | "
-                      + (f"{max(util):.3f} | " if util else "- | ")
+                      + (f"{st.median(util):.3f} / {max(util):.3f} ({len(util)}) | "
+                         if util else "- | ")
                       + f"{mean(g, 'seconds')} | {mean(g, 'cpu')} | "
                       + (f"{st.mean(an):.2f} ({max(an):.2f}) | " if an else "- | ")
                       + (f"{st.mean(sd):.2f} ({max(sd):.2f}) | " if sd else "- | ")
