@@ -19,8 +19,9 @@ from legocp.physics.lp import SLACK_TOL, assemble
 from legocp.physics.witness import ground_distance, layered_witness, repaired_witness
 
 #: Found by a search over random stacks (strategies.random_layout_rows, seed 2359, 4x2x4):
-#: the plain witness leaves brick 8 (a 1x1 on the table under the 3x1 and the 4x2 roof)
-#: short by 0.004 T; the exact LP says the layout stands (maximin 0.0086).
+#: the plain witness leaves a brick short (0.004 T with focused rounds: brick 8, a 1x1 on
+#: the table under the 3x1 and the 4x2 roof); the exact LP says the layout stands
+#: (maximin 0.0086).
 GREEDY_FAILS = [[1, 0, 2, 1, 1], [0, 1, 0, 1, 1], [0, 0, 3, 4, 2], [2, 1, 1, 1, 1],
                 [0, 0, 2, 1, 1], [2, 1, 0, 1, 1], [0, 1, 2, 3, 1], [0, 1, 1, 1, 1],
                 [1, 1, 0, 1, 1], [1, 0, 1, 1, 2], [3, 1, 0, 1, 1], [3, 0, 1, 1, 1],
@@ -49,8 +50,9 @@ def assert_sound(c, w):
 def test_the_repair_balances_what_the_plain_witness_cannot():
     layout = lay(GREEDY_FAILS)
     c = contacts(layout, "table")
-    plain = layered_witness(c, layout.bricks[:, 2])
-    assert not plain.balanced and plain.failing.tolist() == [8]
+    for focused in (False, True):
+        plain = layered_witness(c, layout.bricks[:, 2], focused=focused)
+        assert not plain.balanced and len(plain.failing)
     exact = analyze(layout, "table", method="lp")
     assert exact.stable
     w = repaired_witness(c, layout.bricks[:, 2])
@@ -132,6 +134,10 @@ def test_the_repaired_witness_agrees_with_the_exact_lp_whenever_it_answers(case,
     w = repaired_witness(c, z)
     if plain.balanced:  # nothing to repair: the same distribution
         assert w.balanced and w.repair_rounds == 0
+    focused = layered_witness(c, z, focused=True)
+    if focused.balanced:  # the focused rounds (large layouts) are as sound
+        assert_sound(c, focused)
+        assert analyze(layout, support, method="lp").stable
     if w.balanced:
         assert_sound(c, w)
         exact = analyze(layout, support, method="lp")

@@ -15,12 +15,10 @@ but for the guide rows: every brick's force and both torques balance, and the ob
 is ``W_SLACK_LEVEL * |slack| + sum_i u_i + EPS_PULL * pull + W_GUIDE * lever`` where
 ``u_i`` bounds the utilisation of brick ``i``'s joints and ``lever`` is how far each
 receiving brick's load sits from the centre of the joints it will hand it on through (a
-one-level look-ahead). Where a brick still needs slack, its part of the level is solved
-again together with the bricks above joined to it (:data:`UPSTREAM_ROUNDS` rounds, each
-one joint further up along the loads): their joints to this level and below become free
-again, the rest stays as it was. Only the failing bricks, the bricks above and the level's
-bricks those touch are in that LP (the whole level in it cost half the witness's time at
-BRICKS high: kitten high 7.1 s of CPU against 3.9-5 s now, as many bricks left failing).
+one-level look-ahead). Where a brick still needs slack, the level is solved again
+together with the bricks above joined to it (:data:`UPSTREAM_ROUNDS` rounds): their joints
+to this level and below become free again, the rest stays as it was. With ``focused``
+only the failing part of the level is solved again, one joint further up each round.
 
 Where the witness leaves bricks unbalanced, :func:`repaired_witness` re-solves them
 exactly, with everything under them down to the support and the joints crossing that
@@ -207,7 +205,7 @@ def layered_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_
                     time_limit: float | None = None, should_stop=None,
                     d: np.ndarray | None = None,
                     penalty: np.ndarray | None = None, cap: float = 1.0,
-                    rounds: int | None = None) -> Witness:
+                    rounds: int | None = None, focused: bool = False) -> Witness:
     """Build the layered witness of ``c`` (bricks in layers ``z``) level by level.
 
     Parameters
@@ -232,6 +230,15 @@ def layered_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_
         splits cannot pile lever upon lever.
     rounds : int, optional
         Upstream rounds per level (default :data:`UPSTREAM_ROUNDS`).
+    focused : bool
+        In the upstream rounds, solve again only the failing bricks, the bricks above
+        them (one joint further up each round, along the loads: who hands the ones added
+        before some force) and the level's bricks those touch, with slack above costing
+        :data:`W_SLACK_UP` times more; else the whole level with the bricks above joined
+        to its failing ones. Focused rounds cost less (kitten high: the witness 4.7 s CPU
+        against 6.0 s) but balance a little less often on their own (8 of 20 BRICKS medium
+        layouts against 11, on table and plate): :func:`repaired_witness` uses them above
+        :data:`FEWER_ROUNDS_BRICKS` bricks, where its repair does the rest anyway.
 
     Notes
     -----
@@ -303,7 +310,7 @@ def layered_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_
             # free, those to other processed bricks stay fixed
             # each round reaches one joint further up: the bricks above joined to the
             # failing ones, or to those added before (the upward cone of the failure)
-            if not len(cone):
+            if not len(cone) or not focused:
                 up = np.setdiff1d(_touching(nbr, bad), group)
             else:  # further up only along the loads: who hands force to the cone
                 rc = cols.by_other(cone)
@@ -323,7 +330,8 @@ def layered_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_
             # only the part that can change is solved again: the failing bricks, the ones
             # above and the group bricks those touch; every other group brick keeps its
             # forces (its columns stay fixed, so its balance does not move)
-            S = np.union1d(np.union1d(bad, cone), np.intersect1d(_touching(nbr, cone), group))
+            S = (np.union1d(np.union1d(bad, cone), np.intersect1d(_touching(nbr, cone), group))
+                 if focused else group)
             inS = np.zeros(n, bool)
             inS[S] = True
             fo, fr = cols.owner[free], cols.other[free]
@@ -333,7 +341,8 @@ def layered_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY_
             # slack on a brick above costs more than on this level's: moving a residual
             # up onto a brick processed earlier (a hanging 1x1 made to push) gains nothing
             v, res = solver.solve(S, sub, rhs, F, Mx, My,
-                                  slack_weight=np.where(di[S] > level, W_SLACK_UP, 1.0))
+                                  slack_weight=np.where(di[S] > level, W_SLACK_UP, 1.0)
+                                  if focused else None)
             levels += 1
             val[sub] = v
             resid[S] = res
@@ -375,9 +384,9 @@ def repaired_witness(c: Contacts, z: np.ndarray, capacity: float = KNOB_CAPACITY
 
     t0 = time.perf_counter()
     d = ground_distance(c, z) if c.n_bricks else np.zeros(0)
+    big = c.n_bricks > FEWER_ROUNDS_BRICKS
     w = layered_witness(c, z, capacity, time_limit, should_stop, d=d,
-                        rounds=REPAIRED_UPSTREAM_ROUNDS
-                        if c.n_bricks > FEWER_ROUNDS_BRICKS else None)
+                        rounds=REPAIRED_UPSTREAM_ROUNDS if big else None, focused=big)
     grounded_fail = np.setdiff1d(w.failing, w.floating)
     if w.balanced or w.timed_out or not len(grounded_fail):
         return w
