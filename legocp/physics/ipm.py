@@ -339,6 +339,7 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
         ad = min(step(z, dz), step(s, ds))
         mu_aff = (_dot(x + ap * dx, z + ad * dz) + _dot(w + ap * dw, s + ad * ds)) / (n + len(U))
         sigma = (mu_aff / mu) ** 3
+        ap_aff, ad_aff = ap, ad
         dx, dy, dz, dw, ds = direction(sigma * mu - x * z - dx * dz,
                                        sigma * mu - w * s - dw * ds)
         ap = 0.995 * min(step(x, dx), step(w, dw))
@@ -346,7 +347,8 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
         if trace is not None:
             neg = dx < 0
             block = int(np.flatnonzero(neg)[np.argmin(-x[neg] / dx[neg])]) if neg.any() else -1
-            trace[-1].update(ap=ap, ad=ad, sigma=float(sigma), block=block)
+            trace[-1].update(ap=ap, ad=ad, sigma=float(sigma), block=block, ap_aff=ap_aff,
+                             ad_aff=ad_aff)
         x += ap * dx
         w += ap * dw
         y += ad * dy
