@@ -254,7 +254,11 @@ def polish(c: Contacts, press: np.ndarray, pull: np.ndarray,
 
 #: Rounds of :func:`repair`: per round, the joints its region reaches around the failing
 #: bricks and the margin (stud cells, None: no limit) of the part under them that it takes
-#: in (see :func:`repair_region`).
+#: in (see :func:`repair_region`). Three joints first: on the four BRICKS high layouts one
+#: round then balances everything (with one joint the interior point certified the region
+#: infeasible and a second round was needed, 3.4 s against 1.5 s on kitten; a 4-stud
+#: margin per cluster left most regions infeasible). The wider later rounds are for small
+#: layouts, where the region soon is the whole layout.
 REPAIR_HOPS = ((3, None), (1, None), (3, None), (8, None))
 
 

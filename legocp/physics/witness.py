@@ -24,13 +24,13 @@ Where the witness leaves bricks unbalanced, :func:`repaired_witness` re-solves t
 exactly, with everything under them down to the support and the joints crossing that
 region's boundary fixed (:func:`legocp.physics.local.repair`).
 
-Why the witness fails at high resolution (kitten high, 11,309 bricks, 349 T of weight):
-the failing bricks carry 10-90 T each (a quarter of the model through one brick in the
-legs, layers 0-20, and where the body meets them, layers 34-39), most on 4-7 joints, so
-they are not weak spots: at such loads a load centre a tenth of a stud outside the box of
-a brick's onward joints is a torque no knob can hold, and the one-level guide does not see
-two levels down. Their residuals are force as well as torque (pulls at capacity from the
-bricks above, which use them for force couples).
+Why the witness fails at high resolution (kitten high, 11,309 bricks, 349 T of weight;
+experiments/reports/physics/witness/README.md): the failing bricks sit in the legs and
+where the body meets them, mostly on 4-8 joints; each hands down a net 3.9 T (median),
+up to 190 T. At such loads a load centre a tenth of a stud outside the box of a
+brick's onward joints is a torque no knob can hold, and the one-level guide does not see
+two levels down. Many are also pulled up, at capacity, by the bricks above, which use them
+for force couples.
 
 Soundness: the forces of all levels together are *one* force distribution of the whole
 layout in which every joint carries press ``>= 0`` and pulls within ``[0, T]`` (joints
