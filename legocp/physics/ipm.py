@@ -135,8 +135,9 @@ class NormalSolver:
             S = spmatrix(matrix(np.arange(len(self.upper), dtype=float)),
                          matrix(lo_rows.astype(np.int64)), matrix(lo_cols.astype(np.int64)),
                          (m, m))
-            where = np.asarray(S.V, dtype=float).ravel().astype(np.int64)
-            self._order_v = np.argsort(where)  # our lower-triangle order -> cvxopt's
+            # cvxopt's k-th stored value is our entry where[k] (the identity when the
+            # entries come column-major, as here; read back rather than assumed)
+            self._order_v = np.asarray(S.V, dtype=float).ravel().astype(np.int64)
             self._S = S
             self._F = (cholmod.symbolic(S, p=matrix(np.arange(m, dtype=np.int64))) if ordered
                        else cholmod.symbolic(S))
