@@ -48,7 +48,7 @@ def plot(rows: list[dict], defaults: dict, out: Path, model: str) -> None:
                 t = [max(float(r["seconds"]), 1e-3) for r in part] + [end]
                 b = [int(r["bricks"]) for r in part]
                 ax.step(t, b + b[-1:], where="post", color=colour,
-                        label="default (greedy + CP-SAT)" if solver == "exact"
+                        label="default (greedy + exact windows)" if solver == "exact"
                         else "greedy only")
         pts = [r for r in rows if r["resolution"] == res and r.get("solver", "exact") == "exact"]
         ts = [max(float(r["seconds"]), 1e-3) for r in pts]
