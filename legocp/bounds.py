@@ -477,8 +477,8 @@ def lp_tiling(voxels: np.ndarray, rest_time: float = 0.02,
     time, None. (On 14 x 14 one-layer windows of BRICKS kitten medium a tenth of the LPs
     are fractional; left-over regions of hundreds of cells took CP-SAT 0.1 s each.)
 
-    >>> b, rows = lp_tiling(np.ones((3, 3, 1), dtype=bool)); b, len(rows)
-    (2, 3)
+    >>> b, rows = lp_tiling(np.ones((3, 3, 1), dtype=bool)); b, len(rows)  # 2x3 and 1x3
+    (2, 2)
     """
     bound, rows, integral = cover_lp(voxels, with_part=True)
     if integral or rows is None:

@@ -30,7 +30,9 @@ try_rows`); otherwise (the cover splits a component, or there is none) CP-SAT so
 window under connectivity with the LP bound as its objective's floor. After
 :data:`CLOSED_STOP` draws in a row at their bound the windows grow (:data:`LP_GROW`).
 Measured with equal CPU for both (experiments/bench_budget.py --clock cpu,
-experiments/reports/exact): see the report's section 2 for the figures. Before (the same
+experiments/reports/exact, section 2): at 10 x the default budget 4.1 % fewer bricks than
+greedy-only on the 25 BRICKS low models, 3.3 % on the 25 medium ones, 4.2 % on 5 high
+ones; at 1 x the same as greedy-only (0.0 to 0.25 % fewer). Before (the same
 windows, 12 x 12, chosen among 4 by their excess over the fast region bound
 :func:`legocp.exact.window.region_brick_bound`, every one solved by CP-SAT; still
 ``window_lp=False``): at 10 x the default budget 1.8 % fewer bricks than greedy-only on
