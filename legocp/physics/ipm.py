@@ -120,7 +120,7 @@ class NormalSolver:
         self.diag = np.flatnonzero(P.indices == rows)
         self.lower_diag = np.searchsorted(self.upper, self.diag)
         self.backend = backend
-        self._F = self._S = self._lu = self._M = None
+        self._F = self._S = self._lu = self._M = self._scaled = None
         self.failed = 0  # Cholesky breakdowns (handled by SuperLU)
         self.form_seconds = 0.0  # of factor(): forming A diag(theta) A^T
         lib = _cholmod() if backend == "cholmod" else None
@@ -145,9 +145,10 @@ class NormalSolver:
 
     def values(self, theta: np.ndarray) -> np.ndarray:
         """The entries of ``A diag(theta) A^T`` on the fixed pattern (CSR order)."""
-        At = self.A.copy()
-        At.data = At.data * theta[At.indices]
-        M = (At @ self.At).tocsr()
+        if self._scaled is None:
+            self._scaled = self.A.copy()  # its data rewritten in place from then on
+        np.multiply(self.A.data, theta[self.A.indices], out=self._scaled.data)
+        M = (self._scaled @ self.At).tocsr()
         M.sort_indices()
         if M.nnz == len(self.keys):  # no cancellation: the same pattern
             return M.data
@@ -261,8 +262,8 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
     if ordering is not None:
         ordering = np.asarray(ordering, dtype=np.int64)
         A, b = A[ordering], b[ordering]
-    At = A.T.tocsr()
     ns = NormalSolver(A, backend, ordered=ordering is not None)
+    At = ns.At
     secs["order"] = time.perf_counter() - t0
     U = np.flatnonzero(np.isfinite(upper))
     u = upper[U]
