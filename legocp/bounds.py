@@ -429,17 +429,12 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False):
         for key, value in (("output_flag", False), ("threads", 1), ("solver", "simplex"),
                            ("presolve", "off")):
             h.setOptionValue(key, value)
-    lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = m, n
-    lp.col_cost_ = np.ones(m)
-    lp.col_lower_ = np.zeros(m)
-    lp.col_upper_ = np.full(m, highspy.kHighsInf)
-    lp.row_lower_ = lp.row_upper_ = np.ones(n)
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.start_ = pl_ptr  # placement j's cells: one CSC column
-    lp.a_matrix_.index_ = pl_cell
-    lp.a_matrix_.value_ = np.ones(len(pl_cell))
-    h.passModel(lp)
+    # the model from flat arrays (placement j's cells: one CSC column), minimising, all
+    # columns continuous: 0.14 ms on a 14 x 14 window where filling a HighsLp took 1.1
+    h.passModel(m, n, len(pl_cell), int(highspy.MatrixFormat.kColwise),
+                int(highspy.ObjSense.kMinimize), 0.0, np.ones(m), np.zeros(m),
+                np.full(m, highspy.kHighsInf), np.ones(n), np.ones(n), pl_ptr[:-1].copy(),
+                pl_cell, np.ones(len(pl_cell)), np.zeros(m, dtype=np.int32))
     h.run()
     if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return (0, None) if not with_part else (0, None, False)
