@@ -146,3 +146,18 @@ def test_the_repaired_witness_agrees_with_the_exact_lp_whenever_it_answers(case,
     else:
         # not balanced proves nothing; but the failing bricks it names are measured
         assert (w.residual[w.failing] > SLACK_TOL).all()
+
+
+def test_analyze_falls_back_on_the_repaired_witness_when_the_interior_point_fails(monkeypatch):
+    """When the interior point method neither converges nor certifies, ``analyze`` asks
+    the repaired witness: "local" (stable, measured from its forces) where the plain
+    witness alone leaves a brick short, "witness" where it balances alone."""
+    import legocp.physics as physics
+
+    monkeypatch.setattr(physics, "MAXIMIN_BRICKS", 10)  # the interior point first
+    monkeypatch.setattr(physics, "solve_feasibility", lambda *a, **k: None)
+    r = analyze(lay(GREEDY_FAILS), "table")
+    assert r.method == "local" and r.stable and np.isfinite(r.max_utilisation)
+    floor = [[x, y, 0, 1, 1] for x in range(4) for y in range(3)] + [[0, 0, 1, 2, 2]]
+    ok = analyze(lay(floor), "table")
+    assert ok.method == "witness" and ok.stable

@@ -38,11 +38,14 @@ Which answers, and what it costs (:func:`analyze`, ``method="auto"``): above
 iterate measured from its forces, or an instability certificate from its duals; 0.03 s
 at 400 bricks, about 3 s at 11,300), and on a stable answer up to
 :data:`WITNESS_AFTER_IPM_BRICKS` bricks the witness (:mod:`legocp.physics.witness`, one
-small LP per level of distance from the support), in at most three times as long again,
-supplies utilisations, tightened by a few maximin LPs around
-its worst joints (:func:`legocp.physics.local.polish`). Up to :data:`MAXIMIN_BRICKS`, or
-when the interior point method neither converges nor certifies, the witness first; when
-it leaves bricks unbalanced it proves nothing: up to :data:`MAXIMIN_BRICKS` bricks the
+small LP per level of distance from the support) supplies utilisations, tightened by a
+few maximin LPs around its worst joints (:func:`legocp.physics.local.polish`): both
+together in at most twice as long again as the decision, or 0.05 s, whichever is more
+(:data:`WITNESS_AFTER_IPM`). Up to :data:`MAXIMIN_BRICKS` the witness first; when the
+interior point method neither converges nor certifies, the witness with the exact repair
+of its failing bricks (:func:`legocp.physics.witness.repaired_witness`; ``"local"`` when
+a repair was needed). When the witness leaves bricks unbalanced it proves nothing: up
+to :data:`MAXIMIN_BRICKS` bricks the
 maximin LP decides; above :data:`REFUTE_BRICKS` relaxations around the failing bricks may
 prove the layout unstable (:func:`legocp.physics.local.refute`); last the simplex LP.
 
@@ -116,20 +119,25 @@ REFUTE_BRICKS = 5000
 IPM_FIRST_BRICKS = 200_000
 
 #: After a stable interior point answer the witness, which supplies the utilisations (the
-#: interior point's are not a margin), may take this many times as long as the interior
-#: point method took (and never more than the time left): on BRICKS medium default
-#: layouts the interior point decides in 0.3-0.5 CPU s and the witness with its polishing
-#: needs 0.4-0.9 s where it balances.
-WITNESS_AFTER_IPM = 3.0
+#: interior point's are not a margin), and its polishing together may take this many times
+#: as long as the interior point method took (and never more than the time left). The
+#: rule (third session): the whole answer costs at most ``1 + WITNESS_AFTER_IPM`` times
+#: the decision, or the decision plus :data:`WITNESS_MIN_SECONDS`, whichever is more: at
+#: 300 bricks (decision 0.02 s) about 0.07 s in all, within the 0.1 s target; at BRICKS
+#: medium (decision 0.1-0.2 s) the utilisations where the witness balances in 0.2-0.4 s.
+#: Previously 3 times for the witness and as long again for the polish, with a floor of
+#: 0.25 s: 0.10-0.11 s CPU at 300 bricks.
+WITNESS_AFTER_IPM = 2.0
 
 #: Above this many bricks the witness is not asked after a stable interior point answer:
 #: at BRICKS high (11,300 bricks) it took 7.6 s against the interior point's 3 s and left
 #: 63 bricks unbalanced (no utilisations for it to add).
 WITNESS_AFTER_IPM_BRICKS = 5000
 
-#: ... but never less than this many seconds (within the time left): small layouts'
-#: witnesses take 0.01-0.05 s, which an interior point answer of 0.01 s would not allow.
-WITNESS_MIN_SECONDS = 0.25
+#: ... but never less than this many seconds (within the time left) for the witness and
+#: its polishing: low layouts' witnesses take 0.01-0.04 s, which twice an interior point
+#: answer of 0.01 s would not allow.
+WITNESS_MIN_SECONDS = 0.05
 
 
 def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPACITY_N,
@@ -149,9 +157,9 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
         bricks, the interior point LP decides first and the witness (when it balances in
         the time left, at most :data:`WITNESS_AFTER_IPM` times the interior point's
         time, up to :data:`WITNESS_AFTER_IPM_BRICKS` bricks) supplies the utilisations
-        of a stable answer; otherwise, and when the
-        interior point method neither converges nor certifies, the layered LP witness
-        (:mod:`legocp.physics.witness`) first; when it
+        of a stable answer; otherwise the layered LP witness
+        (:mod:`legocp.physics.witness`) first (when the interior point method neither
+        converges nor certifies, with the exact repair of its failing bricks); when it
         leaves bricks unbalanced, the maximin LP up to :data:`MAXIMIN_BRICKS` bricks;
         above them, from :data:`REFUTE_BRICKS` on, relaxation LPs on the failing bricks'
         neighbourhoods that can prove it unstable (:mod:`legocp.physics.local`), and when
@@ -226,14 +234,22 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
             return _undecided(c, time.perf_counter() - t0, "lp-timeout")
     if method == "auto" and n:
         from .local import refute, residuals
-        from .witness import layered_witness
+        from .witness import layered_witness, repaired_witness
 
         # with a budget the LPs need, the witness gets a share of it: when it runs out the
         # interior point LP still has the rest (at low resolution it is as fast)
         tiny = time_limit is not None and time_limit < MIN_LP_SECONDS
-        w = layered_witness(c, layout.bricks[:, 2], capacity,
-                            None if time_limit is None else
-                            time_limit if tiny else WITNESS_SHARE * time_limit, should_stop)
+        wbudget = (None if time_limit is None else
+                   time_limit if tiny else WITNESS_SHARE * time_limit)
+        if ipm_tried:
+            # the interior point method did not answer: the witness with the exact repair
+            # of its failing bricks (legocp.physics.witness.repaired_witness) is the
+            # cheapest sound "stable" left (method "local" when a repair was needed)
+            w = repaired_witness(c, layout.bricks[:, 2], capacity,
+                                 None if left() is None else WITNESS_SHARE * left(),
+                                 should_stop)
+        else:
+            w = layered_witness(c, layout.bricks[:, 2], capacity, wbudget, should_stop)
         grounded_fail = np.setdiff1d(w.failing, w.floating)
         if w.timed_out:
             grounded_fail = np.zeros(0, np.int64)
@@ -248,10 +264,14 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
                 spent = time.perf_counter() - t0
                 budget = spent if left() is None else min(spent, POLISH_SHARE * left())
                 press, pull = polish(c, press, pull, capacity, time_limit=max(budget, 0.0))
+            repaired = w.repair_rounds > 0
             sol = ForceSolution(press=press, pull=pull, over=np.zeros(len(pull)),
                                 slack=residuals(c, press, pull, capacity),
-                                u=np.zeros(1), objective=0.0, status="layered witness")
-            return _report(c, sol, capacity, "witness", time.perf_counter() - t0)
+                                u=np.zeros(1), objective=0.0,
+                                status=f"layered witness, {w.repair_rounds} repair rounds"
+                                if repaired else "layered witness")
+            return _report(c, sol, capacity, "local" if repaired else "witness",
+                           time.perf_counter() - t0)
         if n > REFUTE_BRICKS and len(grounded_fail):
             skip = np.zeros(n, bool)
             skip[w.floating] = True
@@ -305,16 +325,16 @@ def _ipm_first(layout: Layout, c: Contacts, capacity: float, t0: float, left, sh
         return decided
     t1 = time.perf_counter()
     share = max(WITNESS_AFTER_IPM * (t1 - t0), WITNESS_MIN_SECONDS)
-    w = layered_witness(c, layout.bricks[:, 2], capacity,
-                        share if rest is None else min(rest, share), should_stop)
+    if rest is not None:
+        share = min(rest, share)
+    w = layered_witness(c, layout.bricks[:, 2], capacity, share, should_stop)
     if w.timed_out or len(w.failing):
         decided.seconds = time.perf_counter() - t0  # the witness's time counts too
         return decided
     # as in analyze: exact LPs around the worst joints tighten the witness's utilisation,
-    # for at most as long again as the witness took
+    # for at most as long again as the witness took and within the same share
     spent = time.perf_counter() - t1
-    rest = left()
-    budget = spent if rest is None else min(spent, POLISH_SHARE * rest)
+    budget = min(spent, share - spent)
     press, pull = polish(c, w.press, w.pull, capacity, time_limit=max(budget, 0.0))
     sol = ForceSolution(press=press, pull=pull, over=np.zeros(len(pull)),
                         slack=residuals(c, press, pull, capacity), u=np.zeros(1),

@@ -101,15 +101,32 @@ class NormalSolver:
     [1.0, 0.0]
     """
 
-    def __init__(self, A: sp.csr_matrix, backend: str = "cholmod", ordered: bool = True):
+    def __init__(self, A: sp.csr_matrix, backend: str = "cholmod", ordered: bool = True,
+                 twins: np.ndarray | None = None):
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; choose from {list(BACKENDS)}")
         self.A = A
         self.At = A.T.tocsr()
         self.m = m = A.shape[0]
+        # twins: column j equals column twins[j] up to sign, so both add the same
+        # a a^T to the matrix: it is formed from the distinct columns only, their theta
+        # summed (the force LP's overloads repeat its pulls and its negative slacks the
+        # positive ones: a third fewer columns, kitten medium 52,741 -> 33,950)
+        self._tw = None
+        self.Af = A
+        if twins is not None:
+            twins = np.asarray(twins, dtype=np.int64)
+            reps = np.flatnonzero(twins == np.arange(len(twins)))
+            where = np.full(len(twins), -1, np.int64)
+            where[reps] = np.arange(len(reps))
+            self._tw = where[twins]
+            if (self._tw < 0).any():
+                raise ValueError("twins must point at columns that are their own twin")
+            self._nr = len(reps)
+            self.Af = self.At[reps].T.tocsr()
         # the structural pattern: |A| |A|^T has no cancellations, A D A^T may have some
         # (a brick's force and torque rows at a symmetric start), which scipy would drop
-        absA = abs(A)
+        absA = abs(self.Af)
         P = (absA @ absA.T).tocsr()
         P.sort_indices()
         self.indptr, self.indices = P.indptr, P.indices
@@ -145,10 +162,13 @@ class NormalSolver:
 
     def values(self, theta: np.ndarray) -> np.ndarray:
         """The entries of ``A diag(theta) A^T`` on the fixed pattern (CSR order)."""
+        if self._tw is not None:
+            theta = np.bincount(self._tw, weights=theta, minlength=self._nr)
         if self._scaled is None:
-            self._scaled = self.A.copy()  # its data rewritten in place from then on
-        np.multiply(self.A.data, theta[self.A.indices], out=self._scaled.data)
-        M = (self._scaled @ self.At).tocsr()
+            self._scaled = self.Af.copy()  # its data rewritten in place from then on
+            self._Aft = self.At if self._tw is None else self.Af.T.tocsr()
+        np.multiply(self.Af.data, theta[self.Af.indices], out=self._scaled.data)
+        M = (self._scaled @ self._Aft).tocsr()
         M.sort_indices()
         if M.nnz == len(self.keys):  # no cancellation: the same pattern
             return M.data
@@ -200,13 +220,21 @@ class NormalSolver:
         self._cm.solve(self._F, B)
         return np.asarray(B).ravel()
 
-    def solve(self, r: np.ndarray, refine: int = 2) -> np.ndarray:
-        """``M^-1 r`` with ``refine`` steps of iterative refinement: late iterations make
-        ``M`` ill-conditioned and the plain solve's error would show up as a growing primal
-        residual."""
+    def solve(self, r: np.ndarray, refine: int = 2, rtol: float = 1e-10) -> np.ndarray:
+        """``M^-1 r`` with up to ``refine`` steps of iterative refinement: late iterations
+        make ``M`` ill-conditioned and the plain solve's error would show up as a growing
+        primal residual. A step is taken only while the residual is above ``rtol`` times
+        ``r`` (max norms; an error of 1e-10 is far below the primal tolerance, 1e-6 to
+        1e-7): early iterations are well conditioned, one solve is accurate there, and a
+        step costs a solve (the previous code always took two: kitten medium, 1,513 bricks,
+        24 solves in 5 iterations, now 12)."""
         v = self._solve1(r)
+        scale = rtol * float(np.abs(r).max(initial=0.0))
         for _ in range(refine):
-            v += self._solve1(r - self._M @ v)
+            res = r - self._M @ v
+            if float(np.abs(res).max(initial=0.0)) <= scale:
+                break
+            v += self._solve1(res)
         return v
 
 
@@ -215,7 +243,7 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
                    time_limit: float | None = None, should_stop=None,
                    ordering: np.ndarray | None = None, certify=None,
                    backend: str = "cholmod", trace: list | None = None,
-                   start: str = "centred") -> IPMResult:
+                   start: str = "centred", twins: np.ndarray | None = None) -> IPMResult:
     """Mehrotra's predictor-corrector on ``min c x, A x = b, 0 <= x <= upper``.
 
     Parameters
@@ -248,6 +276,9 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
         step lengths): for profiling and tests.
     start : str
         The starting point: ``"centred"`` or ``"ones"`` (see the code's comment).
+    twins : ndarray, optional
+        ``(n,)``: column ``j`` of ``A`` equals column ``twins[j]`` up to sign (which is
+        its own twin); see :class:`NormalSolver`. Only the normal matrix's forming uses it.
     """
     if start not in ("centred", "ones"):
         raise ValueError(f"unknown start {start!r}; choose 'centred' or 'ones'")
@@ -262,7 +293,7 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
     if ordering is not None:
         ordering = np.asarray(ordering, dtype=np.int64)
         A, b = A[ordering], b[ordering]
-    ns = NormalSolver(A, backend, ordered=ordering is not None)
+    ns = NormalSolver(A, backend, ordered=ordering is not None, twins=twins)
     At = ns.At
     secs["order"] = time.perf_counter() - t0
     U = np.flatnonzero(np.isfinite(upper))

@@ -298,12 +298,17 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
         state["dual"] = dual
         return stalled or abs(pobj - dual) <= 1e-3 * (1.0 + abs(pobj))
 
+    # the overload columns repeat the pulls, the negative slacks the positive ones (up to
+    # sign): the normal matrix is formed from the others only
+    twins = np.arange(nc)
+    twins[n_press + K:s0] -= K
+    twins[s0 + 3 * n:s0 + 6 * n] -= 3 * n
     # gap 1e-6 relative: ample to tell an optimum of 0 from one past the tolerances, and
     # reached before rounding error grows (the primal residual rises again after it)
     r = interior_point(cost, A_eq, b_eq, bounds[:nc, 1], tol=1e-6, primal_tol=1e-6,
                        max_iter=60, time_limit=time_limit, should_stop=should_stop,
                        ordering=order, certify=judge if early else None,
-                       backend=backend)
+                       backend=backend, twins=twins)
     if r.timed_out and not state["bound"] > 0:
         return None
     x, slack = measure(r.x)
