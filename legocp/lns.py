@@ -98,6 +98,9 @@ IMPROVE_CANDIDATES = 4
 
 #: With ``window_lp``, a brick inside a window already found at its tiling LP bound is
 #: drawn as a centre with this weight times the others' (see :func:`_improve_centre`).
+#: Measured within the noise (6 BRICKS medium models, 10 x, bricks in all: 8,899 at 1.0,
+#: 8,911 at 0.2, 8,917 at 0.05; greedy-only 9,239); so are 8 candidates instead of 4
+#: (8,915) and queueing the windows next to one that saved bricks (8,896-8,913).
 CHECKED_WEIGHT = 0.2
 
 #: LP-chosen windows that met their bound :data:`CLOSED_STOP` times in a row grow by this
