@@ -38,7 +38,24 @@ from legocp.solve import solve  # noqa: E402
 METHODS = ("none", "heuristic", "exact")
 FIELDS = ["model", "resolution", "method", "support", "bricks", "components", "solve_s",
           "analysis_s", "analysis_cpu_s", "answer", "stable", "max_utilisation",
-          "failing_joints", "failing_bricks"]
+          "failing_joints", "failing_bricks", "decision_cpu_s", "in_budget"]
+
+
+def decision(layout, support, solve_s=None) -> dict:
+    """Two more figures for a row: ``decision_cpu_s``, the CPU seconds of the interior
+    point's answer alone (``analyze(method="ipm")``: what a solve's analysis needs to say
+    stable or unstable), and ``in_budget``, what ``analyze`` answers within the time a
+    default solve of ``solve_s`` seconds gives it (:func:`legocp.solve.physics_budget`):
+    1 stable, 0 unstable, empty undecided (no solve time: not measured, "-")."""
+    from legocp.solve import physics_budget
+
+    c0 = time.process_time()
+    analyze(layout, support, method="ipm")
+    out = {"decision_cpu_s": round(time.process_time() - c0, 4), "in_budget": "-"}
+    if solve_s not in (None, ""):
+        b = analyze(layout, support, time_limit=physics_budget(float(solve_s)))
+        out["in_budget"] = "" if b.stable is None else int(b.stable)
+    return out
 
 
 def run(args) -> list[dict]:
@@ -72,7 +89,8 @@ def run(args) -> list[dict]:
                                "max_utilisation": "" if not np.isfinite(a.max_utilisation)
                                else round(a.max_utilisation, 5),
                                "failing_joints": len(a.failing_joints),
-                               "failing_bricks": len(a.failing_bricks)}
+                               "failing_bricks": len(a.failing_bricks),
+                               **decision(r.layout, support, solve_s)}
                         w.writerow(row)
                         fh.flush()
                         rows.append(row)
@@ -110,7 +128,8 @@ def run_files(args) -> list[dict]:
                        "max_utilisation": "" if not np.isfinite(a.max_utilisation)
                        else round(a.max_utilisation, 5),
                        "failing_joints": len(a.failing_joints),
-                       "failing_bricks": len(a.failing_bricks)}
+                       "failing_bricks": len(a.failing_bricks),
+                       **decision(layout, support)}
                 w.writerow(row)
                 fh.flush()
                 rows.append(row)
@@ -120,6 +139,16 @@ def run_files(args) -> list[dict]:
 
 def _q(v, p):
     return f"{np.percentile(v, p):.4f}" if len(v) else "-"
+
+
+def _decision(g: list[dict]) -> str:
+    v = [float(r["decision_cpu_s"]) for r in g if r.get("decision_cpu_s") not in (None, "")]
+    return f"{np.median(v):.3f} ({max(v):.3f})" if v else "-"
+
+
+def _in_budget(g: list[dict]) -> str:
+    v = [r.get("in_budget") for r in g if r.get("in_budget") not in (None, "-")]
+    return f"{sum(str(x) != '' for x in v)} of {len(v)}" if v else "-"
 
 
 def summarise(rows: list[dict], out: Path) -> None:
@@ -136,8 +165,9 @@ def summarise(rows: list[dict], out: Path) -> None:
              "LP's; none for the interior point answers).", "",
              "| resolution | method | support | layouts | stable | unstable | undecided | "
              "witness | local | ipm | lp | worst util. median | p90 | max | median "
-             "analysis s (CPU s) | max analysis s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "analysis s (CPU s) | max analysis s | decision CPU s median (max) | "
+             "decided in a default solve's budget |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     order = {"low": 0, "medium": 1, "high": 2}
     keys = sorted({(r["resolution"], r["method"], r["support"]) for r in rows},
                   key=lambda k: (order.get(k[0], 9), k[1], k[2]))
@@ -153,7 +183,7 @@ def summarise(rows: list[dict], out: Path) -> None:
             f"{_q(util, 50)} | {_q(util, 90)} | {_q(util, 100)} | "
             f"{np.median([r['analysis_s'] for r in g]):.3f} "
             f"({np.median([r['analysis_cpu_s'] for r in g]):.3f}) | "
-            f"{max(r['analysis_s'] for r in g):.2f} |")
+            f"{max(r['analysis_s'] for r in g):.2f} | {_decision(g)} | {_in_budget(g)} |")
     dec = [r for r in rows if r["stable"] != ""]
     fits = {}
     for name, sel in (("all decided", dec),

@@ -51,6 +51,10 @@ __all__ = ["IPMResult", "interior_point", "Interrupted", "NormalSolver", "BACKEN
 #: supernodal Cholesky) and ``"superlu"`` (scipy's SuperLU, the previous code's).
 BACKENDS = ("cholmod", "superlu")
 
+#: Rounds of :func:`interior_point`'s projection (``accept``) per iteration: project,
+#: clip to the caller's bounds, hold the clipped, project again.
+PROJECTION_ROUNDS = 6
+
 
 class Interrupted(Exception):
     """The ``should_stop`` callback asked the solver to stop."""
@@ -243,7 +247,8 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
                    time_limit: float | None = None, should_stop=None,
                    ordering: np.ndarray | None = None, certify=None,
                    backend: str = "cholmod", trace: list | None = None,
-                   start: str = "centred", twins: np.ndarray | None = None) -> IPMResult:
+                   start: str = "centred", twins: np.ndarray | None = None,
+                   accept=None, movable: np.ndarray | None = None) -> IPMResult:
     """Mehrotra's predictor-corrector on ``min c x, A x = b, 0 <= x <= upper``.
 
     Parameters
@@ -279,6 +284,17 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
     twins : ndarray, optional
         ``(n,)``: column ``j`` of ``A`` equals column ``twins[j]`` up to sign (which is
         its own twin); see :class:`NormalSolver`. Only the normal matrix's forming uses it.
+    accept, movable : callable and ndarray, optional
+        ``accept(x, k)`` is asked once an iteration, after the factorisation, with the
+        projection of the current ``x`` onto ``A x = b`` that moves only the columns
+        where ``movable`` ``(n,) bool`` is True (the others set to 0), weighted by the
+        iteration's ``theta``: True stops with ``certified`` and that point as ``x``;
+        False goes on; a pair ``(x2, hold)`` (the point put back within the caller's
+        bounds, and the columns it clipped) is projected again from ``x2`` with the held
+        columns fixed (``k`` counts the rounds), up to :data:`PROJECTION_ROUNDS` times.
+        For the force LP: the
+        forces moved to balance every brick with the slacks at 0, a stable verdict one
+        factorisation or more before the iterate itself is one.
     """
     if start not in ("centred", "ones"):
         raise ValueError(f"unknown start {start!r}; choose 'centred' or 'ones'")
@@ -350,6 +366,33 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
         t1 = time.perf_counter()
         ns.factor(theta)
         secs["factor"] += time.perf_counter() - t1
+        if accept is not None:
+            # the projection of x onto A x = b through the movable columns, weighted by
+            # theta (one solve with the factor just made): near the end the iterate is
+            # often a step or two from an accepted one, and this is one solve, not a
+            # factorisation; accept() measures it (the solver claims nothing about it)
+            t2 = time.perf_counter()
+            xp = np.where(movable, x, 0.0)
+            tp = np.where(movable, theta, 0.0)
+            ok = False
+            for k in range(PROJECTION_ROUNDS):
+                v = ns.solve(b - A @ xp)
+                xp += tp * (At @ v)
+                got = accept(xp, k)
+                if got is True or got is False:
+                    ok = got
+                    break
+                # the caller's clipped point and the columns to hold: the imbalance the
+                # clipping leaves is projected again with the same factor (not exactly,
+                # the factor still counts the held columns; measured all the same)
+                xp, hold = got
+                xp = np.array(xp, dtype=float)
+                tp[hold] = 0.0
+            secs["solve"] += time.perf_counter() - t2
+            if ok:
+                x = xp
+                certified = True
+                break
 
         def direction(r_xz, r_ws):
             g = -rc + r_xz / x

@@ -298,6 +298,34 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
         state["dual"] = dual
         return stalled or abs(pobj - dual) <= 1e-3 * (1.0 + abs(pobj))
 
+    def project(x, k):
+        """The interior point method's projected point (slacks 0; round ``k``): stable as
+        measured (True), or put back within the bounds (press >= 0, each knob's force
+        within [0, 1]) with the clipped columns to hold for another projection, or False
+        when the rounds stopped paying."""
+        xm, slack = measure(x)
+        if is_stable(xm, slack):
+            return True
+        # round 0, the plain projection, balances but crosses the bounds; after the first
+        # clipping the worst imbalance must be below 0.01 T and each further round must
+        # cut it tenfold, else the next iteration is the cheaper way (kitten high: 3e-3,
+        # 6e-5, 2e-6, stable a factorisation early; from 0.5-1.6 T the rounds crawled)
+        worst = float(np.abs(slack[counted]).sum(axis=1).max(initial=0.0))
+        last, state["proj"] = state.get("proj"), worst
+        if (k == 1 and worst > 0.01) or (k >= 2 and worst > 0.1 * last):
+            return False
+        f = x[n_press:n_press + K] + x[n_press + K:s0]
+        x2 = x.copy()
+        x2[:n_press] = xm[:n_press]
+        x2[n_press:n_press + K] = np.clip(f, 0.0, 1.0)
+        x2[n_press + K:s0] = 0.0
+        hold = np.zeros(len(x), bool)
+        hold[:n_press] = x[:n_press] < 0
+        out = (f > 1.0) | (f < 0.0)
+        hold[n_press:n_press + K] = out
+        hold[n_press + K:s0] = out
+        return x2, hold
+
     # the overload columns repeat the pulls, the negative slacks the positive ones (up to
     # sign): the normal matrix is formed from the others only
     twins = np.arange(nc)
@@ -308,7 +336,8 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     r = interior_point(cost, A_eq, b_eq, bounds[:nc, 1], tol=1e-6, primal_tol=1e-6,
                        max_iter=60, time_limit=time_limit, should_stop=should_stop,
                        ordering=order, certify=judge if early else None,
-                       backend=backend, twins=twins)
+                       backend=backend, twins=twins,
+                       accept=project if early else None, movable=np.arange(nc) < s0)
     if r.timed_out and not state["bound"] > 0:
         return None
     x, slack = measure(r.x)
