@@ -40,8 +40,8 @@ at 400 bricks, about 3 s at 11,300), and on a stable answer up to
 :data:`WITNESS_AFTER_IPM_BRICKS` bricks the witness (:mod:`legocp.physics.witness`, one
 small LP per level of distance from the support) supplies utilisations, tightened by a
 few maximin LPs around its worst joints (:func:`legocp.physics.local.polish`): both
-together in at most twice as long again as the decision, or 0.05 s, whichever is more
-(:data:`WITNESS_AFTER_IPM`). Up to :data:`MAXIMIN_BRICKS` the witness first; when the
+together in at most three times as long again as the decision, or 0.06 s plus 0.1 ms
+per brick, whichever is more (:data:`WITNESS_AFTER_IPM`). Up to :data:`MAXIMIN_BRICKS` the witness first; when the
 interior point method neither converges nor certifies, the witness with the exact repair
 of its failing bricks (:func:`legocp.physics.witness.repaired_witness`; ``"local"`` when
 a repair was needed). When the witness leaves bricks unbalanced it proves nothing: up
@@ -120,25 +120,29 @@ IPM_FIRST_BRICKS = 200_000
 
 #: After a stable interior point answer the witness, which supplies the utilisations (the
 #: interior point's are not a margin), and its polishing together may take this many times
-#: as long as the interior point method took (and never more than the time left). The
-#: rule (third session): the whole answer costs at most ``1 + WITNESS_AFTER_IPM`` times
-#: the decision, or the decision plus :data:`WITNESS_MIN_SECONDS`, whichever is more: at
-#: 300 bricks (decision 0.02 s) about 0.07 s in all, within the 0.1 s target; at BRICKS
-#: medium (decision 0.1-0.2 s) the utilisations where the witness balances in 0.2-0.4 s.
-#: Previously 3 times for the witness and as long again for the polish, with a floor of
-#: 0.25 s: 0.10-0.11 s CPU at 300 bricks.
-WITNESS_AFTER_IPM = 2.0
+#: as long as the interior point method took, or :data:`WITNESS_MIN_SECONDS` plus
+#: :data:`WITNESS_SECONDS_PER_BRICK` per brick, whichever is more (never more than the
+#: time left); the polish at most half as long as the witness took. The rule (third
+#: session) bounds the whole answer by the decision plus that share: at 300 bricks
+#: (decision 0.02 s, witness 0.03-0.045 CPU s, which does not shrink much below 200
+#: bricks, and more in wall-clock seconds on a loaded machine: the budgets are wall
+#: clock) 0.09 s for the utilisations, of which the witness and polish use about 0.06:
+#: 0.07-0.09 CPU s in all (target 0.1 s); at BRICKS medium (decision 0.1-0.2 s) 0.3-0.6 s, where
+#: the witness balances in time on some layouts (it needs 0.4-0.9 s). Previously 3 times
+#: for the witness alone, as long again for the polish, and at least 0.25 s: 0.10-0.11
+#: CPU s at 300 bricks.
+WITNESS_AFTER_IPM = 3.0
+
+#: See :data:`WITNESS_AFTER_IPM`.
+WITNESS_MIN_SECONDS = 0.06
+
+#: See :data:`WITNESS_AFTER_IPM`.
+WITNESS_SECONDS_PER_BRICK = 1e-4
 
 #: Above this many bricks the witness is not asked after a stable interior point answer:
 #: at BRICKS high (11,300 bricks) it took 7.6 s against the interior point's 3 s and left
 #: 63 bricks unbalanced (no utilisations for it to add).
 WITNESS_AFTER_IPM_BRICKS = 5000
-
-#: ... but never less than this many seconds (within the time left) for the witness and
-#: its polishing: low layouts' witnesses take 0.01-0.04 s, which twice an interior point
-#: answer of 0.01 s would not allow.
-WITNESS_MIN_SECONDS = 0.05
-
 
 def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPACITY_N,
             method: str = "auto", time_limit: float | None = None,
@@ -324,7 +328,8 @@ def _ipm_first(layout: Layout, c: Contacts, capacity: float, t0: float, left, sh
             or c.n_bricks > WITNESS_AFTER_IPM_BRICKS):
         return decided
     t1 = time.perf_counter()
-    share = max(WITNESS_AFTER_IPM * (t1 - t0), WITNESS_MIN_SECONDS)
+    share = max(WITNESS_AFTER_IPM * (t1 - t0),
+                WITNESS_MIN_SECONDS + WITNESS_SECONDS_PER_BRICK * c.n_bricks)
     if rest is not None:
         share = min(rest, share)
     w = layered_witness(c, layout.bricks[:, 2], capacity, share, should_stop)
@@ -332,9 +337,9 @@ def _ipm_first(layout: Layout, c: Contacts, capacity: float, t0: float, left, sh
         decided.seconds = time.perf_counter() - t0  # the witness's time counts too
         return decided
     # as in analyze: exact LPs around the worst joints tighten the witness's utilisation,
-    # for at most as long again as the witness took and within the same share
+    # for at most half as long as the witness took, within the same share
     spent = time.perf_counter() - t1
-    budget = min(spent, share - spent)
+    budget = min(0.5 * spent, share - spent)
     press, pull = polish(c, w.press, w.pull, capacity, time_limit=max(budget, 0.0))
     sol = ForceSolution(press=press, pull=pull, over=np.zeros(len(pull)),
                         slack=residuals(c, press, pull, capacity), u=np.zeros(1),

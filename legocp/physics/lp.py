@@ -157,6 +157,14 @@ def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
     return cost, A_eq, b_eq, A_ub, b_ub, bounds
 
 
+#: Above this many bricks :func:`solve_feasibility` orders the normal matrix by METIS's
+#: nested dissection (:func:`brick_ordering`); up to them CHOLMOD's own AMD, which is
+#: cheaper to compute and as good there (BRICKS medium, 1,500-1,900 bricks: the whole
+#: feasibility LP 0.105-0.16 CPU s against 0.12-0.19 with METIS), while at 11,000 bricks
+#: nested dissection's factor has 3 times fewer nonzeros.
+METIS_BRICKS = 4000
+
+
 def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                  time_limit: float | None = None, load: np.ndarray | None = None,
                  free: np.ndarray | None = None) -> ForceSolution | None:
@@ -199,7 +207,7 @@ def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACIT
 def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                       time_limit: float | None = None, should_stop=None,
                       load: np.ndarray | None = None, free: np.ndarray | None = None,
-                      backend: str = "cholmod", ordering: str = "metis",
+                      backend: str = "cholmod", ordering: str = "size",
                       early: bool = True) -> ForceSolution | None:
     """Stage one of the analysis: ``min W_SLACK_FEAS * |slack| + over``
     with every knob's pull in ``[0, T]`` and no worst-utilisation variable ``u``, by the interior point
@@ -226,7 +234,8 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
 
     ``backend`` is the interior point method's factorisation (:class:`legocp.physics.ipm.
     NormalSolver`); ``ordering`` its elimination order: ``"metis"`` (nested dissection of
-    the brick graph, :func:`brick_ordering`) or ``"auto"`` (the back end's own). With
+    the brick graph, :func:`brick_ordering`), ``"auto"`` (the back end's own: CHOLMOD's
+    AMD) or ``"size"``: METIS above :data:`METIS_BRICKS` bricks, AMD up to them. With
     ``early``, the method stops at the first iterate whose measured forces already balance
     every brick within :data:`SLACK_TOL` with no knob past its capacity (stable, measured
     exactly as the final answer is; typically a few iterations before the tolerances), or
@@ -276,6 +285,8 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
                     and (x[n_press + K:s0] <= OVER_TOL).all())
 
     state = dict(bound=-np.inf, dual=np.nan)
+    if ordering == "size":
+        ordering = "metis" if n > METIS_BRICKS else "auto"
     order = brick_ordering(c) if ordering == "metis" else None
 
     def judge(x, y):
