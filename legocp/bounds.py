@@ -426,8 +426,11 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False):
     h = getattr(_HIGHS, "h", None)
     if h is None:
         h = _HIGHS.h = _quiet_highs(highspy)
-        for key, value in (("output_flag", False), ("threads", 1), ("solver", "simplex"),
-                           ("presolve", "off")):
+        # No "threads" option: HiGHS's scheduler is global to the process, and a run asking
+        # for another thread count than the first HiGHS run of the process (the physics
+        # LP's, scipy's) fails; the serial dual simplex uses one thread anyway.
+        for key, value in (("output_flag", False), ("solver", "simplex"),
+                           ("simplex_strategy", 1), ("presolve", "off")):
             h.setOptionValue(key, value)
     # the model from flat arrays (placement j's cells: one CSC column), minimising, all
     # columns continuous: 0.14 ms on a 14 x 14 window where filling a HighsLp took 1.1
