@@ -129,7 +129,7 @@ def run_files(args) -> list[dict]:
                        else round(a.max_utilisation, 5),
                        "failing_joints": len(a.failing_joints),
                        "failing_bricks": len(a.failing_bricks),
-                       **decision(layout, support)}
+                       **decision(layout, support, args.solve_s or None)}
                 w.writerow(row)
                 fh.flush()
                 rows.append(row)
@@ -235,6 +235,9 @@ def main() -> None:
     p.add_argument("--layouts", default="",
                    help="comma-separated layout files: analyse these instead of solving")
     p.add_argument("--label", default="files", help="the resolution column for --layouts")
+    p.add_argument("--solve-s", type=float, default=0.0,
+                   help="with --layouts: the solve seconds whose physics budget the "
+                        "in_budget column uses (e.g. 10.9 for a default high solve)")
     p.add_argument("--summarise", default="",
                    help="comma-separated rows.csv files: only summarise them")
     args = p.parse_args()

@@ -326,6 +326,10 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
         if (k == 1 and worst > 0.01) or (k >= 2 and worst > 0.1 * last):
             return False
         f = x[n_press:n_press + K] + x[n_press + K:s0]
+        if k == 0 and (f.max(initial=0.0) > 1.1 or x[:n_press].min(initial=0.0) < -0.1):
+            # the plain projection crossed the bounds by more than 0.1 T: the clipped
+            # rounds did not recover from that in the runs measured (0.36-0.63 T over)
+            return False
         x2 = x.copy()
         x2[:n_press] = xm[:n_press]
         x2[n_press:n_press + K] = np.clip(f, 0.0, 1.0)
