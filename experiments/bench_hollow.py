@@ -218,7 +218,7 @@ def main(argv=None) -> int:
                            components=r.metrics["components"], stable=stable,
                            method=method, failing=failing, max_util=util,
                            analysis_s=an_s, analysis_cpu=an_cpu,
-                           stand_s=h.get("stand_seconds"),
+                           stand_s=h.get("stand_seconds") if args.stable else None,
                            stand_added=h.get("stand_bricks_added"), repair=h.get("repair"),
                            slabs=h.get("slabs"), seconds=round(r.seconds, 3),
                            wall=round(secs, 3), cpu=round(cpu, 3),

@@ -42,7 +42,8 @@ reused unchanged:
    :func:`legocp.stable.make_stable` re-bonds the bricks of the built solid around the
    failures; where that does not do it either, :func:`slab_supports` fills the interior
    around the failing joints (a few layers, a few studs around) and the windows tile it
-   into a thick floor bonded to the walls, kept while each round leaves fewer failures.
+   into a thick floor bonded to the walls, kept while each round leaves fewer failures
+   (a round that does not is retried with a larger slab, :data:`SLAB_SIZES`).
 
 With ``interior_windows``, phase 3 runs on the whole solid with the interior optional
 (``exact_lns(voxels, layout, optional=interior)``): its exact windows free the unused
@@ -97,11 +98,15 @@ MAX_ROUNDS = 6
 
 #: Slab rounds of the stand phase (each fills the interior around the failing joints and
 #: re-tiles it); the share of the search budget each gets at least; the layers above and
-#: below a failing joint's bricks, and the studs around them, that a slab fills.
-SLAB_ROUNDS = 3
+#: below a failing joint's bricks, and the studs around them, that the first slab fills.
+SLAB_ROUNDS = 4
 SLAB_SHARE = 0.5
 SLAB_SPAN = 1
 SLAB_MARGIN = 8
+
+#: ``(span, margin)`` of the slab rounds: the next, larger size is tried when a round
+#: does not lower the failures (kitten high: one joint left after the first size).
+SLAB_SIZES = ((SLAB_SPAN, SLAB_MARGIN), (2, 16), (3, 32))
 
 #: Slices of the brick search (each followed by pruning, and with ``stable`` by an
 #: analysis); one fewer without ``stable``. Every slice restarts the window search, which
@@ -729,21 +734,29 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
             # failing joints is filled (a few layers, a few studs around their bricks) and
             # the windows tile it: the hanging part then rests on a thick floor bonded to
             # the walls (kitten high K=2: 14 failing joints -> stable, +770 bricks).
+            # rounds grow the slab while a round does not help (a round that helps
+            # starts the next from its layout at the same size)
+            size = 0
             for _ in range(SLAB_ROUNDS):
-                if report.stable is not False or interrupted:
+                if report.stable is not False or interrupted or size >= len(SLAB_SIZES):
                     break
                 t = time.perf_counter()
-                cand = slab_supports(state, report, free_mask & ~state.solid)
+                span, margin = SLAB_SIZES[size]
+                cand = slab_supports(state, report, free_mask & ~state.solid, span, margin)
                 if cand is None:
                     break
                 cand, _, interrupted = _search(cand, max(left(1.0), SLAB_SHARE * budget),
                                                seed + 7, True, workers, progress, **opts)
                 stand_seconds += time.perf_counter() - t
-                if interrupted or cand.objective()[0] > state.objective()[0]:
+                if interrupted:
                     break
-                rep = analyse(cand.layout, stand_time)
-                if rep.stable is None or physics_score(rep) >= physics_score(report):
-                    break
+                rep = None
+                if cand.objective()[0] <= state.objective()[0]:
+                    rep = analyse(cand.layout, stand_time)
+                if rep is None or rep.stable is None \
+                        or physics_score(rep) >= physics_score(report):
+                    size += 1  # no better: a larger slab from the same layout
+                    continue
                 slabs += 1
                 state, report = cand, rep
                 if progress:
