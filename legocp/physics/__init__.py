@@ -127,7 +127,7 @@ IPM_FIRST_BRICKS = 200_000
 #: (decision 0.02 s, witness 0.03-0.045 CPU s, which does not shrink much below 200
 #: bricks, and more in wall-clock seconds on a loaded machine: the budgets are wall
 #: clock) 0.09 s for the utilisations, of which the witness and polish use about 0.06:
-#: 0.07-0.09 CPU s in all (target 0.1 s); at BRICKS medium (decision 0.1-0.2 s) 0.3-0.6 s, where
+#: 0.07-0.09 CPU s in all (target 0.1 s); at BRICKS medium (decision 0.1-0.2 s) 0.4-0.8 s, where
 #: the witness balances in time on some layouts (it needs 0.4-0.9 s; with 3 times, 9 of
 #: 50 medium rows kept utilisations against 20 before the decision got cheaper).
 #: Previously 3 times for the witness alone, as long again for the polish, and at least
