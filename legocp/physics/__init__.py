@@ -35,18 +35,18 @@ that answer decides stability and names the failing joints and bricks, nothing m
 
 Which answers, and what it costs (:func:`analyze`, ``method="auto"``): above
 :data:`MAXIMIN_BRICKS` bricks the interior point feasibility LP decides first (a stable
-iterate measured from its forces, or an instability certificate from its duals; 0.03 s
-at 400 bricks, about 3 s at 11,300), and on a stable answer up to
+iterate measured from its forces, or an instability certificate from its duals; 0.02 s
+at 400 bricks, about 1.7 CPU s at 11,300), and on a stable answer up to
 :data:`WITNESS_AFTER_IPM_BRICKS` bricks the witness (:mod:`legocp.physics.witness`, one
 small LP per level of distance from the support) supplies utilisations, tightened by a
 few maximin LPs around its worst joints (:func:`legocp.physics.local.polish`): both
 together in at most four times as long again as the decision, or 0.06 s plus 0.1 ms
-per brick, whichever is more (:data:`WITNESS_AFTER_IPM`). Up to :data:`MAXIMIN_BRICKS` the witness first; when the
-interior point method neither converges nor certifies, the witness with the exact repair
-of its failing bricks (:func:`legocp.physics.witness.repaired_witness`; ``"local"`` when
-a repair was needed). When the witness leaves bricks unbalanced it proves nothing: up
-to :data:`MAXIMIN_BRICKS` bricks the
-maximin LP decides; above :data:`REFUTE_BRICKS` relaxations around the failing bricks may
+per brick, whichever is more (:data:`WITNESS_AFTER_IPM`). Up to :data:`MAXIMIN_BRICKS`
+the witness first; when the interior point method neither converges nor certifies, the
+witness with the exact repair of its failing bricks
+(:func:`legocp.physics.witness.repaired_witness`; ``"local"`` when a repair was needed).
+When the witness leaves bricks unbalanced it proves nothing: up to
+:data:`MAXIMIN_BRICKS` bricks the maximin LP decides; above :data:`REFUTE_BRICKS` relaxations around the failing bricks may
 prove the layout unstable (:func:`legocp.physics.local.refute`); last the simplex LP.
 
 Examples
@@ -127,9 +127,10 @@ IPM_FIRST_BRICKS = 200_000
 #: (decision 0.02 s, witness 0.03-0.045 CPU s, which does not shrink much below 200
 #: bricks, and more in wall-clock seconds on a loaded machine: the budgets are wall
 #: clock) 0.09 s for the utilisations, of which the witness and polish use about 0.06:
-#: 0.07-0.09 CPU s in all (target 0.1 s); at BRICKS medium (decision 0.1-0.2 s) 0.4-0.8 s, where
-#: the witness balances in time on some layouts (it needs 0.4-0.9 s; with 3 times, 9 of
-#: 50 medium rows kept utilisations against 20 before the decision got cheaper).
+#: 0.07-0.09 CPU s in all (target 0.1 s); at BRICKS medium (decision 0.1-0.2 s)
+#: 0.4-0.8 s, where the witness balances in time on some layouts (it needs 0.4-0.9 s;
+#: with 3 times, 9 of 50 medium rows kept utilisations against 20 before the decision got
+#: cheaper).
 #: Previously 3 times for the witness alone, as long again for the polish, and at least
 #: 0.25 s: 0.10-0.11 CPU s at 300 bricks.
 WITNESS_AFTER_IPM = 4.0
