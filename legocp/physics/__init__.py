@@ -46,8 +46,9 @@ the witness first; when the interior point method neither converges nor certifie
 witness with the exact repair of its failing bricks
 (:func:`legocp.physics.witness.repaired_witness`; ``"local"`` when a repair was needed).
 When the witness leaves bricks unbalanced it proves nothing: up to
-:data:`MAXIMIN_BRICKS` bricks the maximin LP decides; above :data:`REFUTE_BRICKS` relaxations around the failing bricks may
-prove the layout unstable (:func:`legocp.physics.local.refute`); last the simplex LP.
+:data:`MAXIMIN_BRICKS` bricks the maximin LP decides; above :data:`REFUTE_BRICKS`
+relaxations around the failing bricks may prove the layout unstable
+(:func:`legocp.physics.local.refute`); last the simplex LP.
 
 Examples
 --------
