@@ -25,13 +25,14 @@ layer's excess over the layer's lower bound, less where a window was already fou
 LP bound (:func:`_improve_centre`, :data:`CHECKED_WEIGHT`); the first whose bricks exceed
 its LP bound is the window. Its cover from the LP (the optimum when integral, else its
 integral part plus CP-SAT on a few left-over cells: :func:`legocp.bounds.lp_tiling`) is
-applied directly when the re-validated whole layout stays no worse (:meth:`LnsState.
-try_rows`); otherwise (the cover splits a component, or there is none) CP-SAT solves the
+applied directly when the re-validated whole layout stays no worse
+(:meth:`LnsState.try_rows`); otherwise (the cover splits a component, or there is none) CP-SAT solves the
 window under connectivity with the LP bound as its objective's floor. After
 :data:`CLOSED_STOP` draws in a row at their bound the windows grow (:data:`LP_GROW`).
 Measured with equal CPU for both (experiments/bench_budget.py --clock cpu,
 experiments/reports/exact, section 2): at 10 x the default budget 4.1 % fewer bricks than
-greedy-only on the 25 BRICKS low models, 3.3 % on the 25 medium ones, 4.2 % on 5 high
+greedy-only on the 25 BRICKS low models, 3.3 to 3.5 % on the 25 medium ones (three
+runs), 4.2 % on 5 high
 ones; at 1 x the same as greedy-only (0.0 to 0.25 % fewer). Before (the same
 windows, 12 x 12, chosen among 4 by their excess over the fast region bound
 :func:`legocp.exact.window.region_brick_bound`, every one solved by CP-SAT; still
