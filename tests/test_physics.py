@@ -717,3 +717,43 @@ def test_the_interior_point_on_empty_and_tiny_layouts(rows):
     layout = Layout.from_bricks((4, 2, 3), np.asarray(rows, dtype=np.int64).reshape(-1, 5))
     for support in ("table", "plate"):
         assert analyze(layout, support, method="ipm").stable is True
+
+
+def test_normal_solver_twins_form_the_same_matrix():
+    """Columns equal up to sign (``twins``) add the same ``a a^T``: forming the normal
+    matrix from the distinct columns only, their theta summed, solves the same system."""
+    import scipy.sparse as sp
+
+    from legocp.physics.ipm import NormalSolver
+
+    rng = np.random.default_rng(3)
+    B = sp.random(12, 20, density=0.3, random_state=rng, format="csr") + sp.eye(12, 20)
+    A = sp.hstack([B, -B[:, :7]], format="csr")  # columns 20..26 repeat 0..6, negated
+    twins = np.concatenate([np.arange(20), np.arange(7)])
+    theta = rng.uniform(0.1, 2.0, A.shape[1])
+    r = rng.normal(size=12)
+    plain, merged = NormalSolver(A), NormalSolver(A, twins=twins)
+    plain.factor(theta)
+    merged.factor(theta)
+    assert np.allclose(plain.solve(r), merged.solve(r), rtol=1e-8, atol=1e-10)
+    with pytest.raises(ValueError):
+        NormalSolver(A, twins=np.concatenate([np.arange(20), np.arange(20, 27) - 1]))
+
+
+def test_a_projected_stable_answer_balances_in_the_lps_own_matrix():
+    """The interior point's projected point (accepted a factorisation early) is measured
+    like any answer: its press and pull balance every brick of the LP's own matrix within
+    SLACK_TOL, with every pull within capacity."""
+    from legocp.physics.lp import OVER_TOL, SLACK_TOL, assemble
+
+    floor = [[x, y, 0, 1, 1] for x in range(10) for y in range(11)]
+    rows = floor + [[0, 0, 1, 2, 4], [2, 0, 1, 4, 2], [1, 1, 2, 4, 2], [0, 4, 1, 2, 2]]
+    layout = lay(rows)
+    sol = _feasibility(layout, "table")
+    assert _verdict(sol) is True
+    c = contacts(layout, "table")
+    _, A, b, *_ = assemble(c, np.zeros(c.n_bricks, np.int64))
+    x = np.concatenate([sol.press.ravel(), sol.pull - sol.over, sol.over])
+    per_brick = np.abs(A[:, :len(x)] @ x - b).reshape(-1, 3).sum(axis=1)
+    assert per_brick.max() <= SLACK_TOL
+    assert sol.press.min() >= 0 and (sol.over <= OVER_TOL).all()
