@@ -221,8 +221,9 @@ def _add_solve(p: argparse.ArgumentParser) -> None:
                             "(legocp.stable); with --hollow, supports are added under "
                             "failing bricks")
     p.add_argument("--stable-time", type=_positive_float, default=None, metavar="S",
-                   help="with --stable on a solid: seconds for the re-bonding search "
-                        "(default: 10; it stops once the layout stands)")
+                   help="with --stable: seconds for the re-bonding search (on a hollow "
+                        "model where no support column helps; default: 10; it stops "
+                        "once the layout stands)")
     p.add_argument("--no-physics", dest="physics", action="store_false",
                    help="skip the static stability analysis of the result")
     _add_colour_options(p)
@@ -383,6 +384,7 @@ def _hollow_solver(args):
                             support=physics or "table", physics=physics is not None,
                             physics_time=physics_time, warm_mode=args.hollow_warm,
                             interior_windows=getattr(args, "hollow_interior_windows", False),
+                            stable_time=getattr(args, "stable_time", None),
                             windows=windows, **options)
 
     return run
