@@ -66,10 +66,12 @@ WARM_CHOICES = (*WARM_STARTS, "none")
 
 
 #: The least time the stability analysis of a solve gets by default. A default solve of a
-#: BRICKS low model searches for 0.05 s, so a fifth of that decided nothing; 0.1 s is a
-#: fifth of the whole command's wall clock (0.5 s), and there the interior point method
-#: decided all 25 low models (0.04-0.11 s each).
-PHYSICS_MIN_SECONDS = 0.1
+#: BRICKS low model searches for 0.05-0.1 s, so a fifth of that decides nothing; 0.2 s is
+#: a fifth of the whole command's wall clock at low (`legocp solve` kitten low, default
+#: flags: 1.02 s, medium 1.45 s; whole-process median of 3, load 3.1, 2026-12-16), and
+#: it lets the interior point decide BRICKS medium layouts (0.1-0.25 CPU s; 0.1 s decided
+#: 26 of 50). The analysis stops as soon as it has answered: at low it takes 0.02-0.09 s.
+PHYSICS_MIN_SECONDS = 0.2
 
 
 def physics_budget(seconds: float) -> float:
@@ -77,7 +79,7 @@ def physics_budget(seconds: float) -> float:
     at least :data:`PHYSICS_MIN_SECONDS` (solid and hollow solves alike).
 
     >>> physics_budget(0.05), physics_budget(10.0)
-    (0.1, 2.0)
+    (0.2, 2.0)
     """
     return max(0.2 * seconds, PHYSICS_MIN_SECONDS)
 
