@@ -404,6 +404,8 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False):
     """
     import highspy
 
+    from .highs import quiet_highs
+
     v = np.ascontiguousarray(voxels, dtype=bool)
     n = int(v.sum())
     if n == 0:
@@ -425,13 +427,8 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False):
     m = len(sizes)
     h = getattr(_HIGHS, "h", None)
     if h is None:
-        h = _HIGHS.h = _quiet_highs(highspy)
-        # No "threads" option: HiGHS's scheduler is global to the process, and a run asking
-        # for another thread count than the first HiGHS run of the process (the physics
-        # LP's, scipy's) fails; the serial dual simplex uses one thread anyway.
-        for key, value in (("output_flag", False), ("solver", "simplex"),
-                           ("simplex_strategy", 1), ("presolve", "off")):
-            h.setOptionValue(key, value)
+        # no "threads" option (see legocp.highs); the serial dual simplex uses one anyway
+        h = _HIGHS.h = quiet_highs(solver="simplex", simplex_strategy=1, presolve="off")
     # the model from flat arrays (placement j's cells: one CSC column), minimising, all
     # columns continuous: 0.14 ms on a 14 x 14 window where filling a HighsLp took 1.1
     h.passModel(m, n, len(pl_cell), int(highspy.MatrixFormat.kColwise),
@@ -501,25 +498,6 @@ def lp_tiling(voxels: np.ndarray, rest_time: float = 0.02,
         parts.append(np.column_stack([found[:, 0] + lo[0], found[:, 1] + lo[1],
                                       np.full(len(found), zz, np.int32), found[:, 2:4]]))
     return bound, np.concatenate(parts).astype(np.int32)
-
-
-def _quiet_highs(highspy):
-    """``highspy.Highs()`` with file descriptor 1 pointed at /dev/null: its constructor
-    prints a banner on the C level stdout before any option can silence it, and stdout
-    carries ``legocp solve --json``'s line (as :func:`legocp.physics.lp._quiet`)."""
-    import os
-    import sys
-
-    sys.stdout.flush()
-    saved = os.dup(1)
-    null = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(null, 1)
-        return highspy.Highs()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(null)
 
 
 def _is_one_brick(mask: np.ndarray) -> bool:

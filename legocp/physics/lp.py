@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from ..highs import quiet_highs
 from .model import KNOB_CAPACITY_N, Contacts
 
 __all__ = ["W_SLACK", "W_OVER", "EPS", "SLACK_TOL", "OVER_TOL", "ForceSolution", "solve_forces",
@@ -480,10 +481,8 @@ def brick_ordering(c: Contacts) -> np.ndarray | None:
 def _highspy(highspy, cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit):
     """``(x, objective, status)`` from HiGHS's own Python interface; x None on time out."""
     A = sp.vstack([A_eq, A_ub], format="csc")
-    h = _quiet(highspy.Highs)
-    h.setOptionValue("output_flag", False)
-    h.setOptionValue("solver", "simplex")
-    h.setOptionValue("simplex_strategy", 1)  # dual simplex, as linprog's highs-ds
+    # dual simplex, as linprog's highs-ds
+    h = quiet_highs(solver="simplex", simplex_strategy=1)
     if time_limit is not None:
         h.setOptionValue("time_limit", float(max(time_limit, 1e-3)))
     lp = highspy.HighsLp()
@@ -507,22 +506,3 @@ def _highspy(highspy, cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit):
         raise RuntimeError(f"the force LP failed: {text}")  # pragma: no cover
     x = np.asarray(h.getSolution().col_value)
     return x, float(h.getInfo().objective_function_value), text
-
-
-def _quiet(make):
-    """``make()`` with file descriptor 1 pointed at /dev/null: HiGHS's constructor prints
-    its banner on the C level stdout, before any option can silence it, and stdout is the
-    JSON line's."""
-    import os
-    import sys
-
-    sys.stdout.flush()
-    saved = os.dup(1)
-    null = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(null, 1)
-        return make()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(null)

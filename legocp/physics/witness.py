@@ -497,16 +497,12 @@ class _LevelSolver:
     def __init__(self, c, cols, cap=1.0):
         import highspy
 
-        from .lp import _quiet
+        from ..highs import quiet_highs
 
         self.c, self.cols, self.cap = c, cols, cap
         self.hs = highspy
-        self.h = _quiet(highspy.Highs)
-        self.h.setOptionValue("output_flag", False)
-        self.h.setOptionValue("solver", "simplex")
-        self.h.setOptionValue("simplex_strategy", 1)
         # the LPs are small and block diagonal: presolve costs more than it saves
-        self.h.setOptionValue("presolve", "off")
+        self.h = quiet_highs(solver="simplex", simplex_strategy=1, presolve="off")
         n = c.n_bricks
         self.gpos = np.full(n, -1, np.int64)
         box = np.column_stack([np.full(n, np.inf), np.full(n, -np.inf), np.full(n, np.inf),
