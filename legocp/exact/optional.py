@@ -6,7 +6,7 @@ unused interior cells in its box; this model chooses placements in them so that 
 freed *mandatory* cell is covered exactly once and every freed *optional* cell at most
 once, minimising first the components of the whole layout, then the bricks, like
 :func:`legocp.exact.window.build_region_model` (whose variable blocks and
-:class:`~legocp.exact.window.WindowModel` it shares, so ``solve_region`` reads its answer
+:class:`~legocp.exact.model.WindowModel` it shares, so ``solve_region`` reads its answer
 the same way).
 
 Connectivity
@@ -15,7 +15,7 @@ The solid model's vertical runs assume every voxel of a run is covered. Here onl
 *sure* cells are: those of fixed bricks and the freed mandatory ones. So
 
 * runs are the vertical runs of sure cells, contracted by the fixed bricks to *groups*
-  (:func:`legocp.exact.window.run_groups`); a group is *touched* when it holds a freed
+  (:func:`legocp.exact.model.run_groups`); a group is *touched* when it holds a freed
   cell or lies directly above or below a freed optional cell; the others are constant
   components (``outside``);
 * each freed optional cell ``o`` is a node of its own, present when covered:
@@ -48,6 +48,7 @@ import numpy as np
 from ortools.sat.python import cp_model_helper as cmh
 
 from ..layout import expand_cells
+from .model import WindowModel, add_vars, forest_flows, run_groups, star_edges, window_placements
 from .placements import run_ids
 
 __all__ = ["build_optional_model"]
@@ -75,11 +76,8 @@ def build_optional_model(voxels: np.ndarray, fixed_owner: np.ndarray, freed: np.
 
     Returns
     -------
-    legocp.exact.window.WindowModel
+    legocp.exact.model.WindowModel
     """
-    from .window import (WindowModel, _add_vars, forest_flows, run_groups, star_edges,
-                         window_placements)
-
     shape = voxels.shape
     fo = freed & optional
     fm = freed & ~optional
@@ -141,7 +139,7 @@ def build_optional_model(voxels: np.ndarray, fixed_owner: np.ndarray, freed: np.
     vb_node = node_of(v_b, ~b_sure)
 
     proto = cmh.CpModelProto()
-    _add_vars(proto, m, 0, 1)
+    add_vars(proto, m, 0, 1)
     # Covers: every freed mandatory cell exactly once (an empty list, a cell no placement
     # covers, makes the model infeasible, as in the solid model); optional ones by u.
     n_m = int(fm.sum())
@@ -170,11 +168,11 @@ def build_optional_model(voxels: np.ndarray, fixed_owner: np.ndarray, freed: np.
     r0 = f0 + 2 * n_e
     s0 = r0 + k
     u0 = s0 + k
-    _add_vars(proto, n_e, 0, 1)
-    _add_vars(proto, 2 * n_e, 0, max(k - 1, 0))
-    _add_vars(proto, k, 0, 1)
-    _add_vars(proto, k, 0, k)
-    _add_vars(proto, n_o, 0, 1)
+    add_vars(proto, n_e, 0, 1)
+    add_vars(proto, 2 * n_e, 0, max(k - 1, 0))
+    add_vars(proto, k, 0, 1)
+    add_vars(proto, k, 0, k)
+    add_vars(proto, n_o, 0, 1)
     # u[o] = number of chosen placements covering o (so at most one)
     o_of_cell = np.searchsorted(o_cells, p_flat[opt_cover])
     oorder = np.argsort(o_of_cell, kind="stable")

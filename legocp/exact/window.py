@@ -44,13 +44,12 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 from ortools.sat.python import cp_model_helper as cmh  # the C++ layer: no pandas
-from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from ..cpsat import run_solver  # Ctrl-C stops a solve
 from ..layout import expand_cells
-from .placements import enumerate_placements, never_attachable, whole_island
+from .model import (WindowModel, add_vars, forest_flows, run_groups, star_edges,
+                    window_placements)
 
 __all__ = ["RegionResult", "WindowModel", "build_region_model", "solve_region", "run_groups",
            "region_brick_bound", "DEFAULT_PARAMETERS", "WINDOW_PARAMETERS"]
@@ -107,116 +106,6 @@ class RegionResult:
         return None if self.rows is None else len(self.rows)
 
 
-def run_groups(runs: np.ndarray, fixed_owner: np.ndarray) -> tuple[int, np.ndarray]:
-    """Components of the run graph of the fixed bricks: ``(count, group per run)``.
-
-    Two runs are joined when one fixed brick covers horizontally adjacent voxels of both.
-    O(voxels).
-    """
-    n_runs = int(runs.max()) + 1
-    parts = []
-    for axis in (0, 1):
-        a = np.moveaxis(fixed_owner, axis, 0)
-        r = np.moveaxis(runs, axis, 0)
-        same = (a[:-1] >= 0) & (a[:-1] == a[1:])
-        parts.append(np.column_stack([r[:-1][same], r[1:][same]]))
-    pairs = np.concatenate(parts)
-    g = sp.csr_matrix((np.ones(len(pairs), np.int8), (pairs[:, 0], pairs[:, 1])),
-                      shape=(n_runs, n_runs))
-    count, labels = connected_components(g, directed=False)
-    return int(count), labels
-
-
-def _row_keys(rows: np.ndarray, shape) -> np.ndarray:
-    r = rows.astype(np.int64)
-    return (((r[:, 0] * shape[1] + r[:, 1]) * shape[2] + r[:, 2]) * 9 + r[:, 3]) * 9 + r[:, 4]
-
-
-@dataclass
-class WindowModel:
-    """A built region model: the CP-SAT model and how its variables map back.
-
-    Variables are numbered in blocks: placements ``x`` (``0 .. m-1``), then per touched
-    group pair ``y`` (``e0 ..``), the two arc flows per pair (``f0 ..``: arc ``2e`` runs
-    ``u -> v``, ``2e + 1`` ``v -> u``), roots ``r`` (``r0 ..``) and supplies ``s``.
-    """
-
-    proto: cmh.CpModelProto
-    placements: np.ndarray
-    outside: int
-    k: int
-    n_free: int
-    weight: int
-    r0: int
-    flow: bool
-    hinted: bool
-
-
-def window_placements(voxels: np.ndarray, freed: np.ndarray, hint_rows, drop_unattachable: bool,
-                      labels: np.ndarray | None):
-    """The placements of a window: ``(P, hint_idx, lo, sub)``.
-
-    ``P`` every legal placement inside ``freed`` (in grid coordinates; with
-    ``drop_unattachable``, less those that can never attach to anything in ``voxels``,
-    hint bricks always kept), ``hint_idx`` the rows of ``hint_rows`` in ``P`` (ValueError
-    when a hint brick is not one of them), ``lo`` the corner of the freed cells' box and
-    ``sub`` ``freed`` cropped to that box. Shared by the solid and the optional-cell
-    (:mod:`legocp.exact.optional`) window models.
-    """
-    shape = voxels.shape
-    cells = np.argwhere(freed)
-    lo = cells.min(axis=0)
-    hi = cells.max(axis=0) + 1
-    sub = freed[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
-    sub_labels = None if labels is None else labels[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
-    P = enumerate_placements(sub, labels=sub_labels)
-    P[:, :3] += lo.astype(np.int32)
-    hint_idx = np.zeros(0, dtype=np.int64)
-    if hint_rows is not None and len(hint_rows):
-        keys = _row_keys(P, shape)
-        order = np.argsort(keys)
-        hk = _row_keys(np.asarray(hint_rows), shape)
-        pos = np.searchsorted(keys[order], hk)
-        if np.any(pos >= len(P)) or np.any(keys[order][np.minimum(pos, len(P) - 1)] != hk):
-            raise ValueError("hint bricks must be placements inside the freed voxels")
-        hint_idx = order[pos]
-    if drop_unattachable and len(P):
-        # a brick that is a whole island alone stays (it must: nothing else covers it)
-        keep = ~never_attachable(voxels, P) | whole_island(voxels, P)
-        keep[hint_idx] = True
-        remap = np.cumsum(keep) - 1
-        P = P[keep]
-        hint_idx = remap[hint_idx]
-    return P, hint_idx, lo, sub
-
-
-def star_edges(pidx: np.ndarray, node: np.ndarray, k: int):
-    """The flow edges of a window model: ``(edges, members)``.
-
-    ``pidx`` and ``node`` pair each placement cell with its placement and its flow node
-    (of ``k``). Each placement spanning several nodes gives the star edges (its lowest
-    node, each other one); ``edges`` are the distinct ``(u, v)`` pairs, ``u < v``,
-    ``(E, 2) int64``, and ``members[e]`` the placements that give edge ``e``. Shared by
-    the solid and the optional-cell (:mod:`legocp.exact.optional`) models.
-    """
-    kk = max(int(k), 1)
-    # unique (placement, node) pairs, as one int64 key (np.unique(axis=0) is slower)
-    key = np.unique(pidx * kk + node)
-    pg = np.column_stack([key // kk, key % kk])
-    first = np.ones(len(pg), dtype=bool)
-    first[1:] = pg[1:, 0] != pg[:-1, 0]
-    lead = np.maximum.accumulate(np.where(first, np.arange(len(pg)), 0))
-    other = ~first
-    trip = np.column_stack([pg[lead[other], 1], pg[other, 1], pg[other, 0]])
-    if not len(trip):
-        return np.zeros((0, 2), dtype=np.int64), []
-    ukeys, einv = np.unique(trip[:, 0] * kk + trip[:, 1], return_inverse=True)
-    eorder = np.argsort(einv, kind="stable")
-    ecuts = np.searchsorted(einv[eorder], np.arange(1, len(ukeys)))
-    return (np.column_stack([ukeys // kk, ukeys % kk]).astype(np.int64),
-            np.split(trip[eorder, 2], ecuts))
-
-
 def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
                        freed: np.ndarray, hint_rows: np.ndarray | None = None, *,
                        drop_unattachable: bool = True, connectivity: bool = True,
@@ -262,7 +151,7 @@ def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.nda
     outside = n_groups - k
 
     proto = cmh.CpModelProto()
-    _add_vars(proto, m, 0, 1)
+    add_vars(proto, m, 0, 1)
     order = np.argsort(cid, kind="stable")
     cuts = np.searchsorted(cid[order], np.arange(1, n_free))
     for lits in np.split(pidx[order], cuts):
@@ -279,10 +168,10 @@ def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.nda
     r0 = f0 + 2 * n_e
     s0 = r0 + k
     if flow:
-        _add_vars(proto, n_e, 0, 1)
-        _add_vars(proto, 2 * n_e, 0, k - 1)
-        _add_vars(proto, k, 0, 1)
-        _add_vars(proto, k, 0, k)
+        add_vars(proto, n_e, 0, 1)
+        add_vars(proto, 2 * n_e, 0, k - 1)
+        add_vars(proto, k, 0, 1)
+        add_vars(proto, k, 0, k)
         for e, mem in enumerate(edge_members):
             c = proto.constraints.add()  # y[e] -> some placement joins the pair
             c.enforcement_literal.append(e0 + e)
@@ -342,16 +231,6 @@ def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.nda
             hint.vars.extend(range(e0, s0 + k))
             hint.values.extend(np.concatenate([on, fl, root, supply]).astype(np.int64).tolist())
     return WindowModel(proto, P, outside, k, n_free, weight, r0, flow, bool(len(hint_idx)))
-
-
-def _add_vars(proto, n: int, lo: int, hi: int) -> None:
-    """Append ``n`` integer variables of domain ``[lo, hi]`` (one copied message)."""
-    if n <= 0:
-        return
-    first = proto.variables.add()
-    first.domain.extend([lo, hi])
-    if n > 1:
-        proto.variables.extend([first] * (n - 1))
 
 
 def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
@@ -503,40 +382,3 @@ def _hint_flows(k, edges, edge_members, used):
     return (on, *forest_flows(k, edges, on, np.ones(k, dtype=bool)))
 
 
-def forest_flows(k, edges, on, present):
-    """Hint flows along a spanning forest of the present nodes over the active edges
-    (arc ``2e`` is ``u -> v``): each present node consumes one unit, its component's
-    first node supplies them. Returns ``(flows, is_root, supply)``; shared by the solid
-    window model and the optional-cell one (:mod:`legocp.exact.optional`)."""
-    live = edges[on]
-    g = sp.csr_matrix((np.ones(2 * len(live), np.int8),
-                       (np.concatenate([live[:, 0], live[:, 1]]),
-                        np.concatenate([live[:, 1], live[:, 0]]))), shape=(k, k))
-    _, labels = connected_components(g, directed=False)
-    parent = np.full(k, -1)
-    is_root = np.zeros(k, dtype=bool)
-    size = present.astype(np.int64)
-    for comp in np.unique(labels[present]):
-        root = int(np.flatnonzero((labels == comp) & present)[0])
-        is_root[root] = True
-        order, pred = breadth_first_order(g, root, directed=False)
-        parent[order[1:]] = pred[order[1:]]
-        for v in order[::-1][:-1]:
-            size[pred[v]] += size[v]
-    fl = np.zeros(2 * len(edges), dtype=np.int64)
-    if len(edges):
-        u, v = edges[:, 0], edges[:, 1]
-        down = on & (parent[v] == u)  # u is v's parent: flow u -> v on arc 2e
-        up = on & (parent[u] == v)
-        # parallel edges (a placement and a vertical pair between the same nodes): the
-        # tree edge's flow goes on the first of them only
-        for mask in (down, up):
-            idx = np.flatnonzero(mask)
-            pair = u[idx] * k + v[idx]
-            _, first = np.unique(pair, return_index=True)
-            keep = np.zeros(len(idx), dtype=bool)
-            keep[first] = True
-            mask[idx[~keep]] = False
-        fl[0::2] = np.where(down, size[v], 0)
-        fl[1::2] = np.where(up, size[u], 0)
-    return fl, is_root, np.where(is_root, size, 0)
