@@ -75,26 +75,10 @@ def run(args) -> list[dict]:
                     r = solve(vox, warm="op", windows=method, seed=0, bounds=False,
                               physics=None)
                     solve_s = time.perf_counter() - t0
-                    for support in ("table", "plate"):
-                        c0 = time.process_time()
-                        a = analyze(r.layout, support, time_limit=args.lp_time)
-                        cpu = time.process_time() - c0
-                        row = {"model": name, "resolution": res, "method": method,
-                               "support": support, "bricks": r.layout.n_bricks,
-                               "components": r.metrics["components"],
-                               "solve_s": round(solve_s, 4), "analysis_s": round(a.seconds, 4),
-                               "analysis_cpu_s": round(cpu, 4),
-                               "answer": a.method,
-                               "stable": "" if a.stable is None else int(a.stable),
-                               "max_utilisation": "" if not np.isfinite(a.max_utilisation)
-                               else round(a.max_utilisation, 5),
-                               "failing_joints": len(a.failing_joints),
-                               "failing_bricks": len(a.failing_bricks),
-                               **decision(r.layout, support, solve_s)}
-                        w.writerow(row)
-                        fh.flush()
-                        rows.append(row)
-                        print(" ".join(f"{k}={v}" for k, v in row.items()), flush=True)
+                    rows += _analyse(r.layout, {
+                        "model": name, "resolution": res, "method": method,
+                        "components": r.metrics["components"], "solve_s": round(solve_s, 4)},
+                        args.lp_time, solve_s, w, fh)
     return rows
 
 
@@ -115,25 +99,34 @@ def run_files(args) -> list[dict]:
             from legocp.graphs import components
 
             ncomp, _ = components(layout)
-            for support in ("table", "plate"):
-                c0 = time.process_time()
-                a = analyze(layout, support, time_limit=args.lp_time)
-                cpu = time.process_time() - c0
-                row = {"model": Path(path).stem, "resolution": args.label, "method": "file",
-                       "support": support, "bricks": layout.n_bricks,
-                       "components": int(ncomp), "solve_s": "",
-                       "analysis_s": round(a.seconds, 4), "analysis_cpu_s": round(cpu, 4),
-                       "answer": a.method,
-                       "stable": "" if a.stable is None else int(a.stable),
-                       "max_utilisation": "" if not np.isfinite(a.max_utilisation)
-                       else round(a.max_utilisation, 5),
-                       "failing_joints": len(a.failing_joints),
-                       "failing_bricks": len(a.failing_bricks),
-                       **decision(layout, support, args.solve_s or None)}
-                w.writerow(row)
-                fh.flush()
-                rows.append(row)
-                print(" ".join(f"{k}={v}" for k, v in row.items()), flush=True)
+            rows += _analyse(layout, {
+                "model": Path(path).stem, "resolution": args.label, "method": "file",
+                "components": int(ncomp), "solve_s": ""}, args.lp_time, args.solve_s or None,
+                w, fh)
+    return rows
+
+
+def _analyse(layout, base: dict, lp_time: float, solve_s, w, fh) -> list[dict]:
+    """One row per support: ``base`` (model, resolution, method, components, solve_s) and
+    the analysis's answer, times and failing counts; each written and printed at once."""
+    rows = []
+    for support in ("table", "plate"):
+        c0 = time.process_time()
+        a = analyze(layout, support, time_limit=lp_time)
+        cpu = time.process_time() - c0
+        row = {**base, "support": support, "bricks": layout.n_bricks,
+               "analysis_s": round(a.seconds, 4), "analysis_cpu_s": round(cpu, 4),
+               "answer": a.method,
+               "stable": "" if a.stable is None else int(a.stable),
+               "max_utilisation": "" if not np.isfinite(a.max_utilisation)
+               else round(a.max_utilisation, 5),
+               "failing_joints": len(a.failing_joints),
+               "failing_bricks": len(a.failing_bricks),
+               **decision(layout, support, solve_s)}
+        w.writerow(row)
+        fh.flush()
+        rows.append(row)
+        print(" ".join(f"{k}={v}" for k, v in row.items()), flush=True)
     return rows
 
 
