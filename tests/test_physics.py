@@ -17,7 +17,8 @@ from hypothesis import strategies as st
 from legocp.cli import EXIT_BAD_INPUT, EXIT_DISCONNECTED, EXIT_OK, main
 from legocp.graphs import components
 from legocp.layout import Layout, validate_layout, write_layout
-from legocp.physics import (KNOB_CAPACITY_N, analyze, brick_weights, contacts, solve_forces)
+from legocp.physics import (KNOB_CAPACITY_N, analyze, brick_weights, contacts, floating_bricks,
+                            solve_forces)
 from legocp.physics.lp import EPS, W_OVER, W_SLACK
 from legocp.physics.screen import load_path
 
@@ -194,7 +195,9 @@ def test_brick_order_does_not_matter(seed):
     assert a.objective == pytest.approx(b.objective, rel=1e-7, abs=1e-12)
     ra, rb = analyze(lay(rows), "plate"), analyze(lay(rows[perm]), "plate")
     assert ra.stable == rb.stable
-    assert ra.max_utilisation == pytest.approx(rb.max_utilisation, rel=1e-6, abs=1e-9)
+    assert ra.method == rb.method
+    assert ra.max_utilisation == pytest.approx(rb.max_utilisation, rel=1e-6, abs=1e-9,
+                                               nan_ok=True)
 
 
 # ---------------------------------------------------------------------------------------
@@ -349,7 +352,9 @@ def test_screen_is_sound_on_warm_start_layouts(data, support):
     vox = data.draw(voxel_grids(max_side=6, max_height=4))
     layout = solve(vox, warm="op", windows="none", bounds=False, physics=None).layout
     auto = analyze(layout, support)
-    if auto.method == "witness":  # stable, or a part in the air
+    if auto.method == "floating":  # a part in the air: the LP must agree
+        assert analyze(layout, support, method="lp").stable is False
+    if auto.method == "witness":
         lp = analyze(layout, support, method="lp")
         assert auto.stable == lp.stable
         if auto.stable:
@@ -494,10 +499,17 @@ def test_witness_on_the_plate_cantilever_finds_the_hand_computed_pull(k):
     assert not _witness(cantilever(6), "plate").balanced
 
 
-def test_a_floating_part_is_named_by_the_witness():
-    layout = lay([[0, 0, 0, 2, 2], [0, 0, 1, 2, 2], [4, 0, 2, 1, 1]], shape=(5, 2, 3))
-    r = analyze(layout, "table")
-    assert r.method == "witness" and not r.stable and r.failing_bricks.tolist() == [2]
+def test_a_floating_part_is_named_before_any_lp():
+    """A part that touches no support decides the layout unstable at once ("floating"),
+    as the exact LP says; the part's bricks are the failing ones."""
+    layout = lay([[0, 0, 0, 2, 2], [0, 0, 1, 2, 2], [4, 0, 2, 1, 1], [4, 0, 3, 1, 1]],
+                 shape=(5, 2, 4))
+    for support in ("table", "plate"):
+        r = analyze(layout, support)
+        assert r.method == "floating" and not r.stable
+        assert r.failing_bricks.tolist() == [2, 3]
+        assert analyze(layout, support, method="lp").stable is False
+    assert floating_bricks(lay([[0, 0, 0, 2, 2], [0, 0, 1, 2, 2]])).tolist() == []
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

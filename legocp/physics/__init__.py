@@ -76,8 +76,8 @@ from .model import (CELL_MM, G, KNOB_CAPACITY_N, MASS_G, SUPPORTS, Contacts, bri
                     contacts)
 from .report import StabilityReport, utilisation_ldraw_colors, utilisation_rgb
 
-__all__ = ["analyze", "StabilityReport", "Contacts", "contacts", "solve_forces",
-           "ForceSolution", "brick_weights", "utilisation_rgb", "utilisation_ldraw_colors",
+__all__ = ["analyze", "floating_bricks", "StabilityReport", "Contacts", "contacts",
+           "solve_forces", "ForceSolution", "brick_weights", "utilisation_rgb", "utilisation_ldraw_colors",
            "KNOB_CAPACITY_N", "MASS_G", "G", "CELL_MM", "SUPPORTS", "SLACK_TOL", "OVER_TOL"]
 
 
@@ -193,7 +193,10 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
         support), ``"local"`` (the witness repaired, or the instability
         proved, on a neighbourhood of its failing bricks; utilisations as for the
         witness, see :mod:`legocp.physics.local`), ``"lp"`` (the maximin LP: exact
-        utilisations), ``"ipm"`` (utilisations not computed: NaN), ``"screen"``.
+        utilisations), ``"ipm"`` (utilisations not computed: NaN), ``"screen"``,
+        ``"floating"`` (``method="auto"``, before any LP: some part touches no support,
+        so the layout cannot stand; its bricks are the failing ones, their slack their
+        weight; the rest is not analysed and no utilisation is reported).
 
     Notes
     -----
@@ -232,6 +235,19 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
             return _report(c, sol, capacity, "screen", time.perf_counter() - t0)
         method = "auto"
     ipm_tried = False
+    if method == "auto" and n:
+        floating = floating_bricks(layout, c)
+        if len(floating):
+            # a part that touches no support cannot balance its own weight: unstable,
+            # whatever the rest (the interior point took 30 s without deciding an OP
+            # warm start of armadillo high, 25,601 bricks, with such a part)
+            slack = np.zeros((n, 3))
+            slack[floating, 0] = c.weight[floating] / capacity
+            K = len(c.knob_joint)
+            sol = ForceSolution(press=np.zeros((c.n_joints, 4)), pull=np.zeros(K),
+                                over=np.zeros(K), slack=slack, u=np.zeros(1), objective=0.0,
+                                status="a part touches no support")
+            return _report(c, sol, capacity, "floating", time.perf_counter() - t0)
     if method == "auto" and MAXIMIN_BRICKS < n <= IPM_FIRST_BRICKS:
         first = _ipm_first(layout, c, capacity, t0, left, should_stop)
         if first is not None:
@@ -310,6 +326,25 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     return _report(c, sol, capacity, "lp", time.perf_counter() - t0)
 
 
+def floating_bricks(layout: Layout, c: Contacts | None = None) -> np.ndarray:
+    """The bricks of the parts of ``layout`` that touch no support (sorted indices): their
+    weight has nothing to rest on, so the layout cannot stand.
+
+    >>> lay = Layout.from_bricks((4, 2, 3), [[0, 0, 0, 2, 2], [0, 0, 2, 2, 2]])
+    >>> floating_bricks(lay).tolist()
+    [1]
+    """
+    from ..graphs import components
+
+    c = contacts(layout) if c is None else c
+    if not c.n_bricks:
+        return np.zeros(0, np.int64)
+    _, labels = components(layout)
+    grounded = np.zeros(int(labels.max()) + 1, bool)
+    grounded[labels[c.upper[c.lower < 0]]] = True
+    return np.flatnonzero(~grounded[labels])
+
+
 def _ipm_first(layout: Layout, c: Contacts, capacity: float, t0: float, left, should_stop):
     """:func:`analyze`'s order above :data:`MAXIMIN_BRICKS`: the interior point LP decides;
     on a stable answer up to :data:`WITNESS_AFTER_IPM_BRICKS` bricks the witness, in the
@@ -366,9 +401,10 @@ def _report(c: Contacts, sol: ForceSolution, capacity: float, method: str,
     failing_joints = np.unique(c.knob_joint[knob_over])
     failing_bricks = np.flatnonzero(slack > SLACK_TOL)
     worst = float(util.max()) if J and c.knobs.any() else 0.0
-    if method == "ipm":
+    if method in ("ipm", "floating"):
         # the interior point's pulls sit mid-range: its utilisations are not a margin;
-        # reported unknown, as for an undecided layout (the failing sets stay exact)
+        # reported unknown, as for an undecided layout (the failing sets stay exact);
+        # "floating" computes no forces at all
         util = np.full(J, np.nan)
         brick_util = np.zeros(n)
         worst = float("nan")

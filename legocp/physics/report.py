@@ -28,7 +28,8 @@ class StabilityReport:
         unstable, :mod:`legocp.physics.local`), ``"lp"`` (the maximin force LP),
         ``"ipm"`` (the feasibility LP by interior point,
         :func:`legocp.physics.lp.solve_feasibility`) or ``"screen"`` (the older one load
-        path, :mod:`legocp.physics.screen`, on request); ``"lp-timeout"`` and
+        path, :mod:`legocp.physics.screen`, on request), ``"floating"`` (a part touches
+        no support: unstable before any LP, its bricks failing); ``"lp-timeout"`` and
         ``"lp-skipped"`` when undecided.
     max_utilisation : float
         The worst joint utilisation (see ``joint_utilisation``); with ``"lp"`` on a stable
