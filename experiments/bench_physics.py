@@ -24,6 +24,7 @@ import argparse
 import csv
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -61,11 +62,7 @@ def decision(layout, support, solve_s=None) -> dict:
 def run(args) -> list[dict]:
     data = Path(args.data)
     rows = []
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    with open(out / "rows.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, FIELDS)
-        w.writeheader()
+    with _rows_csv(args.out) as (w, fh):
         for res in args.resolutions.split(","):
             for name in model_names(data, args.models)[: args.limit or None]:
                 vox, _ = load(data, name, res)
@@ -89,11 +86,7 @@ def run_files(args) -> list[dict]:
     from legocp.layout import read_layout
 
     rows = []
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    with open(out / "rows.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, FIELDS)
-        w.writeheader()
+    with _rows_csv(args.out) as (w, fh):
         for path in args.layouts.split(","):
             layout, _ = read_layout(path)
             from legocp.graphs import components
@@ -104,6 +97,17 @@ def run_files(args) -> list[dict]:
                 "components": int(ncomp), "solve_s": ""}, args.lp_time, args.solve_s or None,
                 w, fh)
     return rows
+
+
+@contextmanager
+def _rows_csv(out):
+    """``(writer, file)`` of ``OUT/rows.csv``, header written, the folder made."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "rows.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, FIELDS)
+        w.writeheader()
+        yield w, fh
 
 
 def _analyse(layout, base: dict, lp_time: float, solve_s, w, fh) -> list[dict]:
