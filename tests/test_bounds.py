@@ -283,8 +283,9 @@ def test_connected_bound_is_sound_against_exhaustive_search(seed):
     rng = np.random.default_rng(seed)
     shape = (int(rng.integers(1, 5)), int(rng.integers(1, 4)), int(rng.integers(2, 5)))
     vox = rng.random(shape) < rng.uniform(0.5, 0.9)
-    if vox.sum() > 13:
-        vox &= np.random.default_rng(seed + 1).random(shape) < 0.6
+    thin = np.random.default_rng(seed + 1)
+    while vox.sum() > 13:  # the enumeration of every exact cover is exponential in it
+        vox &= thin.random(shape) < 0.6
     if vox.sum() == 0:
         vox[0, 0, :2] = True
     truth = _connected_optimum(vox)
