@@ -4,6 +4,15 @@ import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# The property tests draw the same examples on every run ("derandomize"), so a run of the
+# suite on a fresh checkout (CI) sees exactly what a developer's run saw: a random draw
+# once picked a 26-voxel shape whose exhaustive enumeration ran for minutes. To explore
+# new examples locally: HYPOTHESIS_PROFILE=explore.
+settings.register_profile("fixed", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "fixed"))
 
 
 @pytest.fixture(scope="session")
