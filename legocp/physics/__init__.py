@@ -77,8 +77,9 @@ from .model import (CELL_MM, G, KNOB_CAPACITY_N, MASS_G, SUPPORTS, Contacts, bri
 from .report import StabilityReport, utilisation_ldraw_colors, utilisation_rgb
 
 __all__ = ["analyze", "floating_bricks", "StabilityReport", "Contacts", "contacts",
-           "solve_forces", "ForceSolution", "brick_weights", "utilisation_rgb", "utilisation_ldraw_colors",
-           "KNOB_CAPACITY_N", "MASS_G", "G", "CELL_MM", "SUPPORTS", "SLACK_TOL", "OVER_TOL"]
+           "solve_forces", "ForceSolution", "brick_weights", "utilisation_rgb",
+           "utilisation_ldraw_colors", "KNOB_CAPACITY_N", "MASS_G", "G", "CELL_MM", "SUPPORTS",
+           "SLACK_TOL", "OVER_TOL"]
 
 
 #: The least LP budget worth trying (the interior point method takes about 0.05 s at 300
