@@ -265,21 +265,8 @@ class LnsState:
         Returns ``(accepted, improved)``; a refused answer leaves everything as it was."""
         is_freed = np.zeros(len(self.rows) + 1, dtype=bool)
         is_freed[freed_ids] = True
-        try:
-            validate_layout(is_freed[self.owner], Layout.from_bricks(self.voxels.shape, rows))
-        except LayoutError:
-            self.rejected_invalid += 1
-            return False, False
-        before = self.objective
-        if (before[0], len(self.rows) - len(freed_ids) + len(rows)) > before:
-            return False, False
-        # _replace makes new arrays: the old ones are the snapshot to go back to
-        saved = (self.rows, self.owner, self.n_components, self.labels, self._pairs)
-        self._replace(is_freed, rows)
-        if self.objective > before:
-            self.rows, self.owner, self.n_components, self.labels, self._pairs = saved
-            return False, False
-        return True, self.objective < before
+        # no component count predicted: at best the current one
+        return self._apply(is_freed, is_freed[self.owner], rows, self.n_components)
 
     def try_region(self, freed_ids: np.ndarray, box=None, **solve_options):
         """Re-solve the cells of ``freed_ids``; apply the answer if no worse. Returns
@@ -304,27 +291,38 @@ class LnsState:
                            **solve_options)
         if res.rows is None:
             return False, False, res
+        return (*self._apply(is_freed, freed, res.rows, res.components,
+                             None if opt is None else freed & opt), res)
+
+    def _apply(self, is_freed: np.ndarray, freed: np.ndarray, rows: np.ndarray,
+               components: int, optional: np.ndarray | None = None) -> tuple[bool, bool]:
+        """Put ``rows`` in place of the bricks ``is_freed`` (per brick, one more False
+        entry) if they are a legal exact cover of the ``freed`` voxels (``optional``: the
+        freed cells covered at most once) and the whole layout is no worse in
+        (components, bricks); ``components`` is what the caller expects, checked after.
+        Returns ``(accepted, improved)``; a refused answer leaves everything as it was."""
         # The whole layout stays legal exactly when the new bricks are a legal exact cover
         # of the freed voxels: check that with the one validator before anything changes.
         try:
-            validate_layout(freed, Layout.from_bricks(self.voxels.shape, res.rows),
-                            optional=None if opt is None else freed & opt)
+            validate_layout(freed, Layout.from_bricks(self.voxels.shape, rows),
+                            optional=optional)
         except LayoutError:
             self.rejected_invalid += 1
-            return False, False, res
+            return False, False
         before = self.objective
-        new_rows = np.concatenate([self.rows[~is_freed[:-1]], res.rows])
-        if (res.components, len(new_rows)) > before:
-            return False, False, res
-        old = self.rows
+        kept = ~is_freed[:-1]
+        if (components, int(kept.sum()) + len(rows)) > before:
+            return False, False
+        # _replace and set_rows make new arrays: the old ones are the snapshot to go back to
+        saved = (self.rows, self.owner, self.n_components, self.labels, self._pairs)
         if self.optional is None:
-            self._replace(is_freed, res.rows)
+            self._replace(is_freed, rows)
         else:
-            self.set_rows(new_rows)
+            self.set_rows(np.concatenate([self.rows[kept], rows]))
         if self.objective > before:  # the model predicted wrongly: never accept worse
-            self.set_rows(old)
-            return False, False, res
-        return True, self.objective < before, res
+            self.rows, self.owner, self.n_components, self.labels, self._pairs = saved
+            return False, False
+        return True, self.objective < before
 
     def _replace(self, is_freed: np.ndarray, new: np.ndarray) -> None:
         """:meth:`set_rows` with the kept bricks first and ``new`` after them, updating
