@@ -172,6 +172,15 @@ def fractional_bound(mask: np.ndarray) -> int:
     return -(-total // _UNIT)
 
 
+def _layer_regions(v: np.ndarray) -> tuple[np.ndarray, int]:
+    """``(labels, count)``: the 4-connected regions of every layer of ``v`` in one
+    labelling (no region spans two layers)."""
+    struct = np.zeros((3, 3, 3), dtype=bool)
+    struct[:, :, 1] = ndimage.generate_binary_structure(2, 1)
+    lab, n = ndimage.label(v, structure=struct)
+    return lab, int(n)
+
+
 def _full_origins(v: np.ndarray) -> list[tuple[int, int, np.ndarray]]:
     """Per footprint ``(sx, sy)`` with a legal all-filled placement somewhere in the
     ``(X, Y, Z)`` bool grid, the mask of its origins ``(X-sx+1, Y-sy+1, Z)``: one
@@ -277,9 +286,7 @@ def _fast_bound_3d(voxels: np.ndarray, passes: int | None,
     optional ones at most once."""
     v = voxels
     mand = v if optional is None else v & ~np.asarray(optional, dtype=bool)
-    struct = np.zeros((3, 3, 3), dtype=bool)
-    struct[:, :, 1] = ndimage.generate_binary_structure(2, 1)
-    lab, n = ndimage.label(v, structure=struct)
+    lab, n = _layer_regions(v)
     if n == 0 or not mand.any():
         return {"bound": 0, "optimal_layers": 0, "layers": 0, "regions": int(n),
                 "optimal_regions": 0, "fast_bound": 0}
@@ -443,9 +450,7 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False):
     worst = max(1.0, float(np.add.reduceat(y[pl_cell], pl_ptr[:-1]).max()))
     # no placement spans two 4-connected regions of a layer: each region's weights bound
     # its own bricks, rounded up region by region
-    struct = np.zeros((3, 3, 3), dtype=bool)
-    struct[:, :, 1] = ndimage.generate_binary_structure(2, 1)
-    lab, n_reg = ndimage.label(v, structure=struct)
+    lab, n_reg = _layer_regions(v)
     per = np.bincount(lab[v], weights=y / worst, minlength=n_reg + 1)[1:]
     bound = int(np.ceil(per - 1e-9).sum())
     x = np.asarray(sol.col_value, dtype=np.float64)
