@@ -1,0 +1,59 @@
+"""Reading what the subcommands take: a voxel grid or mesh (with the source record that
+lets later commands re-create the same voxels), and a layout checked against its voxels.
+Each turns the stage's own error into a :class:`~legocp.cli.common.UserError`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .common import Progress, UserError
+
+
+def default_model() -> Path:
+    """The bundled default model (see data/README.md)."""
+    from .. import DEFAULT_MODEL
+
+    return DEFAULT_MODEL
+
+
+def load_input(path: str | None, up: str | None, volume: float = 0.7):
+    """``(path, voxels)`` of a grid file or mesh (voxelized at ``volume`` litres)."""
+    src, voxels, _ = load_input_source(path, up, volume)
+    return src, voxels
+
+
+def load_input_source(path: str | None, up: str | None, volume: float = 0.7):
+    """``(path, voxels, source record)``; the record goes into layout files so that
+    ``export``, ``render``, ``prove`` and ``analyze`` re-create the same voxels
+    (legocp.source)."""
+    from ..mesh import MeshError
+    from ..source import load_input as load_source
+    from ..voxels import VoxelError
+
+    src = Path(path) if path else default_model()
+    progress = Progress("voxelize")
+    try:
+        voxels, record = load_source(src, up=up, volume=volume, progress=progress)
+    except (VoxelError, MeshError) as exc:
+        raise UserError(str(exc)) from None
+    finally:
+        progress.done()
+    return src, voxels, record
+
+
+def load_checked_layout(args):
+    """The layout of ``args.layout``, checked against ``args.voxels`` (or its source)."""
+    from ..export import ExportInputError, load_checked_layout as load_checked
+
+    try:
+        return load_checked(args.layout, args.voxels)[0]
+    except ExportInputError as exc:
+        raise UserError(str(exc)) from None
+
+
+def stored_colors(args, layout):
+    """The layout file's own LDraw colour per brick (a coloured solve), or None."""
+    from ..colour.colored import read_layout_colors
+
+    return read_layout_colors(args.layout, layout.n_bricks)

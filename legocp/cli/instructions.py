@@ -1,0 +1,38 @@
+"""``legocp instructions``: write a building booklet (legocp.instructions): one offline
+HTML file, a step per layer."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .common import EXIT_OK, check_outputs
+from .inputs import load_checked_layout, stored_colors
+from .options import add_layout_input, color_type, int_at_least, size_type, suffix_type
+
+
+def add(p: argparse.ArgumentParser) -> None:
+    add_layout_input(p)
+    p.add_argument("--out", required=True, type=suffix_type("a booklet", (".html",)),
+                   metavar="BOOKLET.html", help="the booklet: one self-contained HTML file")
+    p.add_argument("--title", default=None, help="title on the cover (default: the file name)")
+    p.add_argument("--max-step-bricks", type=int_at_least(1), default=20, metavar="N",
+                   help="split a layer with more bricks into sub-steps (default: 20)")
+    p.add_argument("--size", type=size_type, default=(640, 480), metavar="WxH",
+                   help="step picture size in pixels (default: 640x480)")
+    p.add_argument("--color", type=color_type, metavar="N", default=None,
+                   help="LDraw colour of every brick (default: the layout's own colours "
+                        "when it has them, else 71)")
+
+
+def run(args) -> int:
+    from ..instructions import write_booklet
+
+    check_outputs((args.out, "--out"))
+    layout = load_checked_layout(args)
+    colors = args.color if args.color is not None else stored_colors(args, layout)
+    title = args.title or Path(args.layout).stem
+    steps = write_booklet(args.out, layout, colors, title=title, size=args.size,
+                          max_step_bricks=args.max_step_bricks)
+    print(f"{args.out} written ({steps} steps, {layout.n_bricks} bricks)")
+    return EXIT_OK

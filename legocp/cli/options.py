@@ -1,0 +1,165 @@
+"""The option groups and argument types that several subcommands share, each defined
+once: a subcommand module adds them with one call, so that the same option reads and
+checks the same everywhere.
+
+Building a parser imports nothing of legocp's stages (``legocp --help`` stays fast):
+an argument type that needs a stage imports it when it is called.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+# ---------------------------------------------------------------------------------------
+# argument types: refused at parse time (exit 2), before any work
+
+
+def positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def nonnegative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not value >= 0:  # also refuses NaN
+        raise argparse.ArgumentTypeError(f"must be 0 or more, got {text}")
+    return value
+
+
+def int_at_least(low: int):
+    """An argparse ``type``: an integer >= ``low``, refused at parse time (before any
+    work) rather than failing later with a misleading message."""
+
+    def check(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be at least {low}, got {value}")
+        return value
+
+    return check
+
+
+def suffix_type(label: str, suffixes: tuple[str, ...]):
+    """An argparse ``type`` that accepts a path ending in one of ``suffixes``."""
+
+    def check(text: str) -> str:
+        if Path(text).suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(
+                f"{label} file name must end in {' or '.join(suffixes)}: {text!r}")
+        return text
+
+    return check
+
+
+LDRAW_PATH = suffix_type("an LDraw", (".ldr", ".mpd"))
+PNG_PATH = suffix_type("a picture", (".png",))
+BOM_PATH = suffix_type("a parts list", (".csv", ".json"))
+
+
+def size_type(text: str) -> tuple[int, int]:
+    from ..render import parse_size
+
+    try:
+        return parse_size(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def color_type(text: str) -> int:
+    try:
+        code = int(text)
+    except ValueError:
+        code = -1
+    if code < 0:
+        raise argparse.ArgumentTypeError(f"an LDraw colour code is an integer >= 0, "
+                                         f"e.g. 71 (light bluish grey), got {text!r}")
+    return code
+
+
+# ---------------------------------------------------------------------------------------
+# single options that several subcommands take
+
+
+def add_up(p: argparse.ArgumentParser, what: str = "input file") -> None:
+    p.add_argument("--up", choices=["x", "y", "z"], default=None,
+                   help=f"up axis of the {what} (default: z for numpy, y for binvox)")
+
+
+def add_volume(p: argparse.ArgumentParser, help: str) -> None:
+    p.add_argument("--volume", type=positive_float, default=0.7, help=help)
+
+
+def add_seed(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+
+
+def add_json(p: argparse.ArgumentParser,
+             help: str = "print one JSON line on stdout") -> None:
+    p.add_argument("--json", action="store_true", help=help)
+
+
+def add_quiet(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+# ---------------------------------------------------------------------------------------
+# option groups
+
+
+def add_physics_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--support", choices=["table", "plate"], default="table",
+                   help="what the bottom layer stands on for the stability analysis: a "
+                        "table (pushes only) or a baseplate (its studs hold it down too; "
+                        "default: table)")
+    p.add_argument("--physics-time", type=positive_float, default=None, metavar="S",
+                   help="seconds for the stability LP; past them the analysis is "
+                        "undecided (default: analyze none, solve a fifth of its time)")
+
+
+def add_colour_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("colour (legocp.colour)")
+    g.add_argument("--colors", action="store_true",
+                   help="build in the input's colours: a textured or vertex-coloured mesh "
+                        "(.obj+.mtl+image, .glb, .ply), a coloured .npz (voxels + rgb) or a "
+                        "MagicaVoxel .vox (always coloured); visible voxels keep their "
+                        "nearest palette colour (CIEDE2000), each brick has one colour")
+    g.add_argument("--palette", default="bricks", metavar="NAME|FILE",
+                   help="LEGO colours to match: bricks (default: 12 colours all 11 bricks "
+                        "are made in), current (44 solid colours in production), grey, or "
+                        "an LDConfig.ldr / CSV file (ldraw,name,rgb)")
+    g.add_argument("--dither", action="store_true",
+                   help="ordered dithering between the two nearest palette colours")
+    g.add_argument("--interior-color", type=color_type, default=None, metavar="N",
+                   help="LDraw colour of bricks that show no face (default: the colour "
+                        "most bricks have)")
+
+
+def add_mesh_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-orient", dest="orient", action="store_false",
+                   help="do not rotate about z to line the dominant side faces up with x/y")
+    p.add_argument("--up", choices=["x", "y", "z"], default="z",
+                   help="up axis of the mesh file, turned to +z (default: z)")
+    p.add_argument("--allow-open", action="store_true",
+                   help="accept a surface that stays open after repair: voxelize it and "
+                        "fill what the voxels enclose")
+
+
+def add_layout_input(p: argparse.ArgumentParser) -> None:
+    p.add_argument("layout", help="layout file (legocp JSON from 'solve --out', or LDraw "
+                   ".ldr/.mpd)")
+    p.add_argument("--voxels", help="voxel grid the layout must be a legal layout of "
+                   "(default: the layout's source file, when it exists)")
+
