@@ -15,7 +15,6 @@ Writes the PNG and a CSV of the traces beside it.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import sys
 import time
@@ -26,7 +25,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from common import default_data, load  # noqa: E402
+from common import load, parser  # noqa: E402
 
 from legocp.lns import auto_time_limit, exact_lns  # noqa: E402
 from legocp.warm import op_warm_start  # noqa: E402
@@ -72,17 +71,12 @@ def plot(rows: list[dict], defaults: dict, out: Path, model: str) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=default_data())
+    ap = parser(__doc__, resolutions="low,medium,high", seed=1,
+                out=Path("experiments/figures/anytime.png"), clock="wall")
     ap.add_argument("--model", default="bunny_alessia")
-    ap.add_argument("--resolutions", default="low,medium,high")
     ap.add_argument("--seconds", default="5,20,120")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--out", type=Path, default=Path("experiments/figures/anytime.png"))
     ap.add_argument("--replot", action="store_true",
                     help="redraw the PNG from the CSV beside it, without solving")
-    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
-                    help="cpu: time limits and the curve's seconds count CPU seconds")
     args = ap.parse_args(argv)
     if args.clock == "cpu":  # as in bench_budget.py: equal CPU on a loaded machine
         time.perf_counter = time.process_time

@@ -21,14 +21,13 @@ windows answered by the tiling LP's cover without CP-SAT (``legocp.lns``).
 
 from __future__ import annotations
 
-import argparse
 import csv
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-from common import default_data, load, model_names
+from common import load, model_names, parser
 
 from legocp.layout import validate_layout
 from legocp.lns import auto_time_limit
@@ -90,15 +89,9 @@ def markdown(rows) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=default_data())
-    ap.add_argument("--resolutions", default="low,medium")
+    ap = parser(__doc__, resolutions="low,medium", models="", seeds="1",
+                out=Path("experiments/reports/exact/budget"), clock="wall")
     ap.add_argument("--budgets", default="1,10")
-    ap.add_argument("--models", default="")
-    ap.add_argument("--seeds", default="1")
-    ap.add_argument("--out", type=Path, default=Path("experiments/reports/exact/budget"))
-    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
-                    help="cpu: every time limit counts this process's CPU seconds")
     args = ap.parse_args(argv)
     if args.clock == "cpu":
         # Every budget of the search (LNS phases, greedy batches, Algorithm 2) is read

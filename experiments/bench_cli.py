@@ -28,7 +28,6 @@ those sides: ``OUT/sizes.csv``, ``OUT/sizes.md``, the measurements behind
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import os
@@ -39,13 +38,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from common import parser
+
 HERE = Path(__file__).resolve().parent
 LEGOCP = Path(sys.executable).with_name("legocp")
-
-
-def default_data() -> Path:
-    return Path(os.environ.get("LEGOCP_BRICKS_DIR", HERE.parents[1] / "shared" / "data"
-                               / "bricks"))
 
 
 def fill_array(data: Path, name: str, resolution: str) -> Path:
@@ -134,15 +130,12 @@ def write(rows: list[dict], out: Path, stem: str, title: str, notes: list[str]) 
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--data", type=Path, default=default_data())
-    ap.add_argument("--models", default="kitten,bunny_alessia,armadillo")
-    ap.add_argument("--resolutions", default="low,medium,high")
+    ap = parser(__doc__, paragraph=True, models="kitten,bunny_alessia,armadillo",
+                resolutions="low,medium,high", out=HERE / "reports" / "cli")
     ap.add_argument("--runs", type=int, default=5, help="warm runs per command")
     ap.add_argument("--cold-runs", type=int, default=1, help="cold runs per command")
     ap.add_argument("--sizes", default="", help="also all-filled cubes of these sides")
     ap.add_argument("--extra", default="", help="extra solve options, e.g. '--no-bounds'")
-    ap.add_argument("--out", type=Path, default=HERE / "reports" / "cli")
     args = ap.parse_args()
     extra = args.extra.split()
     notes = [f"Machine: {os.cpu_count()} cores, shared with other jobs (load average "

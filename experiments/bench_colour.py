@@ -34,7 +34,6 @@ bob, ``bob_<volume>.png``: the textured mesh (matplotlib) next to the coloured b
 
 from __future__ import annotations
 
-import argparse
 import csv
 import sys
 import time
@@ -44,7 +43,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import default_data, load  # noqa: E402
+from common import load, parser  # noqa: E402
 
 from legocp.colour.colored import (coloured_grid, coloured_input, colour_layout,  # noqa: E402
                                    height_bands)
@@ -151,13 +150,9 @@ def side_by_side(path: Path, layout, codes, palette, out: Path, azimuth: float) 
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=default_data())
-    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "reports"
-                    / "colour")
-    ap.add_argument("--resolutions", default="low,medium,high")
+    ap = parser(__doc__, out=Path(__file__).resolve().parent / "reports" / "colour",
+                resolutions="low,medium,high", time_limit=None)
     ap.add_argument("--bob-volumes", default="0.7,7,70")
-    ap.add_argument("--time-limit", type=float, default=None)
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     rows = []

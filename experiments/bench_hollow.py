@@ -34,14 +34,13 @@ re-measured.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 import sys
 import time
 from pathlib import Path
 
-from common import default_data, load, model_names
+from common import load, model_names, parser
 
 from legocp.bounds import brick_lower_bound
 from legocp.hollow import solve_hollow
@@ -134,10 +133,7 @@ def summarize(paths) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--data", type=Path, default=default_data())
-    ap.add_argument("--models", default="")
-    ap.add_argument("--resolutions", default="low,medium")
+    ap = parser(__doc__, models="", resolutions="low,medium", seed=0, out=None)
     ap.add_argument("--ks", default="1,2,3")
     ap.add_argument("--warm", default="pruned")
     ap.add_argument("--interior-windows", action="store_true",
@@ -158,8 +154,6 @@ def main(argv=None) -> int:
                          "(MODEL_RES_kK.json: render, analyze, prove read them)")
     ap.add_argument("--no-solid", action="store_true",
                     help="skip the solid solve (no ratio columns)")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--summarize", nargs="+", type=Path, metavar="CSV",
                     help="only print the tables of these result files")
     ap.add_argument("--pictures", type=Path, default=None,

@@ -30,7 +30,6 @@ row per run, appended as it goes) and ``OUT.md`` (summary per resolution and bud
 
 from __future__ import annotations
 
-import argparse
 import csv
 import os
 import sys
@@ -38,7 +37,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from common import default_data, load, model_names
+from common import load, model_names, parser
 
 from legocp.bounds import brick_lower_bound
 from legocp.graphs import owner_components
@@ -167,16 +166,11 @@ def markdown(rows, load_avg: str) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=None)
-    ap.add_argument("--resolutions", default="low,medium")
+    ap = parser(__doc__, resolutions="low,medium", models="", seed=1, clock="cpu",
+                out=Path("experiments/reports/exact/layers"))
     ap.add_argument("--budgets", default="1,10")
-    ap.add_argument("--models", default="")
     ap.add_argument("--limit-models", type=int, default=0, help="first N models only")
     ap.add_argument("--strategies", default=",".join(STRATEGIES))
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--clock", choices=("wall", "cpu"), default="cpu")
-    ap.add_argument("--out", type=Path, default=Path("experiments/reports/exact/layers"))
     ap.add_argument("--summarise", action="store_true", help="only rewrite OUT.md from OUT.csv")
     ap.add_argument("--note", default="", help="Markdown put above the table (--summarise: "
                     "the commands that wrote the CSV, findings)")
@@ -187,7 +181,7 @@ def main(argv=None) -> int:
     csv_path, md_path = args.out.with_suffix(".csv"), args.out.with_suffix(".md")
     bounds_path = args.out.with_name(args.out.name + "_bounds.csv")
     if args.bounds > 0:
-        data = args.data or default_data()
+        data = args.data
         with open(bounds_path, "a", newline="") as f:
             w = csv.writer(f)
             if f.tell() == 0:
@@ -209,7 +203,7 @@ def main(argv=None) -> int:
     if not args.summarise:
         if args.clock == "cpu":
             time.perf_counter = time.process_time  # every limit in CPU seconds
-        data = args.data or default_data()
+        data = args.data
         # load OR-Tools and compile the kernels before timing (a process pays it once:
         # the command-line wall clock in the report includes it)
         warm_box = np.ones((6, 6, 2), dtype=bool)

@@ -19,14 +19,13 @@ is then the per-layer CP-SAT bound within ``--time``.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-from common import default_data, load, model_names
+from common import load, model_names, parser
 
 from legocp.exact.whole import prove_optimal
 from legocp.layout import validate_layout
@@ -109,16 +108,12 @@ def markdown(rows) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=default_data())
-    ap.add_argument("--resolution", default="low")
-    ap.add_argument("--models", default="")
+    ap = parser(__doc__, resolution="low", models="", seed=1,
+                out=Path("experiments/reports/exact/optimal"))
     ap.add_argument("--time", type=float, default=60.0)
-    ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--bound-constraint", action="store_true")
     ap.add_argument("--layers-only", action="store_true",
                     help="no whole model: the per-layer CP-SAT bound gets all of --time")
-    ap.add_argument("--out", type=Path, default=Path("experiments/reports/exact/optimal"))
     args = ap.parse_args(argv)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     rows = []

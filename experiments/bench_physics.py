@@ -20,7 +20,6 @@ analyses saved layouts instead of solving (the "method" column is then ``file``)
 
 from __future__ import annotations
 
-import argparse
 import csv
 import sys
 import time
@@ -31,7 +30,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import default_data, load, model_names  # noqa: E402
+from common import load, model_names, parser  # noqa: E402
 
 from legocp.physics import analyze  # noqa: E402
 from legocp.solve import solve  # noqa: E402
@@ -221,11 +220,9 @@ def summarise(rows: list[dict], out: Path) -> None:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--data", default=str(default_data()))
+    p = parser(__doc__, resolutions="low")
     p.add_argument("--models", default="", help="comma separated (default: all)")
     p.add_argument("--limit", type=int, default=0, help="first N models only")
-    p.add_argument("--resolutions", default="low")
     p.add_argument("--methods", default=",".join(METHODS))
     p.add_argument("--lp-time", type=float, default=30.0)
     p.add_argument("--out", default="experiments/reports/physics")

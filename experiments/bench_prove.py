@@ -21,14 +21,13 @@ layout, and the prover explains the components it leaves.
 
 from __future__ import annotations
 
-import argparse
 import csv
-import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from common import parser
 
 from legocp.bounds import brick_lower_bound
 from legocp.graphs import components
@@ -36,11 +35,6 @@ from legocp.prove import prove
 from legocp.warm import op_warm_start
 
 BRICKR = {"low": 448.7, "medium": 3263.0, "high": 27955.1}
-
-
-def default_data() -> Path:
-    return Path(os.environ.get("LEGOCP_BRICKS_DIR", Path(__file__).resolve().parents[2]
-                               / "shared" / "data" / "bricks"))
 
 
 def models(data: Path) -> list[str]:
@@ -134,10 +128,7 @@ def table(rows: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=default_data())
-    ap.add_argument("--resolutions", default="low")
-    ap.add_argument("--models", default="")
+    ap = parser(__doc__, resolutions="low", models="")
     ap.add_argument("--time-limit", type=float, default=60.0,
                     help="prover seconds per model (default 60)")
     ap.add_argument("--region-time", type=float, default=5.0,

@@ -15,22 +15,17 @@ rendered and timed. Prints one line per model and writes the pictures to ``--out
 
 from __future__ import annotations
 
-import argparse
 import json
-import os
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from common import parser
 
 from legocp.layout import Layout, validate_layout
 from legocp.render import parse_size, render_layers, render_model
-
-
-def default_data() -> Path:
-    return Path(os.environ.get("LEGOCP_BRICKS_DIR", "/work/shared/data/bricks"))
 
 
 def greedy_pairs(voxels: np.ndarray) -> Layout:
@@ -55,10 +50,7 @@ def layout_of(voxels: np.ndarray) -> tuple[Layout, str]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=default_data())
-    ap.add_argument("--models", default="bunny_alessia,armadillo")
-    ap.add_argument("--resolution", default="high", choices=["low", "medium", "high"])
+    ap = parser(__doc__, models="bunny_alessia,armadillo", resolution="high")
     ap.add_argument("--size", default="1200x900")
     ap.add_argument("--layers", action="store_true", help="also time the layer pictures")
     ap.add_argument("--out", type=Path, default=None, help="folder for the pictures")

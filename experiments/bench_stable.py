@@ -36,7 +36,6 @@ start and the end (also in ``README.md``).
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import os
@@ -48,8 +47,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-
-from common import default_data, load, model_names
+from common import load, model_names, parser
 
 from legocp.layout import validate_layout
 from legocp.solve import solve
@@ -187,11 +185,9 @@ def summary_tables(rows: list[dict], procs: list[dict], hol: list[dict]) -> str:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--data", type=Path, default=default_data())
+    ap = parser(__doc__, resolutions="low,medium", models="",
+                out=ROOT / "experiments" / "reports" / "stable")
     ap.add_argument("--cases", default="constructed,bricks")
-    ap.add_argument("--resolutions", default="low,medium")
-    ap.add_argument("--models", default="")
     ap.add_argument("--supports", default="table,plate")
     ap.add_argument("--seeds", default="0,1,2,3", help="seeds of the constructed cases")
     ap.add_argument("--bricks-seeds", default="0,1,2", help="seeds of the BRICKS low cases")
@@ -206,7 +202,6 @@ def main() -> int:
                     help="BRICKS models whose whole-process wall clock is measured without "
                          "and with --stable at every --resolutions (table), whatever the "
                          "default layout does: the cost of --stable as a default")
-    ap.add_argument("--out", type=Path, default=ROOT / "experiments" / "reports" / "stable")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     load0 = os.getloadavg()

@@ -19,7 +19,6 @@ Writes ``experiments/results/bench_voxelize.csv`` and prints a table::
 
 from __future__ import annotations
 
-import argparse
 import csv
 import os
 import sys
@@ -27,6 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from common import parser
 
 from legocp import mesh as M
 
@@ -136,7 +136,7 @@ def print_table(rows: list[dict]) -> None:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = parser(__doc__, data=False)
     p.add_argument("--bricks-dir", default=os.environ.get("LEGOCP_BRICKS_DIR",
                                                           str(SHARED / "bricks")))
     p.add_argument("--meshes-dir", default=str(SHARED / "meshes"))

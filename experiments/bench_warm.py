@@ -14,7 +14,6 @@ run.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import resource
 import sys
@@ -22,7 +21,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from common import default_data, load, model_names
+from common import load, model_names, parser
 
 from legocp.layout import validate_layout
 from legocp.metrics import layout_metrics
@@ -70,14 +69,10 @@ def table(rows: list[dict], resolutions, methods) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=default_data())
-    ap.add_argument("--resolutions", default="low,medium,high")
+    ap = parser(__doc__, resolutions="low,medium,high", seeds="1,2,3", models="",
+                out=Path("experiments/results/warm.csv"))
     ap.add_argument("--methods", default="op,random")
-    ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--schedule", default="full")
-    ap.add_argument("--models", default="")
-    ap.add_argument("--out", type=Path, default=Path("experiments/results/warm.csv"))
     args = ap.parse_args(argv)
     resolutions = args.resolutions.split(",")
     methods = args.methods.split(",")

@@ -13,14 +13,13 @@ for comparison.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-from common import default_data, load, model_names
+from common import load, model_names, parser
 
 from legocp.exact.whole import solve_whole
 from legocp.graphs import components
@@ -30,13 +29,9 @@ from legocp.warm import op_warm_start
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=default_data())
-    ap.add_argument("--resolution", default="low")
-    ap.add_argument("--time-limit", type=float, default=60.0)
+    ap = parser(__doc__, resolution="low", time_limit=60.0, models="",
+                out=Path("experiments/results/whole.csv"))
     ap.add_argument("--workers", type=int, default=1)
-    ap.add_argument("--models", default="")
-    ap.add_argument("--out", type=Path, default=Path("experiments/results/whole.csv"))
     args = ap.parse_args(argv)
     names = model_names(args.data, args.models)
     args.out.parent.mkdir(parents=True, exist_ok=True)

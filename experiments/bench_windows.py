@@ -34,14 +34,13 @@ voxels and placements, the share proven optimal and the bricks saved.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-from common import default_data, load, model_names
+from common import load, model_names, parser
 
 from legocp.layout import validate_layout
 from legocp.lns import auto_time_limit
@@ -252,15 +251,12 @@ def table(rows, resolutions) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=default_data())
-    ap.add_argument("--resolutions", default="low,medium")
+    ap = parser(__doc__, resolutions="low,medium", seeds="1", models="",
+                out=Path("experiments/results/windows.csv"))
     ap.add_argument("--warms", default="op,random")
     ap.add_argument("--windows", default="heuristic,exact")
-    ap.add_argument("--seeds", default="1")
     ap.add_argument("--budget", type=float, default=1.0,
                     help="multiple of legocp's default time limit for exact windows")
-    ap.add_argument("--models", default="")
     ap.add_argument("--one-window", type=int, default=0, metavar="N",
                     help="time N single exact windows per model instead")
     ap.add_argument("--window", default="6,6,4", help="sides of --one-window's windows")
@@ -268,7 +264,6 @@ def main(argv=None) -> int:
                     help="with --one-window: also time an older window.py's solve_region")
     ap.add_argument("--lp", action="store_true",
                     help="with --one-window: also time the LP-chosen window of the default")
-    ap.add_argument("--out", type=Path, default=Path("experiments/results/windows.csv"))
     args = ap.parse_args(argv)
     resolutions = args.resolutions.split(",")
     names = model_names(args.data, args.models)

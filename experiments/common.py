@@ -1,7 +1,9 @@
-"""What the experiment scripts share: where BRICKS is, and its models one by one."""
+"""What the experiment scripts share: where BRICKS is, its models one by one, and the
+command-line preamble (:func:`parser`: ``--data`` and the options most scripts take)."""
 
 from __future__ import annotations
 
+import argparse
 import os
 from pathlib import Path
 
@@ -28,3 +30,48 @@ def load(data: Path, name: str, resolution: str) -> tuple[np.ndarray, np.ndarray
     fill, shell = find_arrays(data)[(name, resolution)]
     return (np.load(fill, allow_pickle=False),
             None if shell is None else np.load(shell, allow_pickle=False))
+
+
+#: The options :func:`parser` adds on request: name -> (flag, argparse keywords, help
+#: with ``{}`` for the default).
+SHARED = {
+    "models": ("--models", {}, "comma separated BRICKS models (default: {})"),
+    "resolutions": ("--resolutions", {}, "comma separated, from low, medium, high "
+                                         "(default: {})"),
+    "resolution": ("--resolution", {"choices": ["low", "medium", "high"]},
+                   "one of low, medium, high (default: {})"),
+    "seed": ("--seed", {"type": int}, "random seed (default: {})"),
+    "seeds": ("--seeds", {}, "comma separated random seeds, a run each (default: {})"),
+    "time_limit": ("--time-limit", {"type": float, "metavar": "S"},
+                   "seconds per solve (default: {})"),
+    "clock": ("--clock", {"choices": ("wall", "cpu")},
+              "cpu: time limits and measured seconds count this process's CPU seconds "
+              "(default: {})"),
+    "out": ("--out", {"type": Path}, "output (default: {})"),
+}
+
+
+def parser(doc: str, *, data: bool = True, paragraph: bool = False,
+           **defaults) -> argparse.ArgumentParser:
+    """The argument parser of an experiment script: described by the first line of its
+    ``doc`` (the whole first paragraph with ``paragraph``), with ``--data DIR`` (the
+    BRICKS folder, :func:`default_data`) unless ``data`` is false, and each option of
+    :data:`SHARED` named in ``defaults`` with that default (``models=""``: every model).
+
+    >>> parser("Time a thing.", models="", seed=1).parse_args(["--seed", "3"]).seed
+    3
+    """
+    text = doc.strip()
+    ap = argparse.ArgumentParser(description=text.split("\n\n")[0] if paragraph
+                                 else text.splitlines()[0])
+    if data:
+        ap.add_argument("--data", type=Path, default=default_data(), metavar="DIR",
+                        help="BRICKS arrays, or the folder holding ndarrays/ (default: "
+                             "$LEGOCP_BRICKS_DIR or ../shared/data/bricks)")
+    for name, default in defaults.items():
+        flag, keywords, help_text = SHARED[name]
+        shown = ("every model with a low array" if name == "models" and not default
+                 else "none" if default is None else default)
+        ap.add_argument(flag, default=default,
+                        help=help_text.format(shown).replace("%", "%%"), **keywords)
+    return ap
