@@ -2,13 +2,20 @@
 
 ``legocp solve INPUT --hollow K`` builds only the shell of Chebyshev thickness ``K``
 (:func:`legocp.shell.hollow`, Brickr's pre-hollowing rule) plus whatever interior voxels
-it needs as *supports*. The objective is lexicographic: (components, stability failures
-when ``stable``, bricks). The search works on an ordinary solid, the *built solid*
-``shell | supports``, and changes that solid only by adding interior voxels, so every
-phase of the solid search (OP warm start, Algorithm 2, greedy and CP-SAT windows) is
-reused unchanged:
+it needs as *supports*. The objective is lexicographic (``objective``,
+:data:`OBJECTIVES`): ``"voxels"`` (the default), (components, stability failures when
+``stable``, voxels built, bricks): the interior is support only, a support voxel is used
+where connectivity or stability needs it, since a builder hollows a model to spend less
+plastic; ``"bricks"``, (components, stability failures, bricks), supports free (they may
+save bricks). The search works on an ordinary solid, the *built solid*
+``shell | supports``, and changes that solid only by adding interior voxels (and the
+pruning, by dropping them), so every phase of the solid search (OP warm start,
+Algorithm 2, greedy and CP-SAT windows) is reused unchanged; with ``interior_windows``
+the exact windows choose optional voxels themselves, each at its cost under
+``"voxels"``:
 
-1. **Warm start** (``warm_mode``): ``"pruned"`` (default), the solid solved as by
+1. **Warm start** (``warm_mode``, default :data:`DEFAULT_WARM` of the objective):
+   ``"shell"`` for ``"voxels"``; ``"pruned"`` for ``"bricks"``, the solid solved as by
    ``legocp solve`` in half the budget, then pruned (:func:`prune_supports`); on the 25
    BRICKS models it gave the fewest bricks (medium, K=1: 0.86 of the solid layout's,
    ``"solid"`` 0.93, ``"shell"`` 1.06). ``"solid"``, OP on the whole solid, then
@@ -46,11 +53,13 @@ reused unchanged:
    (a round that does not is retried with a larger slab, :data:`SLAB_SIZES`).
 
 With ``interior_windows``, phase 3 runs on the whole solid with the interior optional
-(``exact_lns(voxels, layout, optional=interior)``): its exact windows free the unused
-interior cells of their box too, and may add or drop interior voxels
-(:mod:`legocp.exact.optional`); the greedy windows and Algorithm 2 re-tile the covered
-voxels. Measured on the 25 BRICKS models at medium, K=2 (seed 0, default budget): 0.9997
-of the bricks without it (12 models better, 6 worse), 1.0002 with a 2 s budget on 8
+(``exact_lns(voxels, layout, optional=interior, voxel_cost=...)``): its exact windows
+free the unused interior cells of their box too, and may add or drop interior voxels
+(:mod:`legocp.exact.optional`; under ``"voxels"`` each covered one costs more than any
+number of the window's bricks, and the acceptance compares (components, voxels,
+bricks)); the greedy windows and Algorithm 2 re-tile the covered voxels. Under
+``"bricks"``, measured on the 25 BRICKS models at medium, K=2 (seed 0, default budget):
+0.9997 of the bricks without it (12 models better, 6 worse), 1.0002 with a 2 s budget on 8
 models; so it is not the default. The shell warm start with these windows took 1.077 of
 ``"pruned"``'s bricks.
 
@@ -93,6 +102,16 @@ __all__ = ["solve_hollow", "column_edges", "connect_columns", "support_columns",
 #: ``warm_mode`` choices, see the module docstring.
 WARM_MODES = ("shell", "solid", "pruned", "best")
 
+#: ``objective`` choices: ``"voxels"`` (components, stability failures, voxels built,
+#: bricks), the default; ``"bricks"`` (components, stability failures, bricks), where
+#: supports are free.
+OBJECTIVES = ("voxels", "bricks")
+
+#: The warm start of each objective when ``warm_mode`` is not given: OP on the shell
+#: alone for ``"voxels"`` (kitten medium K=1: 1.05 x the shell's voxels, where the solid
+#: solved and pruned keeps 2.2 x), the solid solved and pruned for ``"bricks"``.
+DEFAULT_WARM = {"voxels": "shell", "bricks": "pruned"}
+
 #: At most this many connect / stand rounds (each adds columns, then re-runs the search).
 MAX_ROUNDS = 6
 
@@ -121,11 +140,15 @@ class Hollowed:
     solid: np.ndarray  # (X, Y, Z) bool: shell | supports
     layout: Layout
 
-    def objective(self) -> tuple[int, int]:
+    def objective(self, voxel_cost: bool = False) -> tuple[int, ...]:
+        """(components, bricks); with ``voxel_cost`` (components, voxels built, bricks),
+        the objective ``"voxels"`` (:data:`OBJECTIVES`)."""
         from .graphs import owner_components
 
-        return owner_components(self.layout.owner, self.layout.n_bricks)[0], \
-            self.layout.n_bricks
+        comps = owner_components(self.layout.owner, self.layout.n_bricks)[0]
+        if voxel_cost:
+            return comps, int(self.solid.sum()), self.layout.n_bricks
+        return comps, self.layout.n_bricks
 
 
 def _voxel_labels(layout: Layout) -> np.ndarray:
@@ -441,11 +464,13 @@ def layout_interior(path, voxels=None) -> np.ndarray | None:
 
 
 def _search(state: Hollowed, time_limit: float, seed: int, improve: bool, workers: int,
-            progress, optional: tuple | None = None, **window_options
-            ) -> tuple[Hollowed, dict, bool]:
+            progress, optional: tuple | None = None, voxel_cost: bool = False,
+            **window_options) -> tuple[Hollowed, dict, bool]:
     """The window search on the built solid; with ``optional`` = ``(voxels, interior)``,
     on the whole solid with the interior optional, so the exact windows may add and drop
-    interior voxels (:mod:`legocp.exact.optional`)."""
+    interior voxels (:mod:`legocp.exact.optional`; with ``voxel_cost`` each at a cost
+    above any bricks, so only where it joins components). The answer is kept when no
+    worse in (components, bricks), with ``voxel_cost`` (components, voxels, bricks)."""
     from .lns import exact_lns
 
     if time_limit <= 0:
@@ -459,11 +484,11 @@ def _search(state: Hollowed, time_limit: float, seed: int, improve: bool, worker
         voxels, interior = optional
         out = exact_lns(voxels, state.layout, time_limit=time_limit, seed=seed,
                         improve=improve, workers=workers, progress=progress,
-                        optional=interior, **window_options)
+                        optional=interior, voxel_cost=voxel_cost, **window_options)
         new = Hollowed(out.layout.owner >= 0, out.layout)
-    # the windows accept only answers no worse in (components, bricks); keep it so
-    return (new if new.objective() <= state.objective() else state), out.stats, \
-        out.interrupted
+    # the windows accept only answers no worse in the objective; keep it so
+    better = new.objective(voxel_cost) <= state.objective(voxel_cost)
+    return (new if better else state), out.stats, out.interrupted
 
 
 def _stability(layout: Layout, support: str, time_limit: float):
@@ -476,7 +501,8 @@ def _stability(layout: Layout, support: str, time_limit: float):
 
 def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
                  support: str = "table", physics: bool = True,
-                 warm_mode: str = "pruned", windows: str = "exact", seed: int = 0,
+                 objective: str = "voxels", warm_mode: str | None = None,
+                 windows: str = "exact", seed: int = 0,
                  time_limit: float | None = None, workers: int = 1, progress=None,
                  bounds: bool = True, prove_time: float = 10.0, bound_time: float = 0.0,
                  surface: np.ndarray | None = None, border: np.ndarray | None = None,
@@ -506,8 +532,13 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         (``physics_time`` default: a fifth of the solve's time, at least
         :data:`legocp.solve.PHYSICS_MIN_SECONDS`, as for solids:
         :func:`legocp.solve.physics_budget`).
-    warm_mode : {"shell", "solid", "best"}
-        The warm start, see the module docstring.
+    objective : {"voxels", "bricks"}
+        ``"voxels"`` (default): (components, stability failures, voxels built, bricks),
+        the interior is support only; ``"bricks"``: (components, stability failures,
+        bricks), supports free (:data:`OBJECTIVES`).
+    warm_mode : {"shell", "solid", "pruned", "best"}, optional
+        The warm start, see the module docstring; default :data:`DEFAULT_WARM` of the
+        objective.
     windows : {"exact", "none"}
         ``"none"``: no search after the warm start and the columns.
     surface, border : (X, Y, Z) bool, optional
@@ -542,6 +573,11 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     from .voxels import check_voxels
     from .warm import op_warm_start
 
+    if objective not in OBJECTIVES:
+        raise ValueError(f"unknown hollow objective {objective!r}; choose from {OBJECTIVES}")
+    cost = objective == "voxels"  # voxels built come before bricks
+    if warm_mode is None:
+        warm_mode = DEFAULT_WARM[objective]
     if warm_mode not in WARM_MODES:
         raise ValueError(f"unknown hollow warm start {warm_mode!r}; choose from {WARM_MODES}")
     if windows not in ("exact", "none"):
@@ -605,7 +641,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         for name, st in starts:
             st, _, intr = _search(st, left(0.15), seed, False, workers, progress, **opts)
             interrupted |= intr
-            results.append((st.objective(), name, st))
+            results.append((st.objective(cost), name, st))
         results.sort(key=lambda r: r[0])
         _, chosen, state = results[0]
     else:
@@ -692,7 +728,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
             break
         state, stats, interrupted = _search(
             state, left(1.0 / (slices - i + int(stable))), seed + i, True, workers, progress,
-            optional=(voxels, interior) if interior_windows else None, **brick_opts)
+            optional=(voxels, interior) if interior_windows else None, voxel_cost=cost,
+            **brick_opts)
         if interrupted:
             break
         if state.objective()[0] == 1:  # a disconnected one keeps its whole solid (prover)
@@ -714,7 +751,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         if report.stable and state.layout.n_bricks > bricks_before and search:
             cand, _, interrupted = _search(state, left(1.0), seed + slices, True, workers,
                                            progress, **opts)
-            if not interrupted and cand.objective() < state.objective():
+            if not interrupted and cand.objective(cost) < state.objective(cost):
                 rep = analyse(cand.layout, stand_time)
                 if rep.stable:
                     state, report = cand, rep
@@ -779,7 +816,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         "support_voxels": used, "built_voxels": int(state.solid.sum()),
         "solid_voxels": int(voxels.sum()), "rounds": rounds, "columns": columns_added,
         "pruned_bricks": pruned,
-        "warm_mode": warm_mode, "warm_chosen": chosen, "support": support,
+        "objective": objective, "warm_mode": warm_mode, "warm_chosen": chosen,
+        "support": support,
         "stable": None if report is None or report.stable is None else bool(report.stable),
         "stability_method": None if report is None else report.method,
         "max_utilisation": None if report is None or report.stable is None

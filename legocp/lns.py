@@ -161,12 +161,14 @@ class LnsState:
     (a representative brick) per brick."""
 
     def __init__(self, voxels: np.ndarray, layout: Layout, colour: np.ndarray | None = None,
-                 optional: np.ndarray | None = None):
+                 optional: np.ndarray | None = None, voxel_cost: bool = False):
         self.voxels = voxels
         self.colour = colour  # colour classes per voxel (legocp.colour.labels) or None
         # voxels covered at most once (a hollow model's interior), or None: windows then
         # also free the unused optional cells of their box (legocp.exact.optional)
         self.optional = optional
+        # with optional voxels: the objective is (components, voxels covered, bricks)
+        self.voxel_cost = bool(voxel_cost) and optional is not None
         self.runs = run_ids(voxels)
         self.n_runs = int(self.runs.max()) + 1
         self.rejected_invalid = 0  # window answers refused by the validator (a model bug)
@@ -209,8 +211,16 @@ class LnsState:
         return int(count), labels
 
     @property
-    def objective(self) -> tuple[int, int]:
-        return (int(self.n_components), len(self.rows))
+    def objective(self) -> tuple[int, ...]:
+        """(components, bricks), or with ``voxel_cost`` (components, voxels covered,
+        bricks)."""
+        return self._objective(int(self.n_components), self.rows)
+
+    def _objective(self, components: int, rows: np.ndarray) -> tuple[int, ...]:
+        if self.voxel_cost:
+            covered = int((rows[:, 3].astype(np.int64) * rows[:, 4]).sum()) if len(rows) else 0
+            return (components, covered, len(rows))
+        return (components, len(rows))
 
     def layout(self) -> Layout:
         return Layout.from_bricks(self.voxels.shape, self.rows)
@@ -284,6 +294,8 @@ class LnsState:
                 freed[sl] |= self.optional[sl] & (self.owner[sl] < 0)
             opt = self.optional
             solve_options["optional"] = opt
+            if self.voxel_cost:
+                solve_options["voxel_cost"] = True
         else:
             solve_options.setdefault("groups", self.fixed_groups(is_freed))
         res = solve_region(self.voxels, self.runs, fixed_owner, freed,
@@ -311,7 +323,13 @@ class LnsState:
             return False, False
         before = self.objective
         kept = ~is_freed[:-1]
-        if (components, int(kept.sum()) + len(rows)) > before:
+        new = np.asarray(rows, dtype=np.int64).reshape(-1, 5)
+        predicted = (components, int(kept.sum()) + len(new))
+        if self.voxel_cost:  # the covered voxels less the freed bricks' plus the new ones'
+            old = self.rows[~kept].astype(np.int64)
+            predicted = (components, before[1] - int((old[:, 3] * old[:, 4]).sum())
+                         + int((new[:, 3] * new[:, 4]).sum()), predicted[1])
+        if predicted > before:
             return False, False
         # _replace and set_rows make new arrays: the old ones are the snapshot to go back to
         saved = (self.rows, self.owner, self.n_components, self.labels, self._pairs)
@@ -445,10 +463,11 @@ class _Search:
     """Counters, clock, trace and the current layout of one LNS run."""
 
     def __init__(self, voxels, layout, time_limit, rng, deterministic, progress, trace,
-                 connect_limit=None, colour=None, optional=None):
+                 connect_limit=None, colour=None, optional=None, voxel_cost=False):
         self.voxels = voxels
         self.colour = colour  # colour classes that every window keeps, or None
         self.optional = optional  # voxels covered at most once (hollow), or None
+        self.voxel_cost = voxel_cost  # with optional: covered voxels before bricks
         self.t0 = time.perf_counter()
         self.time_limit = time_limit
         # the deadline of the phases that connect (components come first)
@@ -524,7 +543,7 @@ class _Search:
             if len(self.rows) > 0.998 * before or self.elapsed() >= limit:
                 break
         self.state = LnsState(self.voxels, Layout.from_bricks(self.voxels.shape, self.rows),
-                              self.colour, self.optional)
+                              self.colour, self.optional, self.voxel_cost)
 
     def reassemble(self, warm: str) -> None:
         """While disconnected: the paper's Algorithm 2 windows (milliseconds each), kept
@@ -686,7 +705,8 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
               labels: np.ndarray | None = None, exact: bool = True,
               target: str = "gap", optional: np.ndarray | None = None,
               candidates: int | None = None, improve_shapes: tuple | None = (),
-              window_lp: bool = True, checked_weight: float = CHECKED_WEIGHT, **_ignored):
+              window_lp: bool = True, checked_weight: float = CHECKED_WEIGHT,
+              voxel_cost: bool = False, **_ignored):
     """Improve ``layout`` with greedy, then exact CP-SAT windows. Returns a ``WindowOutcome``.
 
     exact : bool
@@ -741,6 +761,11 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         Algorithm 2 re-tile the covered voxels only. Acceptance is unchanged: the whole
         layout is re-validated (``validate_layout(voxels, layout, optional=optional)``)
         and kept only if no worse in (components, bricks).
+    voxel_cost : bool
+        With ``optional``: the objective is (components, voxels covered, bricks), in the
+        exact windows' models and in the acceptance (a hollow model's default
+        objective, :mod:`legocp.hollow`): an optional voxel is covered only where it
+        joins components.
     """
     if target not in ("gap", "area"):
         raise ValueError(f"unknown window target {target!r}; choose 'gap' or 'area'")
@@ -751,7 +776,8 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
                                          CONNECT_EXTRA_SECONDS)
     search = _Search(voxels, layout, time_limit, np.random.default_rng(seed),
                      deterministic=max_windows is not None, progress=progress, trace=trace,
-                     connect_limit=connect_limit, colour=labels, optional=optional)
+                     connect_limit=connect_limit, colour=labels, optional=optional,
+                     voxel_cost=voxel_cost)
     search._mark(owner_components(layout.owner, layout.n_bricks)[0], layout.n_bricks)
     # Connect windows start small: under a tight budget the first one must finish (5 x 5 x 3
     # connected 40 of 40 OP runs of five hard BRICKS low models in 0.055 s, 6 x 6 x 4 37).
@@ -761,7 +787,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
                 patience=patience, parameters=parameters)
     interrupted = False
     try:
-        search.state = LnsState(voxels, layout, labels, optional)
+        search.state = LnsState(voxels, layout, labels, optional, voxel_cost)
         search.reassemble(warm)  # components come first: connecting gets the first time
         if greedy:
             # half the share while exact connect windows must follow, else the whole share:
@@ -790,7 +816,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     except KeyboardInterrupt:
         interrupted = True
     state = search.state or LnsState(voxels, Layout.from_bricks(voxels.shape, search.rows),
-                                     labels, optional)
+                                     labels, optional, voxel_cost)
     layout_out = state.layout()
     validate_layout(voxels, layout_out, optional=optional)
     stats = {"windows_tried": search.tried, "windows_accepted": search.accepted,

@@ -148,9 +148,37 @@ def test_a_shape_that_cannot_be_connected_gets_the_bound_and_the_proof():
 
 def test_windows_none_is_still_legal_and_records_the_warm_start():
     box = np.ones((12, 12, 5), dtype=bool)
-    r = solve_hollow(box, 2, windows="none", bounds=False)
-    _check(box, 2, r)
-    assert r.metrics["hollow"]["warm_chosen"] == "pruned"
+    for objective, warm in (("voxels", "shell"), ("bricks", "pruned")):
+        r = solve_hollow(box, 2, windows="none", bounds=False, objective=objective)
+        _check(box, 2, r)
+        assert r.metrics["hollow"]["warm_chosen"] == warm
+        assert r.metrics["hollow"]["objective"] == objective
+
+
+def test_voxels_objective_builds_the_shell_and_the_supports_connectivity_needs():
+    """The default objective (components, failures, voxels, bricks): a box at K=1 builds
+    at most 1.15 x its shell's voxels; the bricks objective, where supports are free,
+    keeps more interior voxels."""
+    box = np.ones((10, 10, 6), dtype=bool)
+    r = solve_hollow(box, 1, seed=0, max_windows=20, bounds=False)
+    _check(box, 1, r)
+    h = r.metrics["hollow"]
+    assert r.metrics["components"] == 1
+    assert h["built_voxels"] <= 1.15 * h["shell_voxels"]
+    b = solve_hollow(box, 1, seed=0, max_windows=20, bounds=False, objective="bricks")
+    _check(box, 1, b)
+    assert b.metrics["hollow"]["built_voxels"] > h["built_voxels"]
+
+
+def test_voxels_objective_with_interior_windows_does_not_add_free_supports():
+    box = np.ones((10, 10, 6), dtype=bool)
+    r = solve_hollow(box, 1, seed=0, max_windows=20, bounds=False, interior_windows=True,
+                     window_time=0.2)
+    _check(box, 1, r)
+    h = r.metrics["hollow"]
+    plain = solve_hollow(box, 1, seed=0, max_windows=20, bounds=False)
+    assert r.metrics["components"] == 1
+    assert h["built_voxels"] <= plain.metrics["hollow"]["built_voxels"]
 
 
 def test_bad_arguments():
@@ -161,6 +189,8 @@ def test_bad_arguments():
         solve_hollow(box, 1, warm_mode="nope")
     with pytest.raises(ValueError, match="windows"):
         solve_hollow(box, 1, windows="heuristic")
+    with pytest.raises(ValueError, match="objective"):
+        solve_hollow(box, 1, objective="plastic")
 
 
 def test_stable_supports_a_wide_roof():
@@ -196,10 +226,12 @@ def test_stable_layout_that_stands_costs_one_analysis():
 @given(voxel_grids(max_side=7, max_height=5))
 def test_every_hollow_layout_passes_the_validator(vox):
     for k in (1, 2):
-        r = solve_hollow(vox, k, seed=0, max_windows=3, bounds=False)
-        _check(vox, k, r)
-        # supports never disconnect what the shell's own layout connected
-        assert r.metrics["components"] == components(r.layout)[0]
+        for objective in ("voxels", "bricks"):
+            r = solve_hollow(vox, k, seed=0, max_windows=3, bounds=False,
+                             objective=objective)
+            _check(vox, k, r)
+            # supports never disconnect what the shell's own layout connected
+            assert r.metrics["components"] == components(r.layout)[0]
 
 
 # --- command line and layout file ------------------------------------------------------
@@ -433,6 +465,31 @@ def test_window_drops_optional_voxels_it_does_not_need():
     validate_layout(vox, Layout.from_bricks(vox.shape, r.rows), optional=opt)
 
 
+def test_window_with_voxel_cost_leaves_out_an_optional_cell_a_brick_would_take():
+    """Two 2 x 2 layers, one cell of the lower optional: two 2x2 bricks cover all eight;
+    with the voxel cost the window leaves that cell out (three bricks). Components still
+    come first: the optional middle of a column that joins its two ends is covered."""
+    from legocp.exact.window import solve_region
+
+    vox = np.ones((2, 2, 2), dtype=bool)
+    opt = np.zeros_like(vox)
+    opt[1, 1, 0] = True
+    empty = np.full(vox.shape, -1, np.int32)
+    free = solve_region(vox, None, empty, vox, time_limit=5, optional=opt)
+    assert free.status == "optimal" and len(free.rows) == 2
+    r = solve_region(vox, None, empty, vox, time_limit=5, optional=opt, voxel_cost=True)
+    assert r.status == "optimal" and len(r.rows) == 3 and r.components == 1
+    lay = Layout.from_bricks(vox.shape, r.rows)
+    validate_layout(vox, lay, optional=opt)
+    assert lay.owner[1, 1, 0] < 0
+    col = np.ones((1, 1, 3), dtype=bool)
+    mid = np.zeros_like(col)
+    mid[0, 0, 1] = True
+    r = solve_region(col, None, np.full(col.shape, -1, np.int32), col, time_limit=5,
+                     optional=mid, voxel_cost=True)
+    assert (r.status, r.components, len(r.rows)) == ("optimal", 1, 3)
+
+
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=__import__("hypothesis").strategies.integers(0, 2**32 - 1))
 def test_optional_windows_predict_components_and_never_break_the_cover(seed):
@@ -466,18 +523,23 @@ def test_optional_windows_predict_components_and_never_break_the_cover(seed):
     if not freed.any():
         return
     fixed = np.where(is_freed[owner], -1, owner).astype(np.int32)
-    r = solve_region(vox, None, fixed, freed, hint_rows=rows[ids], time_limit=5, seed=1,
-                     optional=opt)
-    assert r.rows is not None
-    validate_layout(freed, Layout.from_bricks(shape, r.rows), optional=freed & opt)
-    new = np.concatenate([rows[~is_freed[:-1]], r.rows])
-    lay = Layout.from_bricks(shape, new)
-    validate_layout(vox, lay, optional=opt)
-    comps = owner_components(lay.owner, len(new))[0]
-    assert comps == r.components
-    if r.status == "optimal":
-        before = owner_components(owner, len(rows))[0]
-        assert (comps, len(new)) <= (before, len(rows))
+    for cost in (False, True):  # (components, bricks), (components, voxels, bricks)
+        r = solve_region(vox, None, fixed, freed, hint_rows=rows[ids], time_limit=5,
+                         seed=1, optional=opt, voxel_cost=cost)
+        assert r.rows is not None
+        validate_layout(freed, Layout.from_bricks(shape, r.rows), optional=freed & opt)
+        new = np.concatenate([rows[~is_freed[:-1]], r.rows])
+        lay = Layout.from_bricks(shape, new)
+        validate_layout(vox, lay, optional=opt)
+        comps = owner_components(lay.owner, len(new))[0]
+        assert comps == r.components
+        if r.status == "optimal":
+            before = owner_components(owner, len(rows))[0]
+            covered = int((lay.owner >= 0).sum()), int(use.sum())
+            if cost:
+                assert (comps, covered[0], len(new)) <= (before, covered[1], len(rows))
+            else:
+                assert (comps, len(new)) <= (before, len(rows))
 
 
 def test_exact_lns_with_optional_voxels_stays_legal_and_no_worse():
@@ -498,14 +560,37 @@ def test_exact_lns_with_optional_voxels_stays_legal_and_no_worse():
     assert after <= before and after[0] == 1
 
 
+def test_exact_lns_with_voxel_cost_never_covers_more_voxels():
+    from legocp.graphs import owner_components
+    from legocp.lns import exact_lns
+    from legocp.warm import op_warm_start
+
+    box = np.ones((8, 8, 5), dtype=bool)
+    shell, interior = hollow(box, 1)
+    start = op_warm_start(box, seed=0)  # the interior all covered
+    out = exact_lns(box, start, time_limit=30, max_windows=8, seed=0, optional=interior,
+                    window_time=0.2, voxel_cost=True)
+    validate_layout(box, out.layout, optional=interior)
+    assert (out.layout.owner[shell] >= 0).all()
+    lay = out.layout
+
+    def key(x):
+        return (owner_components(x.owner, x.n_bricks)[0], int((x.owner >= 0).sum()),
+                x.n_bricks)
+
+    assert key(lay) <= key(start)
+    assert int((lay.owner >= 0).sum()) < int(box.sum())  # some interior dropped
+
+
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(voxel_grids(max_side=6, max_height=4))
 def test_every_hollow_layout_with_interior_windows_passes_the_validator(vox):
     for k in (1, 2):
-        r = solve_hollow(vox, k, seed=0, max_windows=3, bounds=False,
-                         interior_windows=True, window_time=0.2)
-        _check(vox, k, r)
-        assert r.metrics["components"] == components(r.layout)[0]
+        for objective in ("voxels", "bricks"):
+            r = solve_hollow(vox, k, seed=0, max_windows=3, bounds=False,
+                             interior_windows=True, window_time=0.2, objective=objective)
+            _check(vox, k, r)
+            assert r.metrics["components"] == components(r.layout)[0]
 
 
 def test_stable_rebonds_where_no_column_can_help():

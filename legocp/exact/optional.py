@@ -7,7 +7,8 @@ freed *mandatory* cell is covered exactly once and every freed *optional* cell a
 once, minimising first the components of the whole layout, then the bricks, like
 :func:`legocp.exact.window.build_region_model` (whose variable blocks and
 :class:`~legocp.exact.model.WindowModel` it shares, so ``solve_region`` reads its answer
-the same way).
+the same way). With ``voxel_cost`` every covered optional cell costs more than the
+window's bricks: (components, optional cells covered, bricks), a hollow model's objective.
 
 Connectivity
 ------------
@@ -56,7 +57,8 @@ __all__ = ["build_optional_model"]
 
 def build_optional_model(voxels: np.ndarray, fixed_owner: np.ndarray, freed: np.ndarray,
                          optional: np.ndarray, hint_rows: np.ndarray | None = None, *,
-                         drop_unattachable: bool = True, labels: np.ndarray | None = None):
+                         drop_unattachable: bool = True, labels: np.ndarray | None = None,
+                         voxel_cost: bool = False):
     """The CP-SAT model of a window with optional cells (see the module docstring).
 
     Parameters
@@ -73,6 +75,11 @@ def build_optional_model(voxels: np.ndarray, fixed_owner: np.ndarray, freed: np.
         Cells covered at most once; the other freed cells exactly once.
     hint_rows : (h, 5) int, optional
         The freed bricks, as a complete hint (they must be placements in ``freed``).
+    voxel_cost : bool
+        Each covered optional cell costs ``n_free + 1`` (more than all the window's bricks
+        can), a root ``(n_free + 1) * (n_o + 1)`` (more than every optional cell): the
+        objective is then (components, optional cells covered, bricks), a hollow model's
+        (supports only where they join components). Default: (components, bricks).
 
     Returns
     -------
@@ -232,6 +239,11 @@ def build_optional_model(voxels: np.ndarray, fixed_owner: np.ndarray, freed: np.
         lin.domain.extend([d, d])
     weight = n_free + 1
     obj = proto.objective
+    if voxel_cost:  # (components, optional cells covered, bricks)
+        cell = weight
+        weight = cell * (n_o + 1)
+        obj.vars.extend(list(range(u0, u0 + n_o)))
+        obj.coeffs.extend([cell] * n_o)
     obj.vars.extend(list(range(m)) + list(range(r0, r0 + k)))
     obj.coeffs.extend([1] * m + [weight] * k)
 

@@ -111,7 +111,7 @@ def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.nda
                        drop_unattachable: bool = True, connectivity: bool = True,
                        labels: np.ndarray | None = None,
                        placement_cost=None, optional: np.ndarray | None = None,
-                       groups: tuple | None = None) -> WindowModel:
+                       groups: tuple | None = None, voxel_cost: bool = False) -> WindowModel:
     """The CP-SAT model of :func:`solve_region`, written straight into its protocol buffer.
 
     Every block of variables, the exact covers, the flow and the hint are filled from
@@ -130,7 +130,8 @@ def build_region_model(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.nda
         from .optional import build_optional_model
 
         return build_optional_model(voxels, fixed_owner, freed, optional, hint_rows,
-                                    drop_unattachable=drop_unattachable, labels=labels)
+                                    drop_unattachable=drop_unattachable, labels=labels,
+                                    voxel_cost=voxel_cost)
     P, hint_idx, lo, sub = window_placements(voxels, freed, hint_rows, drop_unattachable,
                                              labels)
     n_free = int(np.count_nonzero(sub))
@@ -241,8 +242,8 @@ def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
                  wall_limit: float | None = None, labels: np.ndarray | None = None,
                  objective_bound: int | None = None, tuned: bool | None = None,
                  placement_cost=None, optional: np.ndarray | None = None,
-                 brick_bound: int | None = None, groups: tuple | None = None
-                 ) -> RegionResult:
+                 brick_bound: int | None = None, groups: tuple | None = None,
+                 voxel_cost: bool = False) -> RegionResult:
     """Re-solve the ``freed`` voxels exactly, the bricks of ``fixed_owner`` staying as they are.
 
     Parameters
@@ -288,6 +289,10 @@ def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
         Freed cells in this mask are covered at most once, the others exactly once (a
         hollow model's interior): :func:`legocp.exact.optional.build_optional_model`,
         which ignores ``runs`` and ``connectivity`` (it always minimises components).
+    voxel_cost : bool
+        With ``optional``: every covered optional cell costs more than any number of the
+        window's bricks, so the objective is (components, optional cells covered, bricks)
+        (a hollow model's default objective).
     brick_bound : int, optional
         A lower bound on the bricks of any exact cover of ``freed``
         (:func:`region_brick_bound`): with one component's weight it bounds the objective
@@ -300,7 +305,7 @@ def solve_region(voxels: np.ndarray, runs: np.ndarray, fixed_owner: np.ndarray,
     wm = build_region_model(voxels, runs, fixed_owner, freed, hint_rows,
                             drop_unattachable=drop_unattachable, connectivity=connectivity,
                             labels=labels, placement_cost=placement_cost,
-                            optional=optional, groups=groups)
+                            optional=optional, groups=groups, voxel_cost=voxel_cost)
     proto = wm.proto
     t_build = time.perf_counter() - t0
     if brick_bound is not None and optional is None and placement_cost is None and wm.k:
