@@ -97,10 +97,21 @@ class SolveResult:
     valid: bool
     interrupted: bool = False
 
+    def cost(self) -> dict:
+        """What a builder pays (:func:`legocp.cost.builder_cost`): voxels built, shell and
+        support voxels, bricks, grams; a solid's shell is every voxel it builds."""
+        from .cost import builder_cost
+
+        h = self.metrics.get("hollow")
+        return builder_cost(self.layout, None if h is None else h["shell_voxels"])
+
     def summary(self) -> dict:
-        """The ``--json`` line: at least voxels, bricks, components, snc, seconds, valid."""
+        """The ``--json`` line: at least voxels, bricks, components, snc, seconds, valid;
+        ``voxels_built``, ``shell_voxels``, ``support_voxels`` and ``mass_g``
+        (:meth:`cost`)."""
         m = self.metrics
         out = {"voxels": m["voxels"], "bricks": m["bricks"], "components": m["components"],
+               **{k: v for k, v in self.cost().items() if k != "bricks"},
                "snc": round(m["snc"], 4), "seconds": round(self.seconds, 4),
                "valid": self.valid, "warm": self.solver_info["warm"],
                "windows": self.solver_info["windows"], "seed": self.solver_info["seed"],
@@ -140,6 +151,9 @@ class SolveResult:
                  f"{self.solver_info['windows']}, seed {self.solver_info['seed']}: "
                  f"{self.seconds:.2f} s, SNC {m['snc']:.2f}, layout "
                  f"{'valid' if self.valid else 'INVALID'}"]
+        from .cost import describe_cost
+
+        lines.append(describe_cost(self.cost()))
         if "bounds" in m:
             b = m["bounds"]
             lines.append(f"  lower bounds: {plural(b['bricks'], 'brick')} (gap "

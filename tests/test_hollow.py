@@ -641,3 +641,27 @@ def test_slab_supports_fills_around_failing_joints_and_never_adds_a_component():
     assert not added[1:5, :, :2].any()  # floating runs below the empty layer: left out
     validate_layout(vox, out.layout, optional=vox & ~keep)
     assert components(out.layout)[0] <= components(lay)[0]
+
+
+# --- what a builder pays (legocp.cost) ----------------------------------------------------
+
+
+def test_summary_reports_voxels_built_shell_supports_bricks_and_grams():
+    from legocp.cost import builder_cost
+    from legocp.physics import MASS_G
+
+    box = np.ones((10, 10, 6), dtype=bool)
+    solid = solve(box, windows="exact", seed=0, max_windows=5, bounds=False)
+    s = solid.summary()
+    assert s["voxels_built"] == s["shell_voxels"] == int(box.sum())
+    assert s["support_voxels"] == 0
+    grams = sum(MASS_G[tuple(sorted((int(w), int(d))))] for *_, w, d in solid.layout.bricks)
+    assert s["mass_g"] == pytest.approx(grams, abs=0.01)
+    assert "builder pays" in solid.human_summary("box")
+    r = solve_hollow(box, 1, seed=0, max_windows=5, bounds=False)
+    h, s = r.metrics["hollow"], r.summary()
+    assert s["voxels_built"] == h["built_voxels"] == int((r.layout.owner >= 0).sum())
+    assert (s["shell_voxels"], s["support_voxels"]) == (h["shell_voxels"], h["support_voxels"])
+    assert builder_cost(r.layout, h["shell_voxels"])["bricks"] == r.layout.n_bricks
+    assert s["mass_g"] < solid.summary()["mass_g"]  # hollow is lighter
+    json.dumps(s, allow_nan=False)

@@ -223,6 +223,8 @@ def run_job(spec: dict) -> dict:
         "status": "interrupted" if result.interrupted else "ok",
         "seed": spec["run"], "warm": warm, "windows": windows,
         "voxels": m["voxels"], "bricks": m["bricks"], "components": m["components"],
+        # what a builder pays (legocp.cost): voxels built, shell, supports, grams
+        **{f: s[f] for f in ("voxels_built", "shell_voxels", "support_voxels", "mass_g")},
         "snc": m["snc"], "seconds": result.seconds, "warm_seconds": s["warm_seconds"],
         "reassembly_seconds": stats.get("lns_seconds", 0.0) if windows != "none" else 0.0,
         "secondary_count": len(sec), "secondary_bricks": sum(c["bricks"] for c in sec),
