@@ -3,12 +3,14 @@
 Usage::
 
     python experiments/bench_hollow.py [--data DIR] [--models A,B] [--resolutions low,medium]
-        [--ks 1,2,3] [--warm pruned|solid|shell|best] [--interior-windows] [--stable]
+        [--ks 1,2,3] [--objective voxels|bricks] [--warm pruned|solid|shell|best]
+        [--interior-windows] [--stable]
         [--physics-time S] [--stable-time S] [--analysis-time S] [--time-limit S]
         [--seed N] [--out CSV] [--pictures DIR] [--layouts DIR] [--no-solid]
     python experiments/bench_hollow.py --summarize CSV [CSV ...]
 
-For each model, resolution and K: voxels kept (shell + supports), bricks, components,
+For each model, resolution and K: voxels kept (shell + supports; ``built_shell`` their
+ratio to the shell's), bricks, the mass in grams (``mass_g``, :mod:`legocp.cost`), components,
 stable or not and the worst joint utilisation (the force analysis of :mod:`legocp.physics`
 on a table, as every solve runs it: None when undecided in its time), the solve's
 in-process time (``seconds``, without the analysis and bounds; ``wall``: the call with
@@ -48,15 +50,17 @@ from legocp.layout import validate_layout
 from legocp.shell import hollow
 from legocp.solve import solve
 
-# Brickr's hollow mode as issue 11 quotes it: (model, resolution, K) -> (bricks, components)
+# Brickr's hollow mode as issues 11 and 20 quote it: (model, resolution, K) -> (bricks,
+# components); quoted, not re-measured. Issue 20 also quotes kitten medium K=1's time.
+BRICKR_SECONDS = {("kitten", "medium", 1): 148.0}
 BRICKR = {
     ("kitten", "medium", 1): (1479, 28), ("armadillo", "medium", 1): (2148, 1),
     ("kitten", "medium", 2): (1742, 1), ("armadillo", "medium", 2): (2402, 1),
     ("kitten", "low", 2): (347, 1), ("armadillo", "low", 2): (450, 1),
 }
 
-FIELDS = ("model", "resolution", "k", "voxels", "shell", "supports", "kept", "bricks",
-          "components", "stable", "method", "failing", "max_util", "analysis_s",
+FIELDS = ("model", "resolution", "k", "objective", "voxels", "shell", "supports", "kept",
+          "built_shell", "bricks", "mass_g", "solid_mass_g", "components", "stable_search", "stable", "method", "failing", "max_util", "analysis_s",
           "analysis_cpu", "stand_s", "stand_added", "repair", "slabs", "seconds", "wall",
           "cpu", "solid_bricks", "solid_components", "solid_seconds", "saved", "ratio",
           "bound", "bound_solid", "bricks_bound", "brickr_bricks", "brickr_components")
@@ -135,7 +139,8 @@ def summarize(paths) -> None:
 def main(argv=None) -> int:
     ap = parser(__doc__, models="", resolutions="low,medium", seed=0, out=None)
     ap.add_argument("--ks", default="1,2,3")
-    ap.add_argument("--warm", default="pruned")
+    ap.add_argument("--objective", default="voxels", choices=("voxels", "bricks"))
+    ap.add_argument("--warm", default=None, help="default: the objective's")
     ap.add_argument("--interior-windows", action="store_true",
                     help="exact windows that add and drop interior voxels (phase 4)")
     ap.add_argument("--time-limit", type=float, default=None,
@@ -177,6 +182,7 @@ def main(argv=None) -> int:
                 # no bounds in the solve (as for the solid: its bound thread would share
                 # the cores with a search of 0.05 to 0.4 s); the hollow bound after it
                 r = solve_hollow(vox, k, seed=args.seed, warm_mode=args.warm,
+                                 objective=args.objective,
                                  stable=args.stable, bounds=False,
                                  physics=args.analysis_time is None,
                                  physics_time=args.physics_time,
@@ -206,9 +212,14 @@ def main(argv=None) -> int:
                             else None)
                 solid_bricks = None if sol is None else sol.metrics["bricks"]
                 brickr = BRICKR.get((short, res, k), (None, None))
-                row = dict(model=short, resolution=res, k=k, voxels=int(vox.sum()),
+                row = dict(model=short, resolution=res, k=k, objective=args.objective,
+                           voxels=int(vox.sum()),
                            shell=h["shell_voxels"], supports=h["support_voxels"],
-                           kept=h["built_voxels"], bricks=r.metrics["bricks"],
+                           kept=h["built_voxels"],
+                           built_shell=round(h["built_voxels"] / h["shell_voxels"], 3),
+                           bricks=r.metrics["bricks"], mass_g=r.cost()["mass_g"],
+                           solid_mass_g=None if sol is None else sol.cost()["mass_g"],
+                           stable_search=(h.get("stable_search") or {}).get("result"),
                            components=r.metrics["components"], stable=stable,
                            method=method, failing=failing, max_util=util,
                            analysis_s=an_s, analysis_cpu=an_cpu,

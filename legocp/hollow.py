@@ -231,10 +231,21 @@ def connect_columns(labels: np.ndarray, free: np.ndarray, rng=None) -> np.ndarra
     return edges[chosen][:, 2:6]
 
 
-def support_columns(layout: Layout, bricks: np.ndarray, free: np.ndarray) -> np.ndarray:
+def support_columns(layout: Layout, bricks: np.ndarray, free: np.ndarray,
+                    every_cell: bool = False) -> np.ndarray:
     """For each brick in ``bricks`` (row ids), the shortest column of ``free`` cells from
     under one of its cells down to a covered voxel; ``(C, 4)`` rows as
-    :func:`connect_columns` (bricks with no free cell under them get none)."""
+    :func:`connect_columns` (bricks with no free cell under them get none). With
+    ``every_cell``, one column under every cell of the brick that has one: a wall (a
+    *rib*) under a 1xN brick, two under a 2xN, each down to what lies below it.
+
+    >>> lay = Layout.from_bricks((4, 1, 3), [[0, 0, 0, 4, 1], [0, 0, 2, 4, 1]])
+    >>> free = np.zeros((4, 1, 3), bool); free[:, 0, 1] = True
+    >>> support_columns(lay, np.array([1]), free).tolist()
+    [[0, 0, 0, 2]]
+    >>> len(support_columns(lay, np.array([1]), free, every_cell=True))
+    4
+    """
     if not len(bricks):
         return np.zeros((0, 4), dtype=np.int64)
     covered = layout.owner >= 0
@@ -252,6 +263,8 @@ def support_columns(layout: Layout, bricks: np.ndarray, free: np.ndarray) -> np.
     if not ok.any():
         return np.zeros((0, 4), dtype=np.int64)
     row, x, y, z, d = row[ok], x[ok], y[ok], z[ok], d[ok]
+    if every_cell:
+        return np.column_stack([x, y, z - d - 1, z]).astype(np.int64)
     order = np.lexsort((d, row))
     first = np.ones(len(order), dtype=bool)
     first[1:] = row[order][1:] != row[order][:-1]
@@ -499,6 +512,197 @@ def _stability(layout: Layout, support: str, time_limit: float):
     return analyze(layout, support=support, time_limit=time_limit)
 
 
+#: The stand phase's moves, fewest interior voxels first (see :func:`_stand_phase`).
+STAND_MOVES = ("columns", "ribs", "rebond", "slabs", "interior")
+
+
+@dataclass
+class _StandContext:
+    """What the stand phase needs from :func:`solve_hollow`."""
+
+    voxels: np.ndarray
+    shell: np.ndarray
+    interior: np.ndarray
+    support: str
+    analyse: object  # (layout, seconds) -> StabilityReport; counts and times the analyses
+    stand_time: float  # seconds per analysis
+    seed: int
+    workers: int
+    progress: object
+    k: int
+    cost: bool  # the "voxels" objective
+    budget: float  # the search's budget
+    search: bool  # windows "exact"
+    left: object  # (share) -> seconds of the search budget left
+    rebond_time: float  # legocp.stable.make_stable's seconds
+    opts: dict
+
+
+def _failing(report) -> np.ndarray:
+    """Row ids of the bricks a report finds failing: out of balance, or above a failing
+    joint."""
+    j = np.asarray(report.failing_joints, dtype=np.int64)
+    ids = np.concatenate([np.asarray(report.failing_bricks, dtype=np.int64),
+                          np.asarray(report.joint_upper, dtype=np.int64)[j]])
+    return np.unique(ids[ids >= 0])
+
+
+def _fails(report) -> int | None:
+    if report is None or report.stable is None:
+        return None
+    return int(len(report.failing_joints) + len(report.failing_bricks))
+
+
+def _stand_phase(ctx: _StandContext, state: Hollowed):
+    """Make the hollow layout stand on ``ctx.support``; returns ``(state, report, record,
+    interrupted)``.
+
+    One analysis first: a layout that stands costs no more. Otherwise the moves of
+    :data:`STAND_MOVES`, each repeated while it helps, in the order of the interior they
+    add, and all placed where the analysis says the load goes (the failing joints and
+    the bricks above them):
+
+    * ``columns``: under each failing brick, the shortest column of interior voxels down
+      to the covered voxel below (:func:`support_columns`);
+    * ``ribs``: under each failing brick, a column under every cell (a wall, down to what
+      lies below);
+    * ``rebond``: :func:`legocp.stable.make_stable` re-bonds the bricks of the built solid
+      around the failures (no voxel added);
+    * ``slabs``: the interior around the failing joints filled (a few layers, a few studs
+      around) and tiled by the windows into a thick floor bonded to the walls, larger
+      while a round does not help (:data:`SLAB_SIZES`);
+    * ``interior``: the last resort, every interior voxel joined to the layout, tiled.
+
+    Every candidate goes through one rule (``offer``): tiled by a window slice where the
+    move adds many cells, analysed, and kept only when it has no more components and
+    strictly fewer failures, then less overload (:func:`legocp.stable.physics_score`), with
+    a decided answer. Once it stands, one more window slice tiles the supports into larger
+    bricks, kept only if it still stands (the same rule, with "stands and a lower
+    objective"). Where it still fails, :func:`legocp.stable.cannot_stand` on the solid says
+    whether any choice of bricks of the solid could stand (its centre of mass outside its
+    base on a table, too few knobs at a neck): then no interior is added past the ribs,
+    and the record says why.
+
+    The record (``metrics["stable_search"]``): ``result`` (``stable``: stood already,
+    ``repaired``, ``unstable``, ``impossible``, ``undecided``), ``moves`` (kept rounds per
+    move), ``tried``, ``failing_before`` / ``failing_after``, ``bricks_before``,
+    ``support_voxels_before`` (and, filled by the caller, ``bricks_after``,
+    ``support_voxels_after``), ``impossible`` (the solid's verdict), ``seconds``.
+    """
+    from .stable import cannot_stand, make_stable, physics_score
+    from .text import plural
+
+    t0 = time.perf_counter()
+    report = ctx.analyse(state.layout, ctx.stand_time)
+    free = ctx.interior
+    rec = {"support": ctx.support, "result": None, "stable_before": report.stable,
+           "failing_before": _fails(report), "bricks_before": int(state.layout.n_bricks),
+           "support_voxels_before": int((state.solid & free).sum()),
+           "moves": {}, "tried": {}, "rounds": 0, "windows_tried": 0,
+           "windows_accepted": 0, "impossible": [], "columns": 0, "repair": None,
+           "rebond_analyses": 0, "rebond_seconds": 0.0}
+    cur = {"state": state, "report": report}
+    interrupted = False
+
+    def say(text):
+        if ctx.progress:
+            ctx.progress(f"hollow K={ctx.k}: {text}")
+
+    def tile(cand, share):
+        nonlocal interrupted
+        limit = max(ctx.left(1.0), share * ctx.budget) if ctx.search else 0.0
+        out, _, intr = _search(cand, limit, ctx.seed + 7, True, ctx.workers, None,
+                               **ctx.opts)
+        interrupted |= intr
+        return out
+
+    def offer(cand, move, must_stand=False) -> bool:
+        # the one rule: analyse the candidate, keep it when it is better (see above)
+        rec["windows_tried"] += 1
+        rec["tried"][move] = rec["tried"].get(move, 0) + 1
+        if interrupted or cand.objective()[0] > cur["state"].objective()[0]:
+            return False
+        rep = ctx.analyse(cand.layout, ctx.stand_time)
+        if must_stand:
+            better = bool(rep.stable) and \
+                cand.objective(ctx.cost) < cur["state"].objective(ctx.cost)
+        else:
+            better = rep.stable is not None and \
+                physics_score(rep) < physics_score(cur["report"])
+        if not better:
+            say(f"{move} did not help; not kept")
+            return False
+        cur["state"], cur["report"] = cand, rep
+        rec["windows_accepted"] += 1
+        rec["moves"][move] = rec["moves"].get(move, 0) + 1
+        say(f"{move}: {plural(_fails(rep) or 0, 'failure')} left")
+        return True
+
+    def failing() -> bool:
+        return cur["report"].stable is False and not interrupted
+
+    # the solid's own verdict: where no layout of the solid stands, say so
+    if failing():
+        rec["impossible"] = cannot_stand(ctx.voxels, ctx.support)
+    possible = not rec["impossible"]
+    for move, every_cell in (("columns", False), ("ribs", True)):
+        for _ in range(MAX_ROUNDS):
+            if not failing():
+                break
+            st = cur["state"]
+            cols = support_columns(st.layout, _failing(cur["report"]), free & ~st.solid,
+                                   every_cell=every_cell)
+            cand, added = _add_columns(st, cols)
+            if not added or not offer(cand, move):
+                break
+            rec["rounds"] += 1
+            rec["columns"] += len(cols)
+    if failing() and possible:  # re-bond the built solid's bricks around the failures
+        st = cur["state"]
+        reps: list = []
+        t = time.perf_counter()
+        lay, repair = make_stable(
+            st.solid, st.layout, support=ctx.support, seed=ctx.seed, workers=ctx.workers,
+            time_limit=ctx.rebond_time, physics_time=ctx.stand_time,
+            report=cur["report"], reports=reps, progress=ctx.progress)
+        rec["rebond_analyses"] = int(repair.get("analyses", 0))
+        rec["rebond_seconds"] = time.perf_counter() - t
+        rec["repair"] = repair.get("result")
+        rec["tried"]["rebond"] = 1
+        if reps and physics_score(reps[-1]) < physics_score(cur["report"]):
+            rec["moves"]["rebond"] = 1
+        cur["state"], cur["report"] = Hollowed(st.solid, lay), reps[-1]
+    size = 0
+    for _ in range(SLAB_ROUNDS):  # thick floors around the failing joints
+        if not failing() or not possible or size >= len(SLAB_SIZES):
+            break
+        span, margin = SLAB_SIZES[size]
+        st = cur["state"]
+        cand = slab_supports(st, cur["report"], free & ~st.solid, span, margin)
+        if cand is None:
+            break
+        if not offer(tile(cand, SLAB_SHARE), "slabs"):
+            size += 1  # no better: a larger slab from the same layout
+    if failing() and possible:  # the last resort: the whole interior, tiled
+        st = cur["state"]
+        X, Y, Z = st.solid.shape
+        cand = slab_supports(st, cur["report"], free & ~st.solid, Z, max(X, Y))
+        if cand is not None:
+            offer(tile(cand, 1.0), "interior")
+    # tidy: the windows tile the supports into larger bricks, kept if it still stands
+    st = cur["state"]
+    if cur["report"].stable and st.layout.n_bricks > rec["bricks_before"] and ctx.search \
+            and not interrupted:
+        offer(tile(st, 0.0), "tidy", must_stand=True)
+    rep = cur["report"]
+    rec["failing_after"] = _fails(rep)
+    rec["result"] = ("stable" if rec["stable_before"] else "repaired") if rep.stable else \
+        "undecided" if rep.stable is None else "impossible" if rec["impossible"] else \
+        "unstable"
+    rec["seconds"] = round(time.perf_counter() - t0, 3)
+    return cur["state"], rep, rec, interrupted
+
+
 def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
                  support: str = "table", physics: bool = True,
                  objective: str = "voxels", warm_mode: str | None = None,
@@ -682,40 +886,6 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
             limit = max(limit, min(CONNECT_EXTENSION * budget, budget + CONNECT_EXTRA_SECONDS))
         state, _, interrupted = _search(state, limit, seed, False, workers, progress, **opts)
 
-    # 3. stand: columns under failing bricks, while the analysis finds fewer failures
-    report = None
-
-    def stand(state, rounds, columns_added):
-        # ``report`` is always the current state's analysis. Columns are kept only when
-        # they leave strictly fewer failures (then less overload) and a decided answer:
-        # under many failing bricks they add bricks by the thousand (armadillo high: 3,662
-        # for nothing) and a bigger layout may be undecided where the smaller was not.
-        from .stable import physics_score
-
-        nonlocal report
-        report = analyse(state.layout, stand_time)
-        for _ in range(MAX_ROUNDS):
-            if report.stable is not False:  # stable, or undecided in the time
-                break
-            failing = np.unique(np.concatenate([
-                report.failing_bricks,
-                report.joint_upper[report.failing_joints]])).astype(np.int64)
-            cols = support_columns(state.layout, failing, free_mask & ~state.solid)
-            cand, added = _add_columns(state, cols)
-            if not added:
-                break
-            rep = analyse(cand.layout, stand_time)
-            if rep.stable is None or physics_score(rep) >= physics_score(report):
-                if progress:
-                    progress(f"hollow K={k}: {len(cols)} columns under failing bricks "
-                             "did not help; not kept")
-                break
-            state, report = cand, rep
-            rounds, columns_added = rounds + 1, columns_added + len(cols)
-            if progress:
-                progress(f"hollow K={k}: {len(cols)} columns under failing bricks")
-        return state, rounds, columns_added
-
     # 4. bricks, as without ``stable``; with it, one more slice is kept for after the
     # stand phase (the windows tile the columns it adds into larger bricks).
     slices = max(1, SLICES - 1)
@@ -736,69 +906,25 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
             state, dropped = prune_supports(state, shell, rng)
             pruned += dropped
 
-    # 3. stand, on the final bricks: the analyses are the expensive part (seconds each at
-    # medium; an analysis of the layout before the brick search would be thrown away), so
-    # a layout that stands costs one. Unstable: columns under the failing bricks, analysed
-    # again; then one window slice (without pruning, which would take the columns back)
-    # and its analysis, kept only if it still stands. Where no column helps, the bricks
-    # are re-bonded on the built solid (legocp.stable.make_stable).
-    repair: dict = {}
-    slabs = 0  # slab rounds kept
-    bricks_before = None  # bricks when the stand phase began
+    # 4. stand (``stable``), on the final bricks: the analyses are the expensive part
+    # (seconds each at medium; an analysis of the layout before the brick search would be
+    # thrown away), so a layout that stands costs one. See _stand_phase.
+    report = None
+    stand_record = None
     if stable and not interrupted:
-        bricks_before = state.layout.n_bricks
-        state, rounds, columns_added = stand(state, rounds, columns_added)
-        if report.stable and state.layout.n_bricks > bricks_before and search:
-            cand, _, interrupted = _search(state, left(1.0), seed + slices, True, workers,
-                                           progress, **opts)
-            if not interrupted and cand.objective(cost) < state.objective(cost):
-                rep = analyse(cand.layout, stand_time)
-                if rep.stable:
-                    state, report = cand, rep
-        elif report.stable is False and not interrupted:
-            from .stable import STABLE_SECONDS, make_stable, physics_score
-            from .text import plural
+        from .stable import STABLE_SECONDS
 
-            reps: list = []
-            lay, repair = make_stable(
-                state.solid, state.layout, support=support, seed=seed, workers=workers,
-                time_limit=STABLE_SECONDS if stable_time is None else float(stable_time),
-                physics_time=stand_time, report=report, reports=reps, progress=progress)
-            analyses += int(repair.get("analyses", 0))
-            stand_seconds += float(repair.get("seconds", 0.0))
-            state, report = Hollowed(state.solid, lay), reps[-1]
-            # Slabs: where re-bonding did not do it either, the interior around the
-            # failing joints is filled (a few layers, a few studs around their bricks) and
-            # the windows tile it: the hanging part then rests on a thick floor bonded to
-            # the walls (kitten high K=2: 14 failing joints -> stable, +770 bricks).
-            # rounds grow the slab while a round does not help (a round that helps
-            # starts the next from its layout at the same size)
-            size = 0
-            for _ in range(SLAB_ROUNDS):
-                if report.stable is not False or interrupted or size >= len(SLAB_SIZES):
-                    break
-                t = time.perf_counter()
-                span, margin = SLAB_SIZES[size]
-                cand = slab_supports(state, report, free_mask & ~state.solid, span, margin)
-                if cand is None:
-                    break
-                cand, _, interrupted = _search(cand, max(left(1.0), SLAB_SHARE * budget),
-                                               seed + 7, True, workers, progress, **opts)
-                stand_seconds += time.perf_counter() - t
-                if interrupted:
-                    break
-                rep = None
-                if cand.objective()[0] <= state.objective()[0]:
-                    rep = analyse(cand.layout, stand_time)
-                if rep is None or rep.stable is None \
-                        or physics_score(rep) >= physics_score(report):
-                    size += 1  # no better: a larger slab from the same layout
-                    continue
-                slabs += 1
-                state, report = cand, rep
-                if progress:
-                    progress(f"hollow K={k}: slabs under failing joints: "
-                             f"{plural(len(rep.failing_joints), 'joint')} failing")
+        stand_budget = STABLE_SECONDS if stable_time is None else float(stable_time)
+        ctx = _StandContext(voxels=voxels, shell=shell, interior=interior, support=support,
+                            analyse=analyse, stand_time=stand_time, seed=seed,
+                            workers=workers, progress=progress, k=k, cost=cost,
+                            budget=budget, search=search, left=left,
+                            rebond_time=stand_budget, opts=opts)
+        state, report, stand_record, interrupted = _stand_phase(ctx, state)
+        rounds += stand_record["rounds"]
+        columns_added += stand_record["columns"]
+        analyses += stand_record["rebond_analyses"]
+        stand_seconds = stand_record["seconds"]
     seconds = time.perf_counter() - t0
     if report is None and physics and not interrupted:  # the solve's analysis
         from .solve import physics_budget
@@ -825,11 +951,19 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         else round(float(report.max_utilisation), 4),
         "failing_bricks": None if report is None else int(len(report.failing_bricks)),
         "analyses": analyses, "stand_seconds": round(stand_seconds, 3),
-        "repair": repair.get("result"), "slabs": slabs,
-        "stand_bricks_added": None if bricks_before is None
-        else int(state.layout.n_bricks - bricks_before),
+        "repair": None if stand_record is None else stand_record["repair"],
+        "slabs": 0 if stand_record is None else stand_record["moves"].get("slabs", 0),
+        "stand_bricks_added": None if stand_record is None
+        else int(state.layout.n_bricks - stand_record["bricks_before"]),
     }
     metrics["seconds"] = seconds
+    if stand_record is not None:  # the stand phase's outcome, as a solid's --stable has
+        stand_record.update(bricks_after=int(state.layout.n_bricks),
+                            support_voxels_after=used,
+                            stable_after=metrics["hollow"]["stable"])
+        metrics["hollow"]["stable_search"] = metrics["stable_search"] = {
+            f: v for f, v in stand_record.items()
+            if f not in ("rebond_analyses", "rebond_seconds", "columns", "repair")}
     if report is not None:
         metrics["physics"] = report.record(state.layout.bricks)
     info = {"name": "legocp", "version": __version__, "warm": "op", "windows": windows,

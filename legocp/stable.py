@@ -595,6 +595,10 @@ def describe_search(stats: dict) -> str:
             f"{plural(stats['bricks_after'], 'brick')}, windows {stats['windows_accepted']}/"
             f"{stats['windows_tried']} accepted in {plural(stats['rounds'], 'round')}, "
             f"{stats['seconds']:.2f} s")
+    if "support_voxels_after" in stats:  # a hollow model's stand phase (legocp.hollow)
+        moves = ", ".join(f"{m} {n}" for m, n in stats.get("moves", {}).items())
+        line += (f"; support voxels {stats['support_voxels_before']} -> "
+                 f"{stats['support_voxels_after']}" + (f" (kept: {moves})" if moves else ""))
     for r in stats.get("impossible", [])[:3]:
         line += f"; voxel island {r['island']} ({r['voxels']} voxels): {r['reason']}"
     return line

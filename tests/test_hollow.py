@@ -665,3 +665,42 @@ def test_summary_reports_voxels_built_shell_supports_bricks_and_grams():
     assert builder_cost(r.layout, h["shell_voxels"])["bricks"] == r.layout.n_bricks
     assert s["mass_g"] < solid.summary()["mass_g"]  # hollow is lighter
     json.dumps(s, allow_nan=False)
+
+
+# --- the stand phase's record and the solid's verdict --------------------------------------
+
+
+def test_stand_phase_records_its_outcome_like_a_solid_stable_search():
+    box = np.ones((18, 18, 4), dtype=bool)
+    r = solve_hollow(box, 1, seed=0, max_windows=20, bounds=False, stable=True)
+    _check(box, 1, r)
+    rec = r.metrics["stable_search"]
+    assert r.metrics["hollow"]["stable_search"] == rec
+    assert rec["result"] in ("stable", "repaired") and rec["stable_after"] is True
+    assert rec["failing_after"] == 0 and rec["bricks_after"] == r.layout.n_bricks
+    assert rec["support_voxels_after"] == r.metrics["hollow"]["support_voxels"]
+    assert set(rec["moves"]) <= set(("columns", "ribs", "rebond", "slabs", "interior",
+                                     "tidy"))
+    assert r.summary()["stable_search"]["result"] == rec["result"]
+    json.dumps(r.summary(), allow_nan=False)
+    from legocp.stable import describe_search
+
+    assert "stable search" in describe_search(rec)
+
+
+def test_a_shape_no_layout_can_stand_says_why_and_adds_no_interior():
+    """A 1x1 post under a 12-stud arm, all on one side: its centre of mass lies outside its
+    base on a table whatever the bricks (legocp.stable.cannot_stand); the stand phase says
+    so (result impossible) and does not fill the interior."""
+    vox = np.zeros((12, 3, 4), dtype=bool)
+    vox[0, :, :] = True
+    vox[:, :, 3] = True
+    vox[0, 0, 0] = vox[0, 2, 0] = False
+    vox[0, 1, 0] = True  # a one-stud foot under a wide arm
+    r = solve_hollow(vox, 1, seed=0, max_windows=5, bounds=False, stable=True,
+                     stable_time=2)
+    _check(vox, 1, r)
+    rec = r.metrics["stable_search"]
+    assert rec["result"] == "impossible" and rec["impossible"]
+    assert "centre of mass" in rec["impossible"][0]["reason"]
+    assert "interior" not in rec["tried"] and "slabs" not in rec["tried"]
