@@ -341,6 +341,35 @@ def test_cli_hollow_stable_supports_a_wide_flat_roof(tmp_path, capsys):
     assert analyze(layout, support="table").stable
 
 
+def test_cli_stable_that_cannot_stand_exits_with_its_own_code(tmp_path, capsys):
+    """A one-stud foot under a wide arm: no layout stands on a table. ``--stable`` says why
+    in the JSON (stable_search "impossible") and exits EXIT_UNSTABLE (5), not 0; without
+    ``--stable`` the same layout is a success (0)."""
+    from legocp.cli import EXIT_OK, EXIT_UNSTABLE, main
+
+    vox = np.zeros((12, 3, 5), dtype=bool)
+    vox[0, 1, :] = True  # a one-stud post
+    vox[:, :, 3:] = True  # under a 12 x 3 arm two layers thick
+    src = tmp_path / "arm.npy"
+    np.save(src, vox)
+    args = ["solve", str(src), "--hollow", "1", "--max-windows", "5", "--no-bounds",
+            "--quiet", "--json"]
+    assert main(args + ["--stable", "--stable-time", "2"]) == EXIT_UNSTABLE
+    captured = capsys.readouterr()
+    line = json.loads(captured.out.strip().splitlines()[-1])
+    assert line["components"] == 1 and line["stable"] is False
+    assert line["stable_search"]["result"] == "impossible"
+    assert "does not stand" in captured.err
+    assert main(args) == EXIT_OK
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["hollow"]["objective"] == "voxels" and "mass_g" in line
+    args[args.index("--hollow") + 2:args.index("--hollow") + 2] = ["--hollow-objective",
+                                                                   "bricks"]
+    assert main(args) == EXIT_OK
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["hollow"][
+        "objective"] == "bricks"
+
+
 # --- the hollow brick bound (legocp.bounds, optional=) -------------------------------------
 
 
@@ -692,11 +721,9 @@ def test_a_shape_no_layout_can_stand_says_why_and_adds_no_interior():
     """A 1x1 post under a 12-stud arm, all on one side: its centre of mass lies outside its
     base on a table whatever the bricks (legocp.stable.cannot_stand); the stand phase says
     so (result impossible) and does not fill the interior."""
-    vox = np.zeros((12, 3, 4), dtype=bool)
-    vox[0, :, :] = True
-    vox[:, :, 3] = True
-    vox[0, 0, 0] = vox[0, 2, 0] = False
-    vox[0, 1, 0] = True  # a one-stud foot under a wide arm
+    vox = np.zeros((12, 3, 5), dtype=bool)
+    vox[0, 1, :] = True  # a one-stud post
+    vox[:, :, 3:] = True  # under a 12 x 3 arm two layers thick
     r = solve_hollow(vox, 1, seed=0, max_windows=5, bounds=False, stable=True,
                      stable_time=2)
     _check(vox, 1, r)

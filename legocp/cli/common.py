@@ -17,6 +17,9 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_DISCONNECTED = 3
 EXIT_UNBUILDABLE = 4
+#: ``legocp solve --stable``: one connected component, but the layout does not stand on
+#: ``--support`` (or the analysis could not decide in its time).
+EXIT_UNSTABLE = 5
 EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141
 #: ``legocp verify``: the certificate does not check out.

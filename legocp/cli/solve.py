@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from .common import (EXIT_DISCONNECTED, EXIT_INTERRUPTED, EXIT_OK, EXIT_UNBUILDABLE,
+                     EXIT_UNSTABLE,
                      Progress, UserError, check_outputs)
 from .inputs import default_model, load_input_source
 from .options import (LDRAW_PATH, PNG_PATH, add_colour_options, add_json,
@@ -95,12 +96,19 @@ def add(p: argparse.ArgumentParser) -> None:
                    help="build the shell of thickness K (every voxel within K cells of an "
                         "empty one, Brickr's pre-hollowing) and only the interior voxels "
                         "it needs as supports")
+    g.add_argument("--hollow-objective", choices=["voxels", "bricks"], default="voxels",
+                   help="with --hollow: 'voxels' (default) minimises (components, "
+                        "stability failures, voxels built, bricks): the interior is "
+                        "support only, used where connectivity or stability needs it; "
+                        "'bricks' minimises (components, stability failures, bricks), "
+                        "supports free")
     g.add_argument("--hollow-warm", choices=["pruned", "solid", "shell", "best"],
-                   default="pruned",
+                   default=None,
                    help="with --hollow: the solid solved then pruned (fewest bricks "
                         "measured on BRICKS), OP on the solid then hollowed, OP on the "
                         "shell alone (fewest voxels), or solid and shell, the better after "
-                        "connecting (default: pruned)")
+                        "connecting (default: shell for --hollow-objective voxels, "
+                        "pruned for bricks)")
     g.add_argument("--hollow-interior-windows", action="store_true",
                    help="with --hollow: exact windows that may add and drop interior "
                         "voxels in the brick search (legocp.exact.optional; measured no "
@@ -185,6 +193,7 @@ def _hollow_solver(args):
         return solve_hollow(voxels, args.hollow, stable=args.stable,
                             support=physics or "table", physics=physics is not None,
                             physics_time=physics_time, warm_mode=args.hollow_warm,
+                            objective=args.hollow_objective,
                             interior_windows=getattr(args, "hollow_interior_windows", False),
                             stable_time=getattr(args, "stable_time", None),
                             windows=windows, **options)
@@ -284,6 +293,12 @@ def run(args) -> int:
               file=sys.stderr)
         return EXIT_INTERRUPTED
     if result.metrics["components"] == 1:
+        if args.stable and not result.metrics.get("physics", {}).get("stable"):
+            # --stable asked for a layout that stands: one that does not (or undecided)
+            # is not a success
+            print("legocp solve: --stable: the layout does not stand on "
+                  f"--support {args.support}", file=sys.stderr)
+            return EXIT_UNSTABLE
         return EXIT_OK
     return EXIT_UNBUILDABLE if result.metrics.get("bounds", {}).get("unavoidable") \
         else EXIT_DISCONNECTED
