@@ -515,6 +515,14 @@ def _stability(layout: Layout, support: str, time_limit: float):
 #: The stand phase's moves, fewest interior voxels first (see :func:`_stand_phase`).
 STAND_MOVES = ("columns", "ribs", "rebond", "slabs", "interior")
 
+#: Share of the search budget (at least) of the window slice that tiles a round of
+#: columns or ribs before its analysis.
+TILE_SHARE = 0.25
+
+#: The last resort's analysis (the whole interior built: the most bricks) gets this many
+#: times an analysis's seconds.
+INTERIOR_ANALYSIS_FACTOR = 3.0
+
 
 @dataclass
 class _StandContext:
@@ -565,7 +573,8 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     * ``columns``: under each failing brick, the shortest column of interior voxels down
       to the covered voxel below (:func:`support_columns`);
     * ``ribs``: under each failing brick, a column under every cell (a wall, down to what
-      lies below);
+      lies below); columns and ribs are tiled by a window slice (:data:`TILE_SHARE`)
+      before their analysis, so they bond to the walls;
     * ``rebond``: :func:`legocp.stable.make_stable` re-bonds the bricks of the built solid
       around the failures (no voxel added);
     * ``slabs``: the interior around the failing joints filled (a few layers, a few studs
@@ -616,13 +625,13 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
         interrupted |= intr
         return out
 
-    def offer(cand, move, must_stand=False) -> bool:
+    def offer(cand, move, must_stand=False, analysis_time=None) -> bool:
         # the one rule: analyse the candidate, keep it when it is better (see above)
         rec["windows_tried"] += 1
         rec["tried"][move] = rec["tried"].get(move, 0) + 1
         if interrupted or cand.objective()[0] > cur["state"].objective()[0]:
             return False
-        rep = ctx.analyse(cand.layout, ctx.stand_time)
+        rep = ctx.analyse(cand.layout, analysis_time or ctx.stand_time)
         if must_stand:
             better = bool(rep.stable) and \
                 cand.objective(ctx.cost) < cur["state"].objective(ctx.cost)
@@ -653,7 +662,8 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
             cols = support_columns(st.layout, _failing(cur["report"]), free & ~st.solid,
                                    every_cell=every_cell)
             cand, added = _add_columns(st, cols)
-            if not added or not offer(cand, move):
+            # tiled before the analysis: a stack of 1x1 bricks holds one knob a joint
+            if not added or not offer(tile(cand, TILE_SHARE), move):
                 break
             rec["rounds"] += 1
             rec["columns"] += len(cols)
@@ -688,7 +698,8 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
         X, Y, Z = st.solid.shape
         cand = slab_supports(st, cur["report"], free & ~st.solid, Z, max(X, Y))
         if cand is not None:
-            offer(tile(cand, 1.0), "interior")
+            offer(tile(cand, 1.0), "interior",
+                  analysis_time=INTERIOR_ANALYSIS_FACTOR * ctx.stand_time)
     # tidy: the windows tile the supports into larger bricks, kept if it still stands
     st = cur["state"]
     if cur["report"].stable and st.layout.n_bricks > rec["bricks_before"] and ctx.search \
