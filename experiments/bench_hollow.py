@@ -66,6 +66,53 @@ FIELDS = ("model", "resolution", "k", "objective", "voxels", "shell", "supports"
           "bound", "bound_solid", "bricks_bound", "brickr_bricks", "brickr_components")
 
 
+def cost_tables(paths) -> None:
+    """Print, per resolution and K, what a builder pays (markdown): voxels built against
+    the shell's, bricks and grams against the solid layout's, stability and the stand
+    phase's outcome, time; and one line per model where Brickr's hollow figures are quoted."""
+    import statistics as st
+
+    rows = [r for p in paths for r in csv.DictReader(open(p))]
+    print("| res | K | runs | 1 component | stable | stand phase results | built / shell "
+          "median (max) | runs <= 1.15 | bricks / solid | mass / solid | s median (max) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    from collections import Counter
+
+    for res in ("low", "medium", "high"):
+        for k in ("1", "2", "3"):
+            g = [r for r in rows if r["resolution"] == res and r["k"] == k]
+            if not g:
+                continue
+            bs = [float(r["built_shell"]) for r in g]
+            br = [int(r["bricks"]) / int(r["solid_bricks"]) for r in g if r.get("solid_bricks")]
+            ms = [float(r["mass_g"]) / float(r["solid_mass_g"]) for r in g
+                  if r.get("solid_mass_g")]
+            sec = [float(r["seconds"]) for r in g]
+            res_c = Counter(r.get("stable_search") or "-" for r in g)
+            print(f"| {res} | {k} | {len(g)} | {sum(r['components'] == '1' for r in g)} | "
+                  f"{sum(r['stable'] == 'True' for r in g)} | "
+                  + ", ".join(f"{m} {c}" for m, c in res_c.most_common()) + " | "
+                  f"{st.median(bs):.3f} ({max(bs):.3f}) | {sum(b <= 1.15 for b in bs)} | "
+                  + (f"{st.mean(br):.3f} | " if br else "- | ")
+                  + (f"{st.mean(ms):.3f} | " if ms else "- | ")
+                  + f"{st.median(sec):.2f} ({max(sec):.2f}) |")
+    print()
+    print("| model | res | K | shell | built | bricks | mass g | components | stable | "
+          "stand phase | s | Brickr bricks (quoted) | Brickr s (quoted) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        key = (r["model"], r["resolution"], int(r["k"]))
+        if r["resolution"] == "high" or key in BRICKR:
+            b = BRICKR.get(key, (None, None))
+            print(f"| {r['model']} | {r['resolution']} | {r['k']} | {r['shell']} | "
+                  f"{r['kept']} | {r['bricks']} | {r['mass_g']} | {r['components']} | "
+                  f"{r['stable']} | {r.get('stable_search') or '-'} | {r['seconds']} | "
+                  f"{b[0] if b[0] else '-'}"
+                  + (f" ({b[1]} components)" if b[1] and b[1] != 1 else "") + " | "
+                  f"{BRICKR_SECONDS.get(key, '-')} |")
+    print()
+
+
 def summarize(paths) -> None:
     """Print the per resolution and K tables (markdown) of the CSV files ``paths``."""
     import statistics as st
@@ -165,7 +212,10 @@ def main(argv=None) -> int:
                     help="folder for cut-open pictures (supports orange) of every run")
     args = ap.parse_args(argv)
     if args.summarize:
-        summarize(args.summarize)
+        if "objective" in open(args.summarize[0]).readline():  # the cost columns
+            cost_tables(args.summarize)
+        else:
+            summarize(args.summarize)
         return 0
     rows = []
     print(" | ".join(FIELDS))

@@ -127,6 +127,10 @@ SLAB_MARGIN = 8
 #: does not lower the failures (kitten high: one joint left after the first size).
 SLAB_SIZES = ((SLAB_SPAN, SLAB_MARGIN), (2, 16), (3, 32))
 
+#: Share of the search budget the connect windows get on the bare shell before any
+#: column (objective ``"voxels"``).
+CONNECT_FIRST_SHARE = 0.3
+
 #: Slices of the brick search (each followed by pruning, and with ``stable`` by an
 #: analysis); one fewer without ``stable``. Every slice restarts the window search, which
 #: costs about a second at 125k voxels.
@@ -863,7 +867,12 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         state = starts[0][1]
     free_mask = interior  # cells a support may take: unused interior
 
-    # 2. connect: columns along a minimum spanning forest, then the connect windows
+    # 2. connect: under "voxels", first the connect windows on the shell alone (they join
+    # components without a voxel); then columns along a minimum spanning forest for what
+    # is left, then the connect windows again
+    if cost and search and not interrupted and state.objective()[0] > 1:
+        state, _, interrupted = _search(state, left(CONNECT_FIRST_SHARE), seed, False,
+                                        workers, progress, **opts)
     while not interrupted and rounds < MAX_ROUNDS:
         n_comp = state.objective()[0]
         if n_comp <= 1:
