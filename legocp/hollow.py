@@ -584,7 +584,9 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     * ``slabs``: the interior around the failing joints filled (a few layers, a few studs
       around) and tiled by the windows into a thick floor bonded to the walls, larger
       while a round does not help (:data:`SLAB_SIZES`);
-    * ``interior``: the last resort, every interior voxel joined to the layout, tiled.
+    * ``interior``: the last resort, every interior voxel joined to the layout, tiled,
+      then re-bonded again where it still fails (its analyses get
+      :data:`INTERIOR_ANALYSIS_FACTOR` times the time: the most bricks).
 
     Every candidate goes through one rule (``offer``): tiled by a window slice where the
     move adds many cells, analysed, and kept only when it has no more components and
@@ -671,21 +673,25 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
                 break
             rec["rounds"] += 1
             rec["columns"] += len(cols)
-    if failing() and possible:  # re-bond the built solid's bricks around the failures
+    def rebond(analysis_time=None):
+        # re-bond the built solid's bricks around the failures (legocp.stable)
         st = cur["state"]
         reps: list = []
         t = time.perf_counter()
         lay, repair = make_stable(
             st.solid, st.layout, support=ctx.support, seed=ctx.seed, workers=ctx.workers,
-            time_limit=ctx.rebond_time, physics_time=ctx.stand_time,
+            time_limit=ctx.rebond_time, physics_time=analysis_time or ctx.stand_time,
             report=cur["report"], reports=reps, progress=ctx.progress)
-        rec["rebond_analyses"] = int(repair.get("analyses", 0))
-        rec["rebond_seconds"] = time.perf_counter() - t
+        rec["rebond_analyses"] += int(repair.get("analyses", 0))
+        rec["rebond_seconds"] += time.perf_counter() - t
         rec["repair"] = repair.get("result")
-        rec["tried"]["rebond"] = 1
+        rec["tried"]["rebond"] = rec["tried"].get("rebond", 0) + 1
         if reps and physics_score(reps[-1]) < physics_score(cur["report"]):
-            rec["moves"]["rebond"] = 1
+            rec["moves"]["rebond"] = rec["moves"].get("rebond", 0) + 1
         cur["state"], cur["report"] = Hollowed(st.solid, lay), reps[-1]
+
+    if failing() and possible:
+        rebond()
     size = 0
     for _ in range(SLAB_ROUNDS):  # thick floors around the failing joints
         if not failing() or not possible or size >= len(SLAB_SIZES):
@@ -701,9 +707,11 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
         st = cur["state"]
         X, Y, Z = st.solid.shape
         cand = slab_supports(st, cur["report"], free & ~st.solid, Z, max(X, Y))
-        if cand is not None:
-            offer(tile(cand, 1.0), "interior",
-                  analysis_time=INTERIOR_ANALYSIS_FACTOR * ctx.stand_time)
+        if cand is not None and offer(tile(cand, 1.0), "interior",
+                                      analysis_time=INTERIOR_ANALYSIS_FACTOR * ctx.stand_time) \
+                and failing():
+            # what is left on the built interior: a weak bond or two
+            rebond(INTERIOR_ANALYSIS_FACTOR * ctx.stand_time)
     # tidy: the windows tile the supports into larger bricks, kept if it still stands
     st = cur["state"]
     if cur["report"].stable and st.layout.n_bricks > rec["bricks_before"] and ctx.search \
