@@ -131,6 +131,11 @@ SLAB_SIZES = ((SLAB_SPAN, SLAB_MARGIN), (2, 16), (3, 32))
 #: column (objective ``"voxels"``).
 CONNECT_FIRST_SHARE = 0.3
 
+#: The connect fallback of objective ``"voxels"``: the interior within this many layers
+#: and studs of the detached components' bricks is made available (before all of it).
+NEAR_SPAN = 2
+NEAR_MARGIN = 4
+
 #: Slices of the brick search (each followed by pruning, and with ``stable`` by an
 #: analysis); one fewer without ``stable``. Every slice restarts the window search, which
 #: costs about a second at 125k voxels.
@@ -897,11 +902,38 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     # What no column joins goes to the connect windows, with the extension a solid solve
     # gets under the automatic budget (components come first); if that fails, every
     # interior voxel is made available (as 1x1 bricks) and the windows try again: the
-    # pruning of phase 3 takes back what is not needed.
-    for fallback in (False, True):
+    # pruning of phase 3 takes back what is not needed. Under "voxels", before that, the
+    # exact windows choose interior voxels themselves, each at its cost
+    # (legocp.exact.optional): only those that join components.
+    for fallback in (False, "optional", "near", True) if cost else (False, True):
         if not search or interrupted or state.objective()[0] <= 1:
             break
-        if fallback:
+        if fallback == "optional":
+            if progress:
+                progress(f"hollow K={k}: windows that choose interior voxels")
+            state, _, interrupted = _search(
+                state, max(left(0.5), 0.5 * budget), seed + 1, False, workers, progress,
+                optional=(voxels, interior), voxel_cost=True,
+                **{"window_time": 0.25, **opts})
+            continue
+        if fallback == "near":  # the interior around the smaller components only
+            from types import SimpleNamespace
+
+            from .graphs import components as brick_components
+
+            _, lab = brick_components(state.layout)
+            main = np.bincount(lab).argmax()
+            none = np.zeros(0, dtype=np.int64)
+            near = SimpleNamespace(failing_joints=none, joint_lower=none, joint_upper=none,
+                                   failing_bricks=np.flatnonzero(lab != main))
+            cand = slab_supports(state, near, interior & ~state.solid, NEAR_SPAN, NEAR_MARGIN)
+            if cand is None:
+                continue
+            state = cand
+            if progress:
+                progress(f"hollow K={k}: the interior near the detached components made "
+                         "available")
+        if fallback is True:
             free = np.argwhere(interior & ~state.solid)
             state, added = _add_columns(state, np.column_stack(
                 [free[:, :2], free[:, 2] - 1, free[:, 2] + 1]))
