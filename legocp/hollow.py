@@ -24,7 +24,9 @@ the exact windows choose optional voxels themselves, each at its cost under
    alone (far fewer voxels kept, but thin walls take small bricks); ``"best"`` runs
    ``"solid"`` and ``"shell"`` and keeps the one better in (components, bricks) after
    the first connecting search.
-2. **Connect**: while the layout has several components, the cheapest *columns* of
+2. **Connect**: under ``"voxels"``, the connect windows first join what they can of the
+   bare shell (no voxel added, :data:`CONNECT_FIRST_SHARE` of the budget). Then, while the
+   layout has several components, the cheapest *columns* of
    interior voxels join them: a column is a vertical run of unused interior cells between
    two covered voxels of different components in the same (x, y) stack. Components are
    joined along a minimum spanning tree of those columns, weighted by their length in
@@ -32,25 +34,25 @@ the exact windows choose optional voxels themselves, each at its cost under
    stack of 1x1 bricks, which is attached to both ends by construction: the layout is
    then connected wherever a column exists, before any search. Components that no column
    reaches are left to the solid search's connect windows (with the extension a solid
-   solve gets under the automatic budget); if they stay apart, every interior voxel is
-   made available and the windows try again (phase 3 prunes what is not needed).
+   solve gets under the automatic budget); under ``"voxels"`` then to exact windows that
+   choose interior voxels at their cost, then the interior near the detached components
+   is made available (:data:`NEAR_SPAN`, :data:`NEAR_MARGIN`); if they stay apart, every
+   interior voxel is made available and the windows try again (phase 3 prunes what is
+   not needed).
 3. **Bricks**: :func:`legocp.lns.exact_lns` on the built solid, in two slices. Its
    windows accept only answers no worse in (components, bricks), so connectivity is never
    lost. After each slice, bricks wholly inside the interior whose removal keeps the
    component count are dropped (:func:`prune_supports`): supports the model turned out
    not to need, and a brick saved each; the built solid shrinks with them.
-4. **Stand** (``stable``), on the final bricks: the force analysis of
-   :mod:`legocp.physics` on a table (the expensive part: seconds at medium, so a layout
-   that stands costs one analysis); under each failing brick, a column down to the
-   covered voxel below through unused interior cells, shortest first, kept while each
-   round leaves strictly fewer failures (and a decided answer); then one more window
-   slice (a third of the budget, kept for it) that tiles the columns into larger
-   bricks, kept only if it still stands. Where no column helps,
-   :func:`legocp.stable.make_stable` re-bonds the bricks of the built solid around the
-   failures; where that does not do it either, :func:`slab_supports` fills the interior
-   around the failing joints (a few layers, a few studs around) and the windows tile it
-   into a thick floor bonded to the walls, kept while each round leaves fewer failures
-   (a round that does not is retried with a larger slab, :data:`SLAB_SIZES`).
+4. **Stand** (``stable``), on the final bricks (:func:`_stand_phase`): the force
+   analysis of :mod:`legocp.physics` on a table (the expensive part: seconds at medium,
+   so a layout that stands costs one analysis); where it fails, the supports builders
+   use, placed where the analysis says the load goes, fewest interior voxels first
+   (:data:`STAND_MOVES`): columns and ribs (walls) under the failing bricks down to what
+   lies below, re-bonding (:func:`legocp.stable.make_stable`), slabs (a thick floor
+   around the failing joints, :func:`slab_supports`), and the whole interior as the last
+   resort; one rule keeps a candidate (fewer failures, decided), and the solid's own
+   verdict (:func:`legocp.stable.cannot_stand`) says where no layout stands.
 
 With ``interior_windows``, phase 3 runs on the whole solid with the interior optional
 (``exact_lns(voxels, layout, optional=interior, voxel_cost=...)``): its exact windows
