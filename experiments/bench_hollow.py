@@ -74,8 +74,9 @@ def cost_tables(paths) -> None:
 
     rows = [r for p in paths for r in csv.DictReader(open(p))]
     print("| res | K | runs | 1 component | stable | stand phase results | built / shell "
-          "median (max) | runs <= 1.15 | bricks / solid | mass / solid | s median (max) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "median (max) | runs <= 1.15 | bricks / solid | mass / solid | s median (max) | "
+          "CPU s median |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     from collections import Counter
 
     for res in ("low", "medium", "high"):
@@ -88,6 +89,7 @@ def cost_tables(paths) -> None:
             ms = [float(r["mass_g"]) / float(r["solid_mass_g"]) for r in g
                   if r.get("solid_mass_g")]
             sec = [float(r["seconds"]) for r in g]
+            cpu = [float(r["cpu"]) for r in g]
             res_c = Counter(r.get("stable_search") or "-" for r in g)
             print(f"| {res} | {k} | {len(g)} | {sum(r['components'] == '1' for r in g)} | "
                   f"{sum(r['stable'] == 'True' for r in g)} | "
@@ -95,18 +97,22 @@ def cost_tables(paths) -> None:
                   f"{st.median(bs):.3f} ({max(bs):.3f}) | {sum(b <= 1.15 for b in bs)} | "
                   + (f"{st.mean(br):.3f} | " if br else "- | ")
                   + (f"{st.mean(ms):.3f} | " if ms else "- | ")
-                  + f"{st.median(sec):.2f} ({max(sec):.2f}) |")
+                  + f"{st.median(sec):.2f} ({max(sec):.2f}) | {st.median(cpu):.2f} |")
     print()
-    print("| model | res | K | shell | built | bricks | mass g | components | stable | "
-          "stand phase | s | Brickr bricks (quoted) | Brickr s (quoted) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| model | res | K | shell | built | bricks | mass g | solid bricks | solid mass g | "
+          "components | stable | stand phase | s | CPU s | Brickr bricks (quoted) | "
+          "Brickr s (quoted) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         key = (r["model"], r["resolution"], int(r["k"]))
         if r["resolution"] == "high" or key in BRICKR:
             b = BRICKR.get(key, (None, None))
             print(f"| {r['model']} | {r['resolution']} | {r['k']} | {r['shell']} | "
-                  f"{r['kept']} | {r['bricks']} | {r['mass_g']} | {r['components']} | "
+                  f"{r['kept']} | {r['bricks']} | {r['mass_g']} | "
+                  f"{r.get('solid_bricks') or '-'} | {r.get('solid_mass_g') or '-'} | "
+                  f"{r['components']} | "
                   f"{r['stable']} | {r.get('stable_search') or '-'} | {r['seconds']} | "
+                  f"{r['cpu']} | "
                   f"{b[0] if b[0] else '-'}"
                   + (f" ({b[1]} components)" if b[1] and b[1] != 1 else "") + " | "
                   f"{BRICKR_SECONDS.get(key, '-')} |")
