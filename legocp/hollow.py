@@ -530,6 +530,10 @@ STAND_MOVES = ("columns", "ribs", "rebond", "slabs", "interior")
 #: columns or ribs before its analysis.
 TILE_SHARE = 0.25
 
+#: At most this many analyses drop stand-phase supports a standing layout does not need
+#: (:func:`_trim`, objective ``"voxels"``).
+TRIM_ANALYSES = 4
+
 #: The last resort's analysis (the whole interior built: the most bricks) gets this many
 #: times an analysis's seconds.
 INTERIOR_ANALYSIS_FACTOR = 3.0
@@ -572,6 +576,51 @@ def _fails(report) -> int | None:
     return int(len(report.failing_joints) + len(report.failing_bricks))
 
 
+def _trim(cur: dict, solid0: np.ndarray, interior: np.ndarray, offer,
+          analyses: int = None) -> None:
+    """Drop the stand phase's supports a standing layout does not need (objective
+    ``"voxels"``): the bricks wholly inside the interior that cover a voxel the phase
+    added (not in ``solid0``), in spatially coherent groups, largest first: all of them,
+    then halves, while :data:`TRIM_ANALYSES` analyses last; a group goes when the layout
+    without it keeps its components and still stands (``offer(..., must_stand=True)``:
+    fewer voxels is a lower objective). A group whose removal splits a component is
+    halved without an analysis."""
+    from .graphs import owner_components
+
+    st = cur["state"]
+    b = st.layout.bricks
+    if not len(b):
+        return
+    row, x, y, z = expand_cells(b)
+    area = (b[:, 3].astype(np.int64) * b[:, 4])
+    inside = np.bincount(row, weights=interior[x, y, z], minlength=len(b)) == area
+    added = np.bincount(row, weights=(st.solid & ~solid0)[x, y, z], minlength=len(b)) > 0
+    cand = np.flatnonzero(inside & added)
+    if not len(cand):
+        return
+    cand = cand[np.lexsort((b[cand, 2], b[cand, 1], b[cand, 0]))]  # grid order
+    queue = [cand]
+    left = TRIM_ANALYSES if analyses is None else analyses
+    while queue and left > 0:
+        group = queue.pop(0)
+        st = cur["state"]
+        # the group's rows in the current layout (accepted groups renumber the rows)
+        rows = {tuple(r) for r in b[group].tolist()}
+        keep = np.array([tuple(r) not in rows for r in st.layout.bricks.tolist()])
+        if keep.all():
+            continue
+        lay = Layout.from_bricks(st.layout.shape, st.layout.bricks[keep])
+        split = owner_components(lay.owner, lay.n_bricks)[0] > \
+            owner_components(st.layout.owner, st.layout.n_bricks)[0]
+        if not split:
+            left -= 1
+            if offer(Hollowed(lay.owner >= 0, lay), "trim", must_stand=True):
+                continue
+        if len(group) > 1:
+            half = len(group) // 2
+            queue += [group[:half], group[half:]]
+
+
 def _stand_phase(ctx: _StandContext, state: Hollowed):
     """Make the hollow layout stand on ``ctx.support``; returns ``(state, report, record,
     interrupted)``.
@@ -600,7 +649,8 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     strictly fewer failures, then less overload (:func:`legocp.stable.physics_score`), with
     a decided answer. Once it stands, one more window slice tiles the supports into larger
     bricks, kept only if it still stands (the same rule, with "stands and a lower
-    objective"). Where it still fails, :func:`legocp.stable.cannot_stand` on the solid says
+    objective"), and under ``"voxels"`` the supports it turns out not to need go
+    (:func:`_trim`, the same rule). Where it still fails, :func:`legocp.stable.cannot_stand` on the solid says
     whether any choice of bricks of the solid could stand (its centre of mass outside its
     base on a table, too few knobs at a neck): then no interior is added past the ribs,
     and the record says why.
@@ -724,6 +774,9 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     if cur["report"].stable and st.layout.n_bricks > rec["bricks_before"] and ctx.search \
             and not interrupted:
         offer(tile(st, 0.0), "tidy", must_stand=True)
+    # trim ("voxels"): the supports the moves added that the layout turns out not to need
+    if ctx.cost and cur["report"].stable and not interrupted:
+        _trim(cur, state.solid, free, offer)
     rep = cur["report"]
     rec["failing_after"] = _fails(rep)
     rec["result"] = ("stable" if rec["stable_before"] else "repaired") if rep.stable else \

@@ -731,3 +731,34 @@ def test_a_shape_no_layout_can_stand_says_why_and_adds_no_interior():
     assert rec["result"] == "impossible" and rec["impossible"]
     assert "centre of mass" in rec["impossible"][0]["reason"]
     assert "interior" not in rec["tried"] and "slabs" not in rec["tried"]
+
+
+def test_trim_drops_stand_supports_a_standing_layout_does_not_need():
+    """A box's K=1 shell standing on its own plus a column of interior 1x1 bricks the stand
+    phase added: the trim takes the column out (it stands without it, same components),
+    through the one rule of the stand phase."""
+    from legocp.hollow import Hollowed, _trim
+    from legocp.physics import analyze
+    from legocp.warm import op_warm_start
+
+    box = np.ones((6, 6, 6), dtype=bool)
+    shell, interior = hollow(box, 1)
+    base = op_warm_start(shell, seed=0)
+    assert analyze(base, support="table").stable
+    col = [[2, 2, z, 1, 1] for z in range(1, 5)]
+    lay = Layout.from_bricks(box.shape, np.vstack([base.bricks, col]))
+    validate_layout(box, lay, optional=interior)
+    cur = {"state": Hollowed(lay.owner >= 0, lay), "report": analyze(lay, support="table")}
+
+    def offer(cand, move, must_stand=False):
+        rep = analyze(cand.layout, support="table")
+        if rep.stable and cand.objective(True) < cur["state"].objective(True):
+            cur["state"], cur["report"] = cand, rep
+            return True
+        return False
+
+    _trim(cur, shell, interior, offer)
+    out = cur["state"].layout
+    validate_layout(box, out, optional=interior)
+    assert not (out.owner[interior] >= 0).any()
+    assert components(out)[0] == components(lay)[0]
