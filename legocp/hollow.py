@@ -576,47 +576,50 @@ def _fails(report) -> int | None:
     return int(len(report.failing_joints) + len(report.failing_bricks))
 
 
-def _trim(cur: dict, solid0: np.ndarray, interior: np.ndarray, offer,
-          analyses: int = None) -> None:
-    """Drop the stand phase's supports a standing layout does not need (objective
-    ``"voxels"``): the bricks wholly inside the interior that cover a voxel the phase
-    added (not in ``solid0``), in spatially coherent groups, largest first: all of them,
-    then halves, while :data:`TRIM_ANALYSES` analyses last; a group goes when the layout
-    without it keeps its components and still stands (``offer(..., must_stand=True)``:
-    fewer voxels is a lower objective). A group whose removal splits a component is
-    halved without an analysis."""
-    from .graphs import owner_components
-
-    st = cur["state"]
-    b = st.layout.bricks
-    if not len(b):
-        return
+def _without_cells(state: Hollowed, cells: np.ndarray) -> Hollowed:
+    """``state`` with the voxels ``cells`` (``(n, 3)``) no longer built: the bricks that
+    cover one are broken into 1x1 bricks on their other cells (a legal layout of the
+    smaller solid, to be tiled again)."""
+    solid = state.solid.copy()
+    solid[cells[:, 0], cells[:, 1], cells[:, 2]] = False
+    b = state.layout.bricks
     row, x, y, z = expand_cells(b)
-    area = (b[:, 3].astype(np.int64) * b[:, 4])
-    inside = np.bincount(row, weights=interior[x, y, z], minlength=len(b)) == area
-    added = np.bincount(row, weights=(st.solid & ~solid0)[x, y, z], minlength=len(b)) > 0
-    cand = np.flatnonzero(inside & added)
-    if not len(cand):
+    hit = np.zeros(len(b), dtype=bool)
+    hit[row[~solid[x, y, z]]] = True
+    broken = hit[row] & solid[x, y, z]
+    ones = np.column_stack([x[broken], y[broken], z[broken],
+                            np.ones((int(broken.sum()), 2), dtype=np.int64)])
+    return Hollowed(solid, Layout.from_bricks(solid.shape, np.vstack([b[~hit], ones])))
+
+
+def _trim(cur: dict, solid0: np.ndarray, interior: np.ndarray, offer, tile=None,
+          analyses: int | None = None) -> None:
+    """Drop the stand phase's supports a standing layout does not need (objective
+    ``"voxels"``): the interior voxels the phase added (not in ``solid0``), in spatially
+    coherent groups, largest first: all of them, then halves along the longest side,
+    while :data:`TRIM_ANALYSES` analyses last. A group goes when the layout without it
+    (the bricks that covered it broken into 1x1s on their other cells, then ``tile``)
+    keeps its components and still stands: ``offer(..., must_stand=True)``, the stand
+    phase's one rule (fewer voxels is a lower objective)."""
+    added = np.argwhere(cur["state"].solid & ~solid0 & interior)
+    if not len(added):
         return
-    cand = cand[np.lexsort((b[cand, 2], b[cand, 1], b[cand, 0]))]  # grid order
-    queue = [cand]
+    queue = [added]
     left = TRIM_ANALYSES if analyses is None else analyses
     while queue and left > 0:
         group = queue.pop(0)
-        st = cur["state"]
-        # the group's rows in the current layout (accepted groups renumber the rows)
-        rows = {tuple(r) for r in b[group].tolist()}
-        keep = np.array([tuple(r) not in rows for r in st.layout.bricks.tolist()])
-        if keep.all():
+        group = group[cur["state"].solid[group[:, 0], group[:, 1], group[:, 2]]]
+        if not len(group):
             continue
-        lay = Layout.from_bricks(st.layout.shape, st.layout.bricks[keep])
-        split = owner_components(lay.owner, lay.n_bricks)[0] > \
-            owner_components(st.layout.owner, st.layout.n_bricks)[0]
-        if not split:
-            left -= 1
-            if offer(Hollowed(lay.owner >= 0, lay), "trim", must_stand=True):
-                continue
+        cand = _without_cells(cur["state"], group)
+        if tile is not None:
+            cand = tile(cand)
+        left -= 1
+        if offer(cand, "trim", must_stand=True):
+            continue
         if len(group) > 1:
+            axis = int(np.argmax(group.max(axis=0) - group.min(axis=0)))
+            group = group[np.argsort(group[:, axis], kind="stable")]
             half = len(group) // 2
             queue += [group[:half], group[half:]]
 
@@ -776,7 +779,7 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
         offer(tile(st, 0.0), "tidy", must_stand=True)
     # trim ("voxels"): the supports the moves added that the layout turns out not to need
     if ctx.cost and cur["report"].stable and not interrupted:
-        _trim(cur, state.solid, free, offer)
+        _trim(cur, state.solid, free, offer, lambda c: tile(c, TILE_SHARE))
     rep = cur["report"]
     rec["failing_after"] = _fails(rep)
     rec["result"] = ("stable" if rec["stable_before"] else "repaired") if rep.stable else \
