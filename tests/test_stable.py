@@ -256,8 +256,11 @@ def test_solve_stable_on_the_command_line(tmp_path, capsys):
         assert key in search
     assert main(["analyze", str(out), "--support", "plate"]) == EXIT_OK  # it stands
     capsys.readouterr()
-    # on a table the arm tips whatever the bricks: said in the summary
-    assert main(["solve", str(src), "--stable", "--quiet"]) == EXIT_OK
+    # on a table the arm tips whatever the bricks: said in the summary, and with --stable
+    # a layout that does not stand exits with its own code
+    from legocp.cli import EXIT_UNSTABLE
+
+    assert main(["solve", str(src), "--stable", "--quiet"]) == EXIT_UNSTABLE
     text = capsys.readouterr().out
     assert "no layout of this shape stands" in text and "UNSTABLE" in text
     assert main(["solve", str(src), "--stable", "--no-physics", "--quiet"]) == EXIT_BAD_INPUT
