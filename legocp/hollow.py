@@ -1004,6 +1004,21 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
             limit = max(limit, min(CONNECT_EXTENSION * budget, budget + CONNECT_EXTRA_SECONDS))
         state, _, interrupted = _search(state, limit, seed, False, workers, progress, **opts)
 
+    # Under "voxels", a shell still disconnected with every interior voxel made available
+    # gets the solid's own pipeline (the warm start "pruned": OP on the solid, its search,
+    # then pruned), kept when it has fewer components (components come first).
+    if cost and search and not interrupted and state.objective()[0] > 1:
+        if progress:
+            progress(f"hollow K={k}: still disconnected: the solid solved, then pruned")
+        lay = op_warm_start(voxels, seed=seed, surface=border, schedule=schedule)
+        solid_state, _, interrupted = _search(Hollowed(voxels.copy(), lay),
+                                              max(left(0.5), budget), seed, False, workers,
+                                              progress, **opts)
+        solid_state, dropped = prune_supports(solid_state, shell, rng)
+        if solid_state.objective()[0] < state.objective()[0]:
+            state, chosen = solid_state, "pruned"
+            pruned0 += dropped
+
     # 4. bricks, as without ``stable``; with it, one more slice is kept for after the
     # stand phase (the windows tile the columns it adds into larger bricks).
     slices = max(1, SLICES - 1)
