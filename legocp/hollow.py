@@ -853,7 +853,9 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         ``stand_seconds`` (the count and seconds of the ``stable`` phase's analyses and
         re-bonding), ``repair`` (:func:`legocp.stable.make_stable`'s result where it ran),
         ``stand_bricks_added`` (bricks the stand phase added, net of its tidy slice),
-        ``slabs`` (slab rounds kept). The layout has passed
+        ``slabs`` (slab rounds kept), ``objective``; with ``stable``,
+        ``metrics["stable_search"]`` (also ``metrics["hollow"]["stable_search"]``), the
+        stand phase's record (:func:`_stand_phase`). The layout has passed
         ``validate_layout(voxels, layout, optional=interior)``.
     """
     from . import __version__
