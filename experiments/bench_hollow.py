@@ -60,10 +60,11 @@ BRICKR = {
 }
 
 FIELDS = ("model", "resolution", "k", "objective", "voxels", "shell", "supports", "kept",
-          "built_shell", "bricks", "mass_g", "solid_mass_g", "components", "stable_search", "stable", "method", "failing", "max_util", "analysis_s",
-          "analysis_cpu", "stand_s", "stand_added", "repair", "slabs", "seconds", "wall",
-          "cpu", "solid_bricks", "solid_components", "solid_seconds", "saved", "ratio",
-          "bound", "bound_solid", "bricks_bound", "brickr_bricks", "brickr_components")
+          "built_shell", "bricks", "mass_g", "solid_mass_g", "components", "stable_search",
+          "stable", "method", "failing", "max_util", "analysis_s", "analysis_cpu", "stand_s",
+          "stand_added", "repair", "slabs", "seconds", "wall", "cpu", "solid_bricks",
+          "solid_components", "solid_seconds", "saved", "ratio", "bound", "bound_solid",
+          "bricks_bound", "brickr_bricks", "brickr_components")
 
 
 def cost_tables(paths) -> None:

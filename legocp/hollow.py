@@ -653,7 +653,8 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     a decided answer. Once it stands, one more window slice tiles the supports into larger
     bricks, kept only if it still stands (the same rule, with "stands and a lower
     objective"), and under ``"voxels"`` the supports it turns out not to need go
-    (:func:`_trim`, the same rule). Where it still fails, :func:`legocp.stable.cannot_stand` on the solid says
+    (:func:`_trim`, the same rule). Where it still fails,
+    :func:`legocp.stable.cannot_stand` on the solid says
     whether any choice of bricks of the solid could stand (its centre of mass outside its
     base on a table, too few knobs at a neck): then no interior is added past the ribs,
     and the record says why.
