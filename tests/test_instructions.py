@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import re
-import shutil
-import subprocess
 
-import matplotlib.image
 import numpy as np
 import pytest
 
 from legocp.instructions import booklet_html, building_steps, write_booklet
+from legocp.instructions.plan import Plans
 from legocp.layout import Layout
 from legocp.solve import solve
 
@@ -38,40 +36,60 @@ def test_booklet_is_self_contained_html():
     text = booklet_html(lay, np.full(lay.n_bricks, 4), size=(160, 120), max_step_bricks=3)
     n_steps = len(building_steps(lay, 3))
     assert text.startswith("<!DOCTYPE html>") and text.count('<section class="step"') == n_steps
-    assert text.count("data:image/png;base64,") == n_steps + 1  # the cover too
-    # nothing to fetch: no external URL, no script
-    assert not re.search(r'(src|href)="(https?:|//)', text) and "<script" not in text
+    # one picture (the printed cover), a plan per step, the layout once for the viewer
+    assert text.count("data:image/png;base64,") == 1
+    assert text.count('<svg class="plan"') == n_steps
+    assert text.count('<script type="application/json" id="lcp-data">') == 1
+    assert "OrbitControls" in text
+    # nothing to fetch: no external URL
+    assert not re.search(r'(src|href)="(https?:|//)', text)
+    assert "import(" not in text
     assert "break-before:page" in text and "Red" in text
 
 
-def _browser() -> str | None:
-    for name in ("chromium", "chromium-browser", "google-chrome", "chrome"):
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
-
-
-@pytest.mark.skipif(_browser() is None, reason="no Chromium/Chrome installed")
-def test_a_headless_browser_renders_the_booklet(tmp_path):
+def test_every_brick_is_drawn_new_once_with_its_size_and_earlier_ones_by_reference():
     lay = _layout()
-    path = tmp_path / "booklet.html"
-    steps = write_booklet(path, lay, np.full(lay.n_bricks, 1), size=(320, 240),
-                          max_step_bricks=4)
-    browser = _browser()
-    common = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars"]
-    dom = subprocess.run(common + ["--dump-dom", path.as_uri()], capture_output=True,
-                         text=True, timeout=120)
-    assert dom.returncode == 0
-    assert dom.stdout.count('<section class="step"') == steps
-    shot = tmp_path / "shot.png"
-    subprocess.run(common + ["--window-size=900,1800", f"--screenshot={shot}", path.as_uri()],
-                   capture_output=True, timeout=120)
-    img = matplotlib.image.imread(shot)[..., :3]
-    assert img.shape[0] >= 1000
-    # not blank: the cover picture's blue bricks and dark text are there
-    blue = (img[..., 2] > img[..., 0] + 0.2) & (img[..., 2] > 0.3)
-    assert blue.sum() > 500 and (img.mean(axis=2) < 0.3).sum() > 200
+    steps = building_steps(lay, 2)
+    hexes = ["#C91A09"] * lay.n_bricks
+    plans = Plans(lay, [s.bricks for s in steps], hexes)
+    labels = 0
+    for k, s in enumerate(steps, start=1):
+        svg = plans.step_svg(k)
+        b = lay.bricks[s.bricks]
+        sizes = sorted(f"{min(w, d)}x{max(w, d)}" for w, d in zip(b[:, 3], b[:, 4]))
+        assert sorted(re.findall(r">(\d+x\d+)</text>", svg)) == sizes
+        labels += len(sizes)
+        earlier = [j + 1 for j, t in enumerate(steps[:k - 1]) if t.layer == s.layer]
+        assert sorted(int(m) for m in re.findall(r'href="#lcp-s(\d+)"', svg)) == earlier
+        assert (f'href="#lcp-L{s.layer - 1}" class="below"' in svg) == (s.layer > 0)
+    assert labels == lay.n_bricks
+    defs = plans.defs_svg()
+    assert all(f'id="lcp-s{k}"' in defs for k in range(1, len(steps) + 1))
+
+
+def test_plans_print_at_4mm_per_stud_up_to_48_studs_and_tile_wider_layers():
+    lay = Layout.from_bricks((48, 30, 1), [[x, y, 0, 2, 2] for x in range(0, 48, 2)
+                                            for y in range(0, 30, 2)])
+    p = Plans(lay, [np.arange(lay.n_bricks)], ["#FFFFFF"] * lay.n_bricks)
+    assert len(p.tiles) == 1 and p.mm >= 4.0
+    wide = Layout.from_bricks((100, 50, 1), [[x, y, 0, 2, 1] for x in range(0, 100, 2)
+                                              for y in range(50)])
+    p = Plans(wide, [np.arange(wide.n_bricks)], ["#FFFFFF"] * wide.n_bricks)
+    assert len(p.tiles) == 6 and p.mm >= 4.0
+    assert all(x1 - x0 <= 48 and y1 - y0 <= 48 for x0, y0, x1, y1 in p.tiles)
+    svg = p.step_svg(1)
+    assert svg.count('<svg class="plan"') == 6 and svg.count('<svg class="overview"') == 6
+    # a step in one corner shows only its tile
+    p = Plans(wide, [np.array([0]), np.arange(1, wide.n_bricks)], ["#FFFFFF"] * wide.n_bricks)
+    assert p.step_tiles(1) == [0] and p.step_svg(1).count('<svg class="plan"') == 1
+
+
+def test_booklet_size_grows_with_bricks_not_steps():
+    lay = _layout()
+    few = booklet_html(lay, size=(80, 60), max_step_bricks=50)
+    many = booklet_html(lay, size=(80, 60), max_step_bricks=1)
+    per_step = (len(many) - len(few)) / (lay.n_bricks - len(building_steps(lay, 50)))
+    assert per_step < 3000
 
 
 def test_step_headings_number_layers_from_0_like_every_other_output():

@@ -1,18 +1,20 @@
-"""A building booklet: one self-contained HTML file of steps a builder can follow.
+"""A building booklet: one self-contained HTML file a builder can follow, on screen or paper.
 
-The booklet is one ``.html`` file with every picture embedded as a ``data:image/png``
-URI, no script and no external resource, so it opens offline in any browser and can be
-mailed or printed as it is. It holds
+The booklet is one ``.html`` file that needs nothing else (no server, no network): it opens
+from disk in any current browser and prints. It holds
 
-* a cover: the finished model and the whole parts list (part, colour, count), and
-* one ``<section class="step">`` per building step: a picture of the model so far with
-  the step's new bricks in full colour over the earlier ones faded, and the parts of that
-  step by colour.
+* a cover: the title, warnings (detached parts, a model or steps that do not stand), an
+  interactive 3D viewer (:mod:`legocp.instructions.viewer`: rotate, zoom, a step slider,
+  previous/next, the later steps' bricks as a ghost, click a brick for its part, colour
+  and position), for print a picture of the finished model, and the parts list by colour;
+* one ``<section class="step">`` per building step: the parts of the step as callouts (a
+  picture of each part in its colour and the count) and a top-down plan of the step's
+  layer on the stud grid (:mod:`legocp.instructions.plan`), which is what prints;
+* at the end the parts list by colour again.
 
-Steps follow the layers from the bottom up; a layer with more than ``max_step_bricks``
-bricks is split into sub-steps of about equal size, in rows (y, then x) so each sub-step is
-a compact patch. For print, each step starts a new page (``break-before: page``) and
-pictures are kept whole (``break-inside: avoid``).
+The layout is embedded once, as JSON for the viewer; the plans are SVG text sharing every
+brick outline by reference, so the file grows with the bricks, not with steps x pictures.
+Steps follow the layers from the bottom up (:mod:`legocp.instructions.order`).
 
 Examples
 --------
@@ -21,8 +23,8 @@ Examples
 >>> [s.bricks.tolist() for s in building_steps(lay, max_step_bricks=1)]
 [[0], [1], [2]]
 >>> html = booklet_html(lay, [4, 15, 15], size=(200, 150))
->>> html.count('<section class="step"'), "data:image/png;base64," in html
-(2, True)
+>>> html.count('<section class="step"'), html.count('<svg class="plan"')
+(2, 2)
 """
 
 from __future__ import annotations
@@ -30,34 +32,41 @@ from __future__ import annotations
 import base64
 import html as _html
 import io
+import json
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from ..bricks import LDRAW_PART, PART_NAME, SIZES
 from ..layout import Layout, atomic_write_text
 from ..text import plural
+from .plan import PLAN_CSS, Plans
 
 __all__ = ["Step", "building_steps", "booklet_html", "write_booklet", "MAX_STEP_BRICKS"]
 
 #: Default largest number of bricks in one step (more: the layer is split).
 MAX_STEP_BRICKS = 20
 
+_HERE = Path(__file__).resolve().parent
+
 
 @dataclass(frozen=True)
 class Step:
-    """One building step: ``bricks`` (row indices) of layer ``layer``, sub-step ``part`` of
-    ``parts``."""
+    """One building step: ``bricks`` (row indices, in placing order) of layer ``layer``,
+    sub-step ``part`` of ``parts``; ``hand`` when the partial model needs a hand to hold
+    it (see :mod:`legocp.instructions.order`)."""
 
     bricks: np.ndarray
     layer: int
     part: int
     parts: int
+    hand: bool = False
 
 
 def building_steps(layout: Layout, max_step_bricks: int = MAX_STEP_BRICKS) -> list[Step]:
-    """The steps of ``layout``: layers bottom up, each split into ``ceil(n / max)`` parts
-    of nearly equal size in (y, x) order.
+    """The steps of ``layout`` in plain row order: layers bottom up, each split into
+    ``ceil(n / max)`` parts of nearly equal size in (y, x) order.
 
     Raises ValueError for ``max_step_bricks < 1``.
     """
@@ -81,139 +90,271 @@ def _png_uri(img: np.ndarray) -> str:
     from PIL import Image  # Pillow comes with matplotlib
 
     buf = io.BytesIO()
-    # level 3: about as small as the default 6 for these flat-shaded pictures, 2x faster
     Image.fromarray(np.ascontiguousarray(img, dtype=np.uint8)).save(buf, format="PNG",
                                                                     compress_level=3)
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def _parts_rows(layout: Layout, codes: np.ndarray, rows: np.ndarray, palette) -> list[tuple]:
-    """``(part, name, colour name, '#RRGGBB', count)`` of bricks ``rows``, by part order
-    then colour."""
-    b = layout.bricks[rows]
+def _size_keys(b: np.ndarray) -> np.ndarray:
     short, long_ = np.minimum(b[:, 3], b[:, 4]), np.maximum(b[:, 3], b[:, 4])
-    size_index = {s: i for i, s in enumerate(SIZES)}
-    keys = np.array([size_index[(int(a), int(c))] for a, c in zip(short, long_)],
-                    dtype=np.int64)
-    pairs, counts = np.unique(np.column_stack([keys, codes[rows]]), axis=0,
+    index = {s: i for i, s in enumerate(SIZES)}
+    return np.array([index[(int(a), int(c))] for a, c in zip(short, long_)], dtype=np.int64)
+
+
+class _Colours:
+    """Name and '#RRGGBB' of LDraw codes, looked up once each."""
+
+    def __init__(self, palette):
+        self.palette = palette
+        self.cache: dict[int, tuple[str, str]] = {}
+
+    def __call__(self, code: int) -> tuple[str, str]:
+        code = int(code)
+        if code not in self.cache:
+            from ..colour.palette import PaletteError
+
+            try:
+                name, hex_rgb, _, _ = self.palette.entry(code)
+                self.cache[code] = (name.replace("_", " "), hex_rgb)
+            except PaletteError:
+                self.cache[code] = (f"LDraw colour {code}", "#969696")
+        return self.cache[code]
+
+
+def _parts(keys: np.ndarray, codes: np.ndarray, rows) -> list[tuple[int, int, int]]:
+    """``(colour code, size index, count)`` of bricks ``rows``, by colour then size."""
+    pairs, counts = np.unique(np.column_stack([codes[rows], keys[rows]]), axis=0,
                               return_counts=True)
-    out = []
-    for (k, code), count in zip(pairs.tolist(), counts.tolist()):
-        name, hex_rgb = _colour_name(code, palette)
-        s = SIZES[k]
-        out.append((LDRAW_PART[s], PART_NAME[s], name, hex_rgb, int(count)))
-    return out
+    return [(int(c), int(k), int(n)) for (c, k), n in zip(pairs.tolist(), counts.tolist())]
 
 
-def _colour_name(code: int, palette) -> tuple[str, str]:
-    from ..colour.palette import PaletteError
-
-    try:
-        name, hex_rgb, _, _ = palette.entry(int(code))
-    except PaletteError:
-        return f"LDraw colour {code}", "#969696"
-    return name.replace("_", " "), hex_rgb
+def _icon(k: int, hex_rgb: str, mm: float = 3.2) -> str:
+    s, l = SIZES[k]
+    return (f'<svg class="icon" viewBox="-.1 -.1 {l + .2} {s + .2}" width="{(l + .2) * mm:.1f}mm" '
+            f'height="{(s + .2) * mm:.1f}mm"><use href="#lcp-p{s}x{l}" fill="{hex_rgb}"/></svg>')
 
 
-def _table(rows: list[tuple]) -> str:
-    body = "".join(
-        f'<tr><td><span class="sw" style="background:{hx}"></span>{_html.escape(cname)}</td>'
-        f"<td>{_html.escape(name)}</td><td>{part}</td><td class=n>{count}</td></tr>"
-        for part, name, cname, hx, count in rows)
-    return ("<table><thead><tr><th>colour</th><th>brick</th><th>part</th><th class=n>count"
-            f"</th></tr></thead><tbody>{body}</tbody></table>")
+def _icon_defs() -> str:
+    out = ['<svg class="lcp-defs" width="0" height="0" aria-hidden="true" '
+           'style="position:absolute"><defs>']
+    for s, l in SIZES:
+        dots = "".join(f'<circle cx="{a + .5}" cy="{b + .5}" r=".3"/>'
+                       for a in range(l) for b in range(s))
+        out.append(f'<g id="lcp-p{s}x{l}"><rect width="{l}" height="{s}" rx=".06" '
+                   f'stroke="#0008" stroke-width=".08"/><g stroke="#0006" stroke-width=".05">'
+                   f"{dots}</g></g>")
+    out.append("</defs></svg>")
+    return "".join(out)
+
+
+def _callout(parts, colour_of) -> str:
+    items = []
+    for code, k, count in parts:
+        name, hx = colour_of(code)
+        s, l = SIZES[k]
+        items.append(f'<figure class="part" title="{_html.escape(name)} {PART_NAME[(s, l)]} '
+                     f'({LDRAW_PART[(s, l)]})">{_icon(k, hx)}<figcaption><b>{count}x</b> '
+                     f"{s}x{l}<br><small>{_html.escape(name)}</small></figcaption></figure>")
+    return f'<div class="callout">{"".join(items)}</div>'
+
+
+def _parts_list(parts, colour_of) -> str:
+    """The parts list grouped by colour: a heading line per colour, then its sizes."""
+    by_colour: dict[int, list[tuple[int, int]]] = {}
+    for code, k, count in parts:
+        by_colour.setdefault(code, []).append((k, count))
+    rows = []
+    for code, items in sorted(by_colour.items(), key=lambda kv: -sum(c for _, c in kv[1])):
+        name, hx = colour_of(code)
+        total = sum(c for _, c in items)
+        rows.append(f'<tr class="colour"><th colspan="4"><span class="sw" '
+                    f'style="background:{hx}"></span>{_html.escape(name)} <small>(LDraw '
+                    f"{code}, {plural(total, 'brick')})</small></th></tr>")
+        for k, count in items:
+            s = SIZES[k]
+            rows.append(f"<tr><td>{_icon(k, hx, 2.6)}</td><td>{PART_NAME[s]}</td>"
+                        f"<td>{LDRAW_PART[s]}</td><td class=n>{count}</td></tr>")
+    return ('<table class="parts"><thead><tr><th></th><th>brick</th><th>part</th>'
+            f'<th class=n>count</th></tr></thead><tbody>{"".join(rows)}</tbody></table>')
 
 
 _CSS = """
+*{box-sizing:border-box}
 body{font-family:system-ui,-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;margin:0;
  color:#222;background:#fff}
-section{max-width:900px;margin:0 auto;padding:24px 28px;break-inside:avoid}
+section{max-width:820px;margin:0 auto;padding:20px 24px;break-inside:avoid}
 section.step{break-before:page;page-break-before:always;border-top:1px solid #ddd}
-h1{font-size:28px;margin:0 0 6px}h2{font-size:22px;margin:0 0 8px}
-p.meta{color:#555;margin:0 0 14px}
-img{max-width:100%;height:auto;display:block;margin:8px auto;break-inside:avoid}
-table{border-collapse:collapse;margin:10px 0;font-size:14px}
-th,td{padding:3px 10px;border-bottom:1px solid #eee;text-align:left}
+section.end{break-before:page}
+h1{font-size:28px;margin:0 0 6px}h2{font-size:21px;margin:0 0 6px}
+h2 small{font-weight:normal;color:#555;font-size:15px}
+p.meta{color:#555;margin:0 0 12px}
+.warn{border-left:5px solid #d33;background:#fff3f3;padding:6px 10px;margin:8px 0}
+.hand{border-left:5px solid #e90;background:#fff8e8;padding:4px 10px;margin:6px 0}
+img.cover{max-width:100%;height:auto;display:none;margin:8px auto}
+table{border-collapse:collapse;margin:8px 0;font-size:14px}
+th,td{padding:2px 10px;border-bottom:1px solid #eee;text-align:left;vertical-align:middle}
+tr.colour th{padding-top:10px;border-bottom:1px solid #bbb}
 .n{text-align:right}
 .sw{display:inline-block;width:14px;height:14px;border:1px solid #555;margin-right:6px;
  vertical-align:-2px}
-@page{margin:12mm}
-@media print{section{padding:0}section.step{border:none}}
+.callout{display:flex;flex-wrap:wrap;gap:6px 14px;margin:6px 0 4px;padding:6px 8px;
+ border:1px solid #cfd6df;border-radius:6px;background:#f7f9fb}
+figure.part{margin:0;display:flex;align-items:center;gap:6px;font-size:13px}
+figure.part small{color:#555}
+svg.icon{display:block}
+button.in3d{float:right;font-size:12px}
+#lcp-viewer{margin:10px 0}
+#lcp-canvas{width:100%;height:460px;display:block;border:1px solid #ccd;border-radius:6px;
+ background:#f3f4f6;touch-action:none}
+.controls{display:flex;flex-wrap:wrap;align-items:center;gap:6px 10px;margin:6px 0;
+ font-size:14px}
+#lcp-slider{flex:1 1 240px}
+#lcp-info{font-size:14px;min-height:1.4em;color:#333}
+@page{size:A4;margin:6mm}
+@media screen and (min-width:1500px){
+ body{padding-right:46vw}
+ #lcp-viewer{position:fixed;right:0;top:0;width:45vw;height:100vh;margin:0;padding:10px;
+  background:#fff;border-left:1px solid #ddd;display:flex;flex-direction:column}
+ #lcp-canvas{flex:1;height:auto}
+}
+@media print{
+ section{padding:0;max-width:none}section.step{border:none}
+ #lcp-viewer,button.in3d{display:none}
+ img.cover{display:block;max-height:150mm;width:auto}
+ .callout{background:none}
+}
 """
 
 
 def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
                  size=(640, 480), max_step_bricks: int = MAX_STEP_BRICKS,
-                 palette=None, azimuth: float = -120.0, elevation: float = 35.0,
-                 supersample: int = 2) -> str:
+                 palette=None, azimuth: float = -120.0, elevation: float = 30.0,
+                 supersample: int = 2, steps: list[Step] | None = None,
+                 warnings: list[str] | None = None) -> str:
     """The booklet of ``layout`` as one HTML string.
 
     Parameters
     ----------
     layout : Layout
     colors : int or (n,) int, optional
-        LDraw colour code per brick (default: every brick 71, light bluish grey). With
-        one colour for all bricks, the step pictures show new bricks yellow.
+        LDraw colour code per brick (default: every brick 71, light bluish grey).
     title : str
     size : (width, height)
-        Pixel size of the step pictures (the cover's is 1.25 times larger).
+        Pixel size of the printed picture of the finished model (the only picture).
     max_step_bricks : int
-        Split layers with more bricks into sub-steps.
+        Split layers with more bricks into steps (when ``steps`` is not given).
     palette : optional
         Names and RGB of the colours (:func:`legocp.colour.palette.load_palette`
         spec; default ``'current'``).
     azimuth, elevation, supersample
-        The camera and anti-aliasing of :func:`legocp.render.render_steps`.
+        The camera and anti-aliasing of the printed picture
+        (:func:`legocp.render.render_model`).
+    steps : list of Step, optional
+        The building steps (default :func:`building_steps`; a build order that stands:
+        :func:`legocp.instructions.order.standing_steps`).
+    warnings : list of str, optional
+        Lines shown on the cover (HTML-escaped), e.g. detached parts or stability.
     """
-    from ..colour.colored import colour_rgb_of_codes
     from ..colour.palette import load_palette
-    from ..render import render_model, render_steps
+    from ..render import render_model
 
     if layout.n_bricks == 0:
         raise ValueError("no booklet for a layout without bricks")
-    pal = load_palette(palette or "current")
+    colour_of = _Colours(load_palette(palette or "current"))
     codes = np.broadcast_to(np.asarray(71 if colors is None else colors, np.int64),
                             (layout.n_bricks,)).copy()
-    # one colour for every brick: the steps show new bricks yellow over faded grey ones
-    coloured = len(np.unique(codes)) > 1
-    rgb = colour_rgb_of_codes(codes)
-    steps = building_steps(layout, max_step_bricks)
+    if steps is None:
+        steps = building_steps(layout, max_step_bricks)
+    b = np.asarray(layout.bricks, np.int64)
+    keys = _size_keys(b)
+    hex_of = {int(c): colour_of(c)[1] for c in np.unique(codes).tolist()}
+    brick_hex = [hex_of[c] for c in codes.tolist()]
+    rgb = np.array([[int(h[i:i + 2], 16) for i in (1, 3, 5)] for h in brick_hex], np.uint8)
     w, h = (int(v) for v in size)
-    cover = render_model(layout, size=(int(w * 1.25), int(h * 1.25)), azimuth=azimuth,
-                         elevation=30.0, caption=False, brick_rgb=rgb,
-                         supersample=supersample)
-    all_rows = np.arange(layout.n_bricks)
-    n_layers = len(np.unique(layout.bricks[:, 2]))
-    top = int(layout.bricks[:, 2].max()) if layout.n_bricks else 0
+    cover = render_model(layout, size=(w, h), azimuth=azimuth, elevation=elevation,
+                         caption=False, brick_rgb=rgb, supersample=supersample)
+    plans = Plans(layout, [s.bricks for s in steps], brick_hex)
+    n_layers = len(np.unique(b[:, 2]))
+    top = int(b[:, 2].max())
     esc = _html.escape
-    parts = [
+    all_parts = _parts_list(_parts(keys, codes, np.arange(layout.n_bricks)), colour_of)
+    hands = [k for k, s in enumerate(steps, start=1) if s.hand]
+    out = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
-        f"<title>{esc(title)}</title><style>{_CSS}</style></head><body>",
+        f"<title>{esc(title)}</title><style>{_CSS}{PLAN_CSS}</style></head><body>",
+        _icon_defs(), plans.defs_svg(),
         '<section class="cover">', f"<h1>{esc(title)}</h1>",
-        f'<p class="meta">{layout.n_bricks} bricks, {n_layers} layers, {len(steps)} steps. '
-        "Build each step on top of the previous one; "
-        + ("new bricks are shown in full colour, earlier ones faded.</p>" if coloured else
-           "new bricks are shown in yellow, earlier ones in faded grey (every brick is "
-           f"{esc(_colour_name(int(codes[0]), pal)[0])}).</p>"),
-        f'<img alt="the finished model" src="{_png_uri(cover)}">',
-        "<h2>Parts</h2>", _table(_parts_rows(layout, codes, all_rows, pal)), "</section>",
+        f'<p class="meta">{plural(layout.n_bricks, "brick")}, {plural(n_layers, "layer")}, '
+        f'{plural(len(steps), "step")}. Build each step on top of the previous one. The plan '
+        "of a step shows its layer from above (x to the right, y up, a stud number every 5): "
+        "the layer below faded, the layer's earlier bricks grey, the step's new bricks in "
+        "their colour, outlined, with their size.</p>",
     ]
-    for number, (step, img) in enumerate(zip(steps, render_steps(
-            layout, [s.bricks for s in steps], size=(w, h), azimuth=azimuth,
-            elevation=elevation, supersample=supersample,
-            brick_rgb=rgb if coloured else None)), start=1):
+    for line in warnings or []:
+        out.append(f'<p class="warn">{esc(line)}</p>')
+    if hands:
+        shown = ", ".join(str(k) for k in hands[:30]) + (" ..." if len(hands) > 30 else "")
+        out.append(f'<p class="hand">{plural(len(hands), "step")} need a hand to hold '
+                   f"bricks until later bricks lock them (marked in the step): {shown}.</p>")
+    out += [
+        '<div id="lcp-viewer"><canvas id="lcp-canvas" aria-label="3D view of the model">'
+        "</canvas>",
+        '<div class="controls"><button id="lcp-prev" type="button">&#9664; previous</button>'
+        f'<input id="lcp-slider" type="range" min="1" max="{len(steps)}" '
+        f'value="{len(steps)}" aria-label="step">'
+        '<button id="lcp-next" type="button">next &#9654;</button>'
+        '<span id="lcp-label"></span></div>',
+        '<div class="controls"><label><input id="lcp-above" type="checkbox"> show the '
+        'later steps as a ghost</label><label><input id="lcp-follow" type="checkbox" '
+        "checked> frame the step</label><span>drag: rotate, wheel: zoom, right-drag: pan, "
+        "&larr;/&rarr;: step</span></div>",
+        '<div id="lcp-info">Click a brick to see its part, colour and position.</div>'
+        "</div>",
+        f'<img class="cover" alt="the finished model" src="{_png_uri(cover)}">',
+        "<h2>Parts</h2>", all_parts, "</section>",
+    ]
+    for number, step in enumerate(steps, start=1):
         sub = f", part {step.part} of {step.parts}" if step.parts > 1 else ""
-        parts += [
-            f'<section class="step" id="step-{number}">',
-            # layers are numbered from 0, as z in the layout, LDraw and the pictures
-            f"<h2>Step {number} <small>(layer {step.layer} of 0-{top}{sub}: "
+        tiles = plans.step_tiles(number)
+        where = ""
+        if len(plans.tiles) > 1:
+            where = "; tile " + ", ".join(plans.tile_name(t) for t in tiles)
+        out += [
+            f'<section class="step" id="step-{number}" data-step="{number}">',
+            f'<button class="in3d" type="button" data-step="{number}">show in 3D</button>',
+            # layers are numbered from 0, as z in the layout, LDraw and the viewer
+            f"<h2>Step {number} <small>(layer {step.layer} of 0-{top}{sub}{where}: "
             f"{plural(len(step.bricks), 'brick')})</small></h2>",
-            f'<img alt="step {number}" src="{_png_uri(img)}">',
-            _table(_parts_rows(layout, codes, step.bricks, pal)), "</section>",
+            _callout(_parts(keys, codes, step.bricks), colour_of),
         ]
-    parts.append("</body></html>")
-    return "\n".join(parts) + "\n"
+        if step.hand:
+            out.append('<p class="hand">Hold these bricks: they hang until a later step '
+                       "locks them from above.</p>")
+        out += [plans.step_svg(number), "</section>"]
+    out += ['<section class="end"><h2>Parts list</h2>', all_parts, "</section>",
+            _viewer_data(layout, codes, steps, colour_of),
+            f"<script>{(_HERE / 'vendor' / 'three.min.js').read_text()}</script>",
+            f"<script>{(_HERE / 'viewer.js').read_text()}</script>",
+            "</body></html>"]
+    return "\n".join(out) + "\n"
+
+
+def _viewer_data(layout: Layout, codes: np.ndarray, steps: list[Step], colour_of) -> str:
+    """The layout for the viewer, once: bricks in building order, colour indices, step
+    ends, layers, LDraw parts by size."""
+    order = np.concatenate([s.bricks for s in steps])
+    used, idx = np.unique(codes[order], return_inverse=True)
+    data = {
+        "b": np.asarray(layout.bricks, np.int64)[order].ravel().tolist(),
+        "c": idx.tolist(),
+        "pal": [[colour_of(c)[1], colour_of(c)[0], int(c)] for c in used.tolist()],
+        "ends": np.cumsum([len(s.bricks) for s in steps]).tolist(),
+        "layers": [s.layer for s in steps],
+        "parts": {f"{s}x{l}": LDRAW_PART[(s, l)] for s, l in SIZES},
+    }
+    text = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    return f'<script type="application/json" id="lcp-data">{text}</script>'
 
 
 def write_booklet(path, layout: Layout, colors=None, **options) -> int:

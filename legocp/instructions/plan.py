@@ -1,0 +1,258 @@
+"""Top-down SVG plans of the building steps on the stud grid.
+
+A plan shows one step's layer seen from above, x to the right and y up (as in the layout
+and the 3D viewer seen from above), one user unit per stud:
+
+* the layer below, faded, to register the position on what is already built;
+* the bricks of the same layer placed in earlier steps, in a mid grey;
+* the step's new bricks in their colour, with a strong outline and their size ("2x4")
+  written on them;
+* stud rulers on the top and left edges, a number every 5 studs, and a faint line every
+  5 studs across the plan.
+
+Every brick's outline is written once in the document, as one ``<path>`` per step in a
+hidden ``<svg>`` of definitions; a plan draws earlier steps and the layer below with
+``<use>`` references, so the booklet grows with the bricks, not with steps x bricks.
+
+Print scale: :data:`TILE_STUDS` studs fit :data:`PLAN_MM` millimetres, so a layer up to 48
+studs wide (or deep) prints at 4 mm per stud or more on A4 (at most :data:`MAX_MM_PER_STUD`).
+A wider model is cut into tiles of at most 48 x 48 studs (named A1, B1, ... as columns
+and rows); a step shows only the tiles its new bricks touch, each with a small map of
+which tile is which.
+
+Examples
+--------
+>>> from legocp.layout import Layout
+>>> lay = Layout.from_bricks((4, 2, 2), [[0, 0, 0, 4, 2], [0, 0, 1, 2, 2], [2, 0, 1, 2, 2]])
+>>> p = Plans(lay, [np.array([0]), np.array([1]), np.array([2])], ["#C91A09"] * 3)
+>>> svg = p.step_svg(3)
+>>> svg.count("<svg"), '>2x2</text>' in svg, 'href="#lcp-s2"' in svg, 'href="#lcp-L0"' in svg
+(1, True, True, True)
+>>> p.tiles
+[(0, 0, 4, 2)]
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["Plans", "TILE_STUDS", "PLAN_MM", "MAX_MM_PER_STUD", "split_extent", "text_colour"]
+
+#: Largest tile side in studs; wider models are tiled.
+TILE_STUDS = 48
+#: Print width (and height) of a full tile's stud grid in millimetres: 192 mm / 48 studs =
+#: 4 mm per stud, with the rulers inside the 198 mm between A4's 6 mm margins.
+PLAN_MM = 192.0
+#: Small models are drawn at most this large.
+MAX_MM_PER_STUD = 8.0
+#: Studs of margin left and above the grid for the ruler numbers.
+RULER = 1.5
+
+
+def split_extent(lo: int, hi: int, most: int = TILE_STUDS) -> list[tuple[int, int]]:
+    """``[lo, hi)`` cut into the fewest pieces of at most ``most`` studs, of nearly equal
+    size, ends on multiples of 5 where that keeps them within ``most``.
+
+    >>> split_extent(0, 100)
+    [(0, 35), (35, 65), (65, 100)]
+    >>> split_extent(3, 20)
+    [(3, 20)]
+    """
+    n = max(1, math.ceil((hi - lo) / most))
+    cuts = [lo]
+    for k in range(1, n):
+        c = lo + round(k * (hi - lo) / n)
+        r = 5 * round(c / 5)
+        cuts.append(r if r - cuts[-1] <= most and hi - r <= most * (n - k) else c)
+    cuts.append(hi)
+    return list(zip(cuts[:-1], cuts[1:]))
+
+
+def text_colour(hex_rgb: str) -> str:
+    """Black or white, whichever reads better on ``hex_rgb`` ('#RRGGBB').
+
+    >>> text_colour("#FFFFFF"), text_colour("#05131D")
+    ('#000', '#fff')
+    """
+    r, g, b = (int(hex_rgb[i:i + 2], 16) / 255 for i in (1, 3, 5))
+    return "#000" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "#fff"
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.2f}".rstrip("0").rstrip(".")
+
+
+class Plans:
+    """The plans of ``steps`` (arrays of brick rows, in building order, each within one
+    layer) of ``layout``; ``hex_rgb`` is each brick's colour as '#RRGGBB'."""
+
+    def __init__(self, layout, steps, hex_rgb):
+        b = np.asarray(layout.bricks, dtype=np.int64)
+        self.b = b
+        self.steps = [np.asarray(s, dtype=np.int64) for s in steps]
+        self.hex = list(hex_rgb)
+        self.x0, self.y0 = int(b[:, 0].min()), int(b[:, 1].min())
+        self.x1 = int((b[:, 0] + b[:, 3]).max())
+        self.y1 = int((b[:, 1] + b[:, 4]).max())
+        self.cols = split_extent(self.x0, self.x1)
+        self.rows = split_extent(self.y0, self.y1)
+        #: ``(x0, y0, x1, y1)`` of each tile, rows from the bottom (y) then columns (x).
+        self.tiles = [(a, c, b_, d) for c, d in self.rows for a, b_ in self.cols]
+        side = max(max(e - s for s, e in self.cols), max(e - s for s, e in self.rows))
+        #: Millimetres per stud in print.
+        self.mm = min(MAX_MM_PER_STUD, PLAN_MM / side)
+        self.layer_of = [int(b[s[0], 2]) for s in self.steps]
+        self.steps_of_layer: dict[int, list[int]] = {}
+        for k, z in enumerate(self.layer_of):
+            self.steps_of_layer.setdefault(z, []).append(k)
+
+    # -- coordinates: svg x = stud x, svg y = y1 - y (y up on paper) --------------------
+    def _rect_path(self, rows) -> str:
+        b = self.b[rows]
+        return "".join(f"M{x} {self.y1 - y - d}h{w}v{d}h-{w}z"
+                       for x, y, w, d in zip(b[:, 0].tolist(), b[:, 1].tolist(),
+                                             b[:, 3].tolist(), b[:, 4].tolist()))
+
+    def tile_name(self, t: int) -> str:
+        r, c = divmod(t, len(self.cols))
+        return f"{chr(ord('A') + c) if c < 26 else 'C' + str(c + 1)}{r + 1}"
+
+    def defs_svg(self) -> str:
+        """The hidden ``<svg>`` of shared definitions: stud and grid patterns, each
+        step's brick outlines, each layer, each tile's rulers."""
+        out = ['<svg class="lcp-defs" width="0" height="0" aria-hidden="true" '
+               'style="position:absolute"><defs>',
+               '<pattern id="lcp-studs" patternUnits="userSpaceOnUse" width="1" height="1">'
+               '<circle cx=".5" cy=".5" r=".3" fill="#e3e3e3"/></pattern>',
+               f'<pattern id="lcp-grid5" patternUnits="userSpaceOnUse" width="5" height="5" '
+               f'x="{self.x0 % 5}" y="{self.y1 % 5}"><path d="M0 0H5M0 0V5" fill="none" '
+               'stroke="#b9c6d6" stroke-width=".07"/></pattern>']
+        for k, rows in enumerate(self.steps):
+            out.append(f'<path id="lcp-s{k + 1}" d="{self._rect_path(rows)}"/>')
+        for z, ks in self.steps_of_layer.items():
+            out.append(f'<g id="lcp-L{z}">'
+                       + "".join(f'<use href="#lcp-s{k + 1}"/>' for k in ks) + "</g>")
+        for t, tile in enumerate(self.tiles):
+            out.append(f'<g id="lcp-R{t}" class="ruler">{self._ruler(tile)}</g>')
+        out.append("</defs></svg>")
+        return "\n".join(out)
+
+    def _ruler(self, tile) -> str:
+        x0, y0, x1, y1 = tile
+        top, bottom = self.y1 - y1, self.y1 - y0
+        parts = [f'<path d="M{x0} {top}H{x1}V{bottom}H{x0}z" class="lcp-frame"/>']
+        ticks = []
+        for x in range(x0, x1 + 1):
+            if x % 5 == 0 or x in (x0, x1):
+                ticks.append(f"M{x} {top}v-.45")
+                parts.append(f'<text x="{x}" y="{_fmt(top - .6)}" class="lcp-rx">{x}</text>')
+            else:
+                ticks.append(f"M{x} {top}v-.2")
+        for y in range(y0, y1 + 1):
+            v = self.y1 - y
+            if y % 5 == 0 or y in (y0, y1):
+                ticks.append(f"M{x0} {v}h-.45")
+                parts.append(f'<text x="{_fmt(x0 - .6)}" y="{v}" class="lcp-ry">{y}</text>')
+            else:
+                ticks.append(f"M{x0} {v}h-.2")
+        parts.insert(1, f'<path d="{"".join(ticks)}" class="lcp-tick"/>')
+        return "".join(parts)
+
+    def step_tiles(self, k: int) -> list[int]:
+        """The tiles step ``k`` (1-based) puts bricks in."""
+        if len(self.tiles) == 1:
+            return [0]
+        b = self.b[self.steps[k - 1]]
+        hit = set()
+        for ci, (a, c) in enumerate(self.cols):
+            xs = (b[:, 0] < c) & (b[:, 0] + b[:, 3] > a)
+            for ri, (lo, hi) in enumerate(self.rows):
+                if (xs & (b[:, 1] < hi) & (b[:, 1] + b[:, 4] > lo)).any():
+                    hit.add(ri * len(self.cols) + ci)
+        return sorted(hit)
+
+    def step_svg(self, k: int) -> str:
+        """The plan of step ``k`` (1-based): one ``<svg>`` per tile it touches."""
+        return "".join(self._tile_svg(k, t) for t in self.step_tiles(k))
+
+    def _tile_svg(self, k: int, t: int) -> str:
+        x0, y0, x1, y1 = self.tiles[t]
+        z = self.layer_of[k - 1]
+        w, h = x1 - x0, y1 - y0
+        vx, vy = x0 - RULER, self.y1 - y1 - RULER
+        vw, vh = w + RULER + 0.9, h + RULER + 0.4
+        out = [f'<svg class="plan" viewBox="{_fmt(vx)} {_fmt(vy)} {_fmt(vw)} {_fmt(vh)}" '
+               f'width="{_fmt(vw * self.mm)}mm" height="{_fmt(vh * self.mm)}mm" '
+               f'role="img" aria-label="plan of step {k}, layer {z}">',
+               f'<rect x="{x0}" y="{self.y1 - y1}" width="{w}" height="{h}" '
+               'fill="url(#lcp-studs)"/>']
+        if z - 1 in self.steps_of_layer:
+            out.append(f'<use href="#lcp-L{z - 1}" class="below"/>')
+        out.append(f'<rect x="{x0}" y="{self.y1 - y1}" width="{w}" height="{h}" '
+                   'fill="url(#lcp-grid5)"/>')
+        earlier = [j for j in self.steps_of_layer[z] if j < k - 1]
+        if earlier:
+            out.append('<g class="done">'
+                       + "".join(f'<use href="#lcp-s{j + 1}"/>' for j in earlier) + "</g>")
+        out.append(self._new_bricks(self.steps[k - 1]))
+        out.append(f'<use href="#lcp-R{t}"/></svg>')
+        if len(self.tiles) > 1:
+            out.append(self._overview(t, z))
+        return "".join(out)
+
+    def _new_bricks(self, rows) -> str:
+        by_colour: dict[str, list[int]] = {}
+        for r in rows.tolist():
+            by_colour.setdefault(self.hex[r], []).append(r)
+        out = ['<g class="new">']
+        for hx, rs in by_colour.items():
+            out.append(f'<path fill="{hx}" d="{self._rect_path(rs)}"/>')
+        for hx, rs in by_colour.items():
+            b = self.b[rs]
+            ink = text_colour(hx)
+            labels = "".join(
+                f'<text x="{_fmt(x + w / 2)}" y="{_fmt(self.y1 - y - d / 2)}">'
+                f"{min(w, d)}x{max(w, d)}</text>"
+                for x, y, w, d in zip(b[:, 0].tolist(), b[:, 1].tolist(),
+                                      b[:, 3].tolist(), b[:, 4].tolist()))
+            out.append(f'<g fill="{ink}">{labels}</g>')
+        out.append("</g>")
+        return "".join(out)
+
+    def _overview(self, t: int, z: int) -> str:
+        W, H = self.x1 - self.x0, self.y1 - self.y0
+        scale = 34.0 / max(W, H)  # mm: the map's longer side
+        out = [f'<svg class="overview" viewBox="{self.x0 - 1} -1 {W + 2} {H + 2}" '
+               f'width="{_fmt((W + 2) * scale)}mm" height="{_fmt((H + 2) * scale)}mm" '
+               f'role="img" aria-label="tile {self.tile_name(t)} of the layer">',
+               f'<use href="#lcp-L{z}" class="ov"/>']
+        for i, (a, c, b_, d) in enumerate(self.tiles):
+            cls = "tile cur" if i == t else "tile"
+            out.append(f'<rect x="{a}" y="{self.y1 - d}" width="{b_ - a}" height="{d - c}" '
+                       f'class="{cls}"/><text x="{_fmt((a + b_) / 2)}" '
+                       f'y="{_fmt(self.y1 - (c + d) / 2)}">{self.tile_name(i)}</text>')
+        out.append("</svg>")
+        return "".join(out)
+
+
+#: The plans' style (part of the booklet's CSS).
+PLAN_CSS = """
+svg.plan{display:block;margin:6px 0;font-family:system-ui,Helvetica,Arial,sans-serif}
+svg.plan .below{fill:#f1f1f1;stroke:#cfcfcf;stroke-width:.06}
+svg.plan .done{fill:#d2d2d2;stroke:#858585;stroke-width:.08}
+svg.plan .new path{stroke:#000;stroke-width:.16;stroke-linejoin:round}
+svg.plan .new text{font-size:.42px;text-anchor:middle;dominant-baseline:central;
+ font-weight:600}
+.lcp-frame{fill:none;stroke:#666;stroke-width:.05}
+.lcp-tick{fill:none;stroke:#333;stroke-width:.06}
+.lcp-rx,.lcp-ry{font-size:.62px;fill:#333;font-family:system-ui,Helvetica,Arial,sans-serif}
+.lcp-rx{text-anchor:middle}
+.lcp-ry{text-anchor:end;dominant-baseline:central}
+svg.overview{display:block;margin:4px 0;font-family:system-ui,sans-serif}
+svg.overview .ov{fill:#cfcfcf}
+svg.overview .tile{fill:none;stroke:#555;stroke-width:.4}
+svg.overview .tile.cur{fill:#ffd50033;stroke:#d00;stroke-width:1}
+svg.overview text{font-size:6px;text-anchor:middle;dominant-baseline:central;fill:#333}
+"""
