@@ -429,12 +429,12 @@ def _caption(img: np.ndarray, caption: str) -> np.ndarray:
 def _to_png(img: np.ndarray, path, caption: str | None) -> np.ndarray:
     """Add ``caption``, write ``img`` ((H, W, 3) float in [0, 1]) as PNG atomically when
     ``path`` is given, and return it as ``uint8``."""
-    import matplotlib.image
-
     out = (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
     if caption and out.shape[1] >= 240 and out.shape[0] >= 120:  # no room on thumbnails
         out = _caption(out, caption)
     if path is not None:
+        import matplotlib.image  # 1 s to import: only when writing (the booklet does not)
+
         buf = io.BytesIO()
         matplotlib.image.imsave(buf, out, format="png")
         _atomic_write_bytes(path, buf.getvalue())

@@ -6,8 +6,12 @@ import re
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from strategies import layout_rows
 
 from legocp.instructions import booklet_html, building_steps, write_booklet
+from legocp.instructions.order import check_steps, standing_steps
 from legocp.instructions.plan import Plans
 from legocp.layout import Layout
 from legocp.solve import solve
@@ -101,3 +105,48 @@ def test_step_headings_number_layers_from_0_like_every_other_output():
     lay = Layout.from_bricks((2, 2, 2), [[0, 0, 0, 2, 2], [0, 0, 1, 2, 1], [0, 1, 1, 2, 1]])
     html = booklet_html(lay, size=(120, 90))
     assert "(layer 0 of 0-1: 1 brick)" in html and "(layer 1 of 0-1: 2 bricks)" in html
+
+
+def _check_order(lay: Layout, steps) -> None:
+    """Every brick once; every step within one layer; a step not marked ``hand`` puts each
+    brick on the support or next to a brick placed before it that is held."""
+    from legocp.graphs import component_ranks
+    from legocp.instructions.order import _Held
+
+    bricks = np.concatenate([s.bricks for s in steps])
+    assert sorted(bricks.tolist()) == list(range(lay.n_bricks))
+    held = _Held(lay)
+    for s in steps:
+        assert (lay.bricks[s.bricks, 2] == s.layer).all() and len(s.bricks)
+        if not s.hand:
+            assert all(held.would_hold(int(i)) for i in s.bricks)
+        for i in s.bricks.tolist():
+            held.place(i)
+    # only parts detached from the support need a hand
+    if component_ranks(lay).max() == 0:
+        assert not any(s.hand for s in steps)
+
+
+@settings(max_examples=40, deadline=None)
+@given(rows=layout_rows(max_side=7, max_height=5), limit=st.integers(1, 6))
+def test_standing_steps_place_every_brick_on_held_bricks(rows, limit):
+    shape, bricks = rows
+    lay = Layout.from_bricks(shape, bricks)
+    if lay.n_bricks == 0:
+        return
+    steps = standing_steps(lay, limit)
+    assert all(len(s.bricks) <= limit for s in steps)
+    _check_order(lay, steps)
+    check = check_steps(lay, steps)
+    assert check.physics == "no step" and len(check.hanging) == len(steps)
+    # after the last step every brick connected to the support is held
+    assert check.failing == [] or any(s.hand for s in steps)
+
+
+def test_standing_steps_of_a_solved_model_need_no_hand_and_check_with_physics():
+    lay = _layout()
+    steps = standing_steps(lay, 4)
+    _check_order(lay, steps)
+    check = check_steps(lay, steps, physics_work=10_000)
+    assert check.physics == "every step" and check.failing == []
+    assert all(s is True for s in check.stable)

@@ -33,7 +33,6 @@ import base64
 import html as _html
 import io
 import json
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -41,49 +40,13 @@ import numpy as np
 from ..bricks import LDRAW_PART, PART_NAME, SIZES
 from ..layout import Layout, atomic_write_text
 from ..text import plural
+from .order import (MAX_STEP_BRICKS, Step, StepCheck, building_steps, check_steps, held_from,
+                    standing_steps)
 from .plan import PLAN_CSS, Plans
 
 __all__ = ["Step", "building_steps", "booklet_html", "write_booklet", "MAX_STEP_BRICKS"]
 
-#: Default largest number of bricks in one step (more: the layer is split).
-MAX_STEP_BRICKS = 20
-
 _HERE = Path(__file__).resolve().parent
-
-
-@dataclass(frozen=True)
-class Step:
-    """One building step: ``bricks`` (row indices, in placing order) of layer ``layer``,
-    sub-step ``part`` of ``parts``; ``hand`` when the partial model needs a hand to hold
-    it (see :mod:`legocp.instructions.order`)."""
-
-    bricks: np.ndarray
-    layer: int
-    part: int
-    parts: int
-    hand: bool = False
-
-
-def building_steps(layout: Layout, max_step_bricks: int = MAX_STEP_BRICKS) -> list[Step]:
-    """The steps of ``layout`` in plain row order: layers bottom up, each split into
-    ``ceil(n / max)`` parts of nearly equal size in (y, x) order.
-
-    Raises ValueError for ``max_step_bricks < 1``.
-    """
-    if max_step_bricks < 1:
-        raise ValueError(f"max_step_bricks must be at least 1, got {max_step_bricks}")
-    b = layout.bricks
-    order = np.lexsort((b[:, 0], b[:, 1], b[:, 2]))
-    z = b[order, 2]
-    layers, starts = np.unique(z, return_index=True)
-    ends = np.append(starts[1:], len(order))
-    steps = []
-    for layer, s, e in zip(layers.tolist(), starts.tolist(), ends.tolist()):
-        count = e - s
-        parts = -(-count // max_step_bricks)
-        for k, chunk in enumerate(np.array_split(order[s:e], parts)):
-            steps.append(Step(chunk, int(layer), k + 1, parts))
-    return steps
 
 
 def _png_uri(img: np.ndarray) -> str:
@@ -128,33 +91,39 @@ def _parts(keys: np.ndarray, codes: np.ndarray, rows) -> list[tuple[int, int, in
     return [(int(c), int(k), int(n)) for (c, k), n in zip(pairs.tolist(), counts.tolist())]
 
 
-def _icon(k: int, hex_rgb: str, mm: float = 3.2) -> str:
+def _icon(k: int, hex_rgb: str) -> str:
     s, l = SIZES[k]
-    return (f'<svg class="icon" viewBox="-.1 -.1 {l + .2} {s + .2}" width="{(l + .2) * mm:.1f}mm" '
-            f'height="{(s + .2) * mm:.1f}mm"><use href="#lcp-p{s}x{l}" fill="{hex_rgb}"/></svg>')
+    return f'<svg class="i{s}x{l}"><use href="#lcp-p{s}x{l}" fill="{hex_rgb}"/></svg>'
 
 
 def _icon_defs() -> str:
+    """The part pictures (a brick from above with its studs, filled by the ``<use>``)."""
     out = ['<svg class="lcp-defs" width="0" height="0" aria-hidden="true" '
            'style="position:absolute"><defs>']
     for s, l in SIZES:
         dots = "".join(f'<circle cx="{a + .5}" cy="{b + .5}" r=".3"/>'
                        for a in range(l) for b in range(s))
-        out.append(f'<g id="lcp-p{s}x{l}"><rect width="{l}" height="{s}" rx=".06" '
-                   f'stroke="#0008" stroke-width=".08"/><g stroke="#0006" stroke-width=".05">'
-                   f"{dots}</g></g>")
+        out.append(f'<symbol id="lcp-p{s}x{l}" viewBox="-.1 -.1 {l + .2} {s + .2}">'
+                   f'<rect width="{l}" height="{s}" rx=".06" stroke="#0008" '
+                   f'stroke-width=".08"/><g stroke="#0006" stroke-width=".05">{dots}</g>'
+                   "</symbol>")
     out.append("</defs></svg>")
     return "".join(out)
 
 
-def _callout(parts, colour_of) -> str:
+def _icon_css(mm: float = 3.2) -> str:
+    return "".join(f".i{s}x{l}{{width:{(l + .2) * mm:.1f}mm;height:{(s + .2) * mm:.1f}mm;"
+                   "display:block}" for s, l in SIZES)
+
+
+def _callout(parts, colour_of, names: bool) -> str:
     items = []
     for code, k, count in parts:
         name, hx = colour_of(code)
         s, l = SIZES[k]
-        items.append(f'<figure class="part" title="{_html.escape(name)} {PART_NAME[(s, l)]} '
-                     f'({LDRAW_PART[(s, l)]})">{_icon(k, hx)}<figcaption><b>{count}x</b> '
-                     f"{s}x{l}<br><small>{_html.escape(name)}</small></figcaption></figure>")
+        label = f"<br><small>{_html.escape(name)}</small>" if names else ""
+        items.append(f'<figure>{_icon(k, hx)}<figcaption><b>{count}x</b> {s}x{l}{label}'
+                     "</figcaption></figure>")
     return f'<div class="callout">{"".join(items)}</div>'
 
 
@@ -172,7 +141,7 @@ def _parts_list(parts, colour_of) -> str:
                     f"{code}, {plural(total, 'brick')})</small></th></tr>")
         for k, count in items:
             s = SIZES[k]
-            rows.append(f"<tr><td>{_icon(k, hx, 2.6)}</td><td>{PART_NAME[s]}</td>"
+            rows.append(f"<tr><td>{_icon(k, hx)}</td><td>{PART_NAME[s]}</td>"
                         f"<td>{LDRAW_PART[s]}</td><td class=n>{count}</td></tr>")
     return ('<table class="parts"><thead><tr><th></th><th>brick</th><th>part</th>'
             f'<th class=n>count</th></tr></thead><tbody>{"".join(rows)}</tbody></table>')
@@ -199,9 +168,8 @@ tr.colour th{padding-top:10px;border-bottom:1px solid #bbb}
  vertical-align:-2px}
 .callout{display:flex;flex-wrap:wrap;gap:6px 14px;margin:6px 0 4px;padding:6px 8px;
  border:1px solid #cfd6df;border-radius:6px;background:#f7f9fb}
-figure.part{margin:0;display:flex;align-items:center;gap:6px;font-size:13px}
-figure.part small{color:#555}
-svg.icon{display:block}
+.callout figure{margin:0;display:flex;align-items:center;gap:6px;font-size:13px}
+.callout small{color:#555}
 button.in3d{float:right;font-size:12px}
 #lcp-viewer{margin:10px 0}
 #lcp-canvas{width:100%;height:460px;display:block;border:1px solid #ccd;border-radius:6px;
@@ -230,6 +198,7 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
                  size=(640, 480), max_step_bricks: int = MAX_STEP_BRICKS,
                  palette=None, azimuth: float = -120.0, elevation: float = 30.0,
                  supersample: int = 2, steps: list[Step] | None = None,
+                 support: str = "table", check: bool = True, physics_work: int = 0,
                  warnings: list[str] | None = None) -> str:
     """The booklet of ``layout`` as one HTML string.
 
@@ -250,10 +219,18 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
         The camera and anti-aliasing of the printed picture
         (:func:`legocp.render.render_model`).
     steps : list of Step, optional
-        The building steps (default :func:`building_steps`; a build order that stands:
-        :func:`legocp.instructions.order.standing_steps`).
+        The building steps (default: :func:`legocp.instructions.order.standing_steps`).
+    support : str
+        What the model stands on for the checks: ``"table"`` or ``"plate"``.
+    check : bool
+        Check the finished model (detached parts, :func:`legocp.physics.analyze`) and
+        every step (:func:`legocp.instructions.order.check_steps`); the cover warns and
+        the failing steps say so.
+    physics_work : int
+        Also analyse partial models with :mod:`legocp.physics`, up to this many bricks
+        in all (:data:`legocp.instructions.order.PHYSICS_WORK`).
     warnings : list of str, optional
-        Lines shown on the cover (HTML-escaped), e.g. detached parts or stability.
+        More lines for the cover (HTML-escaped).
     """
     from ..colour.palette import load_palette
     from ..render import render_model
@@ -264,7 +241,13 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
     codes = np.broadcast_to(np.asarray(71 if colors is None else colors, np.int64),
                             (layout.n_bricks,)).copy()
     if steps is None:
-        steps = building_steps(layout, max_step_bricks)
+        steps = standing_steps(layout, max_step_bricks)
+    warnings = list(warnings or [])
+    checked = None
+    if check:
+        warnings += model_warnings(layout, support)
+        checked = check_steps(layout, steps, support, physics_work)
+    until = held_from(layout, steps)
     b = np.asarray(layout.bricks, np.int64)
     keys = _size_keys(b)
     hex_of = {int(c): colour_of(c)[1] for c in np.unique(codes).tolist()}
@@ -282,7 +265,7 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
     out = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
-        f"<title>{esc(title)}</title><style>{_CSS}{PLAN_CSS}</style></head><body>",
+        f"<title>{esc(title)}</title><style>{_CSS}{PLAN_CSS}{_icon_css()}</style></head><body>",
         _icon_defs(), plans.defs_svg(),
         '<section class="cover">', f"<h1>{esc(title)}</h1>",
         f'<p class="meta">{plural(layout.n_bricks, "brick")}, {plural(n_layers, "layer")}, '
@@ -291,12 +274,13 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
         "the layer below faded, the layer's earlier bricks grey, the step's new bricks in "
         "their colour, outlined, with their size.</p>",
     ]
-    for line in warnings or []:
+    for line in warnings:
         out.append(f'<p class="warn">{esc(line)}</p>')
     if hands:
-        shown = ", ".join(str(k) for k in hands[:30]) + (" ..." if len(hands) > 30 else "")
-        out.append(f'<p class="hand">{plural(len(hands), "step")} need a hand to hold '
-                   f"bricks until later bricks lock them (marked in the step): {shown}.</p>")
+        out.append(f'<p class="hand">{_listed(hands, "step")} need a hand to hold bricks '
+                   "until later bricks lock them from above (each says until when).</p>")
+    if checked is not None:
+        out.append(f'<p class="meta">{_check_line(checked, support)}</p>')
     out += [
         '<div id="lcp-viewer"><canvas id="lcp-canvas" aria-label="3D view of the model">'
         "</canvas>",
@@ -326,11 +310,18 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
             # layers are numbered from 0, as z in the layout, LDraw and the viewer
             f"<h2>Step {number} <small>(layer {step.layer} of 0-{top}{sub}{where}: "
             f"{plural(len(step.bricks), 'brick')})</small></h2>",
-            _callout(_parts(keys, codes, step.bricks), colour_of),
+            _callout(_parts(keys, codes, step.bricks), colour_of, len(hex_of) > 1),
         ]
+        if step.below:
+            out.append('<p class="hand">Press these bricks on from below: they hang under '
+                       "the layer above.</p>")
         if step.hand:
-            out.append('<p class="hand">Hold these bricks: they hang until a later step '
+            later = (f"step {until[number - 1]}" if until[number - 1] else "the end")
+            out.append(f'<p class="hand">Hold these bricks: they hang until {later} '
                        "locks them from above.</p>")
+        elif checked is not None and checked.stable[number - 1] is False:
+            out.append('<p class="hand">The model does not stand by itself after this '
+                       "step (legocp.physics): hold it until the next steps brace it.</p>")
         out += [plans.step_svg(number), "</section>"]
     out += ['<section class="end"><h2>Parts list</h2>', all_parts, "</section>",
             _viewer_data(layout, codes, steps, colour_of),
@@ -338,6 +329,54 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
             f"<script>{(_HERE / 'viewer.js').read_text()}</script>",
             "</body></html>"]
     return "\n".join(out) + "\n"
+
+
+def _listed(items, noun: str, most: int = 30) -> str:
+    shown = ", ".join(str(k) for k in items[:most]) + (" ..." if len(items) > most else "")
+    return f"{plural(len(items), noun)} ({shown})"
+
+
+def _brick_names(layout: Layout, rows, most: int = 8) -> str:
+    b = layout.bricks
+    names = [f"{min(b[i, 3], b[i, 4])}x{max(b[i, 3], b[i, 4])} at x {b[i, 0]}, y {b[i, 1]}, "
+             f"layer {b[i, 2]}" for i in list(rows)[:most]]
+    return "; ".join(names) + ("; ..." if len(rows) > most else "")
+
+
+def model_warnings(layout: Layout, support: str = "table") -> list[str]:
+    """Cover warnings for the finished model: detached parts and, when the model is one
+    piece, whether it stands (:func:`legocp.physics.analyze`), with the bricks named."""
+    from ..graphs import component_ranks
+    from ..physics import analyze
+
+    ranks = component_ranks(layout)
+    if ranks.max() > 0:
+        detached = np.flatnonzero(ranks > 0)
+        return [f"The model has {plural(int(ranks.max()), 'detached part')} "
+                f"({plural(len(detached), 'brick')} not attached to the main part: "
+                f"{_brick_names(layout, detached)}). Glue or support them."]
+    report = analyze(layout, support=support)
+    if report.stable is False:
+        return [f"The finished model does not stand on the {support} by itself "
+                f"(legocp.physics: {plural(len(report.failing_bricks), 'brick')} out of "
+                f"balance or overloaded: {_brick_names(layout, report.failing_bricks)})."]
+    if report.stable is None:
+        return ["Whether the finished model stands could not be decided (legocp.physics)."]
+    return []
+
+
+def _check_line(c: StepCheck, support: str) -> str:
+    what = ("every step checked for bricks hanging with nothing held under them; "
+            + ("the finished model analysed with legocp.physics" if c.physics == "no step"
+               else f"the model after {c.physics} analysed with legocp.physics"))
+    failing = c.failing
+    if failing:
+        head = f"{_listed(failing, 'step')} do not stand by themselves"
+    elif c.physics == "every step":
+        head = "Every step stands"
+    else:
+        head = "No step leaves a brick hanging"
+    return f"{head} on the {support} ({what})."
 
 
 def _viewer_data(layout: Layout, codes: np.ndarray, steps: list[Step], colour_of) -> str:

@@ -16,9 +16,11 @@ hidden ``<svg>`` of definitions; a plan draws earlier steps and the layer below 
 
 Print scale: :data:`TILE_STUDS` studs fit :data:`PLAN_MM` millimetres, so a layer up to 48
 studs wide (or deep) prints at 4 mm per stud or more on A4 (at most :data:`MAX_MM_PER_STUD`).
-A wider model is cut into tiles of at most 48 x 48 studs (named A1, B1, ... as columns
-and rows); a step shows only the tiles its new bricks touch, each with a small map of
-which tile is which.
+A wider model is cut into tiles of at most 40 studs a side (named A1, B1, ... as columns
+and rows), each drawn with :data:`TILE_MARGIN` studs of its neighbours around it (48 in
+all), so a brick whose centre is in a tile is drawn whole in it. A step shows the tiles
+that hold its new bricks' centres (:func:`tile_of`; the build order keeps a step within
+one tile where it can), each with a small map of which tile is which.
 
 Examples
 --------
@@ -38,10 +40,13 @@ import math
 
 import numpy as np
 
-__all__ = ["Plans", "TILE_STUDS", "PLAN_MM", "MAX_MM_PER_STUD", "split_extent", "text_colour"]
+__all__ = ["Plans", "TILE_STUDS", "TILE_MARGIN", "PLAN_MM", "MAX_MM_PER_STUD", "split_extent",
+           "tiling", "tile_of", "text_colour"]
 
 #: Largest tile side in studs; wider models are tiled.
 TILE_STUDS = 48
+#: Studs of the neighbouring tiles drawn around a tile (half the longest brick).
+TILE_MARGIN = 4
 #: Print width (and height) of a full tile's stud grid in millimetres: 192 mm / 48 studs =
 #: 4 mm per stud, with the rulers inside the 198 mm between A4's 6 mm margins.
 PLAN_MM = 192.0
@@ -70,6 +75,29 @@ def split_extent(lo: int, hi: int, most: int = TILE_STUDS) -> list[tuple[int, in
     return list(zip(cuts[:-1], cuts[1:]))
 
 
+def tiling(bricks) -> tuple[list[tuple[int, int]], list[tuple[int, int]]]:
+    """The plans' tile columns (x ranges) and rows (y ranges) for ``(n, 5)`` bricks: one
+    of each when the model fits :data:`TILE_STUDS`, else cores of at most
+    ``TILE_STUDS - 2 * TILE_MARGIN`` studs."""
+    b = np.asarray(bricks, np.int64)
+    out = []
+    for lo, hi in ((b[:, 0].min(), (b[:, 0] + b[:, 3]).max()),
+                   (b[:, 1].min(), (b[:, 1] + b[:, 4]).max())):
+        lo, hi = int(lo), int(hi)
+        most = TILE_STUDS if hi - lo <= TILE_STUDS else TILE_STUDS - 2 * TILE_MARGIN
+        out.append(split_extent(lo, hi, most))
+    return out[0], out[1]
+
+
+def tile_of(bricks, cols, rows) -> np.ndarray:
+    """The tile (row-major index: rows from y low, then columns) of each brick's centre."""
+    b = np.asarray(bricks, np.int64)
+    cx, cy = 2 * b[:, 0] + b[:, 3], 2 * b[:, 1] + b[:, 4]  # twice the centre
+    col = np.searchsorted([2 * e for _, e in cols], cx, side="right")
+    row = np.searchsorted([2 * e for _, e in rows], cy, side="right")
+    return np.minimum(row, len(rows) - 1) * len(cols) + np.minimum(col, len(cols) - 1)
+
+
 def text_colour(hex_rgb: str) -> str:
     """Black or white, whichever reads better on ``hex_rgb`` ('#RRGGBB').
 
@@ -96,11 +124,16 @@ class Plans:
         self.x0, self.y0 = int(b[:, 0].min()), int(b[:, 1].min())
         self.x1 = int((b[:, 0] + b[:, 3]).max())
         self.y1 = int((b[:, 1] + b[:, 4]).max())
-        self.cols = split_extent(self.x0, self.x1)
-        self.rows = split_extent(self.y0, self.y1)
+        self.cols, self.rows = tiling(b)
         #: ``(x0, y0, x1, y1)`` of each tile, rows from the bottom (y) then columns (x).
         self.tiles = [(a, c, b_, d) for c, d in self.rows for a, b_ in self.cols]
-        side = max(max(e - s for s, e in self.cols), max(e - s for s, e in self.rows))
+        mx = TILE_MARGIN if len(self.cols) > 1 else 0
+        my = TILE_MARGIN if len(self.rows) > 1 else 0
+        #: What each tile's plan shows: the tile and a margin of its neighbours.
+        self.views = [(max(self.x0, a - mx), max(self.y0, c - my), min(self.x1, b_ + mx),
+                       min(self.y1, d + my)) for a, c, b_, d in self.tiles]
+        self.tile = tile_of(b, self.cols, self.rows)
+        side = max(max(x1 - x0, y1 - y0) for x0, y0, x1, y1 in self.views)
         #: Millimetres per stud in print.
         self.mm = min(MAX_MM_PER_STUD, PLAN_MM / side)
         self.layer_of = [int(b[s[0], 2]) for s in self.steps]
@@ -134,8 +167,10 @@ class Plans:
         for z, ks in self.steps_of_layer.items():
             out.append(f'<g id="lcp-L{z}">'
                        + "".join(f'<use href="#lcp-s{k + 1}"/>' for k in ks) + "</g>")
-        for t, tile in enumerate(self.tiles):
-            out.append(f'<g id="lcp-R{t}" class="ruler">{self._ruler(tile)}</g>')
+        for t, view in enumerate(self.views):
+            out.append(f'<g id="lcp-R{t}">{self._ruler(view)}</g>')
+        if len(self.tiles) > 1:
+            out.append(f'<g id="lcp-map">{self._map()}</g>')
         out.append("</defs></svg>")
         return "\n".join(out)
 
@@ -161,24 +196,15 @@ class Plans:
         return "".join(parts)
 
     def step_tiles(self, k: int) -> list[int]:
-        """The tiles step ``k`` (1-based) puts bricks in."""
-        if len(self.tiles) == 1:
-            return [0]
-        b = self.b[self.steps[k - 1]]
-        hit = set()
-        for ci, (a, c) in enumerate(self.cols):
-            xs = (b[:, 0] < c) & (b[:, 0] + b[:, 3] > a)
-            for ri, (lo, hi) in enumerate(self.rows):
-                if (xs & (b[:, 1] < hi) & (b[:, 1] + b[:, 4] > lo)).any():
-                    hit.add(ri * len(self.cols) + ci)
-        return sorted(hit)
+        """The tiles that hold the centres of step ``k``'s (1-based) bricks."""
+        return sorted(set(self.tile[self.steps[k - 1]].tolist()))
 
     def step_svg(self, k: int) -> str:
         """The plan of step ``k`` (1-based): one ``<svg>`` per tile it touches."""
         return "".join(self._tile_svg(k, t) for t in self.step_tiles(k))
 
     def _tile_svg(self, k: int, t: int) -> str:
-        x0, y0, x1, y1 = self.tiles[t]
+        x0, y0, x1, y1 = self.views[t]
         z = self.layer_of[k - 1]
         w, h = x1 - x0, y1 - y0
         vx, vy = x0 - RULER, self.y1 - y1 - RULER
@@ -197,6 +223,10 @@ class Plans:
             out.append('<g class="done">'
                        + "".join(f'<use href="#lcp-s{j + 1}"/>' for j in earlier) + "</g>")
         out.append(self._new_bricks(self.steps[k - 1]))
+        if len(self.tiles) > 1:  # the tile itself, within the margin of its neighbours
+            a, c, b_, d = self.tiles[t]
+            out.append(f'<rect x="{a}" y="{self.y1 - d}" width="{b_ - a}" height="{d - c}" '
+                       'class="core"/>')
         out.append(f'<use href="#lcp-R{t}"/></svg>')
         if len(self.tiles) > 1:
             out.append(self._overview(t, z))
@@ -221,20 +251,24 @@ class Plans:
         out.append("</g>")
         return "".join(out)
 
+    def _map(self) -> str:
+        out = []
+        for i, (a, c, b_, d) in enumerate(self.tiles):
+            out.append(f'<rect x="{a}" y="{self.y1 - d}" width="{b_ - a}" height="{d - c}" '
+                       f'class="lcp-tile"/><text x="{_fmt((a + b_) / 2)}" '
+                       f'y="{_fmt(self.y1 - (c + d) / 2)}" class="lcp-tname">'
+                       f"{self.tile_name(i)}</text>")
+        return "".join(out)
+
     def _overview(self, t: int, z: int) -> str:
         W, H = self.x1 - self.x0, self.y1 - self.y0
         scale = 34.0 / max(W, H)  # mm: the map's longer side
-        out = [f'<svg class="overview" viewBox="{self.x0 - 1} -1 {W + 2} {H + 2}" '
-               f'width="{_fmt((W + 2) * scale)}mm" height="{_fmt((H + 2) * scale)}mm" '
-               f'role="img" aria-label="tile {self.tile_name(t)} of the layer">',
-               f'<use href="#lcp-L{z}" class="ov"/>']
-        for i, (a, c, b_, d) in enumerate(self.tiles):
-            cls = "tile cur" if i == t else "tile"
-            out.append(f'<rect x="{a}" y="{self.y1 - d}" width="{b_ - a}" height="{d - c}" '
-                       f'class="{cls}"/><text x="{_fmt((a + b_) / 2)}" '
-                       f'y="{_fmt(self.y1 - (c + d) / 2)}">{self.tile_name(i)}</text>')
-        out.append("</svg>")
-        return "".join(out)
+        a, c, b_, d = self.tiles[t]
+        return (f'<svg class="overview" viewBox="{self.x0 - 1} -1 {W + 2} {H + 2}" '
+                f'width="{_fmt((W + 2) * scale)}mm" height="{_fmt((H + 2) * scale)}mm" '
+                f'role="img" aria-label="tile {self.tile_name(t)} of the layer">'
+                f'<use href="#lcp-L{z}" class="ov"/><rect x="{a}" y="{self.y1 - d}" '
+                f'width="{b_ - a}" height="{d - c}" class="cur"/><use href="#lcp-map"/></svg>')
 
 
 #: The plans' style (part of the booklet's CSS).
@@ -250,9 +284,11 @@ svg.plan .new text{font-size:.42px;text-anchor:middle;dominant-baseline:central;
 .lcp-rx,.lcp-ry{font-size:.62px;fill:#333;font-family:system-ui,Helvetica,Arial,sans-serif}
 .lcp-rx{text-anchor:middle}
 .lcp-ry{text-anchor:end;dominant-baseline:central}
+svg.plan .core{fill:none;stroke:#d00;stroke-width:.1;stroke-dasharray:.5 .3}
 svg.overview{display:block;margin:4px 0;font-family:system-ui,sans-serif}
 svg.overview .ov{fill:#cfcfcf}
-svg.overview .tile{fill:none;stroke:#555;stroke-width:.4}
-svg.overview .tile.cur{fill:#ffd50033;stroke:#d00;stroke-width:1}
-svg.overview text{font-size:6px;text-anchor:middle;dominant-baseline:central;fill:#333}
+svg.overview .cur{fill:#ffd500;stroke:#d00;stroke-width:1.2}
+.lcp-tile{fill:none;stroke:#555;stroke-width:.4}
+.lcp-tname{font-size:6px;text-anchor:middle;dominant-baseline:central;fill:#333;
+ font-family:system-ui,sans-serif}
 """
