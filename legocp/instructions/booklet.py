@@ -152,7 +152,8 @@ _CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;margin:0;
  color:#222;background:#fff}
 section{max-width:820px;margin:0 auto;padding:20px 24px;break-inside:avoid}
-section.step{break-before:page;page-break-before:always;border-top:1px solid #ddd}
+section.step{break-before:page;page-break-before:always;border-top:1px solid #ddd;
+ content-visibility:auto;contain-intrinsic-size:auto 900px}
 section.end{break-before:page}
 h1{font-size:28px;margin:0 0 6px}h2{font-size:21px;margin:0 0 6px}
 h2 small{font-weight:normal;color:#555;font-size:15px}

@@ -52,7 +52,7 @@ TILE_MARGIN = 4
 PLAN_MM = 192.0
 #: Small models are drawn at most this large.
 MAX_MM_PER_STUD = 8.0
-#: Studs of margin left and above the grid for the ruler numbers.
+#: Studs of margin above the grid for the ruler numbers (left: by the numbers' digits).
 RULER = 1.5
 
 
@@ -134,6 +134,7 @@ class Plans:
                        min(self.y1, d + my)) for a, c, b_, d in self.tiles]
         self.tile = tile_of(b, self.cols, self.rows)
         side = max(max(x1 - x0, y1 - y0) for x0, y0, x1, y1 in self.views)
+        self.ruler_left = 0.9 + 0.36 * len(str(self.y1))
         #: Millimetres per stud in print.
         self.mm = min(MAX_MM_PER_STUD, PLAN_MM / side)
         self.layer_of = [int(b[s[0], 2]) for s in self.steps]
@@ -179,15 +180,18 @@ class Plans:
         top, bottom = self.y1 - y1, self.y1 - y0
         parts = [f'<path d="M{x0} {top}H{x1}V{bottom}H{x0}z" class="lcp-frame"/>']
         ticks = []
+        def labelled(v, lo, hi):  # multiples of 5, and the ends unless crowded
+            return v % 5 == 0 or (v in (lo, hi) and min(v % 5, 5 - v % 5) >= 2)
+
         for x in range(x0, x1 + 1):
-            if x % 5 == 0 or x in (x0, x1):
+            if labelled(x, x0, x1):
                 ticks.append(f"M{x} {top}v-.45")
                 parts.append(f'<text x="{x}" y="{_fmt(top - .6)}" class="lcp-rx">{x}</text>')
             else:
                 ticks.append(f"M{x} {top}v-.2")
         for y in range(y0, y1 + 1):
             v = self.y1 - y
-            if y % 5 == 0 or y in (y0, y1):
+            if labelled(y, y0, y1):
                 ticks.append(f"M{x0} {v}h-.45")
                 parts.append(f'<text x="{_fmt(x0 - .6)}" y="{v}" class="lcp-ry">{y}</text>')
             else:
@@ -207,8 +211,9 @@ class Plans:
         x0, y0, x1, y1 = self.views[t]
         z = self.layer_of[k - 1]
         w, h = x1 - x0, y1 - y0
-        vx, vy = x0 - RULER, self.y1 - y1 - RULER
-        vw, vh = w + RULER + 0.9, h + RULER + 0.4
+        left = self.ruler_left
+        vx, vy = x0 - left, self.y1 - y1 - RULER
+        vw, vh = w + left + 0.9, h + RULER + 0.4
         out = [f'<svg class="plan" viewBox="{_fmt(vx)} {_fmt(vy)} {_fmt(vw)} {_fmt(vh)}" '
                f'width="{_fmt(vw * self.mm)}mm" height="{_fmt(vh * self.mm)}mm" '
                f'role="img" aria-label="plan of step {k}, layer {z}">',
@@ -277,7 +282,7 @@ svg.plan{display:block;margin:6px 0;font-family:system-ui,Helvetica,Arial,sans-s
 svg.plan .below{fill:#f1f1f1;stroke:#cfcfcf;stroke-width:.06}
 svg.plan .done{fill:#d2d2d2;stroke:#858585;stroke-width:.08}
 svg.plan .new path{stroke:#000;stroke-width:.16;stroke-linejoin:round}
-svg.plan .new text{font-size:.42px;text-anchor:middle;dominant-baseline:central;
+svg.plan .new text{font-size:.5px;text-anchor:middle;dominant-baseline:central;
  font-weight:600}
 .lcp-frame{fill:none;stroke:#666;stroke-width:.05}
 .lcp-tick{fill:none;stroke:#333;stroke-width:.06}
