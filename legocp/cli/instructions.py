@@ -1,5 +1,5 @@
 """``legocp instructions``: write a building booklet (legocp.instructions): one offline
-HTML file, a step per layer."""
+HTML file with a plan per step, a 3D viewer and the parts lists."""
 
 from __future__ import annotations
 
@@ -17,9 +17,20 @@ def add(p: argparse.ArgumentParser) -> None:
                    metavar="BOOKLET.html", help="the booklet: one self-contained HTML file")
     p.add_argument("--title", default=None, help="title on the cover (default: the file name)")
     p.add_argument("--max-step-bricks", type=int_at_least(1), default=20, metavar="N",
-                   help="split a layer with more bricks into sub-steps (default: 20)")
+                   help="at most N bricks a step (default: 20)")
     p.add_argument("--size", type=size_type, default=(640, 480), metavar="WxH",
-                   help="step picture size in pixels (default: 640x480)")
+                   help="size in pixels of the printed picture of the finished model "
+                        "(default: 640x480)")
+    p.add_argument("--support", choices=["table", "plate"], default="table",
+                   help="what the model stands on for the checks: a table or a baseplate "
+                        "(default: table)")
+    p.add_argument("--no-check", action="store_true",
+                   help="no stability check of the model and its steps (no cover warnings)")
+    p.add_argument("--check-steps", type=int_at_least(0), default=0, metavar="BRICKS",
+                   help="also analyse the partial models with legocp.physics: every "
+                        "step's, or the last of every layer (or of every k-th) so that "
+                        "BRICKS bricks are analysed in all (default: 0, none; about 0.5 s "
+                        "an analysis of 1,000 bricks)")
     p.add_argument("--color", type=color_type, metavar="N", default=None,
                    help="LDraw colour of every brick (default: the layout's own colours "
                         "when it has them, else 71)")
@@ -33,6 +44,7 @@ def run(args) -> int:
     colors = args.color if args.color is not None else stored_colors(args, layout)
     title = args.title or Path(args.layout).stem
     steps = write_booklet(args.out, layout, colors, title=title, size=args.size,
-                          max_step_bricks=args.max_step_bricks)
+                          max_step_bricks=args.max_step_bricks, support=args.support,
+                          check=not args.no_check, physics_work=args.check_steps)
     print(f"{args.out} written ({steps} steps, {layout.n_bricks} bricks)")
     return EXIT_OK

@@ -368,16 +368,15 @@ def model_warnings(layout: Layout, support: str = "table") -> list[str]:
 
 def _check_line(c: StepCheck, support: str) -> str:
     what = ("every step checked for bricks hanging with nothing held under them; "
-            + ("the finished model analysed with legocp.physics" if c.physics == "no step"
-               else f"the model after {c.physics} analysed with legocp.physics"))
-    failing = c.failing
-    if failing:
-        head = f"{_listed(failing, 'step')} do not stand by themselves"
+            + ("the finished model" if c.physics == "no step" else f"the model after {c.physics}")
+            + f" analysed with legocp.physics, standing on a {support}")
+    if c.failing:
+        head = f"{_listed(c.failing, 'step')} do not stand by themselves"
     elif c.physics == "every step":
         head = "Every step stands"
     else:
         head = "No step leaves a brick hanging"
-    return f"{head} on the {support} ({what})."
+    return f"{head} ({what})."
 
 
 def _viewer_data(layout: Layout, codes: np.ndarray, steps: list[Step], colour_of) -> str:
