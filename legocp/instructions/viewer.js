@@ -12,7 +12,7 @@
   const above = document.getElementById('lcp-above');
   const follow = document.getElementById('lcp-follow');
   const B = D.b, n = B.length / 5, N = D.ends.length, H = 1.2, GAP = 0.04;
-  const api = { ready: false, step: N, n: n, steps: N };
+  const api = { ready: false, step: N, n: n, steps: N, data: D };
   window.lcpViewer = api;
   if (typeof THREE === 'undefined') { info.textContent = 'The 3D viewer could not load.'; return; }
   let renderer;
