@@ -106,10 +106,15 @@ def test_steps_slider_next_and_a_canvas_that_draws_each_step(page, booklet):
     ghost = _canvas(page)
     page.uncheck("#lcp-above")
     assert np.abs(ghost - first).sum(axis=2).astype(bool).mean() > 0.01
+    # each step's section gets a 3D picture framed on it when it scrolls into view
+    page.locator("#step-2").scroll_into_view_if_needed()
+    page.wait_for_function("document.querySelector('#step-2 img.shot').src.length > 1000",
+                           timeout=60_000)
 
 
 def test_clicking_a_brick_names_its_part_colour_and_position(page, booklet):
     _, lay, n = booklet
+    page.locator("#lcp-canvas").scroll_into_view_if_needed()
     page.evaluate(f"lcpViewer.showStep({n})")
     # a brick of the top layer: nothing covers its top face
     data = page.evaluate("lcpViewer.data")
@@ -131,6 +136,8 @@ def test_print_to_pdf_has_a_page_per_step_and_every_plan(page, booklet, tmp_path
     page.pdf(path=str(pdf), format="A4", print_background=True)
     reader = pypdf.PdfReader(str(pdf))
     texts = [p.extract_text() for p in reader.pages]
+    # a small booklet prints a 3D picture of every step too (drawn before printing)
+    assert sum(len(p.images) for p in reader.pages) >= n + 1
     assert len(texts) >= n + 2  # the cover, a page per step, the parts list
     steps = standing_steps(lay, 4)
     for k, step in enumerate(steps, start=1):

@@ -167,8 +167,12 @@ tr.colour th{padding-top:10px;border-bottom:1px solid #bbb}
 .n{text-align:right}
 .sw{display:inline-block;width:14px;height:14px;border:1px solid #555;margin-right:6px;
  vertical-align:-2px}
-.callout{display:flex;flex-wrap:wrap;gap:6px 14px;margin:6px 0 4px;padding:6px 8px;
- border:1px solid #cfd6df;border-radius:6px;background:#f7f9fb}
+.row{display:flex;gap:12px;align-items:flex-start}
+.callout{flex:1;display:flex;flex-wrap:wrap;align-content:flex-start;gap:6px 14px;
+ margin:6px 0 4px;padding:6px 8px;border:1px solid #cfd6df;border-radius:6px;
+ background:#f7f9fb}
+img.shot{width:300px;height:206px;border:1px solid #dde;border-radius:6px;margin-top:6px}
+img.shot:not([src]){visibility:hidden}
 .callout figure{margin:0;display:flex;align-items:center;gap:6px;font-size:13px}
 .callout small{color:#555}
 button.in3d{float:right;font-size:12px}
@@ -190,6 +194,7 @@ button.in3d{float:right;font-size:12px}
  section{padding:0;max-width:none}section.step{border:none}
  #lcp-viewer,button.in3d{display:none}
  img.cover{display:block;max-height:150mm;width:auto}
+ img.shot{width:62mm;height:auto}img.shot:not([src]){display:none}
  .callout{background:none}
 }
 """
@@ -311,7 +316,9 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
             # layers are numbered from 0, as z in the layout, LDraw and the viewer
             f"<h2>Step {number} <small>(layer {step.layer} of 0-{top}{sub}{where}: "
             f"{plural(len(step.bricks), 'brick')})</small></h2>",
+            '<div class="row">',
             _callout(_parts(keys, codes, step.bricks), colour_of, len(hex_of) > 1),
+            f'<img class="shot" data-step="{number}" alt="3D view of step {number}"></div>',
         ]
         if step.below:
             out.append('<p class="hand">Press these bricks on from below: they hang under '

@@ -72,7 +72,7 @@
     .translate(0.5, 0.5, 0.09);
   let cells = 0;
   for (let i = 0; i < n; i++) cells += B[5 * i + 3] * B[5 * i + 4];
-  const allStuds = cells <= 40000;
+  const allStuds = cells <= 15000;
   const studOwner = [];
   const studs = new THREE.InstancedMesh(cyl, new THREE.MeshLambertMaterial(),
     allStuds ? cells : 400);
@@ -192,7 +192,8 @@
     draw();
   }
 
-  function draw() { renderer.render(scene, camera); }
+  let quiet = false;  // no drawing while a snapshot puts the scene back
+  function draw() { if (!quiet) renderer.render(scene, camera); }
 
   function resize() {
     const w = canvas.clientWidth, h = canvas.clientHeight;
@@ -266,6 +267,65 @@
     return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
   };
   resize();
+  // a 3D picture of each step framed on it, made when its section scrolls into view
+  // (and for print, every missing one when there are at most SHOTS steps: each takes
+  // 0.1-1 s in a software renderer)
+  const SHOTS = 60;
+  function snapshot(s, img) {
+    const keep = { step: api.step, pos: camera.position.clone(), target: controls.target.clone() };
+    const f = follow.checked, g = above.checked;
+    renderer.setSize(480, 330, false);
+    camera.aspect = 480 / 330;
+    camera.updateProjectionMatrix();
+    follow.checked = true;
+    above.checked = false;
+    showStep(s);
+    img.src = canvas.toDataURL('image/png');
+    follow.checked = f;
+    above.checked = g;
+    quiet = true;
+    showStep(keep.step, { noFrame: true });
+    camera.position.copy(keep.pos);
+    controls.target.copy(keep.target);
+    controls.update();
+    quiet = false;
+    resize();
+  }
+  const queue = [];
+  let pending = false;
+  function work() {
+    pending = false;
+    const img = queue.shift();
+    if (!img) return;
+    if (!img.getAttribute('src')) snapshot(+img.dataset.step, img);
+    if (queue.length) { pending = true; setTimeout(work, 60); }
+  }
+  const shots = new IntersectionObserver((entries) => {
+    for (const en of entries) {
+      if (!en.isIntersecting) continue;
+      const img = en.target.querySelector('img.shot');
+      if (img && !img.getAttribute('src')) queue.push(img);
+    }
+    if (queue.length && !pending) { pending = true; setTimeout(work, 60); }
+  }, { rootMargin: '100px 0px' });
+  // on a wide screen the viewer stays beside the steps and follows the scrolling
+  const wide = window.matchMedia('(min-width: 1500px)');
+  const middle = new IntersectionObserver((entries) => {
+    if (!wide.matches) return;
+    for (const en of entries) if (en.isIntersecting) showStep(+en.target.dataset.step);
+  }, { rootMargin: '-45% 0px -45% 0px' });
+  for (const sec of document.querySelectorAll('section.step')) {
+    shots.observe(sec);
+    middle.observe(sec);
+  }
+  window.addEventListener('beforeprint', () => {
+    if (N > SHOTS) return;
+    for (const img of document.querySelectorAll('img.shot')) {
+      if (!img.getAttribute('src')) snapshot(+img.dataset.step, img);
+    }
+  });
+  api.snapshot = snapshot;
+
   showStep(N);
   api.ready = true;
 })();
