@@ -77,11 +77,15 @@ def _shots(html: Path, shots: Path, name: str) -> str:
         files = []
         for k in (1, mid):
             f = shots / f"{name}_step{k}.png"
-            page.locator(f"#step-{k}").screenshot(path=str(f))
+            page.locator(f"#step-{k}").scroll_into_view_if_needed()
+            page.wait_for_function(f"document.querySelector('#step-{k} img.shot').src.length"
+                                   " > 100", timeout=600_000, polling=200)
+            page.locator(f"#step-{k}").screenshot(path=str(f), timeout=600_000)
             files.append(f)
         page.evaluate(f"lcpViewer.showStep({mid})")
         f = shots / f"{name}_viewer_step{mid}.png"
-        page.locator("#lcp-viewer").screenshot(path=str(f))
+        page.locator("#lcp-viewer").scroll_into_view_if_needed()
+        page.locator("#lcp-viewer").screenshot(path=str(f), timeout=600_000)
         files.append(f)
         browser.close()
     for f in files:  # small PNGs: at most 640 wide, 64 colours
@@ -101,7 +105,9 @@ def main() -> None:
     ap.add_argument("--resolutions", default="low,medium,high")
     ap.add_argument("--layout", action="append", default=[], metavar="NAME=FILE")
     ap.add_argument("--physics-work", type=int, default=20_000)
-    ap.add_argument("--shots", type=Path)
+    ap.add_argument("--shots", type=Path, help="screenshots into this folder")
+    ap.add_argument("--shots-for", default="", metavar="NAME,...",
+                    help="only of these layouts (as named in the table; default: all)")
     ap.add_argument("--report", type=Path)
     args = ap.parse_args()
     args.work.mkdir(parents=True, exist_ok=True)
@@ -127,10 +133,12 @@ def main() -> None:
         wall, cpu, _ = _run(LEGOCP + ["instructions", str(path), "--out", str(html)])
         text = html.read_text()
         steps = text.count('<section class="step"')
+        assert text.count("data:image/png") == 1, "not a booklet of this version"
         layout, _ = read_layout(path)
         before = check_steps(layout, building_steps(layout), physics_work=args.physics_work)
         after = check_steps(layout, standing_steps(layout), physics_work=args.physics_work)
-        note = _shots(html, args.shots, slug) if args.shots else ""
+        wanted = not args.shots_for or name in args.shots_for.split(",")
+        note = _shots(html, args.shots, slug) if args.shots and wanted else ""
         row = (f"| {name} | {layout.n_bricks} | {steps} | {wall:.2f} | {cpu:.2f} | "
                f"{len(text.encode()) / 1e6:.2f} | {len(before.failing)} of "
                f"{len(before.hanging)} | {len(after.failing)} of {len(after.hanging)} | "

@@ -42,7 +42,7 @@ COMMANDS = {
     "export": ("Export a layout: LDraw model with build steps, parts list.", "export"),
     "render": ("Draw a layout: shaded model and per-layer instruction pictures.",
                "render"),
-    "instructions": ("Write a building booklet: one offline HTML file, a step per layer.",
+    "instructions": ("Write a building booklet: one offline HTML file, plans and a 3D viewer.",
                      "instructions"),
     "analyze": ("Static stability of a layout: forces, failing joints, heatmap.",
                 "analyze"),
