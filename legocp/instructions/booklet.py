@@ -44,7 +44,7 @@ from .order import (MAX_STEP_BRICKS, Step, StepCheck, building_steps, check_step
                     standing_steps)
 from .plan import PLAN_CSS, Plans
 
-__all__ = ["Step", "building_steps", "booklet_html", "write_booklet", "MAX_STEP_BRICKS"]
+__all__ = ["booklet_html", "write_booklet", "model_warnings"]
 
 _HERE = Path(__file__).resolve().parent
 
