@@ -292,7 +292,7 @@ svg.plan .new text{font-size:.5px;text-anchor:middle;dominant-baseline:central;
 svg.plan .core{fill:none;stroke:#d00;stroke-width:.1;stroke-dasharray:.5 .3}
 svg.overview{display:block;margin:4px 0;font-family:system-ui,sans-serif}
 svg.overview .ov{fill:#cfcfcf}
-svg.overview .cur{fill:#ffd500;stroke:#d00;stroke-width:1.2}
+svg.overview .cur{fill:#ffd500;fill-opacity:.55;stroke:#d00;stroke-width:1.2}
 .lcp-tile{fill:none;stroke:#555;stroke-width:.4}
 .lcp-tname{font-size:6px;text-anchor:middle;dominant-baseline:central;fill:#333;
  font-family:system-ui,sans-serif}
