@@ -180,18 +180,15 @@ class Plans:
         top, bottom = self.y1 - y1, self.y1 - y0
         parts = [f'<path d="M{x0} {top}H{x1}V{bottom}H{x0}z" class="lcp-frame"/>']
         ticks = []
-        def labelled(v, lo, hi):  # multiples of 5, and the ends unless crowded
-            return v % 5 == 0 or (v in (lo, hi) and min(v % 5, 5 - v % 5) >= 2)
-
         for x in range(x0, x1 + 1):
-            if labelled(x, x0, x1):
+            if x % 5 == 0:
                 ticks.append(f"M{x} {top}v-.45")
                 parts.append(f'<text x="{x}" y="{_fmt(top - .6)}" class="lcp-rx">{x}</text>')
             else:
                 ticks.append(f"M{x} {top}v-.2")
         for y in range(y0, y1 + 1):
             v = self.y1 - y
-            if labelled(y, y0, y1):
+            if y % 5 == 0:
                 ticks.append(f"M{x0} {v}h-.45")
                 parts.append(f'<text x="{_fmt(x0 - .6)}" y="{v}" class="lcp-ry">{y}</text>')
             else:
@@ -279,7 +276,7 @@ class Plans:
 #: The plans' style (part of the booklet's CSS).
 PLAN_CSS = """
 svg.plan{display:block;margin:6px 0;font-family:system-ui,Helvetica,Arial,sans-serif}
-svg.plan .below{fill:#f1f1f1;stroke:#cfcfcf;stroke-width:.06}
+svg.plan .below{fill:#ebebeb;stroke:#c2c2c2;stroke-width:.06}
 svg.plan .done{fill:#d2d2d2;stroke:#858585;stroke-width:.08}
 svg.plan .new path{stroke:#000;stroke-width:.16;stroke-linejoin:round}
 svg.plan .new text{font-size:.5px;text-anchor:middle;dominant-baseline:central;
