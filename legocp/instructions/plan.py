@@ -180,15 +180,18 @@ class Plans:
         top, bottom = self.y1 - y1, self.y1 - y0
         parts = [f'<path d="M{x0} {top}H{x1}V{bottom}H{x0}z" class="lcp-frame"/>']
         ticks = []
+        # every multiple of 5; the first stud too where the plan holds no multiple of 5
+        bare_x = not any(v % 5 == 0 for v in range(x0, x1 + 1))
+        bare_y = not any(v % 5 == 0 for v in range(y0, y1 + 1))
         for x in range(x0, x1 + 1):
-            if x % 5 == 0:
+            if x % 5 == 0 or (bare_x and x == x0):
                 ticks.append(f"M{x} {top}v-.45")
                 parts.append(f'<text x="{x}" y="{_fmt(top - .6)}" class="lcp-rx">{x}</text>')
             else:
                 ticks.append(f"M{x} {top}v-.2")
         for y in range(y0, y1 + 1):
             v = self.y1 - y
-            if y % 5 == 0:
+            if y % 5 == 0 or (bare_y and y == y0):
                 ticks.append(f"M{x0} {v}h-.45")
                 parts.append(f'<text x="{_fmt(x0 - .6)}" y="{v}" class="lcp-ry">{y}</text>')
             else:
