@@ -150,3 +150,22 @@ def test_standing_steps_of_a_solved_model_need_no_hand_and_check_with_physics():
     check = check_steps(lay, steps, physics_work=10_000)
     assert check.physics == "every step" and check.failing == []
     assert all(s is True for s in check.stable)
+
+
+def test_the_cover_warns_of_detached_parts_and_a_model_that_does_not_stand():
+    from legocp.instructions import model_warnings
+
+    tips = Layout.from_bricks((9, 1, 2), [[0, 0, 0, 2, 1], [1, 0, 1, 8, 1]])
+    found, note = model_warnings(tips, "table")
+    assert len(found) == 1 and "does not stand on the table" in found[0] and "1x8" in found[0]
+    assert model_warnings(tips, "plate")[0] == []
+    # a decided answer stored by legocp solve is used as it is
+    assert model_warnings(tips, "table", {"support": "table", "stable": True}) == (
+        [], "the finished model stands, as legocp solve found")
+    apart = Layout.from_bricks((4, 2, 3), [[0, 0, 0, 2, 2], [0, 0, 2, 2, 2]])
+    found, _ = model_warnings(apart)
+    assert "1 detached part" in found[0] and "2x2 at x 0, y 0, layer 2" in found[0]
+    html = booklet_html(apart, size=(80, 60))
+    assert '<p class="warn">The model has 1 detached part' in html
+    # its floating brick needs a hand: nothing ever holds it
+    assert "need a hand" in html

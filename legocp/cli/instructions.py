@@ -36,6 +36,18 @@ def add(p: argparse.ArgumentParser) -> None:
                         "when it has them, else 71)")
 
 
+def _stored_physics(path) -> dict | None:
+    """``metrics.physics`` of a layout file (the stability ``legocp solve`` found)."""
+    import json
+
+    try:
+        with open(path) as f:
+            physics = json.load(f).get("metrics", {}).get("physics")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return physics if isinstance(physics, dict) else None
+
+
 def run(args) -> int:
     from ..instructions import write_booklet
 
@@ -45,6 +57,7 @@ def run(args) -> int:
     title = args.title or Path(args.layout).stem
     steps = write_booklet(args.out, layout, colors, title=title, size=args.size,
                           max_step_bricks=args.max_step_bricks, support=args.support,
-                          check=not args.no_check, physics_work=args.check_steps)
+                          check=not args.no_check, physics_work=args.check_steps,
+                          known_physics=_stored_physics(args.layout))
     print(f"{args.out} written ({steps} steps, {layout.n_bricks} bricks)")
     return EXIT_OK

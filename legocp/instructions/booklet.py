@@ -205,6 +205,7 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
                  palette=None, azimuth: float = -120.0, elevation: float = 30.0,
                  supersample: int = 2, steps: list[Step] | None = None,
                  support: str = "table", check: bool = True, physics_work: int = 0,
+                 known_physics: dict | None = None,
                  warnings: list[str] | None = None) -> str:
     """The booklet of ``layout`` as one HTML string.
 
@@ -235,6 +236,9 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
     physics_work : int
         Also analyse partial models with :mod:`legocp.physics`, up to this many bricks
         in all (:data:`legocp.instructions.order.PHYSICS_WORK`).
+    known_physics : dict, optional
+        The layout file's ``metrics.physics``: the finished model's stability, if decided
+        for ``support``, is taken from it (see :func:`model_warnings`).
     warnings : list of str, optional
         More lines for the cover (HTML-escaped).
     """
@@ -251,7 +255,8 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
     warnings = list(warnings or [])
     checked = None
     if check:
-        warnings += model_warnings(layout, support)
+        found, model_note = model_warnings(layout, support, known_physics)
+        warnings += found
         checked = check_steps(layout, steps, support, physics_work)
     until = held_from(layout, steps)
     b = np.asarray(layout.bricks, np.int64)
@@ -286,7 +291,7 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
         out.append(f'<p class="hand">{_listed(hands, "step")} need a hand to hold bricks '
                    "until later bricks lock them from above (each says until when).</p>")
     if checked is not None:
-        out.append(f'<p class="meta">{_check_line(checked, support)}</p>')
+        out.append(f'<p class="meta">{_check_line(checked, support, model_note)}</p>')
     out += [
         '<div id="lcp-viewer"><canvas id="lcp-canvas" aria-label="3D view of the model">'
         "</canvas>",
@@ -351,32 +356,57 @@ def _brick_names(layout: Layout, rows, most: int = 8) -> str:
     return "; ".join(names) + ("; ..." if len(rows) > most else "")
 
 
-def model_warnings(layout: Layout, support: str = "table") -> list[str]:
-    """Cover warnings for the finished model: detached parts and, when the model is one
-    piece, whether it stands (:func:`legocp.physics.analyze`), with the bricks named."""
+#: Largest model whose stability the booklet analyses itself (a bound on work: 15 CPU s at
+#: 13,800 bricks, BRICKS armadillo high); larger ones use the layout file's stored answer.
+MODEL_CHECK_BRICKS = 15_000
+
+
+def model_warnings(layout: Layout, support: str = "table",
+                   known: dict | None = None) -> tuple[list[str], str]:
+    """Cover warnings for the finished model, and what was checked.
+
+    Detached parts, with the bricks named; when the model is one piece, whether it stands
+    on ``support``: the answer ``known`` (a layout file's ``metrics.physics``, as
+    ``legocp solve`` stores it) when it is decided for that support, else
+    :func:`legocp.physics.analyze` up to :data:`MODEL_CHECK_BRICKS` bricks.
+    """
     from ..graphs import component_ranks
-    from ..physics import analyze
 
     ranks = component_ranks(layout)
     if ranks.max() > 0:
         detached = np.flatnonzero(ranks > 0)
         return [f"The model has {plural(int(ranks.max()), 'detached part')} "
                 f"({plural(len(detached), 'brick')} not attached to the main part: "
-                f"{_brick_names(layout, detached)}). Glue or support them."]
+                f"{_brick_names(layout, detached)}). Glue or support them."], \
+            "the finished model has detached parts, so its balance was not analysed"
+    if known and known.get("support") == support and isinstance(known.get("stable"), bool):
+        if known["stable"]:
+            return [], "the finished model stands, as legocp solve found"
+        return [f"The finished model does not stand on the {support} by itself (legocp "
+                f"solve found {plural(int(known.get('failing_bricks') or 0), 'brick')} out "
+                "of balance or overloaded; legocp analyze names them)."], \
+            "the finished model's balance as legocp solve found it"
+    if layout.n_bricks > MODEL_CHECK_BRICKS:
+        return [], (f"the finished model's balance not analysed (more than "
+                    f"{MODEL_CHECK_BRICKS:,} bricks: legocp analyze does)")
+    from ..physics import analyze
+
     report = analyze(layout, support=support)
+    done = "the finished model analysed with legocp.physics"
     if report.stable is False:
         return [f"The finished model does not stand on the {support} by itself "
                 f"(legocp.physics: {plural(len(report.failing_bricks), 'brick')} out of "
-                f"balance or overloaded: {_brick_names(layout, report.failing_bricks)})."]
+                f"balance or overloaded: {_brick_names(layout, report.failing_bricks)})."], done
     if report.stable is None:
-        return ["Whether the finished model stands could not be decided (legocp.physics)."]
-    return []
+        return ["Whether the finished model stands could not be decided (legocp.physics)."], done
+    return [], done
 
 
-def _check_line(c: StepCheck, support: str) -> str:
-    what = ("every step checked for bricks hanging with nothing held under them; "
-            + ("the finished model" if c.physics == "no step" else f"the model after {c.physics}")
-            + f" analysed with legocp.physics, standing on a {support}")
+def _check_line(c: StepCheck, support: str, model: str) -> str:
+    what = ("every step checked for bricks hanging with nothing held under them; " + model
+            + ("" if c.physics == "no step" else
+               f"; the model after {c.physics} analysed with legocp.physics")
+            + f"; standing on a {support}")
     if c.failing:
         head = f"{_listed(c.failing, 'step')} do not stand by themselves"
     elif c.physics == "every step":
