@@ -83,6 +83,9 @@ def test_plans_print_at_4mm_per_stud_up_to_48_studs_and_tile_wider_layers():
     assert all(x1 - x0 <= 48 and y1 - y0 <= 48 for x0, y0, x1, y1 in p.tiles)
     svg = p.step_svg(1)
     assert svg.count('<svg class="plan"') == 6 and svg.count('<svg class="overview"') == 6
+    # every plan fits the width of A4 less 5 mm margins
+    widths = [float(w) for w in re.findall(r'<svg class="plan"[^>]* width="([\d.]+)mm"', svg)]
+    assert len(widths) == 6 and max(widths) <= 200.0
     # a step in one corner shows only its tile
     p = Plans(wide, [np.array([0]), np.arange(1, wide.n_bricks)], ["#FFFFFF"] * wide.n_bricks)
     assert p.step_tiles(1) == [0] and p.step_svg(1).count('<svg class="plan"') == 1

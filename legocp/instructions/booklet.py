@@ -183,7 +183,7 @@ button.in3d{float:right;font-size:12px}
  font-size:14px}
 #lcp-slider{flex:1 1 240px}
 #lcp-info{font-size:14px;min-height:1.4em;color:#333}
-@page{size:A4;margin:6mm}
+@page{size:A4;margin:6mm 5mm}
 @media screen and (min-width:1500px){
  body{padding-right:46vw}
  #lcp-viewer{position:fixed;right:0;top:0;width:45vw;height:100vh;margin:0;padding:10px;
@@ -194,7 +194,7 @@ button.in3d{float:right;font-size:12px}
  section{padding:0;max-width:none}section.step{border:none}
  #lcp-viewer,button.in3d{display:none}
  img.cover{display:block;max-height:150mm;width:auto}
- img.shot{width:62mm;height:auto}img.shot:not([src]){display:none}
+ img.shot{width:50mm;height:auto}img.shot:not([src]){display:none}
  .callout{background:none}
 }
 """

@@ -14,8 +14,9 @@ Every brick's outline is written once in the document, as one ``<path>`` per ste
 hidden ``<svg>`` of definitions; a plan draws earlier steps and the layer below with
 ``<use>`` references, so the booklet grows with the bricks, not with steps x bricks.
 
-Print scale: :data:`TILE_STUDS` studs fit :data:`PLAN_MM` millimetres, so a layer up to 48
-studs wide (or deep) prints at 4 mm per stud or more on A4 (at most :data:`MAX_MM_PER_STUD`).
+Print scale: a plan, rulers included, is :data:`PLAN_MM` millimetres wide at most (A4 less
+5 mm margins), so a layer up to 48 studs wide (or deep) prints at 4 mm per stud or more
+(at most :data:`MAX_MM_PER_STUD`; with stud numbers below 100).
 A wider model is cut into tiles of at most 40 studs a side (named A1, B1, ... as columns
 and rows), each drawn with :data:`TILE_MARGIN` studs of its neighbours around it (48 in
 all), so a brick whose centre is in a tile is drawn whole in it. A step shows the tiles
@@ -47,13 +48,15 @@ __all__ = ["Plans", "TILE_STUDS", "TILE_MARGIN", "PLAN_MM", "MAX_MM_PER_STUD", "
 TILE_STUDS = 48
 #: Studs of the neighbouring tiles drawn around a tile (half the longest brick).
 TILE_MARGIN = 4
-#: Print width (and height) of a full tile's stud grid in millimetres: 192 mm / 48 studs =
-#: 4 mm per stud, with the rulers inside the 198 mm between A4's 6 mm margins.
-PLAN_MM = 192.0
+#: Print width of a plan with its rulers in millimetres: A4's 210 less 5 mm margins; 48
+#: studs and the rulers (1.8 studs with 2-digit numbers) make 4.02 mm per stud.
+PLAN_MM = 200.0
 #: Small models are drawn at most this large.
 MAX_MM_PER_STUD = 8.0
 #: Studs of margin above the grid for the ruler numbers (left: by the numbers' digits).
-RULER = 1.5
+RULER = 1.3
+#: Studs of margin right of the grid (half a ruler number).
+RIGHT = 0.45
 
 
 def split_extent(lo: int, hi: int, most: int = TILE_STUDS) -> list[tuple[int, int]]:
@@ -134,9 +137,9 @@ class Plans:
                        min(self.y1, d + my)) for a, c, b_, d in self.tiles]
         self.tile = tile_of(b, self.cols, self.rows)
         side = max(max(x1 - x0, y1 - y0) for x0, y0, x1, y1 in self.views)
-        self.ruler_left = 0.9 + 0.36 * len(str(self.y1))
+        self.ruler_left = 0.7 + 0.32 * len(str(self.y1))
         #: Millimetres per stud in print.
-        self.mm = min(MAX_MM_PER_STUD, PLAN_MM / side)
+        self.mm = min(MAX_MM_PER_STUD, PLAN_MM / (side + self.ruler_left + RIGHT))
         self.layer_of = [int(b[s[0], 2]) for s in self.steps]
         self.steps_of_layer: dict[int, list[int]] = {}
         for k, z in enumerate(self.layer_of):
@@ -168,8 +171,11 @@ class Plans:
         for z, ks in self.steps_of_layer.items():
             out.append(f'<g id="lcp-L{z}">'
                        + "".join(f'<use href="#lcp-s{k + 1}"/>' for k in ks) + "</g>")
-        for t, view in enumerate(self.views):
-            out.append(f'<g id="lcp-R{t}">{self._ruler(view)}</g>')
+        for t, (x0, y0, x1, y1) in enumerate(self.views):
+            out.append(f'<g id="lcp-R{t}">{self._ruler((x0, y0, x1, y1))}</g>')
+            if len(self.tiles) > 1:  # a tile's plan shows nothing beyond its view
+                out.append(f'<clipPath id="lcp-C{t}"><rect x="{x0}" y="{self.y1 - y1}" '
+                           f'width="{x1 - x0}" height="{y1 - y0}"/></clipPath>')
         if len(self.tiles) > 1:
             out.append(f'<g id="lcp-map">{self._map()}</g>')
         out.append("</defs></svg>")
@@ -186,14 +192,14 @@ class Plans:
         for x in range(x0, x1 + 1):
             if x % 5 == 0 or (bare_x and x == x0):
                 ticks.append(f"M{x} {top}v-.45")
-                parts.append(f'<text x="{x}" y="{_fmt(top - .6)}" class="lcp-rx">{x}</text>')
+                parts.append(f'<text x="{x}" y="{_fmt(top - .55)}" class="lcp-rx">{x}</text>')
             else:
                 ticks.append(f"M{x} {top}v-.2")
         for y in range(y0, y1 + 1):
             v = self.y1 - y
             if y % 5 == 0 or (bare_y and y == y0):
                 ticks.append(f"M{x0} {v}h-.45")
-                parts.append(f'<text x="{_fmt(x0 - .6)}" y="{v}" class="lcp-ry">{y}</text>')
+                parts.append(f'<text x="{_fmt(x0 - .55)}" y="{v}" class="lcp-ry">{y}</text>')
             else:
                 ticks.append(f"M{x0} {v}h-.2")
         parts.insert(1, f'<path d="{"".join(ticks)}" class="lcp-tick"/>')
@@ -213,10 +219,11 @@ class Plans:
         w, h = x1 - x0, y1 - y0
         left = self.ruler_left
         vx, vy = x0 - left, self.y1 - y1 - RULER
-        vw, vh = w + left + 0.9, h + RULER + 0.4
+        vw, vh = w + left + RIGHT, h + RULER + 0.4
         out = [f'<svg class="plan" viewBox="{_fmt(vx)} {_fmt(vy)} {_fmt(vw)} {_fmt(vh)}" '
                f'width="{_fmt(vw * self.mm)}mm" height="{_fmt(vh * self.mm)}mm" '
                f'role="img" aria-label="plan of step {k}, layer {z}">',
+               f'<g clip-path="url(#lcp-C{t})">' if len(self.tiles) > 1 else "<g>",
                f'<rect x="{x0}" y="{self.y1 - y1}" width="{w}" height="{h}" '
                'fill="url(#lcp-studs)"/>']
         if z - 1 in self.steps_of_layer:
@@ -232,7 +239,7 @@ class Plans:
             a, c, b_, d = self.tiles[t]
             out.append(f'<rect x="{a}" y="{self.y1 - d}" width="{b_ - a}" height="{d - c}" '
                        'class="core"/>')
-        out.append(f'<use href="#lcp-R{t}"/></svg>')
+        out.append(f'</g><use href="#lcp-R{t}"/></svg>')
         if len(self.tiles) > 1:
             out.append(self._overview(t, z))
         return "".join(out)
@@ -267,7 +274,7 @@ class Plans:
 
     def _overview(self, t: int, z: int) -> str:
         W, H = self.x1 - self.x0, self.y1 - self.y0
-        scale = 34.0 / max(W, H)  # mm: the map's longer side
+        scale = 24.0 / max(W, H)  # mm: the map's longer side
         a, c, b_, d = self.tiles[t]
         return (f'<svg class="overview" viewBox="{self.x0 - 1} -1 {W + 2} {H + 2}" '
                 f'width="{_fmt((W + 2) * scale)}mm" height="{_fmt((H + 2) * scale)}mm" '
@@ -286,7 +293,7 @@ svg.plan .new text{font-size:.5px;text-anchor:middle;dominant-baseline:central;
  font-weight:600}
 .lcp-frame{fill:none;stroke:#666;stroke-width:.05}
 .lcp-tick{fill:none;stroke:#333;stroke-width:.06}
-.lcp-rx,.lcp-ry{font-size:.62px;fill:#333;font-family:system-ui,Helvetica,Arial,sans-serif}
+.lcp-rx,.lcp-ry{font-size:.55px;fill:#333;font-family:system-ui,Helvetica,Arial,sans-serif}
 .lcp-rx{text-anchor:middle}
 .lcp-ry{text-anchor:end;dominant-baseline:central}
 svg.plan .core{fill:none;stroke:#d00;stroke-width:.1;stroke-dasharray:.5 .3}
