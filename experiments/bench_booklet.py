@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import subprocess
 import sys
 import time
@@ -128,7 +129,7 @@ def main() -> None:
             "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---|"]
     print("\n".join(rows), flush=True)
     for name, path in jobs:
-        slug = name.replace(" ", "_")
+        slug = "_".join(re.findall(r"[A-Za-z0-9.]+", name))
         html = args.work / f"{slug}.html"
         wall, cpu, _ = _run(LEGOCP + ["instructions", str(path), "--out", str(html)])
         text = html.read_text()

@@ -328,10 +328,12 @@ def booklet_html(layout: Layout, colors=None, *, title: str = "legocp model",
         if step.below:
             out.append('<p class="hand">Press these bricks on from below: they hang under '
                        "the layer above.</p>")
-        if step.hand:
-            later = (f"step {until[number - 1]}" if until[number - 1] else "the end")
-            out.append(f'<p class="hand">Hold these bricks: they hang until {later} '
-                       "locks them from above.</p>")
+        if step.hand and until[number - 1]:
+            out.append('<p class="hand">Hold these bricks: they hang until step '
+                       f"{until[number - 1]} locks them from above.</p>")
+        elif step.hand:
+            out.append('<p class="hand">Nothing holds these bricks (a part detached from '
+                       "the model): glue them on or keep them aside.</p>")
         elif checked is not None and checked.stable[number - 1] is False:
             out.append('<p class="hand">The model does not stand by itself after this '
                        "step (legocp.physics): hold it until the next steps brace it.</p>")
@@ -356,9 +358,10 @@ def _brick_names(layout: Layout, rows, most: int = 8) -> str:
     return "; ".join(names) + ("; ..." if len(rows) > most else "")
 
 
-#: Largest model whose stability the booklet analyses itself (a bound on work: 15 CPU s at
-#: 13,800 bricks, BRICKS armadillo high); larger ones use the layout file's stored answer.
-MODEL_CHECK_BRICKS = 15_000
+#: Largest model whose stability the booklet analyses itself (a bound on work: 0.6-1.5 CPU
+#: s at 2,000 bricks, but 2.5 to 19 at 13,800, BRICKS bamboo pen and armadillo high, which
+#: would break a booklet's time); larger ones use the layout file's stored answer.
+MODEL_CHECK_BRICKS = 5_000
 
 
 def model_warnings(layout: Layout, support: str = "table",
@@ -387,8 +390,8 @@ def model_warnings(layout: Layout, support: str = "table",
                 "of balance or overloaded; legocp analyze names them)."], \
             "the finished model's balance as legocp solve found it"
     if layout.n_bricks > MODEL_CHECK_BRICKS:
-        return [], (f"the finished model's balance not analysed (more than "
-                    f"{MODEL_CHECK_BRICKS:,} bricks: legocp analyze does)")
+        return [], (f"the finished model's balance not analysed, it has more than "
+                    f"{MODEL_CHECK_BRICKS:,} bricks (legocp analyze does it)")
     from ..physics import analyze
 
     report = analyze(layout, support=support)
@@ -413,7 +416,7 @@ def _check_line(c: StepCheck, support: str, model: str) -> str:
         head = "Every step stands"
     else:
         head = "No step leaves a brick hanging"
-    return f"{head} ({what})."
+    return f"{head}. Checked: {what}."
 
 
 def _viewer_data(layout: Layout, codes: np.ndarray, steps: list[Step], colour_of) -> str:
