@@ -406,7 +406,7 @@ def model_warnings(layout: Layout, support: str = "table",
 
 
 def _check_line(c: StepCheck, support: str, model: str) -> str:
-    what = ("every step checked for bricks hanging with nothing held under them; " + model
+    what = ("every step for bricks hanging with nothing held under them; " + model
             + ("" if c.physics == "no step" else
                f"; the model after {c.physics} analysed with legocp.physics")
             + f"; standing on a {support}")
