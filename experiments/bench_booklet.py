@@ -27,7 +27,6 @@ Prints a markdown table (and writes it to ``--report``) with the load average.
 
 from __future__ import annotations
 
-import argparse
 import os
 import re
 import subprocess
@@ -37,7 +36,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import default_data  # noqa: E402
+from common import parser  # noqa: E402
 
 from legocp.instructions.order import building_steps, check_steps, standing_steps  # noqa: E402
 from legocp.layout import read_layout  # noqa: E402
@@ -98,12 +97,9 @@ def _shots(html: Path, shots: Path, name: str) -> str:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__, models="bunny_alessia,buste,armadillo,chinese_lion,bamboo_pen",
+                resolutions="low,medium,high")
     ap.add_argument("--work", required=True, type=Path, help="layouts and booklets")
-    ap.add_argument("--data", type=Path, default=default_data())
-    ap.add_argument("--models", default="bunny_alessia,buste,armadillo,chinese_lion,"
-                    "bamboo_pen")
-    ap.add_argument("--resolutions", default="low,medium,high")
     ap.add_argument("--layout", action="append", default=[], metavar="NAME=FILE")
     ap.add_argument("--physics-work", type=int, default=20_000)
     ap.add_argument("--shots", type=Path, help="screenshots into this folder")
