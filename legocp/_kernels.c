@@ -1079,6 +1079,325 @@ dual_ascent_k(PyObject *self, PyObject *args)
 }
 
 /* ------------------------------------------------------------------------------------ */
+/* graph work without scipy (legocp.regions, legocp.graphs, legocp.metrics, legocp.bounds):
+ * the solve's labelling, components, connectivity and transposes, so that a command line
+ * run imports neither scipy.ndimage nor scipy.sparse.csgraph (whose import pulls in
+ * scipy.sparse.linalg and scipy.linalg) for them.  Each numbers its output exactly as the
+ * scipy function it replaces: labels by first occurrence in C order. */
+
+/* union of two roots-to-be, the smaller index the root: a component's root is then its
+ * first member in scan order, which the relabelling passes rely on */
+static inline int64_t
+uf_find32(int32_t *parent, int64_t i)
+{
+    while (parent[i] != i) {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    return i;
+}
+
+static inline void
+uf_union32(int32_t *parent, int64_t a, int64_t b)
+{
+    int64_t ra = uf_find32(parent, a), rb = uf_find32(parent, b);
+    if (ra < rb)
+        parent[rb] = (int32_t)ra;
+    else if (rb < ra)
+        parent[ra] = (int32_t)rb;
+}
+
+static const char label_grid_doc[] =
+    "label_grid(grid, shape, layer_only, labels) -> int\n\n"
+    "Connected regions of a uint8 (X, Y, Z) grid, 6-connected, or with layer_only 4-connected\n"
+    "within each z layer; writes 1..count (0 on empty cells) to labels (int32), numbered by\n"
+    "first cell in C order, as scipy.ndimage.label numbers them; returns count.";
+
+static PyObject *
+label_grid_k(PyObject *self, PyObject *args)
+{
+    bufset bs;
+    memset(&bs, 0, sizeof bs);
+    Py_buffer *b = bs.b;
+    Py_ssize_t X, Y, Z;
+    int layer_only;
+    if (!PyArg_ParseTuple(args, "y*(nnn)pw*", &b[0], &X, &Y, &Z, &layer_only, &b[1])) {
+        release_all(&bs);
+        return NULL;
+    }
+    int64_t cells = (int64_t)X * Y * Z;
+    if (!check_len(&b[0], cells, 1, "grid") || !check_len(&b[1], cells, 4, "labels")) {
+        release_all(&bs);
+        return NULL;
+    }
+    if (cells >= INT32_MAX) {
+        PyErr_SetString(PyExc_ValueError, "_kernels: grid too large to label");
+        release_all(&bs);
+        return NULL;
+    }
+    const uint8_t *g = (const uint8_t *)b[0].buf;
+    int32_t *lab = (int32_t *)b[1].buf;
+    int32_t *parent = (int32_t *)malloc((size_t)(cells > 0 ? cells : 1) * sizeof(int32_t));
+    if (parent == NULL) {
+        release_all(&bs);
+        return PyErr_NoMemory();
+    }
+    int64_t count = 0;
+    Py_BEGIN_ALLOW_THREADS
+    int64_t sx = (int64_t)Y * Z, sy = Z;
+    for (int64_t x = 0; x < X; x++)
+        for (int64_t y = 0; y < Y; y++)
+            for (int64_t z = 0; z < Z; z++) {
+                int64_t c = x * sx + y * sy + z;
+                if (!g[c])
+                    continue;
+                parent[c] = (int32_t)c;
+                if (x > 0 && g[c - sx])
+                    uf_union32(parent, c, c - sx);
+                if (y > 0 && g[c - sy])
+                    uf_union32(parent, c, c - sy);
+                if (!layer_only && z > 0 && g[c - 1])
+                    uf_union32(parent, c, c - 1);
+            }
+    for (int64_t c = 0; c < cells; c++) {
+        if (!g[c]) {
+            lab[c] = 0;
+            continue;
+        }
+        int64_t r = uf_find32(parent, c);
+        lab[c] = r == c ? (int32_t)++count : lab[r];  /* the root comes first */
+    }
+    Py_END_ALLOW_THREADS
+    free(parent);
+    release_all(&bs);
+    return PyLong_FromLongLong(count);
+}
+
+static const char pair_components_doc[] =
+    "pair_components(a, b, n, labels) -> int\n\n"
+    "Connected components of the undirected graph on n nodes with edges a[k]-b[k] (int64);\n"
+    "writes 0..count-1 per node to labels (int64), numbered by smallest node, as\n"
+    "scipy.sparse.csgraph.connected_components(directed=False) numbers them.";
+
+static PyObject *
+pair_components_k(PyObject *self, PyObject *args)
+{
+    bufset bs;
+    memset(&bs, 0, sizeof bs);
+    Py_buffer *b = bs.b;
+    Py_ssize_t n;
+    if (!PyArg_ParseTuple(args, "y*y*nw*", &b[0], &b[1], &n, &b[2])) {
+        release_all(&bs);
+        return NULL;
+    }
+    Py_ssize_t m = b[0].len / 8;
+    if (!check_len(&b[0], m, 8, "a") || !check_len(&b[1], m, 8, "b")
+        || !check_len(&b[2], n, 8, "labels") || n >= INT32_MAX) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_ValueError, "_kernels: too many nodes");
+        release_all(&bs);
+        return NULL;
+    }
+    const int64_t *ea = (const int64_t *)b[0].buf, *eb = (const int64_t *)b[1].buf;
+    for (Py_ssize_t k = 0; k < m; k++)
+        if (ea[k] < 0 || ea[k] >= n || eb[k] < 0 || eb[k] >= n) {
+            PyErr_Format(PyExc_ValueError, "_kernels: edge %zd beyond %zd nodes", k, n);
+            release_all(&bs);
+            return NULL;
+        }
+    int64_t *lab = (int64_t *)b[2].buf;
+    int32_t *parent = (int32_t *)malloc((size_t)(n > 0 ? n : 1) * sizeof(int32_t));
+    if (parent == NULL) {
+        release_all(&bs);
+        return PyErr_NoMemory();
+    }
+    int64_t count = 0;
+    for (int64_t i = 0; i < n; i++)
+        parent[i] = (int32_t)i;
+    for (Py_ssize_t k = 0; k < m; k++)
+        uf_union32(parent, ea[k], eb[k]);
+    for (int64_t i = 0; i < n; i++) {
+        int64_t r = uf_find32(parent, i);
+        lab[i] = r == i ? count++ : lab[r];
+    }
+    free(parent);
+    release_all(&bs);
+    return PyLong_FromLongLong(count);
+}
+
+static const char node_connectivity_doc[] =
+    "node_connectivity(pairs, n, sources, sinks, out)\n\n"
+    "Internally node-disjoint paths between sources[k] and sinks[k] (int64, distinct) in the\n"
+    "undirected graph on n nodes with the edges pairs ((m, 2) int64): the maximum flow of\n"
+    "the node-split network (legocp.metrics.split_graph) by shortest augmenting paths;\n"
+    "writes each count to out (int64).";
+
+static PyObject *
+node_connectivity_k(PyObject *self, PyObject *args)
+{
+    bufset bs;
+    memset(&bs, 0, sizeof bs);
+    Py_buffer *b = bs.b;
+    Py_ssize_t n;
+    if (!PyArg_ParseTuple(args, "y*ny*y*w*", &b[0], &n, &b[1], &b[2], &b[3])) {
+        release_all(&bs);
+        return NULL;
+    }
+    Py_ssize_t m = b[0].len / 16, k = b[1].len / 8;
+    if (!check_len(&b[0], m, 16, "pairs") || !check_len(&b[1], k, 8, "sources")
+        || !check_len(&b[2], k, 8, "sinks") || !check_len(&b[3], k, 8, "out")) {
+        release_all(&bs);
+        return NULL;
+    }
+    const int64_t *pr = (const int64_t *)b[0].buf;
+    const int64_t *src = (const int64_t *)b[1].buf, *snk = (const int64_t *)b[2].buf;
+    for (Py_ssize_t e = 0; e < 2 * m; e++)
+        if (pr[e] < 0 || pr[e] >= n) {
+            PyErr_Format(PyExc_ValueError, "_kernels: pair node %lld beyond %zd nodes",
+                         (long long)pr[e], n);
+            release_all(&bs);
+            return NULL;
+        }
+    for (Py_ssize_t q = 0; q < k; q++)
+        if (src[q] < 0 || src[q] >= n || snk[q] < 0 || snk[q] >= n || src[q] == snk[q]) {
+            PyErr_SetString(PyExc_ValueError, "_kernels: a source or sink out of range");
+            release_all(&bs);
+            return NULL;
+        }
+    int64_t V = 2 * (int64_t)n, E = 2 * ((int64_t)n + 2 * (int64_t)m);
+    int64_t *head = (int64_t *)malloc((size_t)(V + 1) * sizeof(int64_t));
+    int64_t *nxt = (int64_t *)malloc((size_t)(E + 1) * sizeof(int64_t));
+    int64_t *to = (int64_t *)malloc((size_t)(E + 1) * sizeof(int64_t));
+    int64_t *pred = (int64_t *)malloc((size_t)(V + 1) * sizeof(int64_t));
+    int64_t *queue = (int64_t *)malloc((size_t)(V + 1) * sizeof(int64_t));
+    int64_t *seen = (int64_t *)malloc((size_t)(V + 1) * sizeof(int64_t));
+    uint8_t *cap = (uint8_t *)malloc((size_t)(E + 1));
+    if (!head || !nxt || !to || !pred || !queue || !seen || !cap) {
+        free(head); free(nxt); free(to); free(pred); free(queue); free(seen); free(cap);
+        release_all(&bs);
+        return PyErr_NoMemory();
+    }
+    int64_t *out = (int64_t *)b[3].buf;
+    Py_BEGIN_ALLOW_THREADS
+    for (int64_t v = 0; v < V; v++) {
+        head[v] = -1;
+        seen[v] = -1;
+    }
+    int64_t ne = 0;
+    /* arc e (capacity 1) and its residual e ^ 1 (capacity 0) */
+#define ADD_ARC(u, v) do { \
+        to[ne] = (v); nxt[ne] = head[u]; head[u] = ne; ne++; \
+        to[ne] = (u); nxt[ne] = head[v]; head[v] = ne; ne++; } while (0)
+    for (int64_t i = 0; i < n; i++)
+        ADD_ARC(2 * i, 2 * i + 1);  /* in -> out */
+    for (Py_ssize_t e = 0; e < m; e++) {
+        int64_t u = pr[2 * e], v = pr[2 * e + 1];
+        ADD_ARC(2 * u + 1, 2 * v);
+        ADD_ARC(2 * v + 1, 2 * u);
+    }
+#undef ADD_ARC
+    int64_t stamp = 0;
+    for (Py_ssize_t q = 0; q < k; q++) {
+        for (int64_t e = 0; e < E; e++)
+            cap[e] = !(e & 1);
+        int64_t S = 2 * src[q] + 1, T = 2 * snk[q], flow = 0;
+        for (;;) {
+            stamp++;
+            int64_t qh = 0, qt = 0;
+            queue[qt++] = S;
+            seen[S] = stamp;
+            while (qh < qt && seen[T] != stamp) {
+                int64_t u = queue[qh++];
+                for (int64_t e = head[u]; e >= 0; e = nxt[e]) {
+                    int64_t v = to[e];
+                    if (cap[e] && seen[v] != stamp) {
+                        seen[v] = stamp;
+                        pred[v] = e;
+                        queue[qt++] = v;
+                    }
+                }
+            }
+            if (seen[T] != stamp)
+                break;
+            for (int64_t v = T; v != S; v = to[pred[v] ^ 1]) {
+                cap[pred[v]] -= 1;
+                cap[pred[v] ^ 1] += 1;
+            }
+            flow++;
+        }
+        out[q] = flow;
+    }
+    Py_END_ALLOW_THREADS
+    free(head); free(nxt); free(to); free(pred); free(queue); free(seen); free(cap);
+    release_all(&bs);
+    Py_RETURN_NONE;
+}
+
+static const char csr_transpose_doc[] =
+    "csr_transpose(ptr, idx, n, out_ptr, out_idx)\n\n"
+    "The transpose of a 0/1 sparse pattern in CSR form (ptr: rows + 1, idx: column per\n"
+    "entry, int64) with n columns: out_ptr (n + 1) and out_idx (the rows of each column,\n"
+    "increasing), by a counting sort in O(rows + n + entries), as scipy's tocsc.";
+
+static PyObject *
+csr_transpose_k(PyObject *self, PyObject *args)
+{
+    bufset bs;
+    memset(&bs, 0, sizeof bs);
+    Py_buffer *b = bs.b;
+    Py_ssize_t n;
+    if (!PyArg_ParseTuple(args, "y*y*nw*w*", &b[0], &b[1], &n, &b[2], &b[3])) {
+        release_all(&bs);
+        return NULL;
+    }
+    Py_ssize_t rows = b[0].len / 8 - 1, nnz = b[1].len / 8;
+    if (rows < 0 || !check_len(&b[0], rows + 1, 8, "ptr") || !check_len(&b[2], n + 1, 8, "out_ptr")
+        || !check_len(&b[3], nnz, 8, "out_idx")) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_ValueError, "_kernels: ptr is empty");
+        release_all(&bs);
+        return NULL;
+    }
+    const int64_t *ptr = (const int64_t *)b[0].buf, *idx = (const int64_t *)b[1].buf;
+    if (ptr[0] != 0 || ptr[rows] != nnz) {
+        PyErr_SetString(PyExc_ValueError, "_kernels: ptr does not span idx");
+        release_all(&bs);
+        return NULL;
+    }
+    for (Py_ssize_t r = 0; r < rows; r++)
+        if (ptr[r + 1] < ptr[r]) {
+            PyErr_SetString(PyExc_ValueError, "_kernels: ptr decreases");
+            release_all(&bs);
+            return NULL;
+        }
+    for (Py_ssize_t e = 0; e < nnz; e++)
+        if (idx[e] < 0 || idx[e] >= n) {
+            PyErr_Format(PyExc_ValueError, "_kernels: column %lld beyond %zd",
+                         (long long)idx[e], n);
+            release_all(&bs);
+            return NULL;
+        }
+    int64_t *optr = (int64_t *)b[2].buf, *oidx = (int64_t *)b[3].buf;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t c = 0; c <= n; c++)
+        optr[c] = 0;
+    for (Py_ssize_t e = 0; e < nnz; e++)
+        optr[idx[e] + 1]++;
+    for (Py_ssize_t c = 0; c < n; c++)
+        optr[c + 1] += optr[c];
+    /* fill with optr[c] as each column's cursor, then shift the cursors back */
+    for (Py_ssize_t r = 0; r < rows; r++)
+        for (int64_t e = ptr[r]; e < ptr[r + 1]; e++)
+            oidx[optr[idx[e]]++] = r;
+    for (Py_ssize_t c = n; c > 0; c--)
+        optr[c] = optr[c - 1];
+    optr[0] = 0;
+    Py_END_ALLOW_THREADS
+    release_all(&bs);
+    Py_RETURN_NONE;
+}
+
+/* ------------------------------------------------------------------------------------ */
 
 static PyMethodDef methods[] = {
     {"merge_step", merge_step, METH_VARARGS, merge_step_doc},
@@ -1086,13 +1405,18 @@ static PyMethodDef methods[] = {
     {"touching_other", touching_other_k, METH_VARARGS, touching_other_doc},
     {"retile", retile_k, METH_VARARGS, retile_doc},
     {"dual_ascent", dual_ascent_k, METH_VARARGS, dual_ascent_doc},
+    {"label_grid", label_grid_k, METH_VARARGS, label_grid_doc},
+    {"pair_components", pair_components_k, METH_VARARGS, pair_components_doc},
+    {"node_connectivity", node_connectivity_k, METH_VARARGS, node_connectivity_doc},
+    {"csr_transpose", csr_transpose_k, METH_VARARGS, csr_transpose_doc},
     {NULL, NULL, 0, NULL},
 };
 
 static struct PyModuleDef moduledef = {
     PyModuleDef_HEAD_INIT, "legocp._kernels",
-    "Compiled loops of legocp (merge, greedy windows, union-find, dual ascent); see the\n"
-    "Python wrappers in legocp.warm.merge, legocp.retile, legocp.graphs, legocp.bounds.",
+    "Compiled loops of legocp (merge, greedy windows, union-find, dual ascent, labelling,\n"
+    "connectivity); see the Python wrappers in legocp.warm.merge, legocp.retile,\n"
+    "legocp.graphs, legocp.regions, legocp.metrics, legocp.bounds.",
     -1, methods,
 };
 

@@ -34,10 +34,10 @@ import threading
 import time
 
 import numpy as np
-from scipy import ndimage
 
 from . import _kernels
 from .bricks import FOOTPRINTS, LEGAL, MAX_SIDE
+from .regions import bounding_boxes, layer_labels
 
 __all__ = [
     "brick_lower_bound",
@@ -60,13 +60,12 @@ _UNIT = 48
 def layer_regions(voxels: np.ndarray):
     """Yield ``(z, mask)``: each 4-connected region of each layer, cropped to its bounding
     box (``mask`` is a 2-D ``bool`` array)."""
-    four = ndimage.generate_binary_structure(2, 1)
     for z in range(voxels.shape[2]):
         layer = voxels[:, :, z]
         if not layer.any():
             continue
-        lab, n = ndimage.label(layer, structure=four)
-        for i, sl in enumerate(ndimage.find_objects(lab), start=1):
+        n, lab = layer_labels(layer)
+        for i, sl in enumerate(bounding_boxes(lab, n), start=1):
             yield z, lab[sl] == i
 
 
@@ -175,10 +174,8 @@ def fractional_bound(mask: np.ndarray) -> int:
 def _layer_regions(v: np.ndarray) -> tuple[np.ndarray, int]:
     """``(labels, count)``: the 4-connected regions of every layer of ``v`` in one
     labelling (no region spans two layers)."""
-    struct = np.zeros((3, 3, 3), dtype=bool)
-    struct[:, :, 1] = ndimage.generate_binary_structure(2, 1)
-    lab, n = ndimage.label(v, structure=struct)
-    return lab, int(n)
+    n, lab = layer_labels(v)
+    return lab, n
 
 
 def _full_origins(v: np.ndarray) -> list[tuple[int, int, np.ndarray]]:
@@ -241,13 +238,14 @@ def _placements_3d(v: np.ndarray, origins=None, mandatory: np.ndarray | None = N
         pl_cell = np.concatenate([b.ravel() for b in pl_cells])
         pl_cell = pl_cell[pl_cell >= 0]
     pl_ptr = np.concatenate([[0], np.cumsum(counts)])
-    # the transpose by a linear-time CSR -> CSC conversion, not a sort: each cell's
+    # the transpose by a linear-time counting sort, not an argsort: each cell's
     # placements in increasing order, as the stable argsort of the 2-D version gives
-    import scipy.sparse as sp
-
-    inc = sp.csr_matrix((np.ones(len(pl_cell), np.int8), pl_cell, pl_ptr),
-                        shape=(len(counts), n)).tocsc()
-    return (inc.indptr.astype(np.int64), inc.indices.astype(np.int64), pl_ptr, pl_cell)
+    pl_ptr = pl_ptr.astype(np.int64)
+    pl_cell = np.ascontiguousarray(pl_cell, dtype=np.int64)
+    cell_ptr = np.empty(n + 1, dtype=np.int64)
+    cell_pl = np.empty(len(pl_cell), dtype=np.int64)
+    _kernels.csr_transpose(pl_ptr, pl_cell, n, cell_ptr, cell_pl)
+    return cell_ptr, cell_pl, pl_ptr, pl_cell
 
 
 #: Improvement passes of the fast bound's dual ascent by the size of the placement
@@ -285,6 +283,8 @@ def _fast_bound_3d(voxels: np.ndarray, passes: int | None,
     bound holds for every layout covering the mandatory cells exactly once and the
     optional ones at most once."""
     v = voxels
+    if v.ndim != 3:
+        raise ValueError(f"the brick bound takes a 3-D grid, not a {v.ndim}-D one")
     mand = v if optional is None else v & ~np.asarray(optional, dtype=bool)
     lab, n = _layer_regions(v)
     if n == 0 or not mand.any():
@@ -304,7 +304,7 @@ def _fast_bound_3d(voxels: np.ndarray, passes: int | None,
     dual = np.ceil(np.bincount(cell_lab, weights=y, minlength=n + 1)[1:] - 1e-6)
     lows = np.maximum(dual.astype(np.int64), -(-frac.astype(np.int64) // _UNIT))
     # a region that is one legal brick (its full bounding box) needs exactly one
-    objs = ndimage.find_objects(lab)
+    objs = bounding_boxes(lab, n)
     ext = np.array([[sl[0].stop - sl[0].start, sl[1].stop - sl[1].start, sl[2].start]
                     for sl in objs], dtype=np.int64)
     size = np.bincount(lab[v], minlength=n + 1)[1:]
@@ -635,14 +635,13 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
     passes = 10 if passes is None else passes
     deadline = None if time_limit is None else t0 + float(time_limit)
     cache: dict[tuple, tuple[int, bool]] = {}
-    four = ndimage.generate_binary_structure(2, 1)
     bound = fast_total = regions = optimal_regions = layers = optimal_layers = 0
     for z in range(voxels.shape[2]):
         layer = voxels[:, :, z]
         if not layer.any():
             continue
         layers += 1
-        lab, n = ndimage.label(layer, structure=four)
+        n, lab = layer_labels(layer)
         olay = None if optional is None else optional[:, :, z]
         mand = layer if olay is None else layer & ~olay
         frac = np.bincount(lab[mand], weights=_UNIT // _max_area(layer)[mand],
@@ -650,7 +649,7 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
         lows = np.maximum(dual_bounds(layer, lab, n, passes, optional=olay),
                           -(-frac.astype(np.int64) // _UNIT))
         layer_ok = True
-        for i, sl in enumerate(ndimage.find_objects(lab)):
+        for i, sl in enumerate(bounding_boxes(lab, n)):
             mask = lab[sl] == i + 1
             omask = None if olay is None else olay[sl] & mask
             regions += 1
@@ -783,9 +782,7 @@ def _distinct(a, b) -> bool:
 def _run_components(rows: np.ndarray, runs: np.ndarray, n_runs: int) -> np.ndarray:
     """Component label per run under the bricks ``rows`` (two runs are joined when one
     brick covers cells of both): ``(n_runs,) int``."""
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import connected_components
-
+    from .graphs import pair_components
     from .layout import expand_cells
 
     rows = np.asarray(rows, dtype=np.int64).reshape(-1, 5)
@@ -793,8 +790,7 @@ def _run_components(rows: np.ndarray, runs: np.ndarray, n_runs: int) -> np.ndarr
     r = runs[x, y, z].astype(np.int64)
     first = np.concatenate([[0], np.cumsum(rows[:, 3] * rows[:, 4])[:-1]]).astype(np.int64)
     lead = r[first][idx]
-    g = sp.csr_matrix((np.ones(len(r), np.int8), (lead, r)), shape=(n_runs, n_runs))
-    return connected_components(g, directed=False)[1]
+    return pair_components(lead, r, n_runs)[1]
 
 
 def _row_key(rows: np.ndarray, shape) -> np.ndarray:
@@ -881,9 +877,7 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         return out
 
     # (1) per region, the fewest bricks and a tiling
-    struct = np.zeros((3, 3, 3), dtype=bool)
-    struct[:, :, 1] = ndimage.generate_binary_structure(2, 1)
-    reg, n_reg = ndimage.label(v, structure=struct)
+    n_reg, reg = layer_labels(v)
     tiles: list[np.ndarray] = []
     L = 0
     all_tiled = all_opt = True
@@ -891,7 +885,7 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     if hint is not None:
         hint = np.asarray(hint, dtype=np.int64).reshape(-1, 5)
         hint_reg = reg[hint[:, 0], hint[:, 1], hint[:, 2]]  # each brick lies in one region
-    for i, sl in enumerate(ndimage.find_objects(reg), start=1):
+    for i, sl in enumerate(bounding_boxes(reg, n_reg), start=1):
         mask = reg[sl][:, :, 0] == i
         key = (mask.shape, np.packbits(mask).tobytes())
         mine = None

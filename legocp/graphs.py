@@ -1,13 +1,18 @@
-"""The two graphs of a layout (paper, section 3), as ``scipy.sparse`` matrices.
+"""The two graphs of a layout (paper, section 3), as edge lists or ``scipy.sparse``
+matrices, and their connected components.
 
 * The *attachment graph* joins two bricks in adjacent layers whose footprints share at
   least one stud cell: it decides whether the model holds together.
 * The *layer adjacency graph* joins two bricks of one layer that share an edge: the pairs
   that could be merged.
 
-Both are symmetric ``csr_matrix`` of shape ``(n_bricks, n_bricks)`` with ones on the
-edges, built from the owner grid by comparing it with itself shifted by one cell, in time
-linear in the number of voxels.
+Both are built from the owner grid by comparing it with itself shifted by one cell, in
+time linear in the number of voxels: as ``(m, 2)`` pairs, or as symmetric ``csr_matrix``
+of shape ``(n_bricks, n_bricks)`` with ones on the edges. Components are counted by the
+compiled union-find of ``legocp/_kernels.c`` (numbered as
+``scipy.sparse.csgraph.connected_components`` numbers them), so that a solve imports
+neither ``scipy.sparse`` nor ``scipy.sparse.csgraph`` for them; only the matrices and
+:func:`to_networkx` import ``scipy.sparse``.
 
 Examples
 --------
@@ -24,12 +29,15 @@ Examples
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
 from . import _kernels
 from .layout import Layout
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 __all__ = [
     "attachment_pairs",
@@ -37,6 +45,7 @@ __all__ = [
     "attachment_graph",
     "adjacency_graph",
     "components",
+    "pair_components",
     "owner_components",
     "touching_other_component",
     "to_networkx",
@@ -68,6 +77,8 @@ def adjacency_pairs(owner: np.ndarray, n: int) -> np.ndarray:
 
 
 def _matrix(pairs: np.ndarray, n: int) -> sp.csr_matrix:
+    import scipy.sparse as sp
+
     data = np.ones(2 * len(pairs), dtype=np.int8)
     rows = np.concatenate([pairs[:, 0], pairs[:, 1]])
     cols = np.concatenate([pairs[:, 1], pairs[:, 0]])
@@ -87,13 +98,46 @@ def adjacency_graph(layout: Layout) -> sp.csr_matrix:
 def components(layout: Layout) -> tuple[int, np.ndarray]:
     """Connected components of the attachment graph: ``(count, label per brick)``.
 
+    Labels are 0..count-1, numbered by the lowest brick of each component (as
+    ``scipy.sparse.csgraph.connected_components`` numbers them).
+
     Notes
     -----
-    ``scipy.sparse.csgraph.connected_components``, O(bricks + attachments).
+    The compiled union-find of :func:`owner_components`, O(voxels), then one pass over the
+    bricks.
     """
-    if layout.n_bricks == 0:
+    n = layout.n_bricks
+    if n == 0:
         return 0, np.zeros(0, dtype=np.int32)
-    count, labels = connected_components(attachment_graph(layout), directed=False)
+    count, roots = owner_components(layout.owner, n)
+    return count, _first_seen(roots, n).astype(np.int32)
+
+
+def _first_seen(roots: np.ndarray, n: int) -> np.ndarray:
+    """``roots`` (a representative per node) renumbered 0, 1, ... in order of each
+    representative's first node."""
+    first = np.full(n, n, dtype=np.int64)  # per representative, its first node
+    np.minimum.at(first, roots, np.arange(n))
+    rank = np.empty(n, dtype=np.int64)  # representatives first, by first node
+    rank[np.argsort(first, kind="stable")] = np.arange(n)
+    return rank[roots]
+
+
+def pair_components(a: np.ndarray, b: np.ndarray, n: int) -> tuple[int, np.ndarray]:
+    """Components of the undirected graph on ``n`` nodes with the edges ``a[k]``-``b[k]``:
+    ``(count, label per node)``, labels 0..count-1 numbered by each component's lowest node,
+    exactly as ``scipy.sparse.csgraph.connected_components(..., directed=False)``.
+
+    >>> pair_components(np.array([3, 0]), np.array([1, 2]), 5)
+    (3, array([0, 1, 0, 1, 2], dtype=int32))
+
+    Notes
+    -----
+    A compiled union-find (``legocp/_kernels.c``), O(n + edges).
+    """
+    labels = np.empty(n, dtype=np.int64)
+    count = _kernels.pair_components(np.ascontiguousarray(a, dtype=np.int64),
+                                     np.ascontiguousarray(b, dtype=np.int64), n, labels)
     return int(count), labels.astype(np.int32)
 
 
@@ -125,6 +169,7 @@ def touching_other_component(owner: np.ndarray, labels: np.ndarray) -> np.ndarra
 def to_networkx(matrix: sp.spmatrix):
     """A networkx Graph view of a sparse graph, for algorithms scipy lacks."""
     import networkx as nx
+    import scipy.sparse as sp
 
     g = nx.Graph()
     g.add_nodes_from(range(matrix.shape[0]))

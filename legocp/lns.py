@@ -67,7 +67,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .exact.placements import run_ids
-from .graphs import owner_components, touching_other_component
+from .graphs import owner_components, pair_components, touching_other_component
 from .layout import Layout, LayoutError, expand_cells, owner_grid, validate_layout
 from .outcome import WindowOutcome
 from .retile import greedy_windows
@@ -189,9 +189,6 @@ class LnsState:
         per brick, one more False entry): from the run graph of the whole layout, built
         once per layout, less the freed bricks' edges, with no pass over the grid (a
         window on a BRICKS high model: 34 ms a window in ``run_groups``, 4 ms here)."""
-        import scipy.sparse as sp
-        from scipy.sparse.csgraph import connected_components
-
         if self._pairs is None:
             a, b, who = [], [], []
             for axis in (0, 1):  # horizontal neighbours under one brick join their runs
@@ -204,11 +201,7 @@ class LnsState:
             self._pairs = (np.concatenate(a), np.concatenate(b), np.concatenate(who))
         a, b, who = self._pairs
         keep = ~is_freed[who]
-        n = self.n_runs
-        g = sp.csr_matrix((np.ones(int(keep.sum()), np.int8), (a[keep], b[keep])),
-                          shape=(n, n))
-        count, labels = connected_components(g, directed=False)
-        return int(count), labels
+        return pair_components(a[keep], b[keep], self.n_runs)
 
     @property
     def objective(self) -> tuple[int, ...]:

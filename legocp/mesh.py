@@ -41,7 +41,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy import ndimage
 
 from .voxels import MAX_CELLS, MAX_SIDE
 
@@ -692,6 +691,8 @@ def _subdivide_round(v, f, pitch, max_edge, max_iter) -> np.ndarray:
 def fill_solid(shell: np.ndarray) -> np.ndarray:
     """Shell plus every empty voxel not 6-connected to the outside
     (``scipy.ndimage.binary_fill_holes``), on the same grid."""
+    from scipy import ndimage  # here: a solve of a voxel file imports this module too
+
     return ndimage.binary_fill_holes(shell)
 
 

@@ -30,18 +30,23 @@ exactly one node-disjoint path.
 
 from __future__ import annotations
 
-import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import maximum_flow
+from typing import TYPE_CHECKING
 
+import numpy as np
+
+from . import _kernels
 from .graphs import attachment_pairs, components
 from .layout import Layout
 from .voxels import surface_voxels
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 __all__ = [
     "layout_metrics",
     "sampled_node_connectivity",
     "local_node_connectivity",
+    "node_connectivities",
     "secondary_components",
     "split_graph",
 ]
@@ -53,8 +58,11 @@ def split_graph(pairs: np.ndarray, n: int) -> sp.csr_matrix:
     Node i becomes ``2i`` (in) and ``2i + 1`` (out) joined by an arc of capacity 1; each
     edge {u, v} becomes arcs u_out -> v_in and v_out -> u_in of capacity 1. A maximum flow
     from s_out to t_in counts internally node-disjoint s-t paths (Menger), as networkx's
-    ``local_node_connectivity`` does.
+    ``local_node_connectivity`` does. (:func:`sampled_node_connectivity` runs the same
+    network in compiled code without building this matrix.)
     """
+    import scipy.sparse as sp
+
     u, v = pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64)
     rows = np.concatenate([2 * np.arange(n), 2 * u + 1, 2 * v + 1])
     cols = np.concatenate([2 * np.arange(n) + 1, 2 * v, 2 * u])
@@ -69,7 +77,30 @@ def local_node_connectivity(flow_net: sp.csr_matrix, s: int, t: int) -> int:
     -----
     ``scipy.sparse.csgraph.maximum_flow`` (Dinic), on 2n nodes.
     """
+    from scipy.sparse.csgraph import maximum_flow
+
     return int(maximum_flow(flow_net, 2 * s + 1, 2 * t, method="dinic").flow_value)
+
+
+def node_connectivities(pairs: np.ndarray, n: int, sources, sinks) -> np.ndarray:
+    """Internally node-disjoint paths between ``sources[k]`` and ``sinks[k]`` (bricks, each
+    pair distinct) of the undirected graph on ``n`` bricks with the edges ``pairs``: the
+    values :func:`local_node_connectivity` gives on :func:`split_graph`.
+
+    >>> node_connectivities(np.array([[0, 1], [1, 2], [0, 2], [2, 3]]), 4, [0, 0], [1, 3])
+    array([2, 1])
+
+    Notes
+    -----
+    Shortest augmenting paths on the node-split network, compiled
+    (``legocp/_kernels.c``): O(k (n + m)) per pair for k paths, the network built once for
+    all pairs.
+    """
+    sources = np.ascontiguousarray(sources, dtype=np.int64)
+    out = np.empty(len(sources), dtype=np.int64)
+    _kernels.node_connectivity(np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2),
+                               n, sources, np.ascontiguousarray(sinks, dtype=np.int64), out)
+    return out
 
 
 def sampled_node_connectivity(layout: Layout, pairs: int = 10, seed: int = 0,
@@ -80,17 +111,19 @@ def sampled_node_connectivity(layout: Layout, pairs: int = 10, seed: int = 0,
         return 0.0
     if attach is None:
         attach = attachment_pairs(layout.owner, n)
-    net = split_graph(attach, n)
     cells = layout.owner[layout.owner >= 0]
     rng = np.random.default_rng(seed)
-    values = []
+    sources, sinks = [], []
     for _ in range(pairs):
         for _attempt in range(1000):
             a, b = cells[rng.integers(len(cells), size=2)]
             if a != b:
-                values.append(local_node_connectivity(net, int(a), int(b)))
+                sources.append(int(a))
+                sinks.append(int(b))
                 break
-    return float(np.mean(values)) if values else 0.0
+    if not sources:
+        return 0.0
+    return float(np.mean(node_connectivities(attach, n, sources, sinks)))
 
 
 def secondary_components(layout: Layout, labels: np.ndarray,

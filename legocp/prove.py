@@ -50,13 +50,11 @@ from dataclasses import dataclass, field
 from typing import Callable, Iterable
 
 import numpy as np
-from scipy import ndimage
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from .bricks import FOOTPRINTS, LEGAL, MAX_SIDE
+from .graphs import pair_components
 from .layout import Layout
-from .regions import Box, island_labels, region_voxels  # noqa: F401 - re-exported
+from .regions import Box, bounding_boxes, island_labels, region_voxels  # noqa: F401
 from .voxels import check_voxels
 
 __all__ = [
@@ -245,7 +243,7 @@ def attachable_cover(voxels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
 def _single_brick_islands(labels: np.ndarray, n: int) -> set[int]:
     """Islands that are one flat legal rectangle: buildable with one brick."""
     out = set()
-    for i, sl in enumerate(ndimage.find_objects(labels, max_label=n), start=1):
+    for i, sl in enumerate(bounding_boxes(labels, n), start=1):
         if sl is None:
             continue
         dx, dy, dz = (s.stop - s.start for s in sl)
@@ -328,8 +326,7 @@ def isolated_run_proofs(voxels: np.ndarray, labels: np.ndarray | None = None,
     a = [runs[:-1][px[:-1]], runs[:, :-1][py[:, :-1]]]
     b = [runs[1:][px[:-1]], runs[:, 1:][py[:, :-1]]]
     u, w = np.concatenate(a), np.concatenate(b)
-    graph = coo_matrix((np.ones(len(u), np.int8), (u, w)), shape=(n_runs, n_runs))
-    _, group_of_run = connected_components(graph, directed=False)
+    _, group_of_run = pair_components(u, w, n_runs)
     filled = runs >= 0
     group = np.full(voxels.shape, -1, dtype=np.int64)
     group[filled] = group_of_run[runs[filled]]
@@ -766,7 +763,7 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
                         max_region_voxels, workers, seed, progress)
 
     # Small islands: the exact question, whole.
-    boxes = ndimage.find_objects(labels)
+    boxes = bounding_boxes(labels, int(labels.max(initial=0)))
     for isl in range(1, n_isl + 1):
         if sizes[isl] <= exact_island_voxels and isl not in cheap_islands:
             sl = boxes[isl - 1]

@@ -28,7 +28,6 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
-from scipy import ndimage
 
 __all__ = [
     "VoxelError",
@@ -231,8 +230,13 @@ def surface_voxels(voxels: np.ndarray) -> np.ndarray:
     This is the border indicator of the paper's Equation 1 when no shell array is given.
     """
     v = np.asarray(voxels, dtype=bool)
-    inner = ndimage.binary_erosion(v, structure=ndimage.generate_binary_structure(3, 1),
-                                   border_value=0)
+    if v.ndim != 3:  # the 6-neighbourhood is a 3-D one
+        raise ValueError(f"surface_voxels takes a 3-D grid, not {v.ndim}-D")
+    # a filled cell is inner when its 6 neighbours are filled (numpy slices rather than
+    # scipy.ndimage.binary_erosion, whose import costs a solve about 0.1 s of start-up)
+    p = np.pad(v, 1)
+    inner = (v & p[:-2, 1:-1, 1:-1] & p[2:, 1:-1, 1:-1] & p[1:-1, :-2, 1:-1]
+             & p[1:-1, 2:, 1:-1] & p[1:-1, 1:-1, :-2] & p[1:-1, 1:-1, 2:])
     return v & ~inner
 
 

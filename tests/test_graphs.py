@@ -136,3 +136,67 @@ def test_graphs_agree_with_a_brute_force_pairwise_check(case):
     assert n == len(expected)
     for comp in expected:
         assert len({int(labels[i]) for i in comp}) == 1
+
+
+# ---------------------------------------------------------------------------------------
+# the compiled graph work stands in for scipy's exactly (same numbers, not just the same
+# partition), so that a solve can leave scipy.sparse.csgraph and scipy.ndimage unimported
+
+
+@settings(max_examples=80, deadline=None)
+@given(layout_rows(max_side=7, max_height=4))
+def test_components_number_like_scipy(case):
+    from scipy.sparse.csgraph import connected_components
+
+    shape, rows = case
+    lay = Layout.from_bricks(shape, rows)
+    n, labels = components(lay)
+    want_n, want = connected_components(attachment_graph(lay), directed=False)
+    assert n == want_n and labels.tolist() == want.tolist() and labels.dtype == np.int32
+
+
+def test_pair_components_number_like_scipy():
+    from scipy.sparse.csgraph import connected_components
+
+    from legocp.graphs import pair_components
+
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        n, m = int(rng.integers(1, 40)), int(rng.integers(0, 60))
+        a, b = rng.integers(0, n, m), rng.integers(0, n, m)
+        g = sp.csr_matrix((np.ones(m, np.int8), (a, b)), shape=(n, n))
+        want_n, want = connected_components(g, directed=False)
+        got_n, got = pair_components(a, b, n)
+        assert got_n == want_n and got.tolist() == want.tolist() and got.dtype == want.dtype
+
+
+@settings(max_examples=60, deadline=None)
+@given(layout_rows(max_side=7, max_height=4))
+def test_node_connectivity_equals_the_max_flow_of_scipy(case):
+    from legocp.metrics import (local_node_connectivity, node_connectivities,
+                                sampled_node_connectivity, split_graph)
+
+    shape, rows = case
+    lay = Layout.from_bricks(shape, rows)
+    n = lay.n_bricks
+    if n < 2:
+        assert sampled_node_connectivity(lay) == 0.0
+        return
+    pairs = attachment_pairs(lay.owner, n)
+    net = split_graph(pairs, n)
+    src = np.arange(n).repeat(n)
+    dst = np.tile(np.arange(n), n)
+    keep = src != dst
+    got = node_connectivities(pairs, n, src[keep], dst[keep])
+    want = [local_node_connectivity(net, int(s), int(t))
+            for s, t in zip(src[keep], dst[keep])]
+    assert got.tolist() == want
+
+
+def test_node_connectivity_counts_disjoint_paths():
+    from legocp.metrics import node_connectivities
+
+    # a 4-cycle 0-1-2-3 with the chord 0-2: 0 and 2 have three disjoint paths
+    pairs = np.array([[0, 1], [1, 2], [2, 3], [0, 3], [0, 2]])
+    assert node_connectivities(pairs, 4, [0, 1, 0], [2, 3, 1]).tolist() == [3, 2, 2]
+    assert node_connectivities(np.zeros((0, 2)), 2, [0], [1]).tolist() == [0]

@@ -91,5 +91,5 @@ def test_background_brick_bound_equals_the_bound_computed_in_place():
     r = solve(vox, warm="op", windows="none", physics=None)
     assert r.metrics["bounds"]["bricks"] == brick_lower_bound(vox, fast=True)["bound"]
     assert r.metrics["bounds"]["bricks_seconds"] >= 0
-    with pytest.raises(RuntimeError, match="equal rank"):  # scipy's, from the thread
+    with pytest.raises(ValueError, match="3-D grid"):  # raised in the thread
         BackgroundBound(np.ones((2, 2), dtype=bool)).result()  # not a 3-D grid

@@ -54,6 +54,39 @@ def test_a_solve_loads_neither_pandas_nor_matplotlib(tmp_path):
     assert not loaded & {"pandas", "matplotlib", "trimesh"}  # ...without these
 
 
+def modules_after(code: str) -> set[str]:
+    """Every module name in sys.modules after running ``code`` in a fresh process."""
+    probe = (f"import sys\n{code}\n"
+             "import json; print(json.dumps(sorted(sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    return set(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+def solve_code(path, *options: str) -> str:
+    return ("import contextlib, io\nfrom legocp.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    assert main(['solve', {str(path)!r}, '--json', *{list(options)!r}]) in (0, 3)")
+
+
+def test_a_solve_does_its_graph_work_without_scipy(tmp_path):
+    # components, connectivity, labelling, surfaces and bounds run in legocp._kernels and
+    # numpy: without the stability analysis a solve imports no scipy at all
+    path = tmp_path / "box.npy"
+    np.save(path, np.ones((6, 6, 3), dtype=bool))
+    loaded = modules_after(solve_code(path, "--no-physics"))
+    assert "legocp.bounds" in loaded and "legocp.metrics" in loaded  # it bounded, measured
+    assert not {m for m in loaded if m.split(".")[0] == "scipy"}
+
+
+def test_only_a_mesh_input_loads_ndimage(tmp_path):
+    # (the stability analysis, legocp.physics, has scipy.sparse work of its own)
+    path = tmp_path / "box.npy"
+    np.save(path, np.ones((6, 6, 3), dtype=bool))
+    assert not {m for m in modules_after(solve_code(path)) if m.startswith("scipy.ndimage")}
+
+
 def test_cp_model_without_pandas_leaves_the_real_pandas_importable():
     code = ("from legocp.cpsat import cp_model\nassert 'pandas' not in sys.modules\n"
             "try:\n    import pandas\nexcept ImportError:\n    pass\n"

@@ -5,6 +5,7 @@ Each turns the stage's own error into a :class:`~legocp.cli.common.UserError`.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from .common import Progress, UserError
@@ -27,7 +28,6 @@ def load_input_source(path: str | None, up: str | None, volume: float = 0.7):
     """``(path, voxels, source record)``; the record goes into layout files so that
     ``export``, ``render``, ``prove`` and ``analyze`` re-create the same voxels
     (legocp.source)."""
-    from ..mesh import MeshError
     from ..source import load_input as load_source
     from ..voxels import VoxelError
 
@@ -35,8 +35,14 @@ def load_input_source(path: str | None, up: str | None, volume: float = 0.7):
     progress = Progress("voxelize")
     try:
         voxels, record = load_source(src, up=up, volume=volume, progress=progress)
-    except (VoxelError, MeshError) as exc:
+    except VoxelError as exc:
         raise UserError(str(exc)) from None
+    except ValueError as exc:
+        # legocp.mesh (and its MeshError) is imported only for a mesh input
+        mesh = sys.modules.get("legocp.mesh")
+        if mesh is not None and isinstance(exc, mesh.MeshError):
+            raise UserError(str(exc)) from None
+        raise
     finally:
         progress.done()
     return src, voxels, record

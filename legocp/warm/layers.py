@@ -204,9 +204,8 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
         Valid (:func:`legocp.layout.validate_layout`), never more bricks than the OP
         warm start of the same seed (or ``hint``) in any region.
     """
-    from scipy import ndimage  # on first use: keeps ``import legocp`` light
-
     from ..bounds import fractional_bound
+    from ..regions import bounding_boxes, layer_labels
 
     t0 = time.perf_counter()
     voxels = check_voxels(voxels)
@@ -218,16 +217,14 @@ def layers_warm_start(voxels: np.ndarray, *, time_limit: float | None = None, se
         progress("warm start layers: OP bricks (the fallback)")
     op = fallback if fallback is not None else op_warm_start(voxels, seed=seed, surface=surface,
                                                      schedule=schedule)
-    # regions: 4-connected within a layer (a 3-D label with an in-plane structure)
-    struct = np.zeros((3, 3, 3), dtype=bool)
-    struct[:, :, 1] = ndimage.generate_binary_structure(2, 1)
-    reg, n_reg = ndimage.label(voxels, structure=struct)
+    # regions: 4-connected within a layer
+    n_reg, reg = layer_labels(voxels)
     bricks = op.bricks.astype(np.int64)
     # every OP brick lies in one region (a filled rectangle of one layer): its origin's
     brick_reg = reg[bricks[:, 0], bricks[:, 1], bricks[:, 2]]
     order_b = np.argsort(brick_reg, kind="stable")
     bounds_b = np.searchsorted(brick_reg[order_b], np.arange(1, n_reg + 2))
-    slices = ndimage.find_objects(reg)
+    slices = bounding_boxes(reg, n_reg)
     cells = np.bincount(reg.ravel(), minlength=n_reg + 1)[1:]
     n_op = np.diff(bounds_b)
     todo = []
