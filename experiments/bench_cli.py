@@ -40,6 +40,8 @@ from pathlib import Path
 
 from common import parser
 
+from legocp import DEFAULT_MODEL
+
 HERE = Path(__file__).resolve().parent
 LEGOCP = Path(sys.executable).with_name("legocp")
 
@@ -102,9 +104,16 @@ def measure(label: str, argv: list[str], runs: int, cold_runs: int) -> list[dict
                "peak_mib": max(r["peak_mib"] for r in recs),
                "exit_codes": ",".join(sorted({str(r["rc"]) for r in recs}))}
         js = [r["json"] for r in recs if "json" in r]
-        for key in ("seconds", "warm_seconds", "bound_seconds", "bricks", "components"):
+        for key in ("seconds", "warm_seconds", "bound_seconds", "physics_seconds", "bricks",
+                    "components"):
             vals = [j[key] for j in js if j.get(key) is not None]
             row[key] = statistics.median(vals) if vals else ""
+        # start-up overhead: the whole process less the solve's own seconds (warm start +
+        # window search), by the wall clock and by CPU time (on a loaded machine the CPU
+        # figure is the closer to an idle machine's wall clock)
+        own = row["seconds"] if row["seconds"] != "" else 0.0
+        row["overhead_s"] = row["wall_s"] - own
+        row["cpu_overhead_s"] = row["cpu_s"] - own
         rows.append(row)
         print(" | ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}"
                          for k, v in row.items()), flush=True)
@@ -159,6 +168,21 @@ def main() -> None:
             rows += measure(f"legocp solve {name} {res}",
                             [str(LEGOCP), "solve", str(path), "--json", *extra],
                             args.runs, args.cold_runs)
+    with tempfile.TemporaryDirectory() as tmp:  # the other commands, on the bundled model
+        lay, cert = str(Path(tmp) / "spot.json"), str(Path(tmp) / "c.json")
+        subprocess.run([str(LEGOCP), "solve", "--out", lay, "--quiet"], check=True,
+                       stdout=subprocess.DEVNULL)
+        for label, argv in [
+                ("legocp export --bom (bundled layout)", ["export", lay, "--bom",
+                                                          str(Path(tmp) / "p.csv")]),
+                ("legocp analyze (bundled layout)", ["analyze", lay, "--json"]),
+                ("legocp render (bundled layout)", ["render", lay, "--out",
+                                                    str(Path(tmp) / "m.png")]),
+                ("legocp instructions (bundled layout)", ["instructions", lay, "--out",
+                                                          str(Path(tmp) / "b.html")]),
+                ("legocp prove (bundled model)", ["prove", str(DEFAULT_MODEL), "--out", cert,
+                                                  "--json"])]:
+            rows += measure(label, [str(LEGOCP), *argv], args.runs, args.cold_runs)
     write(rows, args.out, "cli", "legocp commands as fresh processes", notes)
     if args.sizes:
         import numpy as np
