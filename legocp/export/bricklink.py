@@ -20,8 +20,6 @@ Examples
 
 from __future__ import annotations
 
-from xml.sax.saxutils import escape
-
 import numpy as np
 
 from ..layout import Layout, atomic_write_text
@@ -63,6 +61,8 @@ def order_rows(layout: Layout, colors, shop: str, palette=None) -> list[tuple[st
 
 def wanted_list_xml(layout: Layout, colors, palette=None) -> str:
     """The BrickLink wanted-list XML of ``layout`` with LDraw ``colors`` per brick."""
+    from xml.sax.saxutils import escape  # here: it imports urllib and http (0.03 s CPU)
+
     items = [f"  <ITEM><ITEMTYPE>P</ITEMTYPE><ITEMID>{escape(part)}</ITEMID>"
              f"<COLOR>{colour}</COLOR><MINQTY>{count}</MINQTY></ITEM>"
              for part, colour, count in order_rows(layout, colors, "bricklink", palette)]
