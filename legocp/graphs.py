@@ -46,6 +46,7 @@ __all__ = [
     "adjacency_graph",
     "components",
     "pair_components",
+    "breadth_first_trees",
     "owner_components",
     "touching_other_component",
     "to_networkx",
@@ -139,6 +140,45 @@ def pair_components(a: np.ndarray, b: np.ndarray, n: int) -> tuple[int, np.ndarr
     count = _kernels.pair_components(np.ascontiguousarray(a, dtype=np.int64),
                                      np.ascontiguousarray(b, dtype=np.int64), n, labels)
     return int(count), labels.astype(np.int32)
+
+
+def breadth_first_trees(a: np.ndarray, b: np.ndarray, n: int,
+                        roots) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Breadth-first search from each of ``roots`` of the undirected graph on ``n`` nodes
+    with the edges ``a[k]``-``b[k]``: per root ``(order, pred)``, the nodes reached in the
+    order visited (each node's neighbours in increasing order) and each one's predecessor
+    (-9999 for the root and the nodes not reached), exactly as
+    ``scipy.sparse.csgraph.breadth_first_order(graph, root, directed=False)``.
+
+    >>> [(o.tolist(), p.tolist()) for o, p in breadth_first_trees(
+    ...     np.array([0, 0, 1]), np.array([2, 1, 3]), 5, [0, 4])]
+    [([0, 1, 2, 3], [-9999, 0, 0, 1, -9999]), ([4], [-9999, -9999, -9999, -9999, -9999])]
+
+    Notes
+    -----
+    The adjacency once as sorted CSR arrays (numpy), then a queue per root: O(n + edges)
+    a root.
+    """
+    a = np.asarray(a, dtype=np.int64)
+    b = np.asarray(b, dtype=np.int64)
+    key = np.unique(np.concatenate([a * n + b, b * n + a]))  # both directions, sorted
+    ptr = np.searchsorted(key // n, np.arange(n + 1)).tolist()
+    nbr = (key % n).tolist()
+    out = []
+    for root in roots:
+        root = int(root)
+        pred = [-9999] * n
+        seen = [False] * n
+        seen[root] = True
+        order = [root]
+        for u in order:  # the list grows as the queue is read
+            for v in nbr[ptr[u]:ptr[u + 1]]:
+                if not seen[v]:
+                    seen[v] = True
+                    pred[v] = u
+                    order.append(v)
+        out.append((np.array(order, dtype=np.int32), np.array(pred, dtype=np.int32)))
+    return out
 
 
 def owner_components(owner: np.ndarray, n: int) -> tuple[int, np.ndarray]:

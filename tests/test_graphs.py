@@ -200,3 +200,21 @@ def test_node_connectivity_counts_disjoint_paths():
     pairs = np.array([[0, 1], [1, 2], [2, 3], [0, 3], [0, 2]])
     assert node_connectivities(pairs, 4, [0, 1, 0], [2, 3, 1]).tolist() == [3, 2, 2]
     assert node_connectivities(np.zeros((0, 2)), 2, [0], [1]).tolist() == [0]
+
+
+def test_breadth_first_trees_visit_like_scipy():
+    from scipy.sparse.csgraph import breadth_first_order
+
+    from legocp.graphs import breadth_first_trees
+
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        n, m = int(rng.integers(1, 30)), int(rng.integers(0, 50))
+        a, b = rng.integers(0, n, m), rng.integers(0, n, m)
+        g = sp.csr_matrix((np.ones(2 * m, np.int8), (np.concatenate([a, b]),
+                                                     np.concatenate([b, a]))), shape=(n, n))
+        roots = rng.integers(0, n, 3)
+        for root, (order, pred) in zip(roots, breadth_first_trees(a, b, n, roots)):
+            want_order, want_pred = breadth_first_order(g, int(root), directed=False)
+            assert order.tolist() == want_order.tolist()
+            assert pred.tolist() == want_pred.tolist()

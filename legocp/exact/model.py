@@ -16,10 +16,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 from ortools.sat.python import cp_model_helper as cmh  # the C++ layer: no pandas
-from scipy.sparse.csgraph import breadth_first_order, connected_components
 
+from ..graphs import breadth_first_trees, pair_components
 from .placements import enumerate_placements, never_attachable, whole_island
 
 __all__ = ["WindowModel", "run_groups", "window_placements", "star_edges", "add_vars",
@@ -40,10 +39,7 @@ def run_groups(runs: np.ndarray, fixed_owner: np.ndarray) -> tuple[int, np.ndarr
         same = (a[:-1] >= 0) & (a[:-1] == a[1:])
         parts.append(np.column_stack([r[:-1][same], r[1:][same]]))
     pairs = np.concatenate(parts)
-    g = sp.csr_matrix((np.ones(len(pairs), np.int8), (pairs[:, 0], pairs[:, 1])),
-                      shape=(n_runs, n_runs))
-    count, labels = connected_components(g, directed=False)
-    return int(count), labels
+    return pair_components(pairs[:, 0], pairs[:, 1], n_runs)
 
 
 def _row_keys(rows: np.ndarray, shape) -> np.ndarray:
@@ -152,17 +148,15 @@ def forest_flows(k, edges, on, present):
     first node supplies them. Returns ``(flows, is_root, supply)``; shared by the solid
     window model and the optional-cell one (:mod:`legocp.exact.optional`)."""
     live = edges[on]
-    g = sp.csr_matrix((np.ones(2 * len(live), np.int8),
-                       (np.concatenate([live[:, 0], live[:, 1]]),
-                        np.concatenate([live[:, 1], live[:, 0]]))), shape=(k, k))
-    _, labels = connected_components(g, directed=False)
+    _, labels = pair_components(live[:, 0], live[:, 1], k)
     parent = np.full(k, -1)
     is_root = np.zeros(k, dtype=bool)
     size = present.astype(np.int64)
-    for comp in np.unique(labels[present]):
-        root = int(np.flatnonzero((labels == comp) & present)[0])
+    roots = [int(np.flatnonzero((labels == comp) & present)[0])
+             for comp in np.unique(labels[present])]
+    for root, (order, pred) in zip(roots, breadth_first_trees(live[:, 0], live[:, 1], k,
+                                                               roots)):
         is_root[root] = True
-        order, pred = breadth_first_order(g, root, directed=False)
         parent[order[1:]] = pred[order[1:]]
         for v in order[::-1][:-1]:
             size[pred[v]] += size[v]
