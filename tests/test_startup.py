@@ -70,13 +70,19 @@ def solve_code(path, *options: str) -> str:
             f"    assert main(['solve', {str(path)!r}, '--json', *{list(options)!r}]) in (0, 3)")
 
 
-def test_a_solve_does_its_graph_work_without_scipy(tmp_path):
-    # components, connectivity, labelling, surfaces and bounds run in legocp._kernels and
-    # numpy: without the stability analysis a solve imports no scipy at all
+@pytest.mark.parametrize("windows", [(), ("--max-windows", "3", "--time-limit", "100")])
+def test_a_solve_does_its_graph_work_without_scipy(tmp_path, windows):
+    # components, connectivity, labelling, surfaces, bounds and the CP-SAT windows' groups
+    # run in legocp._kernels and numpy: without the stability analysis a solve imports no
+    # scipy at all
     path = tmp_path / "box.npy"
-    np.save(path, np.ones((6, 6, 3), dtype=bool))
-    loaded = modules_after(solve_code(path, "--no-physics"))
+    vox = np.ones((8, 6, 3), dtype=bool)
+    vox[3:5, 2:4, 1:] = False
+    np.save(path, vox)
+    loaded = modules_after(solve_code(path, "--no-physics", *windows))
     assert "legocp.bounds" in loaded and "legocp.metrics" in loaded  # it bounded, measured
+    if windows:
+        assert "legocp.exact.window" in loaded  # CP-SAT windows were built
     assert not {m for m in loaded if m.split(".")[0] == "scipy"}
 
 
