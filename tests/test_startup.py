@@ -73,8 +73,8 @@ def solve_code(path, *options: str) -> str:
 @pytest.mark.parametrize("windows", [(), ("--max-windows", "3", "--time-limit", "100")])
 def test_a_solve_does_its_graph_work_without_scipy(tmp_path, windows):
     # components, connectivity, labelling, surfaces, bounds and the CP-SAT windows' groups
-    # run in legocp._kernels and numpy: without the stability analysis a solve imports no
-    # scipy at all
+    # run in legocp._kernels and numpy: without the stability analysis a solve imports
+    # none of scipy's heavy parts
     path = tmp_path / "box.npy"
     vox = np.ones((8, 6, 3), dtype=bool)
     vox[3:5, 2:4, 1:] = False
@@ -83,7 +83,12 @@ def test_a_solve_does_its_graph_work_without_scipy(tmp_path, windows):
     assert "legocp.bounds" in loaded and "legocp.metrics" in loaded  # it bounded, measured
     if windows:
         assert "legocp.exact.window" in loaded  # CP-SAT windows were built
-    assert not {m for m in loaded if m.split(".")[0] == "scipy"}
+    scipy = {m for m in loaded if m.split(".")[0] == "scipy"}
+    assert not {m for m in scipy if m.startswith(("scipy.ndimage", "scipy.sparse.csgraph",
+                                                  "scipy.sparse.linalg", "scipy.linalg",
+                                                  "scipy.optimize"))}
+    # scipy.sparse itself only through legocp.physics (legocp.cost reads its brick masses)
+    assert not scipy or "legocp.physics" in loaded
 
 
 def test_only_a_mesh_input_loads_ndimage(tmp_path):
