@@ -10,14 +10,15 @@ rows per brick) is as sparse as the attachment graph, and Mehrotra's predictor-c
 needs 10-30 factorisations of it whatever the size.
 
 How it is factorised (:class:`NormalSolver`): the pattern of ``A D A^T`` is the same in
-every iteration, so its fill-reducing ordering and symbolic analysis are done once per LP
-and each iteration only refactorises numerically. The ordering is the caller's (for the
-force LP, nested dissection of the brick graph, :func:`legocp.physics.lp.brick_ordering`)
-or CHOLMOD's own; the factor is CHOLMOD's supernodal Cholesky (through ``cvxopt``), with
-SuperLU (symmetric mode, no pivoting: the matrix is symmetric positive definite) as the
-fallback when ``cvxopt`` is missing or a Cholesky breaks down. Measured on an 11,309-brick
-layout (33,927 rows, 824k nonzeros): SuperLU with its minimum degree ordering 1.8-2.0 s a
-factorisation, CHOLMOD with the nested dissection ordering 0.19 s.
+every iteration, so its fill-reducing ordering is computed once per LP (for the force LP
+above a few thousand bricks, nested dissection of the brick graph,
+:func:`legocp.physics.lp.brick_ordering`; else SuperLU's minimum degree) and each
+iteration factorises numerically: SuperLU (scipy, BSD), in symmetric mode without
+pivoting (the matrix is symmetric positive definite), on one thread. CHOLMOD's supernodal
+Cholesky (through cvxopt) was 2-2.5 times faster at 11,000-25,000 bricks, but cvxopt is
+GPL; a library interior point method (Clarabel, HiGHS's IPX and HiPO) factorises the
+whole KKT system instead of the normal matrix, and was slower still (the comparison is in
+:mod:`legocp.physics`).
 
 The problem solved is ``min c x`` subject to ``A x = b``, ``0 <= x``, ``x[i] <= upper[i]``
 where ``upper`` is finite. The result is an approximate optimum (relative residuals and
@@ -45,11 +46,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
-__all__ = ["IPMResult", "interior_point", "Interrupted", "NormalSolver", "BACKENDS"]
-
-#: Factorisation back ends of :class:`NormalSolver`: ``"cholmod"`` (cvxopt's CHOLMOD,
-#: supernodal Cholesky) and ``"superlu"`` (scipy's SuperLU, the previous code's).
-BACKENDS = ("cholmod", "superlu")
+__all__ = ["IPMResult", "interior_point", "Interrupted", "NormalSolver"]
 
 #: Rounds of :func:`interior_point`'s projection (``accept``) per iteration: project,
 #: clip to the caller's bounds, hold the clipped, project again.
@@ -78,24 +75,14 @@ class IPMResult:
     seconds: dict = field(default_factory=dict)
 
 
-def _cholmod():
-    try:
-        from cvxopt import cholmod, matrix, spmatrix
-    except ImportError:  # pragma: no cover - cvxopt is a dependency; SuperLU as a fallback
-        return None
-    return cholmod, matrix, spmatrix
-
-
 class NormalSolver:
     """Solves ``(A diag(theta) A^T + delta I) v = r`` for a fixed ``A`` and changing
     ``theta``: the pattern, its ordering and the symbolic factorisation once, then one
     numeric factorisation per :meth:`factor`.
 
     ``A`` is ``(m, n)`` CSR with its rows already in the elimination order wanted (the
-    caller permutes them), unless ``ordered`` is False: then the back end orders (CHOLMOD:
-    AMD, once; SuperLU: minimum degree on ``A + A^T``, every factorisation, as the previous
-    code did). ``backend`` is one of :data:`BACKENDS` (``"cholmod"`` falls back on
-    ``"superlu"`` when cvxopt is not installed).
+    caller permutes them), unless ``ordered`` is False: then SuperLU orders (minimum degree
+    on ``A + A^T``, every factorisation).
 
     >>> import numpy as np, scipy.sparse as sp
     >>> A = sp.csr_matrix(np.array([[1.0, 2.0, 0.0], [0.0, 1.0, 1.0]]))
@@ -105,10 +92,8 @@ class NormalSolver:
     [1.0, 0.0]
     """
 
-    def __init__(self, A: sp.csr_matrix, backend: str = "cholmod", ordered: bool = True,
+    def __init__(self, A: sp.csr_matrix, ordered: bool = True,
                  twins: np.ndarray | None = None):
-        if backend not in BACKENDS:
-            raise ValueError(f"unknown backend {backend!r}; choose from {list(BACKENDS)}")
         self.A = A
         self.At = A.T.tocsr()
         self.m = m = A.shape[0]
@@ -140,28 +125,9 @@ class NormalSolver:
         self.upper = np.flatnonzero(P.indices >= rows)
         self.diag = np.flatnonzero(P.indices == rows)
         self.lower_diag = np.searchsorted(self.upper, self.diag)
-        self.backend = backend
-        self._F = self._S = self._lu = self._M = self._scaled = None
-        self.failed = 0  # Cholesky breakdowns (handled by SuperLU)
+        self.backend = "superlu"
+        self._lu = self._M = self._scaled = None
         self.form_seconds = 0.0  # of factor(): forming A diag(theta) A^T
-        lib = _cholmod() if backend == "cholmod" else None
-        if lib is None:
-            self.backend = "superlu"
-        else:
-            cholmod, matrix, spmatrix = lib
-            self._cm, self._matrix = cholmod, matrix
-            lo_rows = P.indices[self.upper]  # row of the lower entry = CSR column
-            lo_cols = rows[self.upper]
-            # cvxopt stores column-compressed; read back where each entry went
-            S = spmatrix(matrix(np.arange(len(self.upper), dtype=float)),
-                         matrix(lo_rows.astype(np.int64)), matrix(lo_cols.astype(np.int64)),
-                         (m, m))
-            # cvxopt's k-th stored value is our entry where[k] (the identity when the
-            # entries come column-major, as here; read back rather than assumed)
-            self._order_v = np.asarray(S.V, dtype=float).ravel().astype(np.int64)
-            self._S = S
-            self._F = (cholmod.symbolic(S, p=matrix(np.arange(m, dtype=np.int64))) if ordered
-                       else cholmod.symbolic(S))
         self._permc = "NATURAL" if ordered else "MMD_AT_PLUS_A"
 
     def values(self, theta: np.ndarray) -> np.ndarray:
@@ -183,9 +149,8 @@ class NormalSolver:
 
     def factor(self, theta: np.ndarray, rel_delta: float = 1e-12) -> None:
         """Factorise ``A diag(theta) A^T + E``, ``E`` diagonal: ``rel_delta`` times each
-        row's own diagonal entry (a Cholesky that breaks down is retried with 1e3 and 1e6
-        times more, then by SuperLU). :meth:`solve` refines against the matrix without
-        ``E``, so the regularisation costs accuracy only in directions where the matrix is
+        row's own diagonal entry. :meth:`solve` refines against the matrix without ``E``,
+        so the regularisation costs accuracy only in directions where the matrix is
         singular anyway. Why per row: late iterations spread the diagonal over 20 orders
         of magnitude; one ``delta`` relative to the largest entry swamped the rows of
         bricks whose columns all sit at their bounds, and the primal residual stalled at
@@ -197,32 +162,15 @@ class NormalSolver:
         self._M = sp.csr_matrix((vals, self.indices, self.indptr), shape=(self.m, self.m))
         diag = vals[self.diag]
         tiny = 1e-300 + 1e-30 * float(diag.max(initial=0.0))
-        self._lu = None
-        for extra in (1.0, 1e3, 1e6):
-            # a row without any weight (every column at theta 0) gets 1: its solution is
-            # then 0, as it should be, instead of a breakdown
-            reg = np.where(diag > 0, extra * rel_delta * diag, 1.0) + tiny
-            if self.backend == "cholmod":
-                v = vals[self.upper]
-                v[self.lower_diag] += reg
-                self._S.V = self._matrix(v[self._order_v])
-                try:
-                    self._cm.numeric(self._S, self._F)
-                    return
-                except ArithmeticError:
-                    self.failed += 1
-                    continue
-            break
+        # a row without any weight (every column at theta 0) gets 1: its solution is then
+        # 0, as it should be, instead of a breakdown
+        reg = np.where(diag > 0, rel_delta * diag, 1.0) + tiny
         M = self._M + sp.diags(reg, format="csr")
         self._lu = sla.splu(M.tocsc(), permc_spec=self._permc, diag_pivot_thresh=0.0,
                             options=dict(SymmetricMode=True))
 
     def _solve1(self, r: np.ndarray) -> np.ndarray:
-        if self._lu is not None:
-            return self._lu.solve(r)
-        B = self._matrix(np.ascontiguousarray(r, dtype=float))
-        self._cm.solve(self._F, B)
-        return np.asarray(B).ravel()
+        return self._lu.solve(r)
 
     def solve(self, r: np.ndarray, refine: int = 2, rtol: float = 1e-10) -> np.ndarray:
         """``M^-1 r`` with up to ``refine`` steps of iterative refinement: late iterations
@@ -246,7 +194,7 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
                    tol: float = 1e-9, primal_tol: float = 1e-7, max_iter: int = 100,
                    time_limit: float | None = None, should_stop=None,
                    ordering: np.ndarray | None = None, certify=None,
-                   backend: str = "cholmod", trace: list | None = None,
+                   trace: list | None = None,
                    start: str = "centred", twins: np.ndarray | None = None,
                    accept=None, movable: np.ndarray | None = None) -> IPMResult:
     """Mehrotra's predictor-corrector on ``min c x, A x = b, 0 <= x <= upper``.
@@ -268,14 +216,12 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
     ordering : ndarray, optional
         ``(m,)``, a permutation of the rows: the elimination order of the normal matrix
         (fill-reducing: nested dissection of the structure's graph). Default: the
-        back end's own (CHOLMOD: AMD on the first pattern; SuperLU: minimum degree).
+        SuperLU's minimum degree.
     certify : callable, optional
         ``certify(x, y) -> bool``, asked once an iteration before the factorisation, with
         the current primal point and equality duals: True stops with ``certified`` (the
         caller has measured that ``x`` or ``y`` already answers its question; the solver
         claims nothing about them).
-    backend : str
-        See :class:`NormalSolver`.
     trace : list, optional
         When given, one dict per iteration is appended (residuals, ``mu``, objectives,
         step lengths): for profiling and tests.
@@ -305,11 +251,11 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
     b = np.asarray(b, dtype=float)
     if n == 0:  # nothing to choose (an empty layout): feasible exactly when b is 0
         return IPMResult(x=np.zeros(0), y=np.zeros(m), objective=0.0, iterations=0,
-                         converged=not np.any(b), timed_out=False, backend=backend)
+                         converged=not np.any(b), timed_out=False, backend="superlu")
     if ordering is not None:
         ordering = np.asarray(ordering, dtype=np.int64)
         A, b = A[ordering], b[ordering]
-    ns = NormalSolver(A, backend, ordered=ordering is not None, twins=twins)
+    ns = NormalSolver(A, ordered=ordering is not None, twins=twins)
     At = ns.At
     secs["order"] = time.perf_counter() - t0
     U = np.flatnonzero(np.isfinite(upper))

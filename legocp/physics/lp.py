@@ -43,7 +43,7 @@ from .model import KNOB_CAPACITY_N, Contacts
 
 __all__ = ["W_SLACK", "W_OVER", "EPS", "SLACK_TOL", "OVER_TOL", "ForceSolution", "solve_forces",
            "solve_feasibility", "assemble", "W_SLACK_FEAS", "brick_ordering",
-           "infeasibility_bound"]
+           "infeasibility_bound", "measure_forces"]
 
 #: Slack weight of the feasibility LP (:func:`solve_feasibility`): a brick out of
 #: equilibrium by 1 T costs as much as 1000 T of overload; any weight > 0 decides
@@ -76,17 +76,10 @@ class ForceSolution:
     status: str
 
 
-def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
-             load: np.ndarray | None = None, free: np.ndarray | None = None):
+def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N):
     """The LP of :mod:`legocp.physics.lp` for contacts ``c``: ``(cost, A_eq, b_eq, A_ub,
     b_ub, bounds)`` in the form of ``scipy.optimize.linprog``. ``labels`` is the component
     of each brick (0..C-1).
-
-    ``load`` ``(n, 3)`` (units of T, optional) is added to the right-hand sides (force,
-    then the torque rows in the order of the module docstring): forces fixed elsewhere
-    (:mod:`legocp.physics.local`). ``free`` ``(n,) bool`` marks bricks whose balance is not
-    asked for (their slack costs nothing): the neighbours of a sub-structure, whose joints
-    then take any force within their bounds.
 
     Notes
     -----
@@ -129,8 +122,6 @@ def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
     A_eq = sp.hstack([A, A_over, eye, -eye, sp.csc_matrix((3 * n, C))], format="csr")
     b_eq = np.zeros(3 * n)
     b_eq[0::3] = c.weight / capacity
-    if load is not None:
-        b_eq += np.asarray(load, dtype=float).reshape(-1)
     # joint capacity rows: sum of its knobs' pull + over <= knobs * u[component]
     with_knobs = np.flatnonzero(c.knobs > 0)
     row_of = np.full(J, -1, np.int64)
@@ -147,10 +138,6 @@ def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
     cost[kcols] = EPS / max(K, 1)
     cost[over_cols] = W_OVER
     cost[s0:s0 + 6 * n] = W_SLACK
-    if free is not None:
-        f3 = np.repeat(np.asarray(free, dtype=bool), 3)
-        cost[s0:s0 + 3 * n][f3] = 0.0
-        cost[s0 + 3 * n:s0 + 6 * n][f3] = 0.0
     cost[s0 + 6 * n:] = 1.0
     upper = np.full(len(cost), np.inf)
     upper[kcols] = 1.0
@@ -159,43 +146,46 @@ def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
 
 
 #: Above this many bricks :func:`solve_feasibility` orders the normal matrix by METIS's
-#: nested dissection (:func:`brick_ordering`); up to them CHOLMOD's own AMD, which is
-#: cheaper to compute and as good there (BRICKS medium, 1,500-1,900 bricks: the whole
-#: feasibility LP 0.105-0.16 CPU s against 0.12-0.19 with METIS), while at 11,000 bricks
-#: nested dissection's factor has 3 times fewer nonzeros.
+#: nested dissection (:func:`brick_ordering`); up to them SuperLU's own minimum degree,
+#: as good there (BRICKS medium, 1,500-2,000 bricks: 0.16-0.65 CPU s either way).
 METIS_BRICKS = 4000
 
 
-def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
-                 time_limit: float | None = None, load: np.ndarray | None = None,
-                 free: np.ndarray | None = None) -> ForceSolution | None:
-    """Solve the force LP of ``c`` with HiGHS (dual simplex): through ``highspy`` when it is
-    installed (it imports in 0.05 s, scipy.optimize in 0.3 to 1 s, which would dominate
-    small analyses), else scipy's ``linprog``. ``load`` and ``free``: see :func:`assemble`.
-
-    Returns None when ``time_limit`` (seconds of HiGHS) runs out first."""
+def measure_forces(c: Contacts, A_eq, b_eq: np.ndarray, x: np.ndarray):
+    """``(forces, slack, stable)``: the press, pull and overload columns of ``x`` (the
+    first ``4 J + 2 K`` of :func:`assemble`'s) as they are: press >= 0; each knob's force
+    ``f = pull + over`` >= 0 split into ``min(f, 1)`` and the overload beyond; ``slack``
+    ``(n, 3)`` what they leave unbalanced (``b_eq - A_eq x``); ``stable`` when every brick
+    balances within :data:`SLACK_TOL` and no knob is past :data:`OVER_TOL`. Every verdict
+    and figure is read from these, never from a solver's own claims."""
     n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
-    cost, A_eq, b_eq, A_ub, b_ub, bounds = assemble(c, labels, capacity, load, free)
-    try:
-        import highspy
-    except ImportError:  # pragma: no cover - highspy is a dependency; scipy as a fallback
-        highspy = None
-    if highspy is not None:
-        x, fun, status = _highspy(highspy, cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit)
-        if x is None:
-            return None
-    else:  # pragma: no cover
-        from scipy.optimize import linprog
+    n_press = 4 * J
+    s0 = n_press + 2 * K
+    x = np.maximum(np.asarray(x, dtype=float)[:s0], 0.0)
+    f = x[n_press:n_press + K] + x[n_press + K:s0]
+    x[n_press:n_press + K] = np.minimum(f, 1.0)
+    x[n_press + K:s0] = f - x[n_press:n_press + K]
+    A = A_eq if A_eq.shape[1] == s0 else A_eq[:, :s0]
+    slack = (b_eq - A @ x).reshape(n, 3)
+    stable = bool((np.abs(slack).sum(axis=1) <= SLACK_TOL).all()
+                  and (x[n_press + K:s0] <= OVER_TOL).all())
+    return x, slack, stable
 
-        res = linprog(cost, A_ub=A_ub if A_ub.shape[0] else None,
-                      b_ub=b_ub if A_ub.shape[0] else None, A_eq=A_eq, b_eq=b_eq,
-                      bounds=bounds, method="highs-ds",
-                      options={} if time_limit is None else {"time_limit": float(time_limit)})
-        if res.status == 1:
-            return None
-        if res.x is None:
-            raise RuntimeError(f"the force LP failed: {res.message}")
-        x, fun, status = res.x, float(res.fun), str(res.message)
+
+def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
+                 time_limit: float | None = None,
+                 iteration_limit: int | None = None) -> ForceSolution | None:
+    """Solve the force LP of ``c`` with HiGHS (dual simplex, through ``highspy``: it
+    imports in 0.05 s, scipy.optimize in 0.3 to 1 s, which would dominate small analyses).
+
+    Returns None when ``iteration_limit`` (simplex iterations) or ``time_limit`` (seconds,
+    only when given) runs out first."""
+    n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
+    cost, A_eq, b_eq, A_ub, b_ub, bounds = assemble(c, labels, capacity)
+    x, fun, status = _highspy(cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit,
+                              iteration_limit)
+    if x is None:
+        return None
     n_press = 4 * J
     s0 = n_press + 2 * K
     over = x[n_press + K:s0]
@@ -207,19 +197,20 @@ def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACIT
 
 def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                       time_limit: float | None = None, should_stop=None,
-                      load: np.ndarray | None = None, free: np.ndarray | None = None,
-                      backend: str = "cholmod", ordering: str = "size",
-                      early: bool = True) -> ForceSolution | None:
+                      ordering: str = "size", early: bool = True,
+                      max_iter: int = 60) -> ForceSolution | None:
     """Stage one of the analysis: ``min W_SLACK_FEAS * |slack| + over``
-    with every knob's pull in ``[0, T]`` and no worst-utilisation variable ``u``, by the interior point
-    method of :mod:`legocp.physics.ipm` (about 0.05 s at 300 bricks, 3 s at 11,000).
+    with every knob's pull in ``[0, T]`` and no worst-utilisation variable ``u``, by the
+    interior point method of :mod:`legocp.physics.ipm` (``max_iter`` iterations at most;
+    ``time_limit`` seconds only when given).
 
     Its optimum is 0 exactly when the layout can stand, so it decides stability; its force
     distribution is *one* equilibrium, near the centre of the optimal set (pulls mid-range),
     so its utilisations say nothing about the margin: :func:`legocp.physics.analyze`
-    reports them as unknown (NaN); :func:`solve_forces` finds the least worst one. ``slack`` is measured from the returned press and pull themselves (the
-    equilibrium residual), so a "stable" verdict never rests on the solver's tolerances.
-    ``u`` is NaN.
+    reports them as not measured; :mod:`legocp.physics.maximin` finds the least worst one.
+    ``slack`` is measured from the returned press and pull themselves
+    (:func:`measure_forces`), so a "stable" verdict never rests on the solver's
+    tolerances. ``u`` is NaN.
 
     An "unstable" verdict rests on a certificate measured from the duals ``y`` (Farkas'
     lemma, :func:`infeasibility_bound`): a positive bound proves that no force
@@ -228,26 +219,23 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     (then near optimal: the iterate's objective within 1e-3 of the dual objective, or the
     dual objective stalled) name the failing bricks and joints. Without a certificate, an
     unconverged run returns None; a converged run whose measured forces fail is reported
-    unstable, as before (the optimum is past the tolerances up to the gap 1e-6).
+    unstable (the optimum is past the tolerances up to the gap 1e-6).
 
-    ``load`` and ``free``: see :func:`assemble` (a free brick's residual is reported as
-    slack but does not count against stability; no certificate is looked for).
+    ``ordering`` is the elimination order of the normal matrix: ``"metis"`` (nested
+    dissection of the brick graph, :func:`brick_ordering`), ``"auto"`` (SuperLU's minimum
+    degree) or ``"size"``: METIS above :data:`METIS_BRICKS` bricks, minimum degree up to
+    them. With ``early``, the method stops at the first iterate whose measured forces
+    already balance every brick within :data:`SLACK_TOL` with no knob past its capacity
+    (stable, measured exactly as the final answer is; typically a few iterations before
+    the tolerances), or whose duals certify "unstable" with the forces near optimal.
 
-    ``backend`` is the interior point method's factorisation (:class:`legocp.physics.ipm.
-    NormalSolver`); ``ordering`` its elimination order: ``"metis"`` (nested dissection of
-    the brick graph, :func:`brick_ordering`), ``"auto"`` (the back end's own: CHOLMOD's
-    AMD) or ``"size"``: METIS above :data:`METIS_BRICKS` bricks, AMD up to them. With
-    ``early``, the method stops at the first iterate whose measured forces already balance
-    every brick within :data:`SLACK_TOL` with no knob past its capacity (stable, measured
-    exactly as the final answer is; typically a few iterations before the tolerances), or
-    whose duals certify "unstable" with the forces near optimal.
-
-    Returns None when the time runs out or the method neither converges nor certifies.
+    Returns None when the iterations (or the time) run out or the method neither converges
+    nor certifies.
     """
     from .ipm import interior_point
 
     n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
-    cost, A_eq, b_eq, _, _, bounds = assemble(c, labels, capacity, load)
+    cost, A_eq, b_eq, _, _, bounds = assemble(c, labels, capacity)
     C = int(labels.max()) + 1 if n else 0
     nc = A_eq.shape[1] - C
     A_eq = A_eq[:, :nc]
@@ -261,29 +249,13 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     cost[n_press:n_press + K] = 0.0
     cost[n_press + K:s0] = 1.0
     cost[s0:] = W_SLACK_FEAS
-    if free is not None:
-        f3 = np.repeat(np.asarray(free, dtype=bool), 3)
-        cost[s0:s0 + 3 * n][f3] = 0.0
-        cost[s0 + 3 * n:s0 + 6 * n][f3] = 0.0
-    counted = slice(None) if free is None else ~np.asarray(free, dtype=bool)
     A_forces = A_eq[:, :s0].tocsr()
     A_forces_t = A_forces.T.tocsr()
     height = _height_potential(c)
 
     def measure(x):
-        """The forces of ``x`` as they are: press >= 0; each knob's force ``f = pull +
-        over`` >= 0 split into ``min(f, 1)`` and the overload beyond; the slack what they
-        leave unbalanced. The same forces, so the same physics, whatever the iterate."""
-        x = np.maximum(x[:s0], 0.0)
-        f = x[n_press:n_press + K] + x[n_press + K:s0]
-        x[n_press:n_press + K] = np.minimum(f, 1.0)
-        x[n_press + K:s0] = f - x[n_press:n_press + K]
-        slack = (b_eq - A_forces @ x).reshape(n, 3)
-        return x, slack
-
-    def is_stable(x, slack):
-        return bool((np.abs(slack[counted]).sum(axis=1) <= SLACK_TOL).all()
-                    and (x[n_press + K:s0] <= OVER_TOL).all())
+        xm, slack, stable = measure_forces(c, A_forces, b_eq, x)
+        return xm, slack, stable
 
     state = dict(bound=-np.inf, dual=np.nan)
     if ordering == "size":
@@ -291,11 +263,9 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     order = brick_ordering(c) if ordering == "metis" else None
 
     def judge(x, y):
-        xm, slack = measure(x)
-        if is_stable(xm, slack):
+        xm, slack, stable = measure(x)
+        if stable:
             return True
-        if free is not None:
-            return False
         bound, dual = infeasibility_bound(A_forces_t, b_eq, y, n_press, height)
         state["bound"] = max(state["bound"], bound)
         if bound <= 0:
@@ -315,14 +285,14 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
         measured (True), or put back within the bounds (press >= 0, each knob's force
         within [0, 1]) with the clipped columns to hold for another projection, or False
         when the rounds stopped paying."""
-        xm, slack = measure(x)
-        if is_stable(xm, slack):
+        xm, slack, stable = measure(x)
+        if stable:
             return True
         # round 0, the plain projection, balances but crosses the bounds; after the first
         # clipping the worst imbalance must be below 0.01 T and each further round must
         # cut it tenfold, else the next iteration is the cheaper way (kitten high: 3e-3,
         # 6e-5, 2e-6, stable a factorisation early; from 0.5-1.6 T the rounds crawled)
-        worst = float(np.abs(slack[counted]).sum(axis=1).max(initial=0.0))
+        worst = float(np.abs(slack).sum(axis=1).max(initial=0.0))
         last, state["proj"] = state.get("proj"), worst
         if (k == 1 and worst > 0.01) or (k >= 2 and worst > 0.1 * last):
             return False
@@ -350,16 +320,14 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     # gap 1e-6 relative: ample to tell an optimum of 0 from one past the tolerances, and
     # reached before rounding error grows (the primal residual rises again after it)
     r = interior_point(cost, A_eq, b_eq, bounds[:nc, 1], tol=1e-6, primal_tol=1e-6,
-                       max_iter=60, time_limit=time_limit, should_stop=should_stop,
-                       ordering=order, certify=judge if early else None,
-                       backend=backend, twins=twins,
+                       max_iter=max_iter, time_limit=time_limit, should_stop=should_stop,
+                       ordering=order, certify=judge if early else None, twins=twins,
                        accept=project if early else None, movable=np.arange(nc) < s0)
     if r.timed_out and not state["bound"] > 0:
         return None
-    x, slack = measure(r.x)
-    stable = is_stable(x, slack)
-    proved = not stable and free is None and state["bound"] > 0
-    if not early and not stable and free is None:
+    x, slack, stable = measure(r.x)
+    proved = not stable and state["bound"] > 0
+    if not early and not stable:
         proved = infeasibility_bound(A_forces_t, b_eq, r.y, n_press, height)[0] > 0
     if not r.converged and not stable and not proved:
         return None
@@ -370,7 +338,7 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     over = x[n_press + K:s0]
     return ForceSolution(press=x[:n_press].reshape(J, 4), pull=x[n_press:n_press + K] + over,
                          over=over, slack=slack, u=np.full(C, np.nan), objective=r.objective,
-                         status=f"interior point, {r.iterations} iterations, {r.backend}{how}")
+                         status=f"interior point, {r.iterations} iterations{how}")
 
 
 def _height_potential(c: Contacts) -> np.ndarray:
@@ -478,13 +446,18 @@ def brick_ordering(c: Contacts) -> np.ndarray | None:
     return (3 * perm[:, None] + np.arange(3)).ravel()
 
 
-def _highspy(highspy, cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit):
-    """``(x, objective, status)`` from HiGHS's own Python interface; x None on time out."""
+def _highspy(cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit, iteration_limit):
+    """``(x, objective, status)`` from HiGHS's own Python interface; x None when a limit
+    ran out."""
+    import highspy
+
     A = sp.vstack([A_eq, A_ub], format="csc")
     # dual simplex, as linprog's highs-ds
     h = quiet_highs(solver="simplex", simplex_strategy=1)
     if time_limit is not None:
         h.setOptionValue("time_limit", float(max(time_limit, 1e-3)))
+    if iteration_limit is not None:
+        h.setOptionValue("simplex_iteration_limit", int(iteration_limit))
     lp = highspy.HighsLp()
     lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
     lp.col_cost_ = cost
