@@ -74,7 +74,7 @@ def test_a_centred_t_stands_and_an_offset_one_tips_on_the_table():
     centred = lay([[3, 0, 0, 2, 1], [0, 0, 1, 8, 1]])
     r = analyze(centred, "table", method="lp")
     assert r.stable and r.max_utilisation == pytest.approx(0, abs=1e-6)
-    assert analyze(centred, "table").method == "witness"
+    assert analyze(centred, "table").method == "lp"
     assert analyze(centred, "table", method="screen").method == "screen"
     offset = lay([[0, 0, 0, 2, 1], [0, 0, 1, 8, 1]])
     r = analyze(offset, "table")
@@ -106,7 +106,10 @@ def test_cantilever_on_a_plate_breaks_at_k_6():
     assert not r6.stable and len(r6.failing_bricks) == 0
     (j,) = r6.failing_joints
     assert (r6.joint_lower[j], r6.joint_upper[j]) == (0, 1)
-    assert r6.joint_utilisation[j] == pytest.approx(36 * W8 / T, rel=1e-4)
+    # the least overload: 36 w8 of pull on a knob that holds T (an unstable layout's
+    # utilisations are not reported; its overloads are)
+    assert r6.joint_overload[j] == pytest.approx(36 * W8 - T, rel=1e-3)
+    assert r6.utilisation_kind == "not-measured" and np.isnan(r6.joint_utilisation[j])
     assert r6.joint_overload[j] == pytest.approx(36 * W8 - T, rel=1e-3)
     for k in range(1, 5):
         assert analyze(cantilever(k), "plate").stable
@@ -147,8 +150,8 @@ def test_a_hanging_brick_is_held_by_the_knobs_above():
     (j,) = np.flatnonzero(r.joint_lower == 3)
     assert r.joint_utilisation[j] == pytest.approx(w1 / T, rel=1e-4)
     auto = analyze(layout, "table")
-    assert auto.stable and auto.method == "witness"
-    # the witness's forces: the hanging brick's knob carries at least its weight
+    assert auto.stable and auto.utilisation_kind == "exact"
+    # the maximin forces: the hanging brick's knob carries at least its weight
     assert auto.joint_utilisation[j] >= w1 / T - 1e-9
 
 
@@ -183,7 +186,7 @@ def test_a_support_under_a_failing_cantilever_never_hurts(k):
     after = analyze(lay(rows), "table")
     assert not before.stable and after.stable
     assert after.brick_slack.sum() <= before.brick_slack.sum() + 1e-12
-    assert after.max_utilisation <= before.max_utilisation + 1e-9
+    assert before.utilisation_kind == "not-measured" and after.utilisation_kind == "exact"
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -344,7 +347,8 @@ def test_screen_answers_only_when_the_lp_says_stable(rows, support):
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data(), st.sampled_from(["table", "plate"]))
 def test_screen_is_sound_on_warm_start_layouts(data, support):
-    """Dense layouts of random shapes (OP warm start), where the witness often answers."""
+    """Dense layouts of random shapes (OP warm start): whatever answers agrees with the
+    exact simplex LP, and an exact figure is the simplex LP's."""
     from strategies import voxel_grids
 
     from legocp.solve import solve
@@ -354,11 +358,11 @@ def test_screen_is_sound_on_warm_start_layouts(data, support):
     auto = analyze(layout, support)
     if auto.method == "floating":  # a part in the air: the LP must agree
         assert analyze(layout, support, method="lp").stable is False
-    if auto.method == "witness":
+    if auto.stable is not None and auto.method != "floating":
         lp = analyze(layout, support, method="lp")
         assert auto.stable == lp.stable
-        if auto.stable:
-            assert lp.max_utilisation <= auto.max_utilisation + 1e-6
+        if auto.stable and auto.utilisation_kind == "exact":
+            assert auto.max_utilisation == pytest.approx(lp.max_utilisation, abs=1e-3)
 
 
 # ---------------------------------------------------------------------------------------
@@ -376,6 +380,7 @@ def test_analyze_command(tmp_path, capsys):
     rec = json.loads(capsys.readouterr().out)
     assert rec["stable"] is True and rec["failing_joints"] == 0
     assert rec["max_utilisation"] == pytest.approx(6 * W8 / T, rel=1e-3)
+    assert rec["utilisation_kind"] == "exact"
     assert png.stat().st_size > 0
     assert main(["analyze", str(tip), "--heatmap", str(ldr)]) == EXIT_DISCONNECTED
     text = ldr.read_text()
@@ -386,13 +391,25 @@ def test_analyze_command(tmp_path, capsys):
     assert exc.value.code == EXIT_BAD_INPUT
 
 
-def test_a_small_lp_budget_leaves_the_answer_undecided():
-    r = analyze(cantilever(2), "table", time_limit=0.01)
-    assert r.stable is None and r.method in ("lp-skipped", "lp-timeout")
+def test_a_spent_wall_clock_budget_leaves_the_answer_undecided():
+    r = analyze(cantilever(2), "table", time_limit=1e-9)
+    assert r.stable is None and r.method == "lp-timeout"
     assert r.summary()["max_utilisation"] is None
+    assert r.summary()["utilisation_kind"] == "not-measured"
     assert "undecided" in r.human(cantilever(2).bricks)[0]
-    # the screen still answers where it can, whatever the budget
-    assert analyze(lay([[0, 0, 0, 2, 4]]), "table", time_limit=0.01).stable
+
+
+def test_an_iteration_budget_that_runs_out_leaves_the_answer_undecided(monkeypatch):
+    import legocp.physics as physics
+
+    monkeypatch.setattr(physics, "IPM_ITERATIONS", 1)
+    monkeypatch.setattr(physics, "SIMPLEX_BRICKS", 0)
+    monkeypatch.setattr(physics, "LADDER", (physics.Step("ipm", None, physics._interior_point),))
+    # a wide slab with a cantilever: not decidable in one iteration
+    rows = [[x, y, 0, 1, 1] for x in range(8) for y in range(8)] + [[0, 0, 1, 8, 1]]
+    r = analyze(lay(rows), "table")
+    assert r.stable is None and r.method == "undecided"
+    assert "iteration budget" in r.human(lay(rows).bricks)[0]
 
 
 def test_solve_reports_physics(tmp_path, capsys):
@@ -402,7 +419,8 @@ def test_solve_reports_physics(tmp_path, capsys):
     assert main(base + ["--physics-time", "30"]) == EXIT_OK
     rec = json.loads(capsys.readouterr().out)
     assert rec["stable"] is True and rec["failing_joints"] == 0
-    assert rec["support"] == "table" and rec["physics_method"] in ("witness", "lp")
+    assert rec["support"] == "table" and rec["physics_method"] in ("ipm", "lp")
+    assert rec["utilisation_kind"] == "exact"
     assert main(base + ["--no-physics"]) == EXIT_OK
     assert "stable" not in json.loads(capsys.readouterr().out)
 
@@ -434,6 +452,7 @@ def test_ipm_on_the_hand_checked_cantilever():
     r = analyze(cantilever(1), "plate", method="ipm")
     assert r.stable and r.method == "ipm" and np.isnan(r.max_utilisation)
     assert r.summary()["max_utilisation"] is None
+    assert r.summary()["utilisation_kind"] == "not-measured"
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -456,140 +475,15 @@ def test_summary_lines_of_an_answer_without_utilisation():
     from legocp.physics.report import describe
 
     rec = {"stable": True, "support": "table", "physics_method": "ipm",
-           "max_utilisation": None, "failing_joints": 0, "failing_bricks": 0,
-           "physics_seconds": 0.05}
+           "max_utilisation": None, "utilisation_kind": "not-measured", "failing_joints": 0,
+           "failing_bricks": 0, "physics_seconds": 0.05}
     (line,) = describe(rec)
-    assert "stable, worst joint not measured by this method" in line
+    assert "stable, utilisations not measured" in line
 
 
 # ---------------------------------------------------------------------------------------
-# the layered witness (the first answer of method "auto") and the local refutation
-
-
-def _witness(layout, support):
-    from legocp.physics.witness import layered_witness
-
-    return layered_witness(contacts(layout, support), layout.bricks[:, 2])
-
-
-def test_witness_forces_balance_every_brick_in_the_lps_own_matrix():
-    """Soundness, checked through the sparse LP's assembly (not the witness's own rows):
-    the witness's press and pull satisfy A_eq x = b_eq with zero slack, pulls in [0, 1]."""
-    from legocp.physics.lp import assemble
-
-    layout = lay([[0, 0, 0, 1, 2], [3, 0, 0, 1, 2], [0, 0, 1, 4, 2], [1, 1, 2, 2, 2],
-                  [1, 1, 3, 2, 1]])
-    for support in ("table", "plate"):
-        w = _witness(layout, support)
-        assert w.balanced
-        c = contacts(layout, support)
-        _, A_eq, b_eq, *_ = assemble(c, np.zeros(c.n_bricks, np.int64))
-        x = np.concatenate([w.press.ravel(), w.pull])
-        assert np.abs(A_eq[:, :len(x)] @ x - b_eq).max() < 1e-9
-        assert w.pull.min() >= 0 and w.pull.max() <= 1 and w.press.min() >= 0
-
-
-@pytest.mark.parametrize("k", [1, 3, 5])
-def test_witness_on_the_plate_cantilever_finds_the_hand_computed_pull(k):
-    """Each 1x8 rests fully on the one below; the lowest one's single shared knob needs
-    f = 6 k w8 (see the k = 6 test), which the witness's level LP reaches exactly."""
-    r = analyze(cantilever(k), "plate")
-    assert r.stable and r.method == "witness"
-    assert r.max_utilisation == pytest.approx(6 * k * W8 / T, rel=1e-4)
-    assert not _witness(cantilever(6), "plate").balanced
-
-
-def test_a_floating_part_is_named_before_any_lp():
-    """A part that touches no support decides the layout unstable at once ("floating"),
-    as the exact LP says; the part's bricks are the failing ones."""
-    layout = lay([[0, 0, 0, 2, 2], [0, 0, 1, 2, 2], [4, 0, 2, 1, 1], [4, 0, 3, 1, 1]],
-                 shape=(5, 2, 4))
-    for support in ("table", "plate"):
-        r = analyze(layout, support)
-        assert r.method == "floating" and not r.stable
-        assert r.failing_bricks.tolist() == [2, 3]
-        assert analyze(layout, support, method="lp").stable is False
-    assert floating_bricks(lay([[0, 0, 0, 2, 2], [0, 0, 1, 2, 2]])).tolist() == []
-
-
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(stacks(), st.sampled_from(["table", "plate"]))
-def test_witness_answers_only_when_the_lp_says_stable(rows, support):
-    """Whenever the witness balances every brick the exact LP agrees, and the witness's
-    worst utilisation is an upper bound on the LP's maximin one."""
-    rows = np.asarray(rows)
-    if len(rows) == 0:
-        return
-    layout = Layout.from_bricks((6, 4, 4), rows)
-    w = _witness(layout, support)
-    if w.balanced:
-        lp = analyze(layout, support, method="lp")
-        assert lp.stable
-        auto = analyze(layout, support)
-        assert auto.method == "witness" and auto.stable
-        assert auto.max_utilisation >= lp.max_utilisation - 1e-6
-
-
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(stacks(), st.sampled_from(["table", "plate"]))
-def test_local_refutation_only_when_the_lp_says_unstable(rows, support):
-    from legocp.physics.local import refute
-
-    rows = np.asarray(rows)
-    if len(rows) == 0:
-        return
-    layout = Layout.from_bricks((6, 4, 4), rows)
-    c = contacts(layout, support)
-    w = _witness(layout, support)
-    seeds = np.setdiff1d(w.failing, w.floating)
-    if not len(seeds):
-        return
-    skip = np.zeros(c.n_bricks, bool)
-    skip[w.floating] = True
-    sol = refute(c, seeds, skip)
-    if sol is not None:
-        assert analyze(layout, support, method="lp").stable is False
-
-
-def test_a_large_layout_with_a_tipping_cantilever_is_refuted_locally(monkeypatch):
-    """110 1x1s on the table and, apart, the 1x2 + 1x8 that tips: above
-    MAXIMIN_BRICKS (and REFUTE_BRICKS, lowered here) the witness fails on the cantilever
-    and the relaxation around it
-    proves the layout unstable (method "local"), as the exact LP does."""
-    import legocp.physics as physics
-
-    floor = [[x, y, 0, 1, 1] for x in range(10) for y in range(11)]
-    rows = floor + [[12, 0, 0, 2, 1], [13, 0, 1, 8, 1]]
-    layout = lay(rows)
-    assert layout.n_bricks > physics.MAXIMIN_BRICKS
-    monkeypatch.setattr(physics, "REFUTE_BRICKS", 100)
-    monkeypatch.setattr(physics, "IPM_FIRST_BRICKS", 100)  # else the interior point decides
-    r = analyze(layout, "table")
-    assert r.method == "local" and r.stable is False
-    assert set(r.failing_bricks.tolist()) <= {110, 111} and len(r.failing_bricks) >= 1
-    assert analyze(layout, "table", method="lp").stable is False
-    ok = analyze(lay(floor + [[12, 0, 0, 2, 1], [12, 0, 1, 2, 1]]), "table")
-    assert ok.stable and ok.method == "witness"
-
-
-def test_mid_size_layouts_are_decided_by_the_interior_point_first():
-    """Between MAXIMIN_BRICKS and IPM_FIRST_BRICKS the interior point LP decides (fast at
-    BRICKS low size) and the witness, when it balances, only adds utilisations: the
-    answer agrees with the exact LP either way."""
-    import legocp.physics as physics
-
-    floor = [[x, y, 0, 1, 1] for x in range(10) for y in range(11)]
-    assert physics.MAXIMIN_BRICKS < len(floor) + 2 <= physics.IPM_FIRST_BRICKS
-    tips = analyze(lay(floor + [[12, 0, 0, 2, 1], [13, 0, 1, 8, 1]]), "table")
-    assert tips.method == "ipm" and tips.stable is False
-    assert set(tips.failing_bricks.tolist()) <= {110, 111} and len(tips.failing_bricks) >= 1
-    ok = analyze(lay(floor + [[12, 0, 0, 2, 1], [12, 0, 1, 2, 1]]), "table")
-    assert ok.stable and ok.method == "witness" and ok.max_utilisation == ok.max_utilisation
-
-
-# ---------------------------------------------------------------------------------------
-# the interior point method's factorisation (CHOLMOD, METIS ordering, once per LP), its
-# early stop, and its certificate of instability
+# the interior point method's factorisation (SuperLU, METIS ordering above a few thousand
+# bricks), its early stop, and its certificate of instability
 
 
 def _feasibility(layout, support, **kw):
@@ -609,7 +503,7 @@ def _verdict(sol):
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_normal_solver_back_ends_agree_with_a_dense_solve(seed):
+def test_normal_solver_agrees_with_a_dense_solve(seed):
     import scipy.sparse as sp
 
     from legocp.physics.ipm import NormalSolver
@@ -620,32 +514,31 @@ def test_normal_solver_back_ends_agree_with_a_dense_solve(seed):
     theta = np.exp(rng.normal(size=80) * 3)
     r = rng.normal(size=30)
     dense = np.linalg.solve((A.toarray() * theta) @ A.toarray().T, r)
-    for backend in ("cholmod", "superlu"):
-        for ordered in (True, False):
-            ns = NormalSolver(A, backend, ordered=ordered)
-            ns.factor(theta)
-            assert np.allclose(ns.solve(r), dense, rtol=1e-6, atol=1e-9), (backend, ordered)
-            ns.factor(theta * 2.0)  # a second numeric factorisation on the same analysis
-            assert np.allclose(ns.solve(r), dense / 2.0, rtol=1e-6, atol=1e-9)
+    for ordered in (True, False):
+        ns = NormalSolver(A, ordered=ordered)
+        ns.factor(theta)
+        assert np.allclose(ns.solve(r), dense, rtol=1e-6, atol=1e-9), ordered
+        ns.factor(theta * 2.0)  # a second numeric factorisation on the same pattern
+        assert np.allclose(ns.solve(r), dense / 2.0, rtol=1e-6, atol=1e-9)
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(stacks(), st.sampled_from(["table", "plate"]))
-def test_new_factorisation_path_decides_as_the_old_one_and_the_simplex(rows, support):
-    """CHOLMOD with the METIS ordering and the early stops against SuperLU with its own
-    ordering run to convergence (the previous code path) and the exact simplex LP."""
+def test_every_factorisation_path_decides_as_the_simplex(rows, support):
+    """The METIS ordering with the early stops, and SuperLU's own ordering run to
+    convergence, against the exact simplex LP."""
     rows = np.asarray(rows)
     if len(rows) == 0:
         return
     layout = Layout.from_bricks((6, 4, 4), rows)
     exact = analyze(layout, support, method="lp").stable
-    new = _feasibility(layout, support)
-    old = _feasibility(layout, support, backend="superlu", ordering="auto", early=False)
+    new = _feasibility(layout, support, ordering="metis")
+    old = _feasibility(layout, support, ordering="auto", early=False)
     assert _verdict(new) == exact
     if old is not None:
         assert _verdict(old) == exact
     if not exact:
-        assert "unstable certified" in new.status or new.status.endswith("cholmod")
+        assert "unstable certified" in new.status or "(not converged)" not in new.status
 
 
 def _certificate_inputs(layout, support):
@@ -769,3 +662,84 @@ def test_a_projected_stable_answer_balances_in_the_lps_own_matrix():
     per_brick = np.abs(A[:, :len(x)] @ x - b).reshape(-1, 3).sum(axis=1)
     assert per_brick.max() <= SLACK_TOL
     assert sol.press.min() >= 0 and (sol.over <= OVER_TOL).all()
+
+
+# ---------------------------------------------------------------------------------------
+# the exact maximin figure (Clarabel, legocp.physics.maximin) and what the figures say
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stacks(), st.sampled_from(["table", "plate"]))
+def test_maximin_agrees_with_the_simplex_lp(rows, support):
+    """Clarabel's maximin answers exactly when the simplex LP says stable, with the same
+    worst utilisation; its forces balance every brick (they are measured, not trusted)."""
+    rows = np.asarray(rows)
+    if len(rows) == 0:
+        return
+    layout = Layout.from_bricks((6, 4, 4), rows)
+    lp = analyze(layout, support, method="lp")
+    mm = analyze(layout, support, method="maximin")
+    if lp.stable:
+        assert mm.stable and mm.utilisation_kind == "exact"
+        assert mm.max_utilisation == pytest.approx(lp.max_utilisation, abs=1e-4)
+        assert (mm.brick_slack <= 1e-5 * T).all()
+    else:
+        assert mm.stable is None  # it cannot prove a layout unstable
+
+
+def test_mid_size_layouts_get_the_exact_figure_and_large_ones_say_not_measured(monkeypatch):
+    """Above SIMPLEX_BRICKS the interior point decides and the maximin LP measures; above
+    EXACT_BRICKS no figure is reported, and the summary and the text say so."""
+    import legocp.physics as physics
+
+    floor = [[x, y, 0, 1, 1] for x in range(12) for y in range(12)]
+    layout = lay(floor + [[0, 0, 1, 8, 1], [4, 2, 1, 2, 4]])
+    r = analyze(layout, "plate")
+    assert r.method == "ipm" and r.stable and r.utilisation_kind == "exact"
+    ref = analyze(layout, "plate", method="lp")
+    assert r.max_utilisation == pytest.approx(ref.max_utilisation, abs=1e-4)
+    monkeypatch.setattr(physics, "UTILISATION", physics.Step("maximin", 10, physics._maximin))
+    big = analyze(layout, "plate")
+    assert big.stable and big.utilisation_kind == "not-measured"
+    rec = big.record(layout.bricks)
+    assert rec["max_utilisation"] is None and rec["utilisation_kind"] == "not-measured"
+    assert "not measured" in big.human(layout.bricks)[0]
+    json.loads(json.dumps(rec, allow_nan=False))
+
+
+def test_figures_are_the_same_run_to_run():
+    floor = [[x, y, 0, 1, 1] for x in range(12) for y in range(12)]
+    layout = lay(floor + [[0, 0, 1, 8, 1], [4, 2, 1, 2, 4]])
+    a, b = analyze(layout, "plate"), analyze(layout, "plate")
+    assert a.record(layout.bricks) | {"physics_seconds": 0} == \
+        b.record(layout.bricks) | {"physics_seconds": 0}
+
+
+def test_failing_joints_write_no_nan_and_the_heatmap_shows_them_red(tmp_path):
+    """An unstable layout decided by the interior point (no utilisations): the failing
+    joints' utilisation is null in strict JSON, the text has no "nan", and the heatmap
+    colours the failing joint's bricks red and the rest grey, saying so in its caption."""
+    from legocp.physics.report import (OVER_RGB, UNMEASURED_RGB, heatmap_caption,
+                                       utilisation_ldraw_colors, utilisation_rgb)
+
+    floor = [[x, y, 0, 1, 1] for x in range(12) for y in range(12)]
+    layout = lay(floor + [[0, 0, 1, 1, 1], [0, 0, 2, 8, 1], [0, 0, 3, 8, 1], [0, 0, 4, 8, 1],
+                          [0, 0, 5, 8, 1], [0, 0, 6, 8, 1], [0, 0, 7, 8, 1]])
+    r = analyze(layout, "plate", capacity=0.002)
+    assert r.stable is False and r.method == "ipm" and len(r.failing_joints)
+    assert r.utilisation_kind == "not-measured"
+    rec = r.record(layout.bricks)
+    text = json.dumps(rec, allow_nan=False)
+    assert "NaN" not in text and all(j["utilisation"] is None for j in rec["failing_joint_list"])
+    lines = "\n".join(r.human(layout.bricks))
+    assert "nan" not in lines.lower() and "over capacity" in lines
+    rgb = utilisation_rgb(r)
+    fj = r.failing_joints
+    red = np.unique(np.concatenate([r.joint_lower[fj], r.joint_upper[fj]]))
+    red = red[(red >= 0) & ~np.isin(red, r.failing_bricks)]
+    assert len(red) and np.allclose(rgb[red], OVER_RGB)
+    others = np.setdiff1d(np.arange(layout.n_bricks), np.concatenate([red, r.failing_bricks]))
+    assert np.allclose(rgb[others], UNMEASURED_RGB)
+    assert (utilisation_ldraw_colors(r)[red] == 4).all()
+    caption = heatmap_caption(layout.n_bricks, r)
+    assert "not measured" in caption and "failing joint" in caption

@@ -156,7 +156,7 @@ LADDER = (Step("lp", SIMPLEX_BRICKS, _simplex),
 #: What measures the utilisations of a stable answer that has none.
 UTILISATION = Step("maximin", EXACT_BRICKS, _maximin)
 
-_METHODS = {"auto": LADDER, "lp": (Step("lp", None, _simplex),),
+_METHODS = {"lp": (Step("lp", None, _simplex),),
             "ipm": (Step("ipm", None, _interior_point),),
             "maximin": (Step("maximin", None, _maximin),)}
 
@@ -200,8 +200,9 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     t0 = time.perf_counter()
     if capacity <= 0:
         raise ValueError(f"knob capacity must be positive, got {capacity}")
-    if method not in (*_METHODS, "screen"):
-        raise ValueError(f"unknown method {method!r}; choose from {[*_METHODS, 'screen']}")
+    if method not in ("auto", *_METHODS, "screen"):
+        raise ValueError(f"unknown method {method!r}; choose from "
+                         f"{['auto', *_METHODS, 'screen']}")
     c = contacts(layout, support)
     n = c.n_bricks
 
@@ -223,7 +224,7 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
                                 objective=0.0, status="load-path screen")
             return _report(c, sol, capacity, "screen", t0, "upper-bound")
         method = "auto"
-    if n:
+    if method == "auto" and n:
         floating = floating_bricks(layout, c)
         if len(floating):
             # a part that touches no support cannot balance its own weight: unstable,
@@ -238,7 +239,7 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     _, labels = components(layout)
     labels = labels.astype(np.int64)
     decided = None
-    for step in _METHODS[method]:
+    for step in LADDER if method == "auto" else _METHODS[method]:
         if step.max_bricks is not None and n > step.max_bricks:
             continue
         if left() is not None and left() <= 0:
