@@ -243,9 +243,10 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
 
     ``physics`` (``"table"``, ``"plate"`` or None to skip) runs the static stability
     analysis (:func:`legocp.physics.analyze`) on the result: ``stable``,
-    ``max_utilisation`` and the failing counts go into ``metrics["physics"]``. Its LP gets
-    ``physics_time`` seconds (default: a fifth of the solve's, at least
-    :data:`PHYSICS_MIN_SECONDS`); past them it is undecided.
+    ``max_utilisation`` (with ``utilisation_kind``) and the failing counts go into
+    ``metrics["physics"]``. By default its methods stop on their iteration budgets (the
+    same verdict and figures whatever the machine's load); ``physics_time`` seconds of
+    wall clock instead, only when given (past them it is undecided).
 
     ``stable`` (with ``physics``) re-bonds the searched layout where the analysis finds it
     failing (:func:`legocp.stable.make_stable`, within ``stable_time`` seconds, default
@@ -356,8 +357,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
             if stable_reports and not split:  # --stable analysed this very layout
                 report = stable_reports[0]
             else:
-                report = analyze(outcome.layout, physics, time_limit=physics_budget(
-                    seconds) if physics_time is None else physics_time)
+                report = analyze(outcome.layout, physics, time_limit=physics_time)
             metrics["physics"] = report.record(outcome.layout.bricks)
         except KeyboardInterrupt:  # the layout is complete: return it, without the analysis
             interrupted = True

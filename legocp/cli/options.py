@@ -125,8 +125,9 @@ def add_physics_options(p: argparse.ArgumentParser) -> None:
                         "table (pushes only) or a baseplate (its studs hold it down too; "
                         "default: table)")
     p.add_argument("--physics-time", type=positive_float, default=None, metavar="S",
-                   help="seconds for the stability LP; past them the analysis is "
-                        "undecided (default: analyze none, solve a fifth of its time)")
+                   help="wall-clock seconds for the stability analysis; past them it is "
+                        "undecided (default: no clock, its solvers stop on iteration "
+                        "budgets, so the verdict does not depend on the machine's load)")
 
 
 def add_colour_options(p: argparse.ArgumentParser) -> None:
