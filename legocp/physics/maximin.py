@@ -88,6 +88,9 @@ def solve_maximin(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACI
     settings.verbose = False
     settings.max_iter = int(max_iter)
     settings.max_threads = 1
+    # QDLDL, not "auto" (faer in Clarabel 0.11): on BRICKS medium layouts 1.1-1.5 CPU s
+    # against faer's 3.8-5.4 on one thread
+    settings.direct_solve_method = "qdldl"
     settings.time_limit = float("inf") if time_limit is None else max(float(time_limit), 1e-3)
     cones = [clarabel.ZeroConeT(Aeq.shape[0]), clarabel.NonnegativeConeT(A.shape[0] - Aeq.shape[0])]
     r = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), q, A, b, cones, settings).solve()
