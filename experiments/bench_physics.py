@@ -3,12 +3,14 @@
 For each model and resolution, three layouts: the OP warm start alone (``--windows
 none``), the paper's heuristic reassembly (``--windows heuristic``) and legocp's default
 solve (``--windows exact``); each is analysed on a table and on a plate by
-:func:`legocp.physics.analyze` (``method="auto"``: the layered witness, then the exact
-LPs, within ``--lp-time`` seconds in all; past them the row is "undecided"). Times are
-in-process, the analysis alone: wall clock (``analysis_s``) and CPU (``analysis_cpu_s``,
-``time.process_time``, the better figure on a loaded machine).
+:func:`legocp.physics.analyze` as a default solve does (``method="auto"``, the ladder
+:data:`legocp.physics.LADDER` on its iteration budgets; ``--lp-time S`` adds a wall-clock
+limit, past which the row is undecided). Times are in-process, the analysis alone: wall
+clock (``analysis_s``) and CPU (``analysis_cpu_s``, ``time.process_time``, the better
+figure on a loaded machine); ``decision_cpu_s`` is the interior point's decision alone
+(``method="ipm"``), without the exact utilisation figure.
 
-    .venv/bin/python experiments/bench_physics.py --resolutions low --lp-time 30 \\
+    .venv/bin/python experiments/bench_physics.py --resolutions low \\
         --out experiments/reports/physics
 
 writes ``rows.csv`` (one row per model, resolution, method, support), ``summary.md`` (the
@@ -38,24 +40,15 @@ from legocp.solve import solve  # noqa: E402
 METHODS = ("none", "heuristic", "exact")
 FIELDS = ["model", "resolution", "method", "support", "bricks", "components", "solve_s",
           "analysis_s", "analysis_cpu_s", "answer", "stable", "max_utilisation",
-          "failing_joints", "failing_bricks", "decision_cpu_s", "in_budget"]
+          "utilisation_kind", "failing_joints", "failing_bricks", "decision_cpu_s"]
 
 
-def decision(layout, support, solve_s=None) -> dict:
-    """Two more figures for a row: ``decision_cpu_s``, the CPU seconds of the interior
-    point's answer alone (``analyze(method="ipm")``: what a solve's analysis needs to say
-    stable or unstable), and ``in_budget``, what ``analyze`` answers within the time a
-    default solve of ``solve_s`` seconds gives it (:func:`legocp.solve.physics_budget`):
-    1 stable, 0 unstable, empty undecided (no solve time: not measured, "-")."""
-    from legocp.solve import physics_budget
-
+def decision(layout, support) -> dict:
+    """``decision_cpu_s``: the CPU seconds of the interior point's answer alone
+    (``analyze(method="ipm")``: what it takes to say stable or unstable)."""
     c0 = time.process_time()
     analyze(layout, support, method="ipm")
-    out = {"decision_cpu_s": round(time.process_time() - c0, 4), "in_budget": "-"}
-    if solve_s not in (None, ""):
-        b = analyze(layout, support, time_limit=physics_budget(float(solve_s)))
-        out["in_budget"] = "" if b.stable is None else int(b.stable)
-    return out
+    return {"decision_cpu_s": round(time.process_time() - c0, 4)}
 
 
 def run(args) -> list[dict]:
@@ -74,7 +67,7 @@ def run(args) -> list[dict]:
                     rows += _analyse(r.layout, {
                         "model": name, "resolution": res, "method": method,
                         "components": r.metrics["components"], "solve_s": round(solve_s, 4)},
-                        args.lp_time, solve_s, w, fh)
+                        args.lp_time or None, w, fh)
     return rows
 
 
@@ -93,8 +86,7 @@ def run_files(args) -> list[dict]:
             ncomp, _ = components(layout)
             rows += _analyse(layout, {
                 "model": Path(path).stem, "resolution": args.label, "method": "file",
-                "components": int(ncomp), "solve_s": ""}, args.lp_time, args.solve_s or None,
-                w, fh)
+                "components": int(ncomp), "solve_s": ""}, args.lp_time or None, w, fh)
     return rows
 
 
@@ -109,7 +101,7 @@ def _rows_csv(out):
         yield w, fh
 
 
-def _analyse(layout, base: dict, lp_time: float, solve_s, w, fh) -> list[dict]:
+def _analyse(layout, base: dict, lp_time: float | None, w, fh) -> list[dict]:
     """One row per support: ``base`` (model, resolution, method, components, solve_s) and
     the analysis's answer, times and failing counts; each written and printed at once."""
     rows = []
@@ -123,9 +115,10 @@ def _analyse(layout, base: dict, lp_time: float, solve_s, w, fh) -> list[dict]:
                "stable": "" if a.stable is None else int(a.stable),
                "max_utilisation": "" if not np.isfinite(a.max_utilisation)
                else round(a.max_utilisation, 5),
+               "utilisation_kind": a.utilisation_kind,
                "failing_joints": len(a.failing_joints),
                "failing_bricks": len(a.failing_bricks),
-               **decision(layout, support, solve_s)}
+               **decision(layout, support)}
         w.writerow(row)
         fh.flush()
         rows.append(row)
@@ -142,11 +135,6 @@ def _decision(g: list[dict]) -> str:
     return f"{np.median(v):.3f} ({max(v):.3f})" if v else "-"
 
 
-def _in_budget(g: list[dict]) -> str:
-    v = [r.get("in_budget") for r in g if r.get("in_budget") not in (None, "-")]
-    return f"{sum(str(x) != '' for x in v)} of {len(v)}" if v else "-"
-
-
 def summarise(rows: list[dict], out: Path) -> None:
     for r in rows:  # rows read back from CSV are strings
         for k in ("bricks", "failing_joints", "failing_bricks"):
@@ -155,14 +143,12 @@ def summarise(rows: list[dict], out: Path) -> None:
             r[k] = float(r[k])
         r["stable"] = "" if r["stable"] in ("", None) else int(r["stable"])
     lines = ["# Static stability on BRICKS", "",
-             "Share of stable layouts (undecided = no answer within the time), who "
-             "answered, and the worst joint utilisation (median, p90, max) over the rows "
-             "that report one (the witness's, an upper bound on the maximin; the maximin "
-             "LP's; none for the interior point answers).", "",
+             "Share of stable layouts (undecided = no answer within the budgets), which "
+             "step of the ladder decided, how many rows have the exact maximin figure, and "
+             "that figure (median, p90, max) over them.", "",
              "| resolution | method | support | layouts | stable | unstable | undecided | "
-             "witness | local | ipm | lp | worst util. median | p90 | max | median "
-             "analysis s (CPU s) | max analysis s | decision CPU s median (max) | "
-             "decided in a default solve's budget |",
+             "lp | ipm | maximin | floating | exact figure | worst util. median | p90 | max "
+             "| median analysis s (CPU s) | max analysis s | decision CPU s median (max) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     order = {"low": 0, "medium": 1, "high": 2}
     keys = sorted({(r["resolution"], r["method"], r["support"]) for r in rows},
@@ -170,23 +156,26 @@ def summarise(rows: list[dict], out: Path) -> None:
     for key in keys:
         g = [r for r in rows if (r["resolution"], r["method"], r["support"]) == key]
         dec = [r for r in g if r["stable"] != ""]
-        util = [float(r["max_utilisation"]) for r in g if r["max_utilisation"] != ""]
+        util = [float(r["max_utilisation"]) for r in g
+                if r["max_utilisation"] != "" and r.get("utilisation_kind") == "exact"]
         st = sum(int(r["stable"]) for r in dec)
-        ans = [sum(r["answer"] == a for r in g) for a in ("witness", "local", "ipm", "lp")]
+        ans = [sum(r["answer"] == a for r in g) for a in ("lp", "ipm", "maximin", "floating")]
+        ans.append(len(util))
         lines.append(
             f"| {key[0]} | {key[1]} | {key[2]} | {len(g)} | {st} | {len(dec) - st} | "
             f"{len(g) - len(dec)} | " + " | ".join(str(a) for a in ans) + " | "
             f"{_q(util, 50)} | {_q(util, 90)} | {_q(util, 100)} | "
             f"{np.median([r['analysis_s'] for r in g]):.3f} "
             f"({np.median([r['analysis_cpu_s'] for r in g]):.3f}) | "
-            f"{max(r['analysis_s'] for r in g):.2f} | {_decision(g)} | {_in_budget(g)} |")
+            f"{max(r['analysis_s'] for r in g):.2f} | {_decision(g)} |")
     dec = [r for r in rows if r["stable"] != ""]
     fits = {}
     for name, sel in (("all decided", dec),
-                      ("witness", [r for r in dec if r["answer"] == "witness"])):
+                      ("decision alone", [dict(r, analysis_cpu_s=r["decision_cpu_s"])
+                                          for r in dec if r.get("decision_cpu_s")])):
         if len(sel) >= 3:
             x = np.log([r["bricks"] for r in sel])
-            y = np.log([max(r["analysis_cpu_s"], 1e-4) for r in sel])
+            y = np.log([max(float(r["analysis_cpu_s"]), 1e-4) for r in sel])
             k, c = np.polyfit(x, y, 1)
             fits[name] = (k, c)
             lines += ["", f"Power-law fit over the {len(sel)} {name} rows (CPU seconds): "
@@ -198,8 +187,8 @@ def summarise(rows: list[dict], out: Path) -> None:
         import matplotlib.pyplot as plt
 
         fig, ax = plt.subplots(figsize=(6.5, 4.2))
-        for ans, mk in (("witness", "o"), ("local", "s"), ("ipm", "^"), ("lp", "v"),
-                        ("lp-timeout", "x"), ("lp-skipped", "+")):
+        for ans, mk in (("ipm", "^"), ("lp", "v"), ("maximin", "o"), ("floating", "s"),
+                        ("undecided", "x"), ("lp-timeout", "+")):
             g = [r for r in rows if r["answer"] == ans]
             if g:
                 ax.loglog([r["bricks"] for r in g], [r["analysis_cpu_s"] for r in g], mk,
@@ -224,14 +213,13 @@ def main() -> None:
     p.add_argument("--models", default="", help="comma separated (default: all)")
     p.add_argument("--limit", type=int, default=0, help="first N models only")
     p.add_argument("--methods", default=",".join(METHODS))
-    p.add_argument("--lp-time", type=float, default=30.0)
+    p.add_argument("--lp-time", type=float, default=0.0,
+                   help="wall-clock seconds per analysis (default: none, the iteration "
+                        "budgets only)")
     p.add_argument("--out", default="experiments/reports/physics")
     p.add_argument("--layouts", default="",
                    help="comma-separated layout files: analyse these instead of solving")
     p.add_argument("--label", default="files", help="the resolution column for --layouts")
-    p.add_argument("--solve-s", type=float, default=0.0,
-                   help="with --layouts: the solve seconds whose physics budget the "
-                        "in_budget column uses (e.g. 10.9 for a default high solve)")
     p.add_argument("--summarise", default="",
                    help="comma-separated rows.csv files: only summarise them")
     args = p.parse_args()
