@@ -743,3 +743,28 @@ def test_failing_joints_write_no_nan_and_the_heatmap_shows_them_red(tmp_path):
     assert (utilisation_ldraw_colors(r)[red] == 4).all()
     caption = heatmap_caption(layout.n_bricks, r)
     assert "not measured" in caption and "failing joint" in caption
+
+
+def test_the_verdict_and_figures_do_not_depend_on_the_load(tmp_path):
+    """The same analysis in two fresh processes while CPU-bound processes compete for the
+    cores: the same JSON line (the seconds aside). The budgets count iterations."""
+    import subprocess
+    import sys
+
+    floor = [[x, y, 0, 1, 1] for x in range(12) for y in range(12)]
+    path = tmp_path / "lay.json"
+    write_layout(path, lay(floor + [[0, 0, 1, 8, 1], [4, 2, 1, 2, 4], [1, 0, 2, 8, 1]]))
+    cmd = [sys.executable, "-m", "legocp.cli", "analyze", str(path), "--support", "plate", "--json"]
+    busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(4)]
+    try:
+        lines = [subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+                 for _ in range(2)]
+    finally:
+        for p in busy:
+            p.kill()
+            p.wait()
+    recs = [json.loads(line) for line in lines]
+    for r in recs:
+        r.pop("physics_seconds")
+    assert recs[0] == recs[1]
+    assert recs[0]["stable"] is True and recs[0]["utilisation_kind"] == "exact"
