@@ -18,7 +18,9 @@ def add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--heatmap", type=suffix_type("a heatmap", (".png", ".ldr", ".mpd")),
                    metavar="OUT.png|OUT.ldr",
                    help="write the bricks coloured by utilisation: a picture, or an LDraw "
-                        "model (green to red by band, magenta out of equilibrium)")
+                        "model (green to red by band; the bricks of a failing joint red, "
+                        "out of equilibrium magenta, grey where no utilisation was "
+                        "measured)")
 
 
 def run(args) -> int:
