@@ -52,23 +52,24 @@ on a loaded machine; ``time_limit`` (wall clock) is there only when a caller ask
    :data:`EXACT_BRICKS` bricks): decides "stable" (with the exact figure) should the
    interior point method not; it cannot prove a layout unstable.
 
-Why these solvers (the choice was measured, see the README's physics section): a library
-interior point method meets the targets only at low resolution. On the same BRICKS
-layouts, the CPU seconds of the decision (a loaded 2-core machine):
+Why these solvers (measured on the same BRICKS layouts; the README's physics section has
+the table and the commands): the decision's CPU seconds, at a load of 8-15 on 2 cores,
 
-=====================================  ===========  ===========  ===========  ===========
-decision of ``stable``, CPU s          ~300 bricks  ~1,500-2,000 ~11,000-13,000 ~24,000
-=====================================  ===========  ===========  ===========  ===========
-own IPM + SuperLU, METIS order (now)   TABLE_ROW_SUPERLU
-own IPM + CHOLMOD (cvxopt, GPL: gone)  TABLE_ROW_CHOLMOD
-Clarabel (QDLDL), exact maximin LP     TABLE_ROW_CLARABEL
-HiGHS HiPO (highspy-extras), feas. LP  TABLE_ROW_HIPO
-=====================================  ===========  ===========  ===========  ===========
+================================  ===============  ================  ===============
+to decide "stable", CPU s         ~300 bricks      1,500-2,300       11,000-13,000
+================================  ===============  ================  ===============
+own IPM + SuperLU (now)           0.033 (max 0.13)  0.24 (max 0.59)  4.7-24
+own IPM + CHOLMOD (cvxopt, GPL)   0.024 (max 0.15)  0.14 (max 0.40)  2.6-12.9
+Clarabel, feasibility LP          0.06-0.12         0.86-1.4         92 (kitten)
+HiGHS HiPO, feasibility LP        0.15-0.17         1.7-2.1          HIPO_HIGH
+Clarabel, exact maximin LP        0.071 (max 0.14)  1.3 (max 4.0)    not run
+================================  ===============  ================  ===============
 
-Clarabel and HiPO factorise the whole KKT system (every force column) where the own method
-factorises the normal matrix, three rows per brick; Clarabel is kept for what only an
-exact LP gives, the maximin figure, where a second or two at medium resolution buys a
-margin that means what it says.
+(medians over 25 layouts where a maximum is given). Clarabel and HiPO factorise the whole
+KKT system, every force column, where the own method factorises the normal matrix of three
+rows per brick: past the 1 s target at 2,000 bricks. So the own interior point stays, on
+scipy's SuperLU instead of GPL CHOLMOD, and Clarabel does what only an exact LP gives,
+the maximin figure.
 
 Examples
 --------
