@@ -108,11 +108,11 @@ __all__ = ["analyze", "floating_bricks", "StabilityReport", "Contacts", "contact
 #: bricks, about 0.05 s at 100).
 SIMPLEX_BRICKS = 100
 
-#: HiGHS's simplex iteration limit for the ``"lp"`` step (a 100-brick layout takes a few
-#: thousand).
+#: HiGHS's simplex iteration limit for the ``"lp"`` step (a random 71-brick layout took 202
+#: iterations: the limit only bounds the work, it is not expected to bind).
 SIMPLEX_ITERATIONS = 200_000
 
-#: The interior point method's iteration limit (BRICKS layouts decide in 3-16).
+#: The interior point method's iteration limit (BRICKS layouts measured decided in 3-9).
 IPM_ITERATIONS = 60
 
 #: Up to this many bricks a stable answer gets the exact maximin figure (Clarabel; BRICKS
