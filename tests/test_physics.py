@@ -768,3 +768,33 @@ def test_the_verdict_and_figures_do_not_depend_on_the_load(tmp_path):
         r.pop("physics_seconds")
     assert recs[0] == recs[1]
     assert recs[0]["stable"] is True and recs[0]["utilisation_kind"] == "exact"
+
+
+def test_a_floating_part_is_named_before_any_lp():
+    """A part that touches no support decides the layout unstable at once ("floating"),
+    as the exact LP says; the part's bricks are the failing ones."""
+    layout = lay([[0, 0, 0, 2, 2], [0, 0, 1, 2, 2], [4, 0, 2, 1, 1], [4, 0, 3, 1, 1]],
+                 shape=(5, 2, 4))
+    for support in ("table", "plate"):
+        r = analyze(layout, support)
+        assert r.method == "floating" and not r.stable
+        assert r.failing_bricks.tolist() == [2, 3]
+        assert r.summary()["utilisation_kind"] == "not-measured"
+        assert analyze(layout, support, method="lp").stable is False
+    assert floating_bricks(lay([[0, 0, 0, 2, 2], [0, 0, 1, 2, 2]])).tolist() == []
+
+
+def test_the_maximin_decides_when_the_interior_point_does_not(monkeypatch):
+    """The ladder's next step answers when one gives up: with the interior point made to
+    fail, the maximin LP finds the mid-size layout stable, with the exact figure."""
+    import legocp.physics as physics
+
+    monkeypatch.setattr(physics, "LADDER", (
+        physics.Step("ipm", None, lambda *a: None),
+        physics.Step("maximin", physics.EXACT_BRICKS, physics._maximin)))
+    floor = [[x, y, 0, 1, 1] for x in range(12) for y in range(12)]
+    layout = lay(floor + [[0, 0, 1, 8, 1], [4, 2, 1, 2, 4]])
+    r = analyze(layout, "plate")
+    assert r.method == "maximin" and r.stable and r.utilisation_kind == "exact"
+    assert r.max_utilisation == pytest.approx(
+        analyze(layout, "plate", method="lp").max_utilisation, abs=1e-4)
