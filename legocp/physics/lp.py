@@ -146,9 +146,11 @@ def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N)
 
 
 #: Above this many bricks :func:`solve_feasibility` orders the normal matrix by METIS's
-#: nested dissection (:func:`brick_ordering`); up to them SuperLU's own minimum degree,
-#: as good there (BRICKS medium, 1,500-2,000 bricks: 0.16-0.65 CPU s either way).
-METIS_BRICKS = 4000
+#: nested dissection (:func:`brick_ordering`), below by SuperLU's own minimum degree. With
+#: SuperLU nested dissection pays from BRICKS medium on (CPU s of the decision, load 11-12:
+#: david medium 0.33 against 0.38, bunny medium 0.23 against 0.26, buddha high, 11,086
+#: bricks, 5.5 against 13.2); at low the two are equal (0.02-0.03 s).
+METIS_BRICKS = 1000
 
 
 def measure_forces(c: Contacts, A_eq, b_eq: np.ndarray, x: np.ndarray):
