@@ -58,7 +58,7 @@ the table and the commands): the decision's CPU seconds, at a load of 8-15 on 2 
 =================================  ==================  =================  ==============
 to decide "stable", CPU s          ~300 bricks         1,500-2,300        11,000-13,000
 =================================  ==================  =================  ==============
-own IPM + SuperLU (now)            0.033 (max 0.13)    0.24 (max 0.59)    4.7-24
+own IPM + SuperLU (now)            0.030 (max 0.11)    0.22 (max 0.53)    4.7-24
 own IPM + CHOLMOD (cvxopt, GPL)    0.024 (max 0.15)    0.14 (max 0.40)    2.6-12.9
 Clarabel, feasibility LP           0.06-0.12           0.86-1.4           92 (kitten)
 HiGHS HiPO, feasibility LP         0.15-0.17           1.7-2.1            28 (kitten)
