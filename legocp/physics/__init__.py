@@ -276,7 +276,7 @@ def _kind(method: str, sol: ForceSolution) -> str:
     if method == "lp":
         return "exact"
     if method == "maximin":
-        return "exact" if "exact" in sol.status.split(",")[1] else "upper-bound"
+        return "exact" if sol.status.startswith("maximin, exact") else "upper-bound"
     return "not-measured"
 
 
