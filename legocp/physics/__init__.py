@@ -112,8 +112,11 @@ SIMPLEX_BRICKS = 100
 #: iterations: the limit only bounds the work, it is not expected to bind).
 SIMPLEX_ITERATIONS = 200_000
 
-#: The interior point method's iteration limit (BRICKS layouts measured decided in 3-9).
-IPM_ITERATIONS = 60
+#: The interior point method's iteration limit. BRICKS layouts measured decided in 3-26
+#: iterations, but for one: cactus high (a default solve, 12,908 bricks), where the method
+#: crawls and first certifies "unstable" between iterations 120 and 150 (150 iterations:
+#: 149 CPU s at a load of 5). A bound on work, not expected to bind.
+IPM_ITERATIONS = 200
 
 #: Up to this many bricks a stable answer gets the exact maximin figure (Clarabel; BRICKS
 #: medium layouts have 1,200-2,400 bricks).
