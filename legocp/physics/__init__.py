@@ -114,8 +114,8 @@ SIMPLEX_ITERATIONS = 200_000
 
 #: The interior point method's iteration limit. BRICKS layouts measured decided in 3-26
 #: iterations, but for one: cactus high (a default solve, 12,908 bricks), where the method
-#: crawls and first certifies "unstable" between iterations 120 and 150 (150 iterations:
-#: 149 CPU s at a load of 5). A bound on work, not expected to bind.
+#: crawls and first certifies "unstable" between iterations 120 and 150 (the default
+#: analysis: 168 CPU s at a load of 2.7). A bound on work, not expected to bind.
 IPM_ITERATIONS = 200
 
 #: Up to this many bricks a stable answer gets the exact maximin figure (Clarabel; BRICKS
