@@ -200,7 +200,7 @@ def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACIT
 def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                       time_limit: float | None = None, should_stop=None,
                       ordering: str = "size", early: bool = True,
-                      max_iter: int = 60) -> ForceSolution | None:
+                      max_iter: int = 200) -> ForceSolution | None:
     """Stage one of the analysis: ``min W_SLACK_FEAS * |slack| + over``
     with every knob's pull in ``[0, T]`` and no worst-utilisation variable ``u``, by the
     interior point method of :mod:`legocp.physics.ipm` (``max_iter`` iterations at most;
