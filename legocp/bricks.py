@@ -27,6 +27,7 @@ __all__ = [
     "LEGAL",
     "is_legal",
     "canonical",
+    "MASS_G",
 ]
 
 #: The 11 sizes as (short side, long side), in the order of the paper's Algorithm 1:
@@ -68,3 +69,10 @@ def is_legal(sx: int, sy: int) -> bool:
 def canonical(sx: int, sy: int) -> tuple[int, int]:
     """The (short, long) size of a footprint, the key of :data:`LDRAW_PART`."""
     return (sx, sy) if sx <= sy else (sy, sx)
+
+
+#: Part masses in grams (BrickLink), keyed by (short side, long side).
+MASS_G: dict[tuple[int, int], float] = {
+    (1, 1): 0.43, (1, 2): 0.81, (1, 3): 1.19, (1, 4): 1.57, (1, 6): 2.28, (1, 8): 3.03,
+    (2, 2): 1.15, (2, 3): 1.66, (2, 4): 2.16, (2, 6): 3.23, (2, 8): 4.30,
+}

@@ -3,7 +3,7 @@
 A solid covers every voxel, all of them mandatory: its shell is the whole model and it
 has no supports. A hollow layout (:mod:`legocp.hollow`) covers its shell (mandatory) and
 some interior voxels, the *supports*. The mass is the sum of the bricks' BrickLink masses
-(:data:`legocp.physics.MASS_G`, the masses the force analysis loads the model with).
+(:data:`legocp.bricks.MASS_G`, the masses the force analysis loads the model with).
 
 Examples
 --------
@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .bricks import MASS_G
 from .layout import Layout
 
 __all__ = ["builder_cost", "mass_grams", "describe_cost"]
@@ -27,8 +28,6 @@ __all__ = ["builder_cost", "mass_grams", "describe_cost"]
 
 def mass_grams(bricks: np.ndarray) -> float:
     """The bricks' total mass in grams (BrickLink part masses), rounded to 0.01 g."""
-    from .physics import MASS_G
-
     b = np.asarray(bricks, dtype=np.int64).reshape(-1, 5)
     if not len(b):
         return 0.0

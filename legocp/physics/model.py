@@ -25,16 +25,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..bricks import MASS_G
 from ..layout import Layout
 
 __all__ = ["MASS_G", "KNOB_CAPACITY_N", "G", "CELL_MM", "SUPPORTS", "Contacts", "contacts",
            "brick_weights"]
-
-#: Part masses in grams (BrickLink), keyed by (short side, long side).
-MASS_G: dict[tuple[int, int], float] = {
-    (1, 1): 0.43, (1, 2): 0.81, (1, 3): 1.19, (1, 4): 1.57, (1, 6): 2.28, (1, 8): 3.03,
-    (2, 2): 1.15, (2, 3): 1.66, (2, 4): 2.16, (2, 6): 3.23, (2, 8): 4.30,
-}
 
 #: The pull one knob holds before it lets go, in newtons (StableLego's T).
 KNOB_CAPACITY_N = 0.98
