@@ -24,8 +24,8 @@ process time of the hollow solve (both cores: the bound's thread included).
 With ``--analysis-time S`` the stability on a table is *decided* apart from the solve:
 the solve runs without its own short analysis (unless ``--stable``, whose analyses are
 part of it), then ``legocp.physics.analyze(layout, support="table", time_limit=S)`` judges
-the final layout; ``stable``, ``method`` (which LP answered: ``ipm``, ``witness``, ``lp``,
-``local``; ``lp-timeout`` undecided), ``failing`` (failing joints + bricks out of
+the final layout; ``stable``, ``method`` (which LP answered: ``ipm``, ``maximin``, ``lp``,
+``floating``; ``lp-timeout`` or ``undecided`` undecided), ``failing`` (failing joints + bricks out of
 balance), ``max_util`` (where the answer measures it: not ``ipm``) and ``analysis_s`` /
 ``analysis_cpu`` (the analysis's own wall and CPU seconds, not the solve's) come from it.
 ``--no-solid`` skips the solid solve (the ratio columns stay empty).
