@@ -33,6 +33,7 @@ import numpy as np
 
 from .bricks import FOOTPRINTS
 from .voxels import shape_hash  # one hash of a voxel grid for certificates and layouts
+from .jsonio import dumps
 
 __all__ = [
     "FORMAT",
@@ -131,13 +132,18 @@ def certificate_voxels(doc: dict, cert_path, up: str | None = None):
 def write_certificate(path, doc: dict) -> None:
     from .layout import atomic_write_text
 
-    atomic_write_text(path, json.dumps(doc, indent=1) + "\n")
+    atomic_write_text(path, dumps(doc, indent=1) + "\n")
 
 
 def read_certificate(path) -> dict:
+    from .limits import file_problem
+
+    problem = file_problem(path)
+    if problem:
+        raise CertificateError(problem)
     try:
         doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise CertificateError(f"{path}: not a readable JSON certificate ({exc})") from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise CertificateError(f"{path}: not a legocp certificate (format must be "

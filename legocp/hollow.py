@@ -87,6 +87,7 @@ True
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 
@@ -487,18 +488,54 @@ def layout_interior(path, voxels=None) -> np.ndarray | None:
     return hollow(np.asarray(grid, dtype=bool), int(h["k"]))[1]
 
 
+#: Window counts of :func:`legocp.lns.exact_lns` that a hollow solve adds up over its
+#: searches (warm start, connect phase, brick slices, stand phase) for its summary.
+_SUMMED = ("windows_tried", "windows_accepted", "windows_improved", "windows_closed",
+           "windows_lp", "window_lps", "greedy_windows_tried", "greedy_windows_accepted",
+           "reassembly_windows_tried", "reassembly_windows_accepted", "windows_invalid",
+           "lns_seconds")
+
+
+class _WindowCounts:
+    """The window counts of every search of one hollow solve, added up, and the time from
+    the solve's start to the first layout of one component (``time_to_one_component``)."""
+
+    def __init__(self, t0: float):
+        self.t0 = t0
+        self.sums: dict = {}
+        self.t_connected: float | None = None
+
+    def add(self, stats: dict, began: float) -> None:
+        for key in _SUMMED:
+            value = stats.get(key)
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                self.sums[key] = self.sums.get(key, 0) + value
+        t = stats.get("time_to_one_component")
+        if self.t_connected is None and t is not None:
+            self.t_connected = round(began - self.t0 + t, 4)
+
+    def record(self) -> dict:
+        out = {key: self.sums.get(key, 0) for key in _SUMMED}
+        out["lns_seconds"] = round(float(out["lns_seconds"]), 4)
+        out["time_to_one_component"] = self.t_connected
+        return out
+
+
 def _search(state: Hollowed, time_limit: float, seed: int, improve: bool, workers: int,
             progress, optional: tuple | None = None, voxel_cost: bool = False,
+            counts: _WindowCounts | None = None,
             **window_options) -> tuple[Hollowed, dict, bool]:
     """The window search on the built solid; with ``optional`` = ``(voxels, interior)``,
     on the whole solid with the interior optional, so the exact windows may add and drop
     interior voxels (:mod:`legocp.exact.optional`; with ``voxel_cost`` each at a cost
     above any bricks, so only where it joins components). The answer is kept when no
-    worse in (components, bricks), with ``voxel_cost`` (components, voxels, bricks)."""
+    worse in (components, bricks), with ``voxel_cost`` (components, voxels, bricks).
+    ``counts`` adds the search's window counts up with the solve's other searches."""
     from .lns import exact_lns
 
     if time_limit <= 0:
         return state, {}, False
+    began = time.perf_counter()
     if optional is None:
         out = exact_lns(state.solid, state.layout, time_limit=time_limit, seed=seed,
                         improve=improve, workers=workers, progress=progress,
@@ -510,6 +547,8 @@ def _search(state: Hollowed, time_limit: float, seed: int, improve: bool, worker
                         improve=improve, workers=workers, progress=progress,
                         optional=interior, voxel_cost=voxel_cost, **window_options)
         new = Hollowed(out.layout.owner >= 0, out.layout)
+    if counts is not None:
+        counts.add(out.stats, began)
     # the windows accept only answers no worse in the objective; keep it so
     better = new.objective(voxel_cost) <= state.objective(voxel_cost)
     return (new if better else state), out.stats, out.interrupted
@@ -559,6 +598,7 @@ class _StandContext:
     left: object  # (share) -> seconds of the search budget left
     rebond_time: float  # legocp.stable.make_stable's seconds
     opts: dict
+    counts: _WindowCounts | None = None  # the solve's window counts
 
 
 def _failing(report) -> np.ndarray:
@@ -688,7 +728,7 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
         nonlocal interrupted
         limit = max(ctx.left(1.0), share * ctx.budget) if ctx.search else 0.0
         out, _, intr = _search(cand, limit, ctx.seed + 7, True, ctx.workers, None,
-                               **ctx.opts)
+                               counts=ctx.counts, **ctx.opts)
         interrupted |= intr
         return out
 
@@ -909,6 +949,9 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     def left(share: float = 1.0) -> float:
         return max(0.0, (deadline - time.perf_counter()) * share) if search else 0.0
 
+    counts = _WindowCounts(t0)  # every search's windows, for the summary
+    counted_search = functools.partial(_search, counts=counts)
+
     if progress:
         progress(f"hollow K={k}: warm start {warm_mode}")
     starts = []
@@ -921,8 +964,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         starts.append(("solid", hollow_from_solid(lay, shell)))
     if warm_mode == "pruned":  # the solid solved as by `legocp solve`, then pruned
         lay = op_warm_start(voxels, seed=seed, surface=border, schedule=schedule)
-        solid_state, _, interrupted = _search(Hollowed(voxels.copy(), lay), left(0.5), seed,
-                                              True, workers, progress, **opts)
+        solid_state, _, interrupted = counted_search(
+            Hollowed(voxels.copy(), lay), left(0.5), seed, True, workers, progress, **opts)
         pruned_state, pruned0 = prune_supports(solid_state, shell, rng)
         starts.append(("pruned", pruned_state))
     warm_seconds = time.perf_counter() - t0
@@ -932,7 +975,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     if len(starts) > 1:  # "best": the first connecting search decides
         results = []
         for name, st in starts:
-            st, _, intr = _search(st, left(0.15), seed, False, workers, progress, **opts)
+            st, _, intr = counted_search(st, left(0.15), seed, False, workers, progress,
+                                         **opts)
             interrupted |= intr
             results.append((st.objective(cost), name, st))
         results.sort(key=lambda r: r[0])
@@ -945,8 +989,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     # components without a voxel); then columns along a minimum spanning forest for what
     # is left, then the connect windows again
     if cost and search and not interrupted and state.objective()[0] > 1:
-        state, _, interrupted = _search(state, left(CONNECT_FIRST_SHARE), seed, False,
-                                        workers, progress, **opts)
+        state, _, interrupted = counted_search(state, left(CONNECT_FIRST_SHARE), seed, False,
+                                               workers, progress, **opts)
     while not interrupted and rounds < MAX_ROUNDS:
         n_comp = state.objective()[0]
         if n_comp <= 1:
@@ -972,7 +1016,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         if fallback == "optional":
             if progress:
                 progress(f"hollow K={k}: windows that choose interior voxels")
-            state, _, interrupted = _search(
+            state, _, interrupted = counted_search(
                 state, max(left(0.5), 0.5 * budget), seed + 1, False, workers, progress,
                 optional=(voxels, interior), voxel_cost=True,
                 **{"window_time": 0.25, **opts})
@@ -1005,7 +1049,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         limit = left(0.5)
         if time_limit is None:
             limit = max(limit, min(CONNECT_EXTENSION * budget, budget + CONNECT_EXTRA_SECONDS))
-        state, _, interrupted = _search(state, limit, seed, False, workers, progress, **opts)
+        state, _, interrupted = counted_search(state, limit, seed, False, workers, progress,
+                                               **opts)
 
     # Under "voxels", a shell still disconnected with every interior voxel made available
     # gets the solid's own pipeline (the warm start "pruned": OP on the solid, its search,
@@ -1014,9 +1059,9 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         if progress:
             progress(f"hollow K={k}: still disconnected: the solid solved, then pruned")
         lay = op_warm_start(voxels, seed=seed, surface=border, schedule=schedule)
-        solid_state, _, interrupted = _search(Hollowed(voxels.copy(), lay),
-                                              max(left(0.5), budget), seed, False, workers,
-                                              progress, **opts)
+        solid_state, _, interrupted = counted_search(
+            Hollowed(voxels.copy(), lay), max(left(0.5), budget), seed, False, workers,
+            progress, **opts)
         solid_state, dropped = prune_supports(solid_state, shell, rng)
         if solid_state.objective()[0] < state.objective()[0]:
             state, chosen = solid_state, "pruned"
@@ -1032,7 +1077,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     for i in range(slices):
         if not search or interrupted:
             break
-        state, stats, interrupted = _search(
+        state, stats, interrupted = counted_search(
             state, left(1.0 / (slices - i + int(stable))), seed + i, True, workers, progress,
             optional=(voxels, interior) if interior_windows else None, voxel_cost=cost,
             **brick_opts)
@@ -1055,7 +1100,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
                             analyse=analyse, stand_time=stand_time, seed=seed,
                             workers=workers, progress=progress, k=k, cost=cost,
                             budget=budget, search=search, left=left,
-                            rebond_time=stand_budget, opts=opts)
+                            rebond_time=stand_budget, opts=opts, counts=counts)
         state, report, stand_record, interrupted = _stand_phase(ctx, state)
         rounds += stand_record["rounds"]
         columns_added += stand_record["columns"]
@@ -1104,7 +1149,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         metrics["physics"] = report.record(state.layout.bricks)
     info = {"name": "legocp", "version": __version__, "warm": "op", "windows": windows,
             "seed": seed, "schedule": schedule, "warm_seconds": warm_seconds,
-            "seconds": seconds, "window_stats": stats, "hollow": int(k)}
+            "seconds": seconds, "window_stats": {**stats, **counts.record()},
+            "hollow": int(k)}
     if bounds and not interrupted:
         try:
             if hollow_bound is not None:

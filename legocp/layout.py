@@ -34,6 +34,7 @@ import numpy as np
 
 from .bricks import LEGAL, MAX_SIDE
 from .text import plural
+from .jsonio import dumps
 
 __all__ = [
     "Layout",
@@ -279,7 +280,7 @@ def write_layout(path, layout: Layout, metrics: dict | None = None,
     """Write a layout file atomically (``colors``, ``hollow``: see
     :func:`layout_document`)."""
     doc = layout_document(layout, metrics, solver, source, colors, hollow)
-    atomic_write_text(path, json.dumps(doc, separators=(",", ":")) + "\n")
+    atomic_write_text(path, dumps(doc) + "\n")
 
 
 def read_layout(path) -> tuple[Layout, dict]:
@@ -288,10 +289,17 @@ def read_layout(path) -> tuple[Layout, dict]:
     Raises :class:`LayoutFormatError` for files that are not JSON, not of format
     ``legocp-layout``, of another version, or with malformed fields.
     """
+    from .limits import file_problem, grid_problem
+
+    problem = file_problem(path)
+    if problem:
+        raise LayoutFormatError(problem)
     try:
         doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise LayoutFormatError(f"{path}: not a readable JSON layout file ({exc})") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise LayoutFormatError(f"{path}: not a readable JSON layout file "
+                                f"({type(exc).__name__ if isinstance(exc, RecursionError) else exc})"
+                                ) from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise LayoutFormatError(f"{path}: not a legocp layout (format must be '{FORMAT}')")
     if doc.get("version") != VERSION:
@@ -302,6 +310,9 @@ def read_layout(path) -> tuple[Layout, dict]:
             or not all(isinstance(s, int) and not isinstance(s, bool) and s > 0
                        for s in shape)):
         raise LayoutFormatError(f"{path}: 'shape' must be three positive integers")
+    problem = grid_problem(shape, f"{path}: 'shape'")  # before any grid of that shape
+    if problem:
+        raise LayoutFormatError(problem)
     bricks = doc.get("bricks", [])
     # numpy would turn 1.5, "2" and true into integers: accept integral numbers only.
     if not isinstance(bricks, list) or not all(

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .voxels import MAX_CELLS, MAX_SIDE
+from .limits import file_problem, grid_problem
 
 __all__ = [
     "MeshError",
@@ -166,6 +166,9 @@ def load_mesh(path) -> "trimesh.Trimesh":  # noqa: F821
                         f"(expected {', '.join(MESH_SUFFIXES)})")
     if not path.is_file():
         raise MeshError(f"{path}: no such file")
+    problem = file_problem(path)
+    if problem:
+        raise MeshError(problem)
     if suffix == ".stl":
         _check_stl(path)
     try:
@@ -583,13 +586,11 @@ def predicted_shape(bounds: np.ndarray, pitch=PITCH) -> tuple[int, int, int]:
 
 
 def check_grid_size(shape, name: str = "the target") -> None:
-    """Raise :class:`MeshError` if a grid of ``shape`` exceeds :data:`legocp.voxels.MAX_SIDE`
-    or :data:`legocp.voxels.MAX_CELLS`."""
-    cells = int(np.prod(np.asarray(shape, dtype=np.int64)))
-    if max(shape) > MAX_SIDE or cells > MAX_CELLS:
-        raise MeshError(f"{name} would need a {shape[0]} x {shape[1]} x {shape[2]} grid "
-                        f"({cells:,} cells), over the limit of {MAX_SIDE} a side and "
-                        f"{MAX_CELLS:,} cells; use a smaller --volume")
+    """Raise :class:`MeshError` if a grid of ``shape`` is beyond what a reader may allocate
+    (:func:`legocp.limits.grid_problem`)."""
+    problem = grid_problem(shape, f"{name}: voxelized")
+    if problem:
+        raise MeshError(f"{problem}; use a smaller --volume")
 
 
 def voxelize_surface(vertices, faces, pitch=PITCH, max_iter: int = 10,

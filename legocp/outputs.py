@@ -3,7 +3,9 @@
 Every file legocp writes goes through this module, so every command behaves the same:
 
 * :func:`check_output` (and :func:`check_output_dir` for folders of outputs) is called for
-  every output path *before* the command does any work, so a typo costs nothing: it
+  every output path *before* the command does any work, so a typo costs nothing
+  (:func:`check_outputs` also refuses an output that is one of the command's inputs,
+  by the same path or through a link): it
   refuses a path that is a symlink, a device, a FIFO, a socket or a folder (a regular file
   is replaced), and a missing or unwritable parent folder. Replacing ``/dev/full`` or a
   FIFO by a regular file, or a symlink by a copy, is never what the user meant.
@@ -36,7 +38,7 @@ import stat
 import tempfile
 from pathlib import Path
 
-__all__ = ["OutputError", "check_output", "check_outputs", "check_output_dir",
+__all__ = ["OutputError", "check_output", "check_outputs", "check_output_dir", "same_file",
            "write_bytes", "write_text", "save_npy", "file_mode"]
 
 
@@ -106,18 +108,38 @@ def check_output(path, what: str | None = None) -> Path:
     return path
 
 
-def check_outputs(*pairs) -> None:
-    """:func:`check_output` for each ``(path, what)`` pair whose path is not None, and
-    refuse the same file named twice."""
-    seen: dict = {}
+def same_file(a, b) -> bool:
+    """Whether the paths ``a`` and ``b`` name the same file: the same resolved path (for
+    a file that does not exist yet), or the same file through a symbolic or hard link
+    (:func:`os.path.samefile`)."""
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one of them does not exist (yet)
+        return False
+
+
+def check_outputs(*pairs, inputs=()) -> None:
+    """:func:`check_output` for each ``(path, what)`` pair whose path is not None; refuse
+    the same file named twice, and an output that is one of ``inputs`` (``(path, what)``
+    pairs of the files the command reads; ``what`` None for the main input), through
+    a link or not: the command would replace what it reads."""
+    seen: list = []
+    given = [(i, w) for i, w in inputs if i is not None]
     for path, what in pairs:
         if path is None:
             continue
         p = check_output(path, what)
-        key = os.path.abspath(p)
-        if key in seen:
-            raise OutputError(f"{what} {path} is also given as {seen[key]}")
-        seen[key] = what
+        for other, other_what in seen:
+            if same_file(p, other):
+                raise OutputError(f"{what} {path} is also given as {other_what}")
+        for src, src_what in given:
+            if same_file(p, src):
+                name = f"the input {src}" if src_what is None else f"{src_what} {src}"
+                raise OutputError(f"{_label(path, what)} is {name}; refusing to overwrite "
+                                  f"an input (give another output name)")
+        seen.append((p, what))
 
 
 def check_output_dir(path, what: str | None = None) -> Path:

@@ -264,13 +264,14 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         progress(f"warm start {warm}")
     whole_stats: dict = {}
     start = warm
+    if prove_optimal is not None or warm == "none":
+        from .exact.whole import check_size
+
+        # refuse before any work, with advice for the option the user gave
+        check_size(voxels, force, "--warm none" if warm == "none" else "--prove-optimal")
     if warm == "none":  # alias of prove_optimal: the whole model gets the time limit
         start, prove_optimal, time_limit = "op", (60.0 if time_limit is None
                                                  else time_limit), None
-    if prove_optimal is not None:
-        from .exact.whole import check_size
-
-        check_size(voxels, force)  # refuse before any work
     # the fast brick bound needs the voxels only: beside the search, once they are accepted
     background = None
     if bounds and bound_time <= 0:

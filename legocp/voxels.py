@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .limits import MAX_CELLS, MAX_SIDE, file_problem, grid_problem
+
 __all__ = [
     "VoxelError",
     "MAX_SIDE",
@@ -42,12 +44,11 @@ __all__ = [
     "VOXEL_SUFFIXES",
     "read_vox",
     "write_vox",
+    "npz_array",
 ]
 
-#: Largest grid side accepted, in voxels.
-MAX_SIDE = 2048
-#: Largest grid accepted, in cells (x * y * z); the owner grid alone is 4 bytes a cell.
-MAX_CELLS = 64 * 1024 * 1024
+# MAX_SIDE, MAX_CELLS: the largest grid side and grid (legocp.limits, the rule of every
+# reader), re-exported here where they were first defined.
 
 VOXEL_SUFFIXES = (".npy", ".npz", ".binvox", ".vox")  # .vox: MagicaVoxel (legocp.colour.grid)
 
@@ -116,10 +117,7 @@ def load_voxels(path, up: str | None = None) -> np.ndarray:
                     key = keys[0]
                 else:
                     raise VoxelError(f"{path}: .npz holds {keys}; name the grid 'voxels'")
-                member = f"{key}.npy" if f"{key}.npy" in npz.zip.namelist() else key
-                with npz.zip.open(member) as fh:
-                    _check_npy_header(fh, path)
-                arr = npz[key]
+                arr = npz_array(npz, key, path)
             default_up = "z"
         elif suffix == ".binvox":
             arr = _read_binvox(path)
@@ -159,9 +157,24 @@ def _check_npy_header(fh, path: Path) -> None:
     if math.prod(shape) > MAX_CELLS:
         raise VoxelError(f"{path}: array of shape {shape} exceeds the limit of "
                          f"{MAX_CELLS} cells")
+    problem = grid_problem(shape[:3], str(path)) if len(shape) in (3, 4) else None
+    if problem:  # a grid (or the (X, Y, Z, 3) colours of one) beyond the memory rule
+        raise VoxelError(problem)
+
+
+def npz_array(npz, key: str, path) -> np.ndarray:
+    """The array ``key`` of an open ``np.load`` of an ``.npz``, its header checked first as
+    :func:`load_voxels` checks a ``.npy`` (a compressed member can announce any size)."""
+    member = f"{key}.npy" if f"{key}.npy" in npz.zip.namelist() else key
+    with npz.zip.open(member) as fh:
+        _check_npy_header(fh, Path(path))
+    return npz[key]
 
 
 def _read_binvox(path: Path) -> np.ndarray:
+    problem = file_problem(path, per_byte=8)  # the run lengths, as int64
+    if problem:
+        raise VoxelError(problem)
     data = path.read_bytes()
     header_end = data.find(b"data\n")
     if not data.startswith(b"#binvox") or header_end < 0:
@@ -172,8 +185,9 @@ def _read_binvox(path: Path) -> np.ndarray:
             dims = tuple(int(v) for v in line.split()[1:4])
     if not dims or len(dims) != 3 or min(dims) <= 0:
         raise VoxelError(f"{path}: binvox header has no valid 'dim' line")
-    if any(d > MAX_SIDE for d in dims) or int(np.prod(dims)) > MAX_CELLS:
-        raise VoxelError(f"{path}: binvox grid {dims} exceeds the size limit")
+    problem = grid_problem(dims, f"{path}: binvox")
+    if problem:
+        raise VoxelError(problem)
     rle = np.frombuffer(data[header_end + 5:], dtype=np.uint8)
     if len(rle) % 2:
         raise VoxelError(f"{path}: truncated binvox data (odd run-length stream)")
@@ -258,6 +272,9 @@ def _chunks(data: bytes, start: int, end: int, path):
 def read_vox(path) -> tuple[np.ndarray, np.ndarray]:
     """``(solid, rgb)`` of a MagicaVoxel ``.vox`` file (see the module docstring)."""
     path = Path(path)
+    problem = file_problem(path, per_byte=8)  # the voxel records, as int64
+    if problem:
+        raise VoxelError(problem)
     try:
         data = path.read_bytes()
     except OSError as exc:
@@ -289,6 +306,9 @@ def read_vox(path) -> tuple[np.ndarray, np.ndarray]:
         raise VoxelError(f"{path}: .vox file without an RGBA palette chunk (MagicaVoxel's "
                          "default palette); save it again from MagicaVoxel")
     shape = tuple(int(s) for s in sizes[0])
+    problem = grid_problem(shape, f"{path}: the .vox model")  # before np.zeros(shape)
+    if problem:
+        raise VoxelError(problem)
     xyzi = models[0].astype(np.int64)
     if min(shape) <= 0 or (len(xyzi) and (xyzi[:, :3] >= np.array(shape)).any()):
         raise VoxelError(f"{path}: voxels outside the model size {shape}")

@@ -49,6 +49,8 @@ from typing import Callable, Iterable, Iterator
 
 import numpy as np
 
+from ..jsonio import dumps
+
 __all__ = ["METHODS", "DEFAULT_METHODS", "DEFAULT_RESOLUTIONS", "DEFAULT_JOB_TIMEOUT",
            "EXECUTORS", "Job", "BenchError", "ExecutorUnavailable", "JobLog", "find_arrays",
            "make_jobs", "job_key", "run_job", "read_records", "latest_records", "is_done",
@@ -360,7 +362,7 @@ class JobLog:
         return tuple(fd for fd in (self._fd, self._lock) if fd is not None)
 
     def append(self, record: dict) -> None:
-        data = (json.dumps(record, separators=(",", ":"), allow_nan=False) + "\n").encode()
+        data = (dumps(record) + "\n").encode()
         written = os.write(self._fd, data)  # one write: the line is all there or not at all
         if written != len(data):
             raise OSError(f"short write to {self.path} ({written} of {len(data)} bytes)")
@@ -493,7 +495,7 @@ def _child_main() -> None:
     """Entry point of :func:`run_in_subprocess`: a job spec on stdin, its record on stdout."""
     spec = json.loads(sys.stdin.read())
     warm_up([spec["method"]])
-    print(json.dumps(_run_guarded(spec), allow_nan=False))
+    print(dumps(_run_guarded(spec)))
 
 
 def _run_threads(jobs, n_jobs, job_timeout):

@@ -46,6 +46,7 @@ from ..layout import atomic_write_text
 from ..outputs import write_bytes
 from . import paper
 from .jobs import latest_records, read_records
+from ..jsonio import dumps
 
 __all__ = ["load_rows", "table1", "table2", "table3", "table4", "statistics", "anova2",
            "FIGURES", "write_figures", "write_report", "INITIAL", "REASSEMBLY"]
@@ -591,7 +592,7 @@ def _csv(table: list[dict]) -> str:
         w.writeheader()
         for row in table:
             w.writerow({k: ("" if v is None or (isinstance(v, float) and math.isnan(v))
-                            else json.dumps(v) if isinstance(v, dict) else v)
+                            else dumps(v) if isinstance(v, dict) else v)
                         for k, v in row.items()})
     return buf.getvalue()
 

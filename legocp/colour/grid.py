@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..voxels import VoxelError, check_voxels, read_vox, write_vox
+from ..voxels import VoxelError, check_voxels, npz_array, read_vox, write_vox
 
 __all__ = ["COLORED_SUFFIXES", "load_colored_voxels", "read_vox", "write_vox",
            "save_colored_npz"]
@@ -72,14 +72,14 @@ def load_colored_voxels(path, palette=None) -> tuple[np.ndarray, np.ndarray]:
             if "voxels" not in keys or not ({"rgb", "ldraw"} & keys):
                 raise VoxelError(f"{path}: a coloured .npz holds 'voxels' and 'rgb' (or "
                                  f"'ldraw'); it has {sorted(keys)}")
-            solid = check_voxels(npz["voxels"], name=str(path))
+            solid = check_voxels(npz_array(npz, "voxels", path), name=str(path))
             if "rgb" in keys:
-                rgb = np.asarray(npz["rgb"])
+                rgb = np.asarray(npz_array(npz, "rgb", path))
                 if rgb.shape != solid.shape + (3,) or rgb.dtype != np.uint8:
                     raise VoxelError(f"{path}: 'rgb' must be uint8 of shape "
                                      f"{solid.shape + (3,)}, got {rgb.dtype} {rgb.shape}")
                 return solid, rgb
-            codes = np.asarray(npz["ldraw"])
+            codes = np.asarray(npz_array(npz, "ldraw", path))
     except VoxelError:
         raise
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:

@@ -74,6 +74,9 @@ __all__ = [
     "DEFAULT_PALETTE",
     "load_palette",
     "parse_ldconfig",
+    "unknown_codes",
+    "SPECIAL_CODES",
+    "DIRECT_COLOURS",
 ]
 
 #: ``(LDraw code, LDraw name, RGB as in LDConfig.ldr 2023-04-13, BrickLink, Rebrickable)``.
@@ -206,6 +209,26 @@ class Palette:
         return self.rebrickable[self.index_of(codes)]
 
 
+#: LDraw codes that are colours without a palette entry: 16 (the colour of the
+#: including file) and 24 (edge colour).
+SPECIAL_CODES = (16, 24)
+#: LDraw "direct colours" 0x2RRGGBB: any RGB, written into the code itself.
+DIRECT_COLOURS = range(0x2000000, 0x3000000)
+
+
+def unknown_codes(codes) -> list[int]:
+    """The distinct LDraw colour codes of ``codes`` that legocp knows no colour for (not one
+    of :data:`COLOURS`, :data:`SPECIAL_CODES` or a direct colour): LDraw viewers show
+    them as they please and no shop sells them.
+
+    >>> unknown_codes([71, 9999, 16, 0x2FF0000, 9999])
+    [9999]
+    """
+    known = set(_BY_CODE) | set(SPECIAL_CODES)
+    return sorted({int(c) for c in np.asarray(codes, dtype=np.int64).ravel().tolist()
+                   if int(c) not in known and int(c) not in DIRECT_COLOURS})
+
+
 def _hex_rgb(text: str) -> tuple[int, int, int]:
     t = text.strip().lstrip("#")
     if not re.fullmatch(r"[0-9A-Fa-f]{6}", t):
@@ -302,6 +325,11 @@ def load_palette(spec: str | Path | Palette | None = None) -> Palette:
     if not path.is_file():
         raise PaletteError(f"unknown palette {str(spec)!r}: use one of "
                            f"{', '.join(sorted(PALETTES))} or a palette file (.ldr, .csv)")
+    from ..limits import file_problem
+
+    problem = file_problem(path)
+    if problem:
+        raise PaletteError(problem)
     try:
         text = path.read_text(encoding="utf-8", errors="replace")
     except OSError as exc:

@@ -120,6 +120,11 @@ def load_colored_mesh(path) -> ColoredMesh:
                               f"{', '.join(COLORED_MESH_SUFFIXES)} meshes, not {suffix!r}")
     if not path.is_file():
         raise MeshColourError(f"{path}: no such file")
+    from ..limits import file_problem
+
+    problem = file_problem(path)
+    if problem:
+        raise MeshColourError(problem)
     try:
         loaded = trimesh.load(path, process=False)
         if isinstance(loaded, trimesh.Scene):

@@ -38,13 +38,20 @@ class WholeModelTooLarge(ValueError):
     """The shape is above :data:`MAX_WHOLE_VOXELS` and the solve was not forced."""
 
 
-def check_size(voxels: np.ndarray, force: bool = False) -> int:
-    """The voxel count; raises :class:`WholeModelTooLarge` above the limit unless forced."""
+def check_size(voxels: np.ndarray, force: bool = False, option: str = "--warm none") -> int:
+    """The voxel count; raises :class:`WholeModelTooLarge` above the limit unless forced.
+
+    ``option`` is how the user asked for the whole model, for the advice: ``--warm none``
+    (a search from nothing; ``--warm op``, the default, is the alternative) or
+    ``--prove-optimal`` (after the search, which runs without it)."""
     n = int(np.count_nonzero(voxels))
     if n > MAX_WHOLE_VOXELS and not force:
+        instead = ("leave it out (the search alone runs from the OP warm start)"
+                   if option == "--prove-optimal" else "use --warm op (the default)")
         raise WholeModelTooLarge(
-            f"{n} voxels is above the whole-model limit of {MAX_WHOLE_VOXELS}; use "
-            "--warm op, or force it (--force)")
+            f"{n} voxels is above the whole-model limit of {MAX_WHOLE_VOXELS} for "
+            f"{option}; {instead}, give a smaller model (a coarser grid), or --force to "
+            f"try anyway")
     return n
 
 

@@ -109,6 +109,13 @@ def write_outputs(layout: Layout, *, ldraw=None, render=None, bom=None,
     coloured = colors is not None
     colors = brick_colors(layout, color, color_components) if colors is None \
         else np.asarray(colors, dtype=np.int64)
+    if bricklink is not None or rebrickable is not None:
+        # a colour without a shop number is refused before anything is written
+        from .bricklink import order_rows
+
+        for shop, path in (("bricklink", bricklink), ("rebrickable", rebrickable)):
+            if path is not None:
+                order_rows(layout, colors, shop, palette)
     if ldraw is not None:
         write_ldraw(ldraw, layout, colors=colors)
         written.append(Path(ldraw))

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +28,7 @@ import numpy as np
 from ..bricks import LDRAW_PART, PART_NAME, SIZES
 from ..layout import Layout, LayoutError, atomic_write_text
 from .ldraw import MAIN_COLOR
+from ..jsonio import dumps
 
 __all__ = ["COLUMNS", "parts_list", "parts_csv", "parts_json", "write_parts_list"]
 
@@ -91,7 +91,7 @@ def parts_json(rows: list[dict], layout: Layout) -> str:
     """The JSON text of :func:`parts_list` rows: ``{format, version, bricks, rows}``."""
     doc = {"format": "legocp-parts", "version": 1, "bricks": layout.n_bricks,
            "layers": int(len(np.unique(layout.bricks[:, 2]))), "rows": rows}
-    return json.dumps(doc, indent=1) + "\n"
+    return dumps(doc, indent=1) + "\n"
 
 
 def write_parts_list(path, layout: Layout, colors=MAIN_COLOR) -> list[dict]:

@@ -286,6 +286,11 @@ def read_ldraw(path, shape=None) -> Layout:
     Submodels of an ``.mpd`` (type-1 lines naming another ``0 FILE`` of the same file) are
     flattened with their transformations; colours and lines of types 2-5 are ignored.
     """
+    from ..limits import file_problem
+
+    problem = file_problem(path)
+    if problem:
+        raise LDrawError(problem)
     try:
         text = Path(path).read_text(encoding="utf-8", errors="replace")
     except OSError as exc:
@@ -315,6 +320,11 @@ def read_ldraw_text(text: str, shape=None) -> Layout:
         rows[:, :3] -= rows[:, :3].min(axis=0)
         grid = tuple(int(v) for v in (rows[:, :3] + np.column_stack(
             [rows[:, 3], rows[:, 4], np.ones(len(rows), np.int64)])).max(axis=0))
+    from ..limits import grid_problem
+
+    problem = grid_problem(grid, "the model's grid")  # before its owner grid
+    if problem:
+        raise LDrawError(problem)
     layout = Layout.from_bricks(grid, rows)
     try:
         layout.owner  # noqa: B018 - checks that every brick lies in the grid
