@@ -136,6 +136,11 @@ class Voxelization:
 # loading and repair
 
 
+#: Largest vertex coordinate accepted (any unit): the fourth power, of which areas and
+#: volumes are made, stays far below float64's 1.8e308.
+MAX_COORDINATE = 1e30
+
+
 def load_mesh(path) -> "trimesh.Trimesh":  # noqa: F821
     """Read a triangle mesh and merge vertices split only by texture or normal seams.
 
@@ -217,6 +222,10 @@ def _build_mesh(vertices, faces, name: str = "the mesh"):
     if not np.isfinite(vertices).all():
         bad = int((~np.isfinite(vertices)).any(axis=1).sum())
         raise MeshError(f"{name}: {bad} vertices have NaN or infinite coordinates")
+    if len(vertices) and np.abs(vertices).max() > MAX_COORDINATE:
+        # areas and volumes of such coordinates overflow float64
+        raise MeshError(f"{name}: vertex coordinates up to {np.abs(vertices).max():.3g}, "
+                        f"beyond the {MAX_COORDINATE:g} a mesh may have")
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise MeshError(f"{name}: triangles refer to missing vertices")
     return trimesh.Trimesh(vertices, faces.astype(np.int64), process=True)

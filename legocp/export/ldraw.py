@@ -325,8 +325,8 @@ def read_ldraw_text(text: str, shape=None) -> Layout:
     problem = grid_problem(grid, "the model's grid")  # before its owner grid
     if problem:
         raise LDrawError(problem)
-    layout = Layout.from_bricks(grid, rows)
     try:
+        layout = Layout.from_bricks(grid, rows)
         layout.owner  # noqa: B018 - checks that every brick lies in the grid
     except LayoutError as exc:
         raise LDrawError(str(exc)) from None
@@ -371,6 +371,9 @@ def _flatten(files, name, rot, pos, stack) -> list[tuple[int, str, np.ndarray, n
             vals = np.array([float(t) for t in tokens[2:14]])
         except ValueError:
             raise LDrawError(f"line {number}: non-numeric field in {line!r}") from None
+        if not (np.isfinite(vals).all() and np.abs(vals).max() < 1e12):
+            raise LDrawError(f"line {number}: a field is not a finite number of a "
+                             f"sensible size (below 1e12) in {line[:80]!r}")
         ref = " ".join(tokens[14:]).replace("\\", "/").lower()
         r = rot @ vals[3:].reshape(3, 3)
         p = pos + rot @ vals[:3]
@@ -409,6 +412,11 @@ def _brick_rows(refs) -> np.ndarray:
     grid = np.column_stack([(pos[:, 0] - STUD // 2 * sx) / STUD,
                             (pos[:, 2] - STUD // 2 * sy) / STUD,
                             -pos[:, 1] / BRICK_HEIGHT - 1])
+    far = ~np.isfinite(grid).all(axis=1) | (np.abs(grid).max(axis=1) >= 2**31)
+    if far.any():
+        i = int(np.argmax(far))
+        raise LDrawError(f"line {numbers[i]}: brick at LDraw {pos[i].tolist()} is too far "
+                         "out (beyond 32-bit grid coordinates)")
     cells = np.rint(grid)
     off = np.abs(grid - cells).max(axis=1) > 1e-3
     if off.any():
