@@ -10,7 +10,8 @@ A layout file records its input as ``source`` (README, "Layout file"):
     the file's up axis as given (None: the format's default).
 ``volume``, ``orient``, ``angle``, ``pitch``
     for a mesh: litres, whether it was turned about z, the azimuth that was corrected
-    (degrees, informational) and the cell size in mm.
+    (degrees, informational) and the cell size in mm; ``allow_open``: true when it was
+    voxelized with ``--allow-open`` (absent otherwise).
 ``sha256``, ``shape``
     :func:`legocp.voxels.shape_hash` and the grid shape of the voxels the layout covers.
 
@@ -63,7 +64,7 @@ class SourceError(ValueError):
 def source_record(path, voxels: np.ndarray, *, kind: str = VOXELS_KIND,
                   up: str | None = None, volume: float | None = None,
                   orient: bool | None = None, angle: float | None = None,
-                  pitch=None) -> dict:
+                  pitch=None, allow_open: bool = False) -> dict:
     """The ``source`` record of a layout of ``voxels`` read from ``path``."""
     rec = {"path": str(path), "absolute": os.path.abspath(path), "kind": kind, "up": up,
            "sha256": shape_hash(voxels), "shape": [int(s) for s in np.shape(voxels)]}
@@ -71,6 +72,8 @@ def source_record(path, voxels: np.ndarray, *, kind: str = VOXELS_KIND,
         rec.update(volume=float(volume), orient=bool(orient),
                    angle=None if angle is None else round(float(angle), 6),
                    pitch=[float(p) for p in pitch])
+        if allow_open:
+            rec["allow_open"] = True
     return rec
 
 
@@ -93,7 +96,7 @@ def load_input(path, up: str | None = None, volume: float = 0.7, orient: bool = 
                              allow_open=allow_open, progress=progress)
         return vox.solid, source_record(path, vox.solid, kind=MESH_KIND, up=up or "z",
                                         volume=volume, orient=orient, angle=vox.angle,
-                                        pitch=PITCH)
+                                        pitch=PITCH, allow_open=allow_open)
     from .voxels import load_voxels
 
     voxels = load_voxels(path, up=up)
@@ -153,7 +156,8 @@ def source_voxels(source: dict, base=None, check: bool = True) -> np.ndarray:
                 raise SourceError(f"it was made from the mesh {named} but does not record "
                                   f"the volume it was voxelized at" + hint)
             voxels, _ = load_input(found, up=source.get("up"), volume=source["volume"],
-                                   orient=source.get("orient", True))
+                                   orient=source.get("orient", True),
+                                   allow_open=source.get("allow_open") is True)
         elif kind == VOXELS_KIND:
             if found.suffix.lower() not in VOXEL_SUFFIXES:
                 raise SourceError(f"its input {named} is not a voxel file" + hint)
@@ -235,7 +239,8 @@ def load_layout(path, voxels=None, up: str | None = None) -> LoadedLayout:
         rec = source if source.get("kind") == MESH_KIND else {}
         try:
             grid, _ = load_input(against, up=up or rec.get("up"),
-                                 volume=rec.get("volume", 0.7), orient=rec.get("orient", True))
+                                 volume=rec.get("volume", 0.7), orient=rec.get("orient", True),
+                                 allow_open=rec.get("allow_open") is True)
         except (VoxelError, MeshError) as exc:
             raise SourceError(str(exc)) from None
     elif source.get("path"):

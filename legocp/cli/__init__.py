@@ -14,7 +14,8 @@ legocp's stages, ``legocp solve`` nothing of ``bench``'s.
 
 Exit codes: 0 success (one connected component), 2 bad input, 3 more than one component
 (or no layout at all: ``--warm none`` out of time), 4 unbuildable proven, 130 interrupted,
-141 the reader of standard output went away (``legocp ... --json | head -c 100``).
+141 the reader of standard output went away before legocp wrote to it
+(``legocp ... --json | true``).
 """
 
 from __future__ import annotations

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from ..text import plural
-from .common import EXIT_DISCONNECTED, EXIT_OK, UserError, check_outputs
-from .inputs import load_checked_layout
+from .common import EXIT_DISCONNECTED, EXIT_OK, UserError, check_outputs, print_json
+from .inputs import layout_inputs, load_checked_layout
 from .options import add_json, add_layout_input, add_physics_options, suffix_type
 
 
@@ -27,7 +26,7 @@ def run(args) -> int:
     from ..physics import analyze
     from ..physics.report import write_heatmap
 
-    check_outputs((args.heatmap, "--heatmap"))
+    check_outputs((args.heatmap, "--heatmap"), inputs=layout_inputs(args))
     layout = load_checked_layout(args)
     if layout.n_bricks == 0:
         raise UserError(f"{args.layout}: the layout has no bricks")
@@ -36,8 +35,7 @@ def run(args) -> int:
     if args.heatmap:
         write_heatmap(layout, report, args.heatmap)
     if args.json:
-        print(json.dumps({"layout": str(args.layout), "bricks": layout.n_bricks, **rec},
-                         separators=(",", ":")))
+        print_json({"layout": str(args.layout), "bricks": layout.n_bricks, **rec})
     else:
         from ..physics.report import describe
 

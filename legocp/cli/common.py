@@ -30,14 +30,16 @@ class UserError(Exception):
     """Bad input: reported as one line on stderr, exit code 2, nothing written."""
 
 
-def check_outputs(*pairs, folders=()) -> None:
+def check_outputs(*pairs, folders=(), inputs=()) -> None:
     """Refuse, before any work, output paths that must not or cannot be written:
-    ``pairs`` of (path, option) for files, ``folders`` likewise for output folders
+    ``pairs`` of (path, option) for files, ``folders`` likewise for output folders, and
+    an output that is one of ``inputs``, the (path, option) pairs of the files the
+    command reads (option None for the main input), by the same path or through a link
     (see legocp.outputs)."""
     from ..outputs import OutputError, check_output_dir, check_outputs as check_files
 
     try:
-        check_files(*pairs)
+        check_files(*pairs, inputs=inputs)
         for path, what in folders:
             if path is not None:
                 check_output_dir(path, what)
@@ -101,6 +103,16 @@ class Progress:
             if self._shown:
                 sys.stderr.write("\r\x1b[K")
                 sys.stderr.flush()
+
+
+def print_json(value) -> None:
+    """Print ``value`` as one line of strict JSON (legocp.jsonio: a figure that is not a
+    finite number is null) on stdout, in one write, flushed: a reader that reads the line
+    gets all of it, and a reader already gone is seen here (exit 141), not at exit."""
+    from ..jsonio import dumps  # standard library only
+
+    sys.stdout.write(dumps(value) + "\n")
+    sys.stdout.flush()
 
 
 def clock(seconds: float) -> str:

@@ -6,7 +6,7 @@ import argparse
 
 from ..text import plural
 from .common import EXIT_OK, UserError, check_outputs
-from .inputs import load_checked_layout, stored_colors
+from .inputs import layout_inputs, load_checked_layout, stored_colors, warn_unknown_colours
 from .options import BOM_PATH, LDRAW_PATH, add_layout_input, color_type, suffix_type
 
 
@@ -38,11 +38,14 @@ def run(args) -> int:
         raise UserError("nothing to export: give --ldraw OUT.ldr, --bom PARTS.csv, "
                         "--bricklink OUT.xml and/or --rebrickable OUT.csv")
     check_outputs((args.ldraw, "--ldraw"), (args.bom, "--bom"),
-                   (args.bricklink, "--bricklink"), (args.rebrickable, "--rebrickable"))
+                  (args.bricklink, "--bricklink"), (args.rebrickable, "--rebrickable"),
+                  inputs=layout_inputs(args))
     layout = load_checked_layout(args)
     stored = None
     if args.color is None and not args.color_components:
         stored = stored_colors(args, layout)
+        if not (args.bricklink or args.rebrickable):  # those refuse them: one line
+            warn_unknown_colours(stored, "export")
     try:
         written = write_outputs(layout, ldraw=args.ldraw, bom=args.bom, color=args.color,
                                 color_components=args.color_components, colors=stored,

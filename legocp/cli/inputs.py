@@ -24,17 +24,19 @@ def load_input(path: str | None, up: str | None, volume: float = 0.7):
     return src, voxels
 
 
-def load_input_source(path: str | None, up: str | None, volume: float = 0.7):
+def load_input_source(path: str | None, up: str | None, volume: float = 0.7,
+                      allow_open: bool = False):
     """``(path, voxels, source record)``; the record goes into layout files so that
     ``export``, ``render``, ``prove`` and ``analyze`` re-create the same voxels
-    (legocp.source)."""
+    (legocp.source). ``allow_open``: a mesh may stay open (``--allow-open``)."""
     from ..source import load_input as load_source
     from ..voxels import VoxelError
 
     src = Path(path) if path else default_model()
     progress = Progress("voxelize")
     try:
-        voxels, record = load_source(src, up=up, volume=volume, progress=progress)
+        voxels, record = load_source(src, up=up, volume=volume, allow_open=allow_open,
+                                     progress=progress)
     except VoxelError as exc:
         raise UserError(str(exc)) from None
     except ValueError as exc:
@@ -48,6 +50,13 @@ def load_input_source(path: str | None, up: str | None, volume: float = 0.7):
     return src, voxels, record
 
 
+def layout_inputs(args) -> list:
+    """The files a command that reads a layout reads: the layout and ``--voxels``, for
+    :func:`~legocp.cli.common.check_outputs` (the recorded source is found only later,
+    and no output suffix is a voxel or mesh file's)."""
+    return [(args.layout, None), (getattr(args, "voxels", None), "--voxels")]
+
+
 def load_checked_layout(args):
     """The layout of ``args.layout``, checked against ``args.voxels`` (or its source)."""
     from ..export import ExportInputError, load_checked_layout as load_checked
@@ -56,6 +65,24 @@ def load_checked_layout(args):
         return load_checked(args.layout, args.voxels)[0]
     except ExportInputError as exc:
         raise UserError(str(exc)) from None
+
+
+def warn_unknown_colours(codes, command: str) -> None:
+    """One line on stderr when a layout file's own colours include LDraw codes legocp
+    knows no colour for (from a palette file, or written by hand): they are written as
+    they are; a shop list refuses them (``--color`` refuses them at once)."""
+    if codes is None:
+        return
+    from ..colour.palette import unknown_codes
+
+    bad = unknown_codes(codes)
+    if bad:
+        import sys
+
+        print(f"legocp {command}: warning: LDraw colour(s) {bad} of the layout are not "
+              f"colours legocp knows; they are written as they are, LDraw viewers may "
+              f"show them as they please and BrickLink/Rebrickable lists refuse them",
+              file=sys.stderr)
 
 
 def stored_colors(args, layout):

@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from .common import EXIT_OK, check_outputs
-from .inputs import load_checked_layout, stored_colors
+from .inputs import layout_inputs, load_checked_layout, stored_colors
 from .options import add_layout_input, color_type, int_at_least, size_type, suffix_type
 
 
@@ -51,7 +51,7 @@ def _stored_physics(path) -> dict | None:
 def run(args) -> int:
     from ..instructions import write_booklet
 
-    check_outputs((args.out, "--out"))
+    check_outputs((args.out, "--out"), inputs=layout_inputs(args))
     layout = load_checked_layout(args)
     colors = args.color if args.color is not None else stored_colors(args, layout)
     title = args.title or Path(args.layout).stem

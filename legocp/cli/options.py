@@ -86,6 +86,12 @@ def color_type(text: str) -> int:
     if code < 0:
         raise argparse.ArgumentTypeError(f"an LDraw colour code is an integer >= 0, "
                                          f"e.g. 71 (light bluish grey), got {text!r}")
+    from ..colour.palette import unknown_codes
+
+    if unknown_codes([code]):  # as the BrickLink and Rebrickable lists refuse it
+        raise argparse.ArgumentTypeError(
+            f"LDraw colour {code} is not one legocp knows (the 44 colours of the palette "
+            f"'current', 16, 24 or a direct colour 0x2RRGGBB), e.g. 71 (light bluish grey)")
     return code
 
 
@@ -153,9 +159,13 @@ def add_mesh_options(p: argparse.ArgumentParser) -> None:
                    help="do not rotate about z to line the dominant side faces up with x/y")
     p.add_argument("--up", choices=["x", "y", "z"], default="z",
                    help="up axis of the mesh file, turned to +z (default: z)")
+    add_allow_open(p)
+
+
+def add_allow_open(p: argparse.ArgumentParser) -> None:
     p.add_argument("--allow-open", action="store_true",
-                   help="accept a surface that stays open after repair: voxelize it and "
-                        "fill what the voxels enclose")
+                   help="accept a mesh whose surface stays open after repair: voxelize it "
+                        "and fill what the voxels enclose")
 
 
 def add_layout_input(p: argparse.ArgumentParser) -> None:

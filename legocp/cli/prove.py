@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 from ..text import plural
 from .common import (EXIT_DISCONNECTED, EXIT_OK, EXIT_UNBUILDABLE, Progress, UserError,
-                     check_outputs)
+                     check_outputs, print_json)
 from .inputs import load_input_source
-from .options import add_json, add_quiet, add_seed, add_up, add_volume, positive_float
+from .options import (add_allow_open, add_json, add_quiet, add_seed, add_up, add_volume,
+                      positive_float)
+
+#: Share of ``--time-limit`` that the search for a connected layout may take before any
+#: proof is tried (at most the default budget of a solve of the shape): a buildable shape
+#: is answered by it, usually in a fraction of a second, where the proof search would
+#: look for the whole budget for a proof that cannot exist.
+FIRST_SEARCH_SHARE = 0.25
 
 
 def add(p: argparse.ArgumentParser) -> None:
@@ -20,16 +26,38 @@ def add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--region", metavar="x0:x1,y0:y1,z0:z1",
                    help="also examine this box (half-open voxel ranges)")
     p.add_argument("--time-limit", type=positive_float, default=60.0, metavar="S",
-                   help="seconds for the proof search and, if nothing is proven, for "
-                        "looking for a connected layout (default: 60)")
+                   help="seconds for the whole answer: a short search for a connected "
+                        "layout first (a quarter at most), then the proof search, then "
+                        "the search again with what is left (default: 60)")
     p.add_argument("--out", required=True,
                    help="write the certificate here (only when unbuildable is proven)")
     p.add_argument("--layout-out", help="write a connected layout here when one is found")
     add_seed(p)
     add_up(p)
     add_volume(p, "litres, for a mesh input (default: 0.7)")
+    add_allow_open(p)
     add_json(p)
     add_quiet(p)
+
+
+def _connected_layout(voxels, args, time_limit: float, label: str):
+    """A connected layout of ``voxels`` found by a solve of ``time_limit`` seconds (no
+    bounds, no stability analysis: only the layout matters here), or None."""
+    from ..graphs import components
+    from ..layout import validate_layout
+    from ..solve import WINDOW_SOLVERS, solve
+
+    windows = "exact" if "exact" in WINDOW_SOLVERS else "none"
+    progress = Progress(label, enabled=False if args.quiet else None)
+    try:
+        r = solve(voxels, warm="op", windows=windows, seed=args.seed, time_limit=time_limit,
+                  bounds=False, physics=None, progress=progress)
+    finally:
+        progress.done()
+    if r.metrics["components"] != 1:
+        return None
+    validate_layout(voxels, r.layout)
+    return r.layout if components(r.layout)[0] == 1 else None
 
 
 def run(args) -> int:
@@ -42,8 +70,10 @@ def run(args) -> int:
     from ..prove import parse_region, prove
 
     t0 = time.monotonic()
-    check_outputs((args.out, "--out"), (args.layout_out, "--layout-out"))
-    src, voxels, record = load_input_source(args.input, args.up, args.volume)
+    check_outputs((args.out, "--out"), (args.layout_out, "--layout-out"),
+                  inputs=[(args.input, None), (args.layout, "--layout")])
+    src, voxels, record = load_input_source(args.input, args.up, args.volume,
+                                            args.allow_open)
     layout = None
     if args.layout:
         try:
@@ -63,16 +93,46 @@ def run(args) -> int:
             regions = [parse_region(args.region, voxels.shape)]
         except ValueError as exc:
             raise UserError(str(exc)) from None
+    from ..lns import auto_time_limit
+    from ..regions import island_labels
+
+    def connected(found) -> int:
+        if args.layout_out:
+            write_layout(args.layout_out, found, source=record,
+                         solver={"name": "legocp prove"})
+        summary.update(result="connected", bricks=found.n_bricks)
+        if args.json:
+            print_json(summary)
+        else:
+            print(f"{src}: buildable: a connected layout of {plural(found.n_bricks, 'brick')}"
+                  + (f" written to {args.layout_out}" if args.layout_out else ""))
+        return EXIT_OK
+
+    n_islands = island_labels(voxels)[0]
+    summary = {"input": str(src), "voxels": int(voxels.sum()), "islands": n_islands}
+    # A connected layout first, if one may exist (one island): the given layout, or a
+    # short search.
+    found = None
+    if layout is not None and components(layout)[0] == 1:
+        found = layout
+    elif n_islands == 1:
+        first = min(auto_time_limit(int(voxels.sum())), FIRST_SEARCH_SHARE * args.time_limit)
+        found = _connected_layout(voxels, args, first, "prove: looking for a connected layout")
+    if found is not None:
+        summary.update(component_lower_bound=1, proofs=0, kinds=[], prove_seconds=0.0,
+                       search_seconds=round(time.monotonic() - t0, 4))
+        return connected(found)
     progress = Progress("prove", enabled=False if args.quiet else None)
     try:
-        res = prove(voxels, layout=layout, regions=regions, time_limit=args.time_limit,
+        res = prove(voxels, layout=layout, regions=regions,
+                    time_limit=max(args.time_limit - (time.monotonic() - t0), 0.01),
                     seed=args.seed, progress=progress)
     finally:
         progress.done()
     kinds = sorted({p.kind for p in res.proofs})
-    summary = {"input": str(src), "voxels": int(voxels.sum()), "islands": res.islands,
-               "component_lower_bound": res.component_bound, "proofs": len(res.proofs),
-               "kinds": kinds, "prove_seconds": round(res.seconds, 4)}
+    summary.update({"islands": res.islands, "component_lower_bound": res.component_bound,
+                    "proofs": len(res.proofs), "kinds": kinds,
+                    "prove_seconds": round(res.seconds, 4)})
     if res.unbuildable:
         # paths relative to the certificate's folder, where 'legocp verify' looks
         rel = os.path.relpath(os.path.abspath(src), os.path.dirname(os.path.abspath(args.out)))
@@ -80,7 +140,7 @@ def run(args) -> int:
                                                          source={**record, "path": rel}))
         summary.update(result="unbuildable", certificate=args.out)
         if args.json:
-            print(json.dumps(summary, separators=(",", ":")))
+            print_json(summary)
         else:
             print(f"{src}: unbuildable: every layout has at least "
                   f"{plural(res.component_bound, 'component')} "
@@ -90,34 +150,14 @@ def run(args) -> int:
     found = res.layout
     left = args.time_limit - (time.monotonic() - t0)
     if found is None and left > 0:
-        from ..solve import WINDOW_SOLVERS, solve
-
-        windows = "exact" if "exact" in WINDOW_SOLVERS else "none"
-        progress = Progress("prove: looking for a connected layout",
-                            enabled=False if args.quiet else None)
-        try:
-            r = solve(voxels, warm="op", windows=windows, seed=args.seed, time_limit=left,
-                      progress=progress)
-        finally:
-            progress.done()
-        if r.metrics["components"] == 1:
-            found = r.layout
+        found = _connected_layout(voxels, args, left, "prove: looking for a connected layout")
     if found is not None:
         validate_layout(voxels, found)
     if found is not None and components(found)[0] == 1:
-        if args.layout_out:
-            write_layout(args.layout_out, found, source=record,
-                         solver={"name": "legocp prove"})
-        summary.update(result="connected", bricks=found.n_bricks)
-        if args.json:
-            print(json.dumps(summary, separators=(",", ":")))
-        else:
-            print(f"{src}: buildable: a connected layout of {plural(found.n_bricks, 'brick')}"
-                  + (f" written to {args.layout_out}" if args.layout_out else ""))
-        return EXIT_OK
+        return connected(found)
     summary.update(result="undecided")
     if args.json:
-        print(json.dumps(summary, separators=(",", ":")))
+        print_json(summary)
     else:
         print(f"{src}: undecided in {args.time_limit:g} s: no proof that the shape is "
               f"unbuildable and no connected layout found")

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..text import plural
 from .common import EXIT_OK, UserError, check_outputs
-from .inputs import load_checked_layout, stored_colors
+from .inputs import layout_inputs, load_checked_layout, stored_colors
 from .options import PNG_PATH, add_layout_input, size_type
 
 
@@ -36,11 +36,13 @@ def run(args) -> int:
 
     if not (args.out or args.layers):
         raise UserError("nothing to render: give --out MODEL.png and/or --layers DIR")
-    check_outputs((args.out, "--out"), folders=[(args.layers, "--layers")])
+    check_outputs((args.out, "--out"), folders=[(args.layers, "--layers")],
+                  inputs=layout_inputs(args))
     layout = load_checked_layout(args)
     if args.layers and Path(args.layers).is_dir():  # the pictures it will write, first
         check_outputs(*[(Path(args.layers) / f"layer_{z:03d}.png", "--layers")
-                         for z in sorted(set(layout.bricks[:, 2].tolist()))])
+                        for z in sorted(set(layout.bricks[:, 2].tolist()))],
+                      inputs=layout_inputs(args))
     size = args.size or DEFAULT_SIZE
     brick_rgb = None  # a coloured layout (JSON with 'colors') is drawn in its colours
     if Path(args.layout).suffix.lower() not in (".ldr", ".mpd"):

@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from .common import (EXIT_DISCONNECTED, EXIT_INTERRUPTED, EXIT_OK, EXIT_UNBUILDABLE,
-                     EXIT_UNSTABLE,
-                     Progress, UserError, check_outputs)
+                     EXIT_UNSTABLE, Progress, UserError, check_outputs, print_json)
 from .inputs import default_model, load_input_source
-from .options import (LDRAW_PATH, PNG_PATH, add_colour_options, add_json,
+from .options import (LDRAW_PATH, PNG_PATH, add_allow_open, add_colour_options, add_json,
                       add_physics_options, add_quiet, add_seed, add_up, add_volume,
                       int_at_least, nonnegative_float, positive_float)
 
@@ -80,6 +78,7 @@ def add(p: argparse.ArgumentParser) -> None:
     add_up(p)
     add_volume(p, "litres, for a mesh input: it is voxelized first as by 'legocp "
                   "voxelize' (default: 0.7)")
+    add_allow_open(p)
     p.add_argument("--shell", help="surface voxels (.npy, e.g. BRICKS *_out.npy) for the "
                    "secondary-component statistics; default: filled voxels with an empty "
                    "6-neighbour")
@@ -140,7 +139,8 @@ def _load_coloured_input(args):
     progress = Progress("voxelize")
     try:
         shape = coloured_input(src, palette=args.palette, dither=args.dither, up=args.up,
-                               volume=args.volume, progress=progress)
+                               volume=args.volume, allow_open=args.allow_open,
+                               progress=progress)
     except (VoxelError, MeshError, PaletteError) as exc:
         raise UserError(str(exc)) from None
     finally:
@@ -148,7 +148,8 @@ def _load_coloured_input(args):
     if shape.voxelization is not None:
         record = source_record(src, shape.solid, kind=MESH_KIND, up=args.up or "z",
                                volume=args.volume, orient=True,
-                               angle=shape.voxelization.angle, pitch=PITCH)
+                               angle=shape.voxelization.angle, pitch=PITCH,
+                               allow_open=args.allow_open)
     else:
         record = source_record(src, shape.solid, up=args.up)
     return src, shape.solid, record, shape
@@ -206,12 +207,16 @@ def run(args) -> int:
     from ..solve import NoLayoutFound, solve
     from ..voxels import VoxelError, load_voxels
 
-    check_outputs((args.out, "--out"), (args.ldraw, "--ldraw"), (args.render, "--render"))
+    palette_file = args.palette if Path(args.palette).is_file() else None
+    check_outputs((args.out, "--out"), (args.ldraw, "--ldraw"), (args.render, "--render"),
+                  inputs=[(args.input or default_model(), None), (args.shell, "--shell"),
+                          (palette_file, "--palette")])
     shape = None  # the coloured shape, with --colors or a .vox input
     if args.colors or str(args.input or "").lower().endswith(".vox"):
         src, voxels, record, shape = _load_coloured_input(args)
     else:
-        src, voxels, record = load_input_source(args.input, args.up, args.volume)
+        src, voxels, record = load_input_source(args.input, args.up, args.volume,
+                                                args.allow_open)
     shell = None
     if args.shell:
         try:
@@ -283,7 +288,7 @@ def run(args) -> int:
             if not args.quiet:
                 print(f"legocp solve: {path} written", file=sys.stderr)
     if args.json:
-        print(json.dumps(summary, separators=(",", ":")))
+        print_json(summary)
     else:
         print(result.human_summary(str(src)))
         if args.out:

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from ..text import plural
-from .common import EXIT_CERTIFICATE_INVALID, EXIT_OK, UserError
+from .common import EXIT_CERTIFICATE_INVALID, EXIT_OK, UserError, print_json
 from .inputs import load_input
 from .options import add_json, add_up, positive_float
 
@@ -41,7 +40,7 @@ def run(args) -> int:
     rep = verify_certificate(doc, voxels, time_limit=args.time_limit,
                              exhaustive=not args.no_exhaustive)
     if args.json:
-        print(json.dumps(rep, separators=(",", ":")))
+        print_json(rep)
     else:
         state = "valid" if rep["valid"] else f"INVALID ({rep.get('error', '')})"
         bound = rep.get("component_lower_bound")  # absent when the shape did not match

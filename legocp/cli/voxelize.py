@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
-from .common import EXIT_OK, Progress, UserError, check_outputs
+from .common import EXIT_OK, Progress, UserError, check_outputs, print_json
 from .options import add_json, add_mesh_options, positive_float
 
 
@@ -42,7 +41,7 @@ def run(args) -> int:
     from ..dataset import save_npy_atomic
 
     t0 = time.monotonic()
-    check_outputs((args.out, "--out"), (args.shell, "--shell"))
+    check_outputs((args.out, "--out"), (args.shell, "--shell"), inputs=[(args.mesh, None)])
     vox = _voxelize_mesh(args.mesh, args.volume, args.orient, args.up, args.allow_open)
     save_npy_atomic(args.out, vox.solid)
     if args.shell:
@@ -52,7 +51,7 @@ def run(args) -> int:
             "angle": round(vox.angle, 4), **stats, "method": vox.method,
             "repairs": vox.repairs, "seconds": round(time.monotonic() - t0, 3)}
     if args.json:
-        print(json.dumps(info, separators=(",", ":")))
+        print_json(info)
     else:
         x, y, z = vox.solid.shape
         print(f"{args.mesh}: {args.volume:g} L, grid {x} x {y} x {z}, "
