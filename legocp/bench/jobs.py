@@ -50,6 +50,7 @@ from typing import Callable, Iterable, Iterator
 import numpy as np
 
 from ..jsonio import dumps
+from ..voxels import VoxelError, load_voxels
 
 __all__ = ["METHODS", "DEFAULT_METHODS", "DEFAULT_RESOLUTIONS", "DEFAULT_JOB_TIMEOUT",
            "EXECUTORS", "Job", "BenchError", "ExecutorUnavailable", "JobLog", "find_arrays",
@@ -186,7 +187,10 @@ def make_jobs(data, *, models: Iterable[str] | None = None,
         for name in present:
             fill, out = arrays[(name, res)]
             digest = _file_hash(fill, out)
-            n_voxels = int(np.load(fill, allow_pickle=False).sum())
+            try:  # the header checked before the array is read (legocp.limits)
+                n_voxels = int(load_voxels(fill).sum())
+            except VoxelError as exc:
+                raise BenchError(str(exc)) from None
             for method in methods:
                 for run in range(runs):
                     jobs.append(Job(name, res, method, run, time_limit, digest, str(fill),
@@ -203,8 +207,8 @@ def run_job(spec: dict) -> dict:
     from .. import __version__
     from ..solve import solve
 
-    voxels = np.load(spec["fill"], allow_pickle=False)
-    surface = None if spec["out"] is None else np.load(spec["out"], allow_pickle=False)
+    voxels = load_voxels(spec["fill"])
+    surface = None if spec["out"] is None else load_voxels(spec["out"])
     warm, windows = METHODS[spec["method"]]
     # No lower bounds or proofs per job: the paper's tables do not use them, and a proof
     # attempt on every disconnected warm start would cost seconds a job.
