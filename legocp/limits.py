@@ -25,7 +25,8 @@ the last with ``--time-limit 5``): 108, 132, 166 and 184 MiB at 27,000, 125,000,
 and 1,000,000 voxels. The issue that asked for this module measured 2.5 GB on a 300^3
 cube in the warm start. :func:`estimate` is affine in the filled voxels:
 :data:`BASE_MIB` + :data:`MIB_PER_VOXEL` a voxel (110 MiB + 100 bytes a voxel), plus
-:data:`PHYSICS_MIB_PER_VOXEL` (4.4 KB a voxel) with the stability analysis, and
+:data:`PHYSICS_MIB_PER_VOXEL` (4.4 KB a voxel) with the stability analysis, plus
+:data:`MIB_PER_CELL` (85 bytes) an empty cell of the grid's box, and
 :data:`SECONDS_PER_VOXEL` a voxel for warm start, bounds and metrics, plus the window
 search's own budget (:func:`legocp.lns.auto_time_limit`, which the command line adds).
 
@@ -54,7 +55,7 @@ import os
 from dataclasses import dataclass
 
 __all__ = ["Estimate", "estimate", "memory_limit_mib", "WARN_VOXELS", "BASE_MIB",
-           "MIB_PER_VOXEL", "PHYSICS_MIB_PER_VOXEL", "SECONDS_PER_VOXEL", "TooLarge",
+           "MIB_PER_VOXEL", "PHYSICS_MIB_PER_VOXEL", "MIB_PER_CELL", "SECONDS_PER_VOXEL", "TooLarge",
            "check_size", "duration", "MAX_SIDE", "MAX_CELLS", "CELL_BYTES", "TEXT_BYTES",
            "grid_problem", "file_problem"]
 
@@ -64,6 +65,11 @@ BASE_MIB = 110.0
 MIB_PER_VOXEL = 1.0e-4
 #: Peak memory a filled voxel adds with the stability analysis (``legocp.physics``).
 PHYSICS_MIB_PER_VOXEL = 4.3e-3
+#: Peak memory an empty cell of the grid adds to a solve (the grids of the warm start,
+#: the windows and the metrics span the whole box): ``legocp solve`` of a 300^3 grid
+#: with a 10^3 cube filled peaked at 2,255 MiB (``/usr/bin/time -f %M``, load about 7),
+#: 8.1e-5 MiB a cell beyond the interpreter.
+MIB_PER_CELL = 8.1e-5
 #: Seconds a filled voxel adds outside the window search (warm start, bounds, metrics).
 SECONDS_PER_VOXEL = 5.0e-5
 #: Above this many filled voxels ``legocp solve`` prints its estimate before it starts
@@ -96,8 +102,10 @@ class Estimate:
                 f"{duration(self.seconds)} before the window search")
 
 
-def estimate(n_voxels: int, physics: bool = True) -> Estimate:
-    """The affine model of the module docstring; ``physics``: with the stability analysis.
+def estimate(n_voxels: int, physics: bool = True, cells: int = 0) -> Estimate:
+    """The affine model of the module docstring; ``physics``: with the stability analysis;
+    ``cells``: the grid's cells, of which those beyond ``n_voxels`` cost
+    :data:`MIB_PER_CELL` each (a sparse grid in a large box).
 
     >>> e = estimate(27_000_000, physics=False)
     >>> round(e.mib / 1024, 1), round(e.seconds / 60)
@@ -107,7 +115,8 @@ def estimate(n_voxels: int, physics: bool = True) -> Estimate:
     """
     n = max(int(n_voxels), 0)
     per_voxel = MIB_PER_VOXEL + (PHYSICS_MIB_PER_VOXEL if physics else 0.0)
-    return Estimate(n, BASE_MIB + per_voxel * n, SECONDS_PER_VOXEL * n)
+    empty = max(int(cells) - n, 0)
+    return Estimate(n, BASE_MIB + per_voxel * n + MIB_PER_CELL * empty, SECONDS_PER_VOXEL * n)
 
 
 def memory_limit_mib() -> float | None:
@@ -212,13 +221,14 @@ class TooLarge(ValueError):
 
 
 def check_size(n_voxels: int, *, force: bool = False, limit_mib: float | None = None,
-               warn=None, physics: bool = True) -> Estimate:
+               warn=None, physics: bool = True, cells: int = 0) -> Estimate:
     """Refuse a grid whose estimate exceeds the memory limit unless ``force``; above
-    :data:`WARN_VOXELS`, pass the estimate to ``warn`` (one line)."""
-    est = estimate(n_voxels, physics=physics)
+    :data:`WARN_VOXELS`, pass the estimate to ``warn`` (one line). ``cells``: the grid's
+    size, see :func:`estimate`."""
+    est = estimate(n_voxels, physics=physics, cells=cells)
     limit = memory_limit_mib() if limit_mib is None else limit_mib
     if limit is not None and est.mib > limit and not force:
-        hint = "" if not physics or estimate(n_voxels, physics=False).mib > limit else (
+        hint = "" if not physics or estimate(n_voxels, False, cells).mib > limit else (
             " (without the stability analysis, --no-physics, it would fit)")
         raise TooLarge(f"{est.describe()}, above the {limit / 1024:.1f} GiB this machine "
                        f"can spare{hint}; use a coarser grid, or --force to try anyway")

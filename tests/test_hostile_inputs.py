@@ -226,6 +226,7 @@ def run_capped(d: Path, cmds, headroom_mib: float = HEADROOM_MIB, timeout: float
 
 def check_outcomes(lines) -> None:
     bad = [r for r in lines if r["error"] or "Traceback" in r["stderr"]
+           or "out of memory" in r["stderr"]  # allocated first: the reader must refuse
            or r["code"] not in (VERIFY_CODES if r["argv"][0] == "verify" else OK_CODES)]
     assert not bad, json.dumps(bad, indent=1)[:6000]
     for r in lines:  # a refusal is one line

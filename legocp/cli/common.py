@@ -26,6 +26,11 @@ EXIT_BROKEN_PIPE = 141
 EXIT_CERTIFICATE_INVALID = 1
 
 
+#: The one line of a run that ran out of memory.
+OUT_OF_MEMORY = ("out of memory: the input needs more than this machine (or the process's "
+                 "memory limit) can give; use a coarser grid or a smaller --volume")
+
+
 class UserError(Exception):
     """Bad input: reported as one line on stderr, exit code 2, nothing written."""
 
@@ -143,6 +148,11 @@ def run_command(args) -> int:
         return int(args._run(args))
     except (UserError, OutputError) as exc:  # OutputError: an output changed mid-run
         print(f"legocp {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        # the readers refuse what is beyond legocp.limits before allocating it; this is
+        # a solve or analysis that needed more than the estimate said
+        print(f"legocp {args.command}: error: {OUT_OF_MEMORY}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f"legocp {args.command}: interrupted", file=sys.stderr)

@@ -172,7 +172,7 @@ def _check_size(voxels, args) -> None:
 
     try:
         check_size(int(voxels.sum()), force=args.force, warn=warn,
-                   physics=getattr(args, "physics", True))
+                   physics=getattr(args, "physics", True), cells=int(voxels.size))
     except TooLarge as exc:
         raise UserError(str(exc)) from None
 
