@@ -100,6 +100,9 @@ def test_an_unknown_ldraw_colour_is_refused_as_the_shop_lists_refuse_it(box_layo
     err = capsys.readouterr().err
     assert "warning" in err and "9999" in err
     assert " 9999 " in (d / "c.ldr").read_text()
+    assert main(["instructions", str(coloured), "--out", str(d / "b.html"),
+                 "--size", "64x48"]) == 0
+    assert "warning" in capsys.readouterr().err
     code = main(["export", str(coloured), "--ldraw", str(d / "c2.ldr"), "--bricklink",
                  str(d / "c.xml")])
     err = capsys.readouterr().err

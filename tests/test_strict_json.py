@@ -90,6 +90,12 @@ def test_every_command_writes_strict_json(tmp_path, capsys, monkeypatch):
     assert code == 4 and lines[0]["result"] == "unbuildable"
     code, lines = _run(capsys, "verify", "cert.json", "--json")
     assert code == 0 and lines[0]["valid"] is True
+    import trimesh
+
+    trimesh.creation.box(extents=(40, 40, 30)).export(tmp_path / "box.obj")
+    code, lines = _run(capsys, "voxelize", "box.obj", "--volume", "0.05", "--out",
+                       "vox.npy", "--json")
+    assert code == 0 and len(lines) == 1
     code, _ = _run(capsys, "export", "box.json", "--bom", "parts.json")
     assert code == 0
     code, _ = _run(capsys, "instructions", "box.json", "--out", "book.html",

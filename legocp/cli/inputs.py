@@ -80,8 +80,8 @@ def warn_unknown_colours(codes, command: str) -> None:
         import sys
 
         print(f"legocp {command}: warning: LDraw colour(s) {bad} of the layout are not "
-              f"colours legocp knows; they are written as they are, LDraw viewers may "
-              f"show them as they please and BrickLink/Rebrickable lists refuse them",
+              f"colours legocp knows: drawn grey, written to LDraw as they are (viewers "
+              f"show them as they please); BrickLink and Rebrickable lists refuse them",
               file=sys.stderr)
 
 

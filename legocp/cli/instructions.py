@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from .common import EXIT_OK, check_outputs
-from .inputs import layout_inputs, load_checked_layout, stored_colors
+from .inputs import layout_inputs, load_checked_layout, stored_colors, warn_unknown_colours
 from .options import add_layout_input, color_type, int_at_least, size_type, suffix_type
 
 
@@ -53,7 +53,10 @@ def run(args) -> int:
 
     check_outputs((args.out, "--out"), inputs=layout_inputs(args))
     layout = load_checked_layout(args)
-    colors = args.color if args.color is not None else stored_colors(args, layout)
+    colors = args.color
+    if colors is None:
+        colors = stored_colors(args, layout)
+        warn_unknown_colours(colors, "instructions")
     title = args.title or Path(args.layout).stem
     steps = write_booklet(args.out, layout, colors, title=title, size=args.size,
                           max_step_bricks=args.max_step_bricks, support=args.support,

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..text import plural
 from .common import EXIT_OK, UserError, check_outputs
-from .inputs import layout_inputs, load_checked_layout, stored_colors
+from .inputs import layout_inputs, load_checked_layout, stored_colors, warn_unknown_colours
 from .options import PNG_PATH, add_layout_input, size_type
 
 
@@ -47,6 +47,7 @@ def run(args) -> int:
     brick_rgb = None  # a coloured layout (JSON with 'colors') is drawn in its colours
     if Path(args.layout).suffix.lower() not in (".ldr", ".mpd"):
         stored = stored_colors(args, layout)
+        warn_unknown_colours(stored, "render")
         if stored is not None:
             from ..colour.colored import colour_rgb_of_codes
 
