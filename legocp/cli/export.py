@@ -7,7 +7,7 @@ import argparse
 from ..text import plural
 from .common import EXIT_OK, UserError, check_outputs
 from .inputs import layout_inputs, load_checked_layout, stored_colors, warn_unknown_colours
-from .options import BOM_PATH, LDRAW_PATH, add_layout_input, color_type, suffix_type
+from .options import BOM_PATH, LDRAW_PATH, add_layout_input, known_color_type, suffix_type
 
 
 def add(p: argparse.ArgumentParser) -> None:
@@ -20,7 +20,7 @@ def add(p: argparse.ArgumentParser) -> None:
     colors.add_argument("--color-components", action="store_true",
                         help="main component light bluish grey (71), each detached "
                              "component its own colour")
-    colors.add_argument("--color", type=color_type, metavar="N", default=None,
+    colors.add_argument("--color", type=known_color_type, metavar="N", default=None,
                         help="LDraw colour code of every brick (default: the layout's own "
                              "colours when it has them, else 71)")
     p.add_argument("--bricklink", type=suffix_type("a BrickLink wanted list", (".xml",)),

@@ -8,7 +8,8 @@ from pathlib import Path
 
 from .common import EXIT_OK, check_outputs
 from .inputs import layout_inputs, load_checked_layout, stored_colors, warn_unknown_colours
-from .options import add_layout_input, color_type, int_at_least, size_type, suffix_type
+from .options import (add_layout_input, int_at_least, known_color_type, size_type,
+                      suffix_type)
 
 
 def add(p: argparse.ArgumentParser) -> None:
@@ -31,7 +32,7 @@ def add(p: argparse.ArgumentParser) -> None:
                         "step's, or the last of every layer (or of every k-th) so that "
                         "BRICKS bricks are analysed in all (default: 0, none; about 0.5 s "
                         "an analysis of 1,000 bricks)")
-    p.add_argument("--color", type=color_type, metavar="N", default=None,
+    p.add_argument("--color", type=known_color_type, metavar="N", default=None,
                    help="LDraw colour of every brick (default: the layout's own colours "
                         "when it has them, else 71)")
 

@@ -86,9 +86,18 @@ def color_type(text: str) -> int:
     if code < 0:
         raise argparse.ArgumentTypeError(f"an LDraw colour code is an integer >= 0, "
                                          f"e.g. 71 (light bluish grey), got {text!r}")
+    return code
+
+
+def known_color_type(text: str) -> int:
+    """:func:`color_type` that also refuses a code legocp knows no colour for, as the
+    BrickLink and Rebrickable lists refuse it (``--color`` of export and instructions;
+    ``--interior-color`` is checked against the solve's palette, which a palette file
+    may extend)."""
+    code = color_type(text)
     from ..colour.palette import unknown_codes
 
-    if unknown_codes([code]):  # as the BrickLink and Rebrickable lists refuse it
+    if unknown_codes([code]):
         raise argparse.ArgumentTypeError(
             f"LDraw colour {code} is not one legocp knows (the 44 colours of the palette "
             f"'current', 16, 24 or a direct colour 0x2RRGGBB), e.g. 71 (light bluish grey)")
