@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from legocp.cli import main
-from legocp.layout import Layout, write_layout
 from legocp.outputs import OutputError, check_outputs, same_file
 
 
