@@ -140,6 +140,7 @@ def hostile_files(draw) -> dict[str, bytes]:
         "mesh.stl": _stl_binary(1, 1),
         "mesh.off": b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
         "palette.csv": b"ldraw,name,rgb\n71,grey,#969696\n",
+        "palette.ldr": b"0 !COLOUR Light_Bluish_Grey CODE 71 VALUE #969696 EDGE #333333\n",
     }
     if mode == "valid":
         return valid
@@ -166,6 +167,8 @@ def hostile_files(draw) -> dict[str, bytes]:
             _layout_json([4, 4, 4], [[0, 0, 0, 1, 1]], colors=[9999]),
             b"[" * 100_000 + b"]" * 100_000,
             _layout_json([4, 4, 4], [[0, 0, 0, 1, 1]], source={"path": "grid.npy"}),
+            _layout_json([4, 4, 4], [[0, 0, 0, 1, 1]],
+                         source={"path": "mesh.obj", "kind": "mesh", "volume": 1e30}),
         ])),
         "cert.json": draw(st.sampled_from([
             _certificate([huge, huge, huge], [[0, 0, 0]], [0, huge, 0, huge, 0, huge]),
@@ -186,6 +189,7 @@ def hostile_files(draw) -> dict[str, bytes]:
         "mesh.stl": _stl_binary(huge, 1),
         "mesh.off": f"OFF\n{huge} {huge} 0\n0 0 0\n".encode(),
         "palette.csv": b"ldraw,name,rgb\n" + b"71,grey,#969696\n" * 10 + junk,
+        "palette.ldr": b"0 !COLOUR X CODE 9999 VALUE #FFFFFF EDGE #000000\n" + junk,
     }
 
 
@@ -199,6 +203,10 @@ def commands(d: Path) -> list[list[str]]:
     cmds += [["solve", p("colour.npz"), "--colors", *quick],
              ["solve", p("grid.npy"), "--shell", p("grid.npz"), *quick],
              ["solve", p("grid.vox"), "--palette", p("palette.csv"), *quick],
+             ["solve", p("grid.vox"), "--palette", p("palette.ldr"), *quick],
+             ["solve", p("mesh.obj"), "--colors", "--volume", "0.01", *quick],
+             ["solve", p("mesh.ply"), "--colors", "--volume", "0.01", *quick],
+             ["dataset", "build", str(d), p("ds"), "--volumes", "0.01"],
              ["voxelize", p("mesh.obj"), "--volume", "0.01", "--out", p("v.npy")]]
     for lay in ("lay.json", "lay.ldr", "lay.mpd"):
         cmds += [["export", p(lay), "--bom", p("parts.csv")],
@@ -229,8 +237,8 @@ def check_outcomes(lines) -> None:
            or "out of memory" in r["stderr"]  # allocated first: the reader must refuse
            or r["code"] not in (VERIFY_CODES if r["argv"][0] == "verify" else OK_CODES)]
     assert not bad, json.dumps(bad, indent=1)[:6000]
-    for r in lines:  # a refusal is one line
-        if r["code"] == 2:
+    for r in lines:  # a refusal is one line (dataset build: a line per mesh)
+        if r["code"] == 2 and r["argv"][0] != "dataset":
             assert len(r["stderr"].strip().splitlines()) == 1, r
 
 

@@ -137,10 +137,14 @@ def load_colored_mesh(path) -> ColoredMesh:
     except Exception as exc:  # trimesh raises many types on corrupt files
         raise MeshColourError(f"{path}: not a readable {suffix} mesh "
                               f"({type(exc).__name__}: {exc})") from None
-    v = np.asarray(loaded.vertices, dtype=np.float64)
-    f = np.asarray(loaded.faces, dtype=np.int64)
-    if len(f) == 0:
+    # a file of points only loads as a PointCloud: no faces, no visual
+    v = np.asarray(getattr(loaded, "vertices", np.empty((0, 3))), dtype=np.float64)
+    f = np.asarray(getattr(loaded, "faces", np.empty((0, 3))), dtype=np.int64)
+    if f.ndim != 2 or len(f) == 0 or v.ndim != 2 or len(v) == 0:
         raise MeshColourError(f"{path}: the mesh is empty (no triangle)")
+    if f.min() < 0 or f.max() >= len(v) or not np.isfinite(v).all():
+        raise MeshColourError(f"{path}: triangles refer to missing vertices, or vertices "
+                              f"have NaN or infinite coordinates")
     visual = loaded.visual
     kind = getattr(visual, "kind", None)
     if kind == "texture":
