@@ -141,5 +141,12 @@ def test_the_readme_exit_141_example(tmp_path):
                           text=True, timeout=120)
     assert proc.stdout.strip() == "141", proc.stderr
     assert "Traceback" not in proc.stderr
+    # a reader that reads first gets the line in one piece, and legocp its own code
+    script = (f"'{legocp}' solve box.npy --json --no-physics | head -c 10; "
+              "echo \" ${PIPESTATUS[0]}\"")
+    for _ in range(3):
+        proc = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True,
+                              text=True, timeout=120)
+        assert proc.stdout == '{"input":" 0\n', (proc.stdout, proc.stderr)
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     assert "legocp solve --json | true" in readme
