@@ -102,6 +102,10 @@ def test_every_command_writes_strict_json(tmp_path, capsys, monkeypatch):
                    "--size", "64x48")
     assert code == 0
     assert _strict_files(tmp_path) == 6  # box, arm, hollow, proved, cert, parts
+    # the booklet's data for its viewer (JSON.parse in the browser)
+    page = (tmp_path / "book.html").read_text()
+    start = page.index('id="lcp-data">') + len('id="lcp-data">')
+    loads_strict(page[start:page.index("</script>", start)].replace("<\\/", "</"))
 
 
 def test_bench_writes_strict_json(tmp_path, capsys):

@@ -32,12 +32,12 @@ from __future__ import annotations
 import base64
 import html as _html
 import io
-import json
 from pathlib import Path
 
 import numpy as np
 
 from ..bricks import LDRAW_PART, PART_NAME, SIZES
+from ..jsonio import dumps
 from ..layout import Layout, atomic_write_text
 from ..text import plural
 from .order import (MAX_STEP_BRICKS, Step, StepCheck, building_steps, check_steps, held_from,
@@ -432,7 +432,7 @@ def _viewer_data(layout: Layout, codes: np.ndarray, steps: list[Step], colour_of
         "layers": [s.layer for s in steps],
         "parts": {f"{s}x{l}": LDRAW_PART[(s, l)] for s, l in SIZES},
     }
-    text = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    text = dumps(data).replace("</", "<\\/")  # strict JSON, for JSON.parse
     return f'<script type="application/json" id="lcp-data">{text}</script>'
 
 
