@@ -246,3 +246,25 @@ def test_whole_model_keeps_colours():
     # no brick may span the two colours, so the halves never attach: one 2x4 brick a
     # half and layer is the optimum
     assert r.layout.n_bricks == 4
+
+
+def test_texture_stays_8_bit_and_lookup_decodes_the_four_texels():
+    # the texture is kept as uint8 sRGB (a 2048^2 texture decoded whole in floats peaked
+    # at 0.9 GB); a lookup decodes only its four texels, in linear light, then blends
+    from legocp.colour.sample import _bilinear, _image_array, _to_linear
+
+    rng = np.random.default_rng(0)
+    img = _image_array(rng.integers(0, 256, (8, 8, 3)).astype(np.uint8))
+    assert img.dtype == np.uint8
+    uv = rng.random((50, 2))
+    whole = _to_linear(img.astype(np.float32) / 255.0)  # the old way: decode everything
+    H, W, _ = img.shape
+    u = np.mod(uv[:, 0], 1.0) * W - 0.5
+    v = (1.0 - np.mod(uv[:, 1], 1.0)) * H - 0.5
+    x0, y0 = np.floor(u).astype(int), np.floor(v).astype(int)
+    fx, fy = (u - x0)[:, None], (v - y0)[:, None]
+    x1, x0 = np.mod(x0 + 1, W), np.mod(x0, W)
+    y1, y0 = np.clip(y0 + 1, 0, H - 1), np.clip(y0, 0, H - 1)
+    ref = ((whole[y0, x0] * (1 - fx) + whole[y0, x1] * fx) * (1 - fy)
+           + (whole[y1, x0] * (1 - fx) + whole[y1, x1] * fx) * fy)
+    assert np.allclose(_bilinear(img, uv), ref, atol=1e-5)

@@ -55,7 +55,7 @@ class ColoredMesh:
     vertices: np.ndarray            # (n, 3) float64
     faces: np.ndarray               # (m, 3) int64
     uv: np.ndarray | None = None    # (n, 2) float64
-    image: np.ndarray | None = None  # (H, W, 3) float32 in [0, 1], linear light
+    image: np.ndarray | None = None  # (H, W, 3) uint8 sRGB, decoded per lookup
     vertex_rgb: np.ndarray | None = None  # (n, 3) float32, linear light
     face_rgb: np.ndarray | None = None    # (m, 3) float32, linear light
 
@@ -84,8 +84,25 @@ def _to_srgb8(linear: np.ndarray) -> np.ndarray:
     return np.clip(np.rint(s * 255), 0, 255).astype(np.uint8)
 
 
+_LINEAR_LUT: np.ndarray | None = None
+
+
+def _linear_lut() -> np.ndarray:
+    """``(256,) float32``: the linear-light value of each 8-bit sRGB level."""
+    global _LINEAR_LUT
+    if _LINEAR_LUT is None:
+        _LINEAR_LUT = _to_linear(np.arange(256, dtype=np.float32) / 255.0)
+    return _LINEAR_LUT
+
+
 def _bilinear(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
-    """Bilinear lookup of ``(k, 2)`` UVs (wrapped, v up) in an ``(H, W, 3)`` image."""
+    """Bilinear lookup, in linear light, of ``(k, 2)`` UVs (wrapped, v up) in an
+    ``(H, W, 3)`` uint8 sRGB image.
+
+    The image stays 8-bit: only the four texels around each sample are decoded (a
+    256-entry table), so a 2048 x 2048 texture costs 12 MB instead of the 0.8 GB that
+    decoding it whole in floating point took (bob: peak 909 MB for a 0.7 L solve)."""
+    lut = _linear_lut()
     H, W, _ = image.shape
     u = np.mod(uv[:, 0], 1.0) * W - 0.5
     v = (1.0 - np.mod(uv[:, 1], 1.0)) * H - 0.5  # image row 0 is the top (v = 1)
@@ -93,14 +110,20 @@ def _bilinear(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
     fx, fy = (u - x0)[:, None].astype(np.float32), (v - y0)[:, None].astype(np.float32)
     x0, x1 = np.mod(x0, W), np.mod(x0 + 1, W)
     y0, y1 = np.clip(y0, 0, H - 1), np.clip(y0 + 1, 0, H - 1)
-    top = image[y0, x0] * (1 - fx) + image[y0, x1] * fx
-    bottom = image[y1, x0] * (1 - fx) + image[y1, x1] * fx
+    top = lut[image[y0, x0]] * (1 - fx) + lut[image[y0, x1]] * fx
+    bottom = lut[image[y1, x0]] * (1 - fx) + lut[image[y1, x1]] * fx
     return top * (1 - fy) + bottom * fy
 
 
 def _image_array(img) -> np.ndarray:
+    """``(H, W, 3) uint8`` sRGB of a texture (PIL image or array; floats taken as 0-1)."""
     a = np.asarray(img.convert("RGB") if hasattr(img, "convert") else img)
-    return _to_linear(a.astype(np.float32) / 255.0)
+    if a.ndim == 2:
+        a = np.repeat(a[:, :, None], 3, axis=2)
+    a = a[:, :, :3]
+    if a.dtype.kind == "f":
+        a = np.rint(np.clip(a, 0, 1) * 255)
+    return np.ascontiguousarray(a, dtype=np.uint8)
 
 
 def load_colored_mesh(path) -> ColoredMesh:
