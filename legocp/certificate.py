@@ -66,12 +66,14 @@ def _proof_entry(p) -> dict:
 
 
 def certificate_document(voxels: np.ndarray, result, path: str | None = None,
-                         source: dict | None = None) -> dict:
+                         source: dict | None = None, colour: dict | None = None) -> dict:
     """The JSON document of a :class:`legocp.prove.ProveResult`.
 
     ``path`` names the voxel file (best relative to the certificate's folder, where
     :func:`certificate_voxels` looks for it); ``source`` is its
-    :func:`legocp.source.source_record`, so a mesh is re-voxelized as it was."""
+    :func:`legocp.source.source_record`, so a mesh is re-voxelized as it was. ``colour``
+    (:func:`legocp.colour.certify.colour_record`) is there when the proofs are about
+    coloured layouts: how the colour classes were made and their hash."""
     from . import __version__
 
     try:
@@ -92,6 +94,7 @@ def certificate_document(voxels: np.ndarray, result, path: str | None = None,
         "proofs": [_proof_entry(p) for p in result.proofs],
         "created_by": {"name": "legocp", "version": __version__, "ortools": ort},
         **({"source": source} if source else {}),
+        **({"colour": colour} if colour else {}),
     }
 
 
@@ -172,8 +175,9 @@ def _proof_from_entry(entry: dict, shape):
 
 
 def _check_proof(voxels, labels, n_isl, p, time_limit: float, exhaustive: bool,
-                 cheap_cache: dict) -> dict:
-    """Re-check one proof; returns a dict with ``ok`` and what was checked."""
+                 cheap_cache: dict, colour=None, names=None) -> dict:
+    """Re-check one proof; returns a dict with ``ok`` and what was checked. ``colour``:
+    the colour classes of a coloured model (placements of one colour only)."""
     from .prove import (attachable_cover, build_region_model, isolated_run_proofs,
                         region_voxels, solve_region)
 
@@ -210,14 +214,15 @@ def _check_proof(voxels, labels, n_isl, p, time_limit: float, exhaustive: bool,
         return out
     checks = []
     if p.kind == "isolated-voxel":
-        union = _isolated_voxel_recheck(voxels, tuple(int(c) for c in core[0]), labels, isl)
+        union = _isolated_voxel_recheck(voxels, tuple(int(c) for c in core[0]), labels, isl,
+                                        colour)
         checks.append(("never-attachable", union is not None))
         if union is not None:
             p.container, p.component = np.asarray(union, dtype=np.int64), "lonely-brick"
     elif p.kind == "isolated-run":
         if "runs" not in cheap_cache:
             cheap_cache["runs"] = isolated_run_proofs(voxels, labels, n_isl,
-                                                      attachable_cover(voxels))
+                                                      attachable_cover(voxels, colour), colour)
         cs = set(map(tuple, core.tolist()))
         # the whole group, not a part of it: the certificate states its voxels
         group = next((q for q in cheap_cache["runs"]
@@ -229,13 +234,13 @@ def _check_proof(voxels, labels, n_isl, p, time_limit: float, exhaustive: bool,
     model_core = inside if p.claim == "split" else core
     if p.kind == "cp-sat-region" or len(inside) <= 20000:
         t0 = time.perf_counter()
-        model = build_region_model(labels == isl, p.region, model_core)
+        model = build_region_model(labels == isl, p.region, model_core, colour)
         ans = solve_region(model, time_limit=time_limit)
         out["cp_sat"] = ans.status
         out["cp_sat_seconds"] = round(time.perf_counter() - t0, 4)
         checks.append(("cp-sat", ans.status == "infeasible"))
     if exhaustive and len(inside) <= EXHAUSTIVE_MAX_VOXELS:
-        res = exhaustive_region_check(voxels, p.region, model_core)
+        res = exhaustive_region_check(voxels, p.region, model_core, colour=colour)
         out["exhaustive"] = res["result"]
         out["exhaustive_nodes"] = res["nodes"]
         if res["result"] != "limit":  # past the node limit it is inconclusive, not a failure
@@ -244,29 +249,38 @@ def _check_proof(voxels, labels, n_isl, p, time_limit: float, exhaustive: bool,
         out["exhaustive"] = "skipped"
     # The sentence is part of what the certificate states: it must be the one the
     # prover writes for these fields (a core that lost a voxel no longer matches it).
-    checks.append(("statement", p.statement == _statement(p, labels, isl)))
+    checks.append(("statement", p.statement == _statement(p, labels, isl, voxels, colour,
+                                                          names)))
     out["checks"] = {name: bool(ok) for name, ok in checks}
     out["ok"] = bool(checks) and all(ok for _, ok in checks)
     return out
 
 
-def _statement(p, labels, isl: int) -> str:
-    """The sentence :func:`legocp.prove.prove` writes for proof ``p``."""
-    from .prove import _region_statement
+def _statement(p, labels, isl: int, voxels=None, colour=None, names=None) -> str:
+    """The sentence :func:`legocp.prove.prove` writes for proof ``p`` (with the colour
+    boundary it names on a coloured model, recomputed here from the colour classes)."""
+    from .prove import _colour_suffix, _region_statement, isolated_voxel_statement
+    from .regions import region_voxels
 
     if p.kind == "isolated-voxel":
-        v = tuple(int(c) for c in p.core[0])
-        return (f"every brick that can cover voxel {v} has nothing above or below it, so "
-                f"it is alone in its component")
+        cells = p.container if p.container is not None else p.core
+        return isolated_voxel_statement(p.core[0]) + _colour_suffix(colour, voxels, cells,
+                                                                     names)
     if p.kind == "isolated-run":
         return (f"no attachable brick joins these {len(p.core)} voxels to the rest of "
-                f"island {isl}, so they never share its component")
-    return _region_statement(p.claim, len(p.core), tuple(p.region))
+                f"island {isl}, so they never share its component"
+                + _colour_suffix(colour, voxels, p.core, names))
+    return _region_statement(p.claim, len(p.core), tuple(p.region)) + _colour_suffix(
+        colour, voxels, region_voxels(labels, isl, tuple(p.region)), names,
+        within=p.claim == "split")
 
 
-def _isolated_voxel_recheck(voxels, v, labels, isl) -> list | None:
-    """The cells of every legal placement covering ``v`` when none of them has a cell with a
-    voxel above or below and the island is not that one brick; else None."""
+def _isolated_voxel_recheck(voxels, v, labels, isl, colour=None) -> list | None:
+    """The cells of every legal placement covering ``v`` (of one colour, with ``colour``)
+    when none of them has a cell with a voxel above or below and the island is not that
+    one brick; else None."""
+    from .colour.classes import single_colour_rect
+
     x, y, z = v
     X, Y, Z = voxels.shape
     size = int((labels == isl).sum())
@@ -277,6 +291,8 @@ def _isolated_voxel_recheck(voxels, v, labels, isl) -> list | None:
                 if ox < 0 or oy < 0 or ox + sx > X or oy + sy > Y:
                     continue
                 if not voxels[ox:ox + sx, oy:oy + sy, z].all():
+                    continue
+                if colour is not None and not single_colour_rect(colour, ox, oy, z, sx, sy):
                     continue
                 if size == sx * sy:
                     return None  # the island is this brick
@@ -289,8 +305,15 @@ def _isolated_voxel_recheck(voxels, v, labels, isl) -> list | None:
 
 
 def verify_certificate(doc: dict, voxels: np.ndarray, time_limit: float = 60.0,
-                       exhaustive: bool = True) -> dict:
+                       exhaustive: bool = True, colour: np.ndarray | None = None,
+                       colour_names=None) -> dict:
     """Re-check every proof of a certificate against ``voxels``.
+
+    A certificate of a coloured model (a ``colour`` section) is checked against the
+    colour classes ``colour`` (label grid, re-made from the input:
+    :func:`legocp.colour.certify.recorded_colour`), which must match its hash; every
+    argument then counts placements of one colour only. ``colour_names`` name the classes
+    in the statements (default: the certificate's own list).
 
     Returns a dict: ``valid`` (bool), ``hash_ok``, ``component_lower_bound`` (recomputed
     from the proofs that check out) and ``proofs`` (one report each).
@@ -306,6 +329,24 @@ def verify_certificate(doc: dict, voxels: np.ndarray, time_limit: float = 60.0,
     if not hash_ok:
         report["error"] = "the voxel grid does not match the certificate's sha256"
         return report
+    colour_doc = doc.get("colour")
+    if colour_doc is not None:
+        from .colour.classes import labels_hash
+
+        if colour is None:
+            report["error"] = ("the certificate is about a coloured model: its colour "
+                               "classes are needed (the coloured input it names)")
+            return report
+        colour = np.asarray(colour)
+        if not isinstance(colour_doc, dict) or colour.shape != voxels.shape or \
+                colour_doc.get("classes_sha256") != labels_hash(colour):
+            report["error"] = "the colour classes do not match the certificate's sha256"
+            return report
+        if colour_names is None and isinstance(colour_doc.get("names"), list):
+            colour_names = [str(n) for n in colour_doc["names"]]
+    else:
+        colour = None  # an uncoloured certificate: placements of any colour
+    report["colour"] = colour is not None
     n_isl, labels = island_labels(voxels)
     # Every field the certificate states is checked, not only the hash and the proofs.
     stated = [("shape.voxels", shape.get("voxels"), int(voxels.sum())),
@@ -323,7 +364,8 @@ def verify_certificate(doc: dict, voxels: np.ndarray, time_limit: float = 60.0,
         except CertificateError as exc:
             report["proofs"].append({"ok": False, "error": str(exc)})
             continue
-        r = _check_proof(voxels, labels, n_isl, p, time_limit, exhaustive, cache)
+        r = _check_proof(voxels, labels, n_isl, p, time_limit, exhaustive, cache, colour,
+                         colour_names)
         report["proofs"].append(r)
         if r["ok"]:
             good.append(p)
@@ -350,8 +392,8 @@ def verify_certificate(doc: dict, voxels: np.ndarray, time_limit: float = 60.0,
 # The second, independent method
 
 
-def exhaustive_region_check(voxels: np.ndarray, region, core, node_limit: int = 200_000
-                            ) -> dict:
+def exhaustive_region_check(voxels: np.ndarray, region, core, node_limit: int = 200_000,
+                            colour: np.ndarray | None = None) -> dict:
     """Enumerate the exact covers of a region and look for one that connects the core.
 
     Plain Python, sharing nothing with :func:`legocp.prove.build_region_model` but the
@@ -364,7 +406,8 @@ def exhaustive_region_check(voxels: np.ndarray, region, core, node_limit: int = 
     outside) tells whether the core is connected to outside (or, when the region holds the
     whole island, to itself). A branch is cut when even every placement still free would
     not connect the core. Past ``node_limit`` search nodes the answer is ``"limit"``
-    (inconclusive).
+    (inconclusive). With ``colour`` (label grid), a placement over two labels ``>= 0`` is
+    not legal.
 
     Returns ``{"result": "no-connecting-cover" | "connecting-cover" | "limit",
     "nodes": int}``.
@@ -417,6 +460,9 @@ def exhaustive_region_check(voxels: np.ndarray, region, core, node_limit: int = 
                     rect = [(ox + i, oy + j, z) for i in range(sx) for j in range(sy)]
                     inside = frozenset(c for c in rect if c in cellset)
                     if not inside or any(c not in filled for c in rect):
+                        continue
+                    if colour is not None and len({int(colour[c]) for c in rect
+                                                   if colour[c] >= 0}) > 1:
                         continue
                     leaves = len(inside) < len(rect)
                     seen[inside] = seen.get(inside, False) or leaves

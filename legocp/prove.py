@@ -207,8 +207,33 @@ def _full_origins(windows: np.ndarray, shape) -> np.ndarray:
     return out
 
 
-def attachable_cover(voxels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _single_colour(colour):
+    """:class:`legocp.colour.classes.SingleColour` of a label grid, or None."""
+    if colour is None:
+        return None
+    from .colour.classes import SingleColour
+
+    return SingleColour(colour)
+
+
+def _colour_suffix(colour, voxels, cells, names, within: bool = False) -> str:
+    """``"; " +`` the colour boundary around ``cells`` (``within``: inside them) in
+    words, or "" (no colour, or no two colours meet there): part of a proof's statement
+    on a coloured model (:func:`legocp.colour.classes.colour_boundary`)."""
+    if colour is None:
+        return ""
+    from .colour.classes import boundary_sentence, colour_boundary
+
+    text = boundary_sentence(colour_boundary(colour, voxels, cells, within=within), names)
+    return f"; {text}" if text else ""
+
+
+def attachable_cover(voxels: np.ndarray, colour: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where attachable placements reach: ``(cells, x_pairs, y_pairs)``.
+
+    With ``colour`` (a label grid, :mod:`legocp.colour.labels`), only placements that
+    cover one colour at most count (:class:`legocp.colour.classes.SingleColour`).
 
     ``cells[x, y, z]``: some legal placement covering the voxel has a cell with support
     above or below. ``x_pairs[x, y, z]``: some attachable placement covers both ``(x, y, z)``
@@ -224,8 +249,11 @@ def attachable_cover(voxels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     cells = np.zeros(v.shape, dtype=bool)
     px = np.zeros(v.shape, dtype=bool)
     py = np.zeros(v.shape, dtype=bool)
+    one = _single_colour(colour)
     for sx, sy in FOOTPRINTS:
         full = _window_sum(vi, sx, sy) == sx * sy
+        if one is not None and full.size:
+            full &= one.origins(sx, sy)
         if not full.any():
             continue
         att = full & (_window_sum(sup, sx, sy) > 0)
@@ -240,8 +268,10 @@ def attachable_cover(voxels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     return cells & v, px, py
 
 
-def _single_brick_islands(labels: np.ndarray, n: int) -> set[int]:
-    """Islands that are one flat legal rectangle: buildable with one brick."""
+def _single_brick_islands(labels: np.ndarray, n: int,
+                          colour: np.ndarray | None = None) -> set[int]:
+    """Islands that are one flat legal rectangle (of one colour, with ``colour``):
+    buildable with one brick."""
     out = set()
     for i, sl in enumerate(bounding_boxes(labels, n), start=1):
         if sl is None:
@@ -249,20 +279,28 @@ def _single_brick_islands(labels: np.ndarray, n: int) -> set[int]:
         dx, dy, dz = (s.stop - s.start for s in sl)
         if dz == 1 and dx <= MAX_SIDE and dy <= MAX_SIDE and LEGAL[dx, dy] and bool(
                 (labels[sl] == i).all()):
+            if colour is not None:
+                block = np.asarray(colour)[sl]
+                if len(np.unique(block[block >= 0])) > 1:
+                    continue
             out.add(i)
     return out
 
 
-def _placement_union(voxels: np.ndarray, v) -> np.ndarray:
-    """``(m, 3)`` cells of every legal all-filled placement covering voxel ``v``."""
+def _placement_union(voxels: np.ndarray, v, colour: np.ndarray | None = None) -> np.ndarray:
+    """``(m, 3)`` cells of every legal all-filled placement covering voxel ``v`` (of one
+    colour at most, with ``colour``)."""
     x, y, z = (int(c) for c in v)
     X, Y, _ = voxels.shape
     x0, x1 = max(0, x - REACH), min(X, x + REACH + 1)
     y0, y1 = max(0, y - REACH), min(Y, y + REACH + 1)
     layer = voxels[x0:x1, y0:y1, z].astype(np.int32)[:, :, None]
     union = np.zeros(layer.shape[:2], dtype=bool)
+    one = None if colour is None else _single_colour(colour[x0:x1, y0:y1, z:z + 1])
     for sx, sy in FOOTPRINTS:
         full = _window_sum(layer, sx, sy)[:, :, 0] == sx * sy
+        if one is not None and full.size:
+            full &= one.origins(sx, sy)[:, :, 0]
         for ox, oy in np.argwhere(full).tolist():
             if ox <= x - x0 < ox + sx and oy <= y - y0 < oy + sy:
                 union[ox:ox + sx, oy:oy + sy] = True
@@ -273,22 +311,25 @@ def _placement_union(voxels: np.ndarray, v) -> np.ndarray:
 
 def isolated_voxel_proofs(voxels: np.ndarray, labels: np.ndarray | None = None,
                           n_islands: int | None = None,
-                          cover: np.ndarray | None = None) -> list[Proof]:
+                          cover: np.ndarray | None = None,
+                          colour: np.ndarray | None = None, names=None) -> list[Proof]:
     """One ``isolated-voxel`` proof per voxel whose every legal placement is
     never-attachable, except in islands that are a single brick.
 
     The container is the union of the voxel's placements (the region its bounding box):
-    the brick covering the voxel lies in it and is attached to nothing.
+    the brick covering the voxel lies in it and is attached to nothing. With ``colour``
+    (label grid) placements over two colours are not legal; the statement then names the
+    colour boundary around the container (``names``: colour names by label).
     """
     voxels = np.asarray(voxels, dtype=bool)
     if labels is None:
         n_islands, labels = island_labels(voxels)
     if cover is None:
-        cover = attachable_cover(voxels)[0]
+        cover = attachable_cover(voxels, colour)[0]
     lonely = voxels & ~cover
     if not lonely.any():
         return []
-    trivial = _single_brick_islands(labels, n_islands)
+    trivial = _single_brick_islands(labels, n_islands, colour)
     sizes = np.bincount(labels.ravel(), minlength=n_islands + 1)
     proofs = []
     for v in np.argwhere(lonely):
@@ -296,21 +337,28 @@ def isolated_voxel_proofs(voxels: np.ndarray, labels: np.ndarray | None = None,
         if isl in trivial:
             continue
         t0 = time.perf_counter()
-        union = _placement_union(voxels, v)
+        union = _placement_union(voxels, v, colour)
         box = _bbox(union)
         claim = _claim_for(labels, isl, box, sizes[isl])
         proofs.append(Proof(
             kind="isolated-voxel", claim=claim, region=box, core=v[None, :].astype(np.int64),
-            statement=f"every brick that can cover voxel {tuple(int(c) for c in v)} has "
-                      f"nothing above or below it, so it is alone in its component",
+            statement=isolated_voxel_statement(v) + _colour_suffix(colour, voxels, union,
+                                                                   names),
             seconds=time.perf_counter() - t0, container=union, component="lonely-brick"))
     return proofs
 
 
+def isolated_voxel_statement(v) -> str:
+    """The sentence of an ``isolated-voxel`` proof of voxel ``v`` (before any colour
+    boundary)."""
+    return (f"every brick that can cover voxel {tuple(int(c) for c in v)} has nothing "
+            f"above or below it, so it is alone in its component")
+
+
 def isolated_run_proofs(voxels: np.ndarray, labels: np.ndarray | None = None,
                         n_islands: int | None = None,
-                        pairs: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-                        ) -> list[Proof]:
+                        pairs: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+                        colour: np.ndarray | None = None, names=None) -> list[Proof]:
     """``isolated-run`` proofs: per island split into two or more groups of runs by the
     attachable placements, one proof per group but the largest.
 
@@ -321,7 +369,7 @@ def isolated_run_proofs(voxels: np.ndarray, labels: np.ndarray | None = None,
     voxels = np.asarray(voxels, dtype=bool)
     if labels is None:
         n_islands, labels = island_labels(voxels)
-    cover, px, py = attachable_cover(voxels) if pairs is None else pairs
+    cover, px, py = attachable_cover(voxels, colour) if pairs is None else pairs
     n_runs, runs = run_labels(voxels)
     a = [runs[:-1][px[:-1]], runs[:, :-1][py[:, :-1]]]
     b = [runs[1:][px[:-1]], runs[:, 1:][py[:, :-1]]]
@@ -360,7 +408,8 @@ def isolated_run_proofs(voxels: np.ndarray, labels: np.ndarray | None = None,
                 kind="isolated-run", claim=claim, region=box, core=cells.astype(np.int64),
                 container=cells.astype(np.int64), component="attachable",
                 statement=f"no attachable brick joins these {len(cells)} voxels to the rest "
-                          f"of island {int(isl)}, so they never share its component",
+                          f"of island {int(isl)}, so they never share its component"
+                          + _colour_suffix(colour, voxels, cells, names),
                 seconds=time.perf_counter() - t0))
     return proofs
 
@@ -432,8 +481,12 @@ def _csr(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, np.nda
     return np.cumsum(indptr), cols.astype(np.int64)
 
 
-def build_region_model(island: np.ndarray, box: Box, core: np.ndarray) -> RegionModel:
+def build_region_model(island: np.ndarray, box: Box, core: np.ndarray,
+                       colour: np.ndarray | None = None) -> RegionModel:
     """The region model of ``box`` for the island mask ``island`` (grid-shaped ``bool``).
+
+    With ``colour`` (label grid) the placements are those of one colour at most: the
+    model is then a relaxation of the coloured problem, by the same argument.
 
     Soundness: take any layout of the whole shape and keep the bricks that meet the box.
     They are disjoint legal all-filled placements (so their cut parts cover each cell of
@@ -475,11 +528,19 @@ def build_region_model(island: np.ndarray, box: Box, core: np.ndarray) -> Region
     gy0, gy1 = max(0, y0 - REACH), min(shape[1], y1 + REACH)
     ext[gx0 - x0 + REACH:gx1 - x0 + REACH, gy0 - y0 + REACH:gy1 - y0 + REACH] = \
         island[gx0:gx1, gy0:gy1, z0:z1]
+    one = None
+    if colour is not None:
+        ext_colour = np.full(ext.shape, -1, dtype=np.int32)
+        ext_colour[gx0 - x0 + REACH:gx1 - x0 + REACH, gy0 - y0 + REACH:gy1 - y0 + REACH] = \
+            np.asarray(colour)[gx0:gx1, gy0:gy1, z0:z1]
+        one = _single_colour(ext_colour)
     rows = []
     for sx, sy in FOOTPRINTS:
         if sx * sy == 1:
             continue  # a 1x1 inside the box joins nothing
         full = _window_sum(ext, sx, sy) == sx * sy
+        if one is not None and full.size:
+            full &= one.origins(sx, sy)
         # origins whose rectangle meets the box: local x in [1 - sx, bx - 1]
         win = full[REACH - sx + 1:REACH + bx, REACH - sy + 1:REACH + by]
         i, j, z = np.nonzero(win)
@@ -642,7 +703,8 @@ def solve_region(model: RegionModel, time_limit: float = 10.0, workers: int = 1,
 
 def prove_region(voxels: np.ndarray, box: Box, core: np.ndarray, *,
                  labels: np.ndarray | None = None, time_limit: float = 10.0,
-                 workers: int = 1) -> tuple[RegionAnswer, RegionModel]:
+                 workers: int = 1, colour: np.ndarray | None = None
+                 ) -> tuple[RegionAnswer, RegionModel]:
     """Build and solve the region model of ``box`` in the island of ``core[0]``."""
     if labels is None:
         labels = island_labels(voxels)[1]
@@ -650,7 +712,7 @@ def prove_region(voxels: np.ndarray, box: Box, core: np.ndarray, *,
     isl = int(labels[tuple(core[0])])
     if isl <= 0:
         raise ValueError(f"core voxel {tuple(core[0])} is not filled")
-    model = build_region_model(labels == isl, box, core)
+    model = build_region_model(labels == isl, box, core, colour)
     return solve_region(model, time_limit=time_limit, workers=workers), model
 
 
@@ -709,7 +771,8 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
           *, time_limit: float = 60.0, region_time_limit: float = 5.0, margin: int = 2,
           grow: int = 2, max_region_voxels: int = 1500, exact_island_voxels: int = 200,
           workers: int = 1, seed: int = 0,
-          progress: Callable[[str], None] | None = None) -> ProveResult:
+          progress: Callable[[str], None] | None = None,
+          colour: np.ndarray | None = None, colour_names=None) -> ProveResult:
     """Look for proofs that ``voxels`` has no connected layout.
 
     Cheap arguments first (islands, isolated voxels, isolated runs). Islands of at most
@@ -733,6 +796,11 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
         Boxes to examine as well.
     time_limit : float
         Seconds for the whole search; each CP-SAT call gets at most ``region_time_limit``.
+    colour : (X, Y, Z) int, optional
+        Colour classes (:mod:`legocp.colour.labels`: a visible voxel's class is fixed, -1
+        any colour): every argument then counts only placements of one colour, so the
+        bound is over coloured layouts, and the statements name the colour boundary that
+        strands a component (``colour_names``: a name per class, for the sentences).
 
     Returns
     -------
@@ -755,12 +823,12 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
                                       f"of voxels, and no brick spans two"))
     if progress:
         progress("cheap arguments")
-    pairs = attachable_cover(voxels)
-    proofs += isolated_voxel_proofs(voxels, labels, n_isl, pairs[0])
-    proofs += isolated_run_proofs(voxels, labels, n_isl, pairs)
+    pairs = attachable_cover(voxels, colour)
+    proofs += isolated_voxel_proofs(voxels, labels, n_isl, pairs[0], colour, colour_names)
+    proofs += isolated_run_proofs(voxels, labels, n_isl, pairs, colour, colour_names)
     cheap_islands = {int(labels[tuple(p.core[0])]) for p in proofs if p.kind != "islands"}
     search = _BoxSearch(voxels, labels, sizes, proofs, deadline, region_time_limit, grow,
-                        max_region_voxels, workers, seed, progress)
+                        max_region_voxels, workers, seed, progress, colour, colour_names)
 
     # Small islands: the exact question, whole.
     boxes = bounding_boxes(labels, int(labels.max(initial=0)))
@@ -782,7 +850,8 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
     if layout is None and not regions and big:
         from .warm import WARM_STARTS
 
-        layout = WARM_STARTS["op"](voxels, seed=seed)
+        layout = WARM_STARTS["op"](voxels, seed=seed,
+                                   **({} if colour is None else {"labels": colour}))
     if layout is not None:
         for comp in _secondary_components(voxels, layout, labels):
             isl = int(labels[tuple(comp[0])])
@@ -792,6 +861,7 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
             why = _explaining(comp, proofs)
             if why is not None:
                 entry["proven"], entry["kind"] = True, why.kind
+                entry["statement"] = why.statement
             elif isl not in search.exact:
                 search.run(_grow(_bbox(comp), margin, voxels.shape), comp, entry)
 
@@ -812,7 +882,7 @@ class _BoxSearch:
     """The region loop of :func:`prove`: solve a box, widen the core, grow the box."""
 
     def __init__(self, voxels, labels, sizes, proofs, deadline, region_time_limit, grow,
-                 max_region_voxels, workers, seed, progress):
+                 max_region_voxels, workers, seed, progress, colour=None, colour_names=None):
         self.voxels, self.labels, self.sizes, self.proofs = voxels, labels, sizes, proofs
         self.deadline, self.region_time_limit = deadline, region_time_limit
         self.grow, self.max_region_voxels = grow, max_region_voxels
@@ -820,6 +890,7 @@ class _BoxSearch:
         self.exact: dict[int, np.ndarray] = {}  # island -> packing of a connected layout
         self.decided: set[int] = set()           # islands proven split whole
         self.timed_out = False
+        self.colour, self.colour_names = colour, colour_names
 
     def _limit(self) -> float:
         return min(self.region_time_limit, max(self.deadline - time.perf_counter(), 0.01))
@@ -843,14 +914,14 @@ class _BoxSearch:
             # when feasible. When it is proven, the component alone is tried briefly, for
             # the sharper statement.
             full = region_voxels(labels, isl, box)
-            model = build_region_model(island, box, full)
+            model = build_region_model(island, box, full, self.colour)
             ans = solve_region(model, self._limit(), self.workers, self.seed)
             done = ans.status == "infeasible" or (ans.status == "feasible"
                                                   and not model.need_outside)
             if ans.status == "infeasible":
                 cs, stats = full, ans.stats
                 if model.need_outside and len(core) < len(full):
-                    sharp = build_region_model(island, box, core)
+                    sharp = build_region_model(island, box, core, self.colour)
                     a2 = solve_region(sharp, min(1.0, self._limit()), self.workers, self.seed)
                     if a2.status == "infeasible":
                         cs, stats = core, a2.stats
@@ -858,12 +929,16 @@ class _BoxSearch:
                 self.proofs.append(Proof(
                     kind="cp-sat-region", claim=claim, region=model.box,
                     core=np.asarray(cs, dtype=np.int64),
-                    statement=_region_statement(claim, len(cs), model.box),
+                    statement=_region_statement(claim, len(cs), model.box)
+                    + _colour_suffix(self.colour, self.voxels,
+                                     region_voxels(labels, isl, model.box),
+                                     self.colour_names, within=claim == "split"),
                     seconds=time.perf_counter() - t0, solver=stats))
                 if claim == "split":
                     self.decided.add(isl)
                 if entry is not None:
                     entry["proven"], entry["kind"] = True, "cp-sat-region"
+                    entry["statement"] = self.proofs[-1].statement
             elif ans.status == "feasible" and not model.need_outside:
                 self.exact[isl] = ans.chosen  # exact model: the island is buildable
             elif ans.status == "unknown" and time.perf_counter() >= self.deadline:

@@ -161,7 +161,9 @@ class SolveResult:
             for c in b["proven"]:
                 where = f", region {c['region']}" if c["region"] else ""
                 lines.append(f"  proven unavoidable: a detached component of "
-                             f"{plural(c['voxels'], 'voxel')} ({c['kind']} argument{where})")
+                             f"{plural(c['voxels'], 'voxel')} ({c['kind']} argument{where})"
+                             + (f": {c['colour_boundary']}" if c.get("colour_boundary")
+                                else ""))
         c = m.get("colour", {})
         if "colors" in c:  # a coloured solve, coloured by legocp.colour.colored
             lines.append(f"  colour: {plural(c['colors'], 'colour')} of palette "
@@ -206,7 +208,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
           labels: np.ndarray | None = None, physics: str | None = "table",
           physics_time: float | None = None, prove_optimal: float | None = None,
           stable: bool = False, stable_time: float | None = None,
-          **window_options) -> SolveResult:
+          colour_names=None, **window_options) -> SolveResult:
     """Solve ``voxels``: warm start, then window re-solving, then metrics.
 
     ``prove_optimal`` (seconds) ends the solve with one CP-SAT model of the whole shape
@@ -239,7 +241,10 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     covers at most one class. Warm starts and window solvers that take a ``labels``
     argument get it; bricks that still cover two classes are split afterwards
     (:func:`legocp.colour.labels.split_mixed_bricks`), counted in
-    ``metrics["colour"]["split_bricks"]``.
+    ``metrics["colour"]["split_bricks"]``. Hidden voxels (-1) take whatever colour the
+    bricks that connect the model need; the prover, when components remain, reasons
+    about coloured layouts, and a component the colour classes force apart names the
+    colour boundary that does it (``colour_names``: a name per class).
 
     ``physics`` (``"table"``, ``"plate"`` or None to skip) runs the static stability
     analysis (:func:`legocp.physics.analyze`) on the result: ``stable``,
@@ -364,7 +369,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     if bounds and not interrupted:
         try:
             add_bounds(voxels, outcome.layout, metrics, prove_time=prove_time,
-                       bound_time=bound_time, seed=seed,
+                       bound_time=bound_time, seed=seed, colour=labels,
+                       colour_names=colour_names,
                        brick_bound=None if background is None else background.result(),
                        certified=whole_stats.get("certified_bricks_bound"),
                        certified_components=whole_stats.get("certified_components_bound"))
@@ -377,7 +383,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
 def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time: float = 10.0,
                bound_time: float = 0.0, seed: int = 0, certified: int | None = None,
                certified_components: int | None = None,
-               brick_bound: dict | None = None) -> dict:
+               brick_bound: dict | None = None, colour: np.ndarray | None = None,
+               colour_names=None) -> dict:
     """Put lower bounds on bricks and components, and the gap, into ``metrics["bounds"]``.
 
     The brick bound is the fast one (no solver) unless ``bound_time`` > 0, which runs the
@@ -393,6 +400,9 @@ def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time:
     components); the larger bound is reported. ``brick_bound`` is the brick bound's
     dict when it was computed already (:class:`legocp.bounds.BackgroundBound`): then
     ``seconds`` counts only the rest, and ``bricks_seconds`` is the bound's own time.
+    ``colour`` (the solve's colour classes) makes the prover reason about coloured
+    layouts; a proven component then names the colour boundary that strands it
+    (``colour_boundary``).
     """
     from .bounds import brick_lower_bound, component_lower_bound
 
@@ -408,10 +418,16 @@ def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time:
     if metrics["components"] > comps and prove_time > 0:
         from .prove import prove
 
-        result = prove(voxels, layout, time_limit=prove_time, seed=seed)
+        result = prove(voxels, layout, time_limit=prove_time, seed=seed, colour=colour,
+                       colour_names=colour_names)
         comps = max(comps, result.component_bound)
         proven = [{"voxels": c["voxels"], "kind": c["kind"], "region": c["region"]}
                   for c in result.components if c["proven"]]
+        if colour is not None:
+            from .colour.classes import statement_boundary
+
+            for entry, c in zip(proven, [c for c in result.components if c["proven"]]):
+                entry["colour_boundary"] = statement_boundary(c.get("statement", ""))
     out = {"bricks": int(bricks), "components": int(comps),
            "gap_percent": round(100.0 * (metrics["bricks"] - bricks) / metrics["bricks"], 2),
            "unavoidable": metrics["components"] > 1 and metrics["components"] == comps,

@@ -268,3 +268,117 @@ def test_texture_stays_8_bit_and_lookup_decodes_the_four_texels():
     ref = ((whole[y0, x0] * (1 - fx) + whole[y0, x1] * fx) * (1 - fy)
            + (whole[y1, x0] * (1 - fx) + whole[y1, x1] * fx) * fy)
     assert np.allclose(_bilinear(img, uv), ref, atol=1e-5)
+
+
+# --- connected in colour; proofs that know colour --------------------------------------
+
+def _column_beside_block(column) -> tuple[np.ndarray, object]:
+    """A blue 3 x 3 x 4 block and a red one-voxel column beside it at ``column``."""
+    v = np.zeros((5, 4, 4), bool)
+    v[0:3, 0:3, :] = True
+    v[column[0], column[1], :] = True
+    rgb = np.zeros(v.shape + (3,), np.uint8)
+    rgb[:] = (30, 90, 168)
+    rgb[3] = (180, 0, 0)
+    return v, coloured_grid(v, rgb, "bricks")
+
+
+@pytest.mark.parametrize("windows", ["none", "heuristic", "greedy", "exact"])
+def test_hidden_voxels_take_the_colour_that_connects(windows):
+    # the column stands against the middle of a face: the block voxels behind it show no
+    # face, so one red brick may cover them and the column's voxel: connected in colour
+    v, shape = _column_beside_block((3, 1))
+    r = solve(v, warm="op", windows=windows, labels=shape.labels, physics=None)
+    assert r.metrics["components"] == 1
+    colors = assign_brick_colors(r.layout, shape.labels)
+    validate_colors(r.layout, shape.labels, colors)
+    from legocp.prove import prove
+
+    assert prove(v, colour=shape.labels, time_limit=10).component_bound == 1
+
+
+def test_colour_forced_split_is_proven_certified_and_named():
+    from legocp.certificate import certificate_document, verify_certificate
+    from legocp.colour.certify import colour_record
+    from legocp.prove import prove
+
+    # the column stands against an edge: the block voxels beside it show a face of their
+    # own, so they are blue, and no brick may join red to blue
+    v, shape = _column_beside_block((3, 0))
+    r = solve(v, warm="op", windows="exact", labels=shape.labels, physics=None,
+              colour_names=shape.palette.names)
+    b = r.metrics["bounds"]
+    assert r.metrics["components"] == 2 and b["components"] == 2 and b["unavoidable"]
+    assert "Red against Blue" in b["proven"][0]["colour_boundary"]
+    assert "Red against Blue" in r.human_summary("m")
+    assert prove(v, time_limit=10).component_bound == 1  # the shape alone connects
+    res = prove(v, colour=shape.labels, colour_names=shape.palette.names, time_limit=10)
+    assert res.component_bound == 2
+    doc = certificate_document(v, res, colour=colour_record(shape))
+    rep = verify_certificate(doc, v, colour=shape.labels)
+    assert rep["valid"] and rep["component_lower_bound"] == 2
+    assert all(p["checks"]["statement"] for p in rep["proofs"])
+    assert "coloured model" in verify_certificate(doc, v)["error"]
+    other = shape.labels.copy()
+    other[3, 0, :] = other[2, 0, 0]  # recoloured: another model
+    assert "sha256" in verify_certificate(doc, v, colour=other)["error"]
+    doc.pop("colour")  # the same proofs without colour do not hold
+    assert not verify_certificate(doc, v)["valid"]
+
+
+def test_lonely_colour_spot_is_an_isolated_voxel():
+    from legocp.certificate import certificate_document, verify_certificate
+    from legocp.colour.certify import colour_record
+    from legocp.prove import prove
+
+    # a red voxel at the end of a blue row, nothing above it: every brick that may cover
+    # it is red, so covers it alone, with nothing above or below
+    v = np.zeros((3, 1, 2), bool)
+    v[:, 0, 0] = True
+    v[0:2, 0, 1] = True
+    rgb = np.zeros(v.shape + (3,), np.uint8)
+    rgb[:] = (30, 90, 168)
+    rgb[2, 0, 0] = (180, 0, 0)
+    shape = coloured_grid(v, rgb, "bricks")
+    res = prove(v, colour=shape.labels, colour_names=shape.palette.names, time_limit=10)
+    assert res.component_bound == 2 and [p.kind for p in res.proofs] == ["isolated-voxel"]
+    assert "(2, 0, 0) Red | (1, 0, 0) Blue" in res.proofs[0].statement
+    rep = verify_certificate(certificate_document(v, res, colour=colour_record(shape)), v,
+                             colour=shape.labels)
+    assert rep["valid"] and rep["proofs"][0]["exhaustive"] == "no-connecting-cover"
+
+
+@settings(max_examples=30, deadline=None)
+@given(labels=st.integers(0, 2**32 - 1), sx=st.sampled_from([1, 2, 3, 4, 6, 8]),
+       sy=st.sampled_from([1, 2, 3, 4, 6, 8]), classes=st.integers(1, 3))
+def test_single_colour_origins_match_a_plain_check(labels, sx, sy, classes):
+    from legocp.colour.classes import SingleColour, single_colour_rect
+
+    rng = np.random.default_rng(labels)
+    lab = rng.integers(-1, classes, size=(9, 7, 2)).astype(np.int32)
+    got = SingleColour(lab).origins(sx, sy)
+    assert got.shape == (max(10 - sx, 0), max(8 - sy, 0), 2)
+    for x, y, z in np.ndindex(got.shape):
+        assert got[x, y, z] == single_colour_rect(lab, x, y, z, sx, sy)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(shape=st.one_of(random_grids(max_side=5, max_height=3),
+                       thin_walls(max_side=5, max_height=3)),
+       seed=st.integers(0, 3), classes=st.integers(2, 3))
+def test_colour_bound_never_exceeds_a_coloured_layout(shape, seed, classes):
+    # soundness: the components the prover proves for coloured layouts are at most what
+    # a coloured solve reaches, and a certificate it writes verifies
+    from legocp.certificate import certificate_document, verify_certificate
+    from legocp.colour.classes import labels_hash
+    from legocp.prove import prove
+
+    index = np.random.default_rng(seed).integers(0, classes, shape.shape).astype(np.int32)
+    labels = colour_labels(shape, index)
+    res = prove(shape, colour=labels, time_limit=10)
+    r = solve(shape, warm="op", windows="exact", labels=labels, seed=seed, physics=None,
+              bounds=False, max_windows=20, window_time=0.2)
+    assert res.component_bound <= r.metrics["components"]
+    if res.unbuildable:
+        doc = certificate_document(shape, res, colour={"classes_sha256": labels_hash(labels)})
+        assert verify_certificate(doc, shape, colour=labels, time_limit=10)["valid"]
