@@ -382,3 +382,65 @@ def test_colour_bound_never_exceeds_a_coloured_layout(shape, seed, classes):
     if res.unbuildable:
         doc = certificate_document(shape, res, colour={"classes_sha256": labels_hash(labels)})
         assert verify_certificate(doc, shape, colour=labels, time_limit=10)["valid"]
+
+
+# --- colour tolerance -------------------------------------------------------------------
+
+def _speckled(seed=0, side=8):
+    """A box whose visible voxels are red with a speckle of a near red."""
+    rng = np.random.default_rng(seed)
+    solid = np.ones((side, side, 3), bool)
+    rgb = np.zeros(solid.shape + (3,), np.uint8)
+    rgb[:] = (200, 0, 0)
+    rgb[rng.random(solid.shape) < 0.2] = (150, 20, 20)  # 6.9 from Red, nearest Red too?
+    rgb[rng.random(solid.shape) < 0.1] = (120, 40, 20)  # Reddish Brown; Red 11.7 away
+    return solid, rgb
+
+
+def test_tolerance_zero_is_todays_colours_and_bounds_each_voxels_error():
+    from legocp.colour.match import delta_e, rgb_to_lab
+
+    solid, rgb = _speckled()
+    base = coloured_grid(solid, rgb, "bricks")
+    assert (coloured_grid(solid, rgb, "bricks", tolerance=0.0).labels == base.labels).all()
+    with pytest.raises(ValueError, match=">= 0"):
+        coloured_grid(solid, rgb, "bricks", tolerance=-1.0)
+    for de in (2.0, 5.0, 15.0):
+        shape = coloured_grid(solid, rgb, "bricks", tolerance=de)
+        vis = shape.visible
+        got = delta_e(rgb_to_lab(rgb[vis]), rgb_to_lab(shape.palette.rgb[shape.labels[vis]]))
+        best = delta_e(rgb_to_lab(rgb[vis]), rgb_to_lab(base.palette.rgb[base.labels[vis]]))
+        assert (got <= best + de + 1e-6).all()  # no voxel's error grows by more than DE
+        info = shape.info["tolerance"]
+        assert info["boundary_after"] <= info["boundary_before"]
+    wide = coloured_grid(solid, rgb, "bricks", tolerance=15.0)
+    assert wide.info["tolerance"]["boundary_after"] == 0  # the speckle is gone
+    assert len(np.unique(wide.labels[wide.visible])) == 1
+
+
+def test_one_voxel_islands_merge_into_their_neighbours_colour():
+    from legocp.colour.tolerance import _layer_neighbours, merge_regions
+
+    vis = np.ones((5, 1, 1), bool)
+    cells = np.argwhere(vis)
+    lab = np.array([0, 0, 1, 0, 2])  # an island of 1 inside 0s, an island of 2 at the end
+    allowed = np.ones((5, 3), bool)
+    allowed[4, 0] = False  # the last voxel may not become 0
+    merges = merge_regions(lab, allowed, _layer_neighbours(vis, cells))
+    assert lab.tolist() == [0, 0, 0, 0, 2] and merges == 1
+
+
+@pytest.mark.parametrize("windows", ["greedy", "exact"])
+def test_coloured_solve_with_tolerance_is_legal_and_saves_bricks(windows):
+    solid, rgb = _speckled(1, side=10)
+    plain = coloured_grid(solid, rgb, "bricks")
+    wide = coloured_grid(solid, rgb, "bricks", tolerance=15.0)
+    opts = dict(warm="op", windows=windows, bounds=False, physics=None, max_windows=30,
+                window_time=0.2)
+    a = solve(solid, labels=plain.labels, **opts)
+    b = solve(solid, labels=wide.labels, **opts)
+    for r, shape in ((a, plain), (b, wide)):
+        validate_layout(solid, r.layout)
+        codes, stats = colour_layout(r.layout, shape)
+        assert r.metrics["colour"]["split_bricks"] == 0
+    assert b.layout.n_bricks < a.layout.n_bricks

@@ -66,9 +66,14 @@ class ColouredShape:
 
 
 def coloured_grid(solid: np.ndarray, rgb: np.ndarray, palette="bricks", *,
-                  dither: bool = False, info: dict | None = None) -> ColouredShape:
+                  dither: bool = False, info: dict | None = None,
+                  tolerance: float = 0.0) -> ColouredShape:
     """Match the visible voxels' colours of ``solid`` to ``palette`` (name, file or
-    :class:`Palette`)."""
+    :class:`Palette`).
+
+    ``tolerance`` (CIEDE2000, ``--colour-tolerance``) lets each visible voxel take any
+    palette colour that close to its own, chosen to leave the fewest colour boundaries in
+    each layer (:func:`legocp.colour.tolerance.choose_colours`); 0 keeps the matches."""
     solid = np.asarray(solid, dtype=bool)
     pal = load_palette(palette)
     visible = visible_voxels(solid)
@@ -76,8 +81,19 @@ def coloured_grid(solid: np.ndarray, rgb: np.ndarray, palette="bricks", *,
     idx, de = match_colors(np.asarray(rgb)[visible], pal, dither=dither, cells=cells)
     index = np.full(solid.shape, -1, dtype=np.int32)
     index[visible] = idx
+    chosen = None
+    if tolerance < 0:
+        raise ValueError(f"a colour tolerance is a CIEDE2000 difference >= 0, not "
+                         f"{tolerance:g}")
+    if tolerance > 0:
+        from .tolerance import choose_colours
+
+        index, chosen = choose_colours(solid, rgb, pal, index, tolerance, visible=visible)
+        idx = index[visible]
     labels = colour_labels(solid, index, visible=visible)
     info = dict(info or {})
+    if chosen is not None:
+        info["tolerance"] = chosen
     info.update(palette=pal.name, dither=bool(dither), visible_voxels=int(visible.sum()),
                 match_delta_e_mean=float(de.mean()) if len(de) else 0.0,
                 colors_used=int(len(np.unique(idx))))
@@ -102,7 +118,7 @@ def height_bands(solid: np.ndarray, colours=((180, 0, 0), (250, 200, 10), (30, 9
 
 def coloured_input(path, *, palette="bricks", dither: bool = False, up: str | None = None,
                    volume: float = 0.7, orient: bool = True, allow_open: bool = False,
-                   progress=None) -> ColouredShape:
+                   progress=None, tolerance: float = 0.0) -> ColouredShape:
     """Read a coloured mesh (voxelized at ``volume`` litres) or coloured grid file.
 
     Raises
@@ -119,7 +135,8 @@ def coloured_input(path, *, palette="bricks", dither: bool = False, up: str | No
         from .grid import load_colored_voxels
 
         solid, rgb = load_colored_voxels(path)
-        return coloured_grid(solid, rgb, pal, dither=dither, info={"input": "grid"})
+        return coloured_grid(solid, rgb, pal, dither=dither, info={"input": "grid"},
+                             tolerance=tolerance)
     if suffix in (".npy", ".binvox"):
         from ..voxels import VoxelError
 
@@ -131,7 +148,7 @@ def coloured_input(path, *, palette="bricks", dither: bool = False, up: str | No
     vox, rgb, info = mesh_colors(path, volume * LITRE, orient=orient, up=up or "z",
                                  allow_open=allow_open, progress=progress)
     shape = coloured_grid(vox.solid, rgb, pal, dither=dither,
-                          info={"input": "mesh", **info})
+                          info={"input": "mesh", **info}, tolerance=tolerance)
     shape.voxelization = vox
     return shape
 
