@@ -77,3 +77,75 @@ def test_cli_coloured_solve_export_render_instructions(tmp_path):
     assert main(["solve", str(vox), "--palette", "nope", "--quiet"]) == 2
     assert main(["solve", str(vox), "--interior-color", "9999", "--quiet",
                  "--windows", "none", "--no-bounds"]) == 2
+
+
+def _column_vox(tmp_path, column) -> str:
+    """A blue 3 x 3 x 4 block and a red column beside it (see tests/test_colour.py)."""
+    from legocp.colour.grid import write_vox
+
+    v = np.zeros((5, 4, 4), bool)
+    v[0:3, 0:3, :] = True
+    v[column[0], column[1], :] = True
+    rgb = np.zeros(v.shape + (3,), np.uint8)
+    rgb[:] = (30, 90, 168)
+    rgb[3] = (180, 0, 0)
+    path = tmp_path / f"c{column[1]}.vox"
+    write_vox(path, v, rgb)
+    return str(path)
+
+
+def test_cli_colour_forced_split_exits_4_with_a_certificate_verify_checks(tmp_path, capsys):
+    import json
+
+    from legocp.cli import main
+
+    edge = _column_vox(tmp_path, (3, 0))  # colour forces the red column apart
+    assert main(["solve", edge, "--quiet", "--json", "--no-physics"]) == 4
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["components"] == 2 and line["components_bound"] == 2
+    cert = tmp_path / "edge.cert.json"
+    assert main(["prove", edge, "--out", str(cert), "--quiet"]) == 4
+    doc = json.loads(cert.read_text())
+    assert doc["colour"]["palette"] == "bricks"
+    assert "Red against Blue" in doc["proofs"][0]["statement"]
+    assert main(["verify", str(cert)]) == 0
+    # grey, the same shape connects: no certificate, a connected layout
+    assert main(["prove", edge, "--no-colors", "--out", str(tmp_path / "g.json"),
+                 "--quiet"]) == 0
+    face = _column_vox(tmp_path, (3, 1))  # hidden voxels bridge the two colours
+    assert main(["solve", face, "--quiet", "--no-physics"]) == 0
+
+
+def test_cli_colours_by_default_no_colors_makes_grey_and_tolerance(tmp_path, capsys):
+    import json
+
+    import trimesh
+
+    from legocp.cli import main
+    from legocp.layout import read_layout
+
+    box = trimesh.creation.box(extents=(32.0, 16.0, 19.2))
+    box.apply_translation(-box.bounds[0])
+    colours = np.where(box.vertices[:, 0:1] < 16.0, [[200, 0, 0, 255]], [[20, 60, 170, 255]])
+    ply = tmp_path / "box.ply"
+    trimesh.Trimesh(box.vertices, box.faces, vertex_colors=colours.astype(np.uint8),
+                    process=False).export(ply)
+    stl = tmp_path / "box.stl"
+    box.export(stl)
+    volume = str(32.0 * 16 * 19.2 / 1e6)
+    common = ["--volume", volume, "--windows", "none", "--no-bounds", "--quiet",
+              "--no-physics"]
+    for path, extra, coloured in ((ply, [], True), (ply, ["--no-colors"], False),
+                                  (stl, [], False)):
+        out = tmp_path / "lay.json"
+        assert main(["solve", str(path), "--out", str(out), *common, *extra]) in (0, 3)
+        assert ("colors" in read_layout(out)[1]) == coloured, (path, extra)
+    assert main(["solve", str(stl), "--colors", *common]) == 2  # no colour to use
+    capsys.readouterr()
+    assert main(["solve", str(ply), "--json", "--colour-tolerance", "5", *common]) in (0, 3)
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["colour"]["tolerance"]["tolerance"] == 5.0
+    for bad in (["--colour-tolerance", "-1"], ["--colors", "--no-colors"]):
+        with pytest.raises(SystemExit) as err:  # argparse: a usage line, exit 2
+            main(["solve", str(ply), *bad, *common])
+        assert err.value.code == 2

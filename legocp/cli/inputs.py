@@ -48,6 +48,47 @@ def load_input_source(path: str | None, up: str | None, volume: float = 0.7):
     return src, voxels, record
 
 
+def wants_colour(args) -> bool:
+    """Is this a coloured run? ``--colors``: yes; ``--no-colors``: no; else when the
+    input carries colour (:func:`legocp.colour.detect.carries_colour`), except under
+    ``--hollow``, which builds one colour unless ``--colors`` asks."""
+    if getattr(args, "colors", False):
+        return True
+    if getattr(args, "no_colors", False) or getattr(args, "hollow", None) is not None:
+        return False
+    from ..colour.detect import carries_colour
+
+    return carries_colour(args.input) if args.input else False
+
+
+def load_coloured_input(args):
+    """``(path, voxels, source record, ColouredShape)`` of a coloured input (with the
+    run's ``--palette``, ``--dither`` and ``--colour-tolerance``)."""
+    from ..colour.colored import coloured_input
+    from ..colour.palette import PaletteError
+    from ..mesh import PITCH, MeshError
+    from ..source import MESH_KIND, source_record
+    from ..voxels import VoxelError
+
+    src = Path(args.input) if args.input else default_model()
+    progress = Progress("voxelize")
+    try:
+        shape = coloured_input(src, palette=args.palette, dither=args.dither, up=args.up,
+                               volume=args.volume, progress=progress,
+                               tolerance=getattr(args, "colour_tolerance", 0.0))
+    except (VoxelError, MeshError, PaletteError) as exc:
+        raise UserError(str(exc)) from None
+    finally:
+        progress.done()
+    if shape.voxelization is not None:
+        record = source_record(src, shape.solid, kind=MESH_KIND, up=args.up or "z",
+                               volume=args.volume, orient=True,
+                               angle=shape.voxelization.angle, pitch=PITCH)
+    else:
+        record = source_record(src, shape.solid, up=args.up)
+    return src, shape.solid, record, shape
+
+
 def load_checked_layout(args):
     """The layout of ``args.layout``, checked against ``args.voxels`` (or its source)."""
     from ..export import ExportInputError, load_checked_layout as load_checked

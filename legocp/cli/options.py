@@ -130,22 +130,32 @@ def add_physics_options(p: argparse.ArgumentParser) -> None:
                         "budgets, so the verdict does not depend on the machine's load)")
 
 
-def add_colour_options(p: argparse.ArgumentParser) -> None:
+def add_colour_options(p: argparse.ArgumentParser, interior: bool = True) -> None:
     g = p.add_argument_group("colour (legocp.colour)")
-    g.add_argument("--colors", action="store_true",
-                   help="build in the input's colours: a textured or vertex-coloured mesh "
-                        "(.obj+.mtl+image, .glb, .ply), a coloured .npz (voxels + rgb) or a "
-                        "MagicaVoxel .vox (always coloured); visible voxels keep their "
-                        "nearest palette colour (CIEDE2000), each brick has one colour")
+    which = g.add_mutually_exclusive_group()
+    which.add_argument("--colors", action="store_true",
+                       help="build in the input's colours, and fail if it has none. Inputs "
+                            "that carry colour are coloured by default: a textured or "
+                            "vertex-coloured mesh (.obj+.mtl+image, .glb, .ply), a coloured "
+                            ".npz (voxels + rgb) or a MagicaVoxel .vox; visible voxels keep "
+                            "their nearest palette colour (CIEDE2000), each brick has one "
+                            "colour")
+    which.add_argument("--no-colors", action="store_true",
+                       help="ignore the input's colours: one grey model")
     g.add_argument("--palette", default="bricks", metavar="NAME|FILE",
                    help="LEGO colours to match: bricks (default: 12 colours all 11 bricks "
                         "are made in), current (44 solid colours in production), grey, or "
                         "an LDConfig.ldr / CSV file (ldraw,name,rgb)")
     g.add_argument("--dither", action="store_true",
                    help="ordered dithering between the two nearest palette colours")
-    g.add_argument("--interior-color", type=color_type, default=None, metavar="N",
-                   help="LDraw colour of bricks that show no face (default: the colour "
-                        "most bricks have)")
+    g.add_argument("--colour-tolerance", type=nonnegative_float, default=0.0, metavar="DE",
+                   help="let a visible voxel take any palette colour at most DE (CIEDE2000) "
+                        "worse than its nearest, chosen to save bricks (default: 0, the "
+                        "nearest colour)")
+    if interior:
+        g.add_argument("--interior-color", type=color_type, default=None, metavar="N",
+                       help="LDraw colour of bricks that show no face (default: the colour "
+                            "most bricks have)")
 
 
 def add_mesh_options(p: argparse.ArgumentParser) -> None:

@@ -9,8 +9,9 @@ import time
 from ..text import plural
 from .common import (EXIT_DISCONNECTED, EXIT_OK, EXIT_UNBUILDABLE, Progress, UserError,
                      check_outputs)
-from .inputs import load_input_source
-from .options import add_json, add_quiet, add_seed, add_up, add_volume, positive_float
+from .inputs import load_coloured_input, load_input_source, wants_colour
+from .options import (add_colour_options, add_json, add_quiet, add_seed, add_up, add_volume,
+                      positive_float)
 
 
 def add(p: argparse.ArgumentParser) -> None:
@@ -30,6 +31,7 @@ def add(p: argparse.ArgumentParser) -> None:
     add_volume(p, "litres, for a mesh input (default: 0.7)")
     add_json(p)
     add_quiet(p)
+    add_colour_options(p, interior=False)
 
 
 def run(args) -> int:
@@ -43,7 +45,13 @@ def run(args) -> int:
 
     t0 = time.monotonic()
     check_outputs((args.out, "--out"), (args.layout_out, "--layout-out"))
-    src, voxels, record = load_input_source(args.input, args.up, args.volume)
+    shape = None  # a coloured input: the proofs are about coloured layouts
+    if wants_colour(args):
+        src, voxels, record, shape = load_coloured_input(args)
+    else:
+        src, voxels, record = load_input_source(args.input, args.up, args.volume)
+    colour = {} if shape is None else {"colour": shape.labels,
+                                       "colour_names": shape.palette.names}
     layout = None
     if args.layout:
         try:
@@ -66,7 +74,7 @@ def run(args) -> int:
     progress = Progress("prove", enabled=False if args.quiet else None)
     try:
         res = prove(voxels, layout=layout, regions=regions, time_limit=args.time_limit,
-                    seed=args.seed, progress=progress)
+                    seed=args.seed, progress=progress, **colour)
     finally:
         progress.done()
     kinds = sorted({p.kind for p in res.proofs})
@@ -76,8 +84,14 @@ def run(args) -> int:
     if res.unbuildable:
         # paths relative to the certificate's folder, where 'legocp verify' looks
         rel = os.path.relpath(os.path.abspath(src), os.path.dirname(os.path.abspath(args.out)))
+        colour_rec = None
+        if shape is not None:
+            from ..colour.certify import colour_record
+
+            colour_rec = colour_record(shape)
         write_certificate(args.out, certificate_document(voxels, res, path=rel,
-                                                         source={**record, "path": rel}))
+                                                         source={**record, "path": rel},
+                                                         colour=colour_rec))
         summary.update(result="unbuildable", certificate=args.out)
         if args.json:
             print(json.dumps(summary, separators=(",", ":")))
@@ -97,17 +111,27 @@ def run(args) -> int:
                             enabled=False if args.quiet else None)
         try:
             r = solve(voxels, warm="op", windows=windows, seed=args.seed, time_limit=left,
-                      progress=progress)
+                      progress=progress,
+                      labels=None if shape is None else shape.labels)
         finally:
             progress.done()
         if r.metrics["components"] == 1:
             found = r.layout
+    codes = None
     if found is not None:
         validate_layout(voxels, found)
+        if shape is not None:  # coloured: only a layout that keeps the colours counts
+            from ..colour import ColourError
+            from ..colour.colored import colour_layout
+
+            try:
+                codes = colour_layout(found, shape)[0]
+            except ColourError:
+                found = None
     if found is not None and components(found)[0] == 1:
         if args.layout_out:
             write_layout(args.layout_out, found, source=record,
-                         solver={"name": "legocp prove"})
+                         solver={"name": "legocp prove"}, colors=codes)
         summary.update(result="connected", bricks=found.n_bricks)
         if args.json:
             print(json.dumps(summary, separators=(",", ":")))

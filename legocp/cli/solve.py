@@ -5,12 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 from .common import (EXIT_DISCONNECTED, EXIT_INTERRUPTED, EXIT_OK, EXIT_UNBUILDABLE,
                      EXIT_UNSTABLE,
                      Progress, UserError, check_outputs)
-from .inputs import default_model, load_input_source
+from .inputs import load_coloured_input, load_input_source, wants_colour
 from .options import (LDRAW_PATH, PNG_PATH, add_colour_options, add_json,
                       add_physics_options, add_quiet, add_seed, add_up, add_volume,
                       int_at_least, nonnegative_float, positive_float)
@@ -128,32 +127,6 @@ def add(p: argparse.ArgumentParser) -> None:
     add_colour_options(p)
 
 
-def _load_coloured_input(args):
-    """``(path, voxels, source record, ColouredShape)`` of a coloured input."""
-    from ..colour.colored import coloured_input
-    from ..colour.palette import PaletteError
-    from ..mesh import PITCH, MeshError
-    from ..source import MESH_KIND, source_record
-    from ..voxels import VoxelError
-
-    src = Path(args.input) if args.input else default_model()
-    progress = Progress("voxelize")
-    try:
-        shape = coloured_input(src, palette=args.palette, dither=args.dither, up=args.up,
-                               volume=args.volume, progress=progress)
-    except (VoxelError, MeshError, PaletteError) as exc:
-        raise UserError(str(exc)) from None
-    finally:
-        progress.done()
-    if shape.voxelization is not None:
-        record = source_record(src, shape.solid, kind=MESH_KIND, up=args.up or "z",
-                               volume=args.volume, orient=True,
-                               angle=shape.voxelization.angle, pitch=PITCH)
-    else:
-        record = source_record(src, shape.solid, up=args.up)
-    return src, shape.solid, record, shape
-
-
 def _check_size(voxels, args) -> None:
     """Refuse (UserError) a grid whose estimated memory is above what the machine can
     spare unless --force; above legocp.limits.WARN_VOXELS print the estimate first."""
@@ -179,8 +152,9 @@ def _check_size(voxels, args) -> None:
 def _hollow_solver(args):
     """A stand-in for :func:`legocp.solve.solve` that solves the hollow model of
     ``--hollow K`` (:func:`legocp.hollow.solve_hollow`) with the solve's options."""
-    if getattr(args, "colors", False) or str(args.input or "").lower().endswith(".vox"):
-        raise UserError("--hollow does not take coloured input (--colors, .vox) yet")
+    if getattr(args, "colors", False):
+        raise UserError("--hollow does not take coloured input (--colors) yet; without "
+                        "--colors a coloured input is built in one colour")
     if args.warm != "op" or getattr(args, "prove_optimal", None) is not None:
         raise UserError("--hollow starts from OP (--hollow-warm); it takes neither --warm "
                         f"{args.warm} nor --prove-optimal")
@@ -207,9 +181,9 @@ def run(args) -> int:
     from ..voxels import VoxelError, load_voxels
 
     check_outputs((args.out, "--out"), (args.ldraw, "--ldraw"), (args.render, "--render"))
-    shape = None  # the coloured shape, with --colors or a .vox input
-    if args.colors or str(args.input or "").lower().endswith(".vox"):
-        src, voxels, record, shape = _load_coloured_input(args)
+    shape = None  # the coloured shape: an input that carries colour, or --colors
+    if wants_colour(args):
+        src, voxels, record, shape = load_coloured_input(args)
     else:
         src, voxels, record = load_input_source(args.input, args.up, args.volume)
     shell = None
@@ -238,6 +212,7 @@ def run(args) -> int:
                        bounds=args.bounds, prove_time=args.prove_time,
                        bound_time=args.bound_time,
                        labels=None if shape is None else shape.labels,
+                       colour_names=None if shape is None else shape.palette.names,
                        physics=args.support if args.physics else None,
                        physics_time=args.physics_time, prove_optimal=args.prove_optimal,
                        **stable_options)
@@ -263,6 +238,8 @@ def run(args) -> int:
         except PaletteError as exc:
             raise UserError(f"--interior-color: {exc}") from None
         result.metrics.setdefault("colour", {}).update(colour_stats)
+        if "tolerance" in shape.info:  # --colour-tolerance: what the colour choice did
+            result.metrics["colour"]["tolerance"] = shape.info["tolerance"]
     summary = {"input": str(src), **result.summary()}
     if args.out:
         from ..outputs import OutputError

@@ -38,8 +38,17 @@ def run(args) -> int:
             src, voxels = certificate_voxels(doc, args.certificate, up=args.up)
         except CertificateError as exc:
             raise UserError(str(exc)) from None
+    colour = {}
+    if doc.get("colour") is not None:  # a coloured model: its colour classes, re-made
+        from ..colour.certify import recorded_colour
+
+        try:
+            labels, names = recorded_colour(doc, src, up=args.up)
+        except CertificateError as exc:
+            raise UserError(str(exc)) from None
+        colour = {"colour": labels, "colour_names": names}
     rep = verify_certificate(doc, voxels, time_limit=args.time_limit,
-                             exhaustive=not args.no_exhaustive)
+                             exhaustive=not args.no_exhaustive, **colour)
     if args.json:
         print(json.dumps(rep, separators=(",", ":")))
     else:
