@@ -444,3 +444,38 @@ def test_coloured_solve_with_tolerance_is_legal_and_saves_bricks(windows):
         codes, stats = colour_layout(r.layout, shape)
         assert r.metrics["colour"]["split_bricks"] == 0
     assert b.layout.n_bricks < a.layout.n_bricks
+
+
+# --- the colour science, against colour-science -------------------------------------------
+
+def test_cie_matches_colour_science_on_random_colours_greys_and_hue_wraps():
+    colour = pytest.importorskip("colour")
+    from legocp.colour.cie import ciede2000, linear_to_srgb, srgb_to_lab, srgb_to_linear
+
+    rng = np.random.default_rng(0)
+    rgb = rng.integers(0, 256, (4000, 3)).astype(np.uint8)
+    rgb[:40] = np.repeat(rng.integers(0, 256, (40, 1)), 3, axis=1)  # greys: a = b = 0
+    ref = colour.XYZ_to_Lab(colour.sRGB_to_XYZ(rgb / 255.0))
+    assert np.abs(srgb_to_lab(rgb) - ref).max() < 1e-9
+    lab1, lab2 = ref[:2000], ref[2000:]
+    near = lab1 + rng.normal(0, 2, lab1.shape)  # small differences, hues across 0/360
+    grey = lab1 * np.array([1, 0, 0])
+    for a, b in ((lab1, lab2), (lab1, near), (grey, near), (grey, grey[::-1])):
+        assert np.abs(ciede2000(a, b) - colour.delta_E(a, b, method="CIE 2000")).max() < 1e-9
+    v = rng.random(1000)
+    assert np.abs(srgb_to_linear(v) - colour.cctf_decoding(v, function="sRGB")).max() < 1e-12
+    assert np.abs(linear_to_srgb(v) - colour.cctf_encoding(v, function="sRGB")).max() < 1e-12
+
+
+def test_ciede2000_of_sharma_wu_dalal_test_pairs():
+    # pairs 1, 7, 13, 17 and 25 of Sharma, Wu and Dalal (2005), Table 1
+    from legocp.colour.cie import ciede2000
+
+    pairs = [((50.0, 2.6772, -79.7751), (50.0, 0.0, -82.7485), 2.0425),
+             ((50.0, 0.0, 0.0), (50.0, -1.0, 2.0), 2.3669),
+             ((50.0, 2.49, -0.001), (50.0, -2.49, 0.0011), 7.2195),
+             ((50.0, 2.5, 0.0), (73.0, 25.0, -18.0), 27.1492),
+             ((60.2574, -34.0099, 36.2677), (60.4626, -34.1751, 39.4387), 1.2644)]
+    for a, b, de in pairs:
+        assert abs(float(ciede2000(a, b)) - de) < 5e-5
+        assert abs(float(ciede2000(b, a)) - de) < 5e-5

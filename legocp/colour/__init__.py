@@ -2,7 +2,7 @@
 
 * :mod:`legocp.colour.palette`: LDraw colour codes with RGB, BrickLink and Rebrickable
   numbers; named palettes and palette files (``--palette FILE|NAME``).
-* :mod:`legocp.colour.match`: nearest palette colour by CIEDE2000 (``colour-science``),
+* :mod:`legocp.colour.match`: nearest palette colour by CIEDE2000 (:mod:`legocp.colour.cie`),
   optional ordered dithering.
 * :mod:`legocp.colour.sample`: colours of a textured or vertex-coloured mesh's voxels.
 * :mod:`legocp.colour.grid`: coloured voxel files (``.npz`` with ``rgb``, MagicaVoxel ``.vox``).

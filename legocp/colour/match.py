@@ -1,8 +1,9 @@
 """Perceptual colour matching: sampled colours to the nearest palette colour by CIEDE2000.
 
-Colours are compared in CIE L*a*b* (D65) with the CIEDE2000 difference, both computed by
-``colour-science`` (``colour.sRGB_to_XYZ``, ``colour.XYZ_to_Lab``,
-``colour.delta_E(method="CIE 2000")``) rather than by formulas written here. A difference
+Colours are compared in CIE L*a*b* (D65) with the CIEDE2000 difference
+(:mod:`legocp.colour.cie`: the published definitions in numpy, checked against
+``colour-science`` in the tests; importing that library cost a coloured solve 1 s). A
+difference
 of about 1 is just noticeable side by side; 2-10 is clearly visible; above 20 is another
 colour.
 
@@ -34,6 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .cie import ciede2000, srgb_to_lab
 from .palette import Palette
 
 __all__ = ["rgb_to_lab", "delta_e", "match_colors", "bayer_threshold"]
@@ -48,16 +50,12 @@ def _as_unit_rgb(rgb) -> np.ndarray:
 
 def rgb_to_lab(rgb) -> np.ndarray:
     """CIE L*a*b* (D65) of sRGB colours: ``(..., 3)`` uint8 (0-255) or float (0-1)."""
-    import colour
-
-    return colour.XYZ_to_Lab(colour.sRGB_to_XYZ(_as_unit_rgb(rgb)))
+    return srgb_to_lab(_as_unit_rgb(rgb))
 
 
 def delta_e(lab1, lab2) -> np.ndarray:
     """CIEDE2000 difference of broadcastable ``(..., 3)`` Lab arrays."""
-    import colour
-
-    return np.asarray(colour.delta_E(lab1, lab2, method="CIE 2000"), dtype=np.float64)
+    return np.asarray(ciede2000(lab1, lab2), dtype=np.float64)
 
 
 def bayer_threshold(cells) -> np.ndarray:

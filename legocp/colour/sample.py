@@ -71,16 +71,16 @@ class ColoredMesh:
 
 
 def _to_linear(srgb: np.ndarray) -> np.ndarray:
-    import colour
+    from .cie import srgb_to_linear
 
-    return np.asarray(colour.cctf_decoding(np.clip(srgb, 0, 1), function="sRGB"),
+    return np.asarray(srgb_to_linear(np.clip(np.asarray(srgb, np.float64), 0, 1)),
                       dtype=np.float32)
 
 
 def _to_srgb8(linear: np.ndarray) -> np.ndarray:
-    import colour
+    from .cie import linear_to_srgb
 
-    s = np.asarray(colour.cctf_encoding(np.clip(linear, 0, 1), function="sRGB"))
+    s = np.asarray(linear_to_srgb(np.clip(np.asarray(linear, np.float64), 0, 1)))
     return np.clip(np.rint(s * 255), 0, 255).astype(np.uint8)
 
 
