@@ -4,11 +4,13 @@ Usage::
 
     python experiments/bench_colour.py [--data DIR] [--out experiments/reports/colour]
         [--resolutions low,medium,high] [--bob-volumes 0.7,7,70] [--time-limit S]
+        [--tolerances 0,2,5,10] [--shapes NAME:RECIPE,...] [--bob OBJ]
 
 Cases
 -----
-* ``bob`` (CC0, ``../shared/data/meshes_textured/bob``): the textured OBJ voxelized at each
-  of ``--bob-volumes`` litres, its voxels coloured by sampling the texture
+* ``bob`` (CC0, ``meshes_textured/bob`` beside the BRICKS folder, or ``--bob``): the
+  textured OBJ voxelized at each of ``--bob-volumes`` litres, its voxels coloured by
+  sampling the texture
   (:func:`legocp.colour.sample.mesh_colors`), palette ``current``.
 * ``bunny_alessia`` coloured by **height bands**: four equal bands by z, from the bottom
   red (180, 0, 0), yellow (250, 200, 10), blue (30, 90, 168), white (244, 244, 244)
@@ -23,13 +25,18 @@ Cases
   reddish brown (95, 49, 9): 4 x 4 x 3 blocks, palette ``bricks``.
 
 For each case the same solver (OP warm start, exact LNS windows, seed 0, the default time
-budget unless ``--time-limit``) runs twice on the same voxels: without colour and with the
-colour labels (visible voxels keep their matched colour). Reported: voxels, bricks
-uncoloured and coloured (and the increase), components of both, colours used, CIEDE2000 of
-the visible faces against the sampled colours (mean and 95th percentile: the palette's
-matching error, since the layout keeps every visible voxel's matched colour), solve
-seconds of both (in-process wall clock). Writes ``results.csv``, ``results.md`` and, for
-bob, ``bob_<volume>.png``: the textured mesh (matplotlib) next to the coloured bricks.
+budget unless ``--time-limit``) runs on the same voxels without colour, then with the
+colour labels at each colour tolerance of ``--tolerances`` (CIEDE2000, default
+0,2,5,10; :mod:`legocp.colour.tolerance`: 0 keeps every visible voxel's matched colour).
+Reported per tolerance: voxels, bricks uncoloured and coloured (and the increase),
+components of both, colours used, CIEDE2000 of the visible faces against the sampled
+colours (mean and 95th percentile), solve seconds of both (in-process wall clock), the
+visible voxels recoloured, and, when the coloured layout has more components than the
+uncoloured one, the prover's components bound on the colour classes and whether its
+certificate verifies (``certified``). Writes ``results.csv``, ``results.md``,
+``pareto.png`` (bricks against colour error, one curve per case) and, for bob,
+``bob_<volume>.png``: the textured mesh (matplotlib) next to the coloured bricks at the
+smallest and the middle tolerance.
 """
 
 from __future__ import annotations
@@ -52,12 +59,13 @@ from legocp.layout import validate_layout  # noqa: E402
 from legocp.render import render_model  # noqa: E402
 from legocp.solve import solve  # noqa: E402
 
-BOB = Path(__file__).resolve().parents[2] / "shared" / "data" / "meshes_textured" / "bob" \
-    / "bob_tri.obj"
+#: bob's textured OBJ relative to the folder that holds the BRICKS folder (``--data``).
+BOB = Path("meshes_textured") / "bob" / "bob_tri.obj"
 BLOCK_COLOURS = np.array([(0, 133, 43), (176, 160, 111), (95, 49, 9)], np.uint8)
-COLUMNS = ("case", "recipe", "resolution", "voxels", "bricks_plain", "bricks_colour",
-           "increase_percent", "components_plain", "components_colour", "colours",
-           "delta_e_mean", "delta_e_p95", "seconds_plain", "seconds_colour", "split_bricks")
+COLUMNS = ("case", "recipe", "resolution", "tolerance", "voxels", "bricks_plain",
+           "bricks_colour", "increase_percent", "components_plain", "components_colour",
+           "components_bound", "certified", "colours", "delta_e_mean", "delta_e_p95",
+           "seconds_plain", "seconds_colour", "recoloured", "split_bricks")
 
 
 def diagonal_bands(solid: np.ndarray) -> np.ndarray:
@@ -78,29 +86,69 @@ def block_pattern(solid: np.ndarray) -> np.ndarray:
     return rgb
 
 
-def run_case(name, recipe, resolution, shape, time_limit) -> dict:
+def plain_solve(solid, time_limit):
+    """The uncoloured solve of a case: ``(result, seconds)``."""
+    t = time.perf_counter()
+    plain = solve(solid, warm="op", windows="exact", seed=0, bounds=False,
+                  time_limit=time_limit, physics=None)
+    return plain, time.perf_counter() - t
+
+
+def run_case(name, recipe, resolution, shape, time_limit, plain, t_plain,
+             tolerance=0.0) -> tuple[dict, object, np.ndarray]:
     solid = shape.solid
-    opts = dict(warm="op", windows="exact", seed=0, bounds=False, time_limit=time_limit)
     t = time.perf_counter()
-    plain = solve(solid, **opts)
-    t_plain = time.perf_counter() - t
-    t = time.perf_counter()
-    col = solve(solid, labels=shape.labels, **opts)
+    col = solve(solid, labels=shape.labels, warm="op", windows="exact", seed=0,
+                bounds=False, time_limit=time_limit, physics=None)
     codes, stats = colour_layout(col.layout, shape)
     t_col = time.perf_counter() - t
     validate_layout(solid, col.layout)
+    comps = col.metrics["components"]
+    bound, certified = "", ""
+    if comps > plain.metrics["components"]:  # did colour force it? ask the prover
+        bound, certified = certify(shape)
     row = {"case": name, "recipe": recipe, "resolution": resolution,
-           "voxels": int(solid.sum()), "bricks_plain": plain.layout.n_bricks,
-           "bricks_colour": col.layout.n_bricks,
+           "tolerance": tolerance, "voxels": int(solid.sum()),
+           "bricks_plain": plain.layout.n_bricks, "bricks_colour": col.layout.n_bricks,
            "increase_percent": round(100 * (col.layout.n_bricks / plain.layout.n_bricks - 1),
                                      1),
-           "components_plain": plain.metrics["components"],
-           "components_colour": col.metrics["components"], "colours": stats["colors"],
+           "components_plain": plain.metrics["components"], "components_colour": comps,
+           "components_bound": bound, "certified": certified, "colours": stats["colors"],
            "delta_e_mean": round(stats["delta_e_mean"], 2),
            "delta_e_p95": round(stats["delta_e_p95"], 2),
            "seconds_plain": round(t_plain, 2), "seconds_colour": round(t_col, 2),
+           "recoloured": shape.info.get("tolerance", {}).get("recoloured", 0),
            "split_bricks": col.metrics["colour"]["split_bricks"]}
     return row, col.layout, codes
+
+
+def certify(shape, time_limit: float = 60.0) -> tuple[int, bool]:
+    """The prover's components bound on the colour classes, and whether the certificate
+    it makes verifies (:func:`legocp.certificate.verify_certificate`)."""
+    import json
+
+    from legocp.certificate import certificate_document, verify_certificate
+    from legocp.colour.certify import colour_record
+    from legocp.prove import prove
+
+    res = prove(shape.solid, colour=shape.labels, colour_names=shape.palette.names,
+                time_limit=time_limit)
+    if not res.unbuildable:
+        return res.component_bound, False
+    doc = json.loads(json.dumps(certificate_document(shape.solid, res,
+                                                     colour=colour_record(shape))))
+    rep = verify_certificate(doc, shape.solid, colour=shape.labels,
+                             colour_names=shape.palette.names)
+    return res.component_bound, bool(rep["valid"])
+
+
+def with_tolerance(shape, tolerance):
+    """The same coloured shape with its colours chosen under ``tolerance``."""
+    if tolerance <= 0:
+        return shape
+    out = coloured_grid(shape.solid, shape.rgb, shape.palette, tolerance=tolerance)
+    out.voxelization = shape.voxelization
+    return out
 
 
 def mesh_picture(path: Path, ax) -> None:
@@ -128,22 +176,59 @@ def mesh_picture(path: Path, ax) -> None:
     ax.set_axis_off()
 
 
-def side_by_side(path: Path, layout, codes, palette, out: Path, azimuth: float) -> None:
+def side_by_side(path: Path, views, palette, out: Path, azimuth: float) -> None:
+    """The textured mesh next to the coloured bricks of each ``(title, layout, codes)``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    bricks = render_model(layout, size=(600, 500), caption=False,
-                          brick_rgb=palette.rgb_of(codes), azimuth=azimuth, elevation=25)
-    fig = plt.figure(figsize=(12, 5), dpi=100)
-    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    fig = plt.figure(figsize=(6 * (1 + len(views)), 5), dpi=100)
+    ax = fig.add_subplot(1, 1 + len(views), 1, projection="3d")
     mesh_picture(path, ax)
     ax.set_title("textured mesh")
-    ax2 = fig.add_subplot(1, 2, 2)
-    ax2.imshow(bricks)
-    ax2.set_axis_off()
-    ax2.set_title(f"{layout.n_bricks} bricks, {len(np.unique(codes))} colours")
+    for i, (title, layout, codes) in enumerate(views):
+        bricks = render_model(layout, size=(600, 500), caption=False,
+                              brick_rgb=palette.rgb_of(codes), azimuth=azimuth,
+                              elevation=25)
+        ax2 = fig.add_subplot(1, 1 + len(views), 2 + i)
+        ax2.imshow(bricks)
+        ax2.set_axis_off()
+        ax2.set_title(f"{title}: {layout.n_bricks} bricks, {len(np.unique(codes))} colours")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+
+
+def pareto_plot(rows, out: Path) -> None:
+    """Bricks over the uncoloured layout against the mean CIEDE2000, a curve per case,
+    each point labelled by its tolerance."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), dpi=100)
+    cases = {}
+    for r in rows:
+        cases.setdefault((r["case"], r["recipe"], r["resolution"]), []).append(r)
+    for (case, recipe, res), rs in cases.items():
+        bob = case == "bob"
+        ax = axes[0] if bob else axes[1]
+        rs = sorted(rs, key=lambda r: r["tolerance"])
+        x = [r["increase_percent"] for r in rs]
+        y = [r["delta_e_mean"] for r in rs]
+        line, = ax.plot(x, y, "o-", label=f"{case} {res}" if bob else f"{case} {recipe} {res}")
+        for r, xi, yi in zip(rs, x, y):
+            ax.annotate(f"{r['tolerance']:g}", (xi, yi), textcoords="offset points",
+                        xytext=(4, 4), fontsize=8, color=line.get_color())
+    for ax, title in zip(axes, ("bob (texture, palette current)",
+                                "BRICKS shapes (synthetic colours, palette bricks)")):
+        ax.set_xlabel("bricks over the uncoloured layout (%)")
+        ax.set_ylabel("CIEDE2000 of visible faces, mean")
+        ax.set_title(title + "; labels: --colour-tolerance")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)
@@ -153,8 +238,16 @@ def main(argv=None) -> int:
     ap = parser(__doc__, out=Path(__file__).resolve().parent / "reports" / "colour",
                 resolutions="low,medium,high", time_limit=None)
     ap.add_argument("--bob-volumes", default="0.7,7,70")
+    ap.add_argument("--bob", type=Path, default=None,
+                    help="bob's textured OBJ (default: meshes_textured/bob/bob_tri.obj "
+                         "beside the --data folder)")
+    ap.add_argument("--tolerances", default="0,2,5,10",
+                    help="colour tolerances (CIEDE2000) to run, comma-separated")
+    ap.add_argument("--shapes", default="bunny_alessia:height,bunny_alessia:diagonal,"
+                    "cactus:blocks", help="BRICKS cases (name:recipe); empty for none")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    tolerances = [float(v) for v in args.tolerances.split(",") if v]
     rows = []
 
     def report(row):
@@ -162,29 +255,42 @@ def main(argv=None) -> int:
         print(" ".join(f"{k}={row[k]}" for k in COLUMNS), flush=True)
 
     current = load_palette("current")
+    bob = args.bob or Path(args.data).resolve().parent / BOB
     for litres in [float(v) for v in args.bob_volumes.split(",") if v]:
         t = time.perf_counter()
-        shape = coloured_input(BOB, palette=current, volume=litres, up="y")
+        shape = coloured_input(bob, palette=current, volume=litres, up="y")
         sample_s = time.perf_counter() - t
-        row, layout, codes = run_case("bob", "texture", f"{litres:g} L", shape,
-                                      args.time_limit)
-        row["sample_seconds"] = round(sample_s, 2)
-        report(row)
-        side_by_side(BOB, layout, codes, current, args.out / f"bob_{litres:g}L.png",
+        plain, t_plain = plain_solve(shape.solid, args.time_limit)
+        views = []
+        for de in tolerances:
+            row, layout, codes = run_case("bob", "texture", f"{litres:g} L",
+                                          with_tolerance(shape, de), args.time_limit,
+                                          plain, t_plain, de)
+            row["sample_seconds"] = round(sample_s, 2)
+            report(row)
+            views.append((f"tolerance {de:g}", layout, codes))
+        keep = [views[0]] + ([views[len(views) // 2]] if len(views) > 1 else [])
+        side_by_side(bob, keep, current, args.out / f"bob_{litres:g}L.png",
                      azimuth=-60.0 - shape.voxelization.angle)
-    for name, recipe, colour in (("bunny_alessia", "height bands", height_bands),
-                                 ("bunny_alessia", "diagonal bands", diagonal_bands),
-                                 ("cactus", "3-D blocks", block_pattern)):
+    recipes = {"height": ("height bands", height_bands),
+               "diagonal": ("diagonal bands", diagonal_bands),
+               "blocks": ("3-D blocks", block_pattern)}
+    for item in [v for v in args.shapes.split(",") if v]:
+        name, key = item.split(":")
+        recipe, colour = recipes[key]
         for res in args.resolutions.split(","):
             solid, _ = load(args.data, name, res)
-            shape = coloured_grid(solid, colour(solid), "bricks")
-            row, layout, codes = run_case(name, recipe, res, shape, args.time_limit)
-            report(row)
-            if res == "medium":
-                pal = load_palette("bricks")
-                tag = recipe.replace(" ", "_").replace("-", "")
-                render_model(layout, args.out / f"{name}_{tag}_{res}.png", size=(600, 500),
-                             caption=False, brick_rgb=pal.rgb_of(codes))
+            base = coloured_grid(solid, colour(solid), "bricks")
+            plain, t_plain = plain_solve(solid, args.time_limit)
+            for de in tolerances:
+                row, layout, codes = run_case(name, recipe, res, with_tolerance(base, de),
+                                              args.time_limit, plain, t_plain, de)
+                report(row)
+                if res == "medium" and de == tolerances[0]:
+                    pal = load_palette("bricks")
+                    tag = recipe.replace(" ", "_").replace("-", "")
+                    render_model(layout, args.out / f"{name}_{tag}_{res}.png",
+                                 size=(600, 500), caption=False, brick_rgb=pal.rgb_of(codes))
     cols = list(COLUMNS) + ["sample_seconds"]
     with open(args.out / "results.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
@@ -194,6 +300,8 @@ def main(argv=None) -> int:
         fh.write("| " + " | ".join(COLUMNS) + " |\n|" + "---|" * len(COLUMNS) + "\n")
         for r in rows:
             fh.write("| " + " | ".join(str(r[k]) for k in COLUMNS) + " |\n")
+    if rows:
+        pareto_plot(rows, args.out / "pareto.png")
     return 0
 
 
