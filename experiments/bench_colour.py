@@ -4,7 +4,8 @@ Usage::
 
     python experiments/bench_colour.py [--data DIR] [--out experiments/reports/colour]
         [--resolutions low,medium,high] [--bob-volumes 0.7,7,70] [--time-limit S]
-        [--tolerances 0,2,5,10] [--shapes NAME:RECIPE,...] [--bob OBJ]
+        [--tolerances 0,2,5,10] [--shape-tolerances DE,...] [--shapes NAME:RECIPE,...]
+        [--bob OBJ]
 
 Cases
 -----
@@ -243,11 +244,15 @@ def main(argv=None) -> int:
                          "beside the --data folder)")
     ap.add_argument("--tolerances", default="0,2,5,10",
                     help="colour tolerances (CIEDE2000) to run, comma-separated")
+    ap.add_argument("--shape-tolerances", default=None,
+                    help="tolerances for the BRICKS cases (default: --tolerances)")
     ap.add_argument("--shapes", default="bunny_alessia:height,bunny_alessia:diagonal,"
                     "cactus:blocks", help="BRICKS cases (name:recipe); empty for none")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     tolerances = [float(v) for v in args.tolerances.split(",") if v]
+    shape_tolerances = tolerances if args.shape_tolerances is None else \
+        [float(v) for v in args.shape_tolerances.split(",") if v]
     rows = []
 
     def report(row):
@@ -282,11 +287,11 @@ def main(argv=None) -> int:
             solid, _ = load(args.data, name, res)
             base = coloured_grid(solid, colour(solid), "bricks")
             plain, t_plain = plain_solve(solid, args.time_limit)
-            for de in tolerances:
+            for de in shape_tolerances:
                 row, layout, codes = run_case(name, recipe, res, with_tolerance(base, de),
                                               args.time_limit, plain, t_plain, de)
                 report(row)
-                if res == "medium" and de == tolerances[0]:
+                if res == "medium" and de == shape_tolerances[0]:
                     pal = load_palette("bricks")
                     tag = recipe.replace(" ", "_").replace("-", "")
                     render_model(layout, args.out / f"{name}_{tag}_{res}.png",

@@ -479,3 +479,31 @@ def test_ciede2000_of_sharma_wu_dalal_test_pairs():
     for a, b, de in pairs:
         assert abs(float(ciede2000(a, b)) - de) < 5e-5
         assert abs(float(ciede2000(b, a)) - de) < 5e-5
+
+
+def test_carries_colour_reads_headers_only(tmp_path):
+    from legocp.colour.detect import carries_colour
+
+    (tmp_path / "t.png").write_bytes(b"\x89PNG")  # only its existence is checked
+    (tmp_path / "m.mtl").write_text("newmtl a\nKd 0.8 0.8 0.8\nmap_Kd t.png\n")
+    (tmp_path / "grey.mtl").write_text("newmtl a\nKd 0.8 0.8 0.8\n")
+    tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+    files = {"tex.obj": ("mtllib m.mtl\n" + tri, True),
+             "kd.obj": ("mtllib grey.mtl\n" + tri, False),
+             "plain.obj": (tri, False),
+             "vc.obj": ("v 0 0 0 1 0 0\nv 1 0 0 1 0 0\nv 0 1 0 1 0 0\nf 1 2 3\n", True),
+             "c.ply": ("ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n"
+                       "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+                       "end_header\n", True),
+             "g.ply": ("ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n"
+                       "end_header\n", False),
+             "c.off": ("COFF\n0 0 0\n", True), "g.off": ("OFF\n0 0 0\n", False),
+             "bad.npz": ("not a zip", False)}
+    for name, (text, want) in files.items():
+        (tmp_path / name).write_text(text)
+        assert carries_colour(tmp_path / name) == want, name
+    v = np.ones((2, 2, 1), bool)
+    np.savez(tmp_path / "rgb.npz", voxels=v, rgb=np.zeros((2, 2, 1, 3), np.uint8))
+    np.savez(tmp_path / "solid.npz", voxels=v)
+    assert carries_colour(tmp_path / "rgb.npz") and not carries_colour(tmp_path / "solid.npz")
+    assert carries_colour(tmp_path / "any.vox") and not carries_colour(tmp_path / "x.stl")
