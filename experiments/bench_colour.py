@@ -224,10 +224,10 @@ def pareto_plot(rows, out: Path) -> None:
             ax.annotate(f"{r['tolerance']:g}", (xi, yi), textcoords="offset points",
                         xytext=(4, 4), fontsize=8, color=line.get_color())
     for ax, title in zip(axes, ("bob (texture, palette current)",
-                                "BRICKS shapes (synthetic colours, palette bricks)")):
+                                "BRICKS shapes (palette colours, palette bricks)")):
         ax.set_xlabel("bricks over the uncoloured layout (%)")
         ax.set_ylabel("CIEDE2000 of visible faces, mean")
-        ax.set_title(title + "; labels: --colour-tolerance")
+        ax.set_title(title + "\npoints labelled by --colour-tolerance", fontsize=10)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
