@@ -109,6 +109,10 @@ def test_cli_colour_forced_split_exits_4_with_a_certificate_verify_checks(tmp_pa
     assert doc["colour"]["palette"] == "bricks"
     assert "Red against Blue" in doc["proofs"][0]["statement"]
     assert main(["verify", str(cert)]) == 0
+    tol = tmp_path / "tol.cert.json"  # the tolerance that made the classes is recorded
+    assert main(["prove", edge, "--colour-tolerance", "3", "--out", str(tol), "--quiet"]) == 4
+    assert json.loads(tol.read_text())["colour"]["tolerance"] == 3.0
+    assert main(["verify", str(tol)]) == 0
     # grey, the same shape connects: no certificate, a connected layout
     assert main(["prove", edge, "--no-colors", "--out", str(tmp_path / "g.json"),
                  "--quiet"]) == 0

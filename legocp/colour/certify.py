@@ -5,9 +5,9 @@ A model that colour forces apart (a red column beside a blue block, a one-voxel 
 colour with nothing above or below) has no connected *coloured* layout although its shape
 has one. ``legocp prove`` on a coloured input proves that with the colour classes
 (:func:`legocp.prove.prove` with ``colour``), and the certificate says so in a ``colour``
-section (:func:`colour_record`): the palette and dithering that made the classes, the
-sha256 of the label grid (:func:`legocp.colour.classes.labels_hash`) and the class names.
-``legocp verify`` re-reads the coloured input with the same palette
+section (:func:`colour_record`): the palette, dithering and colour tolerance that made
+the classes, the sha256 of the label grid (:func:`legocp.colour.classes.labels_hash`) and
+the class names. ``legocp verify`` re-reads the coloured input the same way
 (:func:`recorded_colour`), checks the hash, and re-checks every proof with placements of
 one colour only (:func:`legocp.certificate.verify_certificate` with ``colour``).
 """
@@ -27,8 +27,9 @@ def colour_record(shape) -> dict:
     """The ``colour`` section of a certificate about ``shape`` (a
     :class:`legocp.colour.colored.ColouredShape`)."""
     pal = shape.palette
+    tolerance = float((shape.info.get("tolerance") or {}).get("tolerance", 0.0))
     return {"palette": pal.name, "dither": bool(shape.info.get("dither", False)),
-            "classes_sha256": labels_hash(shape.labels),
+            "tolerance": tolerance, "classes_sha256": labels_hash(shape.labels),
             "names": [str(n) for n in pal.names], "codes": [int(c) for c in pal.codes]}
 
 
@@ -54,7 +55,8 @@ def recorded_colour(doc: dict, path, up: str | None = None):
     try:
         shape = coloured_input(Path(path), palette=palette, dither=bool(rec.get("dither")),
                                up=up or src.get("up"), volume=float(src.get("volume") or 0.7),
-                               orient=bool(src.get("orient", True)))
+                               orient=bool(src.get("orient", True)),
+                               tolerance=float(rec.get("tolerance") or 0.0))
     except (VoxelError, MeshError, PaletteError, OSError) as exc:
         raise CertificateError(f"{path}: the colour classes cannot be re-made ({exc})") \
             from None
