@@ -212,7 +212,7 @@ def run(args) -> int:
                        bounds=args.bounds, prove_time=args.prove_time,
                        bound_time=args.bound_time,
                        labels=None if shape is None else shape.labels,
-                       colour_names=None if shape is None else shape.palette.names,
+                       **({} if shape is None else {"colour_names": shape.palette.names}),
                        physics=args.support if args.physics else None,
                        physics_time=args.physics_time, prove_optimal=args.prove_optimal,
                        **stable_options)
