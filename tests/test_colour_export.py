@@ -153,3 +153,30 @@ def test_cli_colours_by_default_no_colors_makes_grey_and_tolerance(tmp_path, cap
         with pytest.raises(SystemExit) as err:  # argparse: a usage line, exit 2
             main(["solve", str(ply), *bad, *common])
         assert err.value.code == 2
+
+
+def test_recorded_colour_remakes_a_meshs_colour_classes(tmp_path):
+    # what 'legocp verify' does for a certificate of a coloured mesh: re-voxelize with the
+    # recorded volume, up axis and palette, and get the same colour classes (hash)
+    import trimesh
+
+    from legocp.colour.certify import colour_record, recorded_colour
+    from legocp.colour.classes import labels_hash
+    from legocp.colour.colored import coloured_input
+    from legocp.mesh import PITCH
+    from legocp.source import MESH_KIND, source_record
+
+    box = trimesh.creation.box(extents=(32.0, 16.0, 19.2))
+    box.apply_translation(-box.bounds[0])
+    colours = np.where(box.vertices[:, 0:1] < 16.0, [[200, 0, 0, 255]], [[20, 60, 170, 255]])
+    ply = tmp_path / "box.ply"
+    trimesh.Trimesh(box.vertices, box.faces, vertex_colors=colours.astype(np.uint8),
+                    process=False).export(ply)
+    litres = 32.0 * 16 * 19.2 / 1e6
+    shape = coloured_input(ply, palette="current", volume=litres, tolerance=4.0)
+    doc = {"colour": colour_record(shape),
+           "source": source_record(ply, shape.solid, kind=MESH_KIND, up="z", volume=litres,
+                                   orient=True, angle=shape.voxelization.angle, pitch=PITCH)}
+    labels, names = recorded_colour(doc, ply)
+    assert labels_hash(labels) == doc["colour"]["classes_sha256"]
+    assert names == list(shape.palette.names)
