@@ -507,3 +507,31 @@ def test_carries_colour_reads_headers_only(tmp_path):
     np.savez(tmp_path / "solid.npz", voxels=v)
     assert carries_colour(tmp_path / "rgb.npz") and not carries_colour(tmp_path / "solid.npz")
     assert carries_colour(tmp_path / "any.vox") and not carries_colour(tmp_path / "x.stl")
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), classes=st.integers(2, 3),
+       holes=st.sampled_from([0.05, 0.15, 0.3]))
+def test_coloured_solve_connects_whenever_the_colour_classes_admit_it(seed, classes, holes):
+    # completeness on small islands: when the exact whole-island model finds a connected
+    # coloured layout, the search finds one too (boxes with random holes)
+    from legocp.prove import prove
+    from legocp.regions import island_labels
+
+    rng = np.random.default_rng(seed)
+    shape = rng.random((int(rng.integers(3, 7)), int(rng.integers(3, 7)),
+                        int(rng.integers(2, 4)))) >= holes
+    if not shape.any() or island_labels(shape)[0] != 1:
+        return
+    # colour patches of 2 x 2 voxels in each layer (random colours voxel by voxel seldom
+    # admit a connected layout)
+    coarse = rng.integers(0, classes, (4, 4, shape.shape[2]))
+    index = coarse[np.arange(shape.shape[0]) // 2][:, np.arange(shape.shape[1]) // 2]
+    labels = colour_labels(shape, index.astype(np.int32))
+    res = prove(shape, colour=labels, time_limit=10)
+    if res.component_bound > 1 or res.layout is None:
+        return
+    r = solve(shape, warm="op", windows="exact", labels=labels, seed=seed % 4, physics=None,
+              bounds=False, max_windows=60, window_time=0.5)
+    assert r.metrics["components"] == 1
+    validate_colors(r.layout, labels, assign_brick_colors(r.layout, labels))
