@@ -170,7 +170,10 @@ class SolveResult:
                          f"{c['palette']}; CIEDE2000 of visible faces mean "
                          f"{c['delta_e_mean']:.2f}, 95th percentile {c['delta_e_p95']:.2f}"
                          + (f"; {plural(c['split_bricks'], 'brick')} split"
-                            if c.get("split_bricks") else ""))
+                            if c.get("split_bricks") else "")
+                         + (f"; tolerance {c['tolerance']['tolerance']:g}: "
+                            f"{plural(c['tolerance']['recoloured'], 'visible voxel')} "
+                            f"recoloured" if c.get("tolerance") else ""))
         ws = self.solver_info.get("window_stats", {})
         if "proven_optimal" in ws:
             lines.append("  whole model: " + (
