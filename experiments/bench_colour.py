@@ -229,7 +229,8 @@ def pareto_plot(rows, out: Path) -> None:
         ax.set_ylabel("CIEDE2000 of visible faces, mean")
         ax.set_title(title + "\npoints labelled by --colour-tolerance", fontsize=10)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        if ax.lines:
+            ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)
