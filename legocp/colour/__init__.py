@@ -8,6 +8,12 @@
 * :mod:`legocp.colour.grid`: coloured voxel files (``.npz`` with ``rgb``, MagicaVoxel ``.vox``).
 * :mod:`legocp.colour.labels`: visible voxels, colour classes, one colour per brick, and
   :func:`validate_colors`, the colour rule that every coloured layout obeys.
+* :mod:`legocp.colour.cie`: sRGB, CIE L*a*b* (D65) and CIEDE2000 in numpy.
+* :mod:`legocp.colour.detect`: whether an input carries colour (colour by default).
+* :mod:`legocp.colour.tolerance`: ``--colour-tolerance``, colours near a voxel's own
+  chosen to leave large one-colour regions per layer.
+* :mod:`legocp.colour.classes`: one-colour placements for the prover and the colour
+  boundary a proof names; :mod:`legocp.colour.certify`: colour in certificates.
 
 The data between them is plain: ``(X, Y, Z, 3) uint8`` RGB grids, ``(X, Y, Z) int32``
 label grids (-1 = any colour, ``k >= 0`` = palette position ``k``), ``(n,)`` palette
