@@ -531,7 +531,9 @@ def test_coloured_solve_connects_whenever_the_colour_classes_admit_it(seed, clas
     res = prove(shape, colour=labels, time_limit=10)
     if res.component_bound > 1 or res.layout is None:
         return
+    # windows, not the clock, bound the search (a time limit that does not run out
+    # first); it stops once connected (improve=False)
     r = solve(shape, warm="op", windows="exact", labels=labels, seed=seed % 4, physics=None,
-              bounds=False, max_windows=60, window_time=0.5)
+              bounds=False, max_windows=60, window_time=0.5, time_limit=120, improve=False)
     assert r.metrics["components"] == 1
     validate_colors(r.layout, labels, assign_brick_colors(r.layout, labels))
