@@ -5,7 +5,7 @@ Usage::
     python experiments/bench_colour.py [--data DIR] [--out experiments/reports/colour]
         [--resolutions low,medium,high] [--bob-volumes 0.7,7,70] [--time-limit S]
         [--tolerances 0,2,5,10] [--shape-tolerances DE,...] [--shapes NAME:RECIPE,...]
-        [--bob OBJ]
+        [--bob OBJ] [--connect-cases N]
 
 Cases
 -----
@@ -236,6 +236,43 @@ def pareto_plot(rows, out: Path) -> None:
     plt.close(fig)
 
 
+def connect_cases(n: int, out: Path) -> dict:
+    """Small coloured shapes that the colour classes let be connected: how many the
+    default solve leaves disconnected.
+
+    Seeds 0..n-1 draw a box of 3-6 x 3-6 x 2-3 voxels with 5, 15 or 30 % of them removed
+    and 2 x 2 colour patches of 2 or 3 colours; shapes of one island whose exact
+    whole-island model (:func:`legocp.prove.prove` on the colour classes) finds a
+    connected coloured layout are solved with the defaults (OP, exact windows, seed 0).
+    """
+    from legocp.colour import colour_labels
+    from legocp.prove import prove
+    from legocp.regions import island_labels
+
+    checked = disconnected = 0
+    for seed in range(n):
+        rng = np.random.default_rng(seed)
+        holes, classes = (0.05, 0.15, 0.3)[seed % 3], 2 + seed % 2
+        solid = rng.random((int(rng.integers(3, 7)), int(rng.integers(3, 7)),
+                            int(rng.integers(2, 4)))) >= holes
+        if not solid.any() or island_labels(solid)[0] != 1:
+            continue
+        coarse = rng.integers(0, classes, (4, 4, solid.shape[2]))
+        index = coarse[np.arange(solid.shape[0]) // 2][:, np.arange(solid.shape[1]) // 2]
+        labels = colour_labels(solid, index.astype(np.int32))
+        res = prove(solid, colour=labels, time_limit=10)
+        if res.component_bound > 1 or res.layout is None:
+            continue
+        r = solve(solid, warm="op", windows="exact", labels=labels, seed=0, physics=None,
+                  bounds=False)
+        checked += 1
+        disconnected += r.metrics["components"] > 1
+    row = {"seeds": n, "connectable": checked, "disconnected": disconnected}
+    out.write_text("| seeds | connectable in colour | left disconnected |\n|---|---|---|\n"
+                   f"| {n} | {checked} | {disconnected} |\n")
+    return row
+
+
 def main(argv=None) -> int:
     ap = parser(__doc__, out=Path(__file__).resolve().parent / "reports" / "colour",
                 resolutions="low,medium,high", time_limit=None)
@@ -247,6 +284,9 @@ def main(argv=None) -> int:
                     help="colour tolerances (CIEDE2000) to run, comma-separated")
     ap.add_argument("--shape-tolerances", default=None,
                     help="tolerances for the BRICKS cases (default: --tolerances)")
+    ap.add_argument("--connect-cases", type=int, default=0, metavar="N",
+                    help="also the small random connectability check over N seeds "
+                         "(connect.md)")
     ap.add_argument("--shapes", default="bunny_alessia:height,bunny_alessia:diagonal,"
                     "cactus:blocks", help="BRICKS cases (name:recipe); empty for none")
     args = ap.parse_args(argv)
@@ -308,6 +348,8 @@ def main(argv=None) -> int:
             fh.write("| " + " | ".join(str(r[k]) for k in COLUMNS) + " |\n")
     if rows:
         pareto_plot(rows, args.out / "pareto.png")
+    if args.connect_cases:
+        print(connect_cases(args.connect_cases, args.out / "connect.md"), flush=True)
     return 0
 
 

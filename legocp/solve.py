@@ -303,6 +303,15 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
                                       time_limit=search_limit, workers=workers,
                                       **label_kwargs(WINDOW_SOLVERS[windows], labels),
                                       **window_options)
+    reconnect = None
+    if labels is not None and windows == "exact" and not outcome.interrupted:
+        # colour leaves fewer bonds: more connecting windows where they can help
+        # (legocp.colour.connect; bounded by windows, not the clock)
+        from .colour.connect import reconnect_coloured
+
+        outcome.layout, reconnect = reconnect_coloured(voxels, outcome.layout, labels,
+                                                       seed=seed)
+        outcome.interrupted = bool(reconnect.get("interrupted", False))
     if prove_optimal is not None and not outcome.interrupted:
         from .exact.whole import prove_optimal as whole_model
 
@@ -357,6 +366,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     if labels is not None:
         metrics["colour"] = {"classes": int(len(np.unique(labels[labels >= 0]))),
                              "split_bricks": split}
+        if reconnect is not None:
+            metrics["colour"]["reconnect"] = reconnect
     interrupted = outcome.interrupted
     if physics is not None and not interrupted:
         from .physics import analyze

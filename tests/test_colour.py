@@ -537,3 +537,30 @@ def test_coloured_solve_connects_whenever_the_colour_classes_admit_it(seed, clas
               bounds=False, max_windows=60, window_time=0.5, time_limit=120, improve=False)
     assert r.metrics["components"] == 1
     validate_colors(r.layout, labels, assign_brick_colors(r.layout, labels))
+
+
+def test_reconnect_coloured_connects_what_the_classes_allow_and_skips_proven_splits():
+    from legocp.colour.connect import reconnect_coloured
+    from legocp.graphs import components
+
+    # a 6 x 6 x 2 box with holes and 2 x 2 colour patches, connectable in colour (the
+    # exact whole-island model says so), which the OP warm start leaves in pieces
+    rng = np.random.default_rng(8345)
+    shape = rng.random((int(rng.integers(3, 7)), int(rng.integers(3, 7)),
+                        int(rng.integers(2, 4)))) >= 0.05
+    coarse = rng.integers(0, 2, (4, 4, shape.shape[2]))
+    index = coarse[np.arange(shape.shape[0]) // 2][:, np.arange(shape.shape[1]) // 2]
+    labels = colour_labels(shape, index.astype(np.int32))
+    warm = solve(shape, warm="op", windows="none", labels=labels, bounds=False,
+                 physics=None).layout
+    assert components(warm)[0] > 1
+    lay, stats = reconnect_coloured(shape, warm, labels, seed=0)
+    validate_layout(shape, lay)
+    validate_colors(lay, labels, assign_brick_colors(lay, labels))
+    assert components(lay)[0] == 1 and stats["reconnect"] == "windows"
+    # colour forces the red column apart: no window is tried
+    v, col = _column_beside_block((3, 0))
+    lay = solve(v, warm="op", windows="none", labels=col.labels, bounds=False,
+                physics=None).layout
+    assert reconnect_coloured(v, lay, col.labels)[1] == {"reconnect": "proven",
+                                                         "components_bound": 2}
