@@ -246,3 +246,321 @@ def test_whole_model_keeps_colours():
     # no brick may span the two colours, so the halves never attach: one 2x4 brick a
     # half and layer is the optimum
     assert r.layout.n_bricks == 4
+
+
+def test_texture_stays_8_bit_and_lookup_decodes_the_four_texels():
+    # the texture is kept as uint8 sRGB (a 2048^2 texture decoded whole in floats peaked
+    # at 0.9 GB); a lookup decodes only its four texels, in linear light, then blends
+    from legocp.colour.sample import _bilinear, _image_array, _to_linear
+
+    rng = np.random.default_rng(0)
+    img = _image_array(rng.integers(0, 256, (8, 8, 3)).astype(np.uint8))
+    assert img.dtype == np.uint8
+    uv = rng.random((50, 2))
+    whole = _to_linear(img.astype(np.float32) / 255.0)  # the old way: decode everything
+    H, W, _ = img.shape
+    u = np.mod(uv[:, 0], 1.0) * W - 0.5
+    v = (1.0 - np.mod(uv[:, 1], 1.0)) * H - 0.5
+    x0, y0 = np.floor(u).astype(int), np.floor(v).astype(int)
+    fx, fy = (u - x0)[:, None], (v - y0)[:, None]
+    x1, x0 = np.mod(x0 + 1, W), np.mod(x0, W)
+    y1, y0 = np.clip(y0 + 1, 0, H - 1), np.clip(y0, 0, H - 1)
+    ref = ((whole[y0, x0] * (1 - fx) + whole[y0, x1] * fx) * (1 - fy)
+           + (whole[y1, x0] * (1 - fx) + whole[y1, x1] * fx) * fy)
+    assert np.allclose(_bilinear(img, uv), ref, atol=1e-5)
+
+
+# --- connected in colour; proofs that know colour --------------------------------------
+
+def _column_beside_block(column) -> tuple[np.ndarray, object]:
+    """A blue 3 x 3 x 4 block and a red one-voxel column beside it at ``column``."""
+    v = np.zeros((5, 4, 4), bool)
+    v[0:3, 0:3, :] = True
+    v[column[0], column[1], :] = True
+    rgb = np.zeros(v.shape + (3,), np.uint8)
+    rgb[:] = (30, 90, 168)
+    rgb[3] = (180, 0, 0)
+    return v, coloured_grid(v, rgb, "bricks")
+
+
+@pytest.mark.parametrize("windows", ["none", "heuristic", "greedy", "exact"])
+def test_hidden_voxels_take_the_colour_that_connects(windows):
+    # the column stands against the middle of a face: the block voxels behind it show no
+    # face, so one red brick may cover them and the column's voxel: connected in colour
+    v, shape = _column_beside_block((3, 1))
+    r = solve(v, warm="op", windows=windows, labels=shape.labels, physics=None)
+    assert r.metrics["components"] == 1
+    colors = assign_brick_colors(r.layout, shape.labels)
+    validate_colors(r.layout, shape.labels, colors)
+    from legocp.prove import prove
+
+    assert prove(v, colour=shape.labels, time_limit=10).component_bound == 1
+
+
+def test_colour_forced_split_is_proven_certified_and_named():
+    from legocp.certificate import certificate_document, verify_certificate
+    from legocp.colour.certify import colour_record
+    from legocp.prove import prove
+
+    # the column stands against an edge: the block voxels beside it show a face of their
+    # own, so they are blue, and no brick may join red to blue
+    v, shape = _column_beside_block((3, 0))
+    r = solve(v, warm="op", windows="exact", labels=shape.labels, physics=None,
+              colour_names=shape.palette.names)
+    b = r.metrics["bounds"]
+    assert r.metrics["components"] == 2 and b["components"] == 2 and b["unavoidable"]
+    assert "Red against Blue" in b["proven"][0]["colour_boundary"]
+    assert "Red against Blue" in r.human_summary("m")
+    assert prove(v, time_limit=10).component_bound == 1  # the shape alone connects
+    res = prove(v, colour=shape.labels, colour_names=shape.palette.names, time_limit=10)
+    assert res.component_bound == 2
+    doc = certificate_document(v, res, colour=colour_record(shape))
+    rep = verify_certificate(doc, v, colour=shape.labels)
+    assert rep["valid"] and rep["component_lower_bound"] == 2
+    assert all(p["checks"]["statement"] for p in rep["proofs"])
+    assert "coloured model" in verify_certificate(doc, v)["error"]
+    other = shape.labels.copy()
+    other[3, 0, :] = other[2, 0, 0]  # recoloured: another model
+    assert "sha256" in verify_certificate(doc, v, colour=other)["error"]
+    doc.pop("colour")  # the same proofs without colour do not hold
+    assert not verify_certificate(doc, v)["valid"]
+
+
+def test_lonely_colour_spot_is_an_isolated_voxel():
+    from legocp.certificate import certificate_document, verify_certificate
+    from legocp.colour.certify import colour_record
+    from legocp.prove import prove
+
+    # a red voxel at the end of a blue row, nothing above it: every brick that may cover
+    # it is red, so covers it alone, with nothing above or below
+    v = np.zeros((3, 1, 2), bool)
+    v[:, 0, 0] = True
+    v[0:2, 0, 1] = True
+    rgb = np.zeros(v.shape + (3,), np.uint8)
+    rgb[:] = (30, 90, 168)
+    rgb[2, 0, 0] = (180, 0, 0)
+    shape = coloured_grid(v, rgb, "bricks")
+    res = prove(v, colour=shape.labels, colour_names=shape.palette.names, time_limit=10)
+    assert res.component_bound == 2 and [p.kind for p in res.proofs] == ["isolated-voxel"]
+    assert "(2, 0, 0) Red | (1, 0, 0) Blue" in res.proofs[0].statement
+    rep = verify_certificate(certificate_document(v, res, colour=colour_record(shape)), v,
+                             colour=shape.labels)
+    assert rep["valid"] and rep["proofs"][0]["exhaustive"] == "no-connecting-cover"
+
+
+@settings(max_examples=30, deadline=None)
+@given(labels=st.integers(0, 2**32 - 1), sx=st.sampled_from([1, 2, 3, 4, 6, 8]),
+       sy=st.sampled_from([1, 2, 3, 4, 6, 8]), classes=st.integers(1, 3))
+def test_single_colour_origins_match_a_plain_check(labels, sx, sy, classes):
+    from legocp.colour.classes import SingleColour, single_colour_rect
+
+    rng = np.random.default_rng(labels)
+    lab = rng.integers(-1, classes, size=(9, 7, 2)).astype(np.int32)
+    got = SingleColour(lab).origins(sx, sy)
+    assert got.shape == (max(10 - sx, 0), max(8 - sy, 0), 2)
+    for x, y, z in np.ndindex(got.shape):
+        assert got[x, y, z] == single_colour_rect(lab, x, y, z, sx, sy)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(shape=st.one_of(random_grids(max_side=5, max_height=3),
+                       thin_walls(max_side=5, max_height=3)),
+       seed=st.integers(0, 3), classes=st.integers(2, 3))
+def test_colour_bound_never_exceeds_a_coloured_layout(shape, seed, classes):
+    # soundness: the components the prover proves for coloured layouts are at most what
+    # a coloured solve reaches, and a certificate it writes verifies
+    from legocp.certificate import certificate_document, verify_certificate
+    from legocp.colour.classes import labels_hash
+    from legocp.prove import prove
+
+    index = np.random.default_rng(seed).integers(0, classes, shape.shape).astype(np.int32)
+    labels = colour_labels(shape, index)
+    res = prove(shape, colour=labels, time_limit=10)
+    r = solve(shape, warm="op", windows="exact", labels=labels, seed=seed, physics=None,
+              bounds=False, max_windows=20, window_time=0.2)
+    assert res.component_bound <= r.metrics["components"]
+    if res.unbuildable:
+        doc = certificate_document(shape, res, colour={"classes_sha256": labels_hash(labels)})
+        assert verify_certificate(doc, shape, colour=labels, time_limit=10)["valid"]
+
+
+# --- colour tolerance -------------------------------------------------------------------
+
+def _speckled(seed=0, side=8):
+    """A box whose visible voxels are red with a speckle of a near red."""
+    rng = np.random.default_rng(seed)
+    solid = np.ones((side, side, 3), bool)
+    rgb = np.zeros(solid.shape + (3,), np.uint8)
+    rgb[:] = (200, 0, 0)
+    rgb[rng.random(solid.shape) < 0.2] = (150, 20, 20)  # 6.9 from Red, nearest Red too?
+    rgb[rng.random(solid.shape) < 0.1] = (120, 40, 20)  # Reddish Brown; Red 11.7 away
+    return solid, rgb
+
+
+def test_tolerance_zero_is_todays_colours_and_bounds_each_voxels_error():
+    from legocp.colour.match import delta_e, rgb_to_lab
+
+    solid, rgb = _speckled()
+    base = coloured_grid(solid, rgb, "bricks")
+    assert (coloured_grid(solid, rgb, "bricks", tolerance=0.0).labels == base.labels).all()
+    with pytest.raises(ValueError, match=">= 0"):
+        coloured_grid(solid, rgb, "bricks", tolerance=-1.0)
+    for de in (2.0, 5.0, 15.0):
+        shape = coloured_grid(solid, rgb, "bricks", tolerance=de)
+        vis = shape.visible
+        got = delta_e(rgb_to_lab(rgb[vis]), rgb_to_lab(shape.palette.rgb[shape.labels[vis]]))
+        best = delta_e(rgb_to_lab(rgb[vis]), rgb_to_lab(base.palette.rgb[base.labels[vis]]))
+        assert (got <= best + de + 1e-6).all()  # no voxel's error grows by more than DE
+        info = shape.info["tolerance"]
+        assert info["boundary_after"] <= info["boundary_before"]
+    wide = coloured_grid(solid, rgb, "bricks", tolerance=15.0)
+    assert wide.info["tolerance"]["boundary_after"] == 0  # the speckle is gone
+    assert len(np.unique(wide.labels[wide.visible])) == 1
+
+
+def test_one_voxel_islands_merge_into_their_neighbours_colour():
+    from legocp.colour.tolerance import _layer_neighbours, merge_regions
+
+    vis = np.ones((5, 1, 1), bool)
+    cells = np.argwhere(vis)
+    lab = np.array([0, 0, 1, 0, 2])  # an island of 1 inside 0s, an island of 2 at the end
+    allowed = np.ones((5, 3), bool)
+    allowed[4, 0] = False  # the last voxel may not become 0
+    merges = merge_regions(lab, allowed, _layer_neighbours(vis, cells))
+    assert lab.tolist() == [0, 0, 0, 0, 2] and merges == 1
+
+
+@pytest.mark.parametrize("windows", ["greedy", "exact"])
+def test_coloured_solve_with_tolerance_is_legal_and_saves_bricks(windows):
+    solid, rgb = _speckled(1, side=10)
+    plain = coloured_grid(solid, rgb, "bricks")
+    wide = coloured_grid(solid, rgb, "bricks", tolerance=15.0)
+    opts = dict(warm="op", windows=windows, bounds=False, physics=None, max_windows=30,
+                window_time=0.2)
+    a = solve(solid, labels=plain.labels, **opts)
+    b = solve(solid, labels=wide.labels, **opts)
+    for r, shape in ((a, plain), (b, wide)):
+        validate_layout(solid, r.layout)
+        codes, stats = colour_layout(r.layout, shape)
+        assert r.metrics["colour"]["split_bricks"] == 0
+    assert b.layout.n_bricks < a.layout.n_bricks
+
+
+# --- the colour science, against colour-science -------------------------------------------
+
+def test_cie_matches_colour_science_on_random_colours_greys_and_hue_wraps():
+    colour = pytest.importorskip("colour")
+    from legocp.colour.cie import ciede2000, linear_to_srgb, srgb_to_lab, srgb_to_linear
+
+    rng = np.random.default_rng(0)
+    rgb = rng.integers(0, 256, (4000, 3)).astype(np.uint8)
+    rgb[:40] = np.repeat(rng.integers(0, 256, (40, 1)), 3, axis=1)  # greys: a = b = 0
+    ref = colour.XYZ_to_Lab(colour.sRGB_to_XYZ(rgb / 255.0))
+    assert np.abs(srgb_to_lab(rgb) - ref).max() < 1e-9
+    lab1, lab2 = ref[:2000], ref[2000:]
+    near = lab1 + rng.normal(0, 2, lab1.shape)  # small differences, hues across 0/360
+    grey = lab1 * np.array([1, 0, 0])
+    for a, b in ((lab1, lab2), (lab1, near), (grey, near), (grey, grey[::-1])):
+        assert np.abs(ciede2000(a, b) - colour.delta_E(a, b, method="CIE 2000")).max() < 1e-9
+    v = rng.random(1000)
+    assert np.abs(srgb_to_linear(v) - colour.cctf_decoding(v, function="sRGB")).max() < 1e-12
+    assert np.abs(linear_to_srgb(v) - colour.cctf_encoding(v, function="sRGB")).max() < 1e-12
+
+
+def test_ciede2000_of_sharma_wu_dalal_test_pairs():
+    # pairs 1, 7, 13, 17 and 25 of Sharma, Wu and Dalal (2005), Table 1
+    from legocp.colour.cie import ciede2000
+
+    pairs = [((50.0, 2.6772, -79.7751), (50.0, 0.0, -82.7485), 2.0425),
+             ((50.0, 0.0, 0.0), (50.0, -1.0, 2.0), 2.3669),
+             ((50.0, 2.49, -0.001), (50.0, -2.49, 0.0011), 7.2195),
+             ((50.0, 2.5, 0.0), (73.0, 25.0, -18.0), 27.1492),
+             ((60.2574, -34.0099, 36.2677), (60.4626, -34.1751, 39.4387), 1.2644)]
+    for a, b, de in pairs:
+        assert abs(float(ciede2000(a, b)) - de) < 5e-5
+        assert abs(float(ciede2000(b, a)) - de) < 5e-5
+
+
+def test_carries_colour_reads_headers_only(tmp_path):
+    from legocp.colour.detect import carries_colour
+
+    (tmp_path / "t.png").write_bytes(b"\x89PNG")  # only its existence is checked
+    (tmp_path / "m.mtl").write_text("newmtl a\nKd 0.8 0.8 0.8\nmap_Kd t.png\n")
+    (tmp_path / "grey.mtl").write_text("newmtl a\nKd 0.8 0.8 0.8\n")
+    tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+    files = {"tex.obj": ("mtllib m.mtl\n" + tri, True),
+             "kd.obj": ("mtllib grey.mtl\n" + tri, False),
+             "plain.obj": (tri, False),
+             "vc.obj": ("v 0 0 0 1 0 0\nv 1 0 0 1 0 0\nv 0 1 0 1 0 0\nf 1 2 3\n", True),
+             "c.ply": ("ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n"
+                       "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+                       "end_header\n", True),
+             "g.ply": ("ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n"
+                       "end_header\n", False),
+             "c.off": ("COFF\n0 0 0\n", True), "g.off": ("OFF\n0 0 0\n", False),
+             "bad.npz": ("not a zip", False)}
+    for name, (text, want) in files.items():
+        (tmp_path / name).write_text(text)
+        assert carries_colour(tmp_path / name) == want, name
+    v = np.ones((2, 2, 1), bool)
+    np.savez(tmp_path / "rgb.npz", voxels=v, rgb=np.zeros((2, 2, 1, 3), np.uint8))
+    np.savez(tmp_path / "solid.npz", voxels=v)
+    assert carries_colour(tmp_path / "rgb.npz") and not carries_colour(tmp_path / "solid.npz")
+    assert carries_colour(tmp_path / "any.vox") and not carries_colour(tmp_path / "x.stl")
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), classes=st.integers(2, 3),
+       holes=st.sampled_from([0.05, 0.15, 0.3]))
+def test_coloured_solve_connects_whenever_the_colour_classes_admit_it(seed, classes, holes):
+    # completeness on small islands: when the exact whole-island model finds a connected
+    # coloured layout, the search finds one too (boxes with random holes)
+    from legocp.prove import prove
+    from legocp.regions import island_labels
+
+    rng = np.random.default_rng(seed)
+    shape = rng.random((int(rng.integers(3, 7)), int(rng.integers(3, 7)),
+                        int(rng.integers(2, 4)))) >= holes
+    if not shape.any() or island_labels(shape)[0] != 1:
+        return
+    # colour patches of 2 x 2 voxels in each layer (random colours voxel by voxel seldom
+    # admit a connected layout)
+    coarse = rng.integers(0, classes, (4, 4, shape.shape[2]))
+    index = coarse[np.arange(shape.shape[0]) // 2][:, np.arange(shape.shape[1]) // 2]
+    labels = colour_labels(shape, index.astype(np.int32))
+    res = prove(shape, colour=labels, time_limit=10)
+    if res.component_bound > 1 or res.layout is None:
+        return
+    # windows, not the clock, bound the search (a time limit that does not run out
+    # first); it stops once connected (improve=False)
+    r = solve(shape, warm="op", windows="exact", labels=labels, seed=seed % 4, physics=None,
+              bounds=False, max_windows=60, window_time=0.5, time_limit=120, improve=False)
+    assert r.metrics["components"] == 1
+    validate_colors(r.layout, labels, assign_brick_colors(r.layout, labels))
+
+
+def test_reconnect_coloured_connects_what_the_classes_allow_and_skips_proven_splits():
+    from legocp.colour.connect import reconnect_coloured
+    from legocp.graphs import components
+
+    # a 6 x 6 x 2 box with holes and 2 x 2 colour patches, connectable in colour (the
+    # exact whole-island model says so), which the OP warm start leaves in pieces
+    rng = np.random.default_rng(8345)
+    shape = rng.random((int(rng.integers(3, 7)), int(rng.integers(3, 7)),
+                        int(rng.integers(2, 4)))) >= 0.05
+    coarse = rng.integers(0, 2, (4, 4, shape.shape[2]))
+    index = coarse[np.arange(shape.shape[0]) // 2][:, np.arange(shape.shape[1]) // 2]
+    labels = colour_labels(shape, index.astype(np.int32))
+    warm = solve(shape, warm="op", windows="none", labels=labels, bounds=False,
+                 physics=None).layout
+    assert components(warm)[0] > 1
+    lay, stats = reconnect_coloured(shape, warm, labels, seed=0)
+    validate_layout(shape, lay)
+    validate_colors(lay, labels, assign_brick_colors(lay, labels))
+    assert components(lay)[0] == 1 and stats["reconnect"] == "windows"
+    # colour forces the red column apart: no window is tried
+    v, col = _column_beside_block((3, 0))
+    lay = solve(v, warm="op", windows="none", labels=col.labels, bounds=False,
+                physics=None).layout
+    assert reconnect_coloured(v, lay, col.labels)[1] == {"reconnect": "proven",
+                                                         "components_bound": 2}

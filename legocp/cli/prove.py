@@ -8,9 +8,9 @@ import time
 from ..text import plural
 from .common import (EXIT_DISCONNECTED, EXIT_OK, EXIT_UNBUILDABLE, Progress, UserError,
                      check_outputs, print_json)
-from .inputs import load_input_source
-from .options import (add_allow_open, add_json, add_quiet, add_seed, add_up, add_volume,
-                      positive_float)
+from .inputs import load_coloured_input, load_input_source, wants_colour
+from .options import (add_allow_open, add_colour_options, add_json, add_quiet, add_seed,
+                      add_up, add_volume, positive_float)
 
 #: Share of ``--time-limit`` that the search for a connected layout may take before any
 #: proof is tried (at most the default budget of a solve of the shape): a buildable shape
@@ -38,11 +38,13 @@ def add(p: argparse.ArgumentParser) -> None:
     add_allow_open(p)
     add_json(p)
     add_quiet(p)
+    add_colour_options(p, interior=False)
 
 
-def _connected_layout(voxels, args, time_limit: float, label: str):
+def _connected_layout(voxels, args, time_limit: float, label: str, labels=None):
     """A connected layout of ``voxels`` found by a solve of ``time_limit`` seconds (no
-    bounds, no stability analysis: only the layout matters here), or None."""
+    bounds, no stability analysis: only the layout matters here), or None. ``labels``:
+    a coloured input's colour classes, which the layout keeps."""
     from ..graphs import components
     from ..layout import validate_layout
     from ..solve import WINDOW_SOLVERS, solve
@@ -51,7 +53,7 @@ def _connected_layout(voxels, args, time_limit: float, label: str):
     progress = Progress(label, enabled=False if args.quiet else None)
     try:
         r = solve(voxels, warm="op", windows=windows, seed=args.seed, time_limit=time_limit,
-                  bounds=False, physics=None, progress=progress)
+                  bounds=False, physics=None, progress=progress, labels=labels)
     finally:
         progress.done()
     if r.metrics["components"] != 1:
@@ -72,8 +74,14 @@ def run(args) -> int:
     t0 = time.monotonic()
     check_outputs((args.out, "--out"), (args.layout_out, "--layout-out"),
                   inputs=[(args.input, None), (args.layout, "--layout")])
-    src, voxels, record = load_input_source(args.input, args.up, args.volume,
-                                            args.allow_open)
+    shape = None  # a coloured input: the proofs are about coloured layouts
+    if wants_colour(args):
+        src, voxels, record, shape = load_coloured_input(args)
+    else:
+        src, voxels, record = load_input_source(args.input, args.up, args.volume,
+                                                args.allow_open)
+    colour = {} if shape is None else {"colour": shape.labels,
+                                       "colour_names": shape.palette.names}
     layout = None
     if args.layout:
         try:
@@ -96,10 +104,23 @@ def run(args) -> int:
     from ..lns import auto_time_limit
     from ..regions import island_labels
 
-    def connected(found) -> int:
+    def coloured(found):
+        """``(found, LDraw codes)``: on a coloured input the layout with its colours, or
+        ``(None, None)`` where it does not keep them; ``(found, None)`` uncoloured."""
+        if found is None or shape is None:
+            return found, None
+        from ..colour import ColourError
+        from ..colour.colored import colour_layout
+
+        try:
+            return found, colour_layout(found, shape)[0]
+        except ColourError:
+            return None, None
+
+    def connected(found, codes) -> int:
         if args.layout_out:
             write_layout(args.layout_out, found, source=record,
-                         solver={"name": "legocp prove"})
+                         solver={"name": "legocp prove"}, colors=codes)
         summary.update(result="connected", bricks=found.n_bricks)
         if args.json:
             print_json(summary)
@@ -117,16 +138,18 @@ def run(args) -> int:
         found = layout
     elif n_islands == 1:
         first = min(auto_time_limit(int(voxels.sum())), FIRST_SEARCH_SHARE * args.time_limit)
-        found = _connected_layout(voxels, args, first, "prove: looking for a connected layout")
+        found = _connected_layout(voxels, args, first, "prove: looking for a connected layout",
+                                  labels=None if shape is None else shape.labels)
+    found, codes = coloured(found)
     if found is not None:
         summary.update(component_lower_bound=1, proofs=0, kinds=[], prove_seconds=0.0,
                        search_seconds=round(time.monotonic() - t0, 4))
-        return connected(found)
+        return connected(found, codes)
     progress = Progress("prove", enabled=False if args.quiet else None)
     try:
         res = prove(voxels, layout=layout, regions=regions,
                     time_limit=max(args.time_limit - (time.monotonic() - t0), 0.01),
-                    seed=args.seed, progress=progress)
+                    seed=args.seed, progress=progress, **colour)
     finally:
         progress.done()
     kinds = sorted({p.kind for p in res.proofs})
@@ -136,8 +159,14 @@ def run(args) -> int:
     if res.unbuildable:
         # paths relative to the certificate's folder, where 'legocp verify' looks
         rel = os.path.relpath(os.path.abspath(src), os.path.dirname(os.path.abspath(args.out)))
+        colour_rec = None
+        if shape is not None:
+            from ..colour.certify import colour_record
+
+            colour_rec = colour_record(shape)
         write_certificate(args.out, certificate_document(voxels, res, path=rel,
-                                                         source={**record, "path": rel}))
+                                                         source={**record, "path": rel},
+                                                         colour=colour_rec))
         summary.update(result="unbuildable", certificate=args.out)
         if args.json:
             print_json(summary)
@@ -150,11 +179,13 @@ def run(args) -> int:
     found = res.layout
     left = args.time_limit - (time.monotonic() - t0)
     if found is None and left > 0:
-        found = _connected_layout(voxels, args, left, "prove: looking for a connected layout")
+        found = _connected_layout(voxels, args, left, "prove: looking for a connected layout",
+                                  labels=None if shape is None else shape.labels)
     if found is not None:
         validate_layout(voxels, found)
+    found, codes = coloured(found)
     if found is not None and components(found)[0] == 1:
-        return connected(found)
+        return connected(found, codes)
     summary.update(result="undecided")
     if args.json:
         print_json(summary)
