@@ -51,6 +51,8 @@ __all__ = [
     "cover_lp",
     "lp_tiling",
     "min_tiling",
+    "layer_lp_bound",
+    "lp_region_work",
 ]
 
 #: Brick areas divide 48, so the fractional bound is exact in integers of 1/48.
@@ -289,7 +291,8 @@ def _fast_bound_3d(voxels: np.ndarray, passes: int | None,
     lab, n = _layer_regions(v)
     if n == 0 or not mand.any():
         return {"bound": 0, "optimal_layers": 0, "layers": 0, "regions": int(n),
-                "optimal_regions": 0, "fast_bound": 0}
+                "optimal_regions": 0, "fast_bound": 0,
+                "per_region": np.zeros(int(n), dtype=np.int64)}
     origins = _full_origins(v)  # shared by the areas and the placements
     best = _max_area_3d(v, origins)
     cell_lab = lab[mand]
@@ -318,7 +321,8 @@ def _fast_bound_3d(voxels: np.ndarray, passes: int | None,
     all_one = np.bincount(ext[:, 2], weights=~one, minlength=v.shape[2])[layers] == 0
     total = int(per.sum())
     return {"bound": total, "optimal_layers": int(all_one.sum()), "layers": len(layers),
-            "regions": int(n), "optimal_regions": int(one.sum()), "fast_bound": total}
+            "regions": int(n), "optimal_regions": int(one.sum()), "fast_bound": total,
+            "per_region": per.astype(np.int64)}
 
 
 def layer_fractional_bounds(voxels: np.ndarray) -> np.ndarray:
@@ -505,6 +509,84 @@ def lp_tiling(voxels: np.ndarray, rest_time: float = 0.02,
     return bound, np.concatenate(parts).astype(np.int32)
 
 
+#: Estimated work (seconds of a quiet machine, :mod:`legocp.budget`) of one region's tiling
+#: LP by :func:`cover_lp`: ``LP_WORK * cells ** 2.5``, fitted on BRICKS kitten (medium: 550
+#: cells, 0.3-0.43 CPU s; high: 2,430 cells, 20-26 s; load 6).
+LP_WORK = 6.0e-8
+
+
+def lp_region_work(cells: int) -> float:
+    """:data:`LP_WORK` x ``cells ** 2.5``: the estimated work of a region's tiling LP.
+
+    >>> round(lp_region_work(550), 2)
+    0.43
+    """
+    return LP_WORK * float(cells) ** 2.5
+
+
+def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0,
+                   base: dict | None = None) -> dict:
+    """The per-layer brick bound with each 4-connected region's tiling LP
+    (:func:`cover_lp`): at least the fast bound, and on BRICKS nearly the per-layer
+    minimum (kitten medium: 1,369 against 1,088 for the fast bound; 1,371 after 120 s
+    of CP-SAT tilings).
+
+    Sound region by region: a region's bricks in any layout are a tiling of it, at least
+    the ceiling of any dual-feasible weighting (:func:`cover_lp` checks and scales the
+    solver's duals), and regions share no brick, so the sum bounds every layout. Regions
+    are solved smallest first while ``budget`` (:class:`legocp.budget.WorkBudget`) has
+    work left for their estimated cost (:func:`lp_region_work`, charged before the
+    solve: what is solved depends on the shape and the budget, never on the clock), and
+    only when that estimate is at most ``max_region_work``; the others keep their fast
+    bound. HiGHS's dual simplex has no time limit here, so the answer is deterministic.
+    ``base``: :func:`brick_lower_bound` ``(fast=True, per_region=True)``'s dict if known.
+
+    Returns ``bound``, ``fast_bound``, ``regions``, ``lp_regions`` (regions solved),
+    ``integral_regions`` (whose LP optimum is a tiling: that region's minimum),
+    ``tilings`` (a dict region index -> (k, 5) rows of its minimum tiling in grid
+    coordinates, for the integral ones) and ``seconds``.
+
+    >>> layer_lp_bound(np.ones((3, 3, 2), dtype=bool))["bound"]
+    4
+    """
+    t0 = time.perf_counter()
+    v = np.asarray(voxels, dtype=bool)
+    lab, n = _layer_regions(v)
+    per = _fast_per_region(v) if base is None else np.asarray(base["per_region"])
+    fast_total = int(per.sum())
+    sizes = np.bincount(lab[v], minlength=n + 1)[1:]
+    objs = ndimage.find_objects(lab)
+    per = per.astype(np.int64).copy()
+    solved = integral = 0
+    tilings: dict[int, np.ndarray] = {}
+    for i in np.argsort(sizes, kind="stable"):
+        work = lp_region_work(int(sizes[i]))
+        if work > max_region_work:
+            break  # the rest are larger still
+        if budget is not None:
+            if budget.left() < work:
+                break
+            budget.charge("lp", region_work=work)
+        sl = objs[i]
+        mask = lab[sl] == i + 1
+        b, rows = cover_lp(mask)
+        solved += 1
+        per[i] = max(int(per[i]), int(b))
+        if rows is not None and len(rows) == b:
+            integral += 1
+            tilings[int(i)] = rows + np.array([sl[0].start, sl[1].start, sl[2].start, 0, 0],
+                                              dtype=np.int32)
+    return {"bound": int(per.sum()), "fast_bound": fast_total, "regions": int(n),
+            "lp_regions": solved, "integral_regions": integral, "tilings": tilings,
+            "seconds": time.perf_counter() - t0}
+
+
+def _fast_per_region(v: np.ndarray) -> np.ndarray:
+    """The fast bound of each 4-connected region of every layer (in the labelling of
+    :func:`_layer_regions`): :func:`_fast_bound_3d`'s ``per_region``."""
+    return np.asarray(_fast_bound_3d(v, None)["per_region"])
+
+
 def _is_one_brick(mask: np.ndarray) -> bool:
     sx, sy = mask.shape
     return sx <= MAX_SIDE and sy <= MAX_SIDE and bool(LEGAL[sx, sy]) and bool(mask.all())
@@ -525,7 +607,8 @@ def min_tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1,
 
 def _tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1, lower: int = 0,
             seed: int = 0, optional: np.ndarray | None = None,
-            hint: np.ndarray | None = None, deterministic_time: float | None = None
+            hint: np.ndarray | None = None, deterministic_time: float | None = None,
+            budget=None, stop_at_lower: bool = False
             ) -> tuple[int, bool, np.ndarray | None]:
     """:func:`min_tiling` and its best tiling as ``(k, 4)`` rows ``(x, y, sx, sy)`` of the
     mask (None when CP-SAT found none in time). ``hint``: a tiling in the same rows, given
@@ -572,12 +655,23 @@ def _tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1, lower:
         solver.parameters.max_deterministic_time = float(deterministic_time)
     solver.parameters.num_workers = int(workers)
     solver.parameters.random_seed = int(seed)
-    status = run_solver(solver, model)
+    stop = None
+    if stop_at_lower and lower > 0:  # a tiling with ``lower`` bricks is a minimum one
+        class _Stop(cp_model.CpSolverSolutionCallback):
+            def on_solution_callback(self) -> None:
+                if self.objective_value <= lower + 1e-9:
+                    self.stop_search()
+
+        stop = _Stop()
+    status = run_solver(solver, model, stop)
+    if budget is not None:  # legocp.budget.WorkBudget: the solve's work
+        budget.charge("cpsat", det_time=solver.deterministic_time, placements=len(xs),
+                      solves=1)
     found = None
     if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         found = np.array([r for r, x in zip(rows, xs) if solver.boolean_value(x)],
                          dtype=np.int64).reshape(-1, 4)
-    if status == cp_model.OPTIMAL:
+    if status == cp_model.OPTIMAL or (found is not None and len(found) <= lower):
         return max(int(round(solver.objective_value)), int(lower)), True, found
     bound = math.ceil(solver.best_objective_bound - 1e-6)
     return max(int(bound), int(lower)), False, found
@@ -801,7 +895,9 @@ def _row_key(rows: np.ndarray, shape) -> np.ndarray:
 def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
                           hint: np.ndarray | None = None, workers: int = 1, seed: int = 0,
                           region_time_limit: float = 5.0, repair=None,
-                          repair_share: float = 0.5) -> dict:
+                          repair_share: float = 0.5, budget=None,
+                          target: float = 0.0, repair_first: float | None = None,
+                          lp: bool = True) -> dict:
     """A lower bound on the bricks of every layout with one component per island, from
     the per-layer minimum tilings and the cuts that connectivity implies; often with a
     proven optimal layout.
@@ -835,6 +931,18 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         complete hint: it meets every cut, so each round starts from a solution.
     region_time_limit : float
         At most this long for each region's minimum tiling.
+    budget : legocp.budget.WorkBudget, optional
+        Work instead of the clock: every CP-SAT solve gets a deterministic limit within
+        what is left of it and is charged to it (``time_limit`` is then ignored; one
+        worker and a seed give the same answer however loaded the machine), and
+        ``repair`` gets ``(rows, budget)``: a budget of ``repair_first`` (default a
+        quarter of the work left) first, then ``repair_share`` of what is left.
+    lp : bool
+        Each region's tiling LP (:func:`cover_lp`) first: an integral optimum is its
+        minimum tiling, and CP-SAT stops at the first tiling that meets its bound.
+    target : float
+        Stop as soon as the best layout found is within this share of the bound
+        (``(bricks - bound) / bricks <= target``; status ``target``).
     repair : callable, optional
         ``repair(rows, seconds)`` -> rows: a search that turns the tilings of (1), when
         they split an island, into a layout with fewer components (``seconds`` None: its
@@ -867,8 +975,24 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     from .layout import expand_cells
     from .regions import island_labels
 
+    from .budget import DET_PER_SECOND
+
     t0 = time.perf_counter()
     deadline = t0 + float(time_limit)
+
+    def time_left() -> float:
+        """Seconds left, or with a work budget its work left."""
+        if budget is not None:
+            return budget.left()
+        return deadline - time.perf_counter()
+
+    def det_limit(seconds: float) -> float | None:
+        return None if budget is None else max(seconds * DET_PER_SECOND, 0.001)
+
+    def within_target(rows, bound) -> bool:
+        return rows is not None and len(rows) > 0 and \
+            len(rows) - bound <= target * len(rows)
+
     v = np.asarray(voxels, dtype=bool)
     n_vox = int(v.sum())
     out = {"bound": 0, "optimal": True, "rows": np.zeros((0, 5), np.int64),
@@ -893,12 +1017,30 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
             h = hint[hint_reg == i]
             mine = np.column_stack([h[:, 0] - sl[0].start, h[:, 1] - sl[1].start, h[:, 3:]])
         if key not in cache:
-            left = deadline - time.perf_counter()
+            left = time_left()
             if left <= 0.01:
                 cache[key] = (fractional_bound(mask), False, None)
             else:
-                cache[key] = _tiling(mask, min(region_time_limit, left), workers,
-                                     lower=fractional_bound(mask), seed=seed, hint=mine)
+                # the region's tiling LP first (milliseconds; its optimum is a minimum
+                # tiling when integral, and its bound stops CP-SAT as soon as a tiling
+                # meets it)
+                lower = fractional_bound(mask)
+                if lp:
+                    cells = int(mask.sum())
+                    if budget is not None:
+                        budget.charge("lp", region_work=lp_region_work(cells))
+                    b_lp, r_lp = cover_lp(mask[:, :, None])
+                    lower = max(lower, int(b_lp))
+                    if r_lp is not None and len(r_lp) <= lower:
+                        cache[key] = (lower, True,
+                                      np.asarray(r_lp, np.int64)[:, [0, 1, 3, 4]])
+                if key not in cache:
+                    left = time_left()
+                    limit = min(region_time_limit, left)
+                    cache[key] = _tiling(mask, limit if budget is None else 1e9, workers,
+                                         lower=lower, seed=seed, hint=mine,
+                                         deterministic_time=det_limit(limit),
+                                         budget=budget, stop_at_lower=lp)
         b, opt, rows2 = cache[key]
         if rows2 is None and mine is not None:
             rows2 = mine  # out of time without a tiling: the hint's will do
@@ -952,10 +1094,24 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         for share in (None, repair_share):
             if best_rows is not None and len(best_rows) <= L:
                 break
-            left = deadline - time.perf_counter()
+            if within_target(best_rows, L):
+                break
+            left = time_left()
             if left <= 0.05:
                 break
-            got = repair(cand, None if share is None else share * left)
+            if budget is not None:
+                from .budget import WorkBudget
+
+                # the window search's share of the work: its own default first, then
+                # ``repair_share`` of what is left
+                sub = WorkBudget(min(left, 0.25 * left if repair_first is None
+                                     else repair_first) if share is None else share * left)
+                got = repair(cand, sub)
+                budget.used += sub.used
+                for k, w in sub.by_kind.items():
+                    budget.by_kind[k] = budget.by_kind.get(k, 0.0) + w
+            else:
+                got = repair(cand, None if share is None else share * left)
             if got is None:
                 break
             got = np.asarray(got, dtype=np.int64).reshape(-1, 5)
@@ -968,6 +1124,10 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     if best_rows is not None and len(best_rows) <= L:
         out.update(optimal=True, rows=best_rows, bound=len(best_rows), status="tilings",
                    seconds=time.perf_counter() - t0)
+        return out
+    if within_target(best_rows, L) or time_left() <= 0.01:
+        out.update(rows=best_rows, status="target" if within_target(best_rows, L)
+                   else "time", seconds=time.perf_counter() - t0)
         return out
 
     # (2) the relaxation: exact cover, fewest bricks, the cuts found so far
@@ -1045,15 +1205,22 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
                 self.stop_search()
 
     status_name = "time"
+    if budget is not None:  # the relaxation's model, built once
+        budget.charge("cpsat", placements=m)
     while True:
-        left = deadline - time.perf_counter()
+        left = time_left()
         if left <= 0.01:
             break
         solver = new_solver()
-        solver.parameters.max_time_in_seconds = left
+        solver.parameters.max_time_in_seconds = left if budget is None else 1e9
+        if budget is not None:
+            solver.parameters.max_deterministic_time = det_limit(left)
         solver.parameters.num_workers = int(workers)
         solver.parameters.random_seed = int(seed)
         status = run_solver(solver, model, _StopAtBound(out["bound"]))
+        if budget is not None:
+            budget.charge("cpsat", det_time=solver.deterministic_time, placements=m,
+                          solves=1)
         out["rounds"] += 1
         if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             break  # infeasible only if no layout joins every island, or out of time
@@ -1071,6 +1238,9 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
                 break
         if not done:
             break  # out of time: its bound stands
+        if within_target(best_rows, out["bound"]):
+            status_name = "target"
+            break
     if best_rows is not None and len(best_rows) <= out["bound"]:
         out["optimal"] = True
     out.update(rows=best_rows, cuts=n_cuts, status=status_name,

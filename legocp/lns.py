@@ -176,6 +176,7 @@ class LnsState:
         self.checked: np.ndarray | None = None  # cells of windows found at their LP bound
         self.checked_weight = CHECKED_WEIGHT  # a centre's weight there (_improve_centre)
         self.lp_solved = 0  # tiling LPs solved (cache misses)
+        self.lp_cells = 0  # their cells, for a work budget (legocp.budget)
         self.set_rows(layout.bricks)
 
     def set_rows(self, rows: np.ndarray) -> None:
@@ -254,6 +255,7 @@ class LnsState:
         if hit is None:
             hit = self._lp_cache[key] = lp_tiling(cells)
             self.lp_solved += 1
+            self.lp_cells += int(cells.sum())
         bound, rows = hit
         if self.checked is not None and bound >= len(freed_ids):
             x, y, z = np.nonzero(cells)
@@ -405,6 +407,40 @@ class WindowSizer:
             self.height = min(6, max(self.height, self.side // 2))
 
 
+def _det_per_second() -> float:
+    from .budget import DET_PER_SECOND
+
+    return DET_PER_SECOND
+
+
+def _greedy_batches(n_windows: int, shape) -> int:
+    """The batches :func:`legocp.retile.greedy_windows` runs ``n_windows`` in (each ends
+    with a pass over the grid)."""
+    from .retile import BATCH, BATCH_VOXELS
+
+    size = int(np.prod(shape))
+    batch = max(1, BATCH * BATCH_VOXELS // size) if size > BATCH_VOXELS else BATCH
+    return -(-int(n_windows) // batch)
+
+
+def _greedy_window_work(side: int, height: int, shape) -> float:
+    """The work (:data:`legocp.budget.RATES`) of one greedy window of these sides, its
+    share of a batch's pass over the grid included."""
+    from .budget import RATES
+    from .retile import BATCH, BATCH_VOXELS
+
+    r = RATES["greedy"]
+    size = int(np.prod(shape))
+    batch = max(1, BATCH * BATCH_VOXELS // size) if size > BATCH_VOXELS else BATCH
+    return r["window_cells"] * side * side * height + r["grid_passes"] * size / batch
+
+
+def _charge_greedy(budget, n_windows: int, side: int, height: int, shape) -> None:
+    budget.charge("greedy", window_cells=n_windows * side * side * height,
+                  grid_passes=_greedy_batches(n_windows, shape) * int(np.prod(shape)),
+                  calls=1)
+
+
 def _window_box(centre, dims, shape):
     lo = np.array([max(0, c - d // 2) for c, d in zip(centre, dims)])
     hi = np.minimum(lo + np.array(dims), shape)
@@ -452,16 +488,26 @@ def _improve_centre(state: LnsState, rng, layer_bound: np.ndarray | None = None)
     return (int(brick[0]), int(brick[1]), int(brick[2]))
 
 
+class _TargetReached(Exception):
+    """The layout reached ``stop_at``: the search ends with it."""
+
+
 class _Search:
     """Counters, clock, trace and the current layout of one LNS run."""
 
     def __init__(self, voxels, layout, time_limit, rng, deterministic, progress, trace,
-                 connect_limit=None, colour=None, optional=None, voxel_cost=False):
+                 connect_limit=None, colour=None, optional=None, voxel_cost=False,
+                 budget=None):
         self.voxels = voxels
         self.colour = colour  # colour classes that every window keeps, or None
         self.optional = optional  # voxels covered at most once (hollow), or None
         self.voxel_cost = voxel_cost  # with optional: covered voxels before bricks
         self.t0 = time.perf_counter()
+        # a work budget (legocp.budget): then "elapsed" is the work charged since the
+        # start, and nothing the search decides reads the clock
+        self.budget = budget
+        self.work0 = 0.0 if budget is None else budget.used
+        self.lp_cells_charged = 0
         self.time_limit = time_limit
         # the deadline of the phases that connect (components come first)
         self.connect_limit = max(time_limit, connect_limit or time_limit)
@@ -484,9 +530,33 @@ class _Search:
         self.closed_run = 0  # consecutive draws whose every candidate met its bound
         self.window_lp = False  # choose brick-saving windows by their tiling LP
         self.lp_applied = 0  # windows answered by the LP's integral optimum
+        # (components, bricks) at which to stop (a certified gap reached), or None
+        self.stop_at: tuple[int, int] | None = None
+        self.target_reached = False
 
     def elapsed(self) -> float:
+        """Seconds since the start, or with a work budget the work charged since then
+        (infinite once the budget's clock cap is passed)."""
+        if self.budget is not None:
+            if self.budget.wall is not None and self.budget.left() <= 0 and \
+                    self.budget.capped:
+                return float("inf")
+            return self.budget.used - self.work0
         return time.perf_counter() - self.t0
+
+    def wall(self) -> float:
+        """Wall-clock seconds since the start (for the record only)."""
+        return time.perf_counter() - self.t0
+
+    def charge_lps(self) -> None:
+        """Charge the tiling LPs solved since the last call to the work budget."""
+        state = self.state
+        if self.budget is None or state is None:
+            return
+        cells = state.lp_cells - self.lp_cells_charged
+        if cells:
+            self.budget.charge("lp", cells=cells)
+            self.lp_cells_charged = state.lp_cells
 
     def built(self, rows) -> np.ndarray:
         """The voxels the greedy windows and Algorithm 2 re-tile: all of them, or with
@@ -496,21 +566,37 @@ class _Search:
         return owner_grid(self.voxels.shape, rows) >= 0
 
     def _mark(self, components: int, bricks: int) -> None:
+        if self.stop_at is not None and (components, bricks) <= tuple(self.stop_at):
+            self.target_reached = True
+            self._note(components, bricks)
+            raise _TargetReached
+        self._note(components, bricks)
+
+    def _note(self, components: int, bricks: int) -> None:
         if components == 1 and self.t_connected is None:
-            self.t_connected = self.elapsed()
+            self.t_connected = self.wall()
         if self.trace is not None:
-            self.trace.append((round(self.elapsed(), 4), int(components), int(bricks)))
+            self.trace.append((round(self.wall(), 4), int(components), int(bricks)))
 
     def greedy(self, share: float, cycles: int) -> None:
         """Greedy windows over :data:`GREEDY_SHAPES`, ``cycles`` times or until a cycle saves
         under 0.2%, within ``share`` of the time that remains (at least one batch)."""
         if self.state is not None:
             self.rows = self.state.rows
-        # A deterministic search runs its greedy cycles to the end: only the total time
-        # limit, checked between batches, can cut them.
+        # A search bounded by window counts runs its greedy cycles to the end: only the
+        # total time limit, checked between batches, can cut them.
         now = self.elapsed()
-        limit = self.time_limit if self.deterministic else (
+        # (a work budget keeps the shares: they are then shares of work)
+        limit = self.time_limit if self.deterministic and self.budget is None else (
             now + share * max(self.time_limit - now, 0.0))
+        try:
+            self._greedy_cycles(limit, cycles)
+        finally:  # the state holds the greedy's rows, also when a target stopped it
+            self.state = LnsState(self.voxels,
+                                  Layout.from_bricks(self.voxels.shape, self.rows),
+                                  self.colour, self.optional, self.voxel_cost)
+
+    def _greedy_cycles(self, limit: float, cycles: int) -> None:
         comps = None
         first = True
         for _ in range(cycles):
@@ -520,12 +606,20 @@ class _Search:
                 if left <= 0 and not first:
                     break
                 first = False
+                n_windows = max(1000, len(self.rows))
+                wall_left = max(left, 1e-3)
+                if self.budget is not None:  # as many windows as the work left pays for
+                    per = _greedy_window_work(side, height, self.voxels.shape)
+                    n_windows = int(min(n_windows, max(1, left / per)))
+                    wall_left = 1e9
                 self.rows, st = greedy_windows(self.built(self.rows), self.rows,
-                                               n_windows=max(1000, len(self.rows)),
+                                               n_windows=n_windows,
                                                side=side, height=height,
-                                               time_limit=max(left, 1e-3),
+                                               time_limit=wall_left,
                                                seed=int(self.rng.integers(1 << 30)),
                                                labels=self.colour)
+                if self.budget is not None:
+                    _charge_greedy(self.budget, n_windows, side, height, self.voxels.shape)
                 self.g_tried += st["windows"]
                 self.g_accepted += st["accepted"]
                 comps = st["components"]
@@ -535,8 +629,6 @@ class _Search:
                                   f"{plural(len(self.rows), 'brick')}")
             if len(self.rows) > 0.998 * before or self.elapsed() >= limit:
                 break
-        self.state = LnsState(self.voxels, Layout.from_bricks(self.voxels.shape, self.rows),
-                              self.colour, self.optional, self.voxel_cost)
 
     def reassemble(self, warm: str) -> None:
         """While disconnected: the paper's Algorithm 2 windows (milliseconds each), kept
@@ -557,6 +649,8 @@ class _Search:
                                    time_limit=None if limit is None else max(limit, 0.0))
         self.r_tried += out.stats["windows_tried"]
         self.r_accepted += out.stats["windows_accepted"]
+        if self.budget is not None:
+            self.budget.charge("reassembly", windows=out.stats["windows_tried"])
         if out.stats["windows_accepted"]:
             state.set_rows(out.layout.bricks)
         self._mark(state.n_components, len(state.rows))
@@ -578,6 +672,8 @@ class _Search:
             if self.shapes:
                 dims = self.shapes[self.n_drawn % len(self.shapes)]
             self.n_drawn += 1
+            if self.budget is not None:  # the draw weighs every brick
+                self.budget.charge("lp", draw_bricks=len(state.rows))
             lo, hi = _window_box(_improve_centre(state, rng, self.layer_bound), dims,
                                  self.voxels.shape)
             ids = state.box_bricks(lo, hi)
@@ -588,6 +684,7 @@ class _Search:
                 # same LP) and (nearly) the window's own minimum: the first window above
                 # it is the one to solve, one at it cannot save a brick.
                 lp, rows = state.region_lp(ids)
+                self.charge_lps()
                 if lp < len(ids):
                     return lo, hi, ids, lp, rows
                 if not self.deterministic and self.elapsed() >= self.time_limit:
@@ -670,17 +767,23 @@ class _Search:
                         self._mark(state.n_components, len(state.rows))
                         continue
             wall = 1e9 if self.deterministic else remaining
+            limit = window_time
+            if self.budget is not None:  # no window may overrun the work left
+                limit = max(min(window_time, remaining * _det_per_second()), 0.001)
             ok, better, res = state.try_region(ids, box=(lo, hi),
-                                               time_limit=window_time, wall_limit=wall,
+                                               time_limit=limit, wall_limit=wall,
                                                workers=workers,
                                                seed=int(rng.integers(1 << 30)),
                                                parameters=parameters, brick_bound=bound)
+            if self.budget is not None:
+                self.budget.charge("cpsat", det_time=res.deterministic_time,
+                                   placements=res.n_placements, solves=1)
             self.tried += 1
             self.spent += res.seconds
             self.accepted += ok
             self.improved += better
             self.since = 0 if better else self.since + 1
-            sizer.update(res, min(window_time, wall), better, self.deterministic)
+            sizer.update(res, min(limit, wall), better, self.deterministic)
             self._mark(state.n_components, len(state.rows))
             if self.progress:
                 self.progress(f"{plural(state.n_components, 'component')}, "
@@ -699,7 +802,9 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
               target: str = "gap", optional: np.ndarray | None = None,
               candidates: int | None = None, improve_shapes: tuple | None = (),
               window_lp: bool = True, checked_weight: float = CHECKED_WEIGHT,
-              voxel_cost: bool = False, **_ignored):
+              voxel_cost: bool = False, budget=None, connect_extra: bool = False,
+              work: float | None = None, stop_at: tuple[int, int] | None = None,
+              **_ignored):
     """Improve ``layout`` with greedy, then exact CP-SAT windows. Returns a ``WindowOutcome``.
 
     exact : bool
@@ -738,6 +843,15 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         more), since components come first. A given limit is kept strictly.
     window_time : float
         CP-SAT's deterministic time limit per window (about seconds).
+    budget, work : legocp.budget.WorkBudget, float, optional
+        Work instead of the clock (:mod:`legocp.budget`): the search spends ``work`` of
+        ``budget`` (default: all it has left), charging every window to it, and reads no
+        clock, so the same seed gives the same layout however loaded the machine is
+        (the budget's clock cap aside). ``connect_extra``: the connecting phases may go on
+        past it as under the automatic budget.
+    stop_at : (int, int), optional
+        Stop as soon as the layout is at most this in (components, bricks): a
+        certificate's target reached (:mod:`legocp.certify`).
     max_windows, patience : int, optional
         Stop after this many exact windows, or after this many in a row without
         improvement. With ``max_windows``, no window is cut short by the clock (CP-SAT's
@@ -763,15 +877,23 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     if target not in ("gap", "area"):
         raise ValueError(f"unknown window target {target!r}; choose 'gap' or 'area'")
     connect_limit = None
-    if time_limit is None:
+    if budget is not None:  # work, not the clock: this much of what the budget has left
+        if time_limit is not None:
+            raise ValueError("give a work budget or a time limit, not both")
+        time_limit = budget.left() if work is None else min(float(work), budget.left())
+        if connect_extra:
+            connect_limit = time_limit + min((CONNECT_EXTENSION - 1) * time_limit,
+                                             CONNECT_EXTRA_SECONDS)
+    elif time_limit is None:
         time_limit = auto_time_limit(int(voxels.sum()))
         connect_limit = time_limit + min((CONNECT_EXTENSION - 1) * time_limit,
                                          CONNECT_EXTRA_SECONDS)
     search = _Search(voxels, layout, time_limit, np.random.default_rng(seed),
-                     deterministic=max_windows is not None, progress=progress, trace=trace,
+                     deterministic=max_windows is not None or budget is not None,
+                     progress=progress, trace=trace,
                      connect_limit=connect_limit, colour=labels, optional=optional,
-                     voxel_cost=voxel_cost)
-    search._mark(owner_components(layout.owner, layout.n_bricks)[0], layout.n_bricks)
+                     voxel_cost=voxel_cost, budget=budget)
+    search.stop_at = stop_at
     # Connect windows start small: under a tight budget the first one must finish (5 x 5 x 3
     # connected 40 of 40 OP runs of five hard BRICKS low models in 0.055 s, 6 x 6 x 4 37).
     connect_sizer = WindowSizer(side=5, height=3)
@@ -781,6 +903,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     interrupted = False
     try:
         search.state = LnsState(voxels, layout, labels, optional, voxel_cost)
+        search._mark(search.state.n_components, layout.n_bricks)
         search.reassemble(warm)  # components come first: connecting gets the first time
         if greedy:
             # half the share while exact connect windows must follow, else the whole share:
@@ -808,6 +931,8 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
             search.exact(sizer, connect_only=False, **opts)
     except KeyboardInterrupt:
         interrupted = True
+    except _TargetReached:
+        pass
     state = search.state or LnsState(voxels, Layout.from_bricks(voxels.shape, search.rows),
                                      labels, optional, voxel_cost)
     layout_out = state.layout()
@@ -822,10 +947,12 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
              "reassembly_windows_accepted": search.r_accepted,
              "time_to_one_component": None if search.t_connected is None
              else round(search.t_connected, 4),
-             "lns_seconds": round(search.elapsed(), 4), "time_limit": time_limit,
+             "lns_seconds": round(search.wall(), 4), "time_limit": time_limit,
              "start_bricks": layout.n_bricks, "components": int(state.n_components),
              "windows_invalid": state.rejected_invalid,
-             "bricks": len(state.rows)}
+             "bricks": len(state.rows), "target_reached": search.target_reached}
+    if search.budget is not None:
+        stats["work_used"] = round(search.budget.used - search.work0, 4)
     if trace:
         stats["trace"] = search.trace
     return WindowOutcome(layout_out, stats, interrupted)

@@ -121,6 +121,7 @@ class SolveResult:
         if "bounds" in m:
             b = m["bounds"]
             out.update({"bricks_bound": b["bricks"], "gap_percent": b["gap_percent"],
+                        "bound_kind": b["kind"], "proven_optimal": b["proven_optimal"],
                         "components_bound": b["components"],
                         "unavoidable": b["unavoidable"], "bound_seconds": b["seconds"],
                         "brick_bound_seconds": b["bricks_seconds"]})
@@ -156,8 +157,10 @@ class SolveResult:
         lines.append(describe_cost(self.cost()))
         if "bounds" in m:
             b = m["bounds"]
-            lines.append(f"  lower bounds: {plural(b['bricks'], 'brick')} (gap "
-                         f"{b['gap_percent']:.1f}%), {plural(b['components'], 'component')}")
+            lines.append(f"  lower bounds: {plural(b['bricks'], 'brick')} ({b['kind']}; "
+                         + ("proven optimal" if b["proven_optimal"] else
+                            f"certified gap {b['gap_percent']:.2f}%")
+                         + f"), {plural(b['components'], 'component')}")
             for c in b["proven"]:
                 where = f", region {c['region']}" if c["region"] else ""
                 lines.append(f"  proven unavoidable: a detached component of "
@@ -175,7 +178,7 @@ class SolveResult:
                             f"{plural(c['tolerance']['recoloured'], 'visible voxel')} "
                             f"recoloured" if c.get("tolerance") else ""))
         ws = self.solver_info.get("window_stats", {})
-        if "proven_optimal" in ws:
+        if "proven_optimal" in ws and "whole_seconds" in ws and "certify_seconds" not in ws:
             lines.append("  whole model: " + (
                 "proven optimal" if ws["proven_optimal"] else
                 f"not proven optimal in {ws['whole_seconds']:.1f} s ({ws['whole_status']})"
@@ -197,6 +200,11 @@ class SolveResult:
                          f"{plural(h['support_voxels'], 'support voxel')} of "
                          f"{h['interior_voxels']} interior ({plural(h['columns'], 'column')}"
                          f", warm start {h['warm_chosen']})")
+        if "certify_seconds" in ws:  # the default: a certified gap (legocp.certify)
+            lines.append(f"  certificate: goal {ws['goal_gap_percent']:.2f}% "
+                         + ("reached" if ws["gap_reached"] else "not reached")
+                         + f", work {ws['work_used']:.2f} of {ws['work_seconds']:.2f} s"
+                         + (" (stopped by the clock cap)" if ws["wall_capped"] else ""))
         if self.interrupted:
             lines.append("  interrupted: this is the best layout found so far")
         return "\n".join(lines)
@@ -211,7 +219,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
           labels: np.ndarray | None = None, physics: str | None = "table",
           physics_time: float | None = None, prove_optimal: float | None = None,
           stable: bool = False, stable_time: float | None = None,
-          colour_names=None, **window_options) -> SolveResult:
+          colour_names=None, certify: bool | float = False,
+          **window_options) -> SolveResult:
     """Solve ``voxels``: warm start, then window re-solving, then metrics.
 
     ``prove_optimal`` (seconds) ends the solve with one CP-SAT model of the whole shape
@@ -256,6 +265,17 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     same verdict and figures whatever the machine's load); ``physics_time`` seconds of
     wall clock instead, only when given (past them it is undecided).
 
+    Budgets. Without ``time_limit`` the search is bounded by work, not the clock
+    (:mod:`legocp.budget`): the same input, seed, version and platform give the same
+    layout however loaded the machine is. ``certify`` False (the quick budget, ``legocp
+    solve --fast``): :func:`legocp.lns.auto_time_limit` seconds of work. ``certify`` True
+    (``legocp solve``'s default) or a target in per cent (``--gap P``): with
+    ``windows="exact"``, :func:`legocp.certify.certified_search`, which stops once the
+    certified gap to a sound brick bound reaches the target (True: the rule of
+    :func:`legocp.certify.default_rule` by size), or when its budget (work; with
+    ``time_limit``, that many wall-clock seconds) is spent. ``time_limit`` alone is the
+    wall-clock mode: the window search runs for that long.
+
     ``stable`` (with ``physics``) re-bonds the searched layout where the analysis finds it
     failing (:func:`legocp.stable.make_stable`, within ``stable_time`` seconds, default
     :data:`legocp.stable.STABLE_SECONDS`; inside the solve's ``seconds``); what it did goes
@@ -299,11 +319,36 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     search_limit = time_limit
     if start == "layers" and time_limit is not None:  # a given limit covers both
         search_limit = max(time_limit - warm_seconds, 0.1 * time_limit)
-    outcome = WINDOW_SOLVERS[windows](voxels, layout, seed=seed, surface=border,
-                                      schedule=schedule, progress=progress, warm=start,
-                                      time_limit=search_limit, workers=workers,
-                                      **label_kwargs(WINDOW_SOLVERS[windows], labels),
-                                      **window_options)
+    certifying = certify is not False and certify is not None and windows == "exact"
+    budget_kw: dict = {}
+    if (search_limit is None and window_options.get("max_windows") is None
+            and windows in ("exact", "greedy") and not certifying):
+        # the quick budget, as work: the same layout whatever the load (legocp.budget)
+        from .budget import WorkBudget
+        from .lns import auto_time_limit
+
+        budget_kw = {"budget": WorkBudget(auto_time_limit(int(voxels.sum()))),
+                     "connect_extra": True}
+    if certifying:
+        from .certify import certified_search, default_rule
+
+        target, goal, rule_seconds = default_rule(int(voxels.sum()))
+        if certify is not True:
+            target = goal = float(certify) / 100.0
+        fast_bound = 0 if background is None else int(background.result()["bound"])
+        outcome = certified_search(voxels, layout, target=target, seconds=rule_seconds,
+                                   wall=search_limit, seed=seed, workers=workers,
+                                   progress=progress, warm=start, fast_bound=fast_bound,
+                                   labels=labels, goal=goal, **window_options)
+        whole_stats = {k: outcome.stats[k] for k in (
+            "proven_optimal", "certified_bricks_bound", "certified_bound_kind")}
+        whole_stats["certified_components_bound"] = None
+    else:
+        outcome = WINDOW_SOLVERS[windows](voxels, layout, seed=seed, surface=border,
+                                          schedule=schedule, progress=progress, warm=start,
+                                          time_limit=search_limit, workers=workers,
+                                          **label_kwargs(WINDOW_SOLVERS[windows], labels),
+                                          **budget_kw, **window_options)
     reconnect = None
     if labels is not None and windows == "exact" and not outcome.interrupted:
         # colour leaves fewer bonds: more connecting windows where they can help
@@ -333,7 +378,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
                            # which bound certifies: layers-fast, layers, connected, whole
                            "certified_bound_kind": po.stats.get("bound_kind"),
                            "whole_seconds": round(po.seconds, 4)}
-    outcome.stats.update(whole_stats)
+    outcome.stats.update({k: v for k, v in whole_stats.items()
+                          if k != "certified_components_bound"})
     stable_stats = None
     stable_reports: list = []  # the analysis of the layout --stable returns
     if stable and physics is not None and not outcome.interrupted:
@@ -388,7 +434,9 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
                        colour_names=colour_names,
                        brick_bound=None if background is None else background.result(),
                        certified=whole_stats.get("certified_bricks_bound"),
-                       certified_components=whole_stats.get("certified_components_bound"))
+                       certified_components=whole_stats.get("certified_components_bound"),
+                       certified_kind=whole_stats.get("certified_bound_kind"),
+                       proven_optimal=whole_stats.get("proven_optimal"))
         except KeyboardInterrupt:  # the layout is complete: return it, without bounds
             metrics.pop("bounds", None)
             interrupted = True
@@ -399,7 +447,8 @@ def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time:
                bound_time: float = 0.0, seed: int = 0, certified: int | None = None,
                certified_components: int | None = None,
                brick_bound: dict | None = None, colour: np.ndarray | None = None,
-               colour_names=None) -> dict:
+               colour_names=None, certified_kind: str | None = None,
+               proven_optimal: bool | None = None) -> dict:
     """Put lower bounds on bricks and components, and the gap, into ``metrics["bounds"]``.
 
     The brick bound is the fast one (no solver) unless ``bound_time`` > 0, which runs the
@@ -418,6 +467,12 @@ def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time:
     ``colour`` (the solve's colour classes) makes the prover reason about coloured
     layouts; a proven component then names the colour boundary that strands it
     (``colour_boundary``).
+
+    Every result says what it knows: ``kind`` names the brick bound (``layers-fast``,
+    ``layers``: the per-layer tilings, fast or by CP-SAT; ``layers-lp``: by each region's
+    tiling LP; ``connected``; ``whole``; see :mod:`legocp.certify`), ``proven_optimal``
+    whether no layout with as few components has fewer bricks (the layout meets its
+    brick bound with one component per island, or the whole model proved it).
     """
     from .bounds import brick_lower_bound, component_lower_bound
 
@@ -426,8 +481,10 @@ def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time:
         brick_bound = brick_lower_bound(voxels, fast=bound_time <= 0,
                                         time_limit=bound_time if bound_time > 0 else None)
     bricks = brick_bound["bound"]
-    if certified is not None:
-        bricks = max(int(bricks), int(certified))
+    kind = "layers" if bound_time > 0 else "layers-fast"
+    if certified is not None and int(certified) > int(bricks):
+        bricks = int(certified)
+        kind = certified_kind or "certified"
     comps = max(component_lower_bound(voxels), int(certified_components or 0))
     proven: list[dict] = []
     if metrics["components"] > comps and prove_time > 0:
@@ -443,7 +500,16 @@ def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time:
 
             for entry, c in zip(proven, [c for c in result.components if c["proven"]]):
                 entry["colour_boundary"] = statement_boundary(c.get("statement", ""))
-    out = {"bricks": int(bricks), "components": int(comps),
+    from .regions import island_labels
+
+    islands = island_labels(voxels)[0]
+    # the brick bound holds for every layout with the fewest components (``comps``): a
+    # layout with that many that meets it is optimal, whatever proved the bound
+    optimal = metrics["components"] == comps and metrics["bricks"] <= bricks
+    if proven_optimal and metrics["components"] == islands:
+        optimal = optimal or metrics["bricks"] <= bricks
+    out = {"bricks": int(bricks), "components": int(comps), "kind": kind,
+           "proven_optimal": optimal,
            "gap_percent": round(100.0 * (metrics["bricks"] - bricks) / metrics["bricks"], 2),
            "unavoidable": metrics["components"] > 1 and metrics["components"] == comps,
            "proven": proven, "seconds": round(time.perf_counter() - t0, 4),

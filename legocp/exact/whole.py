@@ -93,7 +93,8 @@ def prove_optimal(voxels: np.ndarray, layout: Layout, *, time_limit: float = 60.
                   workers: int = 1, seed: int = 0, force: bool = False,
                   brick_bound: int | None = None, components_bound: int | None = None,
                   bound_constraint: bool = False,
-                  labels: np.ndarray | None = None) -> OptimalityResult:
+                  labels: np.ndarray | None = None, budget=None, target: float = 0.0,
+                  repair_first: float | None = None) -> OptimalityResult:
     """Prove ``layout`` optimal or improve it and certify the gap, within ``time_limit``
     seconds (wall clock).
 
@@ -115,6 +116,15 @@ def prove_optimal(voxels: np.ndarray, layout: Layout, *, time_limit: float = 60.
         Colour classes (-1 any, see :mod:`legocp.colour.labels`): only placements of one
         colour enter the model, so optimality is over colour-legal layouts. The per-layer
         brick bound ignores colours and stays a valid (weaker) bound.
+    budget : legocp.budget.WorkBudget, optional
+        Work instead of the clock (``time_limit`` is then ignored): every CP-SAT solve has
+        a deterministic limit within it and is charged to it, so with one worker a seed
+        gives the same answer however loaded the machine (:mod:`legocp.budget`).
+    target : float
+        Stop once the layout is certified within this share of its bound
+        (:func:`legocp.bounds.connected_brick_bound`'s ``target``); 0: go on to a proof.
+    repair_first : float, optional
+        With ``budget``: the work of the first window search from the per-layer tilings.
 
     Examples
     --------
@@ -138,7 +148,9 @@ def prove_optimal(voxels: np.ndarray, layout: Layout, *, time_limit: float = 60.
     islands = island_labels(voxels)[0]
     if comps0 == islands:
         return _prove_connected(voxels, layout, t0, time_limit, workers, seed, fast_bound,
-                                brick_bound, labels)
+                                brick_bound, labels, budget, target, repair_first)
+    if brick_bound is None and budget is not None:
+        brick_bound = fast_bound  # the CP-SAT per-layer bound has a clock limit
     if brick_bound is None:
         # the per-layer CP-SAT minimum tilings, in up to a third of the time: on Spot 216
         # against 188 for the fast bound (see legocp.solve.add_bounds)
@@ -146,8 +158,13 @@ def prove_optimal(voxels: np.ndarray, layout: Layout, *, time_limit: float = 60.
     brick_bound = max(int(brick_bound), fast_bound)
     before = (comps0, layout.n_bricks)
     left = max(float(time_limit) - (time.perf_counter() - t0), 0.01)
+    wall = left
+    if budget is not None:
+        from ..budget import DET_PER_SECOND
+
+        left, wall = max(budget.left() * DET_PER_SECOND, 0.001), 1e9
     res = solve_region(voxels, run_ids(voxels), np.full(voxels.shape, -1, np.int32), voxels,
-                       hint_rows=layout.bricks, time_limit=left, wall_limit=left,
+                       hint_rows=layout.bricks, time_limit=left, wall_limit=wall,
                        workers=workers, seed=seed, presolve=True, tuned=False,
                        labels=labels,
                        # every placement: leaving out those that never attach (as the
@@ -155,6 +172,9 @@ def prove_optimal(voxels: np.ndarray, layout: Layout, *, time_limit: float = 60.
                        drop_unattachable=False,
                        objective_bound=(weight * components_bound + brick_bound
                                         if bound_constraint else None))
+    if budget is not None:
+        budget.charge("cpsat", det_time=res.deterministic_time, placements=res.n_placements,
+                      solves=1)
     best, improved = layout, False
     if res.rows is not None:
         cand = Layout.from_bricks(voxels.shape, res.rows)
@@ -190,7 +210,8 @@ def prove_optimal(voxels: np.ndarray, layout: Layout, *, time_limit: float = 60.
 
 
 def _prove_connected(voxels, layout, t0, time_limit, workers, seed, fast_bound,
-                     brick_bound, labels) -> OptimalityResult:
+                     brick_bound, labels, budget=None, target=0.0,
+                     repair_first=None) -> OptimalityResult:
     """:func:`prove_optimal` for a layout with one component per island (the usual
     case): no layout has fewer components, so only its bricks need a bound, and
     :func:`legocp.bounds.connected_brick_bound` gives one (per-layer tilings, then exact
@@ -206,15 +227,21 @@ def _prove_connected(voxels, layout, t0, time_limit, workers, seed, fast_bound,
     def repair(rows, seconds):
         """The window search from the per-layer tilings (colour-blind, so not with
         ``labels``): they are optimal layer by layer and often a few bonds from one
-        component, where the OP warm start is 5-10 % above the optimum."""
+        component, where the OP warm start is 5-10 % above the optimum. ``seconds``:
+        a time limit, None (the default budget) or a work budget."""
+        from ..budget import WorkBudget
         from ..lns import exact_lns
 
         start = Layout.from_bricks(voxels.shape, rows)
+        if isinstance(seconds, WorkBudget):
+            return exact_lns(voxels, start, budget=seconds, workers=workers, seed=seed,
+                             warm="op", connect_extra=True).layout.bricks
         return exact_lns(voxels, start, time_limit=seconds, workers=workers, seed=seed,
                          warm="op").layout.bricks
 
     r = connected_brick_bound(voxels, left, hint=layout.bricks, workers=workers, seed=seed,
-                              repair=None if labels is not None else repair)
+                              repair=None if labels is not None else repair,
+                              budget=budget, target=target, repair_first=repair_first)
     best, improved = layout, False
     if labels is None and r["rows"] is not None and len(r["rows"]) < layout.n_bricks:
         cand = Layout.from_bricks(voxels.shape, r["rows"])

@@ -1,0 +1,109 @@
+"""A work budget: how long a search may run, measured in work done, not on the clock.
+
+A search bounded by the clock does as many windows as the machine manages in the time, so
+its layout changes with the load. A :class:`WorkBudget` is spent instead by *charges* for
+the work done, each a count the search knows exactly (windows, cells, CP-SAT's
+deterministic time), converted into estimated seconds of a quiet machine of this kind by
+the rates of :data:`RATES`. The same input, seed, version and platform then give the same
+answer however loaded the machine is; the rates only decide how long that answer takes.
+
+Any stage may take a budget: the window search (:func:`legocp.lns.exact_lns`), the bounds
+(:func:`legocp.bounds.connected_brick_bound`) and the certified default
+(:mod:`legocp.certify`) charge the same object, so one figure bounds all of them. A wall
+clock may still be set as a *cap* (``wall``): past it the budget reads as spent, which
+only a runaway or an overloaded machine reaches, and which is then reported
+(``capped``), since that run's answer depends on the clock.
+
+Examples
+--------
+>>> b = WorkBudget(1.0)
+>>> b.charge("cpsat", det_time=0.2); round(b.used, 3), b.exhausted()
+(0.4, False)
+>>> b.charge("reassembly", windows=10**5); b.exhausted(), round(b.left(), 3)
+(True, 0.0)
+"""
+
+from __future__ import annotations
+
+import time
+
+__all__ = ["WorkBudget", "RATES", "DET_PER_SECOND", "cpsat_det_limit"]
+
+#: CP-SAT's deterministic seconds per second of CPU on this kind of machine, for one
+#: worker on legocp's window models (fitted with :data:`RATES`; :mod:`legocp.warm.layers`
+#: measured 0.4 on its tiling models).
+DET_PER_SECOND = 0.5
+
+#: Seconds of a quiet machine per unit of each kind of work (fitted by
+#: ``experiments/bench_default.py --calibrate`` on BRICKS low and medium: see
+#: ``experiments/reports/default/``). Each kind is ``{count name: seconds per unit}``,
+#: charged as the sum over its counts.
+RATES: dict[str, dict[str, float]] = {
+    # a CP-SAT solve: its deterministic time, the model's placements (building and
+    # loading it), and a fixed part
+    "cpsat": {"det_time": 1.0 / DET_PER_SECOND, "placements": 7.0e-6, "solves": 6.5e-3},
+    # a greedy re-tiling call: the cells its windows re-tile, and per batch a pass over
+    # the grid (compaction)
+    "greedy": {"window_cells": 8.7e-8, "grid_passes": 4.3e-8, "calls": 2.0e-4},
+    # tiling LPs (HiGHS) of windows: their cells; drawing a window: the bricks weighed;
+    # a layer region's LP: its estimate (legocp.bounds.lp_region_work), in seconds
+    "lp": {"cells": 6.0e-5, "draw_bricks": 1.0e-6, "region_work": 1.0},
+    # Algorithm 2's windows
+    "reassembly": {"windows": 1.0e-3},
+}
+
+
+class WorkBudget:
+    """``seconds`` of work (estimated seconds of a quiet machine), spent by :meth:`charge`.
+
+    ``wall`` (seconds, optional): a clock cap; past it :meth:`exhausted` is True and
+    :attr:`capped` records that the clock, not the work, ended the run.
+    """
+
+    def __init__(self, seconds: float, wall: float | None = None):
+        self.seconds = float(seconds)
+        self.used = 0.0
+        self.by_kind: dict[str, float] = {}
+        self.counts: dict[str, dict[str, float]] = {}  # the raw counts, for calibration
+        self.wall = wall
+        self.capped = False
+        self._t0 = time.perf_counter()
+
+    def charge(self, kind: str, **counts: float) -> float:
+        """Spend the work of ``counts`` of ``kind`` (see :data:`RATES`); returns it."""
+        rates = RATES[kind]
+        cost = sum(rates[name] * float(value) for name, value in counts.items())
+        mine = self.counts.setdefault(kind, {})
+        for name, value in counts.items():
+            mine[name] = mine.get(name, 0.0) + float(value)
+        self.used += cost
+        self.by_kind[kind] = self.by_kind.get(kind, 0.0) + cost
+        return cost
+
+    def left(self) -> float:
+        """Work left (0 once spent or past the clock cap)."""
+        if self._past_cap():
+            return 0.0
+        return max(self.seconds - self.used, 0.0)
+
+    def exhausted(self) -> bool:
+        return self.left() <= 0.0
+
+    def _past_cap(self) -> bool:
+        if self.wall is not None and not self.capped:
+            self.capped = time.perf_counter() - self._t0 >= self.wall
+        return self.capped
+
+    def record(self) -> dict:
+        """The budget's figures for a result: seconds, used, by kind, capped."""
+        return {"work_seconds": round(self.seconds, 4), "work_used": round(self.used, 4),
+                "work_by_kind": {k: round(v, 4) for k, v in sorted(self.by_kind.items())},
+                "wall_capped": bool(self.capped)}
+
+
+def cpsat_det_limit(budget: WorkBudget | None, limit: float) -> float:
+    """CP-SAT's deterministic limit for a solve of at most ``limit`` deterministic
+    seconds that must also fit in what is left of ``budget``."""
+    if budget is None:
+        return limit
+    return max(min(float(limit), budget.left() * DET_PER_SECOND), 0.001)
