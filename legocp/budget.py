@@ -17,9 +17,9 @@ only a runaway or an overloaded machine reaches, and which is then reported
 Examples
 --------
 >>> b = WorkBudget(1.0)
->>> b.charge("cpsat", det_time=0.2); round(b.used, 3), b.exhausted()
+>>> cost = b.charge("cpsat", det_time=0.2); round(b.used, 3), b.exhausted()
 (0.4, False)
->>> b.charge("reassembly", windows=10**5); b.exhausted(), round(b.left(), 3)
+>>> cost = b.charge("reassembly", windows=10**5); b.exhausted(), round(b.left(), 3)
 (True, 0.0)
 """
 
