@@ -44,8 +44,18 @@ def add(p: argparse.ArgumentParser) -> None:
                         "no CP-SAT), heuristic (the paper's Algorithm 2) or none "
                         "(default: exact)")
     p.add_argument("--time-limit", type=positive_float, default=None, metavar="S",
-                   help="seconds for the window search (default: scaled to the shape, "
-                        "0.4 of Brickr's time; 60 for --warm none)")
+                   help="wall-clock mode: seconds for the window search (with --gap: for "
+                        "the search and the bounds; 60 for --warm none). Default: a "
+                        "budget of work, the same layout whatever the load")
+    p.add_argument("--fast", action="store_true",
+                   help="the quick budget: 0.4 of Brickr's time as work, no certificate "
+                        "(default: search until the certified gap reaches 1%% or a "
+                        "proof at low resolution, 3%% at medium, 5%% at high, within "
+                        "about 3, 15 or 60 s)")
+    p.add_argument("--gap", type=nonnegative_float, default=None, metavar="P",
+                   help="stop once the certified gap (bricks - bound) / bricks is at "
+                        "most P per cent (0: a proof), or at the default budget "
+                        "(--time-limit: at S seconds of wall clock)")
     p.add_argument("--window-time", type=positive_float, default=1.0, metavar="S",
                    help="CP-SAT's limit per window (default: 1)")
     p.add_argument("--max-windows", type=int_at_least(0), default=None, metavar="N",
@@ -163,7 +173,7 @@ def _hollow_solver(args):
     from ..hollow import solve_hollow
 
     def run(voxels, *, warm, windows, labels=None, physics="table", physics_time=None,
-            prove_optimal=None, force=False, **options):
+            prove_optimal=None, force=False, certify=False, **options):
         return solve_hollow(voxels, args.hollow, stable=args.stable,
                             support=physics or "table", physics=physics is not None,
                             physics_time=physics_time, warm_mode=args.hollow_warm,
@@ -173,6 +183,23 @@ def _hollow_solver(args):
                             windows=windows, **options)
 
     return run
+
+
+def _certify(args):
+    """``legocp.solve.solve``'s ``certify``: the gap given (per cent), False for
+    ``--fast`` and wherever the user chose another budget or strategy (``--time-limit``,
+    ``--max-windows``, ``--patience``, windows other than exact, ``--warm none|layers``,
+    ``--prove-optimal``, ``--hollow``), else True (the default rule)."""
+    if args.gap is not None:
+        if args.fast:
+            raise UserError("--gap and --fast are two budgets: give one")
+        return float(args.gap)
+    if (args.fast or args.time_limit is not None or args.max_windows is not None
+            or args.patience is not None or args.windows != "exact"
+            or args.warm in ("none", "layers") or args.prove_optimal is not None
+            or args.hollow is not None):
+        return False
+    return True
 
 
 def run(args) -> int:
@@ -209,6 +236,7 @@ def run(args) -> int:
     progress = Progress("solve", enabled=False if args.quiet else None)
     try:
         result = solve(voxels, warm=args.warm, windows=args.windows, seed=args.seed,
+                       certify=_certify(args),
                        surface=shell, schedule=args.schedule, progress=progress,
                        time_limit=args.time_limit, workers=args.workers, force=args.force,
                        window_time=args.window_time, max_windows=args.max_windows,
