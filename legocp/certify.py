@@ -46,7 +46,7 @@ DEFAULT_RULES = ((5_000, 0.0, 0.01, 2.5), (50_000, 0.03, 0.03, 13.0),
                  (math.inf, 0.05, 0.05, 55.0))
 
 #: The share of the budget the per-layer LP bound may take (step 3).
-LP_SHARE = 0.5
+LP_SHARE = 0.6
 
 #: The budget's clock cap, in multiples of its seconds (plus 5 s): only a machine many
 #: times slower than this kind, or overloaded, reaches it; the result then says so

@@ -234,7 +234,7 @@ def test_a_reader_that_goes_away_ends_the_run_quietly(tmp_path):
 
     np.save(tmp_path / "box.npy", np.ones((4, 4, 2), dtype=bool))
     proc = subprocess.Popen([sys.executable, "-m", "legocp.cli", "solve", "box.npy",
-                             "--json", "--no-physics", "--no-bounds"], cwd=tmp_path,
+                             "--fast", "--json", "--no-physics", "--no-bounds"], cwd=tmp_path,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     proc.stdout.close()  # before the solve has printed anything
     stderr = proc.stderr.read().decode()

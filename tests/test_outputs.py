@@ -110,7 +110,7 @@ def test_png_and_json_outputs_of_the_cli_get_the_same_mode(tmp_path, monkeypatch
     monkeypatch.chdir(tmp_path)
     vox = tmp_path / "v.npy"
     np.save(vox, np.ones((4, 2, 2), dtype=bool))
-    assert cli.main(["solve", str(vox), "--out", "l.json", "--render", "l.png",
+    assert cli.main(["solve", str(vox), "--fast", "--out", "l.json", "--render", "l.png",
                      "--ldraw", "l.ldr", "--quiet", "--no-bounds"]) == 0
     assert cli.main(["export", "l.json", "--bom", "p.csv"]) == 0
     modes = {p: stat.S_IMODE(os.stat(p).st_mode) for p in ("l.json", "l.png", "l.ldr",

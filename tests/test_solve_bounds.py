@@ -36,10 +36,10 @@ def test_no_bounds_leaves_them_out():
 def test_unavoidable_component_exits_4(tmp_path, capsys):
     path = tmp_path / "fig16.npy"
     np.save(path, figure16())
-    assert main(["solve", str(path), "--json"]) == EXIT_UNBUILDABLE
+    assert main(["solve", str(path), "--json", "--fast"]) == EXIT_UNBUILDABLE
     line = json.loads(capsys.readouterr().out.strip())
     assert line["components"] == 2 and line["components_bound"] == 2 and line["unavoidable"]
-    assert main(["solve", str(path), "--prove-time", "0"]) == EXIT_DISCONNECTED
+    assert main(["solve", str(path), "--prove-time", "0", "--fast"]) == EXIT_DISCONNECTED
     assert "proven unavoidable" not in capsys.readouterr().out
 
 

@@ -27,7 +27,7 @@ def mesh(tmp_path):
 def test_the_mesh_round_trip_of_the_issue(mesh, tmp_path, monkeypatch, capsys):
     # legocp solve cat.obj --up y --out cat.json && legocp export cat.json --ldraw c.ldr
     monkeypatch.chdir(tmp_path)
-    assert cli.main(["solve", "cat.obj", "--up", "y", "--volume", "0.05", "--out",
+    assert cli.main(["solve", "cat.obj", "--fast", "--up", "y", "--volume", "0.05", "--out",
                      "cat.json", "--quiet", "--no-bounds"]) == 0
     _, doc = read_layout("cat.json")
     src = doc["source"]

@@ -244,8 +244,8 @@ def test_solve_stable_on_the_command_line(tmp_path, capsys):
     src = tmp_path / "arm.npy"
     np.save(src, vox)
     out = tmp_path / "arm.json"
-    code = main(["solve", str(src), "--support", "plate", "--stable", "--stable-time", "60",
-                 "--quiet", "--json", "--out", str(out)])
+    code = main(["solve", str(src), "--fast", "--support", "plate", "--stable",
+                 "--stable-time", "60", "--quiet", "--json", "--out", str(out)])
     assert code == EXIT_OK
     rec = json.loads(capsys.readouterr().out)
     search = rec["stable_search"]
@@ -260,7 +260,7 @@ def test_solve_stable_on_the_command_line(tmp_path, capsys):
     # a layout that does not stand exits with its own code
     from legocp.cli import EXIT_UNSTABLE
 
-    assert main(["solve", str(src), "--stable", "--quiet"]) == EXIT_UNSTABLE
+    assert main(["solve", str(src), "--stable", "--quiet", "--fast"]) == EXIT_UNSTABLE
     text = capsys.readouterr().out
     assert "no layout of this shape stands" in text and "UNSTABLE" in text
     assert main(["solve", str(src), "--stable", "--no-physics", "--quiet"]) == EXIT_BAD_INPUT

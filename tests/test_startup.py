@@ -156,7 +156,7 @@ def test_solve_refuses_a_grid_above_the_memory_limit_in_one_line(tmp_path, monke
     assert cli.main(["solve", str(path), "--json"]) == cli.EXIT_BAD_INPUT
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--force" in err[0]
-    assert cli.main(["solve", str(path), "--json", "--force"]) == cli.EXIT_OK
+    assert cli.main(["solve", str(path), "--json", "--force", "--fast"]) == cli.EXIT_OK
 
 
 def test_a_large_grid_gets_a_warning_before_the_solve(tmp_path, monkeypatch, capsys):
@@ -165,7 +165,7 @@ def test_a_large_grid_gets_a_warning_before_the_solve(tmp_path, monkeypatch, cap
     path = tmp_path / "box.npy"
     np.save(path, np.ones((8, 8, 4), dtype=bool))
     monkeypatch.setattr(limits, "WARN_VOXELS", 100)
-    assert cli.main(["solve", str(path), "--json"]) == cli.EXIT_OK
+    assert cli.main(["solve", str(path), "--json", "--fast"]) == cli.EXIT_OK
     assert "large input: 256 voxels" in capsys.readouterr().err
 
 

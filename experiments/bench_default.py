@@ -1,0 +1,155 @@
+"""The default solve (a certified gap) against ``--fast`` on BRICKS: bricks, gap, proofs, time.
+
+Usage::
+
+    python experiments/bench_default.py [--data DIR] [--resolutions low] [--models a,b]
+        [--modes default,fast] [--seed 0] [--no-physics] [--summarise]
+        [--out experiments/reports/default/default]
+
+Per model, resolution and mode, one fresh ``legocp solve FILE --json --quiet`` process
+(``--fast`` for the quick budget; ``--gap P`` or ``--time-limit S`` as further modes
+``gap:P`` and ``time:S``), one at a time. Records the bricks, components, the bound and
+its kind, the certified gap, proven optimal or not, whether the rule's goal was reached,
+the work spent, the whole process's wall clock and CPU seconds (user + system of the
+child), and the load average at the start. Rows are appended to ``OUT.csv`` (a row
+already there for the same model, resolution, mode and seed is skipped, so a rerun
+resumes); ``OUT.md`` is the summary by resolution and mode, rewritten after every row
+(``--summarise``: only that).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from common import model_names, parser
+
+from legocp.bench.jobs import find_arrays
+
+FIELDS = ["model", "resolution", "mode", "seed", "voxels", "bricks", "components",
+          "bound", "bound_kind", "gap_percent", "proven_optimal", "gap_reached",
+          "work_used", "work_seconds", "wall_capped", "solve_seconds", "wall", "cpu",
+          "load", "exit"]
+
+
+def mode_args(mode: str) -> list[str]:
+    """The ``legocp solve`` options of a mode: ``default``, ``fast``, ``gap:P``,
+    ``time:S``."""
+    if mode == "default":
+        return []
+    if mode == "fast":
+        return ["--fast"]
+    kind, _, value = mode.partition(":")
+    if kind == "gap":
+        return ["--gap", value]
+    if kind == "time":
+        return ["--time-limit", value]
+    raise SystemExit(f"unknown mode {mode!r}")
+
+
+def run_one(fill: Path, mode: str, seed: int, physics: bool) -> dict:
+    cmd = [sys.executable, "-m", "legocp.cli", "solve", str(fill), "--json", "--quiet",
+           "--seed", str(seed), *mode_args(mode)] + ([] if physics else ["--no-physics"])
+    load = os.getloadavg()[0]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if proc.returncode not in (0, 3, 4):
+        raise RuntimeError(f"{cmd}: exit {proc.returncode}: {proc.stderr.strip()[-500:]}")
+    s = json.loads(proc.stdout.strip().splitlines()[-1])
+    return {"voxels": s["voxels"], "bricks": s["bricks"], "components": s["components"],
+            "bound": s.get("bricks_bound"), "bound_kind": s.get("bound_kind"),
+            "gap_percent": s.get("gap_percent"), "proven_optimal": s.get("proven_optimal"),
+            "gap_reached": s.get("gap_reached"), "work_used": s.get("work_used"),
+            "work_seconds": s.get("work_seconds"), "wall_capped": s.get("wall_capped"),
+            "solve_seconds": s.get("seconds"), "wall": round(wall, 3),
+            "cpu": round(cpu, 3), "load": round(load, 2), "exit": proc.returncode}
+
+
+GOALS = {"low": 1.0, "medium": 3.0, "high": 5.0}
+BUDGETS = {"low": 3.0, "medium": 15.0, "high": 60.0}
+
+
+def summarise(rows: list[dict], out: Path) -> None:
+    import statistics as st
+
+    lines = ["# The default (a certified gap) against --fast", "",
+             "| resolution | mode | models | bricks (sum) | gap median | gap max | within "
+             "goal | proven optimal | wall s median | wall s max | CPU s median | CPU s max "
+             "| within budget (CPU) | load |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    keys = sorted({(r["resolution"], r["mode"]) for r in rows},
+                  key=lambda k: (["low", "medium", "high"].index(k[0]), k[1]))
+    for res, mode in keys:
+        rs = [r for r in rows if r["resolution"] == res and r["mode"] == mode]
+        gaps = [float(r["gap_percent"]) for r in rs]
+        walls = [float(r["wall"]) for r in rs]
+        cpus = [float(r["cpu"]) for r in rs]
+        loads = [float(r["load"]) for r in rs]
+        goal = GOALS[res]
+        lines.append(
+            f"| {res} | {mode} | {len(rs)} | {sum(int(r['bricks']) for r in rs)} | "
+            f"{st.median(gaps):.2f} % | {max(gaps):.2f} % | "
+            f"{sum(g <= goal + 1e-9 for g in gaps)} of {len(rs)} (<= {goal:g} %) | "
+            f"{sum(str(r['proven_optimal']) == 'True' for r in rs)} | "
+            f"{st.median(walls):.2f} | {max(walls):.2f} | {st.median(cpus):.2f} | "
+            f"{max(cpus):.2f} | {sum(c <= BUDGETS[res] for c in cpus)} of {len(rs)} "
+            f"(<= {BUDGETS[res]:g} s) | {min(loads):.1f}-{max(loads):.1f} |")
+    lines += ["", "Per model:", "",
+              "| model | resolution | mode | voxels | bricks | CC | bound (kind) | gap | "
+              "proven | work s | wall s | CPU s | load |", "|---|---|---|---|---|---|---|"
+              "---|---|---|---|---|---|"]
+    for r in sorted(rows, key=lambda r: (["low", "medium", "high"].index(r["resolution"]),
+                                         r["model"], r["mode"])):
+        lines.append(f"| {r['model']} | {r['resolution']} | {r['mode']} | {r['voxels']} | "
+                     f"{r['bricks']} | {r['components']} | {r['bound']} ({r['bound_kind']}) "
+                     f"| {float(r['gap_percent']):.2f} % | {r['proven_optimal']} | "
+                     f"{r['work_used']} | {r['wall']} | {r['cpu']} | {r['load']} |")
+    out.with_suffix(".md").write_text("\n".join(lines) + "\n")
+
+
+def main() -> None:
+    ap = parser(__doc__, models="", resolutions="low", seed=0,
+                out=Path("experiments/reports/default/default"))
+    ap.add_argument("--modes", default="default,fast")
+    ap.add_argument("--no-physics", dest="physics", action="store_false")
+    ap.add_argument("--summarise", action="store_true")
+    args = ap.parse_args()
+    out = args.out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    path = out.with_suffix(".csv")
+    rows = list(csv.DictReader(path.open())) if path.exists() else []
+    if not args.summarise:
+        done = {(r["model"], r["resolution"], r["mode"], str(r["seed"])) for r in rows}
+        arrays = find_arrays(args.data)
+        for res in args.resolutions.split(","):
+            for name in model_names(args.data, args.models):
+                for mode in args.modes.split(","):
+                    if (name, res, mode, str(args.seed)) in done or (name, res) not in arrays:
+                        continue
+                    row = {"model": name, "resolution": res, "mode": mode,
+                           "seed": args.seed,
+                           **run_one(arrays[(name, res)][0], mode, args.seed, args.physics)}
+                    new = not path.exists()
+                    with path.open("a", newline="") as f:
+                        w = csv.DictWriter(f, FIELDS)
+                        if new:
+                            w.writeheader()
+                        w.writerow(row)
+                    rows.append({k: str(v) for k, v in row.items()})
+                    print(json.dumps(row), flush=True)
+                    summarise(rows, out)
+    summarise(rows, out)
+
+
+if __name__ == "__main__":
+    main()
