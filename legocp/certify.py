@@ -40,9 +40,10 @@ __all__ = ["DEFAULT_RULES", "default_rule", "certified_search", "LP_SHARE", "WAL
 #: models stop only on a proof of optimality (most are proven in a second or two), their
 #: goal being 1 %; medium ones stop at 3 %, high ones at 5 %. The budgets are work
 #: (seconds of a quiet machine of this kind, :mod:`legocp.budget`) for the search and
-#: the bounds, a little under the whole command's 3, 15 and 60 s, which also load,
-#: warm-start, analyse and write.
-DEFAULT_RULES = ((5_000, 0.0, 0.01, 2.5), (50_000, 0.03, 0.03, 13.0),
+#: the bounds, under the whole command's 3, 15 and 60 s, which also imports, loads,
+#: warm-starts, analyses and writes (about 1 CPU second at low: ``--fast``'s whole
+#: process).
+DEFAULT_RULES = ((5_000, 0.0, 0.01, 2.0), (50_000, 0.03, 0.03, 13.0),
                  (math.inf, 0.05, 0.05, 55.0))
 
 #: The share of the budget the per-layer LP bound may take (step 3).
@@ -58,7 +59,7 @@ def default_rule(n_voxels: int) -> tuple[float, float, float]:
     """``(stop gap, goal gap, budget seconds)`` for a shape of ``n_voxels``.
 
     >>> default_rule(1700), default_rule(14000), default_rule(130000)
-    ((0.0, 0.01, 2.5), (0.03, 0.03, 13.0), (0.05, 0.05, 55.0))
+    ((0.0, 0.01, 2.0), (0.03, 0.03, 13.0), (0.05, 0.05, 55.0))
     """
     for limit, target, goal, seconds in DEFAULT_RULES:
         if n_voxels <= limit:

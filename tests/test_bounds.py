@@ -427,3 +427,71 @@ def test_cover_lp_on_rectangles_and_empty():
     # left-over cells above max_rest: no cover, the bound stays
     b, cover = lp_tiling(np.ones((3, 3, 1), dtype=bool), max_rest=0)
     assert b == 2
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([0.5, 0.75, 0.95]))
+def test_layer_lp_bound_is_sound_against_exhaustive_tilings(seed, density):
+    """The per-layer LP bound (each region's tiling LP, legocp.certify's bound at medium
+    and high) lies between the fast bound and the sum of every layer's exhaustive
+    minimum tiling; its integral regions' tilings are legal minimum tilings."""
+    from legocp.bounds import layer_lp_bound
+    from legocp.budget import WorkBudget
+    from legocp.layout import Layout, validate_layout
+
+    rng = np.random.default_rng(seed)
+    vox = rng.random((int(rng.integers(1, 6)), int(rng.integers(1, 6)),
+                      int(rng.integers(1, 4)))) < density
+    truth = sum(min_bricks_exhaustive(vox[:, :, z]) for z in range(vox.shape[2])
+                if vox[:, :, z].any())
+    budget = WorkBudget(10.0)
+    r = layer_lp_bound(vox, budget)
+    assert brick_lower_bound(vox, fast=True)["bound"] == r["fast_bound"] <= r["bound"]
+    assert r["bound"] <= truth
+    assert r["lp_regions"] == r["regions"] and (budget.used > 0 or r["regions"] == 0)
+    for rows in r["tilings"].values():
+        cells = np.zeros(vox.shape, dtype=bool)
+        for x, y, z, sx, sy in rows.tolist():
+            cells[x:x + sx, y:y + sy, z] = True
+        validate_layout(cells, Layout.from_bricks(vox.shape, rows))
+        assert len(rows) == min_bricks_exhaustive(cells[:, :, int(rows[0, 2])])
+
+
+def test_layer_lp_bound_without_work_keeps_the_fast_bound():
+    from legocp.bounds import layer_lp_bound
+    from legocp.budget import WorkBudget
+
+    vox = np.ones((5, 5, 3), dtype=bool)
+    r = layer_lp_bound(vox, WorkBudget(0.0))
+    assert r["lp_regions"] == 0 and r["bound"] == r["fast_bound"]
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_connected_bound_on_a_work_budget_is_sound_and_deterministic(seed):
+    """With a work budget (legocp.budget) instead of the clock, the connected bound is
+    still below every layout with one component per island (every exact cover
+    enumerated), and two runs give the same bound, layout and work."""
+    from legocp.bounds import connected_brick_bound
+    from legocp.budget import WorkBudget
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 5)), int(rng.integers(1, 4)), int(rng.integers(2, 5)))
+    vox = rng.random(shape) < rng.uniform(0.5, 0.9)
+    thin = np.random.default_rng(seed + 1)
+    while vox.sum() > 13:
+        vox &= thin.random(shape) < 0.6
+    if vox.sum() == 0:
+        vox[0, 0, :2] = True
+    truth = _connected_optimum(vox)
+    answers = []
+    for _ in range(2):
+        b = WorkBudget(float(rng.choice([0.01, 0.2, 5.0])) if not answers
+                       else answers[0][0])
+        r = connected_brick_bound(vox, 1e9, budget=b, seed=1)
+        _check_connected_answer(vox, r)
+        if truth is not None:
+            assert r["bound"] <= truth
+        answers.append((b.seconds, r["bound"], None if r["rows"] is None
+                        else sorted(map(tuple, r["rows"].tolist())), round(b.used, 9)))
+    assert answers[0] == answers[1]

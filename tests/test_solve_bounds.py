@@ -93,3 +93,72 @@ def test_background_brick_bound_equals_the_bound_computed_in_place():
     assert r.metrics["bounds"]["bricks_seconds"] >= 0
     with pytest.raises(ValueError, match="3-D grid"):  # raised in the thread
         BackgroundBound(np.ones((2, 2), dtype=bool)).result()  # not a 3-D grid
+
+
+def test_default_certifies_and_says_what_it_knows(tmp_path, capsys):
+    """The default (certify=True): a small shape is proven optimal, and the summary,
+    the JSON line and the layout file's metrics give the bricks, the bound and its
+    kind, the gap and the proof."""
+    from legocp.layout import read_layout, validate_layout
+
+    vox = np.ones((8, 4, 2), dtype=bool)  # the bond between layers costs a brick: 5
+    r = solve(vox, windows="exact", seed=0, physics=None, certify=True)
+    validate_layout(vox, r.layout)
+    b, s = r.metrics["bounds"], r.summary()
+    assert r.metrics["bricks"] == b["bricks"] == 5 and b["proven_optimal"]
+    assert b["kind"] in ("layers", "connected") and b["gap_percent"] == 0
+    assert s["bound_kind"] == b["kind"] and s["proven_optimal"] and s["gap_reached"]
+    assert s["work_used"] <= s["work_seconds"] + 1 and not s["wall_capped"]
+    path = tmp_path / "box.npy"
+    np.save(path, vox)
+    out = tmp_path / "box.json"
+    assert main(["solve", str(path), "--json", "--no-physics", "--out", str(out)]) == EXIT_OK
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["proven_optimal"] and line["bricks_bound"] == 5
+    metrics = json.loads(out.read_text())["metrics"]["bounds"]
+    assert metrics["kind"] == line["bound_kind"] and metrics["proven_optimal"]
+    assert read_layout(out)[0].n_bricks == 5
+    assert main(["solve", str(path), "--no-physics"]) == EXIT_OK
+    assert "proven optimal" in capsys.readouterr().out
+
+
+def test_gap_stops_at_its_target_and_fast_has_no_certificate():
+    from legocp.bounds import brick_lower_bound
+
+    vox = np.ones((9, 7, 5), dtype=bool)
+    vox[4:, 3:, 2:] = False
+    loose = solve(vox, windows="exact", seed=1, physics=None, certify=60.0)
+    ws = loose.solver_info["window_stats"]
+    assert ws["gap_reached"] and ws["certified_gap_percent"] <= 60
+    assert ws["work_used"] < 0.5  # the quick search already met a 60 % gap
+    fast = solve(vox, windows="exact", seed=1, physics=None)
+    assert "gap_reached" not in fast.summary()
+    assert fast.metrics["bounds"]["bricks"] == brick_lower_bound(vox, fast=True)["bound"]
+    assert fast.metrics["bounds"]["kind"] == "layers-fast"
+
+
+def test_certified_search_never_returns_worse_than_its_start_and_stays_valid():
+    from legocp.certify import certified_search
+    from legocp.graphs import components
+    from legocp.layout import validate_layout
+    from legocp.warm import op_warm_start
+
+    rng = np.random.default_rng(5)
+    vox = rng.random((10, 9, 4)) < 0.8
+    start = op_warm_start(vox, seed=0)
+    out = certified_search(vox, start, target=0.0, seconds=0.5, seed=0)
+    validate_layout(vox, out.layout)
+    assert (components(out.layout)[0], out.layout.n_bricks) <= \
+        (components(start)[0], start.n_bricks)
+    st = out.stats
+    if st["certified_bricks_bound"] is not None:
+        assert st["certified_bricks_bound"] <= out.layout.n_bricks
+    assert st["work_used"] >= 0 and st["target_gap_percent"] == 0
+
+
+def test_default_on_an_unbuildable_shape_still_exits_4(tmp_path, capsys):
+    path = tmp_path / "fig16.npy"
+    np.save(path, figure16())
+    assert main(["solve", str(path), "--json", "--no-physics"]) == EXIT_UNBUILDABLE
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["components"] == 2 and line["unavoidable"]
