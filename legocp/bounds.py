@@ -555,7 +555,7 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
     per = _fast_per_region(v) if base is None else np.asarray(base["per_region"])
     fast_total = int(per.sum())
     sizes = np.bincount(lab[v], minlength=n + 1)[1:]
-    objs = ndimage.find_objects(lab)
+    objs = bounding_boxes(lab, n)
     per = per.astype(np.int64).copy()
     solved = integral = 0
     tilings: dict[int, np.ndarray] = {}
@@ -897,7 +897,7 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
                           region_time_limit: float = 5.0, repair=None,
                           repair_share: float = 0.5, budget=None,
                           target: float = 0.0, repair_first: float | None = None,
-                          lp: bool = True) -> dict:
+                          lp: bool = True, tiling_share: float = 1.0) -> dict:
     """A lower bound on the bricks of every layout with one component per island, from
     the per-layer minimum tilings and the cuts that connectivity implies; often with a
     proven optimal layout.
@@ -940,6 +940,9 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     lp : bool
         Each region's tiling LP (:func:`cover_lp`) first: an integral optimum is its
         minimum tiling, and CP-SAT stops at the first tiling that meets its bound.
+    tiling_share : float
+        The share of the time (or work) the CP-SAT tilings of the regions whose LP is
+        fractional may take together; the regions left keep their LP bound.
     target : float
         Stop as soon as the best layout found is within this share of the bound
         (``(bricks - bound) / bricks <= target``; status ``target``).
@@ -1009,38 +1012,48 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     if hint is not None:
         hint = np.asarray(hint, dtype=np.int64).reshape(-1, 5)
         hint_reg = reg[hint[:, 0], hint[:, 1], hint[:, 2]]  # each brick lies in one region
-    for i, sl in enumerate(bounding_boxes(reg, n_reg), start=1):
-        mask = reg[sl][:, :, 0] == i
-        key = (mask.shape, np.packbits(mask).tobytes())
-        mine = None
-        if hint is not None:  # the hint's bricks of this region: a tiling of it
-            h = hint[hint_reg == i]
-            mine = np.column_stack([h[:, 0] - sl[0].start, h[:, 1] - sl[1].start, h[:, 3:]])
-        if key not in cache:
-            left = time_left()
-            if left <= 0.01:
-                cache[key] = (fractional_bound(mask), False, None)
-            else:
-                # the region's tiling LP first (milliseconds; its optimum is a minimum
-                # tiling when integral, and its bound stops CP-SAT as soon as a tiling
-                # meets it)
-                lower = fractional_bound(mask)
-                if lp:
-                    cells = int(mask.sum())
-                    if budget is not None:
-                        budget.charge("lp", region_work=lp_region_work(cells))
-                    b_lp, r_lp = cover_lp(mask[:, :, None])
-                    lower = max(lower, int(b_lp))
-                    if r_lp is not None and len(r_lp) <= lower:
-                        cache[key] = (lower, True,
-                                      np.asarray(r_lp, np.int64)[:, [0, 1, 3, 4]])
-                if key not in cache:
-                    left = time_left()
-                    limit = min(region_time_limit, left)
-                    cache[key] = _tiling(mask, limit if budget is None else 1e9, workers,
-                                         lower=lower, seed=seed, hint=mine,
-                                         deterministic_time=det_limit(limit),
-                                         budget=budget, stop_at_lower=lp)
+    objs = bounding_boxes(reg, n_reg)
+    masks = [reg[sl][:, :, 0] == i for i, sl in enumerate(objs, start=1)]
+    keys = [(m.shape, np.packbits(m).tobytes()) for m in masks]
+    mines: list = [None] * len(objs)
+    if hint is not None:  # the hint's bricks of each region: a tiling of it
+        for i, sl in enumerate(objs):
+            h = hint[hint_reg == i + 1]
+            mines[i] = np.column_stack([h[:, 0] - sl[0].start, h[:, 1] - sl[1].start,
+                                        h[:, 3:]])
+    # (1a) each distinct region's tiling LP (milliseconds at low; its optimum is a
+    # minimum tiling when integral, and its bound stops CP-SAT as soon as a tiling meets
+    # it); without ``lp``, or out of time, the fractional bound
+    lowers: dict[tuple, int] = {}
+    for mask, key in zip(masks, keys):
+        if key in lowers:
+            continue
+        lowers[key] = fractional_bound(mask)
+        if lp and time_left() > 0.01:
+            if budget is not None:
+                budget.charge("lp", region_work=lp_region_work(int(mask.sum())))
+            b_lp, r_lp = cover_lp(mask[:, :, None])
+            lowers[key] = max(lowers[key], int(b_lp))
+            if r_lp is not None and len(r_lp) <= lowers[key]:
+                cache[key] = (lowers[key], True, np.asarray(r_lp, np.int64)[:, [0, 1, 3, 4]])
+    # (1b) CP-SAT on the others, within ``tiling_share`` of the time (each at most
+    # ``region_time_limit``): what it does not finish keeps the LP's bound
+    stage = tiling_share * time_left()
+    used0 = budget.used if budget is not None else time.perf_counter()
+    for mask, key, mine in zip(masks, keys, mines):
+        if key in cache:
+            continue
+        spent = (budget.used if budget is not None else time.perf_counter()) - used0
+        left = min(time_left(), stage - spent)
+        if left <= 0.01:
+            cache[key] = (lowers[key], False, None)
+            continue
+        limit = min(region_time_limit, left)
+        cache[key] = _tiling(mask, limit if budget is None else 1e9, workers,
+                             lower=lowers[key], seed=seed, hint=mine,
+                             deterministic_time=det_limit(limit), budget=budget,
+                             stop_at_lower=lp)
+    for i, (sl, key, mine) in enumerate(zip(objs, keys, mines), start=1):
         b, opt, rows2 = cache[key]
         if rows2 is None and mine is not None:
             rows2 = mine  # out of time without a tiling: the hint's will do

@@ -52,7 +52,7 @@ LP_SHARE = 0.6
 #: The budget's clock cap, in multiples of its seconds (plus 5 s): only a machine many
 #: times slower than this kind, or overloaded, reaches it; the result then says so
 #: (``wall_capped``), since that answer depends on the clock.
-WALL_CAP = 10.0
+WALL_CAP = 30.0
 
 
 def default_rule(n_voxels: int) -> tuple[float, float, float]:
@@ -94,7 +94,9 @@ def certified_search(voxels: np.ndarray, layout: Layout, *, target: float, secon
 
     t0 = time.perf_counter()
     n = int(np.count_nonzero(voxels))
-    budget = WorkBudget(seconds if wall is None else 1e12,
+    # with ``wall`` (--time-limit): that many seconds of work and of the clock, whichever
+    # ends first (CP-SAT's limits come from the work left, so no solve runs far past it)
+    budget = WorkBudget(seconds if wall is None else wall,
                         wall=(WALL_CAP * seconds + 5.0) if wall is None else wall)
     islands = island_labels(voxels)[0]
     fast = auto_time_limit(n) if fast_seconds is None else float(fast_seconds)

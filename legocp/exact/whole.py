@@ -30,6 +30,12 @@ from .window import RegionResult, solve_region
 __all__ = ["MAX_WHOLE_VOXELS", "WholeModelTooLarge", "check_size", "solve_whole", "prove_optimal",
            "OptimalityResult"]
 
+#: With a work budget, the share of it the per-layer CP-SAT tilings may take in
+#: :func:`prove_optimal` (regions whose LP is integral need none; on BRICKS low one or two
+#: regions a model are fractional, and a 2-s budget spent on one of them left armadillo
+#: and pierrot at their quick layout).
+TILING_SHARE = 0.3
+
 #: Largest shape the whole model accepts without ``--force``.
 MAX_WHOLE_VOXELS = 5000
 
@@ -235,13 +241,16 @@ def _prove_connected(voxels, layout, t0, time_limit, workers, seed, fast_bound,
         start = Layout.from_bricks(voxels.shape, rows)
         if isinstance(seconds, WorkBudget):
             return exact_lns(voxels, start, budget=seconds, workers=workers, seed=seed,
-                             warm="op", connect_extra=True).layout.bricks
+                             warm="op").layout.bricks
         return exact_lns(voxels, start, time_limit=seconds, workers=workers, seed=seed,
                          warm="op").layout.bricks
 
     r = connected_brick_bound(voxels, left, hint=layout.bricks, workers=workers, seed=seed,
                               repair=None if labels is not None else repair,
-                              budget=budget, target=target, repair_first=repair_first)
+                              budget=budget, target=target, repair_first=repair_first,
+                              # on a budget the tilings that CP-SAT cannot finish fast
+                              # must leave the rest to the search from them
+                              tiling_share=1.0 if budget is None else TILING_SHARE)
     best, improved = layout, False
     if labels is None and r["rows"] is not None and len(r["rows"]) < layout.n_bricks:
         cand = Layout.from_bricks(voxels.shape, r["rows"])
