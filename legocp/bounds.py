@@ -892,6 +892,13 @@ def _row_key(rows: np.ndarray, shape) -> np.ndarray:
     return (((r[:, 0] * shape[1] + r[:, 1]) * shape[2] + r[:, 2]) * 9 + r[:, 3]) * 9 + r[:, 4]
 
 
+#: On a work budget, a round of :func:`connected_brick_bound`'s relaxation starts only
+#: with at least this much work per placement left: CP-SAT does not stop within its
+#: deterministic limit while it loads and presolves the model (BRICKS buste low, 18,991
+#: placements: 0.99 deterministic seconds against a limit of 0.25).
+RELAX_WORK = 5.0e-5
+
+
 def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
                           hint: np.ndarray | None = None, workers: int = 1, seed: int = 0,
                           region_time_limit: float = 5.0, repair=None,
@@ -1224,6 +1231,8 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         left = time_left()
         if left <= 0.01:
             break
+        if budget is not None and left < RELAX_WORK * m:
+            break  # CP-SAT would overrun its deterministic limit just loading the model
         solver = new_solver()
         solver.parameters.max_time_in_seconds = left if budget is None else 1e9
         if budget is not None:
