@@ -230,8 +230,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     :data:`legocp.exact.whole.MAX_WHOLE_VOXELS` voxels unless ``force``). ``warm="none"``
     is its alias: an OP warm start and the default search, then the whole model within
     ``time_limit`` (default 60 s). ``time_limit`` is otherwise the window search's budget
-    (default: scaled to the shape, see :func:`legocp.lns.auto_time_limit`). Every returned layout has passed
-    :func:`legocp.layout.validate_layout`.
+    in wall-clock seconds (default: work, see Budgets below). Every returned layout has
+    passed :func:`legocp.layout.validate_layout`.
 
     ``surface`` (e.g. a BRICKS ``*_out.npy`` shell) is where the metrics look for
     secondary components on the surface. ``border`` is the border indicator I(n) of the
