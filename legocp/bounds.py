@@ -515,13 +515,61 @@ def lp_tiling(voxels: np.ndarray, rest_time: float = 0.02,
 LP_WORK = 6.0e-8
 
 
-def lp_region_work(cells: int) -> float:
-    """:data:`LP_WORK` x ``cells ** 2.5``: the estimated work of a region's tiling LP.
+#: Regions of at least this many cells get the interior point method (no crossover)
+#: in :func:`layer_lp_bound`: on BRICKS pug medium its 14 regions of 500-800 cells took
+#: 7.8 CPU s against 13.5 s by the dual simplex (smaller ones: 1.0 s against 0.7 s),
+#: with the same bound on every region; its work is ``IPM_WORK * cells ** 1.9``.
+IPM_CELLS = 500
+IPM_WORK = 2.0e-6
 
-    >>> round(lp_region_work(550), 2)
-    0.43
+
+def lp_region_work(cells: int) -> float:
+    """The estimated work of a region's tiling LP: :data:`LP_WORK` x ``cells ** 2.5``
+    (dual simplex), or from :data:`IPM_CELLS` cells :data:`IPM_WORK` x ``cells ** 1.9``
+    (interior point).
+
+    >>> round(lp_region_work(450), 2), round(lp_region_work(780), 2)
+    (0.26, 0.63)
     """
+    if cells >= IPM_CELLS:
+        return IPM_WORK * float(cells) ** 1.9
     return LP_WORK * float(cells) ** 2.5
+
+
+def _ipm_region_bound(mask: np.ndarray) -> int:
+    """:func:`cover_lp`'s bound of a region by HiGHS's interior point method without
+    crossover: its duals need not be exact, since they are checked against every
+    placement and scaled down as there (0 when HiGHS gives no optimum)."""
+    import highspy
+
+    from .highs import quiet_highs
+
+    v = np.ascontiguousarray(mask, dtype=bool)
+    n = int(v.sum())
+    idx = np.full(v.shape, -1, dtype=np.int32)
+    idx[v] = np.arange(n, dtype=np.int32)
+    cols = []
+    for sx, sy, full in _full_origins(v):
+        ox, oy, oz = np.nonzero(full)
+        dx, dy = np.divmod(np.arange(sx * sy), sy)
+        cols.append(idx[ox[:, None] + dx, oy[:, None] + dy, oz[:, None]])
+    sizes = np.concatenate([np.full(len(c), c.shape[1], np.int32) for c in cols])
+    pl_cell = np.concatenate([c.ravel() for c in cols]).astype(np.int32)
+    pl_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int32)
+    m = len(sizes)
+    h = getattr(_HIGHS, "ipm", None)
+    if h is None:
+        h = _HIGHS.ipm = quiet_highs(solver="ipm", run_crossover="off")
+    h.passModel(m, n, len(pl_cell), int(highspy.MatrixFormat.kColwise),
+                int(highspy.ObjSense.kMinimize), 0.0, np.ones(m), np.zeros(m),
+                np.full(m, highspy.kHighsInf), np.ones(n), np.ones(n), pl_ptr[:-1].copy(),
+                pl_cell, np.ones(len(pl_cell)), np.zeros(m, dtype=np.int32))
+    h.run()
+    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        return 0
+    y = np.asarray(h.getSolution().row_dual, dtype=np.float64)
+    worst = max(1.0, float(np.add.reduceat(y[pl_cell], pl_ptr[:-1]).max()))
+    return int(math.ceil(float(y.sum()) / worst - 1e-9))
 
 
 def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0,
@@ -534,7 +582,8 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
     Sound region by region: a region's bricks in any layout are a tiling of it, at least
     the ceiling of any dual-feasible weighting (:func:`cover_lp` checks and scales the
     solver's duals), and regions share no brick, so the sum bounds every layout. Regions
-    are solved smallest first while ``budget`` (:class:`legocp.budget.WorkBudget`) has
+    are solved (the dual simplex; from :data:`IPM_CELLS` cells the interior point
+    method) smallest first while ``budget`` (:class:`legocp.budget.WorkBudget`) has
     work left for their estimated cost (:func:`lp_region_work`, charged before the
     solve: what is solved depends on the shape and the budget, never on the clock), and
     only when that estimate is at most ``max_region_work``; the others keep their fast
@@ -569,7 +618,10 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
             budget.charge("lp", region_work=work)
         sl = objs[i]
         mask = lab[sl] == i + 1
-        b, rows = cover_lp(mask)
+        if int(sizes[i]) >= IPM_CELLS:
+            b, rows = _ipm_region_bound(mask), None
+        else:
+            b, rows = cover_lp(mask)
         solved += 1
         per[i] = max(int(per[i]), int(b))
         if rows is not None and len(rows) == b:

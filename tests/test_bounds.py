@@ -495,3 +495,23 @@ def test_connected_bound_on_a_work_budget_is_sound_and_deterministic(seed):
         answers.append((b.seconds, r["bound"], None if r["rows"] is None
                         else sorted(map(tuple, r["rows"].tolist())), round(b.used, 9)))
     assert answers[0] == answers[1]
+
+
+def test_interior_point_region_bound_is_below_the_simplex_one_and_its_tilings():
+    """Regions of IPM_CELLS cells or more take the interior point method (no crossover):
+    its checked duals give at most the simplex's bound (itself tested against exhaustive
+    tilings above), at least the fractional bound, and at most a tiling's bricks."""
+    from legocp.bounds import IPM_CELLS, _ipm_region_bound, cover_lp
+    from legocp.warm import op_warm_start
+
+    rng = np.random.default_rng(7)
+    mask = np.ones((30, 26), dtype=bool)
+    mask[rng.integers(0, 30, 40), rng.integers(0, 26, 40)] = False
+    from scipy import ndimage
+
+    lab, _ = ndimage.label(mask)
+    mask = lab == np.argmax(np.bincount(lab.ravel())[1:]) + 1
+    assert mask.sum() >= IPM_CELLS
+    ipm = _ipm_region_bound(mask[:, :, None])  # one layer, as layer_lp_bound gives it
+    assert fractional_bound(mask) <= ipm <= cover_lp(mask[:, :, None])[0]
+    assert ipm <= op_warm_start(mask[:, :, None], seed=0).n_bricks
