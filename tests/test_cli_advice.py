@@ -58,7 +58,7 @@ def test_allow_open_is_taken_where_it_is_advised(tmp_path, capsys):
     assert code == 2 and "--allow-open" in err
     out = tmp_path / "tube.json"
     code = main(["solve", str(tube), "--volume", "0.05", "--allow-open", "--quiet",
-                 "--json", "--out", str(out), "--no-physics"])
+                 "--json", "--out", str(out), "--no-physics", "--fast"])
     rec = _json(capsys)
     assert code in (0, 3) and rec["voxels"] > 0
     assert read_layout(out)[1]["source"]["allow_open"] is True
@@ -74,7 +74,7 @@ def test_allow_open_is_taken_where_it_is_advised(tmp_path, capsys):
 def box_layout(tmp_path):
     np.save(tmp_path / "box.npy", np.ones((4, 2, 1), dtype=bool))
     assert main(["solve", str(tmp_path / "box.npy"), "--out", str(tmp_path / "box.json"),
-                 "--quiet", "--no-physics"]) == 0
+                 "--quiet", "--no-physics", "--fast"]) == 0
     return tmp_path / "box.json"
 
 

@@ -100,7 +100,7 @@ def test_cli_colour_forced_split_exits_4_with_a_certificate_verify_checks(tmp_pa
     from legocp.cli import main
 
     edge = _column_vox(tmp_path, (3, 0))  # colour forces the red column apart
-    assert main(["solve", edge, "--quiet", "--json", "--no-physics"]) == 4
+    assert main(["solve", edge, "--quiet", "--json", "--no-physics", "--fast"]) == 4
     line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert line["components"] == 2 and line["components_bound"] == 2
     cert = tmp_path / "edge.cert.json"
@@ -117,7 +117,7 @@ def test_cli_colour_forced_split_exits_4_with_a_certificate_verify_checks(tmp_pa
     assert main(["prove", edge, "--no-colors", "--out", str(tmp_path / "g.json"),
                  "--quiet"]) == 0
     face = _column_vox(tmp_path, (3, 1))  # hidden voxels bridge the two colours
-    assert main(["solve", face, "--quiet", "--no-physics"]) == 0
+    assert main(["solve", face, "--quiet", "--no-physics", "--fast"]) == 0
 
 
 def test_cli_colours_by_default_no_colors_makes_grey_and_tolerance(tmp_path, capsys):

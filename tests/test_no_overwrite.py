@@ -17,7 +17,8 @@ def work(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     np.save("g.npy", np.ones((4, 4, 2), dtype=bool))
     np.save("s.npy", np.ones((4, 4, 2), dtype=bool))
-    assert main(["solve", "g.npy", "--out", "lay.json", "--quiet", "--no-physics"]) == 0
+    assert main(["solve", "g.npy", "--out", "lay.json", "--quiet", "--no-physics",
+                 "--fast"]) == 0
     assert main(["export", "lay.json", "--ldraw", "m.ldr"]) == 0
     os.link("lay.json", "hard.html")  # the layout under other names
     os.link("lay.json", "hard.png")
