@@ -413,8 +413,6 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False):
     >>> cover_lp(np.ones((3, 3, 1), dtype=bool))[0]
     2
     """
-    import highspy
-
     from .highs import quiet_highs
 
     v = np.ascontiguousarray(voxels, dtype=bool)
@@ -422,32 +420,12 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False):
     if n == 0:
         empty = np.zeros((0, 5), dtype=np.int32)
         return (0, empty) if not with_part else (0, empty, True)
-    # placements as CSC columns (cells of each, in footprint then C order), built here
-    # without _placements_3d's cell-to-placement transpose, which the LP does not need
-    idx = np.full(v.shape, -1, dtype=np.int32)
-    idx[v] = np.arange(n, dtype=np.int32)
-    cols, geo = [], []
-    for sx, sy, full in _full_origins(v):
-        ox, oy, oz = np.nonzero(full)
-        dx, dy = np.divmod(np.arange(sx * sy), sy)
-        cols.append(idx[ox[:, None] + dx, oy[:, None] + dy, oz[:, None]].ravel())
-        geo.append((ox, oy, oz, sx, sy))
-    sizes = np.concatenate([np.full(len(g[0]), g[3] * g[4], np.int32) for g in geo])
-    pl_cell = np.concatenate(cols)
-    pl_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int32)
-    m = len(sizes)
+    geo, sizes, pl_cell, pl_ptr = _cover_columns(v)
     h = getattr(_HIGHS, "h", None)
     if h is None:
         # no "threads" option (see legocp.highs); the serial dual simplex uses one anyway
         h = _HIGHS.h = quiet_highs(solver="simplex", simplex_strategy=1, presolve="off")
-    # the model from flat arrays (placement j's cells: one CSC column), minimising, all
-    # columns continuous: 0.14 ms on a 14 x 14 window where filling a HighsLp took 1.1
-    h.passModel(m, n, len(pl_cell), int(highspy.MatrixFormat.kColwise),
-                int(highspy.ObjSense.kMinimize), 0.0, np.ones(m), np.zeros(m),
-                np.full(m, highspy.kHighsInf), np.ones(n), np.ones(n), pl_ptr[:-1].copy(),
-                pl_cell, np.ones(len(pl_cell)), np.zeros(m, dtype=np.int32))
-    h.run()
-    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+    if not _solve_cover_lp(h, n, sizes, pl_cell, pl_ptr):
         return (0, None) if not with_part else (0, None, False)
     sol = h.getSolution()
     y = np.asarray(sol.row_dual, dtype=np.float64)
@@ -540,36 +518,56 @@ def _ipm_region_bound(mask: np.ndarray) -> int:
     """:func:`cover_lp`'s bound of a region by HiGHS's interior point method without
     crossover: its duals need not be exact, since they are checked against every
     placement and scaled down as there (0 when HiGHS gives no optimum)."""
-    import highspy
-
     from .highs import quiet_highs
 
     v = np.ascontiguousarray(mask, dtype=bool)
     n = int(v.sum())
-    idx = np.full(v.shape, -1, dtype=np.int32)
-    idx[v] = np.arange(n, dtype=np.int32)
-    cols = []
-    for sx, sy, full in _full_origins(v):
-        ox, oy, oz = np.nonzero(full)
-        dx, dy = np.divmod(np.arange(sx * sy), sy)
-        cols.append(idx[ox[:, None] + dx, oy[:, None] + dy, oz[:, None]])
-    sizes = np.concatenate([np.full(len(c), c.shape[1], np.int32) for c in cols])
-    pl_cell = np.concatenate([c.ravel() for c in cols]).astype(np.int32)
-    pl_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int32)
-    m = len(sizes)
+    _, sizes, pl_cell, pl_ptr = _cover_columns(v)
     h = getattr(_HIGHS, "ipm", None)
     if h is None:
         h = _HIGHS.ipm = quiet_highs(solver="ipm", run_crossover="off")
+    if not _solve_cover_lp(h, n, sizes, pl_cell, pl_ptr):
+        return 0
+    y = np.asarray(h.getSolution().row_dual, dtype=np.float64)
+    worst = max(1.0, float(np.add.reduceat(y[pl_cell], pl_ptr[:-1]).max()))
+    return int(math.ceil(float(y.sum()) / worst - 1e-9))
+
+
+
+def _cover_columns(v: np.ndarray):
+    """The legal placements of the filled cells of ``v`` as CSC columns of the tiling LP:
+    ``(geo, sizes, pl_cell, pl_ptr)``, ``geo`` a list of ``(ox, oy, oz, sx, sy)`` per
+    footprint, column ``j``'s cell numbers (C order of ``v``'s filled cells) at
+    ``pl_cell[pl_ptr[j]:pl_ptr[j + 1]]``. Built without _placements_3d's
+    cell-to-placement transpose, which the LP does not need."""
+    idx = np.full(v.shape, -1, dtype=np.int32)
+    idx[v] = np.arange(int(v.sum()), dtype=np.int32)
+    cols, geo = [], []
+    for sx, sy, full in _full_origins(v):
+        ox, oy, oz = np.nonzero(full)
+        dx, dy = np.divmod(np.arange(sx * sy), sy)
+        cols.append(idx[ox[:, None] + dx, oy[:, None] + dy, oz[:, None]].ravel())
+        geo.append((ox, oy, oz, sx, sy))
+    sizes = np.concatenate([np.full(len(g[0]), g[3] * g[4], np.int32) for g in geo])
+    pl_cell = np.concatenate(cols).astype(np.int32, copy=False)
+    pl_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int32)
+    return geo, sizes, pl_cell, pl_ptr
+
+
+def _solve_cover_lp(h, n: int, sizes, pl_cell, pl_ptr) -> bool:
+    """Minimise the bricks of the tiling LP (every one of ``n`` cells covered exactly
+    once, ``0 <= x <= 1``, columns from :func:`_cover_columns`) with the HiGHS
+    instance ``h``; True when it reports an optimum. The model goes in from flat arrays
+    (0.14 ms on a 14 x 14 window where filling a HighsLp took 1.1)."""
+    import highspy
+
+    m = len(sizes)
     h.passModel(m, n, len(pl_cell), int(highspy.MatrixFormat.kColwise),
                 int(highspy.ObjSense.kMinimize), 0.0, np.ones(m), np.zeros(m),
                 np.full(m, highspy.kHighsInf), np.ones(n), np.ones(n), pl_ptr[:-1].copy(),
                 pl_cell, np.ones(len(pl_cell)), np.zeros(m, dtype=np.int32))
     h.run()
-    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
-        return 0
-    y = np.asarray(h.getSolution().row_dual, dtype=np.float64)
-    worst = max(1.0, float(np.add.reduceat(y[pl_cell], pl_ptr[:-1]).max()))
-    return int(math.ceil(float(y.sum()) / worst - 1e-9))
+    return h.getModelStatus() == highspy.HighsModelStatus.kOptimal
 
 
 def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0,
