@@ -15,7 +15,8 @@ Variants of the maximin LP (:func:`legocp.physics.maximin.solve_maximin`'s LP): 
 (that function as it is), ``refine`` (Clarabel, QDLDL, with iterative refinement, the
 earlier setting), ``faer`` (Clarabel's faer back end, one thread), ``ipx`` (HiGHS's
 interior point, no crossover), ``simplex`` (HiGHS dual simplex), ``pdlp`` (HiGHS's
-first-order method), ``corners`` (Clarabel on a smaller LP: a joint's pull only at its
+first-order method), ``gap6`` and ``gap5`` (Clarabel as now, with its gap tolerances at 1e-6 or 1e-5
+instead of 1e-8), ``corners`` (Clarabel on a smaller LP: a joint's pull only at its
 corner knobs, no per-knob capacity rows; exact when no corner knob measures past its
 capacity). ``decide`` is the decision alone (``analyze(method="ipm")``), for the
 decision's row of the comparison.
@@ -155,6 +156,10 @@ VARIANTS = {
                                        iterative_refinement_enable=False),
     "corners": lambda c, lab: clarabel_lp(c, lab, corners=True,
                                           iterative_refinement_enable=False),
+    "gap6": lambda c, lab: clarabel_lp(c, lab, iterative_refinement_enable=False,
+                                       tol_gap_abs=1e-6, tol_gap_rel=1e-6),
+    "gap5": lambda c, lab: clarabel_lp(c, lab, iterative_refinement_enable=False,
+                                       tol_gap_abs=1e-5, tol_gap_rel=1e-5),
     "ipx": lambda c, lab: highs_lp(c, lab, solver="ipm", run_crossover="off"),
     "simplex": lambda c, lab: highs_lp(c, lab, solver="simplex", simplex_strategy=1),
     "pdlp": lambda c, lab: highs_lp(c, lab, solver="pdlp"),

@@ -71,6 +71,28 @@ rows per brick: past the 1 s target at 2,000 bricks. So the own interior point s
 scipy's SuperLU instead of GPL CHOLMOD, and Clarabel does what only an exact LP gives,
 the maximin figure.
 
+Measured again on ``--fast`` layouts (25 BRICKS models at low and medium, 6 at high, 2 OP
+warm starts; load 6-34 on 2 cores, CPU s; ``experiments/reports/physics/solvers``):
+
+==============================  ================  ===============  =============  =============
+CPU s                           183-372 bricks    1,274-2,104      11,067-13,319  24,334-24,599
+==============================  ================  ===============  =============  =============
+decision, own IPM + SuperLU     0.042 (max 0.12)  0.33 (max 0.68)  3.8-34         26, 45
+decided, verdicts equal         25/25, 25/25      25/25, 25/25     6/6            2/2
+analysis with the exact figure  0.085 (max 0.19)  1.22 (max 2.4)   -              -
+the same, with refinement       0.11 (max 0.23)   1.81 (max 3.7)   -              -
+==============================  ================  ===============  =============  =============
+
+(medians, maxima in brackets; above 3,000 bricks the decision's code is unchanged, so are
+its verdicts). The maximin LP alone on kitten medium (1,510 bricks): Clarabel QDLDL
+0.68-0.75 without iterative refinement, 1.0-1.2 with (the figures agree within 9e-10 on
+23 medium layouts); Clarabel faer 0.95 (bunny_alessia medium: 3.0, QDLDL 0.85); HiGHS IPX
+7.1, simplex 25, PDLP 28; a smaller LP with each joint's pull only at its corner knobs
+(the same optimum while no knob is past its capacity) 0.72, within the noise of the full
+one; looser gap tolerances (1e-6, 1e-5) save at most one iteration. So Clarabel on QDLDL
+stays, without refinement; at 11,406 bricks (kitten high) faer had no answer after 51 CPU
+s.
+
 Examples
 --------
 A 1x2 on the table carrying a 1x8 that overhangs it by seven studs tips over; on a

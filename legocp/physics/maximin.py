@@ -91,9 +91,9 @@ def solve_maximin(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACI
     # QDLDL, not "auto" (faer in Clarabel 0.11): on BRICKS medium layouts 1.1-1.5 CPU s
     # against faer's 3.8-5.4 on one thread
     settings.direct_solve_method = "qdldl"
-    # no iterative refinement of the KKT solves: on 16 BRICKS medium layouts (--fast
-    # solves, 1,270-2,100 bricks) 0.71-1.5 CPU s against 0.98-2.9 with it, about the same
-    # iterations and figures within 3e-10 (the figure is measured from the forces and
+    # no iterative refinement of the KKT solves: on 23 BRICKS medium layouts (--fast
+    # solves, 1,270-2,100 bricks) 0.71-1.9 CPU s against 0.98-3.1 with it, about the same
+    # iterations and figures within 9e-10 (the figure is measured from the forces and
     # checked against the dual bound all the same); see experiments/bench_physics_solvers.py
     settings.iterative_refinement_enable = False
     settings.time_limit = float("inf") if time_limit is None else max(float(time_limit), 1e-3)
