@@ -85,7 +85,7 @@ the same, with refinement       0.11 (max 0.23)   1.81 (max 3.7)   -            
 
 (medians, maxima in brackets; above 3,000 bricks the decision's code is unchanged, so are
 its verdicts). The maximin LP alone on kitten medium (1,510 bricks): Clarabel QDLDL
-0.68-0.75 without iterative refinement, 1.0-1.2 with (the figures agree within 9e-10 on
+0.68-0.95 without iterative refinement, 1.0-1.2 with (the figures agree within 9e-10 on
 23 medium layouts); Clarabel faer 0.95 (bunny_alessia medium: 3.0, QDLDL 0.85); HiGHS IPX
 7.1, simplex 25, PDLP 28; a smaller LP with each joint's pull only at its corner knobs
 (the same optimum while no knob is past its capacity) 0.72, within the noise of the full
