@@ -105,17 +105,43 @@ def __getattr__(name: str):
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line ``argv`` (default: ``sys.argv[1:]``); its exit code.
+
+    Run as the ``legocp`` command (``argv`` None), the process then leaves at once with
+    that code (:func:`_leave`), without the interpreter's teardown."""
     code = _main(sys.argv[1:] if argv is None else list(argv))
-    cpsat = sys.modules.get("legocp.cpsat")
-    if argv is None and cpsat is not None and cpsat.stopped_by_interrupt:
-        # A process whose CP-SAT search was stopped by a signal sometimes aborted at exit,
-        # in OR-Tools' static destructors ("terminate called without an active
-        # exception", exit 134 instead of 130). Everything is written and flushed by now,
-        # so a command-line run leaves without them.
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
+    if argv is None:
+        _leave(code)
     return code
+
+
+def _leave(code: int) -> None:
+    """End a command-line run with ``code`` through ``os._exit``, after flushing stdout
+    and stderr and running the ``atexit`` handlers (temporary folders, logging, worker
+    pools): what the interpreter's teardown would add is freeing every module's objects
+    one by one (0.04-0.08 CPU s after a solve that loaded numpy and scipy, 10-15 % of the
+    bundled solve). With a thread still working that is not a daemon, the normal exit
+    waits for it instead.
+
+    It also keeps a process whose CP-SAT search a signal stopped from aborting at exit:
+    that sometimes happened in OR-Tools' static destructors ("terminate called without an
+    active exception", exit 134 instead of 130)."""
+    import atexit
+    import threading
+
+    if any(t.is_alive() and not t.daemon for t in threading.enumerate()
+           if t is not threading.main_thread()):
+        return
+    run_exit_handlers = getattr(atexit, "_run_exitfuncs", None)
+    if run_exit_handlers is None:  # not CPython: leave the usual way
+        return
+    run_exit_handlers()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # the reader is gone (exit 141 is set) or closed
+            pass
+    os._exit(code)
 
 
 def _main(argv: list[str]) -> int:
