@@ -35,7 +35,6 @@ from __future__ import annotations
 import io
 import os
 import stat
-import tempfile
 from pathlib import Path
 
 __all__ = ["OutputError", "check_output", "check_outputs", "check_output_dir", "same_file",
@@ -62,6 +61,8 @@ def _check_parent(parent: Path, label: str) -> None:
     # os.access says yes to root everywhere, and knows nothing of file systems that
     # refuse new files (sysfs, some network mounts): make, and at once remove, the kind
     # of temporary file the write will use.
+    import tempfile  # here: with random and its seeding it costs 4 ms at start-up
+
     try:
         fd, probe = tempfile.mkstemp(prefix=".legocp-probe.", suffix=".tmp", dir=parent)
     except OSError as exc:
@@ -171,6 +172,8 @@ def file_mode() -> int:
 def write_bytes(path, data: bytes, what: str | None = None) -> None:
     """Write ``data`` to ``path`` atomically (temporary file, fsync, rename), mode
     :func:`file_mode`. Raises :class:`OutputError` as :func:`check_output` does."""
+    import tempfile
+
     path = check_output(path, what)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
                                dir=path.parent if str(path.parent) else ".")

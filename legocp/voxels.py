@@ -24,7 +24,7 @@ from __future__ import annotations
 import hashlib
 import math
 import struct
-import zipfile
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -134,7 +134,14 @@ def load_voxels(path, up: str | None = None) -> np.ndarray:
         if "pickle" in str(exc).lower() or "object" in str(exc).lower():
             raise VoxelError(f"{path}: holds a pickled or object array, refused") from None
         raise VoxelError(f"{path}: not a readable {suffix} file ({exc})") from None
-    except (OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+    except (OSError, EOFError, KeyError) as exc:
+        raise VoxelError(f"{path}: not a readable {suffix} file ({exc})") from None
+    except Exception as exc:
+        # a broken .npz: zipfile's error (zipfile is imported only by reading an .npz,
+        # so that a solve of an .npy does not import it)
+        zipfile = sys.modules.get("zipfile")
+        if zipfile is None or not isinstance(exc, zipfile.BadZipFile):
+            raise
         raise VoxelError(f"{path}: not a readable {suffix} file ({exc})") from None
     arr = check_voxels(arr, name=str(path))
     return check_voxels(to_z_up(arr, up or default_up), name=str(path))
