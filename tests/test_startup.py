@@ -178,3 +178,104 @@ def test_the_stability_analysis_counts_in_the_estimate():
     with pytest.raises(limits.TooLarge, match="--no-physics"):
         limits.check_size(n, limit_mib=limit)
     limits.check_size(n, limit_mib=limit, physics=False)
+
+
+# ---------------------------------------------------------------------------------------
+# what a --fast solve and the light commands load (module names, not times)
+
+#: Never loaded by a solve of a voxel grid, with or without the stability analysis.
+NOT_IN_A_SOLVE = ("networkx", "trimesh", "matplotlib", "pandas", "PIL", "numba",
+                  "scipy.ndimage", "scipy.sparse.csgraph", "scipy.optimize", "scipy.stats",
+                  "legocp.mesh", "legocp.render", "legocp.export", "legocp.instructions",
+                  "legocp.bench", "legocp.hollow", "legocp.stable", "legocp.certificate")
+
+
+def command_and_modules(argv: list[str]) -> tuple[dict | None, set[str]]:
+    """The last JSON line ``legocp argv`` prints (None without one) and every module in
+    sys.modules after it, run in a fresh process."""
+    code = ("import contextlib, io\nfrom legocp.cli import main\nout = io.StringIO()\n"
+            "with contextlib.redirect_stdout(out):\n"
+            f"    rc = main({argv!r})\n"
+            "lines = out.getvalue().strip().splitlines()\n"
+            "print(lines[-1] if lines and lines[-1].startswith('{') else 'null')")
+    probe = (f"import sys\n{code}\n"
+             "import json; print(json.dumps(sorted(sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    *_, line, modules = out.stdout.strip().splitlines()
+    return json.loads(line), set(json.loads(modules))
+
+
+def loaded(modules: set[str], prefix: str) -> bool:
+    return any(m == prefix or m.startswith(prefix + ".") for m in modules)
+
+
+def test_a_fast_solve_of_the_bundled_model_loads_only_what_it_uses():
+    rec, modules = command_and_modules(["solve", "--fast", "--json"])
+    assert rec["valid"] and rec["stable"] is not None  # it solved, bounded and analysed
+    assert not [m for m in NOT_IN_A_SOLVE if loaded(modules, m)]
+    # OR-Tools only when a CP-SAT model was built (a window, a per-layer bound)
+    if not rec["windows_tried"] and not loaded(modules, "legocp.cpsat"):
+        assert not loaded(modules, "ortools")
+    # scipy's sparse matrices only for the stability analysis's LPs, its factorisation
+    # only for the interior point method
+    assert not loaded(modules, "scipy.sparse") or loaded(modules, "legocp.physics.lp")
+    assert (not loaded(modules, "scipy.sparse.linalg")
+            or loaded(modules, "legocp.physics.ipm"))
+
+
+@pytest.mark.parametrize("argv", [["verify", "{cert}", "--json"],
+                                  ["export", "{layout}", "--bom", "{tmp}/parts.csv"]])
+def test_verify_and_export_load_no_solver(tmp_path, argv):
+    # two voxels no brick joins: an islands certificate, checked without a solver
+    vox = np.zeros((3, 3, 3), dtype=bool)
+    vox[0, 0, 0] = vox[2, 2, 2] = True
+    np.save(tmp_path / "two.npy", vox)
+    cert, layout = tmp_path / "cert.json", tmp_path / "box.json"
+    assert cli.main(["prove", str(tmp_path / "two.npy"), "--out", str(cert), "--quiet"]) == 4
+    np.save(tmp_path / "box.npy", np.ones((4, 4, 2), dtype=bool))
+    assert cli.main(["solve", str(tmp_path / "box.npy"), "--fast", "--out", str(layout),
+                     "--quiet", "--no-physics"]) == 0
+    _, modules = command_and_modules(
+        [a.format(cert=cert, layout=layout, tmp=tmp_path) for a in argv])
+    assert not [m for m in ("ortools", "scipy", "highspy", "clarabel", "networkx", "trimesh",
+                            "matplotlib", "pandas", "PIL") if loaded(modules, m)]
+
+
+# ---------------------------------------------------------------------------------------
+# the command line's exit (legocp.cli._leave: os._exit after the atexit handlers)
+
+
+def run_legocp(args: list[str], before: str = "", **kw) -> subprocess.CompletedProcess:
+    """``legocp args`` as the console script runs it (``main()`` without arguments), with
+    ``before`` run first in the same process."""
+    code = f"import sys\n{before}\nfrom legocp.cli import main\nsys.exit(main())"
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True,
+                          text=True, timeout=300, **kw)
+
+
+def test_the_command_line_exit_keeps_the_code_the_output_and_the_atexit_handlers(tmp_path):
+    vox = np.zeros((3, 3, 3), dtype=bool)
+    vox[0, 0, 0] = vox[2, 2, 2] = True
+    np.save(tmp_path / "two.npy", vox)
+    out = tmp_path / "two.json"
+    run = run_legocp(["solve", str(tmp_path / "two.npy"), "--fast", "--json", "--out",
+                      str(out)],
+                     before="import atexit\natexit.register(print, 'atexit ran', "
+                            "file=sys.stderr)")
+    assert run.returncode == cli.EXIT_UNBUILDABLE, run.stderr
+    assert json.loads(run.stdout.strip().splitlines()[-1])["components"] == 2
+    assert json.loads(out.read_text())["bricks"]
+    assert run.stderr.strip().splitlines()[-1] == "atexit ran"
+
+
+def test_the_command_line_exit_waits_for_a_working_thread(tmp_path):
+    np.save(tmp_path / "box.npy", np.ones((4, 4, 2), dtype=bool))
+    run = run_legocp(["solve", str(tmp_path / "box.npy"), "--fast", "--json",
+                      "--no-physics"],
+                     before="import threading, time\n"
+                            "threading.Thread(target=lambda: (time.sleep(1), "
+                            "print('thread done', file=sys.stderr))).start()")
+    assert run.returncode == cli.EXIT_OK, run.stderr
+    assert "thread done" in run.stderr
