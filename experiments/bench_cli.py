@@ -133,8 +133,9 @@ def own_work(argv: list[str], runs: int) -> dict:
     recs = []
     for k in range(runs):
         argvs = [[a.replace("{n}", f"{k}-{i}") for a in argv] for i in range(2)]
-        out = subprocess.run([sys.executable, "-c", OWN, json.dumps(argvs)], env=user_env(),
-                             capture_output=True, text=True, check=True)
+        # -P: not the current folder first on sys.path (a checkout there would be imported)
+        out = subprocess.run([sys.executable, "-P", "-c", OWN, json.dumps(argvs)],
+                             env=user_env(), capture_output=True, text=True, check=True)
         recs.append(json.loads(out.stdout.strip().splitlines()[-1]))
     return {"own_s": statistics.median(r["wall"] for r in recs),
             "own_cpu_s": statistics.median(r["cpu"] for r in recs)}
