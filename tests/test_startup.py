@@ -30,7 +30,7 @@ def loaded_after(code: str) -> set[str]:
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["solve", "--help"], ["prove", "--help"],
-                                  ["render", "--help"], ["--version"]])
+                                  ["render", "--help"], ["bench", "--help"], ["--version"]])
 def test_help_imports_nothing_heavy(argv):
     code = ("import contextlib, io\nfrom legocp.cli import main\n"
             "with contextlib.redirect_stdout(io.StringIO()):\n"
@@ -112,6 +112,17 @@ def test_hard_coded_solve_choices_match_the_registries():
     assert tuple(cli.WARM_CHOICES) == tuple(WARM_CHOICES)
     assert sorted(cli.WINDOW_CHOICES) == sorted(WINDOW_SOLVERS)
     assert cli.MAX_WHOLE_VOXELS == MAX_WHOLE_VOXELS
+
+
+def test_hard_coded_bench_choices_match_the_registries():
+    from legocp.bench import jobs
+    from legocp.cli import bench
+
+    assert bench.METHODS == tuple(jobs.METHODS)
+    assert bench.DEFAULT_METHODS == tuple(jobs.DEFAULT_METHODS)
+    assert bench.DEFAULT_RESOLUTIONS == tuple(jobs.DEFAULT_RESOLUTIONS)
+    assert bench.EXECUTORS == tuple(jobs.EXECUTORS)
+    assert bench.DEFAULT_JOB_TIMEOUT == jobs.DEFAULT_JOB_TIMEOUT
 
 
 def test_the_partial_parser_parses_like_the_whole_one():

@@ -13,10 +13,20 @@ from .common import EXIT_OK, UserError, check_outputs, clock
 from .options import add_quiet, int_at_least, positive_float
 
 
-def add(p: argparse.ArgumentParser) -> None:
-    from ..bench.jobs import (DEFAULT_JOB_TIMEOUT, DEFAULT_METHODS, DEFAULT_RESOLUTIONS,
-                             EXECUTORS, METHODS)
+#: ``bench``'s choices and defaults, hard-coded so that building the parser imports
+#: nothing (legocp.bench.jobs imports numpy: ``legocp bench --help`` took 0.26 CPU s
+#: against 0.08 for ``legocp --help``); tests/test_startup.py checks that they match
+#: legocp.bench.jobs's METHODS, DEFAULT_METHODS, DEFAULT_RESOLUTIONS, EXECUTORS and
+#: DEFAULT_JOB_TIMEOUT.
+METHODS = ("random", "op", "op+heuristic", "op+exact", "random+exact", "random+heuristic",
+           "op+hollow1", "op+hollow2", "op+hollow3")
+DEFAULT_METHODS = ("random", "op", "op+heuristic", "op+exact", "random+exact")
+DEFAULT_RESOLUTIONS = ("low", "medium", "high")
+EXECUTORS = ("local", "dask")
+DEFAULT_JOB_TIMEOUT = 600.0
 
+
+def add(p: argparse.ArgumentParser) -> None:
     p.epilog = ("One job per (model, resolution, method, run), run r with seed r, each in "
                 "its own process; one JSON line per finished job in OUT/jobs.jsonl, so a "
                 "rerun resumes. Then OUT/report.md, OUT/table{1..4}.csv, "
