@@ -251,7 +251,9 @@ def main() -> None:
              "of the solve's own --json figures (in-process wall clock), json_work_s their "
              "sum; own_s, own_cpu_s: the command's own work (run again in a process that "
              "ran it once); overhead_s = wall_s - own_s, cpu_overhead_s = cpu_s - "
-             "own_cpu_s: the start-up. cold: as after pip install -e . (dependencies "
+             "own_cpu_s: the start-up. peak_mib is at least this script's own resident "
+             "set (each run is forked from it before it starts legocp). "
+             "cold: as after pip install -e . (dependencies "
              "byte-compiled, legocp not); warm: caches filled by an untimed run first. "
              "Command: python experiments/bench_cli.py " + " ".join(sys.argv[1:])]
     rows = []
@@ -272,7 +274,7 @@ def main() -> None:
                 for res in args.resolutions.split(","):
                     for model in args.models.split(",") if args.models else []:
                         path = fill_array(args.data, model, res)
-                        rows += measure(f"legocp solve {model} {res}",
+                        rows += measure(" ".join(["legocp solve", model, res, *extra]),
                                         ["solve", str(path), "--json", *extra], args.runs,
                                         args.cold_runs, args.own_runs)
                 continue
