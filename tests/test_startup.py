@@ -286,7 +286,7 @@ def test_the_command_line_exit_waits_for_a_working_thread(tmp_path):
     run = run_legocp(["solve", str(tmp_path / "box.npy"), "--fast", "--json",
                       "--no-physics"],
                      before="import threading, time\n"
-                            "threading.Thread(target=lambda: (time.sleep(1), "
+                            "threading.Thread(target=lambda: (time.sleep(3), "
                             "print('thread done', file=sys.stderr))).start()")
     assert run.returncode == cli.EXIT_OK, run.stderr
     assert "thread done" in run.stderr
