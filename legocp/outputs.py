@@ -61,7 +61,7 @@ def _check_parent(parent: Path, label: str) -> None:
     # os.access says yes to root everywhere, and knows nothing of file systems that
     # refuse new files (sysfs, some network mounts): make, and at once remove, the kind
     # of temporary file the write will use.
-    import tempfile  # here: with random and its seeding it costs 4 ms at start-up
+    import tempfile  # here, not at start-up: with random, 4.6 ms CPU where nothing is written
 
     try:
         fd, probe = tempfile.mkstemp(prefix=".legocp-probe.", suffix=".tmp", dir=parent)
