@@ -53,6 +53,7 @@ __all__ = [
     "min_tiling",
     "layer_lp_bound",
     "lp_region_work",
+    "attach_support",
 ]
 
 #: Brick areas divide 48, so the fractional bound is exact in integers of 1/48.
@@ -387,7 +388,25 @@ def lp_bound(mask: np.ndarray, time_limit: float = 10.0,
 _HIGHS = threading.local()
 
 
-def cover_lp(voxels: np.ndarray, with_part: bool = False):
+def attach_support(voxels: np.ndarray) -> np.ndarray:
+    """The filled cells with a filled voxel directly above or below: ``(X, Y, Z) bool``.
+
+    A brick covering none of them has nothing to attach to: in a layout with one
+    component per island it is its island's only brick.
+
+    >>> v = np.ones((1, 2, 2), dtype=bool); v[0, 1, 1] = False
+    >>> attach_support(v)[0].tolist()
+    [[True, True], [False, False]]
+    """
+    v = np.asarray(voxels, dtype=bool)
+    near = np.zeros_like(v)
+    near[:, :, :-1] |= v[:, :, 1:]
+    near[:, :, 1:] |= v[:, :, :-1]
+    return v & near
+
+
+def cover_lp(voxels: np.ndarray, with_part: bool = False,
+             support: np.ndarray | None = None):
     """The tiling LP of every layer of ``voxels`` at once: ``(bound, rows)``.
 
     ``min sum x_p`` over the legal placements ``p`` (one layer each: layers share no
@@ -399,6 +418,9 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False):
     no optimum. ``rows`` is the LP's optimal solution as ``(k, 5)`` brick rows ``(x, y, z,
     sx, sy)`` when it is integral (then an exact cover with ``bound`` bricks), else None;
     ``with_part``: ``(bound, rows, integral)``, ``rows`` the placements at 1 in any case.
+    ``support`` (:func:`attach_support` of the whole shape, cropped as ``voxels``): the
+    attached LP of :func:`layer_lp_bound`, a bound on layouts with one component per
+    island only (0 when no cover avoids the unattached placements).
     The bound is rounded up per 4-connected region of each layer (placements never span
     two), which a fractional optimum over several regions can make larger than ``ceil``
     of the LP's value.
@@ -420,7 +442,9 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False):
     if n == 0:
         empty = np.zeros((0, 5), dtype=np.int32)
         return (0, empty) if not with_part else (0, empty, True)
-    geo, sizes, pl_cell, pl_ptr = _cover_columns(v)
+    geo, sizes, pl_cell, pl_ptr = _cover_columns(v, support)
+    if not len(sizes):
+        return (0, None) if not with_part else (0, None, False)
     h = getattr(_HIGHS, "h", None)
     if h is None:
         # no "threads" option (see legocp.highs); the serial dual simplex uses one anyway
@@ -514,7 +538,7 @@ def lp_region_work(cells: int) -> float:
     return LP_WORK * float(cells) ** 2.5
 
 
-def _ipm_region_bound(mask: np.ndarray) -> int:
+def _ipm_region_bound(mask: np.ndarray, support: np.ndarray | None = None) -> int:
     """:func:`cover_lp`'s bound of a region by HiGHS's interior point method without
     crossover: its duals need not be exact, since they are checked against every
     placement and scaled down as there (0 when HiGHS gives no optimum)."""
@@ -522,7 +546,9 @@ def _ipm_region_bound(mask: np.ndarray) -> int:
 
     v = np.ascontiguousarray(mask, dtype=bool)
     n = int(v.sum())
-    _, sizes, pl_cell, pl_ptr = _cover_columns(v)
+    _, sizes, pl_cell, pl_ptr = _cover_columns(v, support)
+    if not len(sizes):
+        return 0
     h = getattr(_HIGHS, "ipm", None)
     if h is None:
         h = _HIGHS.ipm = quiet_highs(solver="ipm", run_crossover="off")
@@ -534,20 +560,37 @@ def _ipm_region_bound(mask: np.ndarray) -> int:
 
 
 
-def _cover_columns(v: np.ndarray):
+def _cover_columns(v: np.ndarray, support: np.ndarray | None = None):
     """The legal placements of the filled cells of ``v`` as CSC columns of the tiling LP:
     ``(geo, sizes, pl_cell, pl_ptr)``, ``geo`` a list of ``(ox, oy, oz, sx, sy)`` per
     footprint, column ``j``'s cell numbers (C order of ``v``'s filled cells) at
     ``pl_cell[pl_ptr[j]:pl_ptr[j + 1]]``. Built without _placements_3d's
-    cell-to-placement transpose, which the LP does not need."""
+    cell-to-placement transpose, which the LP does not need.
+
+    ``support`` (a bool grid of ``v``'s shape, :func:`attach_support`): in a 4-connected
+    region of a layer with a supported cell, only the placements covering one (see
+    :func:`layer_lp_bound`, ``attached``)."""
     idx = np.full(v.shape, -1, dtype=np.int32)
     idx[v] = np.arange(int(v.sum()), dtype=np.int32)
+    if support is not None:
+        sup = (np.asarray(support, dtype=bool) & v)[v]  # per cell number
+        lab, n_reg = _layer_regions(v)
+        cell_reg = lab[v]
+        reg_sup = np.bincount(cell_reg[sup], minlength=n_reg + 1) > 0
     cols, geo = [], []
     for sx, sy, full in _full_origins(v):
         ox, oy, oz = np.nonzero(full)
         dx, dy = np.divmod(np.arange(sx * sy), sy)
-        cols.append(idx[ox[:, None] + dx, oy[:, None] + dy, oz[:, None]].ravel())
+        block = idx[ox[:, None] + dx, oy[:, None] + dy, oz[:, None]]
+        if support is not None:
+            keep = sup[block].any(axis=1) | ~reg_sup[cell_reg[block[:, 0]]]
+            if not keep.any():
+                continue
+            ox, oy, oz, block = ox[keep], oy[keep], oz[keep], block[keep]
+        cols.append(block.ravel())
         geo.append((ox, oy, oz, sx, sy))
+    if not geo:  # (only with ``support``: no placement left)
+        return geo, np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(1, np.int32)
     sizes = np.concatenate([np.full(len(g[0]), g[3] * g[4], np.int32) for g in geo])
     pl_cell = np.concatenate(cols).astype(np.int32, copy=False)
     pl_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int32)
@@ -571,7 +614,7 @@ def _solve_cover_lp(h, n: int, sizes, pl_cell, pl_ptr) -> bool:
 
 
 def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0,
-                   base: dict | None = None) -> dict:
+                   base: dict | None = None, attached: bool = True) -> dict:
     """The per-layer brick bound with each 4-connected region's tiling LP
     (:func:`cover_lp`): at least the fast bound, and on BRICKS nearly the per-layer
     minimum (kitten medium: 1,369 against 1,088 for the fast bound; 1,371 after 120 s
@@ -588,8 +631,17 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
     bound. HiGHS's dual simplex has no time limit here, so the answer is deterministic.
     ``base``: :func:`brick_lower_bound` ``(fast=True, per_region=True)``'s dict if known.
 
+    ``attached`` (default): a bound on the layouts with one component per island only
+    (the ones :mod:`legocp.certify` certifies), and higher: in a region with a cell that
+    has a filled voxel directly above or below (:func:`attach_support`), the LP has only
+    the placements covering such a cell. Sound: that region's island reaches another
+    layer, so it is larger than any brick of the region; a brick covering no supported
+    cell shares a stud cell with no brick, so it would be a component of its own that is
+    not its whole island. On BRICKS low it raised 5 of 25 models by 1 to 3 bricks.
+
     Returns ``bound``, ``fast_bound``, ``regions``, ``lp_regions`` (regions solved),
-    ``integral_regions`` (whose LP optimum is a tiling: that region's minimum),
+    ``integral_regions`` (whose LP optimum is a tiling: that region's minimum, over the
+    attached placements with ``attached``),
     ``tilings`` (a dict region index -> (k, 5) rows of its minimum tiling in grid
     coordinates, for the integral ones) and ``seconds``.
 
@@ -606,6 +658,7 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
     per = per.astype(np.int64).copy()
     solved = integral = 0
     tilings: dict[int, np.ndarray] = {}
+    support = attach_support(v) if attached else None
     for i in np.argsort(sizes, kind="stable"):
         work = lp_region_work(int(sizes[i]))
         if work > max_region_work:
@@ -616,10 +669,16 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
             budget.charge("lp", region_work=work)
         sl = objs[i]
         mask = lab[sl] == i + 1
+        sup = None if support is None else support[sl] & mask
         if int(sizes[i]) >= IPM_CELLS:
-            b, rows = _ipm_region_bound(mask), None
+            b, rows = _ipm_region_bound(mask, sup), None
         else:
-            b, rows = cover_lp(mask)
+            b, rows = cover_lp(mask, support=sup)
+        if b == 0 and sup is not None:
+            # no cover of the region by attached placements: no layout with one
+            # component per island exists; the plain LP keeps a bound that says more
+            b = _ipm_region_bound(mask) if int(sizes[i]) >= IPM_CELLS \
+                else cover_lp(mask)[0]
         solved += 1
         per[i] = max(int(per[i]), int(b))
         if rows is not None and len(rows) == b:
@@ -949,6 +1008,22 @@ def _row_key(rows: np.ndarray, shape) -> np.ndarray:
 RELAX_WORK = 5.0e-5
 
 
+def _relaxation_placements(v: np.ndarray, isl: np.ndarray, island_size: np.ndarray
+                           ) -> np.ndarray:
+    """The placements of :func:`connected_brick_bound`'s relaxation, ``(m, 5) int64``:
+    every legal placement but those with nothing above or below that are not their whole
+    island (such a brick is a component on its own)."""
+    from .exact.placements import enumerate_placements, never_attachable
+    from .layout import expand_cells
+
+    P = enumerate_placements(v).astype(np.int64)
+    area = P[:, 3] * P[:, 4]
+    starts = np.concatenate([[0], np.cumsum(area)[:-1]])
+    _, px, py, pz = expand_cells(P)
+    p_island = isl[px[starts], py[starts], pz[starts]]
+    return P[~(never_attachable(v, P) & (area < island_size[p_island]))]
+
+
 def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
                           hint: np.ndarray | None = None, workers: int = 1, seed: int = 0,
                           region_time_limit: float = 5.0, repair=None,
@@ -1031,7 +1106,7 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     (4, 5, True, 5)
     """
     from .cpsat import cp_model, new_solver, run_solver
-    from .exact.placements import enumerate_placements, never_attachable, run_ids
+    from .exact.placements import run_ids
     from .layout import expand_cells
     from .regions import island_labels
 
@@ -1071,7 +1146,13 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         hint_reg = reg[hint[:, 0], hint[:, 1], hint[:, 2]]  # each brick lies in one region
     objs = bounding_boxes(reg, n_reg)
     masks = [reg[sl][:, :, 0] == i for i, sl in enumerate(objs, start=1)]
-    keys = [(m.shape, np.packbits(m).tobytes()) for m in masks]
+    # each region's supported cells (attach_support): its LP drops the placements that
+    # attach to nothing, which no layout with one component per island has (the
+    # attached bound of layer_lp_bound); equal regions share a solve only if alike there
+    support = attach_support(v)
+    sups = [support[sl][:, :, 0] & m for sl, m in zip(objs, masks)]
+    keys = [(m.shape, np.packbits(m).tobytes(), np.packbits(u).tobytes())
+            for m, u in zip(masks, sups)]
     mines: list = [None] * len(objs)
     if hint is not None:  # the hint's bricks of each region: a tiling of it
         for i, sl in enumerate(objs):
@@ -1082,14 +1163,16 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     # minimum tiling when integral, and its bound stops CP-SAT as soon as a tiling meets
     # it); without ``lp``, or out of time, the fractional bound
     lowers: dict[tuple, int] = {}
-    for mask, key in zip(masks, keys):
+    for mask, key, sup in zip(masks, keys, sups):
         if key in lowers:
             continue
         lowers[key] = fractional_bound(mask)
         if lp and time_left() > 0.01:
             if budget is not None:
                 budget.charge("lp", region_work=lp_region_work(int(mask.sum())))
-            b_lp, r_lp = cover_lp(mask[:, :, None])
+            b_lp, r_lp = cover_lp(mask[:, :, None], support=sup[:, :, None])
+            if b_lp == 0:  # no attached cover (no connected layout): the plain LP
+                b_lp, r_lp = cover_lp(mask[:, :, None])
             lowers[key] = max(lowers[key], int(b_lp))
             if r_lp is not None and len(r_lp) <= lowers[key]:
                 cache[key] = (lowers[key], True, np.asarray(r_lp, np.int64)[:, [0, 1, 3, 4]])
@@ -1157,11 +1240,22 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
             out.update(optimal=True, rows=rows0, status="tilings",
                        seconds=time.perf_counter() - t0)
             return out
+    # the relaxation's placements (every one, but those that never attach unless they
+    # are their whole island): on a budget its cost decides how the work is shared
+    P = _relaxation_placements(v, isl, island_size)
+    from .budget import RATES
+
+    relax_cost = (RELAX_WORK + RATES["cpsat"]["placements"]) * len(P)
     if repair is not None and rows0 is not None:
         from .layout import Layout, validate_layout
 
         cand = rows0
         for share in (None, repair_share):
+            if budget is not None and share is not None and \
+                    (1.0 - share) * time_left() < relax_cost:
+                # what the share would leave cannot pay for one round of the relaxation
+                # (BRICKS low: about 1 of a 2-s budget): the window search gets it all
+                share = 1.0
             if best_rows is not None and len(best_rows) <= L:
                 break
             if within_target(best_rows, L):
@@ -1195,19 +1289,15 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         out.update(optimal=True, rows=best_rows, bound=len(best_rows), status="tilings",
                    seconds=time.perf_counter() - t0)
         return out
-    if within_target(best_rows, L) or time_left() <= 0.01:
+    if within_target(best_rows, L) or time_left() <= 0.01 or \
+            (budget is not None and time_left() < relax_cost):
+        # (on a budget too small for one round, the model is not even built)
         out.update(rows=best_rows, status="target" if within_target(best_rows, L)
                    else "time", seconds=time.perf_counter() - t0)
         return out
 
     # (2) the relaxation: exact cover, fewest bricks, the cuts found so far
-    P = enumerate_placements(v).astype(np.int64)
     area = P[:, 3] * P[:, 4]
-    starts = np.concatenate([[0], np.cumsum(area)[:-1]])
-    _, px, py, pz = expand_cells(P)
-    p_island = isl[px[starts], py[starts], pz[starts]]
-    keep = ~(never_attachable(v, P) & (area < island_size[p_island]))
-    P, area = P[keep], area[keep]
     pidx, px, py, pz = expand_cells(P)
     prun = runs[px, py, pz].astype(np.int64)
     m = len(P)

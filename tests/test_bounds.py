@@ -291,7 +291,9 @@ def test_connected_bound_is_sound_against_exhaustive_search(seed):
     truth = _connected_optimum(vox)
     r = connected_brick_bound(vox, 20, seed=1)
     _check_connected_answer(vox, r)
-    assert r["layer_bound"] == brick_lower_bound(vox)["bound"] <= r["bound"]
+    # the per-layer bound drops the placements that attach to nothing: at least the
+    # per-layer minimum tilings
+    assert brick_lower_bound(vox)["bound"] <= r["layer_bound"] <= r["bound"]
     if truth is not None:
         assert r["bound"] <= truth
         assert r["optimal"] and r["bound"] == truth  # tiny shapes are solved to the end
@@ -445,7 +447,7 @@ def test_layer_lp_bound_is_sound_against_exhaustive_tilings(seed, density):
     truth = sum(min_bricks_exhaustive(vox[:, :, z]) for z in range(vox.shape[2])
                 if vox[:, :, z].any())
     budget = WorkBudget(10.0)
-    r = layer_lp_bound(vox, budget)
+    r = layer_lp_bound(vox, budget, attached=False)
     assert brick_lower_bound(vox, fast=True)["bound"] == r["fast_bound"] <= r["bound"]
     assert r["bound"] <= truth
     assert r["lp_regions"] == r["regions"] and (budget.used > 0 or r["regions"] == 0)
@@ -455,6 +457,68 @@ def test_layer_lp_bound_is_sound_against_exhaustive_tilings(seed, density):
             cells[x:x + sx, y:y + sy, z] = True
         validate_layout(cells, Layout.from_bricks(vox.shape, rows))
         assert len(rows) == min_bricks_exhaustive(cells[:, :, int(rows[0, 2])])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_attached_layer_lp_bound_is_sound_against_exhaustive_search(seed):
+    """The attached per-layer LP bound (no placement that attaches to nothing, in a
+    region that reaches another layer) is at least the plain one and at most the fewest
+    bricks of any layout with one component per island (every exact cover enumerated);
+    its integral regions' tilings are legal and use only attached placements."""
+    from legocp.bounds import attach_support, layer_lp_bound
+    from legocp.budget import WorkBudget
+    from legocp.layout import Layout, validate_layout
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 5)), int(rng.integers(1, 4)), int(rng.integers(2, 4)))
+    vox = rng.random(shape) < rng.uniform(0.5, 0.95)
+    thin = np.random.default_rng(seed + 1)
+    while vox.sum() > 13:  # the enumeration of every exact cover is exponential in it
+        vox &= thin.random(shape) < 0.6
+    if vox.sum() == 0:
+        vox[0, 0, :2] = True
+    plain = layer_lp_bound(vox, WorkBudget(10.0), attached=False)
+    r = layer_lp_bound(vox, WorkBudget(10.0))
+    assert plain["bound"] <= r["bound"]
+    truth = _connected_optimum(vox)
+    if truth is not None:
+        assert r["bound"] <= truth
+    sup = attach_support(vox)
+    for rows in r["tilings"].values():
+        cells = np.zeros(vox.shape, dtype=bool)
+        for x, y, z, sx, sy in rows.tolist():
+            cells[x:x + sx, y:y + sy, z] = True
+        validate_layout(cells, Layout.from_bricks(vox.shape, rows))
+        region_sup = sup & cells
+        if region_sup.any():
+            assert all(region_sup[x:x + sx, y:y + sy, z].any()
+                       for x, y, z, sx, sy in rows.tolist())
+
+
+def test_attached_bound_on_ledges():
+    """A 1 x 3 ledge over one cell: the 1x3 brick covers the supported cell, so the
+    bound stays 2. A plus over its centre only: no cover by bricks through the centre
+    exists (no layout is one component), and the plain LP's bound is kept."""
+    from legocp.bounds import layer_lp_bound
+
+    v = np.zeros((1, 3, 2), dtype=bool)
+    v[0, :, 1] = True
+    v[0, 0, 0] = True
+    assert layer_lp_bound(v)["bound"] == 2
+    w = np.zeros((3, 3, 2), dtype=bool)
+    w[1, 1, 0] = True
+    w[1, :, 1] = True
+    w[:, 1, 1] = True
+    assert layer_lp_bound(w)["bound"] == layer_lp_bound(w, attached=False)["bound"] == 4
+    # a T on a 1 x 3 bar, its stem over nothing: 1x3 + 1x1 tile the T, but that 1x1
+    # attaches to nothing; through the bar, the stem takes a 1x2 and the T 3 bricks:
+    # the attached bound is 4 against 3, and 4 is the optimum
+    u = np.zeros((3, 2, 2), dtype=bool)
+    u[:, 0, :] = True
+    u[1, 1, 1] = True
+    assert layer_lp_bound(u, attached=False)["bound"] == 3
+    assert layer_lp_bound(u)["bound"] == 4 == _connected_optimum(u)
 
 
 def test_layer_lp_bound_without_work_keeps_the_fast_bound():
