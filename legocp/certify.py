@@ -46,8 +46,11 @@ __all__ = ["DEFAULT_RULES", "default_rule", "certified_search", "LP_SHARE", "WAL
 DEFAULT_RULES = ((5_000, 0.0, 0.01, 2.0), (50_000, 0.03, 0.03, 13.0),
                  (math.inf, 0.05, 0.05, 55.0))
 
-#: The share of the budget the per-layer LP bound may take (step 3).
-LP_SHARE = 0.6
+#: The share of the budget the per-layer LP bound may take (step 3). All of it: on
+#: BRICKS medium a region's LP raises the bound by about 20 bricks a second of work, the
+#: window search lowers the bricks by far fewer at that stage (pierrot medium: the gap
+#: 7.0 % with the whole LP against 8.7 % with 0.6 of the budget).
+LP_SHARE = 1.0
 
 #: The budget's clock cap, in multiples of its seconds (plus 5 s): only a machine many
 #: times slower than this kind, or overloaded, reaches it; the result then says so
@@ -126,7 +129,9 @@ def certified_search(voxels: np.ndarray, layout: Layout, *, target: float, secon
     # 2. low: the whole-shape certificate (tilings, window search from them, cut rounds)
     from .exact.whole import MAX_WHOLE_VOXELS, prove_optimal
 
+    whole = False
     if not done() and n <= MAX_WHOLE_VOXELS and labels is None:
+        whole = True
         if progress:
             progress("certificate: per-layer tilings and connected bound")
         try:
@@ -143,20 +148,23 @@ def certified_search(voxels: np.ndarray, layout: Layout, *, target: float, secon
             optimal = bool(po.optimal)
             stats.update({"whole_status": po.status, "whole_improved": po.improved,
                           "whole_seconds": round(po.seconds, 4)})
-    # 3. the per-layer LP bound, then the search with what is left
+    # 3. the per-layer LP bound (unless 2. has solved every region's LP already: the
+    # connected bound's first step), then the search with what is left
     if not done():
-        if progress:
-            progress("certificate: per-layer LP bound")
-        from .bounds import layer_lp_bound
+        if not whole:
+            if progress:
+                progress("certificate: per-layer LP bound")
+            from .bounds import layer_lp_bound
 
-        lp_budget = WorkBudget(LP_SHARE * budget.left(), wall=budget.wall)
-        lp = layer_lp_bound(voxels, lp_budget)
-        budget.charge("lp", region_work=lp_budget.used)
-        stats.update({"lp_regions": lp["lp_regions"], "lp_regions_total": lp["regions"]})
-        if lp["bound"] > bound:
-            bound, kind = int(lp["bound"]), "layers-lp"
-        if comps == islands and best.n_bricks <= bound:
-            optimal = True
+            lp_budget = WorkBudget(LP_SHARE * budget.left(), wall=budget.wall)
+            lp = layer_lp_bound(voxels, lp_budget)
+            budget.charge("lp", region_work=lp_budget.used)
+            stats.update({"lp_regions": lp["lp_regions"],
+                          "lp_regions_total": lp["regions"]})
+            if lp["bound"] > bound:
+                bound, kind = int(lp["bound"]), "layers-lp"
+            if comps == islands and best.n_bricks <= bound:
+                optimal = True
         while not done():
             before = budget.used
             more = search(best, budget.left())

@@ -33,8 +33,12 @@ __all__ = ["MAX_WHOLE_VOXELS", "WholeModelTooLarge", "check_size", "solve_whole"
 #: With a work budget, the share of it the per-layer CP-SAT tilings may take in
 #: :func:`prove_optimal` (regions whose LP is integral need none; on BRICKS low one or two
 #: regions a model are fractional, and a 2-s budget spent on one of them left armadillo
-#: and pierrot at their quick layout).
-TILING_SHARE = 0.3
+#: and pierrot at their quick layout). None: on BRICKS low every fractional region's LP
+#: bound rounded up is its minimum tiling (HiGHS's MIP, all 25 models), so the tilings
+#: raise no bound, and the window search from the other regions' tilings and the quick
+#: layout's bricks there did better with that work (the 15 models not proven: 3,891
+#: bricks and 1 proven against 3,896 and 0 at 0.3).
+TILING_SHARE = 0.0
 
 #: Largest shape the whole model accepts without ``--force``.
 MAX_WHOLE_VOXELS = 5000
