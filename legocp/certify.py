@@ -34,7 +34,8 @@ from .budget import WorkBudget
 from .layout import Layout
 from .outcome import WindowOutcome
 
-__all__ = ["DEFAULT_RULES", "default_rule", "certified_search", "LP_SHARE", "WALL_CAP"]
+__all__ = ["DEFAULT_RULES", "default_rule", "certified_search", "LP_SHARES", "lp_share",
+           "WALL_CAP"]
 
 #: ``(voxels up to, stop gap, goal gap, budget seconds)``: the default rule by size. Low
 #: models stop only on a proof of optimality (most are proven in a second or two), their
@@ -46,11 +47,22 @@ __all__ = ["DEFAULT_RULES", "default_rule", "certified_search", "LP_SHARE", "WAL
 DEFAULT_RULES = ((5_000, 0.0, 0.01, 2.0), (50_000, 0.03, 0.03, 13.0),
                  (math.inf, 0.05, 0.05, 55.0))
 
-#: The share of the budget the per-layer LP bound may take (step 3). All of it: on
-#: BRICKS medium a region's LP raises the bound by about 20 bricks a second of work, the
-#: window search lowers the bricks by far fewer at that stage (pierrot medium: the gap
-#: 7.0 % with the whole LP against 8.7 % with 0.6 of the budget).
-LP_SHARE = 1.0
+#: The share of the budget the per-layer LP bound may take (step 3), by size: ``(voxels
+#: up to, share)``. Up to medium all of it: there a region's LP raises the bound by about
+#: 20 bricks a second of work, and the window search lowers the bricks by far fewer at
+#: that stage (pierrot medium: the gap 7.0 % with the whole LP against 8.7 % with 0.6 of
+#: the budget). At high 0.6 as before: its regions' LPs could take 40-48 of the 55 s of
+#: work (3_holes, armadillo, kitten), and that trade is not measured there.
+LP_SHARES = ((50_000, 1.0), (math.inf, 0.6))
+
+
+def lp_share(n_voxels: int) -> float:
+    """The share of the budget left that step 3's LP bound may take (:data:`LP_SHARES`).
+
+    >>> lp_share(14000), lp_share(130000)
+    (1.0, 0.6)
+    """
+    return next(share for limit, share in LP_SHARES if n_voxels <= limit)
 
 #: The budget's clock cap, in multiples of its seconds (plus 5 s): only a machine many
 #: times slower than this kind, or overloaded, reaches it; the result then says so
@@ -156,7 +168,7 @@ def certified_search(voxels: np.ndarray, layout: Layout, *, target: float, secon
                 progress("certificate: per-layer LP bound")
             from .bounds import layer_lp_bound
 
-            lp_budget = WorkBudget(LP_SHARE * budget.left(), wall=budget.wall)
+            lp_budget = WorkBudget(lp_share(n) * budget.left(), wall=budget.wall)
             lp = layer_lp_bound(voxels, lp_budget)
             budget.charge("lp", region_work=lp_budget.used)
             stats.update({"lp_regions": lp["lp_regions"],
