@@ -717,12 +717,14 @@ def min_tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1,
 def _tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1, lower: int = 0,
             seed: int = 0, optional: np.ndarray | None = None,
             hint: np.ndarray | None = None, deterministic_time: float | None = None,
-            budget=None, stop_at_lower: bool = False
+            budget=None, stop_at_lower: bool = False, support: np.ndarray | None = None
             ) -> tuple[int, bool, np.ndarray | None]:
     """:func:`min_tiling` and its best tiling as ``(k, 4)`` rows ``(x, y, sx, sy)`` of the
     mask (None when CP-SAT found none in time). ``hint``: a tiling in the same rows, given
     as a complete hint (without one, CP-SAT found no tiling at all in 5 s on 450-cell
-    regions of BRICKS low)."""
+    regions of BRICKS low). ``support`` (2-D, :func:`attach_support` of the region's
+    cells): if it has a cell, only the placements covering one (the attached tilings of
+    :func:`layer_lp_bound`)."""
     from .cpsat import cp_model, new_solver, run_solver  # no pandas; Ctrl-C stops a solve
 
     mask = np.asarray(mask, dtype=bool)
@@ -738,9 +740,13 @@ def _tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1, lower:
     model = cp_model.CpModel()
     xs = []
     rows = []
+    sup = None if support is None or not (np.asarray(support, bool) & mask).any() \
+        else np.asarray(support, bool) & mask
     for sx, sy in FOOTPRINTS:
         full = _window_full(mask, sx, sy)
         for ox, oy in np.argwhere(full).tolist():
+            if sup is not None and not sup[ox:ox + sx, oy:oy + sy].any():
+                continue  # attaches to nothing
             v = model.new_bool_var("")
             xs.append(v)
             rows.append((ox, oy, sx, sy))
@@ -1163,6 +1169,7 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     # minimum tiling when integral, and its bound stops CP-SAT as soon as a tiling meets
     # it); without ``lp``, or out of time, the fractional bound
     lowers: dict[tuple, int] = {}
+    attached: dict[tuple, bool] = {}  # the attached LP has an optimum: CP-SAT tiles so
     for mask, key, sup in zip(masks, keys, sups):
         if key in lowers:
             continue
@@ -1171,6 +1178,7 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
             if budget is not None:
                 budget.charge("lp", region_work=lp_region_work(int(mask.sum())))
             b_lp, r_lp = cover_lp(mask[:, :, None], support=sup[:, :, None])
+            attached[key] = b_lp > 0
             if b_lp == 0:  # no attached cover (no connected layout): the plain LP
                 b_lp, r_lp = cover_lp(mask[:, :, None])
             lowers[key] = max(lowers[key], int(b_lp))
@@ -1180,7 +1188,7 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     # ``region_time_limit``): what it does not finish keeps the LP's bound
     stage = tiling_share * time_left()
     used0 = budget.used if budget is not None else time.perf_counter()
-    for mask, key, mine in zip(masks, keys, mines):
+    for mask, key, mine, sup in zip(masks, keys, mines, sups):
         if key in cache:
             continue
         spent = (budget.used if budget is not None else time.perf_counter()) - used0
@@ -1192,7 +1200,8 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         cache[key] = _tiling(mask, limit if budget is None else 1e9, workers,
                              lower=lowers[key], seed=seed, hint=mine,
                              deterministic_time=det_limit(limit), budget=budget,
-                             stop_at_lower=lp)
+                             stop_at_lower=lp,
+                             support=sup if attached.get(key) else None)
     for i, (sl, key, mine) in enumerate(zip(objs, keys, mines), start=1):
         b, opt, rows2 = cache[key]
         if rows2 is None and mine is not None:
