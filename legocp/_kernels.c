@@ -147,7 +147,7 @@ typedef struct {
     int64_t nshapes;
     const uint8_t *legal;
     int64_t nlegal; /* legal is (nlegal, nlegal) */
-    int32_t *blab;  /* per-brick colour label, -1 none; NULL: no colour constraint */
+    uint64_t *blab; /* per-brick allowed colours (bit mask, AND of its cells); NULL: none */
     double *keys;
     int32_t *vals; /* heap values: brick ids (int32 halves the heap of a 27M-voxel grid) */
     int64_t n, mode;
@@ -312,8 +312,8 @@ serve(merger *m, int64_t v, int64_t pa, int64_t pb, int64_t *size)
             continue;
         if (!m->queued[j]) /* served already this shape (or never queued) */
             continue;
-        if (m->blab != NULL && m->blab[v] >= 0 && m->blab[j] >= 0 && m->blab[v] != m->blab[j])
-            continue; /* two colours cannot share a brick */
+        if (m->blab != NULL && (m->blab[v] & m->blab[j]) == 0)
+            continue; /* no colour both allow: they cannot share a brick */
         brick_union(m, v, j, &ux, &uy, &usx, &usy);
         if (usx == 0 || usx >= m->nlegal || usy >= m->nlegal || !m->legal[usx * m->nlegal + usy])
             continue;
@@ -361,8 +361,8 @@ serve(merger *m, int64_t v, int64_t pa, int64_t pb, int64_t *size)
             OWN(m, x, y, z) = (int32_t)v;
     m->alive[j] = 0;
     m->border[v] = m->border[v] || m->border[j];
-    if (m->blab != NULL && m->blab[v] < 0)
-        m->blab[v] = m->blab[j];
+    if (m->blab != NULL)
+        m->blab[v] &= m->blab[j];
     m->bx[v] = (int32_t)ux;
     m->by[v] = (int32_t)uy;
     m->bsx[v] = (int32_t)usx;
@@ -445,10 +445,10 @@ merge_step(PyObject *self, PyObject *args)
     if (ok && blab_obj != Py_None) {
         if (PyObject_GetBuffer(blab_obj, &b[17], PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0)
             ok = 0;
-        else if (!check_len(&b[17], n, 4, "blab"))
+        else if (!check_len(&b[17], n, 8, "blab"))
             ok = 0;
         else
-            m.blab = (int32_t *)b[17].buf;
+            m.blab = (uint64_t *)b[17].buf;
     }
     if (!ok) {
         release_all(&bs);
@@ -717,7 +717,8 @@ static const char retile_doc[] =
     "retile(own, shape, bx, by, bz, bsx, bsy, alive, n, pref, orders, labels, n_windows,\n"
     "       side, height, seed, stats) -> n\n\n"
     "Run n_windows greedy re-tiling windows in place; returns the new number of brick ids.\n"
-    "labels: int32 colour grid (-1 any) or None; stats: int64 (windows, accepted, comps).";
+    "labels: uint64 allowed-colour masks per cell (all ones: any) or None;\n"
+    "stats: int64 (windows, accepted, comps).";
 
 static PyObject *
 retile_k(PyObject *self, PyObject *args)
@@ -748,14 +749,14 @@ retile_k(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "_kernels: n beyond the brick arrays");
         ok = 0;
     }
-    const int32_t *labels = NULL;
+    const uint64_t *labels = NULL;
     if (ok && lab_obj != Py_None) {
         if (PyObject_GetBuffer(lab_obj, &b[10], PyBUF_C_CONTIGUOUS) < 0)
             ok = 0;
-        else if (!check_len(&b[10], X * Y * Z, 4, "labels"))
+        else if (!check_len(&b[10], X * Y * Z, 8, "labels"))
             ok = 0;
         else
-            labels = (const int32_t *)b[10].buf;
+            labels = (const uint64_t *)b[10].buf;
     }
     if (!ok) {
         release_all(&bs);
@@ -852,21 +853,18 @@ retile_k(PyObject *self, PyObject *args)
                         if (TOWN(t, x, y, z) != -2)
                             continue;
                         int fits = 1;
-                        int32_t colour = -1;
+                        uint64_t colour = ~(uint64_t)0;
                         for (int64_t u = x; u < x + sx && fits; u++)
                             for (int64_t v = y; v < y + sy; v++) {
                                 if (TOWN(t, u, v, z) != -2) {
                                     fits = 0;
                                     break;
                                 }
-                                if (labels != NULL) { /* at most one colour per brick */
-                                    int32_t c = labels[(u * Y + v) * Z + z];
-                                    if (c >= 0) {
-                                        if (colour >= 0 && c != colour) {
-                                            fits = 0;
-                                            break;
-                                        }
-                                        colour = c;
+                                if (labels != NULL) { /* a colour every cell allows */
+                                    colour &= labels[(u * Y + v) * Z + z];
+                                    if (colour == 0) {
+                                        fits = 0;
+                                        break;
                                     }
                                 }
                             }

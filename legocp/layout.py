@@ -177,7 +177,8 @@ def _check_bounds(shape, x, y, z) -> None:
 
 
 def validate_layout(voxels: np.ndarray, layout: Layout,
-                    optional: np.ndarray | None = None) -> None:
+                    optional: np.ndarray | None = None, *, colour_masks=None,
+                    colour_bits=None, colours=None) -> None:
     """Raise :class:`LayoutError` unless ``layout`` is a legal layout of ``voxels``.
 
     Legal means: the grids have the same shape; every brick has one of the 11 sizes (either
@@ -188,6 +189,11 @@ def validate_layout(voxels: np.ndarray, layout: Layout,
     ``optional`` (a boolean grid of the same shape, e.g. the interior of a hollow model,
     :func:`legocp.shell.hollow`) marks filled voxels that may stay uncovered: they are
     covered at most once, the other filled voxels (the mandatory ones) exactly once.
+
+    ``colour_masks`` (``(X, Y, Z) uint64``, the colours each voxel allows, bit ``i`` for
+    palette position ``colour_bits[i]``; all ones for any colour, see
+    :mod:`legocp.colour.masks`) with ``colours`` (a palette position per brick) also
+    checks the colour rule: each brick's colour is allowed on every cell it covers.
 
     Notes
     -----
@@ -226,6 +232,35 @@ def validate_layout(voxels: np.ndarray, layout: Layout,
         if where.any():
             first = tuple(int(c) for c in np.argwhere(where)[0])
             raise LayoutError(f"{plural(int(where.sum()), 'voxel')} {problem}, first at {first}")
+    if colour_masks is not None:
+        _check_colours(layout, b, colour_masks, colour_bits, colours)
+
+
+def _check_colours(layout: Layout, b: np.ndarray, masks, bits, colours) -> None:
+    """The colour rule of :func:`validate_layout` on allowed-colour masks."""
+    masks = np.asarray(masks, dtype=np.uint64)
+    if masks.shape != tuple(layout.shape):
+        raise LayoutError(f"colour masks {masks.shape} != layout {tuple(layout.shape)}")
+    colours = np.asarray(colours, dtype=np.int64).reshape(-1)
+    if colours.shape != (len(b),):
+        raise LayoutError(f"{len(colours)} brick colours for {len(b)} bricks")
+    if not len(b):
+        return
+    bits = np.asarray(bits, dtype=np.int64).reshape(-1)  # sorted palette positions
+    # each brick's colour as a bit; a colour outside the bits suits only free cells
+    pos = np.clip(np.searchsorted(bits, colours), 0, max(len(bits) - 1, 0))
+    known = bits[pos] == colours if len(bits) else np.zeros(len(colours), bool)
+    want = np.where(known, np.left_shift(np.uint64(1), pos.astype(np.uint64)),
+                    np.uint64(0))
+    brick, x, y, z = expand_cells(b)
+    cell = masks[x, y, z]
+    free = cell == np.uint64(0xFFFFFFFFFFFFFFFF)
+    bad = ~free & ((cell & want[brick]) == 0)
+    if bad.any():
+        i = int(brick[np.argmax(bad)])
+        raise LayoutError(f"{plural(int(np.unique(brick[bad]).size), 'brick')} with a colour "
+                          f"a covered voxel does not allow, first brick {i} {b[i].tolist()} "
+                          f"(colour {int(colours[i])})")
 
 
 # ---------------------------------------------------------------------------------------

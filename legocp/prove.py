@@ -280,8 +280,10 @@ def _single_brick_islands(labels: np.ndarray, n: int,
         if dz == 1 and dx <= MAX_SIDE and dy <= MAX_SIDE and LEGAL[dx, dy] and bool(
                 (labels[sl] == i).all()):
             if colour is not None:
-                block = np.asarray(colour)[sl]
-                if len(np.unique(block[block >= 0])) > 1:
+                from .colour.classes import single_colour_rect
+
+                if not single_colour_rect(colour, sl[0].start, sl[1].start, sl[2].start,
+                                          dx, dy):
                     continue
             out.add(i)
     return out
@@ -530,7 +532,10 @@ def build_region_model(island: np.ndarray, box: Box, core: np.ndarray,
         island[gx0:gx1, gy0:gy1, z0:z1]
     one = None
     if colour is not None:
-        ext_colour = np.full(ext.shape, -1, dtype=np.int32)
+        colour = np.asarray(colour)
+        masks = colour.dtype == np.uint64  # allowed-colour masks: all ones is "any colour"
+        ext_colour = np.full(ext.shape, np.uint64(0xFFFFFFFFFFFFFFFF) if masks else -1,
+                             dtype=np.uint64 if masks else np.int32)
         ext_colour[gx0 - x0 + REACH:gx1 - x0 + REACH, gy0 - y0 + REACH:gy1 - y0 + REACH] = \
             np.asarray(colour)[gx0:gx1, gy0:gy1, z0:z1]
         one = _single_colour(ext_colour)

@@ -65,9 +65,10 @@ def greedy_windows(voxels: np.ndarray, rows: np.ndarray, *, n_windows: int = 100
     """Run ``n_windows`` greedy windows (or until ``time_limit`` seconds); returns the new
     brick rows and ``{"windows": n, "accepted": a, "components": c}``.
 
-    ``labels`` (an int grid of the voxels' shape, -1 "any colour", >= 0 a colour class)
-    restricts the re-tiling to bricks whose cells carry at most one non-negative label;
-    the rows given must already respect it.
+    ``labels`` (an int grid of the voxels' shape, -1 "any colour", >= 0 a colour class, or
+    a ``uint64`` grid of allowed-colour masks, :mod:`legocp.colour.masks`) restricts the
+    re-tiling to bricks whose cells allow a common colour; the rows given must already
+    respect it.
     """
     import time
 
@@ -76,7 +77,9 @@ def greedy_windows(voxels: np.ndarray, rows: np.ndarray, *, n_windows: int = 100
     size = int(np.prod(voxels.shape))
     batch = max(1, BATCH * BATCH_VOXELS // size) if size > BATCH_VOXELS else BATCH
     if labels is not None:
-        labels = np.ascontiguousarray(labels, dtype=np.int32)
+        from .colour.masks import as_masks
+
+        labels = np.ascontiguousarray(as_masks(labels), dtype=np.uint64)
         if labels.shape != tuple(voxels.shape):
             raise ValueError(f"labels have shape {labels.shape}, the voxels {voxels.shape}")
     cap = n + batch * 64 + 1024  # ids for the bricks that a batch of windows may add

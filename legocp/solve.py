@@ -220,6 +220,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
           physics_time: float | None = None, prove_optimal: float | None = None,
           stable: bool = False, stable_time: float | None = None,
           colour_names=None, certify: bool | float = False,
+          warm_labels: np.ndarray | None = None,
           **window_options) -> SolveResult:
     """Solve ``voxels``: warm start, then window re-solving, then metrics.
 
@@ -257,6 +258,13 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     bricks that connect the model need; the prover, when components remain, reasons
     about coloured layouts, and a component the colour classes force apart names the
     colour boundary that does it (``colour_names``: a name per class).
+    ``labels`` may instead be a ``uint64`` grid of allowed-colour masks
+    (:mod:`legocp.colour.masks`, ``--colour-tolerance``): a brick is then legal when its
+    cells allow a common colour, and the search chooses among them; the prover reasons
+    on the masks (``colour_names``: a name per bit). The search always works on masks (a
+    label grid converts exactly). ``warm_labels`` (labels or masks, each cell's allowed
+    colours a subset of ``labels``') are what the warm start keeps instead, e.g. the
+    colours chosen before the search.
 
     ``physics`` (``"table"``, ``"plate"`` or None to skip) runs the static stability
     analysis (:func:`legocp.physics.analyze`) on the result: ``stable``,
@@ -312,9 +320,13 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
 
         warm_kw = {"workers": workers, "time_limit": None if time_limit is None
                    else LAYERS_SHARE * time_limit}
+    from .colour.masks import as_masks
+
+    colour = as_masks(labels)  # what the search keeps: allowed colours per voxel
+    warm_colour = colour if warm_labels is None or labels is None else as_masks(warm_labels)
     layout = WARM_STARTS[start](voxels, seed=seed, surface=border, schedule=schedule,
-                                progress=progress, **label_kwargs(WARM_STARTS[start], labels),
-                                **warm_kw)
+                                progress=progress,
+                                **label_kwargs(WARM_STARTS[start], warm_colour), **warm_kw)
     warm_seconds = time.perf_counter() - t0
     search_limit = time_limit
     if start == "layers" and time_limit is not None:  # a given limit covers both
@@ -339,7 +351,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         outcome = certified_search(voxels, layout, target=target, seconds=rule_seconds,
                                    wall=search_limit, seed=seed, workers=workers,
                                    progress=progress, warm=start, fast_bound=fast_bound,
-                                   labels=labels, goal=goal, **window_options)
+                                   labels=colour, goal=goal, **window_options)
         whole_stats = {k: outcome.stats[k] for k in (
             "proven_optimal", "certified_bricks_bound", "certified_bound_kind")}
         whole_stats["certified_components_bound"] = None
@@ -347,7 +359,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         outcome = WINDOW_SOLVERS[windows](voxels, layout, seed=seed, surface=border,
                                           schedule=schedule, progress=progress, warm=start,
                                           time_limit=search_limit, workers=workers,
-                                          **label_kwargs(WINDOW_SOLVERS[windows], labels),
+                                          **label_kwargs(WINDOW_SOLVERS[windows], colour),
                                           **budget_kw, **window_options)
     reconnect = None
     if labels is not None and windows == "exact" and not outcome.interrupted:
@@ -355,7 +367,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         # (legocp.colour.connect; bounded by windows, not the clock)
         from .colour.connect import reconnect_coloured
 
-        outcome.layout, reconnect = reconnect_coloured(voxels, outcome.layout, labels,
+        outcome.layout, reconnect = reconnect_coloured(voxels, outcome.layout, colour,
                                                        seed=seed)
         outcome.interrupted = bool(reconnect.get("interrupted", False))
     if prove_optimal is not None and not outcome.interrupted:
@@ -365,7 +377,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
             progress("whole model: proving the layout optimal or bounding its gap")
         try:
             po = whole_model(voxels, outcome.layout, time_limit=prove_optimal,
-                             workers=workers, seed=seed, force=force, labels=labels)
+                             workers=workers, seed=seed, force=force, labels=colour)
         except KeyboardInterrupt:  # the search's layout is complete: return it
             outcome.interrupted = True
         else:
@@ -389,7 +401,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
             outcome.layout, stable_stats = make_stable(
                 voxels, outcome.layout, support=physics, seed=seed, workers=workers,
                 time_limit=STABLE_SECONDS if stable_time is None else stable_time,
-                progress=progress, physics_time=physics_time, labels=labels,
+                progress=progress, physics_time=physics_time, labels=colour,
                 reports=stable_reports)
             outcome.interrupted = stable_stats["interrupted"]
         except KeyboardInterrupt:  # in its first analysis: the searched layout stays
@@ -399,7 +411,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         from .colour.labels import split_mixed_bricks
 
         before = outcome.layout.n_bricks
-        outcome.layout = split_mixed_bricks(outcome.layout, labels)
+        outcome.layout = split_mixed_bricks(outcome.layout, colour)
         split = outcome.layout.n_bricks - before
     seconds = time.perf_counter() - t0
     validate_layout(voxels, outcome.layout)
@@ -411,8 +423,9 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     if stable_stats is not None:
         metrics["stable_search"] = stable_stats
     if labels is not None:
-        metrics["colour"] = {"classes": int(len(np.unique(labels[labels >= 0]))),
-                             "split_bricks": split}
+        from .colour.masks import colour_count
+
+        metrics["colour"] = {"classes": colour_count(labels), "split_bricks": split}
         if reconnect is not None:
             metrics["colour"]["reconnect"] = reconnect
     interrupted = outcome.interrupted

@@ -406,14 +406,14 @@ def test_tolerance_zero_is_todays_colours_and_bounds_each_voxels_error():
     with pytest.raises(ValueError, match=">= 0"):
         coloured_grid(solid, rgb, "bricks", tolerance=-1.0)
     for de in (2.0, 5.0, 15.0):
-        shape = coloured_grid(solid, rgb, "bricks", tolerance=de)
+        shape = coloured_grid(solid, rgb, "bricks", tolerance=de, colour_choice="fixed")
         vis = shape.visible
         got = delta_e(rgb_to_lab(rgb[vis]), rgb_to_lab(shape.palette.rgb[shape.labels[vis]]))
         best = delta_e(rgb_to_lab(rgb[vis]), rgb_to_lab(base.palette.rgb[base.labels[vis]]))
         assert (got <= best + de + 1e-6).all()  # no voxel's error grows by more than DE
         info = shape.info["tolerance"]
         assert info["boundary_after"] <= info["boundary_before"]
-    wide = coloured_grid(solid, rgb, "bricks", tolerance=15.0)
+    wide = coloured_grid(solid, rgb, "bricks", tolerance=15.0, colour_choice="fixed")
     assert wide.info["tolerance"]["boundary_after"] == 0  # the speckle is gone
     assert len(np.unique(wide.labels[wide.visible])) == 1
 
@@ -430,15 +430,17 @@ def test_one_voxel_islands_merge_into_their_neighbours_colour():
     assert lab.tolist() == [0, 0, 0, 0, 2] and merges == 1
 
 
-@pytest.mark.parametrize("windows", ["greedy", "exact"])
-def test_coloured_solve_with_tolerance_is_legal_and_saves_bricks(windows):
+@pytest.mark.parametrize("windows,choice", [("greedy", "search"), ("exact", "search"),
+                                            ("exact", "fixed"), ("greedy", "warm")])
+def test_coloured_solve_with_tolerance_is_legal_and_saves_bricks(windows, choice):
     solid, rgb = _speckled(1, side=10)
     plain = coloured_grid(solid, rgb, "bricks")
-    wide = coloured_grid(solid, rgb, "bricks", tolerance=15.0)
+    wide = coloured_grid(solid, rgb, "bricks", tolerance=15.0, colour_choice=choice)
+    assert wide.chooses == (choice != "fixed")
     opts = dict(warm="op", windows=windows, bounds=False, physics=None, max_windows=30,
                 window_time=0.2)
-    a = solve(solid, labels=plain.labels, **opts)
-    b = solve(solid, labels=wide.labels, **opts)
+    a = solve(solid, labels=plain.search_colour(), **opts)
+    b = solve(solid, labels=wide.search_colour(), warm_labels=wide.warm_masks, **opts)
     for r, shape in ((a, plain), (b, wide)):
         validate_layout(solid, r.layout)
         codes, stats = colour_layout(r.layout, shape)

@@ -80,8 +80,8 @@ def run(args) -> int:
     else:
         src, voxels, record = load_input_source(args.input, args.up, args.volume,
                                                 args.allow_open)
-    colour = {} if shape is None else {"colour": shape.labels,
-                                       "colour_names": shape.palette.names}
+    colour = {} if shape is None else {"colour": shape.search_colour(),
+                                       "colour_names": shape.colour_names()}
     layout = None
     if args.layout:
         try:
@@ -139,7 +139,7 @@ def run(args) -> int:
     elif n_islands == 1:
         first = min(auto_time_limit(int(voxels.sum())), FIRST_SEARCH_SHARE * args.time_limit)
         found = _connected_layout(voxels, args, first, "prove: looking for a connected layout",
-                                  labels=None if shape is None else shape.labels)
+                                  labels=None if shape is None else shape.search_colour())
     found, codes = coloured(found)
     if found is not None:
         summary.update(component_lower_bound=1, proofs=0, kinds=[], prove_seconds=0.0,
@@ -180,7 +180,7 @@ def run(args) -> int:
     left = args.time_limit - (time.monotonic() - t0)
     if found is None and left > 0:
         found = _connected_layout(voxels, args, left, "prove: looking for a connected layout",
-                                  labels=None if shape is None else shape.labels)
+                                  labels=None if shape is None else shape.search_colour())
     if found is not None:
         validate_layout(voxels, found)
     found, codes = coloured(found)

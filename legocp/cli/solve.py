@@ -243,8 +243,9 @@ def run(args) -> int:
                        patience=args.patience, greedy_share=args.greedy_share,
                        bounds=args.bounds, prove_time=args.prove_time,
                        bound_time=args.bound_time,
-                       labels=None if shape is None else shape.labels,
-                       **({} if shape is None else {"colour_names": shape.palette.names}),
+                       labels=None if shape is None else shape.search_colour(),
+                       **({} if shape is None else {"colour_names": shape.colour_names(),
+                                                    "warm_labels": shape.warm_masks}),
                        physics=args.support if args.physics else None,
                        physics_time=args.physics_time, prove_optimal=args.prove_optimal,
                        **stable_options)

@@ -7,7 +7,10 @@ has one. ``legocp prove`` on a coloured input proves that with the colour classe
 (:func:`legocp.prove.prove` with ``colour``), and the certificate says so in a ``colour``
 section (:func:`colour_record`): the palette, dithering and colour tolerance that made
 the classes, the sha256 of the label grid (:func:`legocp.colour.classes.labels_hash`) and
-the class names. ``legocp verify`` re-reads the coloured input the same way
+the class names. With a colour tolerance the visible voxels allow several colours: the
+proofs are then on the allowed-colour masks (:mod:`legocp.colour.masks`, a placement is
+legal when its cells allow a common colour), the hash is the masks' and the names are
+per bit. ``legocp verify`` re-reads the coloured input the same way
 (:func:`recorded_colour`), checks the hash, and re-checks every proof with placements of
 one colour only (:func:`legocp.certificate.verify_certificate` with ``colour``).
 """
@@ -29,8 +32,9 @@ def colour_record(shape) -> dict:
     pal = shape.palette
     tolerance = float((shape.info.get("tolerance") or {}).get("tolerance", 0.0))
     return {"palette": pal.name, "dither": bool(shape.info.get("dither", False)),
-            "tolerance": tolerance, "classes_sha256": labels_hash(shape.labels),
-            "names": [str(n) for n in pal.names], "codes": [int(c) for c in pal.codes]}
+            "tolerance": tolerance, "classes_sha256": labels_hash(shape.search_colour()),
+            "classes": "masks" if shape.chooses else "labels",
+            "names": shape.colour_names(), "codes": [int(c) for c in pal.codes]}
 
 
 def recorded_colour(doc: dict, path, up: str | None = None):
@@ -60,5 +64,5 @@ def recorded_colour(doc: dict, path, up: str | None = None):
     except (VoxelError, MeshError, PaletteError, OSError) as exc:
         raise CertificateError(f"{path}: the colour classes cannot be re-made ({exc})") \
             from None
-    return np.asarray(shape.labels), [str(n) for n in shape.palette.names]
+    return np.asarray(shape.search_colour()), shape.colour_names()
 

@@ -52,19 +52,32 @@ class SingleColour:
     """Per footprint ``(sx, sy)``, the origins ``(x, y, z)`` whose ``sx`` by ``sy``
     rectangle in layer ``z`` covers at most one label ``>= 0`` of ``colour``.
 
-    ``colour`` is a label grid (``(X, Y, Z)`` int, -1 any colour). The passes along x are
-    kept per ``sx`` (six distinct sides), so the twenty footprints cost twelve passes.
+    ``colour`` is a label grid (``(X, Y, Z)`` int, -1 any colour), or a grid of
+    allowed-colour masks (``uint64``, :mod:`legocp.colour.masks`): then the origins whose
+    rectangle's cells allow a common colour (the AND of their masks is not zero). The
+    passes along x are kept per ``sx`` (six distinct sides), so the twenty footprints cost
+    twelve passes.
     """
 
     def __init__(self, colour: np.ndarray):
+        from .masks import is_masks
+
+        self._masks = np.asarray(colour) if is_masks(colour) else None
+        self._x: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        if self._masks is not None:
+            self.shape = self._masks.shape
+            return
         lab = np.asarray(colour).astype(np.int32)
         self.shape = lab.shape
         self._hi = np.where(lab >= 0, lab, -1).astype(np.int32)
         self._lo = np.where(lab >= 0, _BIG - lab, -1).astype(np.int32)  # max = BIG - min
-        self._x: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     def origins(self, sx: int, sy: int) -> np.ndarray:
         """``(X - sx + 1, Y - sy + 1, Z) bool`` (empty when the footprint does not fit)."""
+        if self._masks is not None:
+            if sx not in self._x:
+                self._x[sx] = (_window_and(self._masks, sx, 0), None)
+            return _window_and(self._x[sx][0], sy, 1) != 0
         if sx not in self._x:
             self._x[sx] = (_window_max(self._hi, sx, 0), _window_max(self._lo, sx, 0))
         hx, lx = self._x[sx]
@@ -72,11 +85,29 @@ class SingleColour:
         return (hi < 0) | (_BIG - lo == hi)
 
 
+def _window_and(a: np.ndarray, size: int, axis: int) -> np.ndarray:
+    """AND of ``a`` (uint64 masks) over windows of ``size`` along ``axis``."""
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    if size == 1:
+        return a
+    if a.shape[axis] < size:
+        shape = list(a.shape)
+        shape[axis] = 0
+        return np.zeros(shape, a.dtype)
+    return np.bitwise_and.reduce(sliding_window_view(a, size, axis=axis), axis=-1)
+
+
 def single_colour_rect(colour: np.ndarray, x0: int, y0: int, z: int, sx: int,
                        sy: int) -> bool:
     """Does the rectangle ``[x0, x0+sx) x [y0, y0+sy)`` of layer ``z`` hold one colour at
-    most? (A plain check, for the certificate's own re-derivation.)"""
+    most (a label grid), or allow a common colour (a mask grid)? (A plain check, for the
+    certificate's own re-derivation.)"""
+    from .masks import is_masks
+
     block = np.asarray(colour)[x0:x0 + sx, y0:y0 + sy, z]
+    if is_masks(colour):
+        return bool(np.bitwise_and.reduce(block, axis=None))
     return len(np.unique(block[block >= 0])) <= 1
 
 
@@ -89,7 +120,14 @@ def colour_boundary(colour: np.ndarray, voxels: np.ndarray, cells: np.ndarray,
     have to cross from it to the rest of the model and the colour rule forbids it. With
     ``within``, the pairs inside ``cells`` instead (each once): for a proof that a whole
     island, ``cells``, cannot be built in one piece.
+
+    On a mask grid (:mod:`legocp.colour.masks`) the pairs are those with no colour in
+    common, each named by its lowest allowed bit.
     """
+    from .masks import is_masks
+
+    if is_masks(colour):
+        return _mask_boundary(np.asarray(colour), voxels, cells, limit, within)
     colour = np.asarray(colour)
     voxels = np.asarray(voxels, bool)
     cells = np.asarray(cells, dtype=np.int64).reshape(-1, 3)
@@ -107,6 +145,32 @@ def colour_boundary(colour: np.ndarray, voxels: np.ndarray, cells: np.ndarray,
             (colour[ta] != colour[tb])
         out += [(tuple(int(v) for v in p), int(colour[tuple(p)]), tuple(int(v) for v in q),
                  int(colour[tuple(q)])) for p, q in zip(a[keep], b[keep])]
+    out.sort()
+    return out if limit is None else out[:limit]
+
+
+def _mask_boundary(masks, voxels, cells, limit, within) -> list[tuple]:
+    """:func:`colour_boundary` on masks: pairs with disjoint allowed colours."""
+    voxels = np.asarray(voxels, bool)
+    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 3)
+    inside = np.zeros(voxels.shape, bool)
+    inside[tuple(cells.T)] = True
+
+    def low(m) -> int:
+        m = int(m)
+        return (m & -m).bit_length() - 1
+
+    out = []
+    X, Y, _ = voxels.shape
+    for dx, dy in ((1, 0), (0, 1)) if within else ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        n = cells + np.array([dx, dy, 0])
+        ok = (n[:, 0] >= 0) & (n[:, 0] < X) & (n[:, 1] >= 0) & (n[:, 1] < Y)
+        a, b = cells[ok], n[ok]
+        ta, tb = tuple(a.T), tuple(b.T)
+        there = inside[tb] if within else ~inside[tb]
+        keep = voxels[tb] & there & ((masks[ta] & masks[tb]) == 0)
+        out += [(tuple(int(v) for v in p), low(masks[tuple(p)]), tuple(int(v) for v in q),
+                 low(masks[tuple(q)])) for p, q in zip(a[keep], b[keep])]
     out.sort()
     return out if limit is None else out[:limit]
 
@@ -146,7 +210,12 @@ def statement_boundary(statement: str) -> str | None:
 
 def labels_hash(colour: np.ndarray) -> str:
     """sha256 of a label grid (shape, then the int32 labels in C order): what a
-    certificate of a coloured model records of its colour classes."""
+    certificate of a coloured model records of its colour classes; of a mask grid,
+    :func:`legocp.colour.masks.masks_hash`."""
+    from .masks import is_masks, masks_hash
+
+    if is_masks(colour):
+        return masks_hash(colour)
     lab = np.ascontiguousarray(np.asarray(colour), dtype="<i4")
     h = hashlib.sha256()
     h.update(np.asarray(lab.shape, dtype="<i8").tobytes())

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..layout import Layout
-from .labels import assign_brick_colors, colour_labels, validate_colors, visible_voxels
+from .labels import colour_labels, visible_voxels
 from .match import delta_e, match_colors, rgb_to_lab
 from .palette import Palette, load_palette
 
@@ -54,6 +54,14 @@ class ColouredShape:
         How the colours were obtained (sampling statistics for meshes).
     voxelization : optional
         The :class:`legocp.mesh.Voxelization` of a mesh input.
+    masks : (X, Y, Z) uint64, optional
+        The colours each voxel allows (:mod:`legocp.colour.masks`; bit ``i`` is palette
+        position ``bits[i]``): one bit per visible voxel at tolerance 0, the colours within
+        the tolerance otherwise, all ones on hidden voxels. Default: those of ``labels``.
+    bits : (B,) int64, optional
+    warm_masks : (X, Y, Z) uint64, optional
+        Masks of the colours chosen before the search (``colour_choice="warm"``): the warm
+        start keeps them, the windows then choose among ``masks``.
     """
 
     solid: np.ndarray
@@ -63,17 +71,55 @@ class ColouredShape:
     visible: np.ndarray
     info: dict = field(default_factory=dict)
     voxelization: object = None
+    masks: np.ndarray | None = None
+    bits: np.ndarray | None = None
+    warm_masks: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.masks is None:
+            from .masks import label_masks
+
+            self.masks, self.bits = label_masks(self.labels)
+
+    @property
+    def chooses(self) -> bool:
+        """Do some visible voxels allow more than one colour (the search chooses)?"""
+        from .masks import ALL
+
+        m = self.masks[(self.masks != ALL)]
+        return bool(((m & (m - np.uint64(1))) != 0).any())
+
+    def search_colour(self) -> np.ndarray:
+        """What :func:`legocp.solve.solve` takes as ``labels``: the label grid when each
+        visible voxel has one colour (proofs and certificates on the classes, as before),
+        else the mask grid (the prover then reasons on the masks)."""
+        return self.masks if self.chooses else self.labels
+
+    def colour_names(self) -> list[str]:
+        """Names for :meth:`search_colour`'s classes: by palette position for labels, by
+        bit for masks."""
+        if self.chooses:
+            return [str(self.palette.names[int(b)]) for b in self.bits]
+        return [str(n) for n in self.palette.names]
+
+
+#: How a colour tolerance is used (``coloured_grid(colour_choice=...)``): "search", the
+#: windows choose each brick's colour among those its voxels allow; "fixed", the colours
+#: are chosen once before the search (:func:`legocp.colour.tolerance.choose_colours`) and
+#: kept; "warm", chosen before the search for the warm start, then the windows choose.
+COLOUR_CHOICES = ("search", "fixed", "warm")
 
 
 def coloured_grid(solid: np.ndarray, rgb: np.ndarray, palette="bricks", *,
                   dither: bool = False, info: dict | None = None,
-                  tolerance: float = 0.0) -> ColouredShape:
+                  tolerance: float = 0.0, colour_choice: str = "search") -> ColouredShape:
     """Match the visible voxels' colours of ``solid`` to ``palette`` (name, file or
     :class:`Palette`).
 
     ``tolerance`` (CIEDE2000, ``--colour-tolerance``) lets each visible voxel take any
-    palette colour that close to its own, chosen to leave the fewest colour boundaries in
-    each layer (:func:`legocp.colour.tolerance.choose_colours`); 0 keeps the matches."""
+    palette colour that close to its own (:func:`legocp.colour.tolerance.allowed_colours`);
+    ``colour_choice`` (:data:`COLOUR_CHOICES`) says who chooses among them. 0 keeps the
+    matches."""
     solid = np.asarray(solid, dtype=bool)
     pal = load_palette(palette)
     visible = visible_voxels(solid)
@@ -85,11 +131,32 @@ def coloured_grid(solid: np.ndarray, rgb: np.ndarray, palette="bricks", *,
     if tolerance < 0:
         raise ValueError(f"a colour tolerance is a CIEDE2000 difference >= 0, not "
                          f"{tolerance:g}")
+    if colour_choice not in COLOUR_CHOICES:
+        raise ValueError(f"colour_choice must be one of {COLOUR_CHOICES}, not "
+                         f"{colour_choice!r}")
+    masks = bits = warm = None
     if tolerance > 0:
-        from .tolerance import choose_colours
+        from .masks import label_masks, tolerance_masks
+        from .tolerance import allowed_colours, choose_colours
 
-        index, chosen = choose_colours(solid, rgb, pal, index, tolerance, visible=visible)
-        idx = index[visible]
+        matched = colour_labels(solid, index, visible=visible)
+        if colour_choice != "search":
+            index, chosen = choose_colours(solid, rgb, pal, index, tolerance, visible=visible)
+            idx = index[visible]
+        else:
+            chosen = {"tolerance": float(tolerance), "choice": "search"}
+        if colour_choice != "fixed":
+            allowed, _ = allowed_colours(np.asarray(rgb)[visible], pal, tolerance,
+                                         matched[visible])
+            masks, bits = tolerance_masks(matched, allowed, visible)
+            if colour_choice == "warm":
+                lab = colour_labels(solid, index, visible=visible)
+                pos = np.minimum(np.searchsorted(bits, np.maximum(lab, 0)), len(bits) - 1)
+                one = (lab >= 0) & (bits[pos] == lab)  # the chosen colour has a bit
+                warm = np.where(one, np.left_shift(np.uint64(1), pos.astype(np.uint64)),
+                                masks).astype(np.uint64)
+            index = matched  # the labels keep the matched colours; the masks the choice
+        chosen["choice"] = colour_choice
     labels = colour_labels(solid, index, visible=visible)
     info = dict(info or {})
     if chosen is not None:
@@ -97,7 +164,8 @@ def coloured_grid(solid: np.ndarray, rgb: np.ndarray, palette="bricks", *,
     info.update(palette=pal.name, dither=bool(dither), visible_voxels=int(visible.sum()),
                 match_delta_e_mean=float(de.mean()) if len(de) else 0.0,
                 colors_used=int(len(np.unique(idx))))
-    return ColouredShape(solid, np.asarray(rgb, np.uint8), pal, labels, visible, info)
+    return ColouredShape(solid, np.asarray(rgb, np.uint8), pal, labels, visible, info,
+                         masks=masks, bits=bits, warm_masks=warm)
 
 
 def height_bands(solid: np.ndarray, colours=((180, 0, 0), (250, 200, 10), (30, 90, 168),
@@ -195,21 +263,48 @@ def colour_layout(layout: Layout, shape: ColouredShape,
     ------
     legocp.colour.labels.ColourError, PaletteError
     """
+    from ..layout import LayoutError, validate_layout
+    from .labels import ColourError
+    from .masks import ALL, brick_masks, brick_colours
+
     interior = None
     if interior_code is not None:
         interior = int(shape.palette.index_of([interior_code])[0])
-    index = assign_brick_colors(layout, shape.labels, interior=interior)
-    validate_colors(layout, shape.labels, index)
-    de = visible_face_error(layout, shape, index)
-    from .labels import brick_label_range
+    cells, weight = visible_face_cells(shape)
+    bits = np.asarray(shape.bits, np.int64)
+    cost = None
+    if len(cells) and len(bits):  # each visible voxel's CIEDE2000 in each bit's colour
+        from .tolerance import allowed_colours
 
-    _, hi = brick_label_range(layout, shape.labels)
+        rgb = shape.rgb[cells[:, 0], cells[:, 1], cells[:, 2]]
+        cost = allowed_colours(rgb, shape.palette, 0.0, np.zeros(len(cells), np.int64))[1]
+        cost = cost[:, bits]
+    index = brick_colours(layout, shape.masks, bits, cells=cells, cost=cost, weight=weight,
+                          interior=interior)
+    try:
+        validate_layout(shape.solid, layout, colour_masks=shape.masks, colour_bits=bits,
+                        colours=index)
+    except LayoutError as exc:
+        raise ColourError(str(exc)) from None
+    de = visible_face_error(layout, shape, index)
     stats = {"palette": shape.palette.name, "colors": int(len(np.unique(index))),
              "delta_e_mean": float(de.mean()) if len(de) else 0.0,
              "delta_e_p95": float(np.percentile(de, 95)) if len(de) else 0.0,
-             "interior_bricks": int((hi < 0).sum())}
+             "interior_bricks": int((brick_masks(layout, shape.masks) == ALL).sum())}
     return shape.palette.codes[index], stats
 
+
+def visible_face_cells(shape: ColouredShape) -> tuple[np.ndarray, np.ndarray]:
+    """``(cells, faces)``: the visible voxels (``(k, 3)``) and how many of their faces
+    show (what a voxel's colour error weighs in its brick's choice of colour)."""
+    from ..render import visible_faces
+
+    faces, _ = visible_faces(shape.solid)
+    faces = faces[shape.visible[faces[:, 0], faces[:, 1], faces[:, 2]]]
+    if len(faces) == 0:
+        return np.zeros((0, 3), np.int64), np.zeros(0)
+    cells, count = np.unique(faces.astype(np.int64), axis=0, return_counts=True)
+    return cells, count.astype(np.float64)
 
 
 def read_layout_colors(path, n_bricks: int) -> np.ndarray | None:

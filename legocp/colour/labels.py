@@ -179,14 +179,14 @@ _BY_AREA = sorted({fp for a, b in SIZES for fp in ((a, b), (b, a))},
 
 
 def split_mixed_bricks(layout: Layout, labels: np.ndarray) -> Layout:
-    """Replace each brick that covers two colours by bricks of one colour each.
+    """Replace each brick whose cells allow no common colour by bricks that each have one.
 
-    Inside the brick's footprint, cells without a label join the most common label of the
-    brick; then each colour's cells are covered greedily, scanning the footprint in order,
-    by the largest legal brick that fits in cells of that colour not yet covered. Bricks
-    of one colour are kept as they are. The result is a legal layout of the same voxels
-    (every cell is covered once, by legal sizes) that passes :func:`validate_colors` with
-    :func:`assign_brick_colors`.
+    ``labels`` is a label grid or a grid of allowed-colour masks
+    (:mod:`legocp.colour.masks`). Inside a mixed brick's footprint, scanning it in order,
+    each cell not yet covered gets the largest legal brick that fits in uncovered cells
+    with a colour they all allow. Bricks with a common colour are kept as they are. The
+    result is a legal layout of the same voxels (every cell is covered once, by legal
+    sizes) in which every brick's cells allow a common colour.
 
     This is a repair for layouts made without colour classes: it adds bricks and may
     weaken the connection between the pieces; colour-aware searches avoid it.
@@ -196,8 +196,13 @@ def split_mixed_bricks(layout: Layout, labels: np.ndarray) -> Layout:
     A Python loop over the mixed bricks only (each at most 16 cells); the check for which
     bricks are mixed is vectorised.
     """
-    lo, hi = brick_label_range(layout, labels)
-    mixed = np.flatnonzero(lo != hi)
+    from .masks import as_masks, cell_and
+
+    masks = as_masks(labels)
+    if masks.shape != tuple(layout.shape):
+        raise ValueError(f"label grid {masks.shape} does not match the layout "
+                         f"{tuple(layout.shape)}")
+    mixed = np.flatnonzero(cell_and(layout.bricks, masks) == 0)
     if len(mixed) == 0:
         return layout
     keep = np.ones(layout.n_bricks, dtype=bool)
@@ -205,20 +210,17 @@ def split_mixed_bricks(layout: Layout, labels: np.ndarray) -> Layout:
     new_rows = [layout.bricks[keep]]
     for i in mixed.tolist():
         x0, y0, z, sx, sy = (int(v) for v in layout.bricks[i])
-        block = np.asarray(labels[x0:x0 + sx, y0:y0 + sy, z]).astype(np.int64)
-        vals, counts = np.unique(block[block >= 0], return_counts=True)
-        block = np.where(block < 0, vals[np.argmax(counts)], block)
-        free = np.ones_like(block, dtype=bool)
+        block = masks[x0:x0 + sx, y0:y0 + sy, z]
+        free = np.ones(block.shape, dtype=bool)
         for cx in range(sx):
             for cy in range(sy):
                 if not free[cx, cy]:
                     continue
-                colour = block[cx, cy]
                 for fx, fy in _BY_AREA:
                     if cx + fx > sx or cy + fy > sy:
                         continue
                     win = (slice(cx, cx + fx), slice(cy, cy + fy))
-                    if free[win].all() and (block[win] == colour).all():
+                    if free[win].all() and np.bitwise_and.reduce(block[win], axis=None):
                         free[win] = False
                         new_rows.append(np.array([[x0 + cx, y0 + cy, z, fx, fy]]))
                         break

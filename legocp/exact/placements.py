@@ -27,7 +27,7 @@ import numpy as np
 from ..bricks import FOOTPRINTS
 from ..layout import expand_cells
 
-__all__ = ["enumerate_placements", "single_label", "run_ids", "never_attachable",
+__all__ = ["enumerate_placements", "colour_legal", "single_label", "run_ids", "never_attachable",
            "whole_island"]
 
 
@@ -38,9 +38,10 @@ def enumerate_placements(mask: np.ndarray, footprints=FOOTPRINTS,
     A summed-area table over x and y, for all layers at once, tells in O(1) per position
     whether an sx-by-sy box is full.
 
-    ``labels`` (an int grid of the mask's shape, -1 = any colour, >= 0 a colour class)
-    keeps only the placements covering cells of at most one class >= 0, so that one
-    brick has one colour. None imposes nothing and costs nothing.
+    ``labels`` (an int grid of the mask's shape, -1 = any colour, >= 0 a colour class;
+    or a ``uint64`` grid of allowed-colour masks, :mod:`legocp.colour.masks`) keeps only
+    the placements whose cells allow a common colour (for labels: cover at most one class
+    >= 0), so that one brick has one colour. None imposes nothing and costs nothing.
 
     >>> lab = np.array([[[0], [1]], [[-1], [-1]]], dtype=np.int32)
     >>> len(enumerate_placements(np.ones((2, 2, 1), bool))), len(enumerate_placements(
@@ -63,8 +64,18 @@ def enumerate_placements(mask: np.ndarray, footprints=FOOTPRINTS,
         return np.zeros((0, 5), dtype=np.int32)
     rows = np.concatenate(out).astype(np.int32)
     if labels is not None:
-        rows = rows[single_label(rows, labels)]
+        rows = rows[colour_legal(rows, labels)]
     return rows
+
+
+def colour_legal(rows: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """``(m,) bool``: placements whose cells allow a common colour: the AND of their
+    masks is not zero (a mask grid), or they carry at most one label >= 0 (a label grid)."""
+    from ..colour.masks import cell_and, is_masks
+
+    if is_masks(labels):
+        return cell_and(rows, labels) != 0
+    return single_label(rows, labels)
 
 
 def single_label(rows: np.ndarray, labels: np.ndarray) -> np.ndarray:

@@ -23,9 +23,10 @@ its whole state in arrays held here, so :func:`merge_bricks` regains control eve
 it reports progress and lets Ctrl-C (or SIGTERM raised as an exception) stop a 27-million
 voxel warm start at once. Slicing does not change the result.
 
-Colours: with a ``labels`` grid (-1 "any colour", >= 0 a colour class), two bricks merge
-only if their labels are compatible (equal, or one has none yet); the merged brick takes the
-non-negative label, so no brick ever covers two colours.
+Colours: with a ``labels`` grid (-1 "any colour", >= 0 a colour class) or a grid of
+allowed-colour masks (:mod:`legocp.colour.masks`), two bricks merge only if some colour is
+allowed on both (the AND of their masks is not zero); the merged brick keeps that AND, so
+every brick has a colour all its cells allow.
 """
 
 from __future__ import annotations
@@ -76,18 +77,23 @@ def preferred_directions(voxels: np.ndarray) -> np.ndarray:
 
 
 def brick_labels(owner: np.ndarray, n: int, labels: np.ndarray) -> np.ndarray:
-    """``(n,) int32``: the largest colour label over each brick's cells (-1: none).
+    """``(n,) uint64``: the colours each brick's cells all allow (the AND of their masks,
+    :mod:`legocp.colour.masks`; a label grid is turned into masks first).
 
     >>> own = np.array([[[0], [0]], [[1], [-1]]], dtype=np.int32)
-    >>> brick_labels(own, 2, np.array([[[-1], [3]], [[-1], [5]]])).tolist()
-    [3, -1]
+    >>> m = brick_labels(own, 2, np.array([[[-1], [3]], [[-1], [5]]]))  # bits of 3 and 5
+    >>> hex(int(m[0])), bool(m[1] == np.uint64(2**64 - 1))  # brick 1: no colour, all
+    ('0x1', True)
     """
+    from ..colour.masks import ALL, as_masks
+
     labels = np.asarray(labels)
     if labels.shape != owner.shape:
         raise ValueError(f"labels have shape {labels.shape}, the voxels {owner.shape}")
-    out = np.full(n, -1, dtype=np.int32)
+    masks = as_masks(labels)
+    out = np.full(n, ALL, dtype=np.uint64)
     filled = owner >= 0
-    np.maximum.at(out, owner[filled], labels[filled].astype(np.int32))
+    np.bitwise_and.at(out, owner[filled], masks[filled])
     return out
 
 
@@ -124,9 +130,9 @@ def merge_bricks(owner: np.ndarray, bricks: np.ndarray, border: np.ndarray,
         Seeds the perturbations and random choices; same seed, same result.
     active : (n,) bool, optional
         Bricks that enter the queues (default all). Inactive bricks can still be absorbed.
-    labels : (X, Y, Z) int, optional
-        Colour class per cell, -1 for "any colour"; bricks of two different classes never
-        merge. None (default): no constraint.
+    labels : (X, Y, Z) int or uint64, optional
+        Colour class per cell, -1 for "any colour", or allowed-colour masks; bricks with
+        no colour in common never merge. None (default): no constraint.
     progress : callable(str), optional
         Called every :data:`PROGRESS_SECONDS` at most, e.g. ``"stage 3/11, 41% merged"``.
 
