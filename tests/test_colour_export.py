@@ -179,4 +179,6 @@ def test_recorded_colour_remakes_a_meshs_colour_classes(tmp_path):
                                    orient=True, angle=shape.voxelization.angle, pitch=PITCH)}
     labels, names = recorded_colour(doc, ply)
     assert labels_hash(labels) == doc["colour"]["classes_sha256"]
-    assert names == list(shape.palette.names)
+    # with a tolerance the classes are the allowed-colour masks, named per bit
+    assert doc["colour"]["classes"] == "masks" and labels.dtype == np.uint64
+    assert names == shape.colour_names() == [shape.palette.names[b] for b in shape.bits]
