@@ -5,7 +5,8 @@ Usage::
     python experiments/bench_colour.py [--data DIR] [--out experiments/reports/colour]
         [--resolutions low,medium,high] [--bob-volumes 0.7,7,70] [--time-limit S]
         [--tolerances 0,2,5,10] [--shape-tolerances DE,...] [--shapes NAME:RECIPE,...]
-        [--bob OBJ] [--connect-cases N]
+        [--bob OBJ] [--connect-cases N] [--choices search,fixed] [--tables no,yes]
+        [--lp-bound-voxels N]
 
 Cases
 -----
@@ -28,13 +29,21 @@ Cases
 For each case the same solver (OP warm start, exact LNS windows, seed 0, the default time
 budget unless ``--time-limit``) runs on the same voxels without colour, then with the
 colour labels at each colour tolerance of ``--tolerances`` (CIEDE2000, default
-0,2,5,10; :mod:`legocp.colour.tolerance`: 0 keeps every visible voxel's matched colour).
-Reported per tolerance: voxels, bricks uncoloured and coloured (and the increase),
-components of both, colours used, CIEDE2000 of the visible faces against the sampled
-colours (mean and 95th percentile), solve seconds of both (in-process wall clock), the
-visible voxels recoloured, and, when the coloured layout has more components than the
-uncoloured one, the prover's components bound on the colour classes and whether its
-certificate verifies (``certified``). Writes ``results.csv``, ``results.md``,
+0,2,5,10; :mod:`legocp.colour.tolerance`: 0 keeps every visible voxel's matched colour),
+for each way of choosing among the allowed colours of ``--choices``
+(:data:`legocp.colour.colored.COLOUR_CHOICES`: ``search``, the windows choose; ``fixed``,
+chosen once before the search) and each
+visibility rule of ``--tables`` (``no``: the bottom of layer 0 stands on the table and is
+not seen, the default; ``yes``: it is seen).
+Reported per row: voxels, bricks uncoloured and coloured (and the increase), the
+tiling-LP lower bound on the coloured bricks (``bricks_lp_bound``: every voxel covered once
+by placements whose cells allow a common colour, connectivity ignored, HiGHS; for models
+of at most ``--lp-bound-voxels`` voxels), components of both, colours used, CIEDE2000 of
+the seen faces against the sampled colours (mean and 95th percentile), solve wall and CPU
+seconds of both (in-process), the load average, the visible voxels recoloured
+(``fixed``), and, when the coloured layout has more components than the uncoloured one,
+the prover's components bound on the colour classes and whether its certificate verifies
+(``certified``). Writes ``results.csv``, ``results.md``,
 ``pareto.png`` (bricks against colour error, one curve per case) and, for bob,
 ``bob_<volume>.png``: the textured mesh (matplotlib) next to the coloured bricks at the
 smallest and the middle tolerance.
@@ -63,10 +72,11 @@ from legocp.solve import solve  # noqa: E402
 #: bob's textured OBJ relative to the folder that holds the BRICKS folder (``--data``).
 BOB = Path("meshes_textured") / "bob" / "bob_tri.obj"
 BLOCK_COLOURS = np.array([(0, 133, 43), (176, 160, 111), (95, 49, 9)], np.uint8)
-COLUMNS = ("case", "recipe", "resolution", "tolerance", "voxels", "bricks_plain",
-           "bricks_colour", "increase_percent", "components_plain", "components_colour",
-           "components_bound", "certified", "colours", "delta_e_mean", "delta_e_p95",
-           "seconds_plain", "seconds_colour", "recoloured", "split_bricks")
+COLUMNS = ("case", "recipe", "resolution", "tolerance", "choice", "table", "voxels",
+           "bricks_plain", "bricks_colour", "increase_percent", "bricks_lp_bound",
+           "components_plain", "components_colour", "components_bound", "certified",
+           "colours", "delta_e_mean", "delta_e_p95", "seconds_plain", "seconds_colour",
+           "cpu_plain", "cpu_colour", "load", "recoloured", "split_bricks")
 
 
 def diagonal_bands(solid: np.ndarray) -> np.ndarray:
@@ -88,28 +98,54 @@ def block_pattern(solid: np.ndarray) -> np.ndarray:
 
 
 def plain_solve(solid, time_limit):
-    """The uncoloured solve of a case: ``(result, seconds)``."""
-    t = time.perf_counter()
+    """The uncoloured solve of a case: ``(result, (wall, cpu) seconds)``."""
+    t, c = time.perf_counter(), time.process_time()
     plain = solve(solid, warm="op", windows="exact", seed=0, bounds=False,
                   time_limit=time_limit, physics=None)
-    return plain, time.perf_counter() - t
+    return plain, (time.perf_counter() - t, time.process_time() - c)
+
+
+def colour_lp_bound(solid, masks) -> float:
+    """The tiling LP's optimum over the placements whose cells allow a common colour: a
+    lower bound on the bricks of every coloured layout (connectivity ignored)."""
+    import scipy.sparse as sp
+    from scipy.optimize import linprog
+
+    from legocp.exact.placements import enumerate_placements
+    from legocp.layout import expand_cells
+
+    rows = enumerate_placements(solid, labels=masks)
+    idx = np.full(solid.shape, -1, np.int64)
+    idx[solid] = np.arange(int(solid.sum()))
+    b, x, y, z = expand_cells(rows)
+    a = sp.csr_matrix((np.ones(len(b)), (idx[x, y, z], b)), shape=(int(solid.sum()),
+                                                                   len(rows)))
+    r = linprog(np.ones(len(rows)), A_eq=a, b_eq=np.ones(a.shape[0]), bounds=(0, 1),
+                method="highs")
+    return float(np.ceil(r.fun - 1e-6)) if r.status == 0 else float("nan")
 
 
 def run_case(name, recipe, resolution, shape, time_limit, plain, t_plain,
-             tolerance=0.0) -> tuple[dict, object, np.ndarray]:
+             tolerance=0.0, lp_voxels: int = 0) -> tuple[dict, object, np.ndarray]:
+    import os
+
     solid = shape.solid
-    t = time.perf_counter()
-    col = solve(solid, labels=shape.labels, warm="op", windows="exact", seed=0,
+    t, c = time.perf_counter(), time.process_time()
+    col = solve(solid, labels=shape.search_colour(), warm="op", windows="exact", seed=0,
                 bounds=False, time_limit=time_limit, physics=None)
     codes, stats = colour_layout(col.layout, shape)
-    t_col = time.perf_counter() - t
+    t_col, c_col = time.perf_counter() - t, time.process_time() - c
+    lp = colour_lp_bound(solid, shape.masks) if int(solid.sum()) <= lp_voxels else ""
     validate_layout(solid, col.layout)
     comps = col.metrics["components"]
     bound, certified = "", ""
     if comps > plain.metrics["components"]:  # did colour force it? ask the prover
         bound, certified = certify(shape)
+    tol = shape.info.get("tolerance", {})
     row = {"case": name, "recipe": recipe, "resolution": resolution,
-           "tolerance": tolerance, "voxels": int(solid.sum()),
+           "tolerance": tolerance, "choice": tol.get("choice", "") if tolerance else "",
+           "table": "seen" if shape.info.get("table") else "not seen",
+           "voxels": int(solid.sum()), "bricks_lp_bound": lp if lp == "" else int(lp),
            "bricks_plain": plain.layout.n_bricks, "bricks_colour": col.layout.n_bricks,
            "increase_percent": round(100 * (col.layout.n_bricks / plain.layout.n_bricks - 1),
                                      1),
@@ -117,8 +153,10 @@ def run_case(name, recipe, resolution, shape, time_limit, plain, t_plain,
            "components_bound": bound, "certified": certified, "colours": stats["colors"],
            "delta_e_mean": round(stats["delta_e_mean"], 2),
            "delta_e_p95": round(stats["delta_e_p95"], 2),
-           "seconds_plain": round(t_plain, 2), "seconds_colour": round(t_col, 2),
-           "recoloured": shape.info.get("tolerance", {}).get("recoloured", 0),
+           "seconds_plain": round(t_plain[0], 2), "seconds_colour": round(t_col, 2),
+           "cpu_plain": round(t_plain[1], 2), "cpu_colour": round(c_col, 2),
+           "load": round(os.getloadavg()[0], 1),
+           "recoloured": tol.get("recoloured", 0),
            "split_bricks": col.metrics["colour"]["split_bricks"]}
     return row, col.layout, codes
 
@@ -132,22 +170,22 @@ def certify(shape, time_limit: float = 60.0) -> tuple[int, bool]:
     from legocp.colour.certify import colour_record
     from legocp.prove import prove
 
-    res = prove(shape.solid, colour=shape.labels, colour_names=shape.palette.names,
+    res = prove(shape.solid, colour=shape.search_colour(), colour_names=shape.colour_names(),
                 time_limit=time_limit)
     if not res.unbuildable:
         return res.component_bound, False
     doc = json.loads(json.dumps(certificate_document(shape.solid, res,
                                                      colour=colour_record(shape))))
-    rep = verify_certificate(doc, shape.solid, colour=shape.labels,
-                             colour_names=shape.palette.names)
+    rep = verify_certificate(doc, shape.solid, colour=shape.search_colour(),
+                             colour_names=shape.colour_names())
     return res.component_bound, bool(rep["valid"])
 
 
-def with_tolerance(shape, tolerance):
-    """The same coloured shape with its colours chosen under ``tolerance``."""
-    if tolerance <= 0:
-        return shape
-    out = coloured_grid(shape.solid, shape.rgb, shape.palette, tolerance=tolerance)
+def with_tolerance(shape, tolerance, choice="search", table=False):
+    """The same coloured shape with the allowed colours of ``tolerance``, chosen by
+    ``choice``, under the visibility rule ``table``."""
+    out = coloured_grid(shape.solid, shape.rgb, shape.palette, tolerance=tolerance,
+                        colour_choice=choice, table=table)
     out.voxelization = shape.voxelization
     return out
 
@@ -211,15 +249,24 @@ def pareto_plot(rows, out: Path) -> None:
 
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), dpi=100)
     cases = {}
-    for r in rows:
-        cases.setdefault((r["case"], r["recipe"], r["resolution"]), []).append(r)
-    for (case, recipe, res), rs in cases.items():
+    many_choices = len({r["choice"] for r in rows if r["choice"]}) > 1
+    many_tables = len({r["table"] for r in rows}) > 1
+    for r in rows:  # a tolerance-0 row starts the curve of every choice
+        same = [q["choice"] for q in rows if q["choice"] and q["case"] == r["case"]
+                and q["recipe"] == r["recipe"] and q["resolution"] == r["resolution"]]
+        for ch in ([r["choice"]] if r["choice"] else sorted(set(same)) or [""]):
+            cases.setdefault((r["case"], r["recipe"], r["resolution"], ch, r["table"]),
+                             []).append(r)
+    for (case, recipe, res, ch, table), rs in cases.items():
         bob = case == "bob"
         ax = axes[0] if bob else axes[1]
         rs = sorted(rs, key=lambda r: r["tolerance"])
         x = [r["increase_percent"] for r in rs]
         y = [r["delta_e_mean"] for r in rs]
-        line, = ax.plot(x, y, "o-", label=f"{case} {res}" if bob else f"{case} {recipe} {res}")
+        label = f"{case} {res}" if bob else f"{case} {recipe} {res}"
+        label += (f", {ch}" if many_choices else "") + (f", table {table}" if many_tables
+                                                        else "")
+        line, = ax.plot(x, y, "o-", label=label)
         for r, xi, yi in zip(rs, x, y):
             ax.annotate(f"{r['tolerance']:g}", (xi, yi), textcoords="offset points",
                         xytext=(4, 4), fontsize=8, color=line.get_color())
@@ -289,7 +336,21 @@ def main(argv=None) -> int:
                          "(connect.md)")
     ap.add_argument("--shapes", default="bunny_alessia:height,bunny_alessia:diagonal,"
                     "cactus:blocks", help="BRICKS cases (name:recipe); empty for none")
+    ap.add_argument("--choices", default="search",
+                    help="who chooses among the allowed colours (search, fixed)")
+    ap.add_argument("--tables", default="no",
+                    help="is the bottom of layer 0 seen (no, yes), comma-separated")
+    ap.add_argument("--lp-bound-voxels", type=int, default=20000, metavar="N",
+                    help="the coloured tiling-LP bound for models up to N voxels")
     args = ap.parse_args(argv)
+    choices = [v for v in args.choices.split(",") if v]
+    tables = [v == "yes" for v in args.tables.split(",") if v]
+
+    def variants(tolerance):
+        """(choice, table) pairs at a tolerance: the choice matters only above 0."""
+        return [(ch, tb) for ch in (choices if tolerance > 0 else choices[:1])
+                for tb in tables]
+
     args.out.mkdir(parents=True, exist_ok=True)
     tolerances = [float(v) for v in args.tolerances.split(",") if v]
     shape_tolerances = tolerances if args.shape_tolerances is None else \
@@ -309,12 +370,15 @@ def main(argv=None) -> int:
         plain, t_plain = plain_solve(shape.solid, args.time_limit)
         views = []
         for de in tolerances:
-            row, layout, codes = run_case("bob", "texture", f"{litres:g} L",
-                                          with_tolerance(shape, de), args.time_limit,
-                                          plain, t_plain, de)
-            row["sample_seconds"] = round(sample_s, 2)
-            report(row)
-            views.append((f"tolerance {de:g}", layout, codes))
+            for choice, table in variants(de):
+                row, layout, codes = run_case("bob", "texture", f"{litres:g} L",
+                                              with_tolerance(shape, de, choice, table),
+                                              args.time_limit, plain, t_plain, de,
+                                              args.lp_bound_voxels)
+                row["sample_seconds"] = round(sample_s, 2)
+                report(row)
+                if (choice, table) == variants(de)[0]:
+                    views.append((f"tolerance {de:g}", layout, codes))
         keep = [views[0]] + ([views[len(views) // 2]] if len(views) > 1 else [])
         side_by_side(bob, keep, current, args.out / f"bob_{litres:g}L.png",
                      azimuth=-60.0 - shape.voxelization.angle)
@@ -328,11 +392,15 @@ def main(argv=None) -> int:
             solid, _ = load(args.data, name, res)
             base = coloured_grid(solid, colour(solid), "bricks")
             plain, t_plain = plain_solve(solid, args.time_limit)
-            for de in shape_tolerances:
-                row, layout, codes = run_case(name, recipe, res, with_tolerance(base, de),
-                                              args.time_limit, plain, t_plain, de)
+            for de, (choice, table) in [(de, v) for de in shape_tolerances
+                                        for v in variants(de)]:
+                row, layout, codes = run_case(name, recipe, res,
+                                              with_tolerance(base, de, choice, table),
+                                              args.time_limit, plain, t_plain, de,
+                                              args.lp_bound_voxels)
                 report(row)
-                if res == "medium" and de == shape_tolerances[0]:
+                if res == "medium" and de == shape_tolerances[0] and \
+                        (choice, table) == variants(de)[0]:
                     pal = load_palette("bricks")
                     tag = recipe.replace(" ", "_").replace("-", "")
                     render_model(layout, args.out / f"{name}_{tag}_{res}.png",

@@ -220,7 +220,6 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
           physics_time: float | None = None, prove_optimal: float | None = None,
           stable: bool = False, stable_time: float | None = None,
           colour_names=None, certify: bool | float = False,
-          warm_labels: np.ndarray | None = None,
           **window_options) -> SolveResult:
     """Solve ``voxels``: warm start, then window re-solving, then metrics.
 
@@ -262,9 +261,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     (:mod:`legocp.colour.masks`, ``--colour-tolerance``): a brick is then legal when its
     cells allow a common colour, and the search chooses among them; the prover reasons
     on the masks (``colour_names``: a name per bit). The search always works on masks (a
-    label grid converts exactly). ``warm_labels`` (labels or masks, each cell's allowed
-    colours a subset of ``labels``') are what the warm start keeps instead, e.g. the
-    colours chosen before the search.
+    label grid converts exactly).
 
     ``physics`` (``"table"``, ``"plate"`` or None to skip) runs the static stability
     analysis (:func:`legocp.physics.analyze`) on the result: ``stable``,
@@ -323,10 +320,9 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     from .colour.masks import as_masks
 
     colour = as_masks(labels)  # what the search keeps: allowed colours per voxel
-    warm_colour = colour if warm_labels is None or labels is None else as_masks(warm_labels)
     layout = WARM_STARTS[start](voxels, seed=seed, surface=border, schedule=schedule,
-                                progress=progress,
-                                **label_kwargs(WARM_STARTS[start], warm_colour), **warm_kw)
+                                progress=progress, **label_kwargs(WARM_STARTS[start], colour),
+                                **warm_kw)
     warm_seconds = time.perf_counter() - t0
     search_limit = time_limit
     if start == "layers" and time_limit is not None:  # a given limit covers both

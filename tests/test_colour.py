@@ -96,8 +96,11 @@ def test_dithering_mixes_the_two_nearest_colours_in_proportion():
 def test_visible_voxels_ignore_enclosed_cavities():
     v = np.ones((5, 5, 5), bool)
     v[2, 2, 2] = False
-    vis = visible_voxels(v)
+    vis = visible_voxels(v, table=True)
     assert vis.sum() == 5 ** 3 - 3 ** 3 and not vis[2, 1, 2]
+    # by default the bottom stands on the table: its 3 x 3 middle shows nothing
+    low = visible_voxels(v)
+    assert low.sum() == 5 ** 3 - 3 ** 3 - 9 and not low[1:4, 1:4, 0].any()
 
 
 def test_assign_validate_and_split():
@@ -237,7 +240,8 @@ def test_whole_model_keeps_colours():
     shape = np.ones((4, 4, 2), dtype=bool)
     index = np.zeros(shape.shape, dtype=np.int32)
     index[2:] = 1
-    labels = colour_labels(shape, index)
+    # the bottom seen too: no hidden voxel in the bottom layer's middle to bridge them
+    labels = colour_labels(shape, index, visible=visible_voxels(shape, table=True))
     r = solve(shape, warm="op", windows="greedy", labels=labels, bounds=False,
               physics=None, prove_optimal=20.0)
     assert r.metrics["colour"]["split_bricks"] == 0
@@ -431,7 +435,7 @@ def test_one_voxel_islands_merge_into_their_neighbours_colour():
 
 
 @pytest.mark.parametrize("windows,choice", [("greedy", "search"), ("exact", "search"),
-                                            ("exact", "fixed"), ("greedy", "warm")])
+                                            ("exact", "fixed"), ("greedy", "fixed")])
 def test_coloured_solve_with_tolerance_is_legal_and_saves_bricks(windows, choice):
     solid, rgb = _speckled(1, side=10)
     plain = coloured_grid(solid, rgb, "bricks")
@@ -440,7 +444,7 @@ def test_coloured_solve_with_tolerance_is_legal_and_saves_bricks(windows, choice
     opts = dict(warm="op", windows=windows, bounds=False, physics=None, max_windows=30,
                 window_time=0.2)
     a = solve(solid, labels=plain.search_colour(), **opts)
-    b = solve(solid, labels=wide.search_colour(), warm_labels=wide.warm_masks, **opts)
+    b = solve(solid, labels=wide.search_colour(), **opts)
     for r, shape in ((a, plain), (b, wide)):
         validate_layout(solid, r.layout)
         codes, stats = colour_layout(r.layout, shape)

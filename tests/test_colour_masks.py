@@ -97,14 +97,14 @@ def test_searches_under_masks_return_colour_legal_layouts(shape, seed, windows):
 
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(shape=random_grids(max_side=5, max_height=3), seed=st.integers(0, 2**16),
-       de=st.sampled_from([0.0, 5.0, 20.0]), choice=st.sampled_from(["search", "warm"]))
+       de=st.sampled_from([0.0, 5.0, 20.0]), choice=st.sampled_from(["search", "fixed"]))
 def test_tolerance_solves_keep_every_visible_voxels_error_within_de(shape, seed, de, choice):
     from legocp.colour.match import delta_e, rgb_to_lab
 
     rgb = _coloured(shape, seed)
     base = coloured_grid(shape, rgb, "bricks")
     wide = coloured_grid(shape, rgb, "bricks", tolerance=de, colour_choice=choice)
-    r = solve(shape, labels=wide.search_colour(), warm_labels=wide.warm_masks, warm="op",
+    r = solve(shape, labels=wide.search_colour(), warm="op",
               windows="exact", bounds=False, physics=None, max_windows=6, window_time=0.05)
     validate_layout(shape, r.layout)
     codes, stats = colour_layout(r.layout, wide)  # validates the colour rule on masks

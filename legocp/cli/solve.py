@@ -244,8 +244,7 @@ def run(args) -> int:
                        bounds=args.bounds, prove_time=args.prove_time,
                        bound_time=args.bound_time,
                        labels=None if shape is None else shape.search_colour(),
-                       **({} if shape is None else {"colour_names": shape.colour_names(),
-                                                    "warm_labels": shape.warm_masks}),
+                       **({} if shape is None else {"colour_names": shape.colour_names()}),
                        physics=args.support if args.physics else None,
                        physics_time=args.physics_time, prove_optimal=args.prove_optimal,
                        **stable_options)

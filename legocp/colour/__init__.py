@@ -10,14 +10,17 @@
   :func:`validate_colors`, the colour rule that every coloured layout obeys.
 * :mod:`legocp.colour.cie`: sRGB, CIE L*a*b* (D65) and CIEDE2000 in numpy.
 * :mod:`legocp.colour.detect`: whether an input carries colour (colour by default).
-* :mod:`legocp.colour.tolerance`: ``--colour-tolerance``, colours near a voxel's own
-  chosen to leave large one-colour regions per layer.
+* :mod:`legocp.colour.tolerance`: ``--colour-tolerance``, the colours near a voxel's own
+  that it allows (and the choice of one before the search, ``colour_choice="fixed"``).
+* :mod:`legocp.colour.masks`: the allowed colours per voxel as ``uint64`` bit masks; a
+  brick is legal when its cells allow a common colour, and takes the least-error one.
 * :mod:`legocp.colour.classes`: one-colour placements for the prover and the colour
   boundary a proof names; :mod:`legocp.colour.certify`: colour in certificates.
 
 The data between them is plain: ``(X, Y, Z, 3) uint8`` RGB grids, ``(X, Y, Z) int32``
-label grids (-1 = any colour, ``k >= 0`` = palette position ``k``), ``(n,)`` palette
-positions per brick.
+label grids (-1 = any colour, ``k >= 0`` = palette position ``k``), ``(X, Y, Z) uint64``
+mask grids (bit ``i`` = palette position ``bits[i]``, all ones = any colour), ``(n,)``
+palette positions per brick.
 """
 
 from .labels import (ColourError, assign_brick_colors, brick_label_range, colour_labels,

@@ -34,6 +34,7 @@ def colour_record(shape) -> dict:
     return {"palette": pal.name, "dither": bool(shape.info.get("dither", False)),
             "tolerance": tolerance, "classes_sha256": labels_hash(shape.search_colour()),
             "classes": "masks" if shape.chooses else "labels",
+            "table": bool(shape.info.get("table", False)),
             "names": shape.colour_names(), "codes": [int(c) for c in pal.codes]}
 
 
@@ -60,7 +61,9 @@ def recorded_colour(doc: dict, path, up: str | None = None):
         shape = coloured_input(Path(path), palette=palette, dither=bool(rec.get("dither")),
                                up=up or src.get("up"), volume=float(src.get("volume") or 0.7),
                                orient=bool(src.get("orient", True)),
-                               tolerance=float(rec.get("tolerance") or 0.0))
+                               tolerance=float(rec.get("tolerance") or 0.0),
+                               # certificates before the table rule saw the bottom
+                               table=bool(rec.get("table", True)))
     except (VoxelError, MeshError, PaletteError, OSError) as exc:
         raise CertificateError(f"{path}: the colour classes cannot be re-made ({exc})") \
             from None

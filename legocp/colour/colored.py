@@ -59,9 +59,6 @@ class ColouredShape:
         position ``bits[i]``): one bit per visible voxel at tolerance 0, the colours within
         the tolerance otherwise, all ones on hidden voxels. Default: those of ``labels``.
     bits : (B,) int64, optional
-    warm_masks : (X, Y, Z) uint64, optional
-        Masks of the colours chosen before the search (``colour_choice="warm"``): the warm
-        start keeps them, the windows then choose among ``masks``.
     """
 
     solid: np.ndarray
@@ -73,7 +70,6 @@ class ColouredShape:
     voxelization: object = None
     masks: np.ndarray | None = None
     bits: np.ndarray | None = None
-    warm_masks: np.ndarray | None = None
 
     def __post_init__(self):
         if self.masks is None:
@@ -103,26 +99,34 @@ class ColouredShape:
         return [str(n) for n in self.palette.names]
 
 
-#: How a colour tolerance is used (``coloured_grid(colour_choice=...)``): "search", the
-#: windows choose each brick's colour among those its voxels allow; "fixed", the colours
-#: are chosen once before the search (:func:`legocp.colour.tolerance.choose_colours`) and
-#: kept; "warm", chosen before the search for the warm start, then the windows choose.
-COLOUR_CHOICES = ("search", "fixed", "warm")
+#: How a colour tolerance is used (``coloured_grid(colour_choice=...)``): "search" (the
+#: default), the windows choose each brick's colour among those its voxels allow;
+#: "fixed", the colours are chosen once before the search
+#: (:func:`legocp.colour.tolerance.choose_colours`) and kept. On bob at 0.7 and 7 L the
+#: search's choice needs fewer bricks at every tolerance (``experiments/bench_colour.py``,
+#: README "Colour"); choosing before the search for the warm start only was tried and
+#: saved nothing over it.
+COLOUR_CHOICES = ("search", "fixed")
 
 
 def coloured_grid(solid: np.ndarray, rgb: np.ndarray, palette="bricks", *,
                   dither: bool = False, info: dict | None = None,
-                  tolerance: float = 0.0, colour_choice: str = "search") -> ColouredShape:
+                  tolerance: float = 0.0, colour_choice: str = "search",
+                  table: bool | None = None) -> ColouredShape:
     """Match the visible voxels' colours of ``solid`` to ``palette`` (name, file or
     :class:`Palette`).
 
     ``tolerance`` (CIEDE2000, ``--colour-tolerance``) lets each visible voxel take any
     palette colour that close to its own (:func:`legocp.colour.tolerance.allowed_colours`);
     ``colour_choice`` (:data:`COLOUR_CHOICES`) says who chooses among them. 0 keeps the
-    matches."""
+    matches. ``table``: whether the bottom of layer 0 is seen (default
+    :data:`legocp.colour.labels.TABLE_SEEN`; :func:`legocp.colour.labels.seen_faces`)."""
+    from .labels import TABLE_SEEN
+
     solid = np.asarray(solid, dtype=bool)
     pal = load_palette(palette)
-    visible = visible_voxels(solid)
+    table = TABLE_SEEN if table is None else bool(table)
+    visible = visible_voxels(solid, table)
     cells = np.argwhere(visible)
     idx, de = match_colors(np.asarray(rgb)[visible], pal, dither=dither, cells=cells)
     index = np.full(solid.shape, -1, dtype=np.int32)
@@ -134,38 +138,31 @@ def coloured_grid(solid: np.ndarray, rgb: np.ndarray, palette="bricks", *,
     if colour_choice not in COLOUR_CHOICES:
         raise ValueError(f"colour_choice must be one of {COLOUR_CHOICES}, not "
                          f"{colour_choice!r}")
-    masks = bits = warm = None
+    masks = bits = None
     if tolerance > 0:
-        from .masks import label_masks, tolerance_masks
+        from .masks import tolerance_masks
         from .tolerance import allowed_colours, choose_colours
 
-        matched = colour_labels(solid, index, visible=visible)
-        if colour_choice != "search":
+        if colour_choice == "fixed":
             index, chosen = choose_colours(solid, rgb, pal, index, tolerance, visible=visible)
             idx = index[visible]
-        else:
-            chosen = {"tolerance": float(tolerance), "choice": "search"}
-        if colour_choice != "fixed":
+        else:  # the labels keep the matched colours, the masks what each voxel allows
+            matched = colour_labels(solid, index, visible=visible)
             allowed, _ = allowed_colours(np.asarray(rgb)[visible], pal, tolerance,
                                          matched[visible])
             masks, bits = tolerance_masks(matched, allowed, visible)
-            if colour_choice == "warm":
-                lab = colour_labels(solid, index, visible=visible)
-                pos = np.minimum(np.searchsorted(bits, np.maximum(lab, 0)), len(bits) - 1)
-                one = (lab >= 0) & (bits[pos] == lab)  # the chosen colour has a bit
-                warm = np.where(one, np.left_shift(np.uint64(1), pos.astype(np.uint64)),
-                                masks).astype(np.uint64)
-            index = matched  # the labels keep the matched colours; the masks the choice
+            chosen = {"tolerance": float(tolerance)}
         chosen["choice"] = colour_choice
     labels = colour_labels(solid, index, visible=visible)
     info = dict(info or {})
     if chosen is not None:
         info["tolerance"] = chosen
     info.update(palette=pal.name, dither=bool(dither), visible_voxels=int(visible.sum()),
+                table=table,
                 match_delta_e_mean=float(de.mean()) if len(de) else 0.0,
                 colors_used=int(len(np.unique(idx))))
     return ColouredShape(solid, np.asarray(rgb, np.uint8), pal, labels, visible, info,
-                         masks=masks, bits=bits, warm_masks=warm)
+                         masks=masks, bits=bits)
 
 
 def height_bands(solid: np.ndarray, colours=((180, 0, 0), (250, 200, 10), (30, 90, 168),
@@ -186,7 +183,8 @@ def height_bands(solid: np.ndarray, colours=((180, 0, 0), (250, 200, 10), (30, 9
 
 def coloured_input(path, *, palette="bricks", dither: bool = False, up: str | None = None,
                    volume: float = 0.7, orient: bool = True, allow_open: bool = False,
-                   progress=None, tolerance: float = 0.0) -> ColouredShape:
+                   progress=None, tolerance: float = 0.0, colour_choice: str = "search",
+                   table: bool | None = None) -> ColouredShape:
     """Read a coloured mesh (voxelized at ``volume`` litres) or coloured grid file.
 
     Raises
@@ -204,7 +202,7 @@ def coloured_input(path, *, palette="bricks", dither: bool = False, up: str | No
 
         solid, rgb = load_colored_voxels(path)
         return coloured_grid(solid, rgb, pal, dither=dither, info={"input": "grid"},
-                             tolerance=tolerance)
+                             tolerance=tolerance, colour_choice=colour_choice, table=table)
     if suffix in (".npy", ".binvox"):
         from ..voxels import VoxelError
 
@@ -216,7 +214,8 @@ def coloured_input(path, *, palette="bricks", dither: bool = False, up: str | No
     vox, rgb, info = mesh_colors(path, volume * LITRE, orient=orient, up=up or "z",
                                  allow_open=allow_open, progress=progress)
     shape = coloured_grid(vox.solid, rgb, pal, dither=dither,
-                          info={"input": "mesh", **info}, tolerance=tolerance)
+                          info={"input": "mesh", **info}, tolerance=tolerance,
+                          colour_choice=colour_choice, table=table)
     shape.voxelization = vox
     return shape
 
@@ -225,10 +224,9 @@ def visible_face_error(layout: Layout, shape: ColouredShape,
                        palette_index: np.ndarray) -> np.ndarray:
     """CIEDE2000 between each visible voxel's input colour and its brick's colour, one
     value per visible voxel *face* (a voxel with two open faces counts twice)."""
-    from ..render import visible_faces
+    from .labels import seen_faces
 
-    cells, _ = visible_faces(shape.solid)
-    cells = cells[shape.visible[cells[:, 0], cells[:, 1], cells[:, 2]]]
+    cells, _ = seen_faces(shape.solid, shape.info.get("table"))
     if len(cells) == 0:
         return np.zeros(0)
     brick = layout.owner[cells[:, 0], cells[:, 1], cells[:, 2]]
@@ -297,10 +295,9 @@ def colour_layout(layout: Layout, shape: ColouredShape,
 def visible_face_cells(shape: ColouredShape) -> tuple[np.ndarray, np.ndarray]:
     """``(cells, faces)``: the visible voxels (``(k, 3)``) and how many of their faces
     show (what a voxel's colour error weighs in its brick's choice of colour)."""
-    from ..render import visible_faces
+    from .labels import seen_faces
 
-    faces, _ = visible_faces(shape.solid)
-    faces = faces[shape.visible[faces[:, 0], faces[:, 1], faces[:, 2]]]
+    faces, _ = seen_faces(shape.solid, shape.info.get("table"))
     if len(faces) == 0:
         return np.zeros((0, 3), np.int64), np.zeros(0)
     cells, count = np.unique(faces.astype(np.int64), axis=0, return_counts=True)

@@ -9,7 +9,14 @@ whatever colour their brick has.
 
 A coloured layout gives each brick one palette colour. It is legal when it is a legal
 layout (:func:`legocp.layout.validate_layout`) and every brick covers at most one label
-``>= 0`` and has that colour (:func:`validate_colors`).
+``>= 0`` and has that colour (:func:`validate_colors`). With a colour tolerance a voxel
+allows a set of colours instead (:mod:`legocp.colour.masks`), and the rule is that the
+brick's colour is allowed on every cell it covers (``validate_layout(colour_masks=...)``).
+
+What one sees (:func:`seen_faces`): a voxel face towards the air around the model; not a
+face towards an enclosed cavity, and not the bottom of the lowest layer, which stands on
+the table (:data:`TABLE_SEEN`). A voxel is visible when one of its faces is seen; the
+colour error is measured on the seen faces.
 
 Examples
 --------
@@ -35,6 +42,8 @@ from ..layout import Layout, LayoutError, expand_cells
 __all__ = [
     "ColourError",
     "visible_voxels",
+    "seen_faces",
+    "TABLE_SEEN",
     "colour_labels",
     "brick_label_range",
     "assign_brick_colors",
@@ -48,23 +57,59 @@ class ColourError(LayoutError):
     whose colour is not the one of the visible voxels it covers)."""
 
 
-def visible_voxels(solid: np.ndarray) -> np.ndarray:
-    """Filled voxels with a face open to the outside (``(X, Y, Z)`` bool).
+#: Does the bottom face of the lowest layer count as seen? No by default: the model
+#: stands on it (``--colour-tolerance`` measurements on bob, README "Colour").
+TABLE_SEEN = False
 
-    Outside the grid counts as outside; an empty cavity enclosed by the solid does not
-    (``scipy.ndimage.binary_fill_holes`` fills it first).
+# the six face directions of legocp.render.visible_faces: +x, -x, +y, -y, +z, -z
+_STEPS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
 
-    >>> v = np.ones((3, 3, 3), bool); v[1, 1, 1] = False
-    >>> int(visible_voxels(v).sum())  # the 26 shell voxels, not the cavity's walls twice
-    26
+
+def seen_faces(solid: np.ndarray, table: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The voxel faces one sees: ``(cells (m, 3) int64, direction (m,) int8)``, faces of
+    filled voxels towards the air around the model (the grid's outside counts as air; an
+    empty cavity enclosed by the solid does not, ``scipy.ndimage.binary_fill_holes``).
+
+    ``table`` (default :data:`TABLE_SEEN`): whether the bottom faces of layer 0, which
+    stand on the table, count.
+
+    >>> v = np.ones((2, 1, 1), bool)
+    >>> len(seen_faces(v, table=True)[0]), len(seen_faces(v, table=False)[0])
+    (10, 8)
     """
     from scipy import ndimage  # here: legocp.solve imports this module for label_kwargs
 
     solid = np.asarray(solid, dtype=bool)
-    closed = ndimage.binary_fill_holes(solid)
-    inner = ndimage.binary_erosion(closed, structure=ndimage.generate_binary_structure(3, 1),
-                                   border_value=0)
-    return solid & ~inner
+    air = np.pad(~ndimage.binary_fill_holes(solid), 1, constant_values=True)
+    if not (TABLE_SEEN if table is None else table):
+        air[1:-1, 1:-1, 0] = False  # below layer 0: the table
+    cells, dirs = [], []
+    X, Y, Z = solid.shape
+    for d, (dx, dy, dz) in enumerate(_STEPS):
+        nb = air[1 + dx:1 + dx + X, 1 + dy:1 + dy + Y, 1 + dz:1 + dz + Z]
+        c = np.argwhere(solid & nb)
+        cells.append(c)
+        dirs.append(np.full(len(c), d, np.int8))
+    return np.concatenate(cells).astype(np.int64), np.concatenate(dirs)
+
+
+def visible_voxels(solid: np.ndarray, table: bool | None = None) -> np.ndarray:
+    """Filled voxels with a face one sees (:func:`seen_faces`), ``(X, Y, Z)`` bool.
+
+    Outside the grid counts as outside; an empty cavity enclosed by the solid does not;
+    the bottom of layer 0 counts only with ``table`` (default :data:`TABLE_SEEN`).
+
+    >>> v = np.ones((3, 3, 3), bool); v[1, 1, 1] = False
+    >>> int(visible_voxels(v, table=True).sum())  # the 26 shell voxels, not the cavity
+    26
+    >>> int(visible_voxels(v).sum())  # the bottom centre shows nothing: it stands on it
+    25
+    """
+    solid = np.asarray(solid, dtype=bool)
+    cells, _ = seen_faces(solid, table)
+    out = np.zeros(solid.shape, bool)
+    out[tuple(cells.T)] = True
+    return out
 
 
 def colour_labels(solid: np.ndarray, index: np.ndarray,

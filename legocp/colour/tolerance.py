@@ -9,24 +9,30 @@ colours (bob with the 44 ``current`` colours: 4.6 on average), so "within ``DE``
 sampled colour" would leave most voxels no choice at all for ``DE`` up to 5 (measured on
 bob at 0.7 L: 0.7 palette colours within 5 per visible voxel, against 2.1 by this rule).
 
-Which colour a voxel gets is chosen before the search, to leave it large regions of one
-colour in each layer: bricks are one layer high and cover one colour, so what costs
-bricks is the regions and boundaries of colours inside a layer (a speckled texture
-becomes 1x1 bricks). :func:`choose_colours` works in two steps over the allowed colours:
+Who chooses among the allowed colours (:data:`legocp.colour.colored.COLOUR_CHOICES`):
 
-1. :func:`merge_regions`: a region (visible voxels of one colour joined side by side in a
-   layer) whose every voxel allows the colour of a larger neighbouring region takes it,
-   smallest regions first, in rounds until none can: small islands of one colour (a
-   voxel or two on a face) merge into the colour around them.
-2. Iterated conditional modes on the boundary, the number of side-by-side pairs of
-   visible voxels of one layer with two colours: each visible voxel in turn takes the
-   allowed colour most of its four neighbours in the layer have (ties: the smaller
-   error), when that is strictly better. Voxels of one parity of ``x + y`` have no
-   neighbour of their own parity in a layer, so each half is updated at once; every
-   change lowers the boundary (or, at an equal boundary, the colour error), so it ends.
+* ``search`` (the default): the voxel keeps the set of its allowed colours
+  (:func:`allowed_colours`, as a bit mask, :mod:`legocp.colour.masks`) and the search's
+  windows place a brick wherever its cells allow a common colour; the brick then takes the
+  one of those with the least error over its seen faces.
+* ``fixed``: one colour per voxel is chosen before the search, to leave it large regions
+  of one colour in each layer (bricks are one layer high and cover one colour, so what
+  costs bricks is the regions and boundaries of colours inside a layer), and kept.
+  :func:`choose_colours` works in two steps over the allowed colours:
 
-The search then keeps these colours as fixed classes: it does not choose among the
-allowed colours itself (the windows would need a set of colours per voxel).
+  1. :func:`merge_regions`: a region (visible voxels of one colour joined side by side in
+     a layer) whose every voxel allows the colour of a larger neighbouring region takes
+     it, smallest regions first, in rounds until none can: small islands of one colour (a
+     voxel or two on a face) merge into the colour around them.
+  2. Iterated conditional modes on the boundary, the number of side-by-side pairs of
+     visible voxels of one layer with two colours: each visible voxel in turn takes the
+     allowed colour most of its four neighbours in the layer have (ties: the smaller
+     error), when that is strictly better. Voxels of one parity of ``x + y`` have no
+     neighbour of their own parity in a layer, so each half is updated at once; every
+     change lowers the boundary (or, at an equal boundary, the colour error), so it ends.
+
+  Measured on bob (``experiments/bench_colour.py``), the search's choice needs fewer
+  bricks at every tolerance; the fixed choice keeps the colour error lower.
 
 Hidden voxels are not involved: they take any colour anyway (label -1). ``DE = 0`` keeps
 the matched colours (today's behaviour).
