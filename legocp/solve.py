@@ -175,7 +175,7 @@ class SolveResult:
                          + (f"; {plural(c['split_bricks'], 'brick')} split"
                             if c.get("split_bricks") else "")
                          + (f"; tolerance {c['tolerance']['tolerance']:g}: "
-                            f"{plural(c['tolerance']['recoloured'], 'visible voxel')} "
+                            f"{plural(c['tolerance'].get('recoloured', 0), 'visible voxel')} "
                             f"recoloured" if c.get("tolerance") else ""))
         ws = self.solver_info.get("window_stats", {})
         if "proven_optimal" in ws and "whole_seconds" in ws and "certify_seconds" not in ws:

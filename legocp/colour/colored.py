@@ -151,7 +151,9 @@ def coloured_grid(solid: np.ndarray, rgb: np.ndarray, palette="bricks", *,
             allowed, _ = allowed_colours(np.asarray(rgb)[visible], pal, tolerance,
                                          matched[visible])
             masks, bits = tolerance_masks(matched, allowed, visible)
-            chosen = {"tolerance": float(tolerance)}
+            chosen = {"tolerance": float(tolerance),
+                      "allowed_mean": round(float(allowed.sum(axis=1).mean()), 3)
+                      if len(allowed) else 0.0}
         chosen["choice"] = colour_choice
     labels = colour_labels(solid, index, visible=visible)
     info = dict(info or {})
@@ -285,6 +287,10 @@ def colour_layout(layout: Layout, shape: ColouredShape,
     except LayoutError as exc:
         raise ColourError(str(exc)) from None
     de = visible_face_error(layout, shape, index)
+    if shape.chooses and "tolerance" in shape.info:  # visible voxels off their match
+        vis = np.argwhere(shape.visible & (shape.labels >= 0))
+        got = index[layout.owner[tuple(vis.T)]]
+        shape.info["tolerance"]["recoloured"] = int((got != shape.labels[tuple(vis.T)]).sum())
     stats = {"palette": shape.palette.name, "colors": int(len(np.unique(index))),
              "delta_e_mean": float(de.mean()) if len(de) else 0.0,
              "delta_e_p95": float(np.percentile(de, 95)) if len(de) else 0.0,
