@@ -174,3 +174,35 @@ def test_masks_let_one_brick_cover_two_matched_colours():
               physics=None, max_windows=4)
     assert a.layout.n_bricks == 2 and b.layout.n_bricks == 1
     colour_layout(b.layout, wide)
+
+
+def test_cli_tolerance_solve_prove_and_verify_on_masks(tmp_path, capsys):
+    # a red column beside a blue block, the column's voxels speckled red / reddish brown:
+    # at tolerance 15 the column allows several colours (masks) but never blue, so the
+    # prover on the masks still proves it apart, and verify re-makes the masks
+    import json
+
+    from legocp.cli import main
+    from legocp.colour.grid import save_colored_npz
+
+    v = np.zeros((5, 4, 4), bool)
+    v[0:3, 0:3, :] = True
+    v[3, 0, :] = True
+    rgb = np.zeros(v.shape + (3,), np.uint8)
+    rgb[:] = (30, 90, 168)
+    rgb[3, 0, ::2] = (200, 0, 0)
+    rgb[3, 0, 1::2] = (120, 40, 20)
+    path = tmp_path / "col.npz"
+    save_colored_npz(path, v, rgb)
+    assert main(["solve", str(path), "--no-physics", "--fast", "--colour-tolerance", "15",
+                 "--out", str(tmp_path / "l.json")]) == 4
+    out = capsys.readouterr().out
+    assert "tolerance 15" in out and "voxels -> " in out
+    doc = json.loads((tmp_path / "l.json").read_text())
+    assert doc["metrics"]["colour"]["tolerance"]["choice"] == "search"
+    cert = tmp_path / "c.json"
+    assert main(["prove", str(path), "--colour-tolerance", "15", "--out", str(cert),
+                 "--quiet"]) == 4
+    rec = json.loads(cert.read_text())["colour"]
+    assert rec["classes"] == "masks" and rec["tolerance"] == 15.0
+    assert main(["verify", str(cert)]) == 0
