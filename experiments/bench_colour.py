@@ -36,9 +36,9 @@ chosen once before the search) and each
 visibility rule of ``--tables`` (``no``: the bottom of layer 0 stands on the table and is
 not seen, the default; ``yes``: it is seen).
 Reported per row: voxels, bricks uncoloured and coloured (and the increase), the
-tiling-LP lower bound on the coloured bricks (``bricks_lp_bound``: every voxel covered once
-by placements whose cells allow a common colour, connectivity ignored, HiGHS; for models
-of at most ``--lp-bound-voxels`` voxels), components of both, colours used, CIEDE2000 of
+tiling-LP lower bound on the coloured bricks (``bricks_lp_bound``, :func:`colour_lp_bound`:
+per layer, every voxel covered once by placements whose cells allow a common colour,
+rounded up; connectivity ignored; for models of at most ``--lp-bound-voxels`` voxels), components of both, colours used, CIEDE2000 of
 the seen faces against the sampled colours (mean and 95th percentile), solve wall and CPU
 seconds of both (in-process), the load average, the visible voxels recoloured
 (``fixed``), and, when the coloured layout has more components than the uncoloured one,
@@ -105,24 +105,34 @@ def plain_solve(solid, time_limit):
     return plain, (time.perf_counter() - t, time.process_time() - c)
 
 
-def colour_lp_bound(solid, masks) -> float:
-    """The tiling LP's optimum over the placements whose cells allow a common colour: a
-    lower bound on the bricks of every coloured layout (connectivity ignored)."""
+def colour_lp_bound(solid, masks) -> int:
+    """A lower bound on the bricks of every coloured layout (connectivity ignored): per
+    layer, the tiling LP's optimum over the placements whose cells allow a common colour
+    (every cell covered once, ``0 <= x <= 1``, HiGHS), rounded up, summed over the layers
+    (bricks are one layer high, so the layers are independent)."""
     import scipy.sparse as sp
     from scipy.optimize import linprog
 
     from legocp.exact.placements import enumerate_placements
     from legocp.layout import expand_cells
 
-    rows = enumerate_placements(solid, labels=masks)
-    idx = np.full(solid.shape, -1, np.int64)
-    idx[solid] = np.arange(int(solid.sum()))
-    b, x, y, z = expand_cells(rows)
-    a = sp.csr_matrix((np.ones(len(b)), (idx[x, y, z], b)), shape=(int(solid.sum()),
-                                                                   len(rows)))
-    r = linprog(np.ones(len(rows)), A_eq=a, b_eq=np.ones(a.shape[0]), bounds=(0, 1),
-                method="highs")
-    return float(np.ceil(r.fun - 1e-6)) if r.status == 0 else float("nan")
+    total = 0
+    for z in range(solid.shape[2]):
+        layer = solid[:, :, z:z + 1]
+        n = int(layer.sum())
+        if not n:
+            continue
+        rows = enumerate_placements(layer, labels=np.ascontiguousarray(masks[:, :, z:z + 1]))
+        idx = np.full(layer.shape, -1, np.int64)
+        idx[layer] = np.arange(n)
+        b, x, y, zz = expand_cells(rows)
+        a = sp.csr_matrix((np.ones(len(b)), (idx[x, y, zz], b)), shape=(n, len(rows)))
+        r = linprog(np.ones(len(rows)), A_eq=a, b_eq=np.ones(n), bounds=(0, 1),
+                    method="highs")
+        if r.status != 0:
+            raise RuntimeError(f"layer {z}: the tiling LP did not solve ({r.message})")
+        total += int(np.ceil(r.fun - 1e-6))
+    return total
 
 
 def run_case(name, recipe, resolution, shape, time_limit, plain, t_plain,
@@ -145,7 +155,7 @@ def run_case(name, recipe, resolution, shape, time_limit, plain, t_plain,
     row = {"case": name, "recipe": recipe, "resolution": resolution,
            "tolerance": tolerance, "choice": tol.get("choice", "") if tolerance else "",
            "table": "seen" if shape.info.get("table") else "not seen",
-           "voxels": int(solid.sum()), "bricks_lp_bound": lp if lp == "" else int(lp),
+           "voxels": int(solid.sum()), "bricks_lp_bound": lp,
            "bricks_plain": plain.layout.n_bricks, "bricks_colour": col.layout.n_bricks,
            "increase_percent": round(100 * (col.layout.n_bricks / plain.layout.n_bricks - 1),
                                      1),
