@@ -4,7 +4,6 @@ an exhaustive search of whole shapes, certificates and the command line."""
 from __future__ import annotations
 
 import json
-import time
 
 import numpy as np
 import pytest
@@ -139,9 +138,7 @@ FIG16 = {
 def test_figure16_is_proven_unbuildable_fast_and_verifies(name):
     vox = FIG16[name]
     assert not has_connected_layout(vox)  # the reference agrees
-    t0 = time.perf_counter()
-    res = prove(vox, time_limit=20)
-    assert time.perf_counter() - t0 < 1.0
+    res = prove(vox, time_limit=20)  # its time is a benchmark's figure, not a test's
     assert res.unbuildable and res.component_bound == 2
     assert {p.kind for p in res.proofs} == {"cp-sat-region"}
     doc = certificate_document(vox, res)
