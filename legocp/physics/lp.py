@@ -36,9 +36,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..highs import quiet_highs
+from . import csc
 from .model import KNOB_CAPACITY_N, Contacts
 
 __all__ = ["W_SLACK", "W_OVER", "EPS", "SLACK_TOL", "OVER_TOL", "ForceSolution", "solve_forces",
@@ -78,8 +78,9 @@ class ForceSolution:
 
 def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N):
     """The LP of :mod:`legocp.physics.lp` for contacts ``c``: ``(cost, A_eq, b_eq, A_ub,
-    b_ub, bounds)`` in the form of ``scipy.optimize.linprog``. ``labels`` is the component
-    of each brick (0..C-1).
+    b_ub, bounds)`` in the form of ``scipy.optimize.linprog``, the matrices as
+    :class:`legocp.physics.csc.CSC` (numpy only; ``.tocsc()`` gives scipy's). ``labels``
+    is the component of each brick (0..C-1).
 
     Notes
     -----
@@ -114,12 +115,12 @@ def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N)
     # over: the same point forces as pull, in their own columns
     kcols = n_press + np.arange(K)
     over_cols = n_press + K + np.arange(K)
-    A = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                      shape=(3 * n, n_press + K)).tocsc()
+    A = csc.CSC.from_coo(np.concatenate(rows), np.concatenate(cols), np.concatenate(vals),
+                         (3 * n, n_press + K))
     A_over = A[:, kcols]
     s0 = n_press + 2 * K
-    eye = sp.identity(3 * n, format="csc")
-    A_eq = sp.hstack([A, A_over, eye, -eye, sp.csc_matrix((3 * n, C))], format="csr")
+    eye = csc.identity(3 * n)
+    A_eq = csc.hstack([A, A_over, eye, -eye, csc.zeros(3 * n, C)])
     b_eq = np.zeros(3 * n)
     b_eq[0::3] = c.weight / capacity
     # joint capacity rows: sum of its knobs' pull + over <= knobs * u[component]
@@ -129,10 +130,10 @@ def assemble(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N)
     kr = row_of[c.knob_joint]
     R = len(with_knobs)
     u_col = s0 + 6 * n + labels[c.upper[with_knobs]]
-    A_ub = sp.coo_matrix((np.concatenate([np.ones(2 * K), -c.knobs[with_knobs].astype(float)]),
-                          (np.concatenate([kr, kr, np.arange(R)]),
-                           np.concatenate([kcols, over_cols, u_col]))),
-                         shape=(R, s0 + 6 * n + C)).tocsr()
+    A_ub = csc.CSC.from_coo(np.concatenate([kr, kr, np.arange(R)]),
+                            np.concatenate([kcols, over_cols, u_col]),
+                            np.concatenate([np.ones(2 * K), -c.knobs[with_knobs].astype(float)]),
+                            (R, s0 + 6 * n + C))
     b_ub = np.zeros(R)
     cost = np.zeros(s0 + 6 * n + C)
     cost[kcols] = EPS / max(K, 1)
@@ -234,13 +235,13 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     Returns None when the iterations (or the time) run out or the method neither converges
     nor certifies.
     """
-    from .ipm import interior_point
+    from .ipm import interior_point  # imports scipy.sparse and its SuperLU
 
     n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
     cost, A_eq, b_eq, _, _, bounds = assemble(c, labels, capacity)
     C = int(labels.max()) + 1 if n else 0
     nc = A_eq.shape[1] - C
-    A_eq = A_eq[:, :nc]
+    A_eq = A_eq[:, :nc].tocsr()
     cost = cost[:nc].copy()
     n_press = 4 * J
     s0 = n_press + 2 * K
@@ -376,7 +377,7 @@ def _height_potential(c: Contacts) -> np.ndarray:
     return h
 
 
-def infeasibility_bound(A_forces_t: sp.csr_matrix, b: np.ndarray, y: np.ndarray,
+def infeasibility_bound(A_forces_t, b: np.ndarray, y: np.ndarray,
                         n_press: int, height: np.ndarray) -> tuple[float, float]:
     """``(bound, dual)`` from equality duals ``y`` of the feasibility LP.
 
@@ -433,6 +434,8 @@ def brick_ordering(c: Contacts) -> np.ndarray | None:
         import pymetis
     except ImportError:  # pragma: no cover - pymetis is a dependency
         return None
+    import scipy.sparse as sp  # only on the interior point's route, which imports it anyway
+
     m = c.lower >= 0
     G = sp.coo_matrix((np.ones(int(m.sum())), (c.lower[m], c.upper[m])), shape=(n, n)).tocsr()
     G = (G + G.T).tocsr()
@@ -453,7 +456,7 @@ def _highspy(cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit, iteration_limit):
     ran out."""
     import highspy
 
-    A = sp.vstack([A_eq, A_ub], format="csc")
+    A = csc.vstack([A_eq, A_ub])
     # dual simplex, as linprog's highs-ds
     h = quiet_highs(solver="simplex", simplex_strategy=1)
     if time_limit is not None:

@@ -38,8 +38,8 @@ True
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
+from . import csc
 from .lp import OVER_TOL, ForceSolution, assemble, measure_forces
 from .model import KNOB_CAPACITY_N, Contacts
 
@@ -75,11 +75,13 @@ def solve_maximin(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACI
     nf = n_press + K
     # press, pull and the components' u; the overload and slack columns are left out
     keep = np.concatenate([np.arange(nf), A_eq.shape[1] - C + np.arange(C)])
-    Aeq = A_eq.tocsc()[:, keep]
-    Aub = A_ub.tocsc()[:, keep]
+    Aeq = A_eq[:, keep]
+    Aub = A_ub[:, keep]
     nv = len(keep)
-    eye = sp.identity(nv, format="csc")
-    A = sp.vstack([Aeq, -eye[:nf], eye[n_press:nf], Aub], format="csc")
+    # the bounds' rows: -press, -pull >= ... and pull <= ... (identity rows)
+    lower = csc.CSC.from_coo(np.arange(nf), np.arange(nf), -np.ones(nf), (nf, nv))
+    upper = csc.CSC.from_coo(np.arange(K), n_press + np.arange(K), np.ones(K), (K, nv))
+    A = csc.vstack([Aeq, lower, upper, Aub])
     b = np.concatenate([b_eq, np.zeros(nf), np.full(K, 1.0 + 0.5 * OVER_TOL),
                         np.zeros(Aub.shape[0])])
     q = np.zeros(nv)
@@ -98,7 +100,8 @@ def solve_maximin(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACI
     settings.iterative_refinement_enable = False
     settings.time_limit = float("inf") if time_limit is None else max(float(time_limit), 1e-3)
     cones = [clarabel.ZeroConeT(Aeq.shape[0]), clarabel.NonnegativeConeT(A.shape[0] - Aeq.shape[0])]
-    r = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), q, A, b, cones, settings).solve()
+    # Clarabel reads the CSC arrays of csc.CSC as of scipy's: scipy is not imported
+    r = clarabel.DefaultSolver(csc.zeros(nv, nv), q, A, b, cones, settings).solve()
     if str(r.status) not in ("Solved", "AlmostSolved"):
         return None
     x = np.asarray(r.x)
