@@ -549,7 +549,7 @@ def _certificate_inputs(layout, support):
     cost, A, b, *_ = assemble(c, labels.astype(np.int64))
     J, K = c.n_joints, len(c.knob_joint)
     s0 = 4 * J + 2 * K
-    return A[:, :s0].T.tocsr(), b, 4 * J, _height_potential(c)
+    return A[:, :s0].tocsc().T.tocsr(), b, 4 * J, _height_potential(c)
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -688,17 +688,20 @@ def test_maximin_agrees_with_the_simplex_lp(rows, support):
 
 
 def test_mid_size_layouts_get_the_exact_figure_and_large_ones_say_not_measured(monkeypatch):
-    """Above SIMPLEX_BRICKS the interior point decides and the maximin LP measures; above
-    EXACT_BRICKS no figure is reported, and the summary and the text say so."""
+    """Above SIMPLEX_BRICKS the maximin LP decides a standing layout with its figure;
+    above EXACT_BRICKS the interior point decides, no figure is reported, and the summary
+    and the text say so."""
     import legocp.physics as physics
 
     floor = [[x, y, 0, 1, 1] for x in range(12) for y in range(12)]
     layout = lay(floor + [[0, 0, 1, 8, 1], [4, 2, 1, 2, 4]])
     r = analyze(layout, "plate")
-    assert r.method == "ipm" and r.stable and r.utilisation_kind == "exact"
+    assert r.method == "maximin" and r.stable and r.utilisation_kind == "exact"
     ref = analyze(layout, "plate", method="lp")
     assert r.max_utilisation == pytest.approx(ref.max_utilisation, abs=1e-4)
-    monkeypatch.setattr(physics, "UTILISATION", physics.Step("maximin", 10, physics._maximin))
+    small = physics.Step("maximin", 10, physics._maximin)
+    monkeypatch.setattr(physics, "LADDER", (physics.LADDER[0], small, physics.LADDER[2]))
+    monkeypatch.setattr(physics, "UTILISATION", small)
     big = analyze(layout, "plate")
     assert big.stable and big.utilisation_kind == "not-measured"
     rec = big.record(layout.bricks)
@@ -782,6 +785,32 @@ def test_a_floating_part_is_named_before_any_lp():
         assert r.summary()["utilisation_kind"] == "not-measured"
         assert analyze(layout, support, method="lp").stable is False
     assert floating_bricks(lay([[0, 0, 0, 2, 2], [0, 0, 1, 2, 2]])).tolist() == []
+
+
+def test_the_interior_point_decides_when_the_maximin_does_not(monkeypatch):
+    """A layout the maximin LP does not find standing goes on to the interior point: with
+    the maximin made to fail in the ladder, the interior point decides, and the figure is
+    measured after it (by the maximin step of UTILISATION, not the failed one)."""
+    import legocp.physics as physics
+
+    monkeypatch.setattr(physics, "LADDER", (
+        physics.Step("maximin", physics.EXACT_BRICKS, lambda *a: None),
+        physics.Step("ipm", None, physics._interior_point)))
+    floor = [[x, y, 0, 1, 1] for x in range(12) for y in range(12)]
+    layout = lay(floor + [[0, 0, 1, 8, 1], [4, 2, 1, 2, 4]])
+    r = analyze(layout, "plate")
+    assert r.method == "ipm" and r.stable and r.utilisation_kind == "exact"
+    assert r.max_utilisation == pytest.approx(
+        analyze(layout, "plate", method="lp").max_utilisation, abs=1e-4)
+
+
+def test_a_mid_size_layout_that_cannot_stand_gets_the_interior_points_verdict():
+    """The maximin LP cannot prove a layout unstable: the interior point does, as before."""
+    floor = [[x, y, 0, 1, 1] for x in range(12) for y in range(12)]
+    layout = lay(floor + [[0, 0, 1, 1, 1], [0, 0, 2, 8, 1]])
+    r = analyze(layout, "table")
+    assert r.stable is False and r.method == "ipm" and r.utilisation_kind == "not-measured"
+    assert r.failing_bricks.tolist() or r.failing_joints.tolist()
 
 
 def test_the_maximin_decides_when_the_interior_point_does_not(monkeypatch):

@@ -229,11 +229,12 @@ def test_a_fast_solve_of_the_bundled_model_loads_only_what_it_uses():
     # OR-Tools only when a CP-SAT model was built (a window, a per-layer bound)
     if not rec["windows_tried"] and not loaded(modules, "legocp.cpsat"):
         assert not loaded(modules, "ortools")
-    # scipy's sparse matrices only for the stability analysis's LPs, its factorisation
-    # only for the interior point method
-    assert not loaded(modules, "scipy.sparse") or loaded(modules, "legocp.physics.lp")
-    assert (not loaded(modules, "scipy.sparse.linalg")
-            or loaded(modules, "legocp.physics.ipm"))
+    # the bundled model stands: the exact maximin (Clarabel, on legocp.physics.csc's numpy
+    # matrices) decides it, and no scipy is loaded at all; scipy.sparse and its
+    # factorisation come only with the interior point method (larger or unstable layouts)
+    assert rec["physics_method"] == "maximin" and rec["utilisation_kind"] == "exact"
+    assert not loaded(modules, "legocp.physics.ipm")
+    assert not loaded(modules, "scipy")
 
 
 @pytest.mark.parametrize("argv", [["verify", "{cert}", "--json"],

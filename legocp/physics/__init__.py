@@ -44,13 +44,16 @@ on a loaded machine; ``time_limit`` (wall clock) is there only when a caller ask
 1. ``"lp"`` (:func:`legocp.physics.lp.solve_forces`, HiGHS dual simplex, up to
    :data:`SIMPLEX_BRICKS` bricks): the whole lexicographic LP, which decides and gives the
    exact maximin at once; cubic in the bricks, so only for small layouts.
-2. ``"ipm"`` (:func:`legocp.physics.lp.solve_feasibility`, the interior point method of
+2. ``"maximin"`` (:func:`legocp.physics.maximin.solve_maximin`, Clarabel, up to
+   :data:`EXACT_BRICKS` bricks): decides "stable" with the exact figure, from forces
+   measured as standing; it cannot prove a layout unstable, so one it does not find
+   standing goes on to the next step. Its matrices are numpy's
+   (:mod:`legocp.physics.csc`): a layout that stands is analysed without importing
+   ``scipy.sparse``.
+3. ``"ipm"`` (:func:`legocp.physics.lp.solve_feasibility`, the interior point method of
    :mod:`legocp.physics.ipm` on the normal equations, factorised by SuperLU on a METIS
    nested dissection order): decides at every size, stable from the measured forces of
    an iterate, unstable from a Farkas certificate measured from its duals.
-3. ``"maximin"`` (:func:`legocp.physics.maximin.solve_maximin`, Clarabel, up to
-   :data:`EXACT_BRICKS` bricks): decides "stable" (with the exact figure) should the
-   interior point method not; it cannot prove a layout unstable.
 
 Why these solvers (measured on the same BRICKS layouts; the README's physics section has
 the table and the commands): the decision's CPU seconds, at a load of 8-15 on 2 cores,
@@ -174,10 +177,14 @@ def _maximin(c, labels, capacity, time_limit, should_stop):
     return solve_maximin(c, labels, capacity, time_limit=time_limit)
 
 
-#: The decision ladder of ``method="auto"``, in order.
+#: The decision ladder of ``method="auto"``, in order. The exact maximin comes before the
+#: interior point up to its size limit: a standing layout's analysis needs its figure
+#: anyway, and without the interior point's SuperLU neither scipy.sparse nor
+#: scipy.sparse.linalg is imported; a layout it does not find standing (it cannot prove
+#: one unstable) goes on to the interior point, whose verdict is then today's.
 LADDER = (Step("lp", SIMPLEX_BRICKS, _simplex),
-          Step("ipm", None, _interior_point),
-          Step("maximin", EXACT_BRICKS, _maximin))
+          Step("maximin", EXACT_BRICKS, _maximin),
+          Step("ipm", None, _interior_point))
 
 #: What measures the utilisations of a stable answer that has none.
 UTILISATION = Step("maximin", EXACT_BRICKS, _maximin)
@@ -265,12 +272,14 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     _, labels = components(layout)
     labels = labels.astype(np.int64)
     decided = None
+    tried = set()
     for step in LADDER if method == "auto" else _METHODS[method]:
         if step.max_bricks is not None and n > step.max_bricks:
             continue
         if left() is not None and left() <= 0:
             break
         sol = step.run(c, labels, capacity, left(), should_stop)
+        tried.add(step.run)
         if sol is not None:
             decided = step, sol
             break
@@ -279,7 +288,9 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
                           "lp-timeout" if left() is not None and left() <= 0 else "undecided")
     step, sol = decided
     kind = _kind(step.method, sol)
+    # (the maximin already tried in the ladder would not measure the figure now either)
     if (method == "auto" and kind == "not-measured" and _stands(sol)
+            and UTILISATION.run not in tried
             and n <= UTILISATION.max_bricks and (left() is None or left() > 0)):
         exact = UTILISATION.run(c, labels, capacity, left(), should_stop)
         if exact is not None:
