@@ -827,3 +827,35 @@ def test_the_maximin_decides_when_the_interior_point_does_not(monkeypatch):
     assert r.method == "maximin" and r.stable and r.utilisation_kind == "exact"
     assert r.max_utilisation == pytest.approx(
         analyze(layout, "plate", method="lp").max_utilisation, abs=1e-4)
+
+
+# ---------------------------------------------------------------------------------------
+# legocp.physics.csc: the numpy CSC matrices the LPs are assembled as
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 7), st.integers(1, 7), st.integers(0, 40), st.integers(0, 2**31 - 1))
+def test_the_numpy_csc_matrices_are_scipys(m, n, nnz, seed):
+    """COO assembly (duplicates summed, explicit zeros kept), stacking, column selection and
+    both products give scipy.sparse's arrays and figures."""
+    import scipy.sparse as sp
+
+    from legocp.physics import csc
+
+    rng = np.random.default_rng(seed)
+    rows, cols = rng.integers(0, m, nnz), rng.integers(0, n, nnz)
+    vals = rng.integers(-2, 3, nnz).astype(float)
+    A = csc.CSC.from_coo(rows, cols, vals, (m, n))
+    S = sp.coo_matrix((vals, (rows, cols)), shape=(m, n)).tocsc()
+    for mine, ref in ((A, S), (csc.vstack([A, -A]), sp.vstack([S, -S], format="csc")),
+                      (csc.hstack([A, csc.identity(m), csc.zeros(m, 2)]),
+                       sp.hstack([S, sp.identity(m), sp.csc_matrix((m, 2))], format="csc"))):
+        assert mine.indptr.tolist() == ref.indptr.tolist()
+        assert mine.indices.tolist() == ref.indices.tolist()
+        assert mine.data.tolist() == ref.data.tolist()
+        x, y = rng.normal(size=mine.shape[1]), rng.normal(size=mine.shape[0])
+        assert np.allclose(mine @ x, ref @ x) and np.allclose(mine.rmatvec(y), ref.T @ y)
+        assert (mine.tocsc() != ref).nnz == 0
+    keep = rng.integers(0, n, 5)
+    assert np.array_equal(A[:, keep].toarray(), S[:, keep].toarray())
+    assert np.array_equal(A[:, : n // 2].toarray(), S[:, : n // 2].toarray())
