@@ -50,6 +50,10 @@ RATES: dict[str, dict[str, float]] = {
     "lp": {"cells": 6.0e-5, "draw_bricks": 1.0e-6, "region_work": 1.0},
     # Algorithm 2's windows
     "reassembly": {"windows": 1.0e-3},
+    # the stand phase (legocp.stable, legocp.hollow): a force analysis, by the size of the
+    # layout (bricks ** 1.3: the interior point's sparse factorisations), and a greedy
+    # cover, by the cells it covers
+    "stable": {"analyses": 1.0e-2, "brick_work": 6.0e-5, "greedy_cells": 2.0e-5},
 }
 
 

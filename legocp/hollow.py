@@ -521,32 +521,63 @@ class _WindowCounts:
         return out
 
 
+class _Meter:
+    """The hollow search's budget of ``seconds``: of *work* by default (each search slice
+    spends a :class:`legocp.budget.WorkBudget` of its share, charged by its windows, and
+    reads no clock), of the clock with ``clock`` (``time_limit`` given). The force
+    analyses are not part of it (the stand phase bounds them by counts); under the clock
+    their time is added back (:meth:`pause`). Nothing is left without a search."""
+
+    def __init__(self, seconds: float, clock: bool, search: bool = True):
+        self.seconds = float(seconds)
+        self.clock = bool(clock)
+        self.search = search
+        self.used = 0.0  # work spent by the slices (work mode)
+        self.paused = 0.0  # seconds of analyses (clock mode)
+        self.t0 = time.perf_counter()
+
+    def left(self, share: float = 1.0) -> float:
+        if not self.search:
+            return 0.0
+        spent = (time.perf_counter() - self.t0 - self.paused) if self.clock else self.used
+        return max(0.0, (self.seconds - spent) * share)
+
+    def pause(self, seconds: float) -> None:
+        self.paused += seconds
+
+
 def _search(state: Hollowed, time_limit: float, seed: int, improve: bool, workers: int,
             progress, optional: tuple | None = None, voxel_cost: bool = False,
-            counts: _WindowCounts | None = None,
+            counts: _WindowCounts | None = None, meter: _Meter | None = None,
             **window_options) -> tuple[Hollowed, dict, bool]:
     """The window search on the built solid; with ``optional`` = ``(voxels, interior)``,
     on the whole solid with the interior optional, so the exact windows may add and drop
     interior voxels (:mod:`legocp.exact.optional`; with ``voxel_cost`` each at a cost
     above any bricks, so only where it joins components). The answer is kept when no
     worse in (components, bricks), with ``voxel_cost`` (components, voxels, bricks).
-    ``counts`` adds the search's window counts up with the solve's other searches."""
+    ``counts`` adds the search's window counts up with the solve's other searches.
+    ``time_limit`` is seconds of work spent from ``meter`` (:class:`_Meter`), or of the
+    clock when the meter is the clock's (or absent)."""
+    from .budget import WorkBudget
     from .lns import exact_lns
 
     if time_limit <= 0:
         return state, {}, False
     began = time.perf_counter()
+    work = None if meter is None or meter.clock else WorkBudget(time_limit)
+    limit = {"time_limit": time_limit} if work is None else {"budget": work}
     if optional is None:
-        out = exact_lns(state.solid, state.layout, time_limit=time_limit, seed=seed,
-                        improve=improve, workers=workers, progress=progress,
-                        **window_options)
+        out = exact_lns(state.solid, state.layout, seed=seed, improve=improve,
+                        workers=workers, progress=progress, **limit, **window_options)
         new = Hollowed(state.solid, out.layout)
     else:
         voxels, interior = optional
-        out = exact_lns(voxels, state.layout, time_limit=time_limit, seed=seed,
-                        improve=improve, workers=workers, progress=progress,
-                        optional=interior, voxel_cost=voxel_cost, **window_options)
+        out = exact_lns(voxels, state.layout, seed=seed, improve=improve, workers=workers,
+                        progress=progress, optional=interior, voxel_cost=voxel_cost,
+                        **limit, **window_options)
         new = Hollowed(out.layout.owner >= 0, out.layout)
+    if work is not None:
+        meter.used += work.used
     if counts is not None:
         counts.add(out.stats, began)
     # the windows accept only answers no worse in the objective; keep it so
@@ -554,9 +585,9 @@ def _search(state: Hollowed, time_limit: float, seed: int, improve: bool, worker
     return (new if better else state), out.stats, out.interrupted
 
 
-def _stability(layout: Layout, support: str, time_limit: float):
-    """The force analysis (screen, then LP within ``time_limit``); ``stable`` may be None
-    (undecided in the time)."""
+def _stability(layout: Layout, support: str, time_limit: float | None):
+    """The force analysis (:func:`legocp.physics.analyze`: its iteration budgets, or
+    ``time_limit`` wall-clock seconds when given); ``stable`` may be None (undecided)."""
     from .physics import analyze
 
     return analyze(layout, support=support, time_limit=time_limit)
@@ -587,7 +618,7 @@ class _StandContext:
     interior: np.ndarray
     support: str
     analyse: object  # (layout, seconds) -> StabilityReport; counts and times the analyses
-    stand_time: float  # seconds per analysis
+    stand_time: float | None  # wall-clock seconds per analysis (None: its iterations)
     seed: int
     workers: int
     progress: object
@@ -595,8 +626,8 @@ class _StandContext:
     cost: bool  # the "voxels" objective
     budget: float  # the search's budget
     search: bool  # windows "exact"
-    left: object  # (share) -> seconds of the search budget left
-    rebond_time: float  # legocp.stable.make_stable's seconds
+    meter: _Meter  # the search budget: work, or the clock with a time limit
+    rebond_time: float  # legocp.stable.make_stable's seconds (work, or the clock's)
     opts: dict
     counts: _WindowCounts | None = None  # the solve's window counts
 
@@ -726,9 +757,9 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
 
     def tile(cand, share):
         nonlocal interrupted
-        limit = max(ctx.left(1.0), share * ctx.budget) if ctx.search else 0.0
+        limit = max(ctx.meter.left(1.0), share * ctx.budget) if ctx.search else 0.0
         out, _, intr = _search(cand, limit, ctx.seed + 7, True, ctx.workers, None,
-                               counts=ctx.counts, **ctx.opts)
+                               counts=ctx.counts, meter=ctx.meter, **ctx.opts)
         interrupted |= intr
         return out
 
@@ -782,7 +813,8 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
         lay, repair = make_stable(
             st.solid, st.layout, support=ctx.support, seed=ctx.seed, workers=ctx.workers,
             time_limit=ctx.rebond_time, physics_time=analysis_time or ctx.stand_time,
-            report=cur["report"], reports=reps, progress=ctx.progress)
+            report=cur["report"], reports=reps, progress=ctx.progress,
+            wall_clock=ctx.meter.clock)
         rec["rebond_analyses"] += int(repair.get("analyses", 0))
         rec["rebond_seconds"] += time.perf_counter() - t
         rec["repair"] = repair.get("result")
@@ -808,11 +840,11 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
         st = cur["state"]
         X, Y, Z = st.solid.shape
         cand = slab_supports(st, cur["report"], free & ~st.solid, Z, max(X, Y))
-        if cand is not None and offer(tile(cand, 1.0), "interior",
-                                      analysis_time=INTERIOR_ANALYSIS_FACTOR * ctx.stand_time) \
+        longer = None if ctx.stand_time is None else INTERIOR_ANALYSIS_FACTOR * ctx.stand_time
+        if cand is not None and offer(tile(cand, 1.0), "interior", analysis_time=longer) \
                 and failing():
             # what is left on the built interior: a weak bond or two
-            rebond(INTERIOR_ANALYSIS_FACTOR * ctx.stand_time)
+            rebond(longer)
     # tidy: the windows tile the supports into larger bricks, kept if it still stands
     st = cur["state"]
     if cur["report"].stable and st.layout.n_bricks > rec["bricks_before"] and ctx.search \
@@ -851,18 +883,17 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     stable : bool
         Add supports under bricks that the force LP (:mod:`legocp.physics`) finds failing
         on ``support`` (``"table"`` or ``"plate"``), and keep a stable layout once found.
-        The analyses are not part of ``time_limit``: each gets ``physics_time`` seconds
-        (default: the larger of 10 s and the search's budget; undecided stops the
+        The analyses are not part of the search's budget (the stand phase bounds them by
+        counts): each stops on its iteration budgets (:func:`legocp.physics.analyze`), or
+        after ``physics_time`` wall-clock seconds when given (undecided stops the
         supports).
     stable_time : float, optional
-        With ``stable``: seconds for :func:`legocp.stable.make_stable`'s re-bonding where
-        the columns do not make the layout stand (default
-        :data:`legocp.stable.STABLE_SECONDS`).
+        With ``stable``: seconds of work (of the clock with ``time_limit``) for
+        :func:`legocp.stable.make_stable`'s re-bonding where the columns do not make the
+        layout stand (default :data:`legocp.stable.STABLE_SECONDS`).
     physics : bool
         Without ``stable``, analyse the result once, as :func:`legocp.solve.solve` does
-        (``physics_time`` default: a fifth of the solve's time, at least
-        :data:`legocp.solve.PHYSICS_MIN_SECONDS`, as for solids:
-        :func:`legocp.solve.physics_budget`).
+        (its iteration budgets; ``physics_time`` wall-clock seconds when given).
     objective : {"voxels", "bricks"}
         ``"voxels"`` (default): (components, stability failures, voxels built, bricks),
         the interior is support only; ``"bricks"``: (components, stability failures,
@@ -876,8 +907,11 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         As in :func:`legocp.solve.solve`: where the metrics look for secondary components,
         and the border voxels of OP's Equation 1 on the solid.
     time_limit : float, optional
-        The whole search's budget; default :func:`legocp.lns.auto_time_limit` of the
-        *solid*'s voxel count (the budget a solid solve of the same shape gets).
+        The whole search's budget in wall-clock seconds. Default:
+        :func:`legocp.lns.auto_time_limit` of the *solid*'s voxel count (the budget a
+        solid solve of the same shape gets) in seconds of *work* (:mod:`legocp.budget`):
+        every window is charged by what it does and no clock is read, so the same input
+        and seed give the same layout, verdict and figures whatever the machine's load.
     interior_windows : bool
         The brick search (phase 3) on the whole solid with the interior optional: its
         exact windows may add and drop interior voxels (:mod:`legocp.exact.optional`;
@@ -926,31 +960,30 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
 
         hollow_bound = BackgroundBound(voxels, optional=interior)
     budget = auto_time_limit(int(voxels.sum())) if time_limit is None else float(time_limit)
-    deadline = t0 + budget
-    stand_time = max(10.0, budget) if physics_time is None else float(physics_time)
-    rng = np.random.default_rng(seed)
     search = windows == "exact"
+    # work by default (the same layout whatever the load), the clock with a time limit
+    meter = _Meter(budget, clock=time_limit is not None, search=search)
+    stand_time = None if physics_time is None else float(physics_time)
+    rng = np.random.default_rng(seed)
     interrupted = False
     opts = dict(window_options)
 
     stand_seconds, analyses = 0.0, 0  # the stand phase's analyses (``stable``)
 
     def analyse(layout: Layout, limit: float):
-        # the analyses are not the search's time: the search's deadline moves by theirs
-        nonlocal deadline, stand_seconds, analyses
+        # the analyses are not the search's budget (under the clock: it waits for them)
+        nonlocal stand_seconds, analyses
         t = time.perf_counter()
         rep = _stability(layout, support, limit)
         spent = time.perf_counter() - t
-        deadline += spent
+        meter.pause(spent)
         stand_seconds += spent
         analyses += 1
         return rep
 
-    def left(share: float = 1.0) -> float:
-        return max(0.0, (deadline - time.perf_counter()) * share) if search else 0.0
-
+    left = meter.left
     counts = _WindowCounts(t0)  # every search's windows, for the summary
-    counted_search = functools.partial(_search, counts=counts)
+    counted_search = functools.partial(_search, counts=counts, meter=meter)
 
     if progress:
         progress(f"hollow K={k}: warm start {warm_mode}")
@@ -1099,7 +1132,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         ctx = _StandContext(voxels=voxels, shell=shell, interior=interior, support=support,
                             analyse=analyse, stand_time=stand_time, seed=seed,
                             workers=workers, progress=progress, k=k, cost=cost,
-                            budget=budget, search=search, left=left,
+                            budget=budget, search=search, meter=meter,
                             rebond_time=stand_budget, opts=opts, counts=counts)
         state, report, stand_record, interrupted = _stand_phase(ctx, state)
         rounds += stand_record["rounds"]
@@ -1108,10 +1141,7 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         stand_seconds = stand_record["seconds"]
     seconds = time.perf_counter() - t0
     if report is None and physics and not interrupted:  # the solve's analysis
-        from .solve import physics_budget
-
-        report = _stability(state.layout, support, physics_budget(seconds)
-                            if physics_time is None else physics_time)
+        report = _stability(state.layout, support, physics_time)
     validate_layout(voxels, state.layout, optional=interior)
     # secondary components on the given surface, where it is built (default: the built
     # solid's own border)

@@ -28,7 +28,7 @@ from .voxels import check_voxels
 from .warm import WARM_STARTS
 
 __all__ = ["solve", "SolveResult", "WARM_STARTS", "WARM_CHOICES", "WINDOW_SOLVERS",
-           "no_windows", "NoLayoutFound", "add_bounds", "physics_budget"]
+           "no_windows", "NoLayoutFound", "add_bounds"]
 
 
 def no_windows(voxels, layout, **_kwargs) -> WindowOutcome:
@@ -63,25 +63,6 @@ WINDOW_SOLVERS: dict[str, Callable[..., WindowOutcome]] = {
 
 #: ``--warm`` choices: the warm starts, and "none" for one exact model of the whole shape.
 WARM_CHOICES = (*WARM_STARTS, "none")
-
-
-#: The least time the stability analysis of a solve gets by default. A default solve of a
-#: BRICKS low model searches for 0.05-0.1 s, so a fifth of that decides nothing; 0.2 s is
-#: a fifth of the whole command's wall clock at low (`legocp solve` kitten low, default
-#: flags: 1.02 s, medium 1.45 s; whole-process median of 3, load 3.1, 2026-12-16), and
-#: it lets the interior point decide BRICKS medium layouts (0.1-0.25 CPU s; 0.1 s decided
-#: 26 of 50). The analysis stops as soon as it has answered: at low it takes 0.02-0.09 s.
-PHYSICS_MIN_SECONDS = 0.2
-
-
-def physics_budget(seconds: float) -> float:
-    """The stability analysis's default time after a solve of ``seconds``: a fifth of it,
-    at least :data:`PHYSICS_MIN_SECONDS` (solid and hollow solves alike).
-
-    >>> physics_budget(0.05), physics_budget(10.0)
-    (0.2, 2.0)
-    """
-    return max(0.2 * seconds, PHYSICS_MIN_SECONDS)
 
 
 class NoLayoutFound(RuntimeError):
@@ -282,9 +263,9 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     wall-clock mode: the window search runs for that long.
 
     ``stable`` (with ``physics``) re-bonds the searched layout where the analysis finds it
-    failing (:func:`legocp.stable.make_stable`, within ``stable_time`` seconds, default
-    :data:`legocp.stable.STABLE_SECONDS`; inside the solve's ``seconds``); what it did goes
-    into ``metrics["stable_search"]``.
+    failing (:func:`legocp.stable.make_stable`, within ``stable_time`` seconds of work,
+    default :data:`legocp.stable.STABLE_SECONDS`, or of the clock with ``time_limit``;
+    inside the solve's ``seconds``); what it did goes into ``metrics["stable_search"]``.
     """
     if warm not in WARM_CHOICES:
         raise ValueError(f"unknown warm start {warm!r}; choose from {sorted(WARM_CHOICES)}")
@@ -398,7 +379,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
                 voxels, outcome.layout, support=physics, seed=seed, workers=workers,
                 time_limit=STABLE_SECONDS if stable_time is None else stable_time,
                 progress=progress, physics_time=physics_time, labels=colour,
-                reports=stable_reports)
+                reports=stable_reports, wall_clock=time_limit is not None)
             outcome.interrupted = stable_stats["interrupted"]
         except KeyboardInterrupt:  # in its first analysis: the searched layout stays
             outcome.interrupted = True

@@ -75,7 +75,8 @@ from .graphs import owner_components
 from .layout import Layout, LayoutError, expand_cells, validate_layout
 from .text import plural
 
-__all__ = ["make_stable", "describe_search", "crossing_cost", "greedy_cover", "cannot_stand", "physics_score",
+__all__ = ["make_stable", "describe_search", "crossing_cost", "greedy_cover", "cannot_stand",
+           "physics_score", "charge_analysis",
            "MARGINS", "CROSS_STUDS", "STABLE_SECONDS", "LIGHTEST_G_PER_STUD", "HEAVIEST_G_PER_STUD"]
 
 #: Studs of margin around a failing joint's rectangle, in x and y, for the windows of
@@ -90,12 +91,22 @@ CROSS_STUDS = 3
 #: The most freed voxels in one window: CP-SAT proves 600-voxel windows within a second.
 MAX_FREE = 700
 
-#: Seconds for each force analysis unless told (the LP is undecided past them).
+#: Wall-clock seconds for each force analysis of a ``wall_clock`` search unless told (the
+#: LP is undecided past them). By default the analyses stop on their iteration budgets
+#: (:func:`legocp.physics.analyze` without ``time_limit``).
 PHYSICS_SECONDS = 10.0
 
-#: Default budget of ``legocp solve --stable``'s search (``--stable-time``): it stops as
-#: soon as the layout stands, so this is what a layout that cannot be repaired costs.
+#: Default budget of ``legocp solve --stable``'s search (``--stable-time``), in seconds of
+#: work (:mod:`legocp.budget`: estimated seconds of a quiet machine): it stops as soon as
+#: the layout stands, so this is what a layout that cannot be repaired costs.
 STABLE_SECONDS = 10.0
+
+
+def charge_analysis(budget, n_bricks: int) -> float:
+    """Charge one force analysis of ``n_bricks`` bricks to ``budget`` (a
+    :class:`legocp.budget.WorkBudget`; kind ``"stable"``): its work grows as
+    ``bricks ** 1.3``, the interior point's sparse factorisations. Returns the charge."""
+    return budget.charge("stable", analyses=1, brick_work=float(n_bricks) ** 1.3)
 
 #: Mass per stud cell of the lightest (2x8: 4.30 g / 16) and heaviest (1x1) brick, from
 #: :data:`legocp.physics.model.MASS_G`: every layout's weight is spread over its cells
@@ -343,9 +354,10 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
                 time_limit: float = 10.0, seed: int = 0, workers: int = 1, progress=None,
                 physics_time: float | None = None, window_time: float = 0.2,
                 labels: np.ndarray | None = None, report=None,
-                reports: list | None = None) -> tuple[Layout, dict]:
+                reports: list | None = None,
+                wall_clock: bool = False) -> tuple[Layout, dict]:
     """Re-bond ``layout`` of the solid ``voxels`` until it stands on ``support`` or
-    ``time_limit`` seconds are spent; returns ``(layout, stats)``.
+    ``time_limit`` seconds of work are spent; returns ``(layout, stats)``.
 
     Parameters
     ----------
@@ -354,14 +366,20 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
         A legal layout of ``voxels`` (:func:`legocp.layout.validate_layout`).
     support : {"table", "plate"}
     time_limit : float
-        Seconds for the whole search, analyses included (a window started is finished).
+        Seconds for the whole search, analyses included (a window started is finished):
+        by default seconds of *work* (:class:`legocp.budget.WorkBudget`: every analysis
+        charged by its bricks, :func:`charge_analysis`, every CP-SAT window by its
+        deterministic time and placements, every greedy cover by its placements), so the
+        same input and seed give the same layout whatever the machine's load; with
+        ``wall_clock``, seconds of the clock.
     seed, workers : int
         Draws of the greedy windows and CP-SAT's seeds; CP-SAT workers per window.
     progress : callable, optional
         Called with one line of text per window.
     physics_time : float, optional
-        Seconds for each force analysis (default :data:`PHYSICS_SECONDS`, never more than
-        the time left): an undecided candidate is refused.
+        Wall-clock seconds for each force analysis (default: the analysis's iteration
+        budgets; with ``wall_clock`` :data:`PHYSICS_SECONDS`, never more than the time
+        left): an undecided candidate is refused.
     window_time : float
         CP-SAT's deterministic limit per window. 0.2 measured better than 0.5 (the same
         7 failing layouts all repaired, 0-4 fewer bricks, 1.1-2.8 s instead of 2.6-5.1)
@@ -384,6 +402,7 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
         the first analysis ran out of time), ``rounds``, ``windows_tried``,
         ``windows_accepted`` (and per kind ``cpsat_*``, ``greedy_*``), ``analyses``,
         ``undecided``, ``failing_before`` / ``failing_after`` (failures),
+        ``work_used`` (seconds of work charged; 0 with ``wall_clock``),
         ``overload_before_n`` / ``overload_after_n``, ``bricks_before`` / ``bricks_after``,
         ``stable_before`` / ``stable_after``, ``impossible`` (what :func:`cannot_stand`
         found), ``interrupted`` and ``seconds``.
@@ -394,16 +413,28 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
     analysis of the whole layout (:func:`legocp.physics.analyze`: milliseconds for the
     screen, 0.05-1 s for the LP at hundreds to thousands of bricks), which dominates.
     """
+    from .budget import WorkBudget
     from .physics import analyze
 
     t0 = time.perf_counter()
     voxels = np.asarray(voxels, dtype=bool)
     validate_layout(voxels, layout)
-    ptime = PHYSICS_SECONDS if physics_time is None else float(physics_time)
     rng = np.random.default_rng(seed)
+    work = None if wall_clock else WorkBudget(time_limit)
 
     def left() -> float:
+        if work is not None:
+            return work.left()
         return time_limit - (time.perf_counter() - t0)
+
+    def analysis(lay: Layout):
+        # work: the analysis's own iteration budgets (or physics_time), charged by size;
+        # the clock: at most the time left
+        if work is not None:
+            charge_analysis(work, lay.n_bricks)
+            return analyze(lay, support, time_limit=physics_time)
+        ptime = PHYSICS_SECONDS if physics_time is None else float(physics_time)
+        return analyze(lay, support, time_limit=max(min(ptime, left()), 0.1))
 
     stats = {"support": support, "time_limit": time_limit, "rounds": 0, "windows_tried": 0,
              "windows_accepted": 0, "cpsat_tried": 0, "cpsat_accepted": 0,
@@ -411,7 +442,7 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
              "analyses": 0, "undecided": 0,
              "bricks_before": layout.n_bricks, "impossible": [], "interrupted": False}
     if report is None:
-        report = analyze(layout, support, time_limit=ptime)
+        report = analysis(layout)
         stats["analyses"] += 1
     cur = _Layouts(voxels, layout.bricks, report)
     stats.update(stable_before=report.stable, failing_before=cur.fails,
@@ -423,7 +454,8 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
             reports.append(rep)
         stats.update(result=result, stable_after=rep.stable, failing_after=cur.fails,
                      overload_after_n=round(cur.overload, 6), bricks_after=len(cur.rows),
-                     seconds=round(time.perf_counter() - t0, 4))
+                     seconds=round(time.perf_counter() - t0, 4),
+                     work_used=0.0 if work is None else round(work.used, 4))
         validate_layout(voxels, cur.layout)
         return cur.layout, stats
 
@@ -444,8 +476,8 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
         stats["windows_tried"] += 1
         stats[f"{family}_tried"] += 1
         rows = _candidate(kind, voxels, runs, cur, freed_ids, rect, layers, labels=labels,
-                          rng=rng, window_time=window_time, wall=max(left(), 0.01),
-                          workers=workers)
+                          rng=rng, window_time=window_time, workers=workers, work=work,
+                          wall=1e9 if work is not None else max(left(), 0.01))
         if rows is None:
             return None
         new_rows = np.concatenate([np.delete(cur.rows, freed_ids, axis=0), rows])
@@ -456,7 +488,7 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
             return None
         if owner_components(lay.owner, len(new_rows))[0] > cur.components:
             return None
-        rep = analyze(lay, support, time_limit=max(min(ptime, left()), 0.1))
+        rep = analysis(lay)
         stats["analyses"] += 1
         if rep.stable is None:
             stats["undecided"] += 1
@@ -537,8 +569,10 @@ def _window(cur: _Layouts, rect, layers, margin: int, shape) -> np.ndarray:
 
 
 def _candidate(kind, voxels, runs, cur: _Layouts, freed_ids, rect, layers, *, labels, rng,
-               window_time, wall, workers):
-    """New bricks for the freed cells by one window kind, or None."""
+               window_time, wall, workers, work=None):
+    """New bricks for the freed cells by one window kind, or None; charged to ``work``
+    (a :class:`legocp.budget.WorkBudget`) when given, and then CP-SAT's limit is its
+    deterministic time alone (``wall`` does not bind)."""
     is_freed = np.zeros(len(cur.rows) + 1, dtype=bool)
     is_freed[freed_ids] = True
     freed = is_freed[cur.layout.owner]  # owner -1 maps to the last, False entry
@@ -563,7 +597,10 @@ def _candidate(kind, voxels, runs, cur: _Layouts, freed_ids, rect, layers, *, la
         return same_as_failing(np.asarray(P, np.int64)).astype(np.int64)
 
     if kind == "greedy":
-        return greedy_cover(freed, cross, rng=rng, labels=labels)
+        rows = greedy_cover(freed, cross, rng=rng, labels=labels)
+        if work is not None:
+            work.charge("stable", greedy_cells=int(freed.sum()))
+        return rows
     from .exact.window import solve_region
 
     # solve_region counts a cost in bricks; times (freed voxels + 1) it outweighs them all
@@ -571,10 +608,19 @@ def _candidate(kind, voxels, runs, cur: _Layouts, freed_ids, rect, layers, *, la
     cost = {"cpsat-trade": cross, "cpsat-cross": lambda P: lex * cross(P),
             "cpsat-avoid": lambda P: lex * avoid(P), "cpsat-plain": None}[kind]
     fixed_owner = np.where(freed, -1, cur.layout.owner)
+    limit = window_time
+    if work is not None:  # no window may overrun the work left
+        from .budget import cpsat_det_limit
+
+        limit = cpsat_det_limit(work, window_time)
     res = solve_region(voxels, runs, fixed_owner, freed, hint_rows=cur.rows[freed_ids],
-                       time_limit=window_time, wall_limit=min(4 * window_time, wall),
+                       time_limit=limit,
+                       wall_limit=wall if work is not None else min(4 * window_time, wall),
                        workers=workers, seed=int(rng.integers(1 << 30)), labels=labels,
                        placement_cost=cost)
+    if work is not None:
+        work.charge("cpsat", det_time=res.deterministic_time, placements=res.n_placements,
+                    solves=1)
     return res.rows
 
 

@@ -34,15 +34,19 @@ def _hogs(n: int = 4) -> list[subprocess.Popen]:
     return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
 
 
-def _same_solve_twice(tmp_path, args: list[str], timeout: float = 600) -> list[dict]:
+def _same_solve_twice(tmp_path, args: list[str], timeout: float = 600,
+                      physics: bool = False, figures=FIGURES) -> list[dict]:
+    """The solve of ``args`` run twice at once beside four CPU hogs: the same brick rows
+    and the same ``figures`` of the ``--json`` line (``physics``: with the analysis)."""
     hogs = _hogs()
     try:
         procs = []
         for i in (1, 2):
             out = tmp_path / f"layout{i}.json"
             procs.append((out, subprocess.Popen(
-                [sys.executable, "-m", "legocp.cli", "solve", *args, "--no-physics",
-                 "--quiet", "--json", "--out", str(out)],
+                [sys.executable, "-m", "legocp.cli", "solve", *args,
+                 *([] if physics else ["--no-physics"]), "--quiet", "--json",
+                 "--out", str(out)],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
         results = []
         for out, proc in procs:
@@ -58,7 +62,7 @@ def _same_solve_twice(tmp_path, args: list[str], timeout: float = 600) -> list[d
     (rows1, line1), (rows2, line2) = results
     o1, o2 = np.lexsort(rows1.T[::-1]), np.lexsort(rows2.T[::-1])
     np.testing.assert_array_equal(rows1[o1], rows2[o2])
-    assert {k: line1.get(k) for k in FIGURES} == {k: line2.get(k) for k in FIGURES}
+    assert {k: line1.get(k) for k in figures} == {k: line2.get(k) for k in figures}
     return [line1, line2]
 
 

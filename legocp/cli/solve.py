@@ -131,7 +131,8 @@ def add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--stable-time", type=positive_float, default=None, metavar="S",
                    help="with --stable: seconds for the re-bonding search (on a hollow "
                         "model where no support column helps; default: 10; it stops "
-                        "once the layout stands)")
+                        "once the layout stands): seconds of work, the same layout "
+                        "whatever the load; of the clock with --time-limit")
     p.add_argument("--no-physics", dest="physics", action="store_false",
                    help="skip the static stability analysis of the result")
     add_colour_options(p)
