@@ -48,7 +48,8 @@ the exact windows choose optional voxels themselves, each at its cost under
    analysis of :mod:`legocp.physics` on a table (the expensive part: seconds at medium,
    so a layout that stands costs one analysis); where it fails, the supports builders
    use, placed where the analysis says the load goes, fewest interior voxels first
-   (:data:`STAND_MOVES`): columns and ribs (walls) under the failing bricks down to what
+   (:data:`STAND_MOVES`): a thicker wall at the failing joints, columns and ribs (walls)
+   under the failing bricks down to what
    lies below, re-bonding (:func:`legocp.stable.make_stable`), slabs (a thick floor
    around the failing joints, :func:`slab_supports`), and the whole interior as the last
    resort; one rule keeps a candidate (fewer failures, decided), and the solid's own
@@ -594,7 +595,13 @@ def _stability(layout: Layout, support: str, time_limit: float | None):
 
 
 #: The stand phase's moves, fewest interior voxels first (see :func:`_stand_phase`).
-STAND_MOVES = ("columns", "ribs", "rebond", "slabs", "interior")
+STAND_MOVES = ("thicken", "columns", "ribs", "rebond", "slabs", "interior")
+
+#: ``(span, margin)`` of the ``thicken`` rounds: the interior within ``margin`` studs of a
+#: failing joint's two bricks, over their layers and ``span`` more: the wall made thicker
+#: where it breaks, so the tiling can bond the joint over more knobs (armadillo medium
+#: K=1: 111 failing joints spread over 40 of its 50 layers, 95 of them of 1 or 2 knobs).
+THICKEN_SIZES = ((1, 1), (1, 2))
 
 #: Share of the search budget (at least) of the window slice that tiles a round of
 #: columns or ribs before its analysis.
@@ -704,6 +711,9 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     add, and all placed where the analysis says the load goes (the failing joints and
     the bricks above them):
 
+    * ``thicken``: the interior within a stud or two of each failing joint's bricks, over
+      their layers and one more above and below (:data:`THICKEN_SIZES`, the smallest
+      slabs): a thicker wall where it breaks, tiled so the joint bonds over more knobs;
     * ``columns``: under each failing brick, the shortest column of interior voxels down
       to the covered voxel below (:func:`support_columns`);
     * ``ribs``: under each failing brick, a column under every cell (a wall, down to what
@@ -734,7 +744,10 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     ``repaired``, ``unstable``, ``impossible``, ``undecided``), ``moves`` (kept rounds per
     move), ``tried``, ``failing_before`` / ``failing_after``, ``bricks_before``,
     ``support_voxels_before`` (and, filled by the caller, ``bricks_after``,
-    ``support_voxels_after``), ``impossible`` (the solid's verdict), ``seconds``.
+    ``support_voxels_after``), ``impossible`` (the solid's verdict), ``support_bound``
+    (a sound lower bound on the support voxels any standing layout needs: 1 where
+    :func:`legocp.stable.cannot_stand` shows that no layout of the shell alone stands,
+    its findings in ``shell_cannot_stand``; else 0, nothing proven), ``seconds``.
     """
     from .stable import cannot_stand, make_stable, physics_score
     from .text import plural
@@ -747,7 +760,8 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
            "support_voxels_before": int((state.solid & free).sum()),
            "moves": {}, "tried": {}, "rounds": 0, "windows_tried": 0,
            "windows_accepted": 0, "impossible": [], "columns": 0, "repair": None,
-           "rebond_analyses": 0, "rebond_seconds": 0.0}
+           "rebond_analyses": 0, "rebond_seconds": 0.0, "support_bound": 0,
+           "shell_cannot_stand": []}
     cur = {"state": state, "report": report}
     interrupted = False
 
@@ -791,7 +805,21 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     # the solid's own verdict: where no layout of the solid stands, say so
     if failing():
         rec["impossible"] = cannot_stand(ctx.voxels, ctx.support)
+        # a sound bound on the support: where no layout of the shell alone stands (a cut
+        # that cannot hold for any choice of bricks), at least one support voxel is needed
+        rec["shell_cannot_stand"] = [] if rec["impossible"] else \
+            cannot_stand(ctx.shell, ctx.support)[:3]
+        rec["support_bound"] = int(bool(rec["shell_cannot_stand"]))
     possible = not rec["impossible"]
+    for span, margin in THICKEN_SIZES:  # a thicker wall at the failing joints
+        for _ in range(MAX_ROUNDS):
+            if not failing():
+                break
+            st = cur["state"]
+            cand = slab_supports(st, cur["report"], free & ~st.solid, span, margin)
+            if cand is None or not offer(tile(cand, TILE_SHARE), "thicken"):
+                break
+            rec["rounds"] += 1
     for move, every_cell in (("columns", False), ("ribs", True)):
         for _ in range(MAX_ROUNDS):
             if not failing():

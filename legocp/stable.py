@@ -38,7 +38,8 @@ fewer bricks still stand as well).
 Some shapes cannot stand whatever the bricks: on a table a voxel island whose centre of
 mass lies outside its base tips for every layout, and a thin post or neck may have too few
 knobs to hold what is above it (on a table or a baseplate). :func:`cannot_stand` tests
-every horizontal cut of every island with a three-row LP that holds for any layout (each
+every horizontal cut of every island, each part above the cut on its own, with a
+three-row LP that holds for any layout (each
 brick's mass per stud lies between the lightest and the heaviest part's); when a cut
 cannot hold, the search does not start and says so.
 
@@ -212,7 +213,8 @@ def cannot_stand(voxels: np.ndarray, support: str = "table",
     cells filled on both sides of the cut: the upper part can stand only if presses
     (upwards, anywhere on those cells), pulls (downwards, at most ``capacity`` per knob,
     at the cells' centres; none from a table) and its weight balance in force and in both
-    torques. Every layout spreads the weight over the cells with a density between
+    torques; each face-connected part above the cut is joined to the rest only through
+    its own cut cells, so each part is tested on its own. Every layout spreads the weight over the cells with a density between
     :data:`LIGHTEST_G_PER_STUD` and :data:`HEAVIEST_G_PER_STUD` (each brick's weight at
     its centre, the mean of its cells' centres), so one small LP per cut, with the
     density of each column of cells above it free in that range, decides whether *some*
@@ -254,22 +256,43 @@ def cannot_stand(voxels: np.ndarray, support: str = "table",
                         "reason": "it does not reach the lowest layer: it floats"})
             continue
         for z in range(zmin - 1, int(zs[-1])):
+            above = isl[:, :, z + 1:]
             if z < zmin:  # the support's cut: the lowest layer's cells
-                cut = isl[:, :, zmin]
+                parts = [(above, isl[:, :, zmin])]
             else:
-                cut = isl[:, :, z] & isl[:, :, z + 1]
+                parts = _parts_above(above, isl[:, :, z] & isl[:, :, z + 1])
             pull = 0.0 if (z < zmin and support == "table") else T
-            if not _cut_can_hold(isl[:, :, z + 1:], cut, pull):
+            bad = next((p for p in parts if not _cut_can_hold(p[0], p[1], pull)), None)
+            if bad is not None:
                 if z < zmin:
                     why = ("its centre of mass is outside its base on the table for every "
                            "choice of bricks" if support == "table" else
                            "the baseplate's knobs cannot hold it for any choice of bricks")
                 else:
-                    why = (f"the {int(cut.sum())} knob(s) between layers {z} and {z + 1} "
-                           f"cannot hold what is above them for any choice of bricks")
+                    part = "what is above them" if len(parts) == 1 else \
+                        f"the part of {int(bad[0].sum())} voxels above them"
+                    why = (f"the {int(bad[1].sum())} knob(s) between layers {z} and {z + 1} "
+                           f"cannot hold {part} for any choice of bricks")
                 out.append({"island": i, "voxels": size, "layer": z, "reason": why})
                 break
     return out
+
+
+def _parts_above(above: np.ndarray, cut: np.ndarray) -> list[tuple]:
+    """The face-connected parts of ``above`` (the voxels over a cut; its layer 0 lies on
+    the cut), each with the ``cut`` cells under it: ``[(part, part_cut), ...]``. No brick
+    or joint joins two parts above the cut (bricks are face-connected within a layer,
+    joints vertical), so each part hangs on its own cut cells and must balance there."""
+    from scipy import ndimage
+
+    lab, n = ndimage.label(above)
+    if n <= 1:
+        return [(above, cut)]
+    parts = []
+    for j in range(1, n + 1):
+        part = lab == j
+        parts.append((part, cut & part[:, :, 0]))
+    return parts
 
 
 def _cut_can_hold(above: np.ndarray, cut: np.ndarray, pull: float) -> bool:

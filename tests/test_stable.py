@@ -289,3 +289,22 @@ def test_solve_region_counts_a_placement_cost_in_bricks():
     assert run(0) == (1, 2, 1)
     assert run(2) == (0, 3, 1)
     assert run(9) == (0, 3, 1)
+
+
+def test_cannot_stand_tests_each_part_above_a_cut_on_its_own():
+    """Two posts on a slab, each carrying a flag that overhangs outwards: the two parts
+    above the slab balance each other as one body (their joint centre of mass lies between
+    the posts), but no brick joins them, so each must hang on its own post's one knob,
+    which cannot hold it for any choice of bricks."""
+    vox = np.zeros((24, 1, 12), bool)
+    vox[:, 0, :2] = True  # the slab
+    vox[10, 0, 2:4] = vox[13, 0, 2:4] = True  # the posts
+    vox[0:11, 0, 4:12] = True  # a flag over the left post, outwards
+    vox[13:24, 0, 4:12] = True  # and its mirror image
+    found = cannot_stand(vox, "table")
+    assert found and found[0]["layer"] == 1
+    assert "the part of" in found[0]["reason"]
+    # one flag alone (a single part above the cut) is refused as before
+    one = vox.copy()
+    one[13:, 0, 2:] = False
+    assert cannot_stand(one, "table")[0]["layer"] == 1
