@@ -20,7 +20,9 @@ shell covered exactly once and the interior at most once: ``brick_lower_bound(vo
 fast=True, optional=interior)``), a lower bound on every hollow layout whatever its
 supports: ``bound / solid_bricks`` above 0.6 proves the target "0.6 x the solid layout"
 out of reach, ``bound / Brickr`` above 0.5 the target "0.5 x Brickr". ``cpu`` is the
-process time of the hollow solve (both cores: the bound's thread included).
+process time of the hollow solve (both cores: the bound's thread included); ``load`` the
+machine's load average (1 min) when the run ended; ``support_bound`` the stand phase's
+sound lower bound on the support voxels (``stable_search``).
 With ``--analysis-time S`` the stability on a table is *decided* apart from the solve:
 the solve runs without its own short analysis (unless ``--stable``, whose analyses are
 part of it), then ``legocp.physics.analyze(layout, support="table", time_limit=S)`` judges
@@ -38,6 +40,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -52,7 +55,8 @@ from legocp.solve import solve
 
 # Brickr's hollow mode as issues 11 and 20 quote it: (model, resolution, K) -> (bricks,
 # components); quoted, not re-measured. Issue 20 also quotes kitten medium K=1's time.
-BRICKR_SECONDS = {("kitten", "medium", 1): 148.0}
+BRICKR_SECONDS = {("kitten", "medium", 1): 148.0, ("kitten", "medium", 2): 1.1,
+                  ("armadillo", "medium", 2): 4.0, ("kitten", "high", 2): 21.0}
 BRICKR = {
     ("kitten", "medium", 1): (1479, 28), ("armadillo", "medium", 1): (2148, 1),
     ("kitten", "medium", 2): (1742, 1), ("armadillo", "medium", 2): (2402, 1),
@@ -62,6 +66,7 @@ BRICKR = {
 FIELDS = ("model", "resolution", "k", "objective", "voxels", "shell", "supports", "kept",
           "built_shell", "bricks", "mass_g", "solid_mass_g", "components", "stable_search",
           "stable", "method", "failing", "max_util", "analysis_s", "analysis_cpu", "stand_s",
+          "support_bound", "load", "brickr_seconds",
           "stand_added", "repair", "slabs", "seconds", "wall", "cpu", "solid_bricks",
           "solid_components", "solid_seconds", "saved", "ratio", "bound", "bound_solid",
           "bricks_bound", "brickr_bricks", "brickr_components")
@@ -76,8 +81,8 @@ def cost_tables(paths) -> None:
     rows = [r for p in paths for r in csv.DictReader(open(p))]
     print("| res | K | runs | 1 component | stable | stand phase results | built / shell "
           "median (max) | runs <= 1.15 | bricks / solid | mass / solid | s median (max) | "
-          "CPU s median |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "CPU s median | load |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     from collections import Counter
 
     for res in ("low", "medium", "high"):
@@ -91,6 +96,7 @@ def cost_tables(paths) -> None:
                   if r.get("solid_mass_g")]
             sec = [float(r["seconds"]) for r in g]
             cpu = [float(r["cpu"]) for r in g]
+            load = [float(r["load"]) for r in g if r.get("load")]
             res_c = Counter(r.get("stable_search") or "-" for r in g)
             print(f"| {res} | {k} | {len(g)} | {sum(r['components'] == '1' for r in g)} | "
                   f"{sum(r['stable'] == 'True' for r in g)} | "
@@ -98,12 +104,13 @@ def cost_tables(paths) -> None:
                   f"{st.median(bs):.3f} ({max(bs):.3f}) | {sum(b <= 1.15 for b in bs)} | "
                   + (f"{st.mean(br):.3f} | " if br else "- | ")
                   + (f"{st.mean(ms):.3f} | " if ms else "- | ")
-                  + f"{st.median(sec):.2f} ({max(sec):.2f}) | {st.median(cpu):.2f} |")
+                  + f"{st.median(sec):.2f} ({max(sec):.2f}) | {st.median(cpu):.2f} | "
+                  + (f"{min(load):.1f}-{max(load):.1f} |" if load else "- |"))
     print()
     print("| model | res | K | shell | built | bricks | mass g | solid bricks | solid mass g | "
-          "components | stable | stand phase | s | CPU s | Brickr bricks (quoted) | "
-          "Brickr s (quoted) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "components | stable | stand phase | support bound | s | CPU s | load | "
+          "Brickr bricks (quoted) | Brickr s (quoted) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         key = (r["model"], r["resolution"], int(r["k"]))
         if r["resolution"] == "high" or key in BRICKR:
@@ -112,8 +119,9 @@ def cost_tables(paths) -> None:
                   f"{r['kept']} | {r['bricks']} | {r['mass_g']} | "
                   f"{r.get('solid_bricks') or '-'} | {r.get('solid_mass_g') or '-'} | "
                   f"{r['components']} | "
-                  f"{r['stable']} | {r.get('stable_search') or '-'} | {r['seconds']} | "
-                  f"{r['cpu']} | "
+                  f"{r['stable']} | {r.get('stable_search') or '-'} | "
+                  f"{r.get('support_bound') or '-'} | {r['seconds']} | "
+                  f"{r['cpu']} | {r.get('load') or '-'} | "
                   f"{b[0] if b[0] else '-'}"
                   + (f" ({b[1]} components)" if b[1] and b[1] != 1 else "") + " | "
                   f"{BRICKR_SECONDS.get(key, '-')} |")
@@ -281,6 +289,9 @@ def main(argv=None) -> int:
                            method=method, failing=failing, max_util=util,
                            analysis_s=an_s, analysis_cpu=an_cpu,
                            stand_s=h.get("stand_seconds") if args.stable else None,
+                           support_bound=(h.get("stable_search") or {}).get("support_bound"),
+                           load=round(os.getloadavg()[0], 2),
+                           brickr_seconds=BRICKR_SECONDS.get((short, res, k)),
                            stand_added=h.get("stand_bricks_added"), repair=h.get("repair"),
                            slabs=h.get("slabs"), seconds=round(r.seconds, 3),
                            wall=round(secs, 3), cpu=round(cpu, 3),
