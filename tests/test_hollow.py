@@ -708,8 +708,9 @@ def test_stand_phase_records_its_outcome_like_a_solid_stable_search():
     assert rec["result"] in ("stable", "repaired") and rec["stable_after"] is True
     assert rec["failing_after"] == 0 and rec["bricks_after"] == r.layout.n_bricks
     assert rec["support_voxels_after"] == r.metrics["hollow"]["support_voxels"]
-    assert set(rec["moves"]) <= set(("columns", "ribs", "rebond", "slabs", "interior",
-                                     "tidy"))
+    assert set(rec["moves"]) <= set(("thicken", "columns", "ribs", "rebond", "slabs",
+                                     "interior", "tidy", "trim"))
+    assert rec["support_bound"] == 0  # nothing proven: this shell can stand
     assert r.summary()["stable_search"]["result"] == rec["result"]
     json.dumps(r.summary(), allow_nan=False)
     from legocp.stable import describe_search
@@ -762,3 +763,24 @@ def test_trim_drops_stand_supports_a_standing_layout_does_not_need():
     validate_layout(box, out, optional=interior)
     assert not (out.owner[interior] >= 0).any()
     assert components(out)[0] == components(lay)[0]
+
+
+def test_stand_phase_thickens_the_wall_where_thin_seams_break():
+    """An inverted step pyramid, each layer a stud wider all round: its K=1 shell walls
+    step outwards a stud a layer, so their joints hold over a knob or two and break on a
+    table. The first move thickens the wall around the failing joints (the interior
+    within a stud, tiled) and the layout stands with few support voxels."""
+    from legocp.physics import analyze
+
+    vox = np.zeros((22, 22, 8), dtype=bool)
+    for z in range(8):
+        a = max(7 - z, 0)
+        vox[a:22 - a, a:22 - a, z] = True
+    r = solve_hollow(vox, 1, seed=0, max_windows=20, bounds=False, stable=True)
+    _check(vox, 1, r)
+    rec = r.metrics["stable_search"]
+    assert rec["stable_before"] is False and rec["result"] == "repaired"
+    assert rec["moves"].get("thicken", 0) >= 1
+    h = r.metrics["hollow"]
+    assert h["support_voxels"] < 0.2 * h["shell_voxels"]
+    assert analyze(r.layout, support="table").stable
