@@ -52,8 +52,10 @@ RATES: dict[str, dict[str, float]] = {
     "reassembly": {"windows": 1.0e-3},
     # the stand phase (legocp.stable, legocp.hollow): a force analysis, by the size of the
     # layout (bricks ** 1.3: the interior point's sparse factorisations), and a greedy
-    # cover, by the cells it covers
-    "stable": {"analyses": 1.0e-2, "brick_work": 6.0e-5, "greedy_cells": 2.0e-5},
+    # cover, by the cells it covers. Fitted on make_stable's repairs of three constructed
+    # solids (a mushroom, two T bars): 2.40 s of work for 2.64 CPU s in all, -31 % to
+    # +105 % per shape (load average 18: the CPU figures are noisy too)
+    "stable": {"analyses": 8.0e-2, "brick_work": 3.0e-5, "greedy_cells": 2.0e-5},
 }
 
 
