@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 
 from legocp import cli
 from legocp import mesh as M
+from legocp.cli.inputs import load_input
 from legocp.voxels import MAX_CELLS
 
 SHARED_MESHES = Path(__file__).resolve().parents[2] / "shared" / "data" / "meshes"
@@ -463,7 +464,7 @@ def test_solve_takes_a_mesh(tmp_path, monkeypatch):
     """`legocp solve MESH --volume V` hands the voxelized solid to the solver."""
     path = tmp_path / "sphere.stl"
     trimesh.creation.icosphere(subdivisions=2).export(path)
-    src, voxels = cli._load_input(str(path), None, 0.2)
+    src, voxels = load_input(str(path), None, 0.2)
     ref = M.mesh_to_voxels(path, 0.2e6)
     assert src == path and np.array_equal(voxels, ref.solid)
     args = cli.build_parser().parse_args(["solve", str(path), "--volume", "0.2"])
@@ -471,7 +472,7 @@ def test_solve_takes_a_mesh(tmp_path, monkeypatch):
     with pytest.raises(cli.UserError, match="open"):
         bowl = tmp_path / "bowl.obj"
         _open_bowl().export(bowl)
-        cli._load_input(str(bowl), None, 0.7)
+        load_input(str(bowl), None, 0.7)
 
 
 def test_fix_winding_matches_trimesh():

@@ -28,7 +28,6 @@ import sys
 from .common import (EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_CERTIFICATE_INVALID,
                      EXIT_DISCONNECTED, EXIT_INTERRUPTED, EXIT_OK, EXIT_UNBUILDABLE,
                      EXIT_UNSTABLE, Progress, UserError, run_command)
-from .inputs import load_input as _load_input  # noqa: F401 (the old name, for callers)
 
 __all__ = ["main", "build_parser", "COMMANDS", "EXIT_OK", "EXIT_BAD_INPUT",
            "EXIT_DISCONNECTED", "EXIT_UNBUILDABLE", "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE",
