@@ -35,6 +35,23 @@ class UserError(Exception):
     """Bad input: reported as one line on stderr, exit code 2, nothing written."""
 
 
+def raise_lazy_error(exc: BaseException, module: str, name: str) -> None:
+    """Raise :class:`UserError` (the one line of ``exc``) when ``exc`` is an instance of
+    ``module.name``, an error class of a module imported only when needed: the module is
+    looked up among those already imported, never imported here (if it is not loaded,
+    ``exc`` cannot be one of its errors). Otherwise return, for the caller to re-raise.
+
+    >>> raise_lazy_error(ValueError("x"), "legocp.not_loaded", "SomeError")
+    >>> raise_lazy_error(OSError("no"), "builtins", "OSError")
+    Traceback (most recent call last):
+    ...
+    legocp.cli.common.UserError: no
+    """
+    loaded = sys.modules.get(module)
+    if loaded is not None and isinstance(exc, getattr(loaded, name)):
+        raise UserError(str(exc)) from None
+
+
 def check_outputs(*pairs, folders=(), inputs=()) -> None:
     """Refuse, before any work, output paths that must not or cannot be written:
     ``pairs`` of (path, option) for files, ``folders`` likewise for output folders, and

@@ -8,7 +8,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .common import Progress, UserError
+from .common import Progress, UserError, raise_lazy_error
 
 
 def default_model() -> Path:
@@ -41,9 +41,7 @@ def load_input_source(path: str | None, up: str | None, volume: float = 0.7,
         raise UserError(str(exc)) from None
     except ValueError as exc:
         # legocp.mesh (and its MeshError) is imported only for a mesh input
-        mesh = sys.modules.get("legocp.mesh")
-        if mesh is not None and isinstance(exc, mesh.MeshError):
-            raise UserError(str(exc)) from None
+        raise_lazy_error(exc, "legocp.mesh", "MeshError")
         raise
     finally:
         progress.done()

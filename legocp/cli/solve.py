@@ -7,7 +7,8 @@ from pathlib import Path
 import sys
 
 from .common import (EXIT_DISCONNECTED, EXIT_INTERRUPTED, EXIT_OK, EXIT_UNBUILDABLE,
-                     EXIT_UNSTABLE, Progress, UserError, check_outputs, print_json)
+                     EXIT_UNSTABLE, Progress, UserError, check_outputs, print_json,
+                     raise_lazy_error)
 from .inputs import default_model, load_coloured_input, load_input_source, wants_colour
 from .options import (LDRAW_PATH, PNG_PATH, add_allow_open, add_colour_options, add_json,
                       add_physics_options, add_quiet, add_seed, add_up, add_volume,
@@ -255,9 +256,7 @@ def run(args) -> int:
         return EXIT_DISCONNECTED
     except ValueError as exc:
         # legocp.exact.whole (and OR-Tools with it) is imported only for --warm none
-        whole = sys.modules.get("legocp.exact.whole")
-        if whole is not None and isinstance(exc, whole.WholeModelTooLarge):
-            raise UserError(str(exc)) from None
+        raise_lazy_error(exc, "legocp.exact.whole", "WholeModelTooLarge")
         raise
     finally:
         progress.done()
