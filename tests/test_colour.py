@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,18 @@ from legocp.voxels import VoxelError
 
 from strategies import hollow_shells, random_grids, thin_walls
 
-BOB = Path("/work/shared/data/meshes_textured/bob/bob_tri.obj")
+
+
+def _shared_data() -> Path:
+    """The shared data folder: the one holding ``$LEGOCP_BRICKS_DIR``, else
+    ``../shared/data`` beside the repository (as experiments/common.py finds BRICKS)."""
+    root = os.environ.get("LEGOCP_BRICKS_DIR")
+    return (Path(root).resolve().parent if root
+            else Path(__file__).resolve().parents[2] / "shared" / "data")
+
+
+#: bob, the textured test mesh (a test that needs it is skipped where it is absent)
+BOB = _shared_data() / "meshes_textured" / "bob" / "bob_tri.obj"
 
 
 # --- palette -----------------------------------------------------------------------------
