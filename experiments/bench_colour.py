@@ -65,6 +65,7 @@ from common import load, parser  # noqa: E402
 from legocp.colour.colored import (coloured_grid, coloured_input, colour_layout,  # noqa: E402
                                    height_bands)
 from legocp.colour.palette import load_palette  # noqa: E402
+from legocp.jsonio import dumps, loads_strict  # noqa: E402
 from legocp.layout import validate_layout  # noqa: E402
 from legocp.render import render_model  # noqa: E402
 from legocp.solve import solve  # noqa: E402
@@ -174,8 +175,6 @@ def run_case(name, recipe, resolution, shape, time_limit, plain, t_plain,
 def certify(shape, time_limit: float = 60.0) -> tuple[int, bool]:
     """The prover's components bound on the colour classes, and whether the certificate
     it makes verifies (:func:`legocp.certificate.verify_certificate`)."""
-    import json
-
     from legocp.certificate import certificate_document, verify_certificate
     from legocp.colour.certify import colour_record
     from legocp.prove import prove
@@ -184,8 +183,8 @@ def certify(shape, time_limit: float = 60.0) -> tuple[int, bool]:
                 time_limit=time_limit)
     if not res.unbuildable:
         return res.component_bound, False
-    doc = json.loads(json.dumps(certificate_document(shape.solid, res,
-                                                     colour=colour_record(shape))))
+    doc = loads_strict(dumps(certificate_document(shape.solid, res,
+                                                  colour=colour_record(shape))))
     rep = verify_certificate(doc, shape.solid, colour=shape.search_colour(),
                              colour_names=shape.colour_names())
     return res.component_bound, bool(rep["valid"])

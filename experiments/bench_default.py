@@ -20,7 +20,6 @@ resumes); ``OUT.md`` is the summary by resolution and mode, rewritten after ever
 from __future__ import annotations
 
 import csv
-import json
 import os
 import resource
 import subprocess
@@ -31,6 +30,7 @@ from pathlib import Path
 from common import model_names, parser
 
 from legocp.bench.jobs import find_arrays
+from legocp.jsonio import dumps, loads_strict
 
 FIELDS = ["model", "resolution", "mode", "seed", "voxels", "bricks", "components",
           "bound", "bound_kind", "gap_percent", "proven_optimal", "gap_reached",
@@ -65,7 +65,7 @@ def run_one(fill: Path, mode: str, seed: int, physics: bool) -> dict:
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if proc.returncode not in (0, 3, 4):
         raise RuntimeError(f"{cmd}: exit {proc.returncode}: {proc.stderr.strip()[-500:]}")
-    s = json.loads(proc.stdout.strip().splitlines()[-1])
+    s = loads_strict(proc.stdout.strip().splitlines()[-1])
     return {"voxels": s["voxels"], "bricks": s["bricks"], "components": s["components"],
             "bound": s.get("bricks_bound"), "bound_kind": s.get("bound_kind"),
             "gap_percent": s.get("gap_percent"), "proven_optimal": s.get("proven_optimal"),
@@ -146,7 +146,7 @@ def main() -> None:
                             w.writeheader()
                         w.writerow(row)
                     rows.append({k: str(v) for k, v in row.items()})
-                    print(json.dumps(row), flush=True)
+                    print(dumps(row), flush=True)
                     summarise(rows, out)
     summarise(rows, out)
 

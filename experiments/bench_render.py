@@ -15,7 +15,6 @@ rendered and timed. Prints one line per model and writes the pictures to ``--out
 
 from __future__ import annotations
 
-import json
 import sys
 import tempfile
 import time
@@ -24,6 +23,7 @@ from pathlib import Path
 import numpy as np
 from common import parser
 
+from legocp.jsonio import dumps
 from legocp.layout import Layout, validate_layout
 from legocp.render import parse_size, render_layers, render_model
 
@@ -77,7 +77,7 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             pics = render_layers(layout, out / f"{model}_{args.resolution}_layers", size=size)
             row.update(layers=len(pics), layers_s=round(time.perf_counter() - t0, 3))
-        print(json.dumps(row), flush=True)
+        print(dumps(row), flush=True)
     print(f"pictures in {out}", file=sys.stderr)
     return 0
 

@@ -14,11 +14,12 @@ be inlined into the booklet. Needs node and npm.
 from __future__ import annotations
 
 import argparse
-import json
 import shutil
 import subprocess
 import tempfile
 from pathlib import Path
+
+from legocp.jsonio import dumps
 
 VERSION = "0.187.0"
 ESBUILD = "0.25.12"
@@ -41,7 +42,7 @@ def main() -> None:
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        (root / "package.json").write_text(json.dumps({"name": "vendor", "private": True}))
+        (root / "package.json").write_text(dumps({"name": "vendor", "private": True}))
         subprocess.run(["npm", "install", "--no-audit", "--no-fund", "--silent",
                         f"three@{args.version}", f"esbuild@{ESBUILD}"], cwd=root, check=True)
         (root / "entry.js").write_text(ENTRY)
