@@ -528,15 +528,19 @@ merge_step(PyObject *self, PyObject *args)
 /* ------------------------------------------------------------------------------------ */
 /* union-find over vertically adjacent cells (legocp.graphs, legocp.retile) */
 
-static inline int64_t
-uf_find(int64_t *parent, int64_t i)
-{
-    while (parent[i] != i) {
-        parent[i] = parent[parent[i]];
-        i = parent[i];
+/* the root of i, halving the path on the way; one body for both index widths (uf_find:
+ * int64 parents, uf_find32: int32 ones) */
+#define UF_FIND(NAME, INDEX)                                      \
+    static inline int64_t NAME(INDEX *parent, int64_t i)          \
+    {                                                             \
+        while (parent[i] != i) {                                  \
+            parent[i] = parent[parent[i]];                        \
+            i = parent[i];                                        \
+        }                                                         \
+        return i;                                                 \
     }
-    return i;
-}
+UF_FIND(uf_find, int64_t)
+UF_FIND(uf_find32, int32_t)
 
 /* union bricks stacked on one another; returns the number of live roots */
 static int64_t
@@ -1085,16 +1089,6 @@ dual_ascent_k(PyObject *self, PyObject *args)
 
 /* union of two roots-to-be, the smaller index the root: a component's root is then its
  * first member in scan order, which the relabelling passes rely on */
-static inline int64_t
-uf_find32(int32_t *parent, int64_t i)
-{
-    while (parent[i] != i) {
-        parent[i] = parent[parent[i]];
-        i = parent[i];
-    }
-    return i;
-}
-
 static inline void
 uf_union32(int32_t *parent, int64_t a, int64_t b)
 {
