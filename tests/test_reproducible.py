@@ -1,12 +1,13 @@
 """The default budgets are work, not the clock: a seed gives one layout whatever the load.
 
-Two fresh processes run the same solve at the same time while four CPU-bound processes
+Two fresh processes run the same command at the same time while four CPU-bound processes
 compete for the cores (the clock-dependent decisions this guards against are window
 counts and sizes, greedy shares, CP-SAT limits and the certificate's stopping point,
 which all depend on how much the machine gets done in a given time); they must write the
-same brick rows and report the same bound, gap and certificate figures. The stability
-analysis has a clock limit of its own (its determinism is tested with the physics), so
-these runs leave it out.
+same brick rows (and colours) and report the same bound, gap and certificate figures,
+and where the stability analysis runs (its default budgets count iterations) the same
+verdict and utilisation. ``prove`` of a buildable shape answers with its first search,
+which without ``--time-limit`` stops on work too.
 """
 
 from __future__ import annotations
@@ -34,42 +35,107 @@ def _hogs(n: int = 4) -> list[subprocess.Popen]:
     return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
 
 
-def _same_solve_twice(tmp_path, args: list[str], timeout: float = 600,
-                      physics: bool = False, figures=FIGURES) -> list[dict]:
-    """The solve of ``args`` run twice at once beside four CPU hogs: the same brick rows
-    and the same ``figures`` of the ``--json`` line (``physics``: with the analysis)."""
+#: The stability figures of a solve's summary (present when the analysis ran).
+PHYSICS = ("stable", "max_utilisation", "margin", "utilisation_kind", "failing_joints",
+           "failing_bricks", "physics_method")
+
+
+def _twice_under_load(tmp_path, command: list[str], timeout: float = 600,
+                      codes=(0, 3)) -> list[tuple]:
+    """``legocp COMMAND ... --out|--layout-out LAYOUT`` (``{out}`` in ``command`` is
+    replaced by a layout path of each run) in two fresh processes at once beside four
+    CPU-bound ones: per run (its JSON line, its layout, the layout document)."""
     hogs = _hogs()
     try:
         procs = []
         for i in (1, 2):
             out = tmp_path / f"layout{i}.json"
+            argv = [str(out) if a == "{out}" else a for a in command]
             procs.append((out, subprocess.Popen(
-                [sys.executable, "-m", "legocp.cli", "solve", *args,
-                 *([] if physics else ["--no-physics"]), "--quiet", "--json",
-                 "--out", str(out)],
+                [sys.executable, "-m", "legocp.cli", *argv, "--quiet", "--json"],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
         results = []
         for out, proc in procs:
             stdout, stderr = proc.communicate(timeout=timeout)
-            assert proc.returncode in (0, 3), stderr
+            assert proc.returncode in codes, stderr
             line = json.loads(stdout.strip().splitlines()[-1])
             assert not line.get("wall_capped"), "the clock cap ended a run: raise WALL_CAP"
-            results.append((read_layout(out)[0].bricks, line))
+            results.append((line, *read_layout(out)))
     finally:
         for h in hogs:
             h.kill()
             h.wait()
-    (rows1, line1), (rows2, line2) = results
+    return results
+
+
+def _same_rows(run1, run2) -> None:
+    """The same bricks (and colours) in both runs' layouts, in any order."""
+    (_, lay1, doc1), (_, lay2, doc2) = run1, run2
+    rows1, rows2 = lay1.bricks, lay2.bricks
     o1, o2 = np.lexsort(rows1.T[::-1]), np.lexsort(rows2.T[::-1])
     np.testing.assert_array_equal(rows1[o1], rows2[o2])
+    assert ("colors" in doc1) == ("colors" in doc2)
+    if "colors" in doc1:
+        np.testing.assert_array_equal(np.asarray(doc1["colors"])[o1],
+                                      np.asarray(doc2["colors"])[o2])
+
+
+def _same_solve_twice(tmp_path, args: list[str], timeout: float = 600,
+                      physics: bool = False, figures=None) -> list[dict]:
+    """``legocp solve ARGS`` twice under load (``--no-physics`` unless ``physics``):
+    the same rows and the same ``figures`` of the ``--json`` line (default:
+    :data:`FIGURES`, and :data:`PHYSICS` with the analysis); returns the two lines."""
+    run1, run2 = _twice_under_load(
+        tmp_path, ["solve", *args, *([] if physics else ["--no-physics"]), "--out", "{out}"],
+        timeout=timeout)
+    _same_rows(run1, run2)
+    line1, line2 = run1[0], run2[0]
+    if figures is None:
+        figures = FIGURES + (PHYSICS if physics else ())
     assert {k: line1.get(k) for k in figures} == {k: line2.get(k) for k in figures}
+    if physics:
+        assert line1["stable"] is not None, "the analysis did not decide"
     return [line1, line2]
 
 
 def test_default_solve_is_the_same_under_load(tmp_path):
-    # the bundled model (low resolution), the default certificate rule
-    line = _same_solve_twice(tmp_path, ["--seed", "3"])[0]
+    # the bundled model (low resolution), the default certificate rule, with its physics
+    line = _same_solve_twice(tmp_path, ["--seed", "3"], physics=True)[0]
     assert line["bound_kind"] and line["bricks_bound"] <= line["bricks"]
+
+
+def test_coloured_solve_is_the_same_under_load(tmp_path):
+    from legocp.colour.grid import save_colored_npz
+
+    solid = ellipsoid(9, 7, 5)
+    x = np.arange(solid.shape[0])[:, None, None]
+    z = np.arange(solid.shape[2])[None, None, :]
+    rgb = np.zeros(solid.shape + (3,), np.uint8)
+    rgb[...] = np.where(((x < 9) ^ (z < 5))[..., None], [200, 30, 30], [240, 240, 240])
+    path = tmp_path / "two_colours.npz"
+    save_colored_npz(path, solid, rgb)
+    lines = _same_solve_twice(tmp_path, [str(path), "--seed", "1"], physics=True)
+    assert lines[0]["colour"] == lines[1]["colour"] and lines[0]["colour"]["colors"] == 2
+
+
+def test_prove_of_a_buildable_shape_is_the_same_under_load(tmp_path):
+    # the first search (work, not the clock) finds the connected layout
+    path = tmp_path / "ellipsoid.npy"
+    np.save(path, ellipsoid(17, 13, 9))  # about 8,000 voxels: windows enough to differ
+    run1, run2 = _twice_under_load(tmp_path, ["prove", str(path), "--seed", "2",
+                                              "--out", str(tmp_path / "cert.json"),
+                                              "--layout-out", "{out}"], codes=(0,))
+    _same_rows(run1, run2)
+    keys = ("result", "bricks", "voxels", "islands", "component_lower_bound", "proofs")
+    assert {k: run1[0].get(k) for k in keys} == {k: run2[0].get(k) for k in keys}
+    assert run1[0]["result"] == "connected"
+    # and it is the quick budget's layout, as 'solve --fast' finds it on a quiet machine
+    solved = subprocess.run([sys.executable, "-m", "legocp.cli", "solve", str(path), "--fast",
+                             "--seed", "2", "--no-bounds", "--no-physics", "--quiet", "--out",
+                             str(tmp_path / "fast.json")], capture_output=True, text=True)
+    assert solved.returncode == 0, solved.stderr
+    fast = read_layout(tmp_path / "fast.json")
+    _same_rows(run1, (None, *fast))
 
 
 def test_fast_medium_solve_is_the_same_under_load(tmp_path):

@@ -18,6 +18,12 @@ from .options import (add_allow_open, add_colour_options, add_json, add_quiet, a
 #: look for the whole budget for a proof that cannot exist.
 FIRST_SEARCH_SHARE = 0.25
 
+#: Seconds for the whole answer without ``--time-limit``. The first search then stops on
+#: work (the quick budget of ``legocp solve --fast``), not on the clock, so a buildable
+#: shape gets the same layout whatever the machine's load; the proof search and a search
+#: after it keep to these seconds of wall clock.
+DEFAULT_SECONDS = 60.0
+
 
 def add(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", help="voxel grid (.npy, .npz, .binvox) or mesh")
@@ -25,10 +31,12 @@ def add(p: argparse.ArgumentParser) -> None:
                    "explained (default: the OP warm start)")
     p.add_argument("--region", metavar="x0:x1,y0:y1,z0:z1",
                    help="also examine this box (half-open voxel ranges)")
-    p.add_argument("--time-limit", type=positive_float, default=60.0, metavar="S",
+    p.add_argument("--time-limit", type=positive_float, default=None, metavar="S",
                    help="seconds for the whole answer: a short search for a connected "
                         "layout first (a quarter at most), then the proof search, then "
-                        "the search again with what is left (default: 60)")
+                        "the search again with what is left (default: 60, with a first "
+                        "search that stops on work, as 'solve --fast' does, not on the "
+                        "clock)")
     p.add_argument("--out", required=True,
                    help="write the certificate here (only when unbuildable is proven)")
     p.add_argument("--layout-out", help="write a connected layout here when one is found")
@@ -41,10 +49,11 @@ def add(p: argparse.ArgumentParser) -> None:
     add_colour_options(p, interior=False)
 
 
-def _connected_layout(voxels, args, time_limit: float, label: str, labels=None):
-    """A connected layout of ``voxels`` found by a solve of ``time_limit`` seconds (no
-    bounds, no stability analysis: only the layout matters here), or None. ``labels``:
-    a coloured input's colour classes, which the layout keeps."""
+def _connected_layout(voxels, args, time_limit: float | None, label: str, labels=None):
+    """A connected layout of ``voxels`` found by a solve of ``time_limit`` seconds (None:
+    the quick work budget; no bounds, no stability analysis: only the layout matters
+    here), or None. ``labels``: a coloured input's colour classes, which the layout
+    keeps."""
     from ..graphs import components
     from ..layout import validate_layout
     from ..solve import WINDOW_SOLVERS, solve
@@ -72,6 +81,7 @@ def run(args) -> int:
     from ..prove import parse_region, prove
 
     t0 = time.monotonic()
+    seconds = DEFAULT_SECONDS if args.time_limit is None else args.time_limit
     check_outputs((args.out, "--out"), (args.layout_out, "--layout-out"),
                   inputs=[(args.input, None), (args.layout, "--layout")])
     shape = None  # a coloured input: the proofs are about coloured layouts
@@ -137,7 +147,8 @@ def run(args) -> int:
     if layout is not None and components(layout)[0] == 1:
         found = layout
     elif n_islands == 1:
-        first = min(auto_time_limit(int(voxels.sum())), FIRST_SEARCH_SHARE * args.time_limit)
+        first = None if args.time_limit is None else \
+            min(auto_time_limit(int(voxels.sum())), FIRST_SEARCH_SHARE * args.time_limit)
         found = _connected_layout(voxels, args, first, "prove: looking for a connected layout",
                                   labels=None if shape is None else shape.search_colour())
     found, codes = coloured(found)
@@ -148,7 +159,7 @@ def run(args) -> int:
     progress = Progress("prove", enabled=False if args.quiet else None)
     try:
         res = prove(voxels, layout=layout, regions=regions,
-                    time_limit=max(args.time_limit - (time.monotonic() - t0), 0.01),
+                    time_limit=max(seconds - (time.monotonic() - t0), 0.01),
                     seed=args.seed, progress=progress, **colour)
     finally:
         progress.done()
@@ -177,7 +188,7 @@ def run(args) -> int:
                   f"certificate written to {args.out}")
         return EXIT_UNBUILDABLE
     found = res.layout
-    left = args.time_limit - (time.monotonic() - t0)
+    left = seconds - (time.monotonic() - t0)
     if found is None and left > 0:
         found = _connected_layout(voxels, args, left, "prove: looking for a connected layout",
                                   labels=None if shape is None else shape.search_colour())
@@ -190,6 +201,6 @@ def run(args) -> int:
     if args.json:
         print_json(summary)
     else:
-        print(f"{src}: undecided in {args.time_limit:g} s: no proof that the shape is "
+        print(f"{src}: undecided in {seconds:g} s: no proof that the shape is "
               f"unbuildable and no connected layout found")
     return EXIT_DISCONNECTED
