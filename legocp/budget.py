@@ -21,6 +21,13 @@ Examples
 (0.4, False)
 >>> cost = b.charge("reassembly", windows=10**5); b.exhausted(), round(b.left(), 3)
 (True, 0.0)
+
+A cap on the process's CPU time is not reached by waiting (as a process that other
+processes keep from the cores waits), one on the wall clock is:
+
+>>> b, w = WorkBudget(1.0, wall=0.05, cpu_cap=True), WorkBudget(1.0, wall=0.05)
+>>> time.sleep(0.1); b.exhausted(), w.exhausted(), w.capped
+(False, True, True)
 """
 
 from __future__ import annotations
@@ -63,17 +70,22 @@ class WorkBudget:
     """``seconds`` of work (estimated seconds of a quiet machine), spent by :meth:`charge`.
 
     ``wall`` (seconds, optional): a clock cap; past it :meth:`exhausted` is True and
-    :attr:`capped` records that the clock, not the work, ended the run.
+    :attr:`capped` records that the clock, not the work, ended the run. ``cpu_cap``: the
+    cap counts this process's CPU seconds (all its threads, :func:`time.process_time`)
+    instead of the wall clock, so that it stops a runaway search but not one that is
+    merely slow because other processes hold the cores (a wall-clock cap of 30 x a 2 s
+    budget ended a BRICKS low solve beside four CPU-bound processes at a load of 23).
     """
 
-    def __init__(self, seconds: float, wall: float | None = None):
+    def __init__(self, seconds: float, wall: float | None = None, cpu_cap: bool = False):
         self.seconds = float(seconds)
         self.used = 0.0
         self.by_kind: dict[str, float] = {}
         self.counts: dict[str, dict[str, float]] = {}  # the raw counts, for calibration
         self.wall = wall
         self.capped = False
-        self._t0 = time.perf_counter()
+        self._clock = time.process_time if cpu_cap else time.perf_counter
+        self._t0 = self._clock()
 
     def charge(self, kind: str, **counts: float) -> float:
         """Spend the work of ``counts`` of ``kind`` (see :data:`RATES`); returns it."""
@@ -97,7 +109,7 @@ class WorkBudget:
 
     def _past_cap(self) -> bool:
         if self.wall is not None and not self.capped:
-            self.capped = time.perf_counter() - self._t0 >= self.wall
+            self.capped = self._clock() - self._t0 >= self.wall
         return self.capped
 
     def record(self) -> dict:

@@ -64,9 +64,10 @@ def lp_share(n_voxels: int) -> float:
     """
     return next(share for limit, share in LP_SHARES if n_voxels <= limit)
 
-#: The budget's clock cap, in multiples of its seconds (plus 5 s): only a machine many
-#: times slower than this kind, or overloaded, reaches it; the result then says so
-#: (``wall_capped``), since that answer depends on the clock.
+#: The budget's cap, in multiples of its seconds (plus 5 s) of this process's CPU time
+#: (not the wall clock, which a loaded machine stretches: see :class:`WorkBudget`): only
+#: a runaway or a machine many times slower than this kind reaches it; the result then
+#: says so (``wall_capped``), since that answer depends on the clock.
 WALL_CAP = 30.0
 
 
@@ -112,7 +113,8 @@ def certified_search(voxels: np.ndarray, layout: Layout, *, target: float, secon
     # with ``wall`` (--time-limit): that many seconds of work and of the clock, whichever
     # ends first (CP-SAT's limits come from the work left, so no solve runs far past it)
     budget = WorkBudget(seconds if wall is None else wall,
-                        wall=(WALL_CAP * seconds + 5.0) if wall is None else wall)
+                        wall=(WALL_CAP * seconds + 5.0) if wall is None else wall,
+                        cpu_cap=wall is None)
     islands = island_labels(voxels)[0]
     fast = auto_time_limit(n) if fast_seconds is None else float(fast_seconds)
     stats: dict = {}
@@ -168,7 +170,8 @@ def certified_search(voxels: np.ndarray, layout: Layout, *, target: float, secon
                 progress("certificate: per-layer LP bound")
             from .bounds import layer_lp_bound
 
-            lp_budget = WorkBudget(lp_share(n) * budget.left(), wall=budget.wall)
+            lp_budget = WorkBudget(lp_share(n) * budget.left(), wall=budget.wall,
+                                   cpu_cap=wall is None)
             lp = layer_lp_bound(voxels, lp_budget)
             budget.charge("lp", region_work=lp_budget.used)
             stats.update({"lp_regions": lp["lp_regions"],
