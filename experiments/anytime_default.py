@@ -164,8 +164,13 @@ def curves(rows: list[dict], islands: int | None = None):
 
 def plot(rows: list[dict], out: Path) -> None:
     keys = list(dict.fromkeys((r["resolution"], r["model"]) for r in rows))
-    fig, axes = plt.subplots(1, len(keys), figsize=(5.2 * len(keys), 4.2), squeeze=False)
-    for ax, (res, model) in zip(axes[0], keys):
+    cols = len(keys) if len(keys) <= 3 else 2
+    n_rows = -(-len(keys) // cols)
+    fig, axes = plt.subplots(n_rows, cols, figsize=(5.6 * cols, 4.4 * n_rows), squeeze=False)
+    for ax in axes.ravel()[len(keys):]:
+        ax.axis("off")
+    for ax, (res, model) in zip(axes.ravel(), keys):
+        top, bottom, warm = 0, None, []
         part = [r for r in rows if r["resolution"] == res and r["model"] == model]
         factors = list(dict.fromkeys(r["factor"] for r in part))
         for factor, style in zip(factors, ("-", "--", ":")):
@@ -174,6 +179,12 @@ def plot(rows: list[dict], out: Path) -> None:
             islands = int(end["components"])
             b, lb = curves(rs, islands)
             t_end = float(end["cpu"])
+            # the scale: from the lowest bound to above the quick search's first layouts
+            # (the OP warm start, often far above, is named in the legend instead)
+            warm += [int(r["bricks"]) for r in rs if r["event"] == "warm"][:1]
+            top = max(top, int(end["bricks"]) * 1.12)
+            if lb:
+                bottom = min(bottom or lb[0][1], lb[0][1])
             label = "default" if float(factor) == 1 else f"{float(factor):g} x budget"
             if b:
                 ax.step([t for t, _ in b] + [t_end], [v for _, v in b] + [b[-1][1]],
@@ -190,10 +201,14 @@ def plot(rows: list[dict], out: Path) -> None:
                         f"{float(end['work']):.1f} s work", (t_end, int(end["bricks"])),
                         textcoords="offset points", xytext=(-8, 8), ha="right",
                         fontsize=7, color="tab:blue")
+        if bottom is not None:
+            ax.set_ylim(bottom * 0.97, top)
+        if warm and max(warm) > top:
+            ax.plot([], [], " ", label=f"OP warm start: {max(warm)} bricks (off scale)")
         ax.set_xlabel("CPU seconds of the solve (warm start included)")
         ax.set_ylabel("bricks")
         ax.set_title(f"{model} {res} ({part[0]['voxels']} voxels)")
-        ax.legend(loc="center right", fontsize=7)
+        ax.legend(loc="upper right", fontsize=7)
     fig.suptitle("legocp solve (the default): best connected layout and best bound", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)

@@ -117,7 +117,8 @@ def _check_legocp(vox):
     validate_layout(vox, res.layout)
     b = res.metrics["bounds"]
     comps = res.metrics["components"]
-    assert b["bricks"] <= cover
+    if b["kind"] in ("layers-fast", "layers", "layers-lp"):  # a per-layer bound
+        assert b["bricks"] <= cover
     if b["components"] > n_islands:  # legocp: no layout with one component per island
         assert ref.bricks is None
     if ref.bricks is None:
