@@ -27,15 +27,11 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import resource
 import statistics as st
-import subprocess
 import sys
-import time
 from pathlib import Path
 
-from common import model_names, parser
+from common import model_names, parser, timed_json_run
 
 from legocp.bench.jobs import find_arrays
 
@@ -61,24 +57,13 @@ def command(fill: Path, mode: str, seed: int) -> list[str]:
 
 
 def run_one(fill: Path, mode: str, seed: int) -> dict:
-    cmd = command(fill, mode, seed)
-    load = os.getloadavg()[0]
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    t0 = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    wall = time.perf_counter() - t0
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    if proc.returncode not in (0, 3, 4):
-        raise RuntimeError(f"{cmd[-6:]}: exit {proc.returncode}: {proc.stderr.strip()[-500:]}")
-    s = json.loads(proc.stdout.strip().splitlines()[-1])
+    s, measured = timed_json_run(command(fill, mode, seed))
     return {"voxels": s["voxels"], "bricks": s["bricks"], "components": s["components"],
             "bound": s.get("bricks_bound"), "bound_kind": s.get("bound_kind"),
             "gap_percent": s.get("gap_percent"), "proven_optimal": s.get("proven_optimal"),
             "gap_reached": s.get("gap_reached"), "work_used": s.get("work_used"),
             "work_seconds": s.get("work_seconds"), "wall_capped": s.get("wall_capped"),
-            "wall": round(wall, 3), "cpu": round(cpu, 3), "load": round(load, 2),
-            "exit": proc.returncode}
+            **measured}
 
 
 GOALS = {"low": 1.0, "medium": 3.0, "high": 5.0}

@@ -1,10 +1,15 @@
 """What the experiment scripts share: where BRICKS is, its models one by one, and the
-command-line preamble (:func:`parser`: ``--data`` and the options most scripts take)."""
+command-line preamble (:func:`parser`: ``--data`` and the options most scripts take), and
+one timed ``--json`` run of a command (:func:`timed_json_run`)."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import resource
+import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -75,3 +80,21 @@ def parser(doc: str, *, data: bool = True, paragraph: bool = False,
         ap.add_argument(flag, default=default,
                         help=help_text.format(shown).replace("%", "%%"), **keywords)
     return ap
+
+
+def timed_json_run(cmd: list[str], ok=(0, 3, 4)) -> tuple[dict, dict]:
+    """Run ``cmd`` (a ``legocp ... --json`` process) once: its last standard-output line
+    as JSON, and ``{"wall", "cpu", "load", "exit"}`` (the child's user + system seconds,
+    the 1-minute load average at its start). An exit code outside ``ok`` raises."""
+    load = os.getloadavg()[0]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if proc.returncode not in ok:
+        raise RuntimeError(f"{cmd}: exit {proc.returncode}: {proc.stderr.strip()[-500:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1]), {
+        "wall": round(wall, 3), "cpu": round(cpu, 3), "load": round(load, 2),
+        "exit": proc.returncode}
