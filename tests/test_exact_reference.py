@@ -133,6 +133,15 @@ def _check_legocp(vox):
             assert res.layout.n_bricks >= lex.bricks
             if b["proven_optimal"]:
                 assert res.layout.n_bricks == lex.bricks
+        # the whole model (--prove-optimal) from that disconnected layout: lexicographic
+        po = prove_optimal(vox, res.layout, time_limit=30, seed=0)
+        validate_layout(vox, po.layout)
+        po_comps = owner_components(po.layout.owner, po.layout.n_bricks)[0]
+        assert po.components_bound <= fewest <= po_comps
+        if po.bricks_bound is not None:  # over the layouts with the fewest components
+            assert po.bricks_bound <= lex.bricks
+        if po.optimal:
+            assert (po_comps, po.layout.n_bricks) == (fewest, lex.bricks)
     else:
         assert b["bricks"] <= ref.bricks
         assert comps == n_islands  # the search finds a connected layout on these shapes
