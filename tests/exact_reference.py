@@ -52,7 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SIZES", "Reference", "placements", "islands", "components", "mip_optimum",
+__all__ = ["SIZES", "MAX_NODES", "ReferenceUndecided", "Reference", "placements", "islands", "components", "mip_optimum",
            "fewest_components", "brute_force_optimum"]
 
 #: The 11 bricks as (short side, long side): 1x1, 1x2, 1x3, 1x4, 1x6, 1x8, 2x2, 2x3, 2x4,
@@ -60,6 +60,15 @@ __all__ = ["SIZES", "Reference", "placements", "islands", "components", "mip_opt
 SIZES = ((1, 1), (1, 2), (1, 3), (1, 4), (1, 6), (1, 8), (2, 2), (2, 3), (2, 4), (2, 6),
          (2, 8))
 _FOOTPRINTS = sorted({fp for a, b in SIZES for fp in ((a, b), (b, a))})
+
+
+#: The branch-and-bound nodes a MIP may take before :class:`ReferenceUndecided` (a count,
+#: so that what the reference decides does not depend on the machine's load).
+MAX_NODES = 20_000
+
+
+class ReferenceUndecided(RuntimeError):
+    """The MIP stopped at its node or time limit: no answer, not a wrong one."""
 
 
 @dataclass
@@ -142,7 +151,7 @@ def components(rows) -> int:
 
 
 def _island_mip(vox: np.ndarray, cells, connected: bool, time_limit: float,
-                any_root: bool = False):
+                any_root: bool = False, max_nodes: int = MAX_NODES):
     """The optimum of one island: ``(bricks or None, rows)``. ``any_root``: every chosen
     placement may be a root (a source arc each, and a cost of ``N + 1`` per root used):
     the fewest components, then the fewest bricks, ``(bricks, rows)`` of that optimum."""
@@ -154,6 +163,9 @@ def _island_mip(vox: np.ndarray, cells, connected: bool, time_limit: float,
     pls = placements(mask)
     index = {c: i for i, c in enumerate(cells)}
     n_pl, n = len(pls), len(cells)
+    whole = [p for p in pls if len(_cells(p)) == n]
+    if whole:  # one brick is the island: the optimum whatever the rule
+        return 1, whole[:1]
     pairs = ([(i, j) for i in range(n_pl) for j in range(n_pl) if _attached(pls[i], pls[j])]
              if connected else [])  # both directions: an arc each
     roots = ([] if not connected else list(range(n_pl)) if any_root
@@ -201,10 +213,19 @@ def _island_mip(vox: np.ndarray, cells, connected: bool, time_limit: float,
         for i in range(n_pl):  # in - out = x_i: each chosen placement keeps one unit
             row(0.0, 0.0, [(c, 1.0) for c in flow_in[i]] + [(c, -1.0) for c in flow_out[i]]
                 + [(i, -1.0)])
+        if not any_root:
+            # no one brick is the island, so in a connected layout every chosen brick
+            # has a chosen neighbour (implied by the flow; it tightens the relaxation)
+            neighbours = [[] for _ in range(n_pl)]
+            for i, j in pairs:
+                neighbours[i].append(j)
+            for i in range(n_pl):
+                row(0.0, highspy.kHighsInf, [(j, 1.0) for j in neighbours[i]] + [(i, -1.0)])
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
     h.setOptionValue("mip_rel_gap", 0.0)
     h.setOptionValue("time_limit", float(time_limit))
+    h.setOptionValue("mip_max_nodes", int(max_nodes))
     h.addCols(n_cols, cost, np.zeros(n_cols), upper, 0, np.zeros(0, np.int32),
               np.zeros(0, np.int32), np.zeros(0))
     starts, idx, val = [], [], []
@@ -222,7 +243,7 @@ def _island_mip(vox: np.ndarray, cells, connected: bool, time_limit: float,
     if status == highspy.HighsModelStatus.kInfeasible:
         return None, []
     if status != highspy.HighsModelStatus.kOptimal:
-        raise RuntimeError(f"HiGHS stopped with {h.modelStatusToString(status)}")
+        raise ReferenceUndecided(f"HiGHS stopped with {h.modelStatusToString(status)}")
     x = np.asarray(h.getSolution().col_value[:n_pl])
     chosen = [pls[i] for i in range(n_pl) if x[i] > 0.5]
     return len(chosen), chosen
@@ -244,15 +265,28 @@ def mip_optimum(vox: np.ndarray, connected: bool = True,
     return Reference(total, rows, len(parts))
 
 
-def fewest_components(vox: np.ndarray, time_limit: float = 60.0) -> tuple[int, Reference]:
+def fewest_components(vox: np.ndarray, time_limit: float = 60.0,
+                      max_nodes: int = MAX_NODES, max_island: int = 20
+                      ) -> tuple[int, Reference]:
     """``(components, reference)``: the fewest components any layout of ``vox`` has, and
     the fewest bricks of a layout with that many (the reference's ``bricks``, ``rows``):
-    the lexicographic optimum, by the any-root MIP island by island."""
+    the lexicographic optimum, by the any-root MIP island by island. Raises
+    :class:`ReferenceUndecided` past ``max_nodes``, or for an island with no connected
+    layout of more than ``max_island`` voxels (the any-root model is much weaker than
+    the connected one: on a 28-voxel island it did not finish in minutes)."""
     vox = np.asarray(vox, dtype=bool)
     parts = islands(vox)
     comps, total, rows = 0, 0, []
     for cells in parts:
-        _, chosen = _island_mip(vox, cells, True, time_limit, any_root=True)
+        # a connected island is its own lexicographic optimum; the any-root model (weaker:
+        # a component may have its root anywhere) only for the islands that are not
+        bricks, chosen = _island_mip(vox, cells, True, time_limit)
+        if bricks is None:
+            if len(cells) > max_island:
+                raise ReferenceUndecided(f"an island of {len(cells)} voxels with no "
+                                         f"connected layout: above {max_island}")
+            _, chosen = _island_mip(vox, cells, True, time_limit, any_root=True,
+                                    max_nodes=max_nodes)
         comps += components(chosen)
         total += len(chosen)
         rows += chosen

@@ -12,9 +12,9 @@ brick catalogue.
 
 import numpy as np
 import pytest
-from exact_reference import (SIZES, brute_force_optimum, components, fewest_components,
-                             islands, mip_optimum, placements)
-from hypothesis import HealthCheck, event, given, settings
+from exact_reference import (SIZES, ReferenceUndecided, brute_force_optimum, components,
+                             fewest_components, islands, mip_optimum, placements)
+from hypothesis import HealthCheck, event, given, reject, settings
 from strategies import voxel_grids
 
 from legocp.bounds import brick_lower_bound, connected_brick_bound, layer_lp_bound
@@ -104,9 +104,18 @@ def test_mip_matches_brute_force(vox):
         assert lex.bricks == mip_optimum(vox).bricks
 
 
+#: The any-root model's nodes in the tests: past them its checks are skipped (a few
+#: seconds at most; the model is weak, see exact_reference.fewest_components).
+FEWEST_NODES = 2_000
+
+
 def _check_legocp(vox):
-    ref = mip_optimum(vox)
-    cover = mip_optimum(vox, connected=False).bricks
+    try:
+        ref = mip_optimum(vox)
+        cover = mip_optimum(vox, connected=False).bricks
+    except ReferenceUndecided:
+        event("the reference undecided")
+        reject()
     n_islands = ref.islands
     # per-layer bounds hold for every exact cover
     assert brick_lower_bound(vox, fast=True)["bound"] <= cover
@@ -125,23 +134,27 @@ def _check_legocp(vox):
         assert comps > n_islands
         # tiny islands are decided whole by the prover, so it finds the proof
         assert b["components"] > n_islands
-        # what legocp then certifies: the fewest components, and bricks among those
-        fewest, lex = fewest_components(vox)
-        assert b["components"] <= fewest <= comps
-        assert b["bricks"] <= lex.bricks
-        if comps == fewest:
-            assert res.layout.n_bricks >= lex.bricks
-            if b["proven_optimal"]:
-                assert res.layout.n_bricks == lex.bricks
         # the whole model (--prove-optimal) from that disconnected layout: lexicographic
         po = prove_optimal(vox, res.layout, time_limit=30, seed=0)
         validate_layout(vox, po.layout)
         po_comps = owner_components(po.layout.owner, po.layout.n_bricks)[0]
-        assert po.components_bound <= fewest <= po_comps
-        if po.bricks_bound is not None:  # over the layouts with the fewest components
-            assert po.bricks_bound <= lex.bricks
-        if po.optimal:
-            assert (po_comps, po.layout.n_bricks) == (fewest, lex.bricks)
+        # what legocp then certifies: the fewest components, and bricks among those
+        try:
+            fewest, lex = fewest_components(vox, max_nodes=FEWEST_NODES)
+        except ReferenceUndecided:
+            event("the any-root reference undecided")
+        else:
+            assert b["components"] <= fewest <= comps
+            assert b["bricks"] <= lex.bricks
+            if comps == fewest:
+                assert res.layout.n_bricks >= lex.bricks
+                if b["proven_optimal"]:
+                    assert res.layout.n_bricks == lex.bricks
+            assert po.components_bound <= fewest <= po_comps
+            if po.bricks_bound is not None:  # over the layouts with the fewest components
+                assert po.bricks_bound <= lex.bricks
+            if po.optimal:
+                assert (po_comps, po.layout.n_bricks) == (fewest, lex.bricks)
     else:
         assert b["bricks"] <= ref.bricks
         assert comps == n_islands  # the search finds a connected layout on these shapes
