@@ -89,19 +89,21 @@ def test_reference_on_known_shapes():
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(tiny(12))
 def test_mip_matches_brute_force(vox):
+    optimum = {}
     for connected in (True, False):
         mip, brute = mip_optimum(vox, connected), brute_force_optimum(vox, connected)
         assert mip.bricks == brute.bricks
         if mip.bricks is not None:
             _check_reference_layout(vox, mip, connected)
             _check_reference_layout(vox, brute, connected)
+        optimum[connected] = mip.bricks
     assert mip.islands == len(islands(vox)) == island_labels(vox)[0]
     comps, lex = fewest_components(vox)
     brute_comps, brute_lex = brute_force_optimum(vox, fewest=True)
     assert (comps, lex.bricks) == (brute_comps, brute_lex.bricks)
-    assert (comps == mip.islands) == (mip_optimum(vox).bricks is not None)
+    assert (comps == mip.islands) == (optimum[True] is not None)
     if comps == mip.islands:
-        assert lex.bricks == mip_optimum(vox).bricks
+        assert lex.bricks == optimum[True]
 
 
 #: The any-root model's nodes in the tests: past them its checks are skipped (a few
