@@ -22,16 +22,12 @@ is the summary, rewritten after every row (``--summarise``: only that).
 from __future__ import annotations
 
 import csv
-import os
-import resource
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
-from common import model_names, parser
+from common import model_names, parser, timed_run
 
 from legocp.bench.jobs import find_arrays
 from legocp.jsonio import dumps, loads_strict
@@ -81,15 +77,7 @@ def verdict(line: dict) -> str:
 def run_one(path: Path, seed: int, extra: list[str]) -> dict:
     cmd = [sys.executable, "-m", "legocp.cli", "solve", str(path), "--json", "--quiet",
            "--seed", str(seed), *extra]
-    load = os.getloadavg()[0]
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    t0 = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    wall = time.perf_counter() - t0
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    row = {"wall": round(wall, 3), "cpu": round(cpu, 3), "load": round(load, 2),
-           "exit": proc.returncode}
+    proc, row = timed_run(cmd)
     if proc.returncode not in (0, 3, 4) or not proc.stdout.strip():
         return {**row, "verdict": "error: " + (proc.stderr.strip().splitlines() or [""])[-1]}
     s = loads_strict(proc.stdout.strip().splitlines()[-1])

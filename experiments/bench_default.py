@@ -20,17 +20,13 @@ resumes); ``OUT.md`` is the summary by resolution and mode, rewritten after ever
 from __future__ import annotations
 
 import csv
-import os
-import resource
-import subprocess
 import sys
-import time
 from pathlib import Path
 
-from common import model_names, parser
+from common import model_names, parser, timed_json_run
 
 from legocp.bench.jobs import find_arrays
-from legocp.jsonio import dumps, loads_strict
+from legocp.jsonio import dumps
 
 FIELDS = ["model", "resolution", "mode", "seed", "voxels", "bricks", "components",
           "bound", "bound_kind", "gap_percent", "proven_optimal", "gap_reached",
@@ -56,23 +52,13 @@ def mode_args(mode: str) -> list[str]:
 def run_one(fill: Path, mode: str, seed: int, physics: bool) -> dict:
     cmd = [sys.executable, "-m", "legocp.cli", "solve", str(fill), "--json", "--quiet",
            "--seed", str(seed), *mode_args(mode)] + ([] if physics else ["--no-physics"])
-    load = os.getloadavg()[0]
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    t0 = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    wall = time.perf_counter() - t0
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    if proc.returncode not in (0, 3, 4):
-        raise RuntimeError(f"{cmd}: exit {proc.returncode}: {proc.stderr.strip()[-500:]}")
-    s = loads_strict(proc.stdout.strip().splitlines()[-1])
+    s, timing = timed_json_run(cmd)
     return {"voxels": s["voxels"], "bricks": s["bricks"], "components": s["components"],
             "bound": s.get("bricks_bound"), "bound_kind": s.get("bound_kind"),
             "gap_percent": s.get("gap_percent"), "proven_optimal": s.get("proven_optimal"),
             "gap_reached": s.get("gap_reached"), "work_used": s.get("work_used"),
             "work_seconds": s.get("work_seconds"), "wall_capped": s.get("wall_capped"),
-            "solve_seconds": s.get("seconds"), "wall": round(wall, 3),
-            "cpu": round(cpu, 3), "load": round(load, 2), "exit": proc.returncode}
+            "solve_seconds": s.get("seconds"), **timing}
 
 
 GOALS = {"low": 1.0, "medium": 3.0, "high": 5.0}

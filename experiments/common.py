@@ -5,7 +5,6 @@ one timed ``--json`` run of a command (:func:`timed_json_run`)."""
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import resource
 import subprocess
@@ -15,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from legocp.bench.jobs import find_arrays
+from legocp.jsonio import loads_strict
 
 
 def default_data() -> Path:
@@ -82,10 +82,10 @@ def parser(doc: str, *, data: bool = True, paragraph: bool = False,
     return ap
 
 
-def timed_json_run(cmd: list[str], ok=(0, 3, 4)) -> tuple[dict, dict]:
-    """Run ``cmd`` (a ``legocp ... --json`` process) once: its last standard-output line
-    as JSON, and ``{"wall", "cpu", "load", "exit"}`` (the child's user + system seconds,
-    the 1-minute load average at its start). An exit code outside ``ok`` raises."""
+def timed_run(cmd: list[str]) -> tuple[subprocess.CompletedProcess, dict]:
+    """Run ``cmd`` once as a child process: the finished process (its output captured as
+    text) and ``{"wall", "cpu", "load", "exit"}`` (the child's user + system seconds, the
+    1-minute load average at its start)."""
     load = os.getloadavg()[0]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
@@ -93,8 +93,15 @@ def timed_json_run(cmd: list[str], ok=(0, 3, 4)) -> tuple[dict, dict]:
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return proc, {"wall": round(wall, 3), "cpu": round(cpu, 3), "load": round(load, 2),
+                  "exit": proc.returncode}
+
+
+def timed_json_run(cmd: list[str], ok=(0, 3, 4)) -> tuple[dict, dict]:
+    """Run ``cmd`` (a ``legocp ... --json`` process) once (:func:`timed_run`): its last
+    standard-output line as strict JSON, and the timing. An exit code outside ``ok``
+    raises."""
+    proc, timing = timed_run(cmd)
     if proc.returncode not in ok:
         raise RuntimeError(f"{cmd}: exit {proc.returncode}: {proc.stderr.strip()[-500:]}")
-    return json.loads(proc.stdout.strip().splitlines()[-1]), {
-        "wall": round(wall, 3), "cpu": round(cpu, 3), "load": round(load, 2),
-        "exit": proc.returncode}
+    return loads_strict(proc.stdout.strip().splitlines()[-1]), timing
