@@ -21,16 +21,15 @@ is the summary, rewritten after every row (``--summarise``: only that).
 
 from __future__ import annotations
 
-import csv
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
-from common import model_names, parser, timed_run
+from common import model_names, parser, read_rows, record_row, timed_run
 
 from legocp.bench.jobs import find_arrays
-from legocp.jsonio import dumps, loads_strict
+from legocp.jsonio import loads_strict
 
 FIELDS = ["case", "kind", "size", "seed", "voxels", "bricks", "components", "verdict",
           "physics_method", "utilisation_kind", "max_utilisation", "failing_joints",
@@ -163,9 +162,7 @@ def main() -> None:
     ap.add_argument("--summarise", action="store_true")
     args = ap.parse_args()
     out = args.out
-    out.parent.mkdir(parents=True, exist_ok=True)
-    path = out.with_suffix(".csv")
-    rows = list(csv.DictReader(path.open())) if path.exists() else []
+    path, rows = read_rows(out)
     if not args.summarise:
         done = {(r["case"], r["kind"], r["size"], str(r["seed"])) for r in rows}
         with tempfile.TemporaryDirectory() as tmp:
@@ -174,14 +171,7 @@ def main() -> None:
                     continue
                 row = {"case": case, "kind": kind, "size": size, "seed": args.seed,
                        **run_one(file, args.seed, extra)}
-                new = not path.exists()
-                with path.open("a", newline="") as f:
-                    w = csv.DictWriter(f, FIELDS)
-                    if new:
-                        w.writeheader()
-                    w.writerow(row)
-                rows.append({k: "" if v is None else str(v) for k, v in row.items()})
-                print(dumps(row), flush=True)
+                record_row(path, FIELDS, row, rows)
                 summarise(rows, out)
     summarise(rows, out)
 

@@ -19,14 +19,12 @@ resumes); ``OUT.md`` is the summary by resolution and mode, rewritten after ever
 
 from __future__ import annotations
 
-import csv
 import sys
 from pathlib import Path
 
-from common import model_names, parser, timed_json_run
+from common import model_names, parser, read_rows, record_row, timed_json_run
 
 from legocp.bench.jobs import find_arrays
-from legocp.jsonio import dumps
 
 FIELDS = ["model", "resolution", "mode", "seed", "voxels", "bricks", "components",
           "bound", "bound_kind", "gap_percent", "proven_optimal", "gap_reached",
@@ -111,9 +109,7 @@ def main() -> None:
     ap.add_argument("--summarise", action="store_true")
     args = ap.parse_args()
     out = args.out
-    out.parent.mkdir(parents=True, exist_ok=True)
-    path = out.with_suffix(".csv")
-    rows = list(csv.DictReader(path.open())) if path.exists() else []
+    path, rows = read_rows(out)
     if not args.summarise:
         done = {(r["model"], r["resolution"], r["mode"], str(r["seed"])) for r in rows}
         arrays = find_arrays(args.data)
@@ -125,14 +121,7 @@ def main() -> None:
                     row = {"model": name, "resolution": res, "mode": mode,
                            "seed": args.seed,
                            **run_one(arrays[(name, res)][0], mode, args.seed, args.physics)}
-                    new = not path.exists()
-                    with path.open("a", newline="") as f:
-                        w = csv.DictWriter(f, FIELDS)
-                        if new:
-                            w.writeheader()
-                        w.writerow(row)
-                    rows.append({k: str(v) for k, v in row.items()})
-                    print(dumps(row), flush=True)
+                    record_row(path, FIELDS, row, rows)
                     summarise(rows, out)
     summarise(rows, out)
 

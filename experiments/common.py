@@ -5,6 +5,7 @@ one timed ``--json`` run of a command (:func:`timed_json_run`)."""
 from __future__ import annotations
 
 import argparse
+import csv
 import os
 import resource
 import subprocess
@@ -14,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from legocp.bench.jobs import find_arrays
-from legocp.jsonio import loads_strict
+from legocp.jsonio import dumps, loads_strict
 
 
 def default_data() -> Path:
@@ -105,3 +106,24 @@ def timed_json_run(cmd: list[str], ok=(0, 3, 4)) -> tuple[dict, dict]:
     if proc.returncode not in ok:
         raise RuntimeError(f"{cmd}: exit {proc.returncode}: {proc.stderr.strip()[-500:]}")
     return loads_strict(proc.stdout.strip().splitlines()[-1]), timing
+
+
+def read_rows(out: Path) -> tuple[Path, list[dict]]:
+    """The CSV of a sweep written to ``out`` (``out.csv``, its folder made) and the rows it
+    already holds, as strings: a sweep skips what is there and resumes where it stopped."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    path = out.with_suffix(".csv")
+    return path, (list(csv.DictReader(path.open())) if path.exists() else [])
+
+
+def record_row(path: Path, fields: list[str], row: dict, rows: list[dict]) -> None:
+    """Append ``row`` to the CSV ``path`` (its header first when new) and to ``rows`` as
+    the strings the CSV holds, and print it as one strict JSON line."""
+    new = not path.exists()
+    with path.open("a", newline="") as f:
+        w = csv.DictWriter(f, fields)
+        if new:
+            w.writeheader()
+        w.writerow(row)
+    rows.append({k: "" if v is None else str(v) for k, v in row.items()})
+    print(dumps(row), flush=True)
