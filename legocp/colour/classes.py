@@ -35,8 +35,9 @@ __all__ = ["SingleColour", "single_colour_rect", "colour_boundary", "boundary_se
 _BIG = np.int32(1 << 30)
 
 
-def _window_max(a: np.ndarray, size: int, axis: int) -> np.ndarray:
-    """Max of ``a`` over windows of ``size`` along ``axis`` (the axis shrinks by size-1)."""
+def _window_reduce(a: np.ndarray, size: int, axis: int, ufunc) -> np.ndarray:
+    """``ufunc``'s reduction of ``a`` over windows of ``size`` along ``axis`` (the axis
+    shrinks by size-1)."""
     from numpy.lib.stride_tricks import sliding_window_view
 
     if size == 1:
@@ -45,7 +46,12 @@ def _window_max(a: np.ndarray, size: int, axis: int) -> np.ndarray:
         shape = list(a.shape)
         shape[axis] = 0
         return np.zeros(shape, a.dtype)
-    return sliding_window_view(a, size, axis=axis).max(axis=-1)
+    return ufunc.reduce(sliding_window_view(a, size, axis=axis), axis=-1)
+
+
+def _window_max(a: np.ndarray, size: int, axis: int) -> np.ndarray:
+    """Max of ``a`` over windows of ``size`` along ``axis``."""
+    return _window_reduce(a, size, axis, np.maximum)
 
 
 class SingleColour:
@@ -87,15 +93,7 @@ class SingleColour:
 
 def _window_and(a: np.ndarray, size: int, axis: int) -> np.ndarray:
     """AND of ``a`` (uint64 masks) over windows of ``size`` along ``axis``."""
-    from numpy.lib.stride_tricks import sliding_window_view
-
-    if size == 1:
-        return a
-    if a.shape[axis] < size:
-        shape = list(a.shape)
-        shape[axis] = 0
-        return np.zeros(shape, a.dtype)
-    return np.bitwise_and.reduce(sliding_window_view(a, size, axis=axis), axis=-1)
+    return _window_reduce(a, size, axis, np.bitwise_and)
 
 
 def single_colour_rect(colour: np.ndarray, x0: int, y0: int, z: int, sx: int,
