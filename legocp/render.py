@@ -398,32 +398,18 @@ def _component_rgb(layout: Layout, highlight: bool, main=MAIN_RGB) -> np.ndarray
 
 
 def _caption(img: np.ndarray, caption: str) -> np.ndarray:
-    """``img`` ((H, W, 3) uint8) with ``caption`` written at its top left.
-
-    The text is drawn by matplotlib's Agg backend into a transparent strip as high as
-    one line, and blended in by its alpha channel (drawing the whole picture through a
-    figure would cost a resampling pass).
-    """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    """``img`` ((H, W, 3) uint8) with ``caption`` written at its top left, in dark grey,
+    by Pillow (its own scalable sans font, anti-aliased by FreeType)."""
+    from PIL import Image, ImageDraw, ImageFont
 
     H, W, _ = img.shape
-    dpi = 100
-    fontsize = max(7.0, min(14.0, H / 60))
-    strip = min(H, int(np.ceil(fontsize * dpi / 72 * 1.8)) + 4)
-    fig = Figure(figsize=(W / dpi, strip / dpi), dpi=dpi)
-    fig.patch.set_alpha(0.0)
-    canvas = FigureCanvasAgg(fig)
-    fig.text(min(0.012, 8 / W), 0.5, caption, ha="left", va="center", color="0.15",
-             fontsize=fontsize)
-    canvas.draw()
-    rgba = np.asarray(canvas.buffer_rgba())
-    h, w = min(rgba.shape[0], H), min(rgba.shape[1], W)
-    alpha = rgba[:h, :w, 3:4].astype(np.float32) / 255.0
-    out = img.copy()
-    top = out[:h, :w].astype(np.float32)
-    out[:h, :w] = (top * (1 - alpha) + rgba[:h, :w, :3] * alpha + 0.5).astype(np.uint8)
-    return out
+    fontsize = max(7.0, min(14.0, H / 60))  # points, at 100 pixels an inch
+    pixels = fontsize * 100 / 72
+    strip = min(H, int(np.ceil(pixels * 1.8)) + 4)
+    picture = Image.fromarray(img)
+    ImageDraw.Draw(picture).text((min(0.012 * W, 8), strip / 2), caption, fill=(38, 38, 38),
+                                 font=ImageFont.load_default(size=pixels), anchor="lm")
+    return np.asarray(picture)
 
 
 def _to_png(img: np.ndarray, path, caption: str | None) -> np.ndarray:
@@ -433,10 +419,10 @@ def _to_png(img: np.ndarray, path, caption: str | None) -> np.ndarray:
     if caption and out.shape[1] >= 240 and out.shape[0] >= 120:  # no room on thumbnails
         out = _caption(out, caption)
     if path is not None:
-        import matplotlib.image  # 1 s to import: only when writing (the booklet does not)
+        from PIL import Image
 
         buf = io.BytesIO()
-        matplotlib.image.imsave(buf, out, format="png")
+        Image.fromarray(out).save(buf, format="PNG")
         _atomic_write_bytes(path, buf.getvalue())
     return out
 

@@ -255,6 +255,18 @@ def test_verify_and_export_load_no_solver(tmp_path, argv):
                             "matplotlib", "pandas", "PIL") if loaded(modules, m)]
 
 
+def test_render_writes_its_png_without_matplotlib(tmp_path):
+    # Pillow writes the picture and its caption; matplotlib's figure machinery (0.4 s of
+    # start-up) is only for the benchmark's plots
+    np.save(tmp_path / "box.npy", np.ones((4, 4, 2), dtype=bool))
+    layout, png = tmp_path / "box.json", tmp_path / "box.png"
+    assert cli.main(["solve", str(tmp_path / "box.npy"), "--fast", "--out", str(layout),
+                     "--quiet", "--no-physics"]) == 0
+    _, modules = command_and_modules(["render", str(layout), "--out", str(png)])
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert loaded(modules, "PIL") and not loaded(modules, "matplotlib")
+
+
 # ---------------------------------------------------------------------------------------
 # the command line's exit (legocp.cli._leave: os._exit after the atexit handlers)
 
