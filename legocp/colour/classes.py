@@ -124,9 +124,22 @@ def colour_boundary(colour: np.ndarray, voxels: np.ndarray, cells: np.ndarray,
     """
     from .masks import is_masks
 
-    if is_masks(colour):
-        return _mask_boundary(np.asarray(colour), voxels, cells, limit, within)
     colour = np.asarray(colour)
+    if is_masks(colour):
+        def low(m) -> int:
+            m = int(m)
+            return (m & -m).bit_length() - 1
+
+        return _boundary_pairs(colour, voxels, cells, limit, within,
+                               lambda a, b: (a & b) == 0, low)
+    return _boundary_pairs(colour, voxels, cells, limit, within,
+                           lambda a, b: (a >= 0) & (b >= 0) & (a != b), int)
+
+
+def _boundary_pairs(colour, voxels, cells, limit, within, split, name) -> list[tuple]:
+    """The pairs of :func:`colour_boundary` whose classes ``split(a, b)`` (arrays of the
+    two sides' entries of ``colour``) says no brick may join, each side named by
+    ``name(entry)``."""
     voxels = np.asarray(voxels, bool)
     cells = np.asarray(cells, dtype=np.int64).reshape(-1, 3)
     inside = np.zeros(voxels.shape, bool)
@@ -139,36 +152,9 @@ def colour_boundary(colour: np.ndarray, voxels: np.ndarray, cells: np.ndarray,
         a, b = cells[ok], n[ok]
         ta, tb = tuple(a.T), tuple(b.T)
         there = inside[tb] if within else ~inside[tb]
-        keep = voxels[tb] & there & (colour[ta] >= 0) & (colour[tb] >= 0) & \
-            (colour[ta] != colour[tb])
-        out += [(tuple(int(v) for v in p), int(colour[tuple(p)]), tuple(int(v) for v in q),
-                 int(colour[tuple(q)])) for p, q in zip(a[keep], b[keep])]
-    out.sort()
-    return out if limit is None else out[:limit]
-
-
-def _mask_boundary(masks, voxels, cells, limit, within) -> list[tuple]:
-    """:func:`colour_boundary` on masks: pairs with disjoint allowed colours."""
-    voxels = np.asarray(voxels, bool)
-    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 3)
-    inside = np.zeros(voxels.shape, bool)
-    inside[tuple(cells.T)] = True
-
-    def low(m) -> int:
-        m = int(m)
-        return (m & -m).bit_length() - 1
-
-    out = []
-    X, Y, _ = voxels.shape
-    for dx, dy in ((1, 0), (0, 1)) if within else ((1, 0), (-1, 0), (0, 1), (0, -1)):
-        n = cells + np.array([dx, dy, 0])
-        ok = (n[:, 0] >= 0) & (n[:, 0] < X) & (n[:, 1] >= 0) & (n[:, 1] < Y)
-        a, b = cells[ok], n[ok]
-        ta, tb = tuple(a.T), tuple(b.T)
-        there = inside[tb] if within else ~inside[tb]
-        keep = voxels[tb] & there & ((masks[ta] & masks[tb]) == 0)
-        out += [(tuple(int(v) for v in p), low(masks[tuple(p)]), tuple(int(v) for v in q),
-                 low(masks[tuple(q)])) for p, q in zip(a[keep], b[keep])]
+        keep = voxels[tb] & there & split(colour[ta], colour[tb])
+        out += [(tuple(int(v) for v in p), name(colour[tuple(p)]), tuple(int(v) for v in q),
+                 name(colour[tuple(q)])) for p, q in zip(a[keep], b[keep])]
     out.sort()
     return out if limit is None else out[:limit]
 
