@@ -148,35 +148,45 @@ def _with_all_rows(table, columns, methods, resolutions, overall: dict) -> list[
     return table
 
 
-def table1(rows: list[dict]) -> list[dict]:
-    """The paper's Table 1 for the initial layouts (methods ``random`` and ``op``)."""
+def _per_method_table(rows: list[dict], kinds, columns, ours, reference) -> list[dict]:
+    """One row per resolution and method of ``kinds`` present in ``rows``: the figures
+    ``ours(runs by model, method)`` under ``columns``, each beside the paper's
+    (``reference(resolution, method)``, a dict, as ``<key>_paper``)."""
     out = []
-    resolutions = _resolutions(rows)
-    methods = _methods(rows, INITIAL)
-    for res in resolutions:
-        for method in methods:
+    for res in _resolutions(rows):
+        for method in _methods(rows, kinds):
             g = _by_model(rows, res, method)
             if not g:
                 continue
-            best = {m: _best(runs) for m, runs in g.items()}
-            ours = {"time": _model_mean(g, lambda r: r["seconds"]),
-                    "avg_bricks": _model_mean(g, lambda r: r["bricks"]),
-                    "best_bricks": _mean([b["bricks"] for b in best.values()]),
-                    "avg_cc": _model_mean(g, lambda r: r["components"]),
-                    "best_cc": _mean([b["components"] for b in best.values()]),
-                    "avg_snc": _model_mean(g, lambda r: r["snc"]),
-                    "best_snc": _mean([b["snc"] for b in best.values()]),
-                    "success": 100 * _model_mean(g, lambda r: float(r["components"] == 1))}
-            ref = paper.TABLE1.get((res, method), {})
+            figures, ref = ours(g, method), reference(res, method)
             row = {"resolution": res, "method": method, "models": len(g),
                    "runs": sum(len(v) for v in g.values())}
-            for key, *_ in T1_COLUMNS:
-                row[key], row[key + "_paper"] = ours[key], ref.get(key)
+            for key, *_ in columns:
+                row[key], row[key + "_paper"] = figures[key], ref.get(key)
             out.append(row)
+    return out
+
+
+def table1(rows: list[dict]) -> list[dict]:
+    """The paper's Table 1 for the initial layouts (methods ``random`` and ``op``)."""
+    def ours(g, method):
+        best = {m: _best(runs) for m, runs in g.items()}
+        return {"time": _model_mean(g, lambda r: r["seconds"]),
+                "avg_bricks": _model_mean(g, lambda r: r["bricks"]),
+                "best_bricks": _mean([b["bricks"] for b in best.values()]),
+                "avg_cc": _model_mean(g, lambda r: r["components"]),
+                "best_cc": _mean([b["components"] for b in best.values()]),
+                "avg_snc": _model_mean(g, lambda r: r["snc"]),
+                "best_snc": _mean([b["snc"] for b in best.values()]),
+                "success": 100 * _model_mean(g, lambda r: float(r["components"] == 1))}
+
+    out = _per_method_table(rows, INITIAL, T1_COLUMNS, ours,
+                            lambda res, method: paper.TABLE1.get((res, method), {}))
     overall = {m: {"time": v["time"], "avg_bricks": v["bricks"], "avg_cc": v["cc"],
                    "avg_snc": v["snc"]} for (kind, m), v in paper.OVERALL.items()
                if kind == "initial"}
-    return _with_all_rows(out, T1_COLUMNS, methods, resolutions, overall)
+    return _with_all_rows(out, T1_COLUMNS, _methods(rows, INITIAL), _resolutions(rows),
+                          overall)
 
 
 T2_COLUMNS = (("secondary", "Secondary comps", ".0f"),
@@ -216,34 +226,25 @@ T3_COLUMNS = (("time", "Reassembly s", "time"), ("bricks", "Avg. bricks", ".1f")
 
 def table3(rows: list[dict]) -> list[dict]:
     """The paper's Table 3: after reassembly (heuristic or exact), by starting layout."""
-    out = []
-    resolutions = _resolutions(rows)
-    methods = _methods(rows, REASSEMBLY)
-    for res in resolutions:
-        for method in methods:
-            g = _by_model(rows, res, method)
-            if not g:
-                continue
-            heuristic = method.endswith("+heuristic")
-            ours = {"time": _model_mean(g, _reassembly_time),
-                    "bricks": _model_mean(g, lambda r: r["bricks"]),
-                    "cc": _model_mean(g, lambda r: r["components"]),
-                    "snc": _model_mean(g, lambda r: r["snc"]),
-                    "success": 100 * _model_mean(g, lambda r: float(r["components"] == 1)),
-                    "to_one": _mean([r.get("time_to_one_component") for runs in g.values()
-                                     for r in runs]),
-                    "iterations": _model_mean(g, lambda r: r.get(
-                        "iterations" if heuristic else "windows_tried"))}
-            ref = paper.TABLE3.get((res, START[method]), {})
-            row = {"resolution": res, "method": method, "models": len(g),
-                   "runs": sum(len(v) for v in g.values())}
-            for key, *_ in T3_COLUMNS:
-                row[key], row[key + "_paper"] = ours[key], ref.get(key)
-            out.append(row)
+    def ours(g, method):
+        heuristic = method.endswith("+heuristic")
+        return {"time": _model_mean(g, _reassembly_time),
+                "bricks": _model_mean(g, lambda r: r["bricks"]),
+                "cc": _model_mean(g, lambda r: r["components"]),
+                "snc": _model_mean(g, lambda r: r["snc"]),
+                "success": 100 * _model_mean(g, lambda r: float(r["components"] == 1)),
+                "to_one": _mean([r.get("time_to_one_component") for runs in g.values()
+                                 for r in runs]),
+                "iterations": _model_mean(g, lambda r: r.get(
+                    "iterations" if heuristic else "windows_tried"))}
+
+    out = _per_method_table(rows, REASSEMBLY, T3_COLUMNS, ours,
+                            lambda res, method: paper.TABLE3.get((res, START[method]), {}))
     overall = {m: {"time": paper.OVERALL[("reassembly", START[m])]["time"],
                    "iterations": paper.OVERALL[("reassembly", START[m])]["iterations"]
                    if m.endswith("+heuristic") else None} for m in REASSEMBLY}
-    return _with_all_rows(out, T3_COLUMNS, methods, resolutions, overall)
+    return _with_all_rows(out, T3_COLUMNS, _methods(rows, REASSEMBLY), _resolutions(rows),
+                          overall)
 
 
 T4_COLUMNS = (("time", "Time s", "time"), ("bricks", "Bricks", ".1f"),
