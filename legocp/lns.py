@@ -497,9 +497,11 @@ class _Search:
 
     def __init__(self, voxels, layout, time_limit, rng, deterministic, progress, trace,
                  connect_limit=None, colour=None, optional=None, voxel_cost=False,
-                 budget=None):
+                 budget=None, component_floor=None):
         self.voxels = voxels
         self.colour = colour  # colour classes that every window keeps, or None
+        # fewest components of any layout (an int, a callable computing it, or None: 1)
+        self.floor = component_floor
         self.optional = optional  # voxels covered at most once (hollow), or None
         self.voxel_cost = voxel_cost  # with optional: covered voxels before bricks
         self.t0 = time.perf_counter()
@@ -543,6 +545,18 @@ class _Search:
                 return float("inf")
             return self.budget.used - self.work0
         return time.perf_counter() - self.t0
+
+    def must_connect(self) -> bool:
+        """Is the layout in more components than every layout must be? A floor given as a
+        callable (the colour classes' bound, :mod:`legocp.colour.connect`) is computed
+        here, once, the first time the layout is disconnected when the connecting windows
+        would start."""
+        n = self.state.n_components
+        if n <= 1:
+            return False
+        if callable(self.floor):
+            self.floor = int(self.floor())
+        return self.floor is None or n > self.floor
 
     def wall(self) -> float:
         """Wall-clock seconds since the start (for the record only)."""
@@ -730,7 +744,7 @@ class _Search:
             if not self.deterministic and remaining < (
                     self.spent / self.tried if self.tried else 0.02):
                 break  # too little time left for a window: do not overrun the budget
-            connecting = state.n_components > 1
+            connecting = self.must_connect()
             if connect_only and not connecting:
                 break
             rng = self.rng
@@ -804,7 +818,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
               window_lp: bool = True, checked_weight: float = CHECKED_WEIGHT,
               voxel_cost: bool = False, budget=None, connect_extra: bool = False,
               work: float | None = None, stop_at: tuple[int, int] | None = None,
-              **_ignored):
+              component_floor=None, **_ignored):
     """Improve ``layout`` with greedy, then exact CP-SAT windows. Returns a ``WindowOutcome``.
 
     exact : bool
@@ -852,6 +866,15 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
     stop_at : (int, int), optional
         Stop as soon as the layout is at most this in (components, bricks): a
         certificate's target reached (:mod:`legocp.certify`).
+    component_floor : int or callable, optional
+        A lower bound on the components of every layout, or a function computing it
+        (called at most once, and only if the layout is still disconnected when the exact
+        connecting windows would start): no connecting window is drawn once the layout
+        has that many, and the budget goes to saving bricks. A coloured solve passes the
+        colour classes' cheap bound (:class:`legocp.colour.connect.ColourFloor`): on
+        BRICKS bunny_alessia high in diagonal colour bands, which colour forces into two
+        components, the whole budget and its connecting extension went to windows that
+        could not join them.
     max_windows, patience : int, optional
         Stop after this many exact windows, or after this many in a row without
         improvement. With ``max_windows``, no window is cut short by the clock (CP-SAT's
@@ -892,7 +915,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
                      deterministic=max_windows is not None or budget is not None,
                      progress=progress, trace=trace,
                      connect_limit=connect_limit, colour=labels, optional=optional,
-                     voxel_cost=voxel_cost, budget=budget)
+                     voxel_cost=voxel_cost, budget=budget, component_floor=component_floor)
     search.stop_at = stop_at
     # Connect windows start small: under a tight budget the first one must finish (5 x 5 x 3
     # connected 40 of 40 OP runs of five hard BRICKS low models in 0.055 s, 6 x 6 x 4 37).
@@ -951,6 +974,8 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
              "start_bricks": layout.n_bricks, "components": int(state.n_components),
              "windows_invalid": state.rejected_invalid,
              "bricks": len(state.rows), "target_reached": search.target_reached}
+    if isinstance(search.floor, int):
+        stats["components_floor"] = search.floor
     if search.budget is not None:
         stats["work_used"] = round(search.budget.used - search.work0, 4)
     if trace:

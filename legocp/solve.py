@@ -309,6 +309,13 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     if start == "layers" and time_limit is not None:  # a given limit covers both
         search_limit = max(time_limit - warm_seconds, 0.1 * time_limit)
     certifying = certify is not False and certify is not None and windows == "exact"
+    floor = None
+    if colour is not None and windows in ("exact", "greedy"):
+        # connecting windows stop where the colour classes force the components
+        from .colour.connect import ColourFloor
+
+        floor = ColourFloor(voxels, colour)
+        window_options = {**window_options, "component_floor": floor}
     budget_kw: dict = {}
     if (search_limit is None and window_options.get("max_windows") is None
             and windows in ("exact", "greedy") and not certifying):
@@ -345,7 +352,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         from .colour.connect import reconnect_coloured
 
         outcome.layout, reconnect = reconnect_coloured(voxels, outcome.layout, colour,
-                                                       seed=seed)
+                                                       seed=seed, floor=floor)
         outcome.interrupted = bool(reconnect.get("interrupted", False))
     if prove_optimal is not None and not outcome.interrupted:
         from .exact.whole import prove_optimal as whole_model

@@ -582,3 +582,37 @@ def test_reconnect_coloured_connects_what_the_classes_allow_and_skips_proven_spl
                 physics=None).layout
     assert reconnect_coloured(v, lay, col.labels)[1] == {"reconnect": "proven",
                                                          "components_bound": 2}
+
+
+def test_connecting_windows_stop_at_the_components_colour_forces():
+    from legocp.colour.connect import ColourFloor
+    from legocp.lns import exact_lns
+
+    v, col = _column_beside_block((3, 0))  # colour forces 2 components
+    warm = solve(v, warm="op", windows="none", labels=col.labels, bounds=False,
+                 physics=None).layout
+    calls = []
+
+    def floor():
+        calls.append(1)
+        return ColourFloor(v, col.labels)()
+
+    kw = dict(labels=col.labels, seed=0, max_windows=20, time_limit=1e9, improve=False,
+              greedy=False)
+    without = exact_lns(v, warm, **kw)
+    assert without.stats["windows_tried"] > 0 and "components_floor" not in without.stats
+    out = exact_lns(v, warm, component_floor=floor, **kw)
+    assert out.stats["windows_tried"] == 0 and out.stats["components_floor"] == 2
+    assert calls == [1]
+    validate_layout(v, out.layout)
+    # the solve gives its search the floor and keeps it for the reconnection step
+    r = solve(v, warm="op", windows="exact", labels=col.labels, bounds=False, physics=None)
+    assert r.solver_info["window_stats"]["components_floor"] == 2
+    assert r.metrics["colour"]["reconnect"] == {"reconnect": "proven", "components_bound": 2}
+    validate_colors(r.layout, col.labels, assign_brick_colors(r.layout, col.labels))
+    # a connected coloured solve never computes it
+    v2, col2 = _column_beside_block((3, 1))
+    r2 = solve(v2, warm="op", windows="exact", labels=col2.labels, bounds=False,
+               physics=None)
+    assert r2.metrics["components"] == 1
+    assert "components_floor" not in r2.solver_info["window_stats"]

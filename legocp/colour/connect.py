@@ -13,13 +13,19 @@ is bounded by work, not by the clock. It is skipped when the layout is connected
 the prover's cheap arguments on the colour classes (isolated voxels and runs,
 :mod:`legocp.prove`) already show every extra component unavoidable: then no window can
 help (the diagonal bands of ``experiments/bench_colour.py`` at low and high).
+
+The same bound stops the search's own connecting windows (:class:`ColourFloor`, given to
+:func:`legocp.lns.exact_lns` as its ``component_floor``): computed once, and only when
+the layout is still disconnected where the exact connecting windows would start, so a
+layout that colour forces apart spends its budget on bricks.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["reconnect_coloured", "RECONNECT_WINDOWS", "RECONNECT_WINDOW_TIME"]
+__all__ = ["reconnect_coloured", "ColourFloor", "cheap_colour_bound", "RECONNECT_WINDOWS",
+           "RECONNECT_WINDOW_TIME"]
 
 #: Exact connecting windows of :func:`reconnect_coloured`.
 RECONNECT_WINDOWS = 60
@@ -42,24 +48,47 @@ def cheap_colour_bound(voxels: np.ndarray, labels: np.ndarray) -> int:
     return component_lower_bound(voxels, proofs, labels=isl)
 
 
+class ColourFloor:
+    """:func:`cheap_colour_bound` of one model, computed on the first call and kept (the
+    search and :func:`reconnect_coloured` ask for it; on BRICKS bunny_alessia high it
+    takes seconds).
+
+    >>> lab = np.array([0, 1], np.int32).reshape(2, 1, 1)
+    >>> floor = ColourFloor(np.ones((2, 1, 1), bool), lab); floor(), floor.value
+    (2, 2)
+    """
+
+    def __init__(self, voxels: np.ndarray, labels: np.ndarray):
+        self.voxels, self.labels = voxels, labels
+        self.value: int | None = None
+
+    def __call__(self) -> int:
+        if self.value is None:
+            self.value = int(cheap_colour_bound(self.voxels, self.labels))
+        return self.value
+
+
 def reconnect_coloured(voxels: np.ndarray, layout, labels: np.ndarray, *, seed: int = 0,
                        windows: int = RECONNECT_WINDOWS,
-                       window_time: float = RECONNECT_WINDOW_TIME, optional=None):
+                       window_time: float = RECONNECT_WINDOW_TIME, optional=None,
+                       floor: ColourFloor | None = None):
     """``(layout, stats)``: ``layout`` with fewer components when connecting windows find
     them (never more, never more bricks at equal components: the windows' acceptance rule),
-    and what was done (``{"reconnect": "connected" | "proven" | "windows", ...}``)."""
+    and what was done (``{"reconnect": "connected" | "proven" | "windows", ...}``).
+    ``floor``: the model's :class:`ColourFloor`, when the search has one (its bound is
+    then not computed again)."""
     from ..graphs import components
     from ..lns import exact_lns
 
     n = components(layout)[0]
     if n <= 1:
         return layout, {"reconnect": "connected"}
-    bound = cheap_colour_bound(voxels, labels)
+    bound = (floor or ColourFloor(voxels, labels))()
     if bound >= n:
         return layout, {"reconnect": "proven", "components_bound": int(bound)}
     out = exact_lns(voxels, layout, labels=labels, seed=seed, max_windows=windows,
                     window_time=window_time, time_limit=1e9, improve=False, greedy=False,
-                    optional=optional)
+                    optional=optional, component_floor=int(bound))
     after = out.stats["components"]
     return out.layout, {"reconnect": "windows", "components_before": int(n),
                         "components_after": int(after),
