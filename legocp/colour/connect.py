@@ -51,7 +51,7 @@ def cheap_colour_bound(voxels: np.ndarray, labels: np.ndarray) -> int:
 class ColourFloor:
     """:func:`cheap_colour_bound` of one model, computed on the first call and kept (the
     search and :func:`reconnect_coloured` ask for it; on BRICKS bunny_alessia high it
-    takes seconds).
+    takes 0.6 to 0.7 CPU s).
 
     >>> lab = np.array([0, 1], np.int32).reshape(2, 1, 1)
     >>> floor = ColourFloor(np.ones((2, 1, 1), bool), lab); floor(), floor.value
