@@ -406,7 +406,7 @@ def attach_support(voxels: np.ndarray) -> np.ndarray:
 
 
 def cover_lp(voxels: np.ndarray, with_part: bool = False,
-             support: np.ndarray | None = None):
+             support: np.ndarray | None = None, dive: int = 0):
     """The tiling LP of every layer of ``voxels`` at once: ``(bound, rows)``.
 
     ``min sum x_p`` over the legal placements ``p`` (one layer each: layers share no
@@ -424,6 +424,11 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False,
     The bound is rounded up per 4-connected region of each layer (placements never span
     two), which a fractional optimum over several regions can make larger than ``ceil``
     of the LP's value.
+
+    ``dive`` (steps): when the optimum is fractional, look for a cover with ``bound``
+    bricks by diving (:func:`_dive`) from it, at most that many LP re-solves; ``rows``
+    is then that cover if one is found. It only finds covers (each checked as one),
+    the bound is the LP's either way.
 
     Why: on the windows the LNS draws once the greedy has stalled (one layer, 12 x 12, 100
     on BRICKS kitten medium) this bound equalled the exact minimum tiling of every window,
@@ -461,6 +466,10 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False,
     bound = int(np.ceil(per - 1e-9).sum())
     x = np.asarray(sol.col_value, dtype=np.float64)
     integral = not np.any(np.abs(x - np.round(x)) > 1e-6)
+    if not integral and dive > 0:
+        dived = _dive(h, x, sizes, bound, dive)
+        if dived is not None:
+            x, integral = dived, True
     if not (integral or with_part):
         return bound, None
     use = x > 1 - 1e-6  # the bricks of an integral optimum, or its integral part
@@ -469,6 +478,64 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False,
                               np.repeat([g[4] for g in geo], [len(g[0]) for g in geo])[use]])
     rows = rows.astype(np.int32)
     return (bound, rows) if not with_part else (bound, rows, integral)
+
+
+#: The most LP re-solves of one :func:`_dive` in :func:`connected_brick_bound`: on the
+#: fractional regions of BRICKS low (10 of them on bamboo_pen, bunny_alessia and
+#: lion_head, 83 to 448 cells) a dive found a tiling at the LP bound in 1 to 8 re-solves,
+#: with at most 2 backtracks.
+DIVE_STEPS = 40
+
+#: The work of one re-solve of a dive: ``DIVE_STEP_WORK * cells ** 2`` seconds (a
+#: warm-started dual simplex after one bound change; fitted on 22 fractional regions of
+#: six BRICKS low models, 53 to 448 cells: 1.5 to 30 ms a re-solve, load 7).
+DIVE_STEP_WORK = 2.0e-7
+
+
+def _dive(h, x: np.ndarray, sizes: np.ndarray, bound: int, steps: int):
+    """An integral solution of the tiling LP loaded in ``h`` (solved, optimum ``x``)
+    with at most ``bound`` bricks, by diving: fix the fractional placement of largest
+    value (ties: the larger brick) to 1 and re-solve (warm: a bound change); if that
+    leaves no optimum within ``bound``, fix it to 0 instead and go on; stop when a
+    solution is integral, after ``steps`` re-solves, or when neither value is left
+    within ``bound``. Returns the 0/1 solution or None; ``h``'s bounds are left
+    changed (the next model replaces them).
+
+    The answer is a cover (every row an exact-cover row, ``0 <= x <= 1``, integral),
+    so its placements tile the cells with ``bound`` bricks, the LP's lower bound: a
+    minimum tiling. Nothing here is a bound."""
+    import highspy
+
+    def within() -> bool:
+        return (h.getModelStatus() == highspy.HighsModelStatus.kOptimal
+                and h.getInfo().objective_function_value <= bound + 1e-6)
+
+    done = 0
+    _HIGHS.dive_steps = 0
+    while done < steps:
+        _HIGHS.dive_steps = done
+        frac = np.flatnonzero((x > 1e-6) & (x < 1 - 1e-6))
+        if not len(frac):
+            return np.round(x)
+        j = int(frac[np.argmax(x[frac] + 1e-3 * sizes[frac])])
+        h.changeColBounds(j, 1.0, 1.0)
+        h.run()
+        done += 1
+        if not within():
+            h.changeColBounds(j, 0.0, 0.0)
+            h.run()
+            done += 1
+            if not within():
+                _HIGHS.dive_steps = done
+                return None
+        x = np.asarray(h.getSolution().col_value, dtype=np.float64)
+    _HIGHS.dive_steps = done
+    return None
+
+
+def last_dive_steps() -> int:
+    """The LP re-solves of this thread's last :func:`_dive` (for a work budget)."""
+    return int(getattr(_HIGHS, "dive_steps", 0))
 
 
 def lp_tiling(voxels: np.ndarray, rest_time: float = 0.02,
@@ -1007,6 +1074,11 @@ def _row_key(rows: np.ndarray, shape) -> np.ndarray:
     return (((r[:, 0] * shape[1] + r[:, 1]) * shape[2] + r[:, 2]) * 9 + r[:, 3]) * 9 + r[:, 4]
 
 
+#: The share of the work left that :func:`connected_brick_bound`'s ``join`` may take
+#: (it stops sooner once every island is one component: 0.04 to 0.22 s of work on nine
+#: BRICKS low models).
+JOIN_SHARE = 0.3
+
 #: On a work budget, a round of :func:`connected_brick_bound`'s relaxation starts only
 #: with at least this much work per placement left: CP-SAT does not stop within its
 #: deterministic limit while it loads and presolves the model (BRICKS buste low, 18,991
@@ -1035,7 +1107,9 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
                           region_time_limit: float = 5.0, repair=None,
                           repair_share: float = 0.5, budget=None,
                           target: float = 0.0, repair_first: float | None = None,
-                          lp: bool = True, tiling_share: float = 1.0) -> dict:
+                          lp: bool = True, tiling_share: float = 1.0,
+                          dive: int = DIVE_STEPS, join=None,
+                          join_share: float = JOIN_SHARE) -> dict:
     """A lower bound on the bricks of every layout with one component per island, from
     the per-layer minimum tilings and the cuts that connectivity implies; often with a
     proven optimal layout.
@@ -1078,12 +1152,23 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     lp : bool
         Each region's tiling LP (:func:`cover_lp`) first: an integral optimum is its
         minimum tiling, and CP-SAT stops at the first tiling that meets its bound.
+    dive : int
+        A fractional LP optimum: at most this many re-solves of a dive from it
+        (:func:`_dive`) for a tiling at the LP's bound, a minimum tiling (0: none). On
+        BRICKS low every fractional region's LP rounded up is its minimum tiling, which
+        CP-SAT took up to 1.7 s to find on a region (bamboo_pen, 448 cells) and the
+        dive finds in 1 to 8 re-solves.
     tiling_share : float
         The share of the time (or work) the CP-SAT tilings of the regions whose LP is
         fractional may take together; the regions left keep their LP bound.
     target : float
         Stop as soon as the best layout found is within this share of the bound
         (``(bricks - bound) / bricks <= target``; status ``target``).
+    join : callable, optional
+        ``join(rows, budget)`` -> rows: with a work budget, when the tilings of (1) split
+        an island, a search that joins their components first (within ``join_share`` of
+        the work left; :func:`legocp.exact.join.join_components`), its answer, if valid,
+        being where ``repair`` starts. Like ``repair``, it never affects the bound.
     repair : callable, optional
         ``repair(rows, seconds)`` -> rows: a search that turns the tilings of (1), when
         they split an island, into a layout with fewer components (``seconds`` None: its
@@ -1177,7 +1262,12 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         if lp and time_left() > 0.01:
             if budget is not None:
                 budget.charge("lp", region_work=lp_region_work(int(mask.sum())))
-            b_lp, r_lp = cover_lp(mask[:, :, None], support=sup[:, :, None])
+            # a fractional optimum: a dive from it for a tiling at the bound
+            b_lp, r_lp = cover_lp(mask[:, :, None], support=sup[:, :, None],
+                                  dive=dive)
+            if budget is not None and last_dive_steps():
+                budget.charge("lp", region_work=DIVE_STEP_WORK * last_dive_steps()
+                              * float(mask.sum()) ** 2)
             attached[key] = b_lp > 0
             if b_lp == 0:  # no attached cover (no connected layout): the plain LP
                 b_lp, r_lp = cover_lp(mask[:, :, None])
@@ -1259,6 +1349,20 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         from .layout import Layout, validate_layout
 
         cand = rows0
+        if join is not None and budget is not None and split_islands(rows0)[1].any():
+            from .budget import WorkBudget
+
+            sub = WorkBudget(join_share * time_left())
+            got = np.asarray(join(rows0, sub), dtype=np.int64).reshape(-1, 5)
+            budget.used += sub.used
+            for k, w in sub.by_kind.items():
+                budget.by_kind[k] = budget.by_kind.get(k, 0.0) + w
+            validate_layout(v, Layout.from_bricks(v.shape, got))
+            cand = got
+            if not split_islands(got)[1].any() and (best_rows is None
+                                                     or len(got) < len(best_rows)):
+                best_rows = got
+                out["joined"] = len(got)
         for share in (None, repair_share):
             if budget is not None and share is not None and \
                     (1.0 - share) * time_left() < relax_cost:

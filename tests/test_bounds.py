@@ -416,6 +416,46 @@ def test_cover_lp_bound_is_sound_and_its_covers_are_legal(seed, density):
         assert len(cover) >= truth
 
 
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([0.5, 0.75, 0.95]))
+def test_cover_lp_dive_finds_only_minimum_tilings(seed, density):
+    """A dive (cover_lp's ``dive``) leaves the bound as it is, and a cover it returns is
+    a legal exact cover (validate_layout) with exactly the bound's bricks, the exhaustive
+    minimum of every layer (summed); with the attached support too."""
+    from legocp.bounds import attach_support, cover_lp
+    from legocp.layout import Layout, validate_layout
+
+    rng = np.random.default_rng(seed)
+    vox = rng.random((int(rng.integers(3, 7)), int(rng.integers(3, 6)), 2)) < density
+    if not vox.any():
+        vox[0, 0, 0] = True
+    truth = sum(min_bricks_exhaustive(vox[:, :, z]) for z in range(2) if vox[:, :, z].any())
+    for support in (None, attach_support(vox)):
+        plain = cover_lp(vox, support=support)[0]
+        bound, rows = cover_lp(vox, support=support, dive=40)
+        assert bound == plain
+        if support is None:
+            assert bound <= truth
+        if rows is not None:
+            validate_layout(vox, Layout.from_bricks(vox.shape, rows))
+            assert len(rows) == bound
+            if support is None:
+                assert len(rows) == truth
+
+
+def test_cover_lp_dive_tiles_a_fractional_region():
+    """The 3 x 3 square's LP is fractional (2 x 3 and 1 x 3 in many ways at once); the
+    dive ends on a tiling of 2 bricks."""
+    from legocp.bounds import cover_lp, last_dive_steps
+
+    sq = np.ones((3, 3, 1), dtype=bool)
+    b, rows = cover_lp(sq)
+    b2, dived = cover_lp(sq, dive=40)
+    assert b == b2 == 2
+    if rows is None:  # fractional: the dive must have worked
+        assert dived is not None and len(dived) == 2 and last_dive_steps() >= 1
+
+
 def test_cover_lp_on_rectangles_and_empty():
     from legocp.bounds import cover_lp, lp_tiling
 

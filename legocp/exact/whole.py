@@ -249,8 +249,15 @@ def _prove_connected(voxels, layout, t0, time_limit, workers, seed, fast_bound,
         return exact_lns(voxels, start, time_limit=seconds, workers=workers, seed=seed,
                          warm="op").layout.bricks
 
+    def join(rows, work):
+        """The tilings' components joined by windows around them (colour-blind too)."""
+        from .join import join_components
+
+        return join_components(voxels, rows, budget=work, seed=seed)
+
     r = connected_brick_bound(voxels, left, hint=layout.bricks, workers=workers, seed=seed,
                               repair=None if labels is not None else repair,
+                              join=None if labels is not None else join,
                               budget=budget, target=target, repair_first=repair_first,
                               # on a budget the tilings that CP-SAT cannot finish fast
                               # must leave the rest to the search from them
@@ -274,4 +281,5 @@ def _prove_connected(voxels, layout, t0, time_limit, workers, seed, fast_bound,
                              "connected_brick_bound": int(r["bound"]), "bound_kind": kind,
                              "rounds": r["rounds"], "cuts": r["cuts"],
                              "connected_status": r["status"],
-                             "repaired_bricks": r.get("repaired")})
+                             "repaired_bricks": r.get("repaired"),
+                             "joined_bricks": r.get("joined")})
