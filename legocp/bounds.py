@@ -1167,8 +1167,14 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     join : callable, optional
         ``join(rows, budget)`` -> rows: with a work budget, when the tilings of (1) split
         an island, a search that joins their components first (within ``join_share`` of
-        the work left; :func:`legocp.exact.join.join_components`), its answer, if valid,
-        being where ``repair`` starts. Like ``repair``, it never affects the bound.
+        the work left; :func:`legocp.exact.join.join_components`): its answer, if valid
+        with one component per island, is the best layout so far when it has fewer
+        bricks. ``repair`` still starts from the tilings: from the joined layout (one
+        brick above ``L`` on buddha and dragonstand low) the window search found nothing
+        better, from the tilings it found layouts at ``L`` (proven optimal); with the
+        join, 16 of the 25 BRICKS low models proven and 25 within 1 %, against 14 and 25
+        when ``repair`` started from the joined layout. Like ``repair``, it never affects
+        the bound.
     repair : callable, optional
         ``repair(rows, seconds)`` -> rows: a search that turns the tilings of (1), when
         they split an island, into a layout with fewer components (``seconds`` None: its
@@ -1358,7 +1364,6 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
             for k, w in sub.by_kind.items():
                 budget.by_kind[k] = budget.by_kind.get(k, 0.0) + w
             validate_layout(v, Layout.from_bricks(v.shape, got))
-            cand = got
             if not split_islands(got)[1].any() and (best_rows is None
                                                      or len(got) < len(best_rows)):
                 best_rows = got

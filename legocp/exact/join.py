@@ -28,7 +28,11 @@ from ..layout import Layout, validate_layout
 __all__ = ["JOIN_MARGINS", "JOIN_WINDOW_TIME", "join_components"]
 
 #: Margins (cells in x and y around a minor component's bounding box) of its windows, in
-#: turn while one joins nothing.
+#: turn while one joins nothing. Small first: larger windows joined at a higher price in
+#: bricks, CP-SAT not finishing them (eight BRICKS low models, bricks after joining the
+#: tilings: 2, 3, 5 and one layer: 2,011; 4, 6: 2,033 (two models left split); 4, 6
+#: and two layers: 2,082; 3, 5, two layers and 0.3 deterministic s a window: 2,009 at
+#: about three times the work).
 JOIN_MARGINS = (2, 3, 5)
 
 #: CP-SAT's deterministic limit for one join window.
@@ -53,10 +57,12 @@ def _minor_components(state, island_of_brick: np.ndarray) -> list[np.ndarray]:
 
 def join_components(voxels: np.ndarray, rows: np.ndarray, *, budget=None, seed: int = 0,
                     margins: tuple = JOIN_MARGINS, window_time: float = JOIN_WINDOW_TIME,
-                    max_windows: int = 60) -> np.ndarray:
+                    max_windows: int = 60, zm: int = 1) -> np.ndarray:
     """``rows`` (an exact cover of ``voxels``) with its minor components joined where
     windows around them can: ``(k, 5)`` rows, no worse in (components, bricks).
 
+    ``margins``: the windows' margins in x and y, in turn; ``zm``: their layers below
+    and above the component's; ``window_time``: CP-SAT's deterministic limit a window.
     ``budget`` (:class:`legocp.budget.WorkBudget`): every window is charged to it and
     none starts once it is spent; ``max_windows`` bounds the windows in any case. One
     worker and a seed give the same answer however loaded the machine is.
@@ -96,10 +102,10 @@ def join_components(voxels: np.ndarray, rows: np.ndarray, *, budget=None, seed: 
             break
         ids, key, margin = pick
         b = state.rows[ids]
-        lo = np.maximum(b[:, :3].min(axis=0) - [margin, margin, 1], 0)
+        lo = np.maximum(b[:, :3].min(axis=0) - [margin, margin, zm], 0)
         hi = np.minimum(np.max(b[:, :3] + np.column_stack([b[:, 3], b[:, 4],
                                                            np.ones(len(b), b.dtype)]),
-                               axis=0) + [margin, margin, 1], v.shape)
+                               axis=0) + [margin, margin, zm], v.shape)
         freed_ids = state.box_bricks(lo, hi)
         limit = window_time
         if budget is not None:
