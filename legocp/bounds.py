@@ -491,6 +491,13 @@ DIVE_STEPS = 40
 #: six BRICKS low models, 53 to 448 cells: 1.5 to 30 ms a re-solve, load 7).
 DIVE_STEP_WORK = 2.0e-7
 
+#: On a work budget, the share of the work left (less the estimated work of every region
+#: LP) that the dives may take together: the bound comes first, and the search needs the
+#: rest (a mesh of 2,768 voxels, boot at 1.2 litres, has five fractional regions of 270
+#: to 380 cells whose dives took 1 to 13 re-solves each: spent in turn, they left later
+#: regions without their LP and the bound at 242 instead of 283).
+DIVE_SHARE = 0.5
+
 
 def _dive(h, x: np.ndarray, sizes: np.ndarray, bound: int, steps: int):
     """An integral solution of the tiling LP loaded in ``h`` (solved, optimum ``x``)
@@ -1261,6 +1268,9 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
     # it); without ``lp``, or out of time, the fractional bound
     lowers: dict[tuple, int] = {}
     attached: dict[tuple, bool] = {}  # the attached LP has an optimum: CP-SAT tiles so
+    # on a budget, the dives share DIVE_SHARE of the work the region LPs leave
+    lp_ahead = {key: lp_region_work(int(mask.sum())) for mask, key in zip(masks, keys)}
+    dive_work = DIVE_SHARE * max(time_left() - sum(lp_ahead.values()), 0.0)
     for mask, key, sup in zip(masks, keys, sups):
         if key in lowers:
             continue
@@ -1268,12 +1278,16 @@ def connected_brick_bound(voxels: np.ndarray, time_limit: float = 30.0, *,
         if lp and time_left() > 0.01:
             if budget is not None:
                 budget.charge("lp", region_work=lp_region_work(int(mask.sum())))
-            # a fractional optimum: a dive from it for a tiling at the bound
+            # a fractional optimum: a dive from it for a tiling at the bound (on a
+            # budget, within what is left of the dives' share)
+            steps, step = dive, DIVE_STEP_WORK * float(mask.sum()) ** 2
+            if budget is not None:
+                steps = min(dive, int(max(dive_work, 0.0) / step))
             b_lp, r_lp = cover_lp(mask[:, :, None], support=sup[:, :, None],
-                                  dive=dive)
-            if budget is not None and last_dive_steps():
-                budget.charge("lp", region_work=DIVE_STEP_WORK * last_dive_steps()
-                              * float(mask.sum()) ** 2)
+                                  dive=steps)
+            if budget is not None and steps and last_dive_steps():
+                budget.charge("lp", region_work=step * last_dive_steps())
+                dive_work -= step * last_dive_steps()
             attached[key] = b_lp > 0
             if b_lp == 0:  # no attached cover (no connected layout): the plain LP
                 b_lp, r_lp = cover_lp(mask[:, :, None])

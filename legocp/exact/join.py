@@ -25,7 +25,7 @@ import numpy as np
 
 from ..layout import Layout, validate_layout
 
-__all__ = ["JOIN_MARGINS", "JOIN_WINDOW_TIME", "join_components"]
+__all__ = ["JOIN_MARGINS", "JOIN_MAX_FREED", "JOIN_WINDOW_TIME", "join_components"]
 
 #: Margins (cells in x and y around a minor component's bounding box) of its windows, in
 #: turn while one joins nothing. Small first: larger windows joined at a higher price in
@@ -34,6 +34,12 @@ __all__ = ["JOIN_MARGINS", "JOIN_WINDOW_TIME", "join_components"]
 #: and two layers: 2,082; 3, 5, two layers and 0.3 deterministic s a window: 2,009 at
 #: about three times the work).
 JOIN_MARGINS = (2, 3, 5)
+
+#: A window around a whole component frees at most this many bricks; a larger component
+#: gets a box of ``2 margin + 5`` cells a side instead, centred on one of its bricks that
+#: touches another component in its layer (meshes at 1.2 litres left components of 31
+#: and 45 bricks whose boxes made CP-SAT run seconds past its deterministic limit).
+JOIN_MAX_FREED = 40
 
 #: CP-SAT's deterministic limit for one join window.
 JOIN_WINDOW_TIME = 0.1
@@ -77,6 +83,7 @@ def join_components(voxels: np.ndarray, rows: np.ndarray, *, budget=None, seed: 
     (1, 5)
     """
     from ..budget import DET_PER_SECOND
+    from ..graphs import touching_other_component
     from ..lns import LnsState
     from ..regions import island_labels
 
@@ -107,6 +114,17 @@ def join_components(voxels: np.ndarray, rows: np.ndarray, *, budget=None, seed: 
                                                            np.ones(len(b), b.dtype)]),
                                axis=0) + [margin, margin, zm], v.shape)
         freed_ids = state.box_bricks(lo, hi)
+        if len(freed_ids) > JOIN_MAX_FREED:
+            # a large component: a box where it meets another one in a layer instead
+            touch = ids[touching_other_component(state.owner, state.labels)[ids]]
+            if not len(touch):
+                failed.add((key, margin))
+                continue
+            c = state.rows[touch[int(rng.integers(len(touch)))]].astype(np.int64)
+            centre = c[:3] + [c[3] // 2, c[4] // 2, 0]
+            lo = np.maximum(centre - [margin + 2, margin + 2, zm], 0)
+            hi = np.minimum(centre + [margin + 3, margin + 3, zm + 1], v.shape)
+            freed_ids = state.box_bricks(lo, hi)
         limit = window_time
         if budget is not None:
             limit = max(min(window_time, budget.left() * DET_PER_SECOND), 0.001)
