@@ -4,6 +4,7 @@ Usage::
 
     python experiments/bench_default.py [--data DIR] [--resolutions low] [--models a,b]
         [--modes default,fast] [--seed 0] [--no-physics] [--summarise]
+        [--meshes DIR [--mesh-names a,b] [--volume 1.2]]
         [--out experiments/reports/default/default]
 
 Per model, resolution and mode, one fresh ``legocp solve FILE --json --quiet`` process
@@ -14,7 +15,9 @@ the work spent, the whole process's wall clock and CPU seconds (user + system of
 child), and the load average at the start. Rows are appended to ``OUT.csv`` (a row
 already there for the same model, resolution, mode and seed is skipped, so a rerun
 resumes); ``OUT.md`` is the summary by resolution and mode, rewritten after every row
-(``--summarise``: only that).
+(``--summarise``: only that). With ``--meshes``, the cases are meshes instead (models
+never tuned on), each voxelized by the solve itself at ``--volume`` litres (1.2: about
+2,000-3,000 voxels, BRICKS low's size) and summarised as resolution low.
 """
 
 from __future__ import annotations
@@ -47,9 +50,10 @@ def mode_args(mode: str) -> list[str]:
     raise SystemExit(f"unknown mode {mode!r}")
 
 
-def run_one(fill: Path, mode: str, seed: int, physics: bool) -> dict:
+def run_one(fill: Path, mode: str, seed: int, physics: bool, extra=()) -> dict:
     cmd = [sys.executable, "-m", "legocp.cli", "solve", str(fill), "--json", "--quiet",
-           "--seed", str(seed), *mode_args(mode)] + ([] if physics else ["--no-physics"])
+           "--seed", str(seed), *mode_args(mode), *extra] + \
+        ([] if physics else ["--no-physics"])
     s, timing = timed_json_run(cmd)
     return {"voxels": s["voxels"], "bricks": s["bricks"], "components": s["components"],
             "bound": s.get("bricks_bound"), "bound_kind": s.get("bound_kind"),
@@ -107,10 +111,28 @@ def main() -> None:
     ap.add_argument("--modes", default="default,fast")
     ap.add_argument("--no-physics", dest="physics", action="store_false")
     ap.add_argument("--summarise", action="store_true")
+    ap.add_argument("--meshes", type=Path, default=None, metavar="DIR",
+                    help="instead of BRICKS: the *.obj meshes there (--mesh-names: some), "
+                         "voxelized by the solve at --volume litres, as resolution low")
+    ap.add_argument("--mesh-names", default="")
+    ap.add_argument("--volume", default="1.2")
     args = ap.parse_args()
     out = args.out
     path, rows = read_rows(out)
-    if not args.summarise:
+    if args.meshes and not args.summarise:
+        done = {(r["model"], r["mode"], str(r["seed"])) for r in rows}
+        names = [n for n in args.mesh_names.split(",") if n] or \
+            sorted(p.stem for p in args.meshes.glob("*.obj"))
+        for name in names:
+            for mode in args.modes.split(","):
+                if (name, mode, str(args.seed)) in done:
+                    continue
+                row = {"model": name, "resolution": "low", "mode": mode, "seed": args.seed,
+                       **run_one(args.meshes / f"{name}.obj", mode, args.seed, args.physics,
+                                 ["--volume", args.volume])}
+                record_row(path, FIELDS, row, rows)
+                summarise(rows, out)
+    elif not args.summarise:
         done = {(r["model"], r["resolution"], r["mode"], str(r["seed"])) for r in rows}
         arrays = find_arrays(args.data)
         for res in args.resolutions.split(","):
