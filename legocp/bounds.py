@@ -442,6 +442,7 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False,
     """
     from .highs import quiet_highs
 
+    _HIGHS.dive_steps = 0  # this call's dive, if any (last_dive_steps)
     v = np.ascontiguousarray(voxels, dtype=bool)
     n = int(v.sum())
     if n == 0:
@@ -541,7 +542,8 @@ def _dive(h, x: np.ndarray, sizes: np.ndarray, bound: int, steps: int):
 
 
 def last_dive_steps() -> int:
-    """The LP re-solves of this thread's last :func:`_dive` (for a work budget)."""
+    """The LP re-solves of the dive of this thread's last :func:`cover_lp` call (0
+    without one), for a work budget."""
     return int(getattr(_HIGHS, "dive_steps", 0))
 
 

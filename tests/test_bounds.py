@@ -454,6 +454,8 @@ def test_cover_lp_dive_tiles_a_fractional_region():
     assert b == b2 == 2
     if rows is None:  # fractional: the dive must have worked
         assert dived is not None and len(dived) == 2 and last_dive_steps() >= 1
+    cover_lp(np.ones((2, 4, 1), dtype=bool))  # integral: no dive, none counted
+    assert last_dive_steps() == 0
 
 
 def test_cover_lp_on_rectangles_and_empty():
