@@ -848,12 +848,31 @@ retile_k(PyObject *self, PyObject *args)
         int64_t start = n;
         for (int64_t z = lz; z < hz; z++) {
             const int32_t *order = orders + (int64_t)pref[z] * nfp * 2;
-            for (int64_t f = 0; f < nfp; f++) {
+            /* the layer's freed cells: how many are left and their bounding box
+             * [fx0, fx1) x [fy0, fy1). A brick fits only on freed cells, so a footprint
+             * larger than what is left, or a position outside the box, is skipped: the
+             * same bricks at the same places as scanning every position of the window's
+             * box, in the same order, in a fraction of the time */
+            int64_t left = 0, fx0 = hx, fy0 = hy, fx1 = lx, fy1 = ly;
+            for (int64_t k = 0; k < nf; k++) {
+                int64_t o = freed[k];
+                if (bz[o] != z)
+                    continue;
+                left += (int64_t)bsx[o] * bsy[o];
+                if (bx[o] < fx0) fx0 = bx[o];
+                if (by[o] < fy0) fy0 = by[o];
+                if (bx[o] + bsx[o] > fx1) fx1 = bx[o] + bsx[o];
+                if (by[o] + bsy[o] > fy1) fy1 = by[o] + bsy[o];
+            }
+            for (int64_t f = 0; f < nfp && left > 0; f++) {
                 int64_t sx = order[2 * f], sy = order[2 * f + 1];
-                for (int64_t ix = 0; ix < hx - lx - sx + 1; ix++) {
-                    int64_t x = flipx ? hx - sx - ix : lx + ix;
-                    for (int64_t iy = 0; iy < hy - ly - sy + 1; iy++) {
-                        int64_t y = flipy ? hy - sy - iy : ly + iy;
+                if (sx * sy > left || sx > fx1 - fx0 || sy > fy1 - fy0)
+                    continue;
+                int64_t before = left;
+                for (int64_t ix = 0; ix < fx1 - fx0 - sx + 1; ix++) {
+                    int64_t x = flipx ? fx1 - sx - ix : fx0 + ix;
+                    for (int64_t iy = 0; iy < fy1 - fy0 - sy + 1; iy++) {
+                        int64_t y = flipy ? fy1 - sy - iy : fy0 + iy;
                         if (TOWN(t, x, y, z) != -2)
                             continue;
                         int fits = 1;
@@ -880,8 +899,21 @@ retile_k(PyObject *self, PyObject *args)
                             bsx[n] = (int32_t)sx; bsy[n] = (int32_t)sy;
                             alive[n] = 1;
                             n++;
+                            left -= sx * sy;
                         }
                     }
+                }
+                if (left < before && left > 0) { /* shrink the box to what is left */
+                    int64_t gx0 = fx1, gy0 = fy1, gx1 = fx0, gy1 = fy0;
+                    for (int64_t x = fx0; x < fx1; x++)
+                        for (int64_t y = fy0; y < fy1; y++)
+                            if (TOWN(t, x, y, z) == -2) {
+                                if (x < gx0) gx0 = x;
+                                if (y < gy0) gy0 = y;
+                                if (x + 1 > gx1) gx1 = x + 1;
+                                if (y + 1 > gy1) gy1 = y + 1;
+                            }
+                    fx0 = gx0; fy0 = gy0; fx1 = gx1; fy1 = gy1;
                 }
             }
         }
