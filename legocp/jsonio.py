@@ -25,6 +25,10 @@ import math
 __all__ = ["finite", "dumps", "loads_strict"]
 
 
+#: Types :func:`finite` returns unchanged (exactly these: not numpy's or other subclasses).
+_KEPT = frozenset((int, str, bool, type(None)))
+
+
 def finite(value):
     """``value`` with every non-finite float replaced by None, tuples as lists and numpy
     scalars and arrays as Python numbers and lists (recursively through dicts, lists and
@@ -34,7 +38,9 @@ def finite(value):
     if isinstance(value, dict):
         return {k: finite(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [finite(v) for v in value]
+        # plain ints and strings (a layout's brick rows: thousands of them) are kept
+        # as they are, without a call each
+        return [v if type(v) in _KEPT else finite(v) for v in value]
     if isinstance(value, (str, int, bool)) or value is None:
         return value
     tolist = getattr(value, "tolist", None)  # numpy scalars and arrays
