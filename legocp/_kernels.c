@@ -717,6 +717,93 @@ relabel(int64_t *parent, const uint8_t *alive, int64_t n, int64_t *lab)
             lab[i] = uf_find(parent, i);
 }
 
+/* lowest and highest set bit of a nonzero word */
+static inline int
+low_bit(uint64_t w)
+{
+#if defined(__GNUC__) || defined(__clang__)
+    return __builtin_ctzll(w);
+#else
+    int k = 0;
+    while (!(w & 1)) {
+        w >>= 1;
+        k++;
+    }
+    return k;
+#endif
+}
+
+static inline int
+high_bit(uint64_t w)
+{
+#if defined(__GNUC__) || defined(__clang__)
+    return 63 - __builtin_clzll(w);
+#else
+    int k = 63;
+    while (!(w >> k))
+        k--;
+    return k;
+#endif
+}
+
+/* Re-tile layer z of a window whose freed cells there lie in [fx0, fx1) x [fy0, fy1)
+ * (each side at most 64), no colours: the cells as one 64-bit word of y bits per x row,
+ * so the positions where a footprint fits along a row are a few ANDs and shifts. Places
+ * exactly the bricks of scanning footprint by footprint, x by x, y by y (each flipped
+ * when asked): at a row, the first position (in scan order) that fits now is the one the
+ * scan places next, since positions before it did not fit then and fit no better now.
+ * Returns the new number of brick ids. */
+static int64_t
+retile_layer_bits(tiles *t, const int64_t *freed, int64_t nf, int64_t z, int64_t fx0,
+                  int64_t fy0, int64_t fx1, int64_t fy1, const int32_t *order, int64_t nfp,
+                  int flipx, int flipy, int64_t left, int64_t n)
+{
+    uint64_t row[64];
+    int64_t W = fx1 - fx0, H = fy1 - fy0;
+    for (int64_t i = 0; i < W; i++)
+        row[i] = 0;
+    for (int64_t k = 0; k < nf; k++) {
+        int64_t o = freed[k];
+        if (t->bz[o] != z)
+            continue;
+        uint64_t bits = (((uint64_t)1 << t->bsy[o]) - 1) << (t->by[o] - fy0);
+        for (int64_t x = t->bx[o]; x < t->bx[o] + t->bsx[o]; x++)
+            row[x - fx0] |= bits;
+    }
+    for (int64_t f = 0; f < nfp && left > 0; f++) {
+        int64_t sx = order[2 * f], sy = order[2 * f + 1];
+        if (sx * sy > left || sx > W || sy > H)
+            continue;
+        uint64_t span = (((uint64_t)1 << sy) - 1);
+        for (int64_t ix = 0; ix < W - sx + 1 && left > 0; ix++) {
+            int64_t i = flipx ? W - sx - ix : ix;
+            for (;;) {
+                uint64_t m = row[i];
+                for (int64_t u = 1; u < sx; u++)
+                    m &= row[i + u];
+                uint64_t fit = m;
+                for (int64_t k = 1; k < sy; k++)
+                    fit &= m >> k;
+                if (!fit)
+                    break;
+                int64_t j = flipy ? high_bit(fit) : low_bit(fit);
+                int64_t x = fx0 + i, y = fy0 + j;
+                for (int64_t u = 0; u < sx; u++) {
+                    row[i + u] &= ~(span << j);
+                    for (int64_t v = y; v < y + sy; v++)
+                        TOWN(t, x + u, v, z) = (int32_t)n;
+                }
+                t->bx[n] = (int32_t)x; t->by[n] = (int32_t)y; t->bz[n] = (int32_t)z;
+                t->bsx[n] = (int32_t)sx; t->bsy[n] = (int32_t)sy;
+                t->alive[n] = 1;
+                n++;
+                left -= sx * sy;
+            }
+        }
+    }
+    return n;
+}
+
 static const char retile_doc[] =
     "retile(own, shape, bx, by, bz, bsx, bsy, alive, n, pref, orders, labels, n_windows,\n"
     "       side, height, seed, stats) -> n\n\n"
@@ -863,6 +950,11 @@ retile_k(PyObject *self, PyObject *args)
                 if (by[o] < fy0) fy0 = by[o];
                 if (bx[o] + bsx[o] > fx1) fx1 = bx[o] + bsx[o];
                 if (by[o] + bsy[o] > fy1) fy1 = by[o] + bsy[o];
+            }
+            if (labels == NULL && left > 0 && fx1 - fx0 <= 64 && fy1 - fy0 <= 64) {
+                n = retile_layer_bits(t, freed, nf, z, fx0, fy0, fx1, fy1, order, nfp, flipx,
+                                      flipy, left, n);
+                continue;
             }
             for (int64_t f = 0; f < nfp && left > 0; f++) {
                 int64_t sx = order[2 * f], sy = order[2 * f + 1];
