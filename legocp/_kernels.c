@@ -688,25 +688,34 @@ attached(tiles *t, int64_t i, int64_t *out, int64_t count, int64_t *stamp, int64
 }
 
 /* every target reached from start by attachments between bricks whose first cell lies in
- * box (x0, y0, z0, x1, y1, z1)? */
+ * box (x0, y0, z0, x1, y1, z1)? The targets (distinct) carry the mark `mark` in `marks`,
+ * so the search stops as soon as the last of them is reached (the answer of searching the
+ * whole box, sooner). */
 static int
 locally_connected(tiles *t, int64_t start, const int64_t *targets, int64_t nt,
-                  const int64_t *box, int64_t *stamp, int64_t tag, int64_t *queue)
+                  const int64_t *box, int64_t *stamp, int64_t tag, int64_t *queue,
+                  int64_t *marks, int64_t mark)
 {
+    for (int64_t k = 0; k < nt; k++)
+        marks[targets[k]] = mark;
+    int64_t missing = nt;
     stamp[start] = tag;
+    if (marks[start] == mark)
+        missing--;
     queue[0] = start;
     int64_t head = 0, tail = 1;
-    while (head < tail) {
+    while (missing > 0 && head < tail) {
         int64_t i = queue[head++];
         if (!(box[0] <= t->bx[i] && t->bx[i] < box[3] && box[1] <= t->by[i]
               && t->by[i] < box[4] && box[2] <= t->bz[i] && t->bz[i] < box[5]))
             continue; /* reached, but not explored: it lies outside the local box */
+        int64_t before = tail;
         tail = attached(t, i, queue, tail, stamp, tag);
+        for (int64_t k = before; k < tail; k++)
+            if (marks[queue[k]] == mark)
+                missing--;
     }
-    for (int64_t k = 0; k < nt; k++)
-        if (stamp[targets[k]] != tag)
-            return 0;
-    return 1;
+    return missing == 0;
 }
 
 static void
@@ -1028,7 +1037,10 @@ retile_k(PyObject *self, PyObject *args)
             box[0] = lx - 8; box[1] = ly - 8; box[2] = lz - 2;
             box[3] = hx + 8; box[4] = hy + 8; box[5] = hz + 2;
             seen_tag++;
-            if (locally_connected(t, start, targets, nt + placed, box, seen, seen_tag, queue)) {
+            /* stamp holds this window's tag (w + 1) on the freed bricks only: -tag marks
+             * the targets */
+            if (locally_connected(t, start, targets, nt + placed, box, seen, seen_tag, queue,
+                                  stamp, -tag)) {
                 accept = 1;
                 for (int64_t k = 0; k < placed; k++)
                     lab[start + k] = lab[freed[0]];
