@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .arrays import unique
 from .graphs import component_ranks
 from .layout import Layout, expand_cells
 from .text import plural
@@ -196,15 +197,15 @@ def _fit(camera: Camera, points: np.ndarray, width: int, height: int,
 def _cell_corners(cells: np.ndarray, z_values=None) -> np.ndarray:
     """World coordinates of the 8 corners of each ``(m, 3)`` cell, deduplicated; with
     ``z_values``, the 4 corners of each cell's column at each of those heights instead."""
-    c = np.unique(np.asarray(cells, dtype=np.int64), axis=0)
+    c = unique(np.asarray(cells, dtype=np.int64), axis=0)
     if z_values is None:
         steps = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
         pts = (c[:, None, :] + steps[None]).reshape(-1, 3)
     else:
         steps = np.array([[i, j] for i in (0, 1) for j in (0, 1)])
-        xy = np.unique((c[:, None, :2] + steps[None]).reshape(-1, 2), axis=0)
+        xy = unique((c[:, None, :2] + steps[None]).reshape(-1, 2), axis=0)
         pts = np.concatenate([np.column_stack([xy, np.full(len(xy), z)]) for z in z_values])
-    pts = np.unique(pts, axis=0).astype(np.float64)
+    pts = unique(pts, axis=0).astype(np.float64)
     pts[:, 2] *= BRICK_ASPECT
     return pts
 
@@ -248,7 +249,7 @@ def _rasterize_keys(best: np.ndarray, cells: np.ndarray, direction: np.ndarray,
     scale_z = np.array([1.0, 1.0, BRICK_ASPECT])
     to_px = np.array([[frame.scale, 0.0], [0.0, -frame.scale]])
     depth_levels = float((1 << 30) - 1) / max(frame.d_hi - frame.d_lo, 1e-9)
-    for d in np.unique(direction).tolist():
+    for d in unique(direction).tolist():
         axis, sign = _DIRECTIONS[d]
         normal = np.zeros(3)
         normal[axis] = sign
@@ -551,7 +552,7 @@ def render_layers(layout: Layout, folder, *, size=DEFAULT_SIZE, azimuth: float =
         new_rgb = _component_rgb(layout, highlight, main=NEW_RGB)
         old_rgb = np.broadcast_to(np.asarray(MAIN_RGB, np.float32), new_rgb.shape)
     z_all = layout.bricks[:, 2]
-    layers = np.unique(z_all).tolist()
+    layers = unique(z_all).tolist()
     written = []
     for z in layers:
         below = max(z - 1, 0)

@@ -267,6 +267,55 @@ def test_render_writes_its_png_without_matplotlib(tmp_path):
     assert loaded(modules, "PIL") and not loaded(modules, "matplotlib")
 
 
+#: What no command that reads a layout (render, analyze, instructions) loads: no solver
+#: of tilings (OR-Tools, the warm start, the window search), no mesh library, no plots.
+NOT_FOR_A_LAYOUT = ("ortools", "networkx", "trimesh", "matplotlib", "pandas", "numba",
+                    "scipy.ndimage", "scipy.sparse.csgraph", "scipy.optimize", "scipy.stats",
+                    "legocp.cpsat", "legocp.solve", "legocp.lns", "legocp.warm",
+                    "legocp.retile", "legocp.bench", "legocp.hollow", "legocp.stable")
+
+
+@pytest.fixture(scope="module")
+def bundled_layout(tmp_path_factory):
+    """The bundled model's ``--fast`` layout (it records its input: the checks re-read it)."""
+    path = tmp_path_factory.mktemp("layout") / "spot.json"
+    assert cli.main(["solve", "--fast", "--out", str(path), "--quiet", "--no-physics"]) == 0
+    return path
+
+
+@pytest.mark.parametrize("what", ["model", "layers"])
+def test_render_loads_pillow_and_numpy_only(tmp_path, bundled_layout, what):
+    # no stability analysis (only --heatmap of analyze draws forces), no numpy.ma (numpy's
+    # unique imports it: legocp.arrays.unique instead), no scipy at all
+    out = ["--out", str(tmp_path / "m.png")] if what == "model" else [
+        "--layers", str(tmp_path / "layers")]
+    _, modules = command_and_modules(["render", str(bundled_layout), *out])
+    assert loaded(modules, "PIL") and loaded(modules, "legocp.render")
+    assert not [m for m in (*NOT_FOR_A_LAYOUT, "scipy", "legocp.physics", "highspy",
+                            "clarabel", "numpy.ma", "numpy.random", "legocp.instructions")
+                if loaded(modules, m)]
+
+
+def test_analyze_loads_the_physics_and_no_pictures(bundled_layout):
+    # a standing layout of 227 bricks: the exact maximin (Clarabel) decides it, no scipy
+    rec, modules = command_and_modules(["analyze", str(bundled_layout), "--json"])
+    assert rec["stable"] is True and rec["physics_method"] == "maximin"
+    assert loaded(modules, "legocp.physics")
+    assert not [m for m in (*NOT_FOR_A_LAYOUT, "scipy", "PIL", "legocp.render",
+                            "legocp.instructions", "legocp.physics.ipm")
+                if loaded(modules, m)]
+
+
+def test_instructions_load_no_solver_of_tilings(tmp_path, bundled_layout):
+    # the booklet draws its pictures (Pillow, legocp.render) and checks each step's
+    # stability (legocp.physics), nothing else
+    _, modules = command_and_modules(["instructions", str(bundled_layout), "--out",
+                                      str(tmp_path / "b.html")])
+    assert (tmp_path / "b.html").stat().st_size > 0
+    assert loaded(modules, "legocp.instructions") and loaded(modules, "legocp.render")
+    assert not [m for m in NOT_FOR_A_LAYOUT if loaded(modules, m)]
+
+
 # ---------------------------------------------------------------------------------------
 # the command line's exit (legocp.cli._leave: os._exit after the atexit handlers)
 
