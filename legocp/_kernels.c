@@ -813,78 +813,25 @@ retile_layer_bits(tiles *t, const int64_t *freed, int64_t nf, int64_t z, int64_t
     return n;
 }
 
-static const char retile_doc[] =
-    "retile(own, shape, bx, by, bz, bsx, bsy, alive, n, pref, orders, labels, n_windows,\n"
-    "       side, height, seed, stats) -> n\n\n"
-    "Run n_windows greedy re-tiling windows in place; returns the new number of brick ids.\n"
-    "labels: uint64 allowed-colour masks per cell (all ones: any) or None;\n"
-    "stats: int64 (windows, accepted, comps).";
-
-static PyObject *
-retile_k(PyObject *self, PyObject *args)
+/* n_windows greedy re-tiling windows on the n bricks of t (the arrays hold cap ids), seeded
+ * with seed; work: 7 * cap int64. Stamps and search tags continue from tags[0] and tags[1]
+ * (updated), so what earlier runs left in work never equals a tag of this one: a run on a
+ * reused buffer does what it does on a zeroed one. Returns the new number of brick ids. */
+static int64_t
+retile_run(tiles *t, int64_t n, int64_t cap, const int8_t *pref, const int32_t *orders,
+           int64_t nfp, const uint64_t *labels, int64_t n_windows, int64_t side,
+           int64_t height, uint32_t seed, int64_t *stats, int64_t *work, int64_t *tags)
 {
-    bufset bs;
-    memset(&bs, 0, sizeof bs);
-    Py_buffer *b = bs.b;
-    Py_ssize_t X, Y, Z, n, n_windows, side, height;
-    long long seed;
-    PyObject *lab_obj;
-    if (!PyArg_ParseTuple(args, "w*(nnn)w*w*w*w*w*w*ny*y*OnnnLw*", &b[0], &X, &Y, &Z, &b[1],
-                          &b[2], &b[3], &b[4], &b[5], &b[6], &n, &b[7], &b[8], &lab_obj,
-                          &n_windows, &side, &height, &seed, &b[9])) {
-        release_all(&bs);
-        return NULL;
-    }
-    int64_t cap = b[1].len / 4;
-    int ok = check_len(&b[0], X * Y * Z, 4, "own");
-    for (int k = 1; ok && k <= 5; k++)
-        ok = check_len(&b[k], cap, 4, "brick field");
-    ok = ok && check_len(&b[6], cap, 1, "alive") && check_len(&b[7], Z, 1, "pref")
-         && check_len(&b[9], 3, 8, "stats");
-    if (ok && b[8].len % 8 != 0) {
-        PyErr_SetString(PyExc_ValueError, "_kernels: orders must be (2, k, 2) int32");
-        ok = 0;
-    }
-    if (ok && (n < 0 || n > cap)) {
-        PyErr_SetString(PyExc_ValueError, "_kernels: n beyond the brick arrays");
-        ok = 0;
-    }
-    const uint64_t *labels = NULL;
-    if (ok && lab_obj != Py_None) {
-        if (PyObject_GetBuffer(lab_obj, &b[10], PyBUF_C_CONTIGUOUS) < 0)
-            ok = 0;
-        else if (!check_len(&b[10], X * Y * Z, 8, "labels"))
-            ok = 0;
-        else
-            labels = (const uint64_t *)b[10].buf;
-    }
-    if (!ok) {
-        release_all(&bs);
-        return NULL;
-    }
-    tiles T = {(int32_t *)b[0].buf, X, Y, Z, (int32_t *)b[1].buf, (int32_t *)b[2].buf,
-               (int32_t *)b[3].buf, (int32_t *)b[4].buf, (int32_t *)b[5].buf,
-               (uint8_t *)b[6].buf};
-    tiles *t = &T;
+    int64_t X = t->X, Y = t->Y, Z = t->Z;
     int32_t *bx = t->bx, *by = t->by, *bz = t->bz, *bsx = t->bsx, *bsy = t->bsy;
     uint8_t *alive = t->alive;
-    const int8_t *pref = (const int8_t *)b[7].buf;
-    const int32_t *orders = (const int32_t *)b[8].buf;
-    int64_t nfp = b[8].len / 16; /* footprints per order */
-    int64_t *stats = (int64_t *)b[9].buf;
-
-    int64_t *work = (int64_t *)calloc((size_t)(7 * (cap > 0 ? cap : 1)), sizeof(int64_t));
-    if (work == NULL) {
-        release_all(&bs);
-        return PyErr_NoMemory();
-    }
     int64_t *parent = work, *stamp = work + cap, *seen = work + 2 * cap, *freed = work + 3 * cap;
     int64_t *targets = work + 4 * cap, *queue = work + 5 * cap, *lab = work + 6 * cap;
     int64_t box[6];
     uint32_t rstate[MT_N + 1];
     rng_t rng = {rstate, rstate + MT_N};
-    rng_seed(rng, (uint32_t)seed);
-    int64_t seen_tag = 0;
+    rng_seed(rng, seed);
+    int64_t seen_tag = tags[1];
     int64_t comps = count_components_c(t->own, X, Y, Z, alive, n, parent);
     relabel(parent, alive, n, lab);
     for (int64_t w = 0; w < n_windows; w++) {
@@ -903,7 +850,7 @@ retile_k(PyObject *self, PyObject *args)
         int64_t x1 = x0 + side < X ? x0 + side : X;
         int64_t y1 = y0 + side < Y ? y0 + side : Y;
         int64_t z1 = z0 + height < Z ? z0 + height : Z;
-        int64_t nf = 0, tag = w + 1;
+        int64_t nf = 0, tag = tags[0] + w + 1;
         for (int64_t x = x0; x < x1; x++)
             for (int64_t y = y0; y < y1; y++)
                 for (int64_t z = z0; z < z1; z++) {
@@ -1072,7 +1019,169 @@ retile_k(PyObject *self, PyObject *args)
             }
         }
     }
+    tags[0] += n_windows;
+    tags[1] = seen_tag;
     stats[2] = comps;
+    return n;
+}
+
+/* parse-time checks of retile and retile_many: the buffers' sizes, labels (None or a
+ * uint64 grid) into b[10]; the brick arrays' capacity in *cap */
+static int
+retile_buffers(Py_buffer *b, Py_ssize_t X, Py_ssize_t Y, Py_ssize_t Z, Py_ssize_t n,
+               PyObject *lab_obj, const uint64_t **labels, int64_t *cap)
+{
+    *cap = b[1].len / 4;
+    int ok = check_len(&b[0], X * Y * Z, 4, "own");
+    for (int k = 1; ok && k <= 5; k++)
+        ok = check_len(&b[k], *cap, 4, "brick field");
+    ok = ok && check_len(&b[6], *cap, 1, "alive") && check_len(&b[7], Z, 1, "pref")
+         && check_len(&b[9], 3, 8, "stats");
+    if (ok && b[8].len % 8 != 0) {
+        PyErr_SetString(PyExc_ValueError, "_kernels: orders must be (2, k, 2) int32");
+        ok = 0;
+    }
+    if (ok && (n < 0 || n > *cap)) {
+        PyErr_SetString(PyExc_ValueError, "_kernels: n beyond the brick arrays");
+        ok = 0;
+    }
+    *labels = NULL;
+    if (ok && lab_obj != Py_None) {
+        if (PyObject_GetBuffer(lab_obj, &b[10], PyBUF_C_CONTIGUOUS) < 0)
+            ok = 0;
+        else if (!check_len(&b[10], X * Y * Z, 8, "labels"))
+            ok = 0;
+        else
+            *labels = (const uint64_t *)b[10].buf;
+    }
+    return ok;
+}
+
+static const char retile_doc[] =
+    "retile(own, shape, bx, by, bz, bsx, bsy, alive, n, pref, orders, labels, n_windows,\n"
+    "       side, height, seed, stats) -> n\n\n"
+    "Run n_windows greedy re-tiling windows in place; returns the new number of brick ids.\n"
+    "labels: uint64 allowed-colour masks per cell (all ones: any) or None;\n"
+    "stats: int64 (windows, accepted, comps).";
+
+static PyObject *
+retile_k(PyObject *self, PyObject *args)
+{
+    bufset bs;
+    memset(&bs, 0, sizeof bs);
+    Py_buffer *b = bs.b;
+    Py_ssize_t X, Y, Z, n, n_windows, side, height;
+    long long seed;
+    PyObject *lab_obj;
+    if (!PyArg_ParseTuple(args, "w*(nnn)w*w*w*w*w*w*ny*y*OnnnLw*", &b[0], &X, &Y, &Z, &b[1],
+                          &b[2], &b[3], &b[4], &b[5], &b[6], &n, &b[7], &b[8], &lab_obj,
+                          &n_windows, &side, &height, &seed, &b[9])) {
+        release_all(&bs);
+        return NULL;
+    }
+    const uint64_t *labels;
+    int64_t cap;
+    if (!retile_buffers(b, X, Y, Z, n, lab_obj, &labels, &cap)) {
+        release_all(&bs);
+        return NULL;
+    }
+    tiles T = {(int32_t *)b[0].buf, X, Y, Z, (int32_t *)b[1].buf, (int32_t *)b[2].buf,
+               (int32_t *)b[3].buf, (int32_t *)b[4].buf, (int32_t *)b[5].buf,
+               (uint8_t *)b[6].buf};
+    int64_t *work = (int64_t *)calloc((size_t)(7 * (cap > 0 ? cap : 1)), sizeof(int64_t));
+    if (work == NULL) {
+        release_all(&bs);
+        return PyErr_NoMemory();
+    }
+    int64_t tags[2] = {0, 0};
+    n = retile_run(&T, n, cap, (const int8_t *)b[7].buf, (const int32_t *)b[8].buf,
+                   b[8].len / 16, labels, n_windows, side, height, (uint32_t)seed,
+                   (int64_t *)b[9].buf, work, tags);
+    free(work);
+    release_all(&bs);
+    return PyLong_FromLongLong(n);
+}
+
+static const char retile_many_doc[] =
+    "retile_many(own, shape, bx, by, bz, bsx, bsy, alive, n, pref, orders, labels,\n"
+    "            n_windows, batch, side, height, seed, time_limit, stats) -> n\n\n"
+    "retile in batches of `batch` windows, batch i seeded (seed * 1000003 + windows before\n"
+    "it) & 0x7FFFFFFF and followed by compacting the live bricks to ids 0.. in order (own\n"
+    "renumbered), until n_windows or, checked before each batch, time_limit seconds: what\n"
+    "calling retile batch by batch from Python does, without returning to it (signals\n"
+    "are checked between batches). Returns the number of bricks, ids 0..n-1.";
+
+static PyObject *
+retile_many_k(PyObject *self, PyObject *args)
+{
+    bufset bs;
+    memset(&bs, 0, sizeof bs);
+    Py_buffer *b = bs.b;
+    Py_ssize_t X, Y, Z, n, n_windows, batch, side, height;
+    long long seed;
+    double time_limit;
+    PyObject *lab_obj;
+    if (!PyArg_ParseTuple(args, "w*(nnn)w*w*w*w*w*w*ny*y*OnnnnLdw*", &b[0], &X, &Y, &Z,
+                          &b[1], &b[2], &b[3], &b[4], &b[5], &b[6], &n, &b[7], &b[8],
+                          &lab_obj, &n_windows, &batch, &side, &height, &seed, &time_limit,
+                          &b[9])) {
+        release_all(&bs);
+        return NULL;
+    }
+    const uint64_t *labels;
+    int64_t cap;
+    if (!retile_buffers(b, X, Y, Z, n, lab_obj, &labels, &cap)) {
+        release_all(&bs);
+        return NULL;
+    }
+    if (batch < 1) {
+        PyErr_SetString(PyExc_ValueError, "_kernels: batch must be at least 1");
+        release_all(&bs);
+        return NULL;
+    }
+    tiles T = {(int32_t *)b[0].buf, X, Y, Z, (int32_t *)b[1].buf, (int32_t *)b[2].buf,
+               (int32_t *)b[3].buf, (int32_t *)b[4].buf, (int32_t *)b[5].buf,
+               (uint8_t *)b[6].buf};
+    tiles *t = &T;
+    int64_t *work = (int64_t *)calloc((size_t)(8 * (cap > 0 ? cap : 1)), sizeof(int64_t));
+    if (work == NULL) {
+        release_all(&bs);
+        return PyErr_NoMemory();
+    }
+    int64_t *remap = work + 7 * cap, tags[2] = {0, 0};
+    int64_t cells = (int64_t)X * Y * Z, done = 0;
+    double t0 = monotonic_seconds();
+    while (done < n_windows && monotonic_seconds() - t0 < time_limit) {
+        int64_t k = batch < n_windows - done ? batch : n_windows - done;
+        uint32_t s = (uint32_t)(((uint64_t)seed * 1000003u + (uint64_t)done) & 0x7FFFFFFF);
+        n = retile_run(t, n, cap, (const int8_t *)b[7].buf, (const int32_t *)b[8].buf,
+                       b[8].len / 16, labels, k, side, height, s, (int64_t *)b[9].buf, work,
+                       tags);
+        /* compact, so that the id space never runs out: live bricks to 0.. in order */
+        int64_t m = 0;
+        for (int64_t i = 0; i < n; i++) {
+            if (!t->alive[i]) {
+                remap[i] = -1;
+                continue;
+            }
+            remap[i] = m;
+            t->bx[m] = t->bx[i]; t->by[m] = t->by[i]; t->bz[m] = t->bz[i];
+            t->bsx[m] = t->bsx[i]; t->bsy[m] = t->bsy[i];
+            m++;
+        }
+        memset(t->alive, 0, (size_t)cap);
+        memset(t->alive, 1, (size_t)m);
+        for (int64_t c = 0; c < cells; c++)
+            if (t->own[c] >= 0)
+                t->own[c] = (int32_t)remap[t->own[c]];
+        n = m;
+        done += k;
+        if (PyErr_CheckSignals() < 0) {
+            free(work);
+            release_all(&bs);
+            return NULL;
+        }
+    }
     free(work);
     release_all(&bs);
     return PyLong_FromLongLong(n);
@@ -1532,6 +1641,7 @@ static PyMethodDef methods[] = {
     {"owner_components", owner_components_k, METH_VARARGS, owner_components_doc},
     {"touching_other", touching_other_k, METH_VARARGS, touching_other_doc},
     {"retile", retile_k, METH_VARARGS, retile_doc},
+    {"retile_many", retile_many_k, METH_VARARGS, retile_many_doc},
     {"dual_ascent", dual_ascent_k, METH_VARARGS, dual_ascent_doc},
     {"label_grid", label_grid_k, METH_VARARGS, label_grid_doc},
     {"pair_components", pair_components_k, METH_VARARGS, pair_components_doc},

@@ -48,12 +48,14 @@ def _footprint_orders() -> np.ndarray:
     return out
 
 
-#: Windows per call of the compiled kernel. A window that touches two components recounts
-#: them over the whole grid, so on grids of more than BATCH_VOXELS cells the batch shrinks
-#: in proportion (a pure function of the grid size, so results stay reproducible) and the
-#: kernel still returns to Python, for the clock and for Ctrl-C, about as often as on a
-#: grid of that size: a batch took 0.2-0.4 s on armadillo high (1.06M cells, 24
-#: components). Every BRICKS grid (at most 1.06M cells) keeps batches of 200.
+#: Windows per batch of the compiled kernel (``retile_many``: each batch seeded by the
+#: windows before it, the live bricks renumbered after it). A window that touches two
+#: components recounts them over the whole grid, so on grids of more than BATCH_VOXELS
+#: cells the batch shrinks in proportion (a pure function of the grid size, so results
+#: stay reproducible) and the kernel still checks the clock and Ctrl-C, between batches,
+#: about as often as on a grid of that size: a batch took 0.2-0.4 s on armadillo high
+#: (1.06M cells, 24 components). Every BRICKS grid (at most 1.06M cells) keeps batches
+#: of 200.
 BATCH = 200
 BATCH_VOXELS = 1 << 21
 
@@ -70,8 +72,6 @@ def greedy_windows(voxels: np.ndarray, rows: np.ndarray, *, n_windows: int = 100
     re-tiling to bricks whose cells allow a common colour; the rows given must already
     respect it.
     """
-    import time
-
     rows = np.asarray(rows, dtype=np.int32)
     n = len(rows)
     size = int(np.prod(voxels.shape))
@@ -95,25 +95,11 @@ def greedy_windows(voxels: np.ndarray, rows: np.ndarray, *, n_windows: int = 100
     pref = np.ascontiguousarray(preferred_directions(voxels), dtype=np.int8)
     orders = _footprint_orders()
     stats = np.zeros(3, dtype=np.int64)
-    t0 = time.perf_counter()
-    done = 0
-    while done < n_windows and time.perf_counter() - t0 < time_limit:
-        k = min(batch, n_windows - done)
-        n = _kernels.retile(own, own.shape, bx, by, bz, bsx, bsy, alive, n, pref, orders,
-                            labels, k, side, height, (seed * 1000003 + done) & 0x7FFFFFFF,
-                            stats)
-        # compact so that the id space never runs out
-        keep = np.flatnonzero(alive[:n])
-        m = len(keep)
-        for arr in (bx, by, bz, bsx, bsy):
-            arr[:m] = arr[keep]
-        alive[:] = False
-        alive[:m] = True
-        remap = np.full(n + 1, -1, np.int32)
-        remap[keep] = np.arange(m, dtype=np.int32)
-        own = np.ascontiguousarray(remap[own])  # -1 stays -1 (index n, the last entry)
-        n = m
-        done += k
+    # batch by batch (seeded by the windows before it, the live bricks compacted to ids
+    # 0.. after it, the clock checked before it), all in the compiled kernel
+    n = _kernels.retile_many(own, own.shape, bx, by, bz, bsx, bsy, alive, n, pref, orders,
+                             labels, n_windows, batch, side, height, seed,
+                             float(time_limit), stats)
     out = np.column_stack([bx[:n], by[:n], bz[:n], bsx[:n], bsy[:n]]).astype(np.int32)
     return out, {"windows": int(stats[0]), "accepted": int(stats[1]),
                  "components": int(stats[2])}

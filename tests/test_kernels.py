@@ -281,3 +281,70 @@ def test_signal_stops_a_300_cube_warm_start_within_2_s(sig, after):
     gone, out = stop_during_warm_start(300, sig, after=after)
     assert "finished" not in out, out
     assert gone < 2.0, f"{gone:.2f} s after the signal"
+
+
+def _retile_batch_by_batch(voxels, rows, n_windows, batch, side, height, seed, labels=None):
+    """What greedy_windows did before retile_many: retile called batch by batch from
+    Python, the live bricks compacted after each batch."""
+    from legocp.retile import _footprint_orders
+
+    rows = np.asarray(rows, dtype=np.int32)
+    n = len(rows)
+    cap = n + batch * 64 + 1024
+    arrs = [np.zeros(cap, np.int32) for _ in range(5)]
+    alive = np.zeros(cap, np.bool_)
+    for a, col in zip(arrs, rows.T):
+        a[:n] = col
+    alive[:n] = True
+    own = np.ascontiguousarray(owner_grid(voxels.shape, rows), dtype=np.int32)
+    pref = np.ascontiguousarray(preferred_directions(voxels), dtype=np.int8)
+    stats = np.zeros(3, np.int64)
+    done = 0
+    while done < n_windows:
+        k = min(batch, n_windows - done)
+        n = _kernels.retile(own, own.shape, *arrs, alive, n, pref, _footprint_orders(),
+                            labels, k, side, height, (seed * 1000003 + done) & 0x7FFFFFFF,
+                            stats)
+        keep = np.flatnonzero(alive[:n])
+        m = len(keep)
+        for a in arrs:
+            a[:m] = a[keep]
+        alive[:] = False
+        alive[:m] = True
+        remap = np.full(n + 1, -1, np.int32)
+        remap[keep] = np.arange(m, dtype=np.int32)
+        own = np.ascontiguousarray(remap[own])
+        n = m
+        done += k
+    return np.column_stack([a[:n] for a in arrs]), stats
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(vox=S.voxel_grids(max_side=9, max_height=4), seed=st.integers(0, 1 << 30),
+       batch=st.integers(1, 40), colours=st.booleans())
+def test_retile_many_is_retile_batch_by_batch(vox, seed, batch, colours):
+    # one call of the compiled batches (its stamps carried from batch to batch, the
+    # compaction in C) against the Python loop it replaced: the same bricks, same stats
+    rows = unit_layout(vox)[0]
+    labels = None
+    if colours:
+        labels = np.where(vox, np.arange(vox.size).reshape(vox.shape) % 3 != 0, 0)
+        labels = np.ascontiguousarray(labels.astype(np.uint64) + 1)  # masks 1 or 2
+    want, want_stats = _retile_batch_by_batch(vox, rows, 120, batch, 4, 2, seed, labels)
+    from legocp.retile import _footprint_orders
+
+    n = len(rows)
+    cap = n + batch * 64 + 1024
+    arrs = [np.zeros(cap, np.int32) for _ in range(5)]
+    alive = np.zeros(cap, np.bool_)
+    for a, col in zip(arrs, np.asarray(rows, np.int32).T):
+        a[:n] = col
+    alive[:n] = True
+    own = np.ascontiguousarray(owner_grid(vox.shape, rows), dtype=np.int32)
+    pref = np.ascontiguousarray(preferred_directions(vox), dtype=np.int8)
+    stats = np.zeros(3, np.int64)
+    n = _kernels.retile_many(own, own.shape, *arrs, alive, n, pref, _footprint_orders(),
+                             labels, 120, batch, 4, 2, seed, 1e9, stats)
+    got = np.column_stack([a[:n] for a in arrs])
+    assert np.array_equal(got, want) and stats.tolist() == want_stats.tolist()
+    validate_layout(vox, Layout.from_bricks(vox.shape, got))
