@@ -1636,12 +1636,60 @@ csr_transpose_k(PyObject *self, PyObject *args)
 
 /* ------------------------------------------------------------------------------------ */
 
+/* ------------------------------------------------------------------------------------ */
+/* owner grid of brick rows (legocp.layout.owner_grid) */
+
+static const char paint_owner_doc[] =
+    "paint_owner(own, shape, rows) -> bool\n\n"
+    "Write into own (int32, the grid's shape, already -1) the row index of every brick of\n"
+    "rows ((n, 5) int64: x, y, z, sx, sy), later rows winning where rows overlap. False,\n"
+    "own untouched, when a size is not positive or a cell leaves the grid.";
+
+static PyObject *
+paint_owner_k(PyObject *self, PyObject *args)
+{
+    bufset bs;
+    memset(&bs, 0, sizeof bs);
+    Py_buffer *b = bs.b;
+    Py_ssize_t X, Y, Z;
+    if (!PyArg_ParseTuple(args, "w*(nnn)y*", &b[0], &X, &Y, &Z, &b[1])) {
+        release_all(&bs);
+        return NULL;
+    }
+    if (!check_len(&b[0], X * Y * Z, 4, "own") || b[1].len % 40 != 0) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_ValueError, "_kernels: rows must be (n, 5) int64");
+        release_all(&bs);
+        return NULL;
+    }
+    int32_t *own = (int32_t *)b[0].buf;
+    const int64_t *r = (const int64_t *)b[1].buf;
+    int64_t n = b[1].len / 40;
+    for (int64_t i = 0; i < n; i++) {
+        const int64_t *q = r + 5 * i;
+        if (q[3] <= 0 || q[4] <= 0 || q[0] < 0 || q[1] < 0 || q[2] < 0 || q[2] >= Z
+            || q[0] + q[3] > X || q[1] + q[4] > Y) {
+            release_all(&bs);
+            Py_RETURN_FALSE;
+        }
+    }
+    for (int64_t i = 0; i < n; i++) {
+        const int64_t *q = r + 5 * i;
+        for (int64_t x = q[0]; x < q[0] + q[3]; x++)
+            for (int64_t y = q[1]; y < q[1] + q[4]; y++)
+                own[(x * Y + y) * Z + q[2]] = (int32_t)i;
+    }
+    release_all(&bs);
+    Py_RETURN_TRUE;
+}
+
 static PyMethodDef methods[] = {
     {"merge_step", merge_step, METH_VARARGS, merge_step_doc},
     {"owner_components", owner_components_k, METH_VARARGS, owner_components_doc},
     {"touching_other", touching_other_k, METH_VARARGS, touching_other_doc},
     {"retile", retile_k, METH_VARARGS, retile_doc},
     {"retile_many", retile_many_k, METH_VARARGS, retile_many_doc},
+    {"paint_owner", paint_owner_k, METH_VARARGS, paint_owner_doc},
     {"dual_ascent", dual_ascent_k, METH_VARARGS, dual_ascent_doc},
     {"label_grid", label_grid_k, METH_VARARGS, label_grid_doc},
     {"pair_components", pair_components_k, METH_VARARGS, pair_components_doc},

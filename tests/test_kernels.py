@@ -348,3 +348,30 @@ def test_retile_many_is_retile_batch_by_batch(vox, seed, batch, colours):
     got = np.column_stack([a[:n] for a in arrs])
     assert np.array_equal(got, want) and stats.tolist() == want_stats.tolist()
     validate_layout(vox, Layout.from_bricks(vox.shape, got))
+
+
+@settings(max_examples=60, deadline=None)
+@given(shape=st.tuples(st.integers(1, 7), st.integers(1, 7), st.integers(1, 4)),
+       rows=st.lists(st.tuples(st.integers(-1, 7), st.integers(-1, 7), st.integers(-1, 4),
+                               st.integers(0, 3), st.integers(0, 3)), max_size=25))
+def test_owner_grid_paints_like_the_cells_it_expands(shape, rows):
+    # the compiled paint (legocp._kernels.paint_owner) against every cell of every brick
+    # written in order (later rows win), and the same error where a brick is not legal
+    from legocp.layout import LayoutError, _check_bounds, expand_cells
+
+    def by_cells():
+        owner = np.full(shape, -1, dtype=np.int32)
+        if rows:
+            row, x, y, z = expand_cells(np.array(rows))
+            _check_bounds(shape, x, y, z)
+            owner[x, y, z] = row
+        return owner
+
+    try:
+        want = by_cells()
+    except LayoutError as exc:
+        with pytest.raises(LayoutError) as got:
+            owner_grid(shape, rows)
+        assert str(got.value) == str(exc)
+    else:
+        assert np.array_equal(owner_grid(shape, rows), want)
