@@ -549,12 +549,25 @@ count_components_c(const int32_t *own, int64_t X, int64_t Y, int64_t Z, const ui
 {
     for (int64_t i = 0; i < n; i++)
         parent[i] = i;
+    /* two bricks stacked over several cells meet again in the next column: a pair just
+     * joined at that height needs no second look (the unions made, in the order made,
+     * and so the roots, are those of visiting every cell) */
+    int32_t last[2 * 2048];
+    int skip = Z <= 2048;
+    for (int64_t z = 0; skip && z < Z; z++)
+        last[2 * z] = last[2 * z + 1] = -1;
     int64_t cells = X * Y;
     for (int64_t c = 0; c < cells; c++) {
         const int32_t *col = own + c * Z;
         for (int64_t z = 0; z + 1 < Z; z++) {
             int32_t a = col[z], bb = col[z + 1];
             if (a >= 0 && bb >= 0) {
+                if (skip) {
+                    if (last[2 * z] == a && last[2 * z + 1] == bb)
+                        continue;
+                    last[2 * z] = a;
+                    last[2 * z + 1] = bb;
+                }
                 int64_t ra = uf_find(parent, a), rb = uf_find(parent, bb);
                 if (ra != rb)
                     parent[ra] = rb;
