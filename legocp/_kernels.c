@@ -1167,6 +1167,9 @@ retile_many_k(PyObject *self, PyObject *args)
     while (done < n_windows && monotonic_seconds() - t0 < time_limit) {
         int64_t k = batch < n_windows - done ? batch : n_windows - done;
         uint32_t s = (uint32_t)(((uint64_t)seed * 1000003u + (uint64_t)done) & 0x7FFFFFFF);
+        /* without the GIL: the brick bound's thread (legocp.bounds.BackgroundBound) runs
+         * its Python and numpy parts meanwhile */
+        Py_BEGIN_ALLOW_THREADS
         n = retile_run(t, n, cap, (const int8_t *)b[7].buf, (const int32_t *)b[8].buf,
                        b[8].len / 16, labels, k, side, height, s, (int64_t *)b[9].buf, work,
                        tags);
@@ -1189,6 +1192,7 @@ retile_many_k(PyObject *self, PyObject *args)
                 t->own[c] = (int32_t)remap[t->own[c]];
         n = m;
         done += k;
+        Py_END_ALLOW_THREADS
         if (PyErr_CheckSignals() < 0) {
             free(work);
             release_all(&bs);
