@@ -480,6 +480,9 @@ merge_step(PyObject *self, PyObject *args)
     }
     int64_t work = 0;
     double deadline = monotonic_seconds() + seconds;
+    /* without the GIL: the brick bound's thread (legocp.bounds.BackgroundBound), started
+     * before the warm start, runs its Python and numpy parts meanwhile */
+    Py_BEGIN_ALLOW_THREADS
     while (st[ST_PHASE] != 2 && !SLICE_OVER(work, budget, deadline)) {
         if (st[ST_SHAPE] >= m.nshapes) {
             st[ST_PHASE] = 2;
@@ -521,6 +524,7 @@ merge_step(PyObject *self, PyObject *args)
             st[ST_PUSHES] = 0;
         }
     }
+    Py_END_ALLOW_THREADS
     release_all(&bs);
     return PyBool_FromLong(st[ST_PHASE] == 2);
 }
