@@ -6,7 +6,7 @@ scan direction drawn at random). The answer is kept only if the whole layout bec
 lexicographically better in (components, bricks); components are recounted over the
 whole layout with a union-find, so a kept window never disconnects anything.
 
-Each window costs microseconds (compiled: ``retile`` in ``legocp/_kernels.c``), against tens of milliseconds for a
+Each window costs microseconds (compiled: ``retile_many`` in ``legocp/_kernels.c``), against tens of milliseconds for a
 CP-SAT window, so thousands run in the time one exact window takes: they harvest the easy
 savings (two 1x3 and two 1x1 become one 2x4) and leave the exact windows the hard ones.
 
