@@ -1008,6 +1008,20 @@ retile_run(tiles *t, int64_t n, int64_t cap, const int8_t *pref, const int32_t *
                 accept = 1;
                 for (int64_t k = 0; k < placed; k++)
                     lab[start + k] = lab[freed[0]];
+            } else if (placed > 0) {
+                /* not within the margin: search the whole layout instead of recounting its
+                 * components. The window's component splits exactly when a target (a fixed
+                 * brick attached to a freed one, or a new brick) is cut off from the first
+                 * new brick: every other brick of it reaches a target as before, and no other
+                 * component touches the freed cells. So this decides as the recount did,
+                 * and the labels keep their classes */
+                int64_t all[6] = {0, 0, 0, X, Y, Z};
+                seen_tag++;
+                accept = locally_connected(t, start, targets, nt + placed, all, seen, seen_tag,
+                                           queue, stamp, -tag);
+                if (accept)
+                    for (int64_t k = 0; k < placed; k++)
+                        lab[start + k] = lab[freed[0]];
             } else {
                 new_comps = count_components_c(t->own, X, Y, Z, alive, n, parent);
                 accept = new_comps <= comps;
