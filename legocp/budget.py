@@ -34,12 +34,18 @@ from __future__ import annotations
 
 import time
 
-__all__ = ["WorkBudget", "RATES", "DET_PER_SECOND", "cpsat_det_limit"]
+__all__ = ["WorkBudget", "RATES", "DET_PER_SECOND", "REGION_DET_PER_SECOND",
+           "cpsat_det_limit"]
 
 #: CP-SAT's deterministic seconds per second of CPU on this kind of machine, for one
 #: worker on legocp's window models (fitted with :data:`RATES`; :mod:`legocp.warm.layers`
 #: measured 0.4 on its tiling models).
 DET_PER_SECOND = 0.5
+
+#: The same for :mod:`legocp.prove`'s region models (connectivity flows, no objective),
+#: which CP-SAT gets through faster per deterministic second (fitted with
+#: ``RATES["region"]``).
+REGION_DET_PER_SECOND = 1.56
 
 #: Seconds of a quiet machine per unit of each kind of work (fitted by
 #: ``experiments/bench_default.py --calibrate`` on BRICKS low and medium: see
@@ -63,6 +69,12 @@ RATES: dict[str, dict[str, float]] = {
     # solids (a mushroom, two T bars): 2.40 s of work for 2.64 CPU s in all, -31 % to
     # +105 % per shape (load average 18: the CPU figures are noisy too)
     "stable": {"analyses": 8.0e-2, "brick_work": 3.0e-5, "greedy_cells": 2.0e-5},
+    # a region solve of the prover (legocp.prove): its deterministic time, its placements
+    # (building the flow model in Python) and a fixed part. Fitted on 13 solves of
+    # ellipsoid regions (125-1,400 cells, 900-19,630 placements, deterministic time
+    # 0.08-1.07): 7.43 CPU s in all, each solve within -21 % .. +35 % (load average 8)
+    "region": {"det_time": 1.0 / REGION_DET_PER_SECOND, "placements": 4.3e-5,
+               "solves": 7.8e-3},
 }
 
 
@@ -119,9 +131,11 @@ class WorkBudget:
                 "wall_capped": bool(self.capped)}
 
 
-def cpsat_det_limit(budget: WorkBudget | None, limit: float) -> float:
+def cpsat_det_limit(budget: WorkBudget | None, limit: float,
+                    per_second: float = DET_PER_SECOND) -> float:
     """CP-SAT's deterministic limit for a solve of at most ``limit`` deterministic
-    seconds that must also fit in what is left of ``budget``."""
+    seconds that must also fit in what is left of ``budget`` (``per_second``:
+    deterministic seconds per second of work of this kind of model)."""
     if budget is None:
         return limit
-    return max(min(float(limit), budget.left() * DET_PER_SECOND), 0.001)
+    return max(min(float(limit), budget.left() * per_second), 0.001)

@@ -94,6 +94,8 @@ def certificate_document(voxels: np.ndarray, result, path: str | None = None,
         "component_lower_bound": int(result.component_bound),
         "proofs": [_proof_entry(p) for p in result.proofs],
         "created_by": {"name": "legocp", "version": __version__, "ortools": ort},
+        # how the search was bounded: work (proof seconds are then work seconds) or clock
+        **({"budget": result.budget} if getattr(result, "budget", None) else {}),
         **({"source": source} if source else {}),
         **({"colour": colour} if colour else {}),
     }

@@ -143,6 +143,9 @@ class ProveResult:
     layout: Layout | None
     seconds: float
     timed_out: bool = False
+    #: The budget's figures (:meth:`legocp.budget.WorkBudget.record` and ``mode``:
+    #: ``"work"`` or ``"wall-clock"``).
+    budget: dict = field(default_factory=dict)
 
     @property
     def unbuildable(self) -> bool:
@@ -610,9 +613,14 @@ def build_region_model(island: np.ndarray, box: Box, core: np.ndarray,
 
 
 def solve_region(model: RegionModel, time_limit: float = 10.0, workers: int = 1,
-                 seed: int = 0) -> RegionAnswer:
+                 seed: int = 0, det_limit: float | None = None) -> RegionAnswer:
     """Can every core piece reach the outside node (or, when the box holds the whole
     island, one another) in some packing of the region model?
+
+    ``time_limit`` is CP-SAT's limit in seconds of the clock, or with ``det_limit`` in
+    its deterministic seconds (no clock: with one worker the same model and seed give
+    the same answer and statistics whatever the machine's load; the statistics then
+    hold ``det_time`` instead of ``wall_time``).
 
     Connectivity is a single-commodity flow: the root (the outside node, or the first
     core piece) sends one unit to every other core piece, through edges whose two cells
@@ -686,13 +694,18 @@ def solve_region(model: RegionModel, time_limit: float = 10.0, workers: int = 1,
             cp.add_bool_or([x[p] for p in touching[r]])
 
     solver = new_solver()
-    solver.parameters.max_time_in_seconds = max(0.01, float(time_limit))
+    if det_limit is None:
+        solver.parameters.max_time_in_seconds = max(0.01, float(time_limit))
+    else:
+        solver.parameters.max_deterministic_time = max(0.001, float(det_limit))
     solver.parameters.num_workers = int(workers)
     solver.parameters.random_seed = int(seed)
     status = run_solver(solver, cp)
     name = solver.status_name(status)
     stats = {"status": name, "placements": len(m.rects), "cells": n_cells,
-             "pieces": m.n_pieces, "wall_time": round(solver.wall_time, 4),
+             "pieces": m.n_pieces,
+             **({"wall_time": round(solver.wall_time, 4)} if det_limit is None else
+                {"det_time": round(solver.deterministic_time, 4)}),
              "conflicts": int(solver.num_conflicts), "branches": int(solver.num_branches)}
     chosen = None
     if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
@@ -777,7 +790,8 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
           grow: int = 2, max_region_voxels: int = 1500, exact_island_voxels: int = 200,
           workers: int = 1, seed: int = 0,
           progress: Callable[[str], None] | None = None,
-          colour: np.ndarray | None = None, colour_names=None) -> ProveResult:
+          colour: np.ndarray | None = None, colour_names=None,
+          wall_clock: bool = False) -> ProveResult:
     """Look for proofs that ``voxels`` has no connected layout.
 
     Cheap arguments first (islands, isolated voxels, isolated runs). Islands of at most
@@ -801,6 +815,13 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
         Boxes to examine as well.
     time_limit : float
         Seconds for the whole search; each CP-SAT call gets at most ``region_time_limit``.
+        By default seconds of *work* (:class:`legocp.budget.WorkBudget`): every region
+        solve stops on CP-SAT's deterministic time (``region_time_limit`` x
+        :data:`legocp.budget.DET_PER_SECOND`, never more than the work left) and is
+        charged by it and by its placements, so the same input and seed give the same
+        proofs, certificate and figures whatever the machine's load; a solve that
+        reaches its limit answers "unknown" by the work done, not by the clock. With
+        ``wall_clock``, seconds of the clock (``--time-limit``).
     colour : (X, Y, Z) int, optional
         Colour classes (:mod:`legocp.colour.labels`: a visible voxel's class is fixed, -1
         any colour): every argument then counts only placements of one colour, so the
@@ -812,7 +833,7 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
     ProveResult
     """
     t_start = time.perf_counter()
-    deadline = t_start + float(time_limit)
+    meter = _Meter(float(time_limit), wall_clock)
     voxels = check_voxels(voxels)
     regions = list(regions)
     n_isl, labels = island_labels(voxels)
@@ -831,8 +852,11 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
     pairs = attachable_cover(voxels, colour)
     proofs += isolated_voxel_proofs(voxels, labels, n_isl, pairs[0], colour, colour_names)
     proofs += isolated_run_proofs(voxels, labels, n_isl, pairs, colour, colour_names)
+    if not wall_clock:  # work: the cheap arguments charge none (a few passes over the grid)
+        for p in proofs:
+            p.seconds = 0.0
     cheap_islands = {int(labels[tuple(p.core[0])]) for p in proofs if p.kind != "islands"}
-    search = _BoxSearch(voxels, labels, sizes, proofs, deadline, region_time_limit, grow,
+    search = _BoxSearch(voxels, labels, sizes, proofs, meter, region_time_limit, grow,
                         max_region_voxels, workers, seed, progress, colour, colour_names)
 
     # Small islands: the exact question, whole.
@@ -880,16 +904,68 @@ def prove(voxels: np.ndarray, layout: Layout | None = None, regions: Iterable[Bo
         found = layout  # the given (or OP) layout is connected
     return ProveResult(proofs=proofs, islands=n_isl, component_bound=bound,
                        components=components, layout=found,
-                       seconds=time.perf_counter() - t_start, timed_out=search.timed_out)
+                       seconds=time.perf_counter() - t_start, timed_out=search.timed_out,
+                       budget=meter.record())
+
+
+#: A work budget's cap on this process's CPU seconds, as a multiple of the budget (plus
+#: 5 s): it ends only a runaway search, and says so (``wall_capped``), as
+#: :mod:`legocp.certify`'s does.
+CPU_CAP = 30.0
+
+
+class _Meter:
+    """What :func:`prove`'s region solves spend: work (a :class:`legocp.budget.WorkBudget`
+    charged by each solve's deterministic time and placements, ``RATES["region"]``) or,
+    with ``wall_clock``, the clock. ``spent()`` is what a proof or component records as
+    its ``seconds``: work seconds, or the clock's."""
+
+    def __init__(self, seconds: float, wall_clock: bool):
+        from .budget import WorkBudget
+
+        self.seconds, self.wall_clock = seconds, wall_clock
+        self.t0 = time.perf_counter()
+        self.work = None if wall_clock else WorkBudget(
+            seconds, wall=CPU_CAP * seconds + 5.0, cpu_cap=True)
+
+    def spent(self) -> float:
+        if self.work is None:
+            return time.perf_counter() - self.t0
+        return self.work.used
+
+    def left(self) -> float:
+        if self.work is None:
+            return self.seconds - (time.perf_counter() - self.t0)
+        return self.work.left()
+
+    def solve(self, model: RegionModel, limit: float, workers: int, seed: int
+              ) -> RegionAnswer:
+        """:func:`solve_region` within ``limit`` seconds and what is left."""
+        if self.work is None:
+            return solve_region(model, min(limit, max(self.left(), 0.01)), workers, seed)
+        from .budget import REGION_DET_PER_SECOND as per_second
+        from .budget import cpsat_det_limit
+
+        ans = solve_region(model, workers=workers, seed=seed,
+                           det_limit=cpsat_det_limit(self.work, limit * per_second,
+                                                     per_second))
+        self.work.charge("region", det_time=ans.stats.get("det_time", 0.0),
+                         placements=len(model.rects), solves=1)
+        return ans
+
+    def record(self) -> dict:
+        if self.work is None:
+            return {"mode": "wall-clock", "seconds": round(self.seconds, 4)}
+        return {"mode": "work", **self.work.record()}
 
 
 class _BoxSearch:
     """The region loop of :func:`prove`: solve a box, widen the core, grow the box."""
 
-    def __init__(self, voxels, labels, sizes, proofs, deadline, region_time_limit, grow,
+    def __init__(self, voxels, labels, sizes, proofs, meter, region_time_limit, grow,
                  max_region_voxels, workers, seed, progress, colour=None, colour_names=None):
         self.voxels, self.labels, self.sizes, self.proofs = voxels, labels, sizes, proofs
-        self.deadline, self.region_time_limit = deadline, region_time_limit
+        self.meter, self.region_time_limit = meter, region_time_limit
         self.grow, self.max_region_voxels = grow, max_region_voxels
         self.workers, self.seed, self.progress = workers, seed, progress
         self.exact: dict[int, np.ndarray] = {}  # island -> packing of a connected layout
@@ -897,19 +973,16 @@ class _BoxSearch:
         self.timed_out = False
         self.colour, self.colour_names = colour, colour_names
 
-    def _limit(self) -> float:
-        return min(self.region_time_limit, max(self.deadline - time.perf_counter(), 0.01))
-
     def run(self, box: Box, core: np.ndarray, entry: dict | None) -> None:
         labels, shape = self.labels, self.voxels.shape
         isl = int(labels[tuple(core[0])])
         if isl in self.exact or isl in self.decided:
             return
         island = labels == isl
-        t0 = time.perf_counter()
+        meter = self.meter
+        t0 = meter.spent()
         while True:
-            left = self.deadline - time.perf_counter()
-            if left <= 0:
+            if meter.left() <= 0:
                 self.timed_out = True
                 break
             if self.progress:
@@ -920,14 +993,15 @@ class _BoxSearch:
             # the sharper statement.
             full = region_voxels(labels, isl, box)
             model = build_region_model(island, box, full, self.colour)
-            ans = solve_region(model, self._limit(), self.workers, self.seed)
+            ans = meter.solve(model, self.region_time_limit, self.workers, self.seed)
             done = ans.status == "infeasible" or (ans.status == "feasible"
                                                   and not model.need_outside)
             if ans.status == "infeasible":
                 cs, stats = full, ans.stats
                 if model.need_outside and len(core) < len(full):
                     sharp = build_region_model(island, box, core, self.colour)
-                    a2 = solve_region(sharp, min(1.0, self._limit()), self.workers, self.seed)
+                    a2 = meter.solve(sharp, min(1.0, self.region_time_limit), self.workers,
+                                     self.seed)
                     if a2.status == "infeasible":
                         cs, stats = core, a2.stats
                 claim = "detached" if model.need_outside else "split"
@@ -938,7 +1012,7 @@ class _BoxSearch:
                     + _colour_suffix(self.colour, self.voxels,
                                      region_voxels(labels, isl, model.box),
                                      self.colour_names, within=claim == "split"),
-                    seconds=time.perf_counter() - t0, solver=stats))
+                    seconds=meter.spent() - t0, solver=stats))
                 if claim == "split":
                     self.decided.add(isl)
                 if entry is not None:
@@ -946,11 +1020,11 @@ class _BoxSearch:
                     entry["statement"] = self.proofs[-1].statement
             elif ans.status == "feasible" and not model.need_outside:
                 self.exact[isl] = ans.chosen  # exact model: the island is buildable
-            elif ans.status == "unknown" and time.perf_counter() >= self.deadline:
+            elif ans.status == "unknown" and meter.left() <= 0:
                 self.timed_out = True
             if entry is not None:
                 entry["region"] = list(box)
-                entry["seconds"] = round(time.perf_counter() - t0, 4)
+                entry["seconds"] = round(meter.spent() - t0, 4)
             if done or ans.status == "unknown":
                 break  # a bigger box would be harder still
             bigger = _grow(box, self.grow, shape)

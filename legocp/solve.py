@@ -201,7 +201,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
           physics_time: float | None = None, prove_optimal: float | None = None,
           stable: bool = False, stable_time: float | None = None,
           colour_names=None, certify: bool | float = False,
-          **window_options) -> SolveResult:
+          work_seconds: float | None = None, **window_options) -> SolveResult:
     """Solve ``voxels``: warm start, then window re-solving, then metrics.
 
     ``prove_optimal`` (seconds) ends the solve with one CP-SAT model of the whole shape
@@ -254,7 +254,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     Budgets. Without ``time_limit`` the search is bounded by work, not the clock
     (:mod:`legocp.budget`): the same input, seed, version and platform give the same
     layout however loaded the machine is. ``certify`` False (the quick budget, ``legocp
-    solve --fast``): :func:`legocp.lns.auto_time_limit` seconds of work. ``certify`` True
+    solve --fast``): :func:`legocp.lns.auto_time_limit` seconds of work (``work_seconds``
+    instead, when given: ``legocp prove``'s search after its proofs). ``certify`` True
     (``legocp solve``'s default) or a target in per cent (``--gap P``): with
     ``windows="exact"``, :func:`legocp.certify.certified_search`, which stops once the
     certified gap to a sound brick bound reaches the target (True: the rule of
@@ -323,7 +324,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         from .budget import WorkBudget
         from .lns import auto_time_limit
 
-        budget_kw = {"budget": WorkBudget(auto_time_limit(int(voxels.sum()))),
+        budget_kw = {"budget": WorkBudget(auto_time_limit(int(voxels.sum())) if
+                                          work_seconds is None else float(work_seconds)),
                      "connect_extra": True}
     if certifying:
         from .certify import certified_search, default_rule

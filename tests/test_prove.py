@@ -458,3 +458,48 @@ def test_verify_checks_every_field_it_stores(tmp_path, edit):
         doc["proofs"][0]["statement"] = "trust me"
     rep = verify_certificate(doc, vox)
     assert not rep["valid"] and rep["error"]
+
+
+def test_prove_with_a_disconnected_layout_and_a_time_limit_searches_first(tmp_path, capsys):
+    """``prove --layout L --time-limit S`` of a buildable shape: the short search for a
+    connected layout comes first (a quarter of S at most), so the answer is "connected"
+    and no proof search runs, though L (every voxel a 1x1) is far from connected."""
+    from legocp.cli import EXIT_OK, main
+    from legocp.layout import Layout, read_layout, write_layout
+
+    vox = np.zeros((6, 5, 3), dtype=bool)
+    vox[:, :, :] = True
+    src, lay_in, lay_out = tmp_path / "v.npy", tmp_path / "ones.json", tmp_path / "lay.json"
+    np.save(src, vox)
+    ones = Layout.from_bricks(vox.shape, [[x, y, z, 1, 1] for x, y, z in np.argwhere(vox)])
+    assert components(ones)[0] > 1
+    write_layout(lay_in, ones)
+    assert main(["prove", str(src), "--layout", str(lay_in), "--time-limit", "10",
+                 "--out", str(tmp_path / "c.json"), "--layout-out", str(lay_out),
+                 "--json", "--quiet"]) == EXIT_OK
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["result"] == "connected" and line["prove_seconds"] == 0.0
+    assert line["budget"] == "wall-clock" and "work_used" not in line
+    found, _ = read_layout(lay_out)
+    validate_layout(vox, found)
+    assert components(found)[0] == 1
+
+
+def test_prove_stops_on_work_by_default():
+    """Without ``wall_clock`` the region solves stop on CP-SAT's deterministic time and
+    are charged to a work budget: a budget too small for them cuts the search (timed
+    out), at a point that does not depend on the clock, and the proofs record work."""
+    vox = FIG16["base"]
+    res = prove(vox)
+    assert res.unbuildable and res.budget["mode"] == "work"
+    assert 0 < res.budget["work_used"] < 60
+    assert all("det_time" in p.solver and "wall_time" not in p.solver
+               for p in res.proofs if p.kind == "cp-sat-region")
+    timed = prove(vox, time_limit=10, wall_clock=True)
+    assert timed.unbuildable and timed.budget["mode"] == "wall-clock"
+    big = np.ones((12, 10, 4), dtype=bool)
+    cut = prove(big, regions=[(3, 8, 3, 8, 0, 4)], time_limit=0.01)
+    assert cut.timed_out and not cut.unbuildable
+    assert cut.budget["work_used"] >= cut.budget["work_seconds"]
+    again = prove(big, regions=[(3, 8, 3, 8, 0, 4)], time_limit=0.01)
+    assert again.budget == cut.budget and again.components == cut.components

@@ -7,7 +7,9 @@ which all depend on how much the machine gets done in a given time); they must w
 same brick rows (and colours) and report the same bound, gap and certificate figures,
 and where the stability analysis runs (its default budgets count iterations) the same
 verdict and utilisation. ``prove`` of a buildable shape answers with its first search,
-which without ``--time-limit`` stops on work too.
+which without ``--time-limit`` stops on work too; of an unbuildable one it writes the same
+certificate (its region solves stop on CP-SAT's deterministic time), and a proof search
+cut by its work budget stops at the same point.
 """
 
 from __future__ import annotations
@@ -136,6 +138,91 @@ def test_prove_of_a_buildable_shape_is_the_same_under_load(tmp_path):
     assert solved.returncode == 0, solved.stderr
     fast = read_layout(tmp_path / "fast.json")
     _same_rows(run1, (None, *fast))
+
+
+def figure16_on_a_body(n: int = 12) -> np.ndarray:
+    """The paper's Figure-16 configuration beside an ``n`` x ``n`` x 3 block (437 voxels
+    at 12: too big to be decided whole, so the OP layout's detached component is
+    examined by the region search): no connected layout exists."""
+    vox = np.zeros((n + 3, n + 4, 3), dtype=bool)
+    vox[2, 2, :] = True                  # C's column
+    vox[2:2 + n, 3:3 + n, :] = True      # the body, beside the column
+    vox[1, 2, 1] = vox[2, 1, 1] = True   # A and B, nothing above or below
+    return vox
+
+
+def _certificates_equal(path1, path2) -> dict:
+    """Two certificates, byte for byte but for the voxel file's path; returns one."""
+    doc1, doc2 = (json.loads(p.read_text()) for p in (path1, path2))
+    assert doc1 == doc2
+    return doc1
+
+
+def test_prove_of_an_unbuildable_shape_is_the_same_under_load(tmp_path):
+    # the first search fails, the proof search (CP-SAT regions, by deterministic time)
+    # proves the detached component: the same certificate and figures in both runs
+    path = tmp_path / "figure16.npy"
+    np.save(path, figure16_on_a_body())
+    hogs = _hogs()
+    try:
+        procs = [subprocess.Popen(
+            [sys.executable, "-m", "legocp.cli", "prove", str(path), "--seed", "1",
+             "--out", str(tmp_path / f"cert{i}.json"), "--quiet", "--json"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in (1, 2)]
+        outs = [p.communicate(timeout=600) for p in procs]
+    finally:
+        for h in hogs:
+            h.kill()
+            h.wait()
+    for p, (_, err) in zip(procs, outs):
+        assert p.returncode == 4, err  # unbuildable
+    lines = [json.loads(o.strip().splitlines()[-1]) for o, _ in outs]
+    keys = ("result", "component_lower_bound", "proofs", "kinds", "timed_out",
+            "work_seconds", "work_used", "budget")
+    assert {k: lines[0][k] for k in keys} == {k: lines[1][k] for k in keys}
+    assert lines[0]["budget"] == "work" and not lines[0]["wall_capped"]
+    doc = _certificates_equal(tmp_path / "cert1.json", tmp_path / "cert2.json")
+    assert doc["budget"]["mode"] == "work"
+    assert any(p["kind"] == "cp-sat-region" for p in doc["proofs"])
+    from legocp.cli import EXIT_OK, main
+
+    assert main(["verify", str(tmp_path / "cert1.json")]) == EXIT_OK
+
+
+#: ``prove`` of a box of a buildable shape (the relaxation is feasible, so the box grows)
+#: with a budget of work too small for its region solves: the search is cut where the
+#: work runs out, which must be the same point in both runs.
+CUT_SEARCH = """
+import json, sys
+import numpy as np
+from legocp.prove import prove
+vox = np.load(sys.argv[1])
+res = prove(vox, regions=[(7, 12, 5, 10, 3, 8)], time_limit=float(sys.argv[2]), seed=1)
+print(json.dumps({"timed_out": res.timed_out, "bound": res.component_bound,
+                  "proofs": [[p.kind, p.region, p.seconds, p.solver] for p in res.proofs],
+                  "components": res.components, "budget": res.budget}))
+"""
+
+
+def test_prove_cut_by_its_work_budget_is_the_same_under_load(tmp_path):
+    path = tmp_path / "ellipsoid.npy"
+    np.save(path, ellipsoid(9, 7, 5))
+    hogs = _hogs()
+    try:
+        procs = [subprocess.Popen([sys.executable, "-c", CUT_SEARCH, str(path), "0.5"],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                 for _ in (1, 2)]
+        outs = [p.communicate(timeout=600) for p in procs]
+    finally:
+        for h in hogs:
+            h.kill()
+            h.wait()
+    for p, (_, err) in zip(procs, outs):
+        assert p.returncode == 0, err
+    run1, run2 = (json.loads(o) for o, _ in outs)
+    assert run1 == run2
+    assert run1["timed_out"] and run1["budget"]["mode"] == "work"
+    assert run1["budget"]["work_used"] >= run1["budget"]["work_seconds"]
 
 
 def test_fast_medium_solve_is_the_same_under_load(tmp_path):

@@ -18,10 +18,12 @@ from .options import (add_allow_open, add_colour_options, add_json, add_quiet, a
 #: look for the whole budget for a proof that cannot exist.
 FIRST_SEARCH_SHARE = 0.25
 
-#: Seconds for the whole answer without ``--time-limit``. The first search then stops on
-#: work (the quick budget of ``legocp solve --fast``), not on the clock, so a buildable
-#: shape gets the same layout whatever the machine's load; the proof search and a search
-#: after it keep to these seconds of wall clock.
+#: Seconds for the whole answer without ``--time-limit``, of *work* (:mod:`legocp.budget`:
+#: estimated seconds of a quiet machine), not of the clock: the first search (the quick
+#: budget of ``legocp solve --fast``), the proof search (:func:`legocp.prove.prove`, its
+#: region solves stopped by CP-SAT's deterministic time) and the search after it spend
+#: them, so the same input and seed give the same verdict, certificate and figures
+#: whatever the machine's load.
 DEFAULT_SECONDS = 60.0
 
 
@@ -34,9 +36,8 @@ def add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-limit", type=positive_float, default=None, metavar="S",
                    help="seconds for the whole answer: a short search for a connected "
                         "layout first (a quarter at most), then the proof search, then "
-                        "the search again with what is left (default: 60, with a first "
-                        "search that stops on work, as 'solve --fast' does, not on the "
-                        "clock)")
+                        "the search again with what is left (default: 60 seconds of work, "
+                        "not of the clock: the same answer whatever the machine's load)")
     p.add_argument("--out", required=True,
                    help="write the certificate here (only when unbuildable is proven)")
     p.add_argument("--layout-out", help="write a connected layout here when one is found")
@@ -49,10 +50,12 @@ def add(p: argparse.ArgumentParser) -> None:
     add_colour_options(p, interior=False)
 
 
-def _connected_layout(voxels, args, time_limit: float | None, label: str, labels=None):
-    """A connected layout of ``voxels`` found by a solve of ``time_limit`` seconds (None:
-    the quick work budget; no bounds, no stability analysis: only the layout matters
-    here), or None. ``labels``: a coloured input's colour classes, which the layout
+def _connected_layout(voxels, args, time_limit: float | None, label: str, labels=None,
+                      work: float | None = None):
+    """``(layout, work used)``: a connected layout of ``voxels`` (or None) found by a
+    solve of ``time_limit`` seconds of the clock, or (None) of ``work`` seconds of work
+    (None: the quick work budget); no bounds, no stability analysis: only the layout
+    matters here. ``labels``: a coloured input's colour classes, which the layout
     keeps."""
     from ..graphs import components
     from ..layout import validate_layout
@@ -61,14 +64,17 @@ def _connected_layout(voxels, args, time_limit: float | None, label: str, labels
     windows = "exact" if "exact" in WINDOW_SOLVERS else "none"
     progress = Progress(label, enabled=False if args.quiet else None)
     try:
-        r = solve(voxels, warm="op", windows=windows, seed=args.seed, time_limit=time_limit,
-                  bounds=False, physics=None, progress=progress, labels=labels)
+        r = solve(voxels, warm="op", windows=windows,
+                  seed=args.seed, time_limit=time_limit,
+                  bounds=False, physics=None, progress=progress, labels=labels,
+                  **({} if work is None else {"work_seconds": work}))
     finally:
         progress.done()
+    used = float(r.solver_info["window_stats"].get("work_used", 0.0))
     if r.metrics["components"] != 1:
-        return None
+        return None, used
     validate_layout(voxels, r.layout)
-    return r.layout if components(r.layout)[0] == 1 else None
+    return (r.layout if components(r.layout)[0] == 1 else None), used
 
 
 def run(args) -> int:
@@ -81,7 +87,8 @@ def run(args) -> int:
     from ..prove import parse_region, prove
 
     t0 = time.monotonic()
-    seconds = DEFAULT_SECONDS if args.time_limit is None else args.time_limit
+    by_work = args.time_limit is None  # the default: work, not the clock
+    seconds = DEFAULT_SECONDS if by_work else args.time_limit
     check_outputs((args.out, "--out"), (args.layout_out, "--layout-out"),
                   inputs=[(args.input, None), (args.layout, "--layout")])
     shape = None  # a coloured input: the proofs are about coloured layouts
@@ -132,6 +139,7 @@ def run(args) -> int:
             write_layout(args.layout_out, found, source=record,
                          solver={"name": "legocp prove"}, colors=codes)
         summary.update(result="connected", bricks=found.n_bricks)
+        worked()
         if args.json:
             print_json(summary)
         else:
@@ -140,17 +148,30 @@ def run(args) -> int:
         return EXIT_OK
 
     n_islands = island_labels(voxels)[0]
-    summary = {"input": str(src), "voxels": int(voxels.sum()), "islands": n_islands}
+    summary = {"input": str(src), "voxels": int(voxels.sum()), "islands": n_islands,
+               "budget": "work" if by_work else "wall-clock"}
+    used = 0.0  # work spent (without --time-limit)
+
+    def left() -> float:
+        """What is left of the whole answer's seconds: work, or the clock's."""
+        return seconds - (used if by_work else time.monotonic() - t0)
+
+    def worked():
+        if by_work:
+            summary.update(work_seconds=round(seconds, 4), work_used=round(used, 4))
+
     # A connected layout first, if one may exist (one island): the given layout, or a
     # short search.
     found = None
+    search_labels = None if shape is None else shape.search_colour()
     if layout is not None and components(layout)[0] == 1:
         found = layout
     elif n_islands == 1:
-        first = None if args.time_limit is None else \
+        first = None if by_work else \
             min(auto_time_limit(int(voxels.sum())), FIRST_SEARCH_SHARE * args.time_limit)
-        found = _connected_layout(voxels, args, first, "prove: looking for a connected layout",
-                                  labels=None if shape is None else shape.search_colour())
+        found, spent = _connected_layout(voxels, args, first, "prove: looking for a "
+                                         "connected layout", labels=search_labels)
+        used += spent
     found, codes = coloured(found)
     if found is not None:
         summary.update(component_lower_bound=1, proofs=0, kinds=[], prove_seconds=0.0,
@@ -158,15 +179,18 @@ def run(args) -> int:
         return connected(found, codes)
     progress = Progress("prove", enabled=False if args.quiet else None)
     try:
-        res = prove(voxels, layout=layout, regions=regions,
-                    time_limit=max(seconds - (time.monotonic() - t0), 0.01),
-                    seed=args.seed, progress=progress, **colour)
+        res = prove(voxels, layout=layout, regions=regions, time_limit=max(left(), 0.01),
+                    seed=args.seed, progress=progress, wall_clock=not by_work, **colour)
     finally:
         progress.done()
+    used += float(res.budget.get("work_used", 0.0))
     kinds = sorted({p.kind for p in res.proofs})
     summary.update({"islands": res.islands, "component_lower_bound": res.component_bound,
                     "proofs": len(res.proofs), "kinds": kinds,
-                    "prove_seconds": round(res.seconds, 4)})
+                    "prove_seconds": round(res.seconds, 4),
+                    "timed_out": bool(res.timed_out)})
+    if by_work:
+        summary["wall_capped"] = bool(res.budget.get("wall_capped", False))
     if res.unbuildable:
         # paths relative to the certificate's folder, where 'legocp verify' looks
         rel = os.path.relpath(os.path.abspath(src), os.path.dirname(os.path.abspath(args.out)))
@@ -179,6 +203,7 @@ def run(args) -> int:
                                                          source={**record, "path": rel},
                                                          colour=colour_rec))
         summary.update(result="unbuildable", certificate=args.out)
+        worked()
         if args.json:
             print_json(summary)
         else:
@@ -188,19 +213,22 @@ def run(args) -> int:
                   f"certificate written to {args.out}")
         return EXIT_UNBUILDABLE
     found = res.layout
-    left = seconds - (time.monotonic() - t0)
-    if found is None and left > 0:
-        found = _connected_layout(voxels, args, left, "prove: looking for a connected layout",
-                                  labels=None if shape is None else shape.search_colour())
+    if found is None and left() > 0:
+        # the search again with what is left (work: a longer run of the first search)
+        found, spent = _connected_layout(
+            voxels, args, None if by_work else left(), "prove: looking for a connected "
+            "layout", labels=search_labels, work=left() if by_work else None)
+        used += spent
     if found is not None:
         validate_layout(voxels, found)
     found, codes = coloured(found)
     if found is not None and components(found)[0] == 1:
         return connected(found, codes)
     summary.update(result="undecided")
+    worked()
     if args.json:
         print_json(summary)
     else:
-        print(f"{src}: undecided in {seconds:g} s: no proof that the shape is "
+        print(f"{src}: undecided in {seconds:g} s{' of work' if by_work else ''}: no proof that the shape is "
               f"unbuildable and no connected layout found")
     return EXIT_DISCONNECTED

@@ -76,8 +76,8 @@ def add(p: argparse.ArgumentParser) -> None:
                    help="seconds for the per-layer CP-SAT brick bound; 0 (default): the "
                         "fast bound, no solver")
     p.add_argument("--prove-time", type=nonnegative_float, default=10.0, metavar="S",
-                   help="seconds for proving detached components unavoidable, when any "
-                        "remain (default: 10; 0 skips it)")
+                   help="seconds of work (not of the clock) for proving detached "
+                        "components unavoidable, when any remain (default: 10; 0 skips it)")
     p.add_argument("--greedy-share", type=positive_float, default=1.0, metavar="F",
                    help="share of the remaining time that greedy re-tiling cycles may use "
                         "before the exact windows; they stop sooner once a cycle saves "
