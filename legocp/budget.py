@@ -35,7 +35,7 @@ from __future__ import annotations
 import time
 
 __all__ = ["WorkBudget", "RATES", "DET_PER_SECOND", "REGION_DET_PER_SECOND",
-           "cpsat_det_limit"]
+           "STAND_DET_PER_SECOND", "cpsat_det_limit"]
 
 #: CP-SAT's deterministic seconds per second of CPU on this kind of machine, for one
 #: worker on legocp's window models (fitted with :data:`RATES`; :mod:`legocp.warm.layers`
@@ -46,6 +46,10 @@ DET_PER_SECOND = 0.5
 #: which CP-SAT gets through faster per deterministic second (fitted with
 #: ``RATES["region"]``).
 REGION_DET_PER_SECOND = 1.56
+
+#: The same for the stand phase's windows (:mod:`legocp.stable`: a placement cost on top
+#: of the bricks), slower per deterministic second (``RATES["stable"]``).
+STAND_DET_PER_SECOND = 0.29
 
 #: Seconds of a quiet machine per unit of each kind of work (fitted by
 #: ``experiments/bench_default.py --calibrate`` on BRICKS low and medium: see
@@ -63,12 +67,19 @@ RATES: dict[str, dict[str, float]] = {
     "lp": {"cells": 6.0e-5, "draw_bricks": 1.0e-6, "region_work": 1.0},
     # Algorithm 2's windows
     "reassembly": {"windows": 1.0e-3},
-    # the stand phase (legocp.stable, legocp.hollow): a force analysis, by the size of the
-    # layout (bricks ** 1.3: the interior point's sparse factorisations), and a greedy
-    # cover, by the cells it covers. Fitted on make_stable's repairs of three constructed
-    # solids (a mushroom, two T bars): 2.40 s of work for 2.64 CPU s in all, -31 % to
-    # +105 % per shape (load average 18: the CPU figures are noisy too)
-    "stable": {"analyses": 8.0e-2, "brick_work": 3.0e-5, "greedy_cells": 2.0e-5},
+    # the stand phase (legocp.stable.make_stable), each piece by what it counts: a force
+    # analysis (legocp.stable.analysis_work: per analysis and per brick, the simplex LP's
+    # iterations x nonzeros, Clarabel's maximin by nonzeros ** 1.3 and iterations x
+    # nonzeros, the interior point's iterations x bricks ** 1.3), a greedy cover by the
+    # cells it covers, cannot_stand by its LPs and the cells it scans, a CP-SAT window by
+    # its deterministic time and placements. Fitted on 10 runs of `solve --stable`
+    # (BRICKS low and medium, solid and --hollow 2, four constructed shapes:
+    # experiments/bench_stand_work.py, load average 11-13; CPU seconds per piece)
+    "stable": {"analyses": 2.7e-3, "analysis_bricks": 6.5e-5, "simplex_work": 6.3e-9,
+               "maximin_setup": 4.5e-8, "maximin_work": 1.0e-7, "ipm_work": 8.7e-6,
+               "greedy_cells": 2.5e-5, "cut_lps": 4.2e-3, "cut_cells": 1.13e-6,
+               "window_det_time": 1.0 / STAND_DET_PER_SECOND, "window_placements": 9.2e-6,
+               "windows": 1.0e-3},
     # a region solve of the prover (legocp.prove): its deterministic time, its placements
     # (building the flow model in Python) and a fixed part. Fitted on 13 solves of
     # ellipsoid regions (125-1,400 cells, 900-19,630 placements, deterministic time

@@ -77,7 +77,7 @@ from .layout import Layout, LayoutError, expand_cells, validate_layout
 from .text import plural
 
 __all__ = ["make_stable", "describe_search", "crossing_cost", "greedy_cover", "cannot_stand",
-           "physics_score", "charge_analysis",
+           "physics_score", "charge_analysis", "analysis_work",
            "MARGINS", "CROSS_STUDS", "STABLE_SECONDS", "LIGHTEST_G_PER_STUD", "HEAVIEST_G_PER_STUD"]
 
 #: Studs of margin around a failing joint's rectangle, in x and y, for the windows of
@@ -103,11 +103,38 @@ PHYSICS_SECONDS = 10.0
 STABLE_SECONDS = 10.0
 
 
-def charge_analysis(budget, n_bricks: int) -> float:
-    """Charge one force analysis of ``n_bricks`` bricks to ``budget`` (a
-    :class:`legocp.budget.WorkBudget`; kind ``"stable"``): its work grows as
-    ``bricks ** 1.3``, the interior point's sparse factorisations. Returns the charge."""
-    return budget.charge("stable", analyses=1, brick_work=float(n_bricks) ** 1.3)
+def analysis_work(report) -> dict:
+    """The counts of :data:`legocp.budget.RATES` ``["stable"]`` for one force analysis
+    (:class:`legocp.physics.StabilityReport`), from what its steps counted
+    (``report.steps``): the simplex LP by its iterations times its matrix's nonzeros,
+    Clarabel's maximin by its matrix's nonzeros ** 1.3 (the KKT system's ordering and
+    symbolic factorisation) and by its iterations times the nonzeros (a numeric
+    factorisation each), the interior point by its iterations times bricks ** 1.3 (its
+    sparse factorisations), and per analysis its bricks (the contacts and the report).
+    Every count is the solvers' own, so the charge does not depend on the load."""
+    out = {"analyses": 1.0, "analysis_bricks": 0.0, "simplex_work": 0.0,
+           "maximin_setup": 0.0, "maximin_work": 0.0, "ipm_work": 0.0}
+    steps = list(getattr(report, "steps", ()) or ())
+    if steps:
+        out["analysis_bricks"] = float(steps[0]["bricks"])
+    for s in steps:
+        it = float(s.get("iterations") or 0)
+        if s["method"] == "lp":
+            out["simplex_work"] += it * float(s.get("nnz") or 0)
+        elif s["method"] == "maximin":
+            nnz = float(s.get("nnz") or 0)
+            out["maximin_setup"] += nnz ** 1.3
+            out["maximin_work"] += it * nnz
+        elif s["method"] == "ipm":
+            out["ipm_work"] += it * float(s["bricks"]) ** 1.3
+    return out
+
+
+def charge_analysis(budget, report) -> float:
+    """Charge one force analysis (its :class:`legocp.physics.StabilityReport`) to
+    ``budget`` (a :class:`legocp.budget.WorkBudget`; kind ``"stable"``) by the counts of
+    :func:`analysis_work`; returns the charge."""
+    return budget.charge("stable", **analysis_work(report))
 
 #: Mass per stud cell of the lightest (2x8: 4.30 g / 16) and heaviest (1x1) brick, from
 #: :data:`legocp.physics.model.MASS_G`: every layout's weight is spread over its cells
@@ -204,7 +231,7 @@ def greedy_cover(freed: np.ndarray, cost: np.ndarray | None = None, *, rng=None,
 
 
 def cannot_stand(voxels: np.ndarray, support: str = "table",
-                 capacity: float | None = None) -> list[dict]:
+                 capacity: float | None = None, counts: dict | None = None) -> list[dict]:
     """Voxel islands that no layout can make stand on ``support``: a sound test.
 
     Cut an island between layers z and z + 1 (or between the support and its lowest
@@ -228,7 +255,9 @@ def cannot_stand(voxels: np.ndarray, support: str = "table",
 
     Returns a list of ``{"island": i, "voxels": n, "layer": z, "reason": text}`` (empty:
     none shown; ``layer`` -1 is the cut under the lowest layer). O(islands x layers) LPs
-    of three rows; milliseconds each.
+    of three rows; milliseconds each. ``counts`` (a dict), when given, gets the work done
+    (for :mod:`legocp.budget`): ``cut_lps`` (LPs solved) and ``cut_cells`` (grid cells
+    scanned by the passes over the layers above each cut).
 
     >>> vox = np.zeros((10, 1, 2), bool); vox[0, 0, 0] = True; vox[:, 0, 1] = True
     >>> [r["reason"] for r in cannot_stand(vox)]   # a 1x1 post under a 10-stud arm
@@ -247,6 +276,10 @@ def cannot_stand(voxels: np.ndarray, support: str = "table",
     zmin = int(np.flatnonzero(vox.any(axis=(0, 1)))[0])
     lab, n = ndimage.label(vox)  # face-connected: no joint joins two islands
     out = []
+    tally = {"cut_lps": 0.0, "cut_cells": 0.0}
+    if counts is not None:
+        counts.update(tally)
+        tally = counts
     for i in range(1, n + 1):
         isl = lab == i
         size = int(isl.sum())
@@ -262,7 +295,9 @@ def cannot_stand(voxels: np.ndarray, support: str = "table",
             else:
                 parts = _parts_above(above, isl[:, :, z] & isl[:, :, z + 1])
             pull = 0.0 if (z < zmin and support == "table") else T
-            bad = next((p for p in parts if not _cut_can_hold(p[0], p[1], pull)), None)
+            tally["cut_cells"] += above.size * (1 + (len(parts) if len(parts) > 1 else 0))
+            bad = next((p for p in parts if not _cut_can_hold(p[0], p[1], pull, tally)),
+                       None)
             if bad is not None:
                 if z < zmin:
                     why = ("its centre of mass is outside its base on the table for every "
@@ -295,7 +330,8 @@ def _parts_above(above: np.ndarray, cut: np.ndarray) -> list[tuple]:
     return parts
 
 
-def _cut_can_hold(above: np.ndarray, cut: np.ndarray, pull: float) -> bool:
+def _cut_can_hold(above: np.ndarray, cut: np.ndarray, pull: float,
+                  tally: dict | None = None) -> bool:
     """Whether presses on the ``cut`` cells, pulls of at most ``pull`` N at their centres
     and some density of the ``above`` cells within the brick range balance (the LP of
     :func:`cannot_stand`; True when unsure)."""
@@ -305,6 +341,8 @@ def _cut_can_hold(above: np.ndarray, cut: np.ndarray, pull: float) -> bool:
 
     if not cut.any():
         return False  # nothing joins the part above to the rest
+    if tally is not None:
+        tally["cut_lps"] += 1
     col = above.sum(axis=2)  # cells above the cut per (x, y) column
     cx, cy = np.nonzero(col)
     n_col = col[cx, cy].astype(float)
@@ -454,8 +492,9 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
         # work: the analysis's own iteration budgets (or physics_time), charged by size;
         # the clock: at most the time left
         if work is not None:
-            charge_analysis(work, lay.n_bricks)
-            return analyze(lay, support, time_limit=physics_time)
+            rep = analyze(lay, support, time_limit=physics_time)
+            charge_analysis(work, rep)
+            return rep
         ptime = PHYSICS_SECONDS if physics_time is None else float(physics_time)
         return analyze(lay, support, time_limit=max(min(ptime, left()), 0.1))
 
@@ -486,7 +525,10 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
         return finish("undecided")
     if report.stable:
         return finish("stable")
-    stats["impossible"] = cannot_stand(voxels, support)
+    cuts: dict = {}
+    stats["impossible"] = cannot_stand(voxels, support, counts=cuts)
+    if work is not None:
+        work.charge("stable", **cuts)
     if stats["impossible"]:
         return finish("impossible")
 
@@ -633,17 +675,17 @@ def _candidate(kind, voxels, runs, cur: _Layouts, freed_ids, rect, layers, *, la
     fixed_owner = np.where(freed, -1, cur.layout.owner)
     limit = window_time
     if work is not None:  # no window may overrun the work left
-        from .budget import cpsat_det_limit
+        from .budget import STAND_DET_PER_SECOND, cpsat_det_limit
 
-        limit = cpsat_det_limit(work, window_time)
+        limit = cpsat_det_limit(work, window_time, STAND_DET_PER_SECOND)
     res = solve_region(voxels, runs, fixed_owner, freed, hint_rows=cur.rows[freed_ids],
                        time_limit=limit,
                        wall_limit=wall if work is not None else min(4 * window_time, wall),
                        workers=workers, seed=int(rng.integers(1 << 30)), labels=labels,
                        placement_cost=cost)
-    if work is not None:
-        work.charge("cpsat", det_time=res.deterministic_time, placements=res.n_placements,
-                    solves=1)
+    if work is not None:  # the stand phase's own window rates (RATES["stable"])
+        work.charge("stable", window_det_time=res.deterministic_time,
+                    window_placements=res.n_placements, windows=1)
     return res.rows
 
 

@@ -225,6 +225,23 @@ def test_prove_cut_by_its_work_budget_is_the_same_under_load(tmp_path):
     assert run1["budget"]["work_used"] >= run1["budget"]["work_seconds"]
 
 
+def test_stable_solve_is_the_same_under_load(tmp_path):
+    # the stand phase (legocp.stable) charges its analyses by the solvers' iterations,
+    # its windows by CP-SAT's deterministic time: the same repair in both runs
+    vox = np.zeros((42, 2, 5), dtype=bool)  # a post under a bar 42 studs long
+    vox[20:22, :2] = True
+    vox[:, :2, 3:] = True
+    path = tmp_path / "tee.npy"
+    np.save(path, vox)
+    lines = _same_solve_twice(tmp_path, [str(path), "--stable", "--seed", "0"],
+                              physics=True)
+    keys = ("result", "windows_tried", "windows_accepted", "analyses", "work_used",
+            "bricks_after", "failing_after")
+    s1, s2 = (line["stable_search"] for line in lines)
+    assert {k: s1[k] for k in keys} == {k: s2[k] for k in keys}
+    assert s1["work_used"] > 0 and s1["result"] in ("repaired", "stable")
+
+
 def test_fast_medium_solve_is_the_same_under_load(tmp_path):
     path = tmp_path / "ellipsoid.npy"
     np.save(path, ellipsoid(17, 13, 9))  # about 8,000 voxels: the quick budget, as work

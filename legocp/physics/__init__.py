@@ -162,19 +162,20 @@ class Step:
     run: Callable
 
 
-def _simplex(c, labels, capacity, time_limit, should_stop):
-    return solve_forces(c, labels, capacity, time_limit, iteration_limit=SIMPLEX_ITERATIONS)
+def _simplex(c, labels, capacity, time_limit, should_stop, stats=None):
+    return solve_forces(c, labels, capacity, time_limit, iteration_limit=SIMPLEX_ITERATIONS,
+                        stats=stats)
 
 
-def _interior_point(c, labels, capacity, time_limit, should_stop):
+def _interior_point(c, labels, capacity, time_limit, should_stop, stats=None):
     return solve_feasibility(c, labels, capacity, time_limit, should_stop,
-                             max_iter=IPM_ITERATIONS)
+                             max_iter=IPM_ITERATIONS, stats=stats)
 
 
-def _maximin(c, labels, capacity, time_limit, should_stop):
+def _maximin(c, labels, capacity, time_limit, should_stop, stats=None):
     from .maximin import solve_maximin
 
-    return solve_maximin(c, labels, capacity, time_limit=time_limit)
+    return solve_maximin(c, labels, capacity, time_limit=time_limit, stats=stats)
 
 
 #: The decision ladder of ``method="auto"``, in order. The exact maximin comes before the
@@ -226,8 +227,18 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
         ``method`` says which step decided (``"lp"``, ``"ipm"``, ``"maximin"``,
         ``"screen"``) or ``"floating"`` (some part touches no support, so the layout cannot
         stand: its bricks are the failing ones, their slack their weight; the rest is not
-        analysed); ``"undecided"`` when no step decided within its budget.
+        analysed); ``"undecided"`` when no step decided within its budget. ``steps``
+        lists the work of every step that ran (:attr:`StabilityReport.steps`).
     """
+    steps: list[dict] = []
+    rep = _analyze(layout, support, capacity, method, time_limit, should_stop, steps)
+    rep.steps = steps
+    return rep
+
+
+def _analyze(layout, support, capacity, method, time_limit, should_stop, steps):
+    """:func:`analyze`, appending to ``steps`` one dict per step run: ``method``,
+    ``bricks``, ``knobs`` and what the solver counted (``iterations``, ``nnz``)."""
     from ..graphs import components
 
     t0 = time.perf_counter()
@@ -278,7 +289,8 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
             continue
         if left() is not None and left() <= 0:
             break
-        sol = step.run(c, labels, capacity, left(), should_stop)
+        sol = step.run(c, labels, capacity, left(), should_stop,
+                       **_counted(step, steps, n, len(c.knob_joint)))
         tried.add(step.run)
         if sol is not None:
             decided = step, sol
@@ -292,11 +304,20 @@ def analyze(layout: Layout, support: str = "table", capacity: float = KNOB_CAPAC
     if (method == "auto" and kind == "not-measured" and _stands(sol)
             and UTILISATION.run not in tried
             and n <= UTILISATION.max_bricks and (left() is None or left() > 0)):
-        exact = UTILISATION.run(c, labels, capacity, left(), should_stop)
+        exact = UTILISATION.run(c, labels, capacity, left(), should_stop,
+                                **_counted(UTILISATION, steps, n, len(c.knob_joint)))
         if exact is not None:
             # the decision stays the decision's; the forces (and figure) the maximin's
             return _report(c, exact, capacity, step.method, t0, _kind("maximin", exact))
     return _report(c, sol, capacity, step.method, t0, kind)
+
+
+def _counted(step: Step, steps: list, n: int, knobs: int) -> dict:
+    """Record that ``step`` runs (in ``steps``) and, for legocp's own methods, the keyword
+    that makes it count its work there (a caller's own ``Step.run`` keeps the five
+    arguments)."""
+    steps.append({"method": step.method, "bricks": n, "knobs": knobs})
+    return {"stats": steps[-1]} if step.run in (_simplex, _interior_point, _maximin) else {}
 
 
 def _stands(sol: ForceSolution) -> bool:

@@ -177,16 +177,18 @@ def measure_forces(c: Contacts, A_eq, b_eq: np.ndarray, x: np.ndarray):
 
 def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                  time_limit: float | None = None,
-                 iteration_limit: int | None = None) -> ForceSolution | None:
+                 iteration_limit: int | None = None,
+                 stats: dict | None = None) -> ForceSolution | None:
     """Solve the force LP of ``c`` with HiGHS (dual simplex, through ``highspy``: it
     imports in 0.05 s, scipy.optimize in 0.3 to 1 s, which would dominate small analyses).
 
     Returns None when ``iteration_limit`` (simplex iterations) or ``time_limit`` (seconds,
-    only when given) runs out first."""
+    only when given) runs out first. ``stats`` (a dict), when given, gets HiGHS's simplex
+    ``iterations`` and the matrix's ``nnz`` (the work done, for :mod:`legocp.budget`)."""
     n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
     cost, A_eq, b_eq, A_ub, b_ub, bounds = assemble(c, labels, capacity)
     x, fun, status = _highspy(cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit,
-                              iteration_limit)
+                              iteration_limit, stats)
     if x is None:
         return None
     n_press = 4 * J
@@ -201,7 +203,7 @@ def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACIT
 def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                       time_limit: float | None = None, should_stop=None,
                       ordering: str = "size", early: bool = True,
-                      max_iter: int = 200) -> ForceSolution | None:
+                      max_iter: int = 200, stats: dict | None = None) -> ForceSolution | None:
     """Stage one of the analysis: ``min W_SLACK_FEAS * |slack| + over``
     with every knob's pull in ``[0, T]`` and no worst-utilisation variable ``u``, by the
     interior point method of :mod:`legocp.physics.ipm` (``max_iter`` iterations at most;
@@ -326,6 +328,8 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
                        max_iter=max_iter, time_limit=time_limit, should_stop=should_stop,
                        ordering=order, certify=judge if early else None, twins=twins,
                        accept=project if early else None, movable=np.arange(nc) < s0)
+    if stats is not None:  # the work done, whatever the answer (legocp.budget)
+        stats.update(iterations=int(r.iterations))
     if r.timed_out and not state["bound"] > 0:
         return None
     x, slack, stable = measure(r.x)
@@ -451,7 +455,8 @@ def brick_ordering(c: Contacts) -> np.ndarray | None:
     return (3 * perm[:, None] + np.arange(3)).ravel()
 
 
-def _highspy(cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit, iteration_limit):
+def _highspy(cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit, iteration_limit,
+             stats=None):
     """``(x, objective, status)`` from HiGHS's own Python interface; x None when a limit
     ran out."""
     import highspy
@@ -475,6 +480,9 @@ def _highspy(cost, A_eq, b_eq, A_ub, b_ub, bounds, time_limit, iteration_limit):
     lp.a_matrix_.value_ = A.data
     h.passModel(lp)
     h.run()
+    if stats is not None:
+        stats.update(iterations=int(h.getInfo().simplex_iteration_count),
+                     nnz=int(len(A.data)))
     status = h.getModelStatus()
     text = h.modelStatusToString(status)
     if status != highspy.HighsModelStatus.kOptimal:

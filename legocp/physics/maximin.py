@@ -56,14 +56,17 @@ EXACT_GAP = 1e-4
 
 def solve_maximin(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                   max_iter: int = MAXIMIN_ITERATIONS,
-                  time_limit: float | None = None) -> ForceSolution | None:
+                  time_limit: float | None = None,
+                  stats: dict | None = None) -> ForceSolution | None:
     """The maximin force distribution of ``c`` (components ``labels``, 0..C-1), or None
     when the layout cannot stand, Clarabel stops at ``max_iter`` iterations (or
     ``time_limit`` seconds, only when given) or its forces do not measure as standing.
 
     ``u`` of the answer is the measured worst utilisation per component, ``objective``
     Clarabel's dual bound on the sum of the components' maximin utilisations, ``status``
-    says whether the figure is exact (``"maximin, exact"``) or an upper bound."""
+    says whether the figure is exact (``"maximin, exact"``) or an upper bound. ``stats``
+    (a dict), when given, gets Clarabel's ``iterations`` and the constraint matrix's
+    ``nnz``, whatever the answer (the work done, for :mod:`legocp.budget`)."""
     import clarabel
 
     n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
@@ -102,6 +105,8 @@ def solve_maximin(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACI
     cones = [clarabel.ZeroConeT(Aeq.shape[0]), clarabel.NonnegativeConeT(A.shape[0] - Aeq.shape[0])]
     # Clarabel reads the CSC arrays of csc.CSC as of scipy's: scipy is not imported
     r = clarabel.DefaultSolver(csc.zeros(nv, nv), q, A, b, cones, settings).solve()
+    if stats is not None:
+        stats.update(iterations=int(r.iterations), nnz=int(len(A.data)))
     if str(r.status) not in ("Solved", "AlmostSolved"):
         return None
     x = np.asarray(r.x)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -77,6 +77,10 @@ class StabilityReport:
     failing_bricks: np.ndarray
     seconds: float
     utilisation_kind: str = "not-measured"
+    #: The work of the analysis, per step of the ladder that ran (:func:`legocp.physics.
+    #: analyze`): ``method``, ``bricks``, ``knobs``, and the solver's ``iterations`` (and
+    #: ``nnz`` of its matrix); counts, not seconds, so a work budget can charge them.
+    steps: list = field(default_factory=list)
 
     def summary(self) -> dict:
         """The fields that go into ``solve``'s and ``analyze``'s JSON line."""
