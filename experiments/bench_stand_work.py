@@ -143,10 +143,17 @@ def install() -> None:
 
 def _charge(counts: dict) -> float:
     r = RATES["stable"]
-    return sum(r[k] * float(v) for k, v in counts.items())
+    return sum(r.get(k, 0.0) * float(v) for k, v in counts.items())
+
+
+#: Whether the legocp imported charges the stand phase by counts (or, before, by size:
+#: an analysis by its bricks, a window at the window search's CP-SAT rates).
+BY_COUNTS = "window_det_time" in RATES["stable"]
 
 
 def analysis_charge(a: dict) -> float:
+    if not BY_COUNTS:
+        return _charge({"analyses": 1, "brick_work": a["bricks"] ** 1.3})
     from legocp.stable import analysis_work
 
     class Rep:
@@ -156,6 +163,9 @@ def analysis_charge(a: dict) -> float:
 
 
 def window_charge(w: dict) -> float:
+    if not BY_COUNTS:
+        r = RATES["cpsat"]
+        return r["det_time"] * w["det_time"] + r["placements"] * w["placements"] + r["solves"]
     return _charge({"window_det_time": w["det_time"], "window_placements": w["placements"],
                     "windows": 1})
 

@@ -49,7 +49,7 @@ REGION_DET_PER_SECOND = 1.56
 
 #: The same for the stand phase's windows (:mod:`legocp.stable`: a placement cost on top
 #: of the bricks), slower per deterministic second (``RATES["stable"]``).
-STAND_DET_PER_SECOND = 0.29
+STAND_DET_PER_SECOND = 1.0 / 3.6
 
 #: Seconds of a quiet machine per unit of each kind of work (fitted by
 #: ``experiments/bench_default.py --calibrate`` on BRICKS low and medium: see
@@ -68,17 +68,19 @@ RATES: dict[str, dict[str, float]] = {
     # Algorithm 2's windows
     "reassembly": {"windows": 1.0e-3},
     # the stand phase (legocp.stable.make_stable), each piece by what it counts: a force
-    # analysis (legocp.stable.analysis_work: per analysis and per brick, the simplex LP's
-    # iterations x nonzeros, Clarabel's maximin by nonzeros ** 1.3 and iterations x
-    # nonzeros, the interior point's iterations x bricks ** 1.3), a greedy cover by the
-    # cells it covers, cannot_stand by its LPs and the cells it scans, a CP-SAT window by
-    # its deterministic time and placements. Fitted on 10 runs of `solve --stable`
-    # (BRICKS low and medium, solid and --hollow 2, four constructed shapes:
-    # experiments/bench_stand_work.py, load average 11-13; CPU seconds per piece)
-    "stable": {"analyses": 2.7e-3, "analysis_bricks": 6.5e-5, "simplex_work": 6.3e-9,
-               "maximin_setup": 4.5e-8, "maximin_work": 1.0e-7, "ipm_work": 8.7e-6,
-               "greedy_cells": 2.5e-5, "cut_lps": 4.2e-3, "cut_cells": 1.13e-6,
-               "window_det_time": 1.0 / STAND_DET_PER_SECOND, "window_placements": 9.2e-6,
+    # analysis (legocp.stable.analysis_work: per analysis, the simplex LP's iterations x
+    # nonzeros, Clarabel's maximin by nonzeros ** 1.3 and iterations x nonzeros, the
+    # interior point's iterations x bricks ** 1.3), a greedy cover by the cells it covers,
+    # cannot_stand by its LPs and the cells it scans, a CP-SAT window by its
+    # deterministic time and placements. Fitted per piece on 4 runs of 10 `solve --stable`
+    # cases (BRICKS low and medium, solid and --hollow 2, four constructed shapes;
+    # experiments/bench_stand_work.py, load average 11-21, CPU seconds): every case's
+    # work within -11 % .. +18 % of its median CPU seconds (the same case's CPU seconds
+    # varied by up to 1.9 x between runs at that load)
+    "stable": {"analyses": 4.4e-3, "analysis_bricks": 0.0, "simplex_work": 6.45e-9,
+               "maximin_setup": 3.2e-8, "maximin_work": 1.3e-7, "ipm_work": 5.2e-6,
+               "greedy_cells": 2.5e-5, "cut_lps": 5.5e-3, "cut_cells": 3.9e-7,
+               "window_det_time": 1.0 / STAND_DET_PER_SECOND, "window_placements": 9.0e-6,
                "windows": 1.0e-3},
     # a region solve of the prover (legocp.prove): its deterministic time, its placements
     # (building the flow model in Python) and a fixed part. Fitted on 13 solves of
