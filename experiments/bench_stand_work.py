@@ -242,8 +242,8 @@ def run(name, vox, support, k, seed=0) -> dict:
     cut = LOG.get("cuts", [])
     row["cut_cpu"] = round(sum(c["cpu"] for c in cut), 4)
     row["cut_charge"] = round(sum(_charge(c["counts"]) for c in cut), 4)
-    row["log"] = {key: LOG.get(key, []) for key in ("analyses", "steps", "windows", "covers", "cuts",
-                                                    "make_stable", "hollow_phase")}
+    row["log"] = {key: LOG.get(key, []) for key in ("analyses", "steps", "windows", "covers",
+                                                    "cuts", "make_stable", "hollow_phase")}
     return row
 
 

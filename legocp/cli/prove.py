@@ -229,6 +229,7 @@ def run(args) -> int:
     if args.json:
         print_json(summary)
     else:
-        print(f"{src}: undecided in {seconds:g} s{' of work' if by_work else ''}: no proof that the shape is "
+        unit = " of work" if by_work else ""
+        print(f"{src}: undecided in {seconds:g} s{unit}: no proof that the shape is "
               f"unbuildable and no connected layout found")
     return EXIT_DISCONNECTED
