@@ -69,17 +69,17 @@ RATES: dict[str, dict[str, float]] = {
     "reassembly": {"windows": 1.0e-3},
     # the stand phase (legocp.stable.make_stable), each piece by what it counts: a force
     # analysis (legocp.stable.analysis_work: per analysis, the simplex LP's iterations x
-    # nonzeros, Clarabel's maximin by nonzeros ** 1.3 and iterations x nonzeros, the
-    # interior point's iterations x bricks ** 1.3), a greedy cover by the cells it covers,
-    # cannot_stand by its LPs and the cells it scans, a CP-SAT window by its
-    # deterministic time and placements. Fitted per piece on 4 runs of 10 `solve --stable`
-    # cases (BRICKS low and medium, solid and --hollow 2, four constructed shapes;
-    # experiments/bench_stand_work.py, load average 11-21, CPU seconds): every case's
-    # work within -11 % .. +18 % of its median CPU seconds (the same case's CPU seconds
-    # varied by up to 1.9 x between runs at that load)
+    # nonzeros, Clarabel's maximin by nonzeros ** 1.5 and iterations x nonzeros ** 1.15,
+    # the interior point's iterations x bricks ** 1.3), a greedy cover by the cells it
+    # covers, cannot_stand per call, by its LPs and by the cells it scans, a CP-SAT window
+    # by its deterministic time and placements. Fitted per piece on 7 runs of 10 `solve
+    # --stable` cases (BRICKS low and medium, solid and --hollow 2, four constructed
+    # shapes; experiments/bench_stand_work.py, load average 11-21, CPU seconds; the same
+    # case's CPU seconds varied by up to 1.9 x between runs at that load)
     "stable": {"analyses": 4.4e-3, "analysis_bricks": 0.0, "simplex_work": 6.45e-9,
-               "maximin_setup": 3.2e-8, "maximin_work": 1.3e-7, "ipm_work": 5.2e-6,
-               "greedy_cells": 2.5e-5, "cut_lps": 5.5e-3, "cut_cells": 3.9e-7,
+               "maximin_setup": 3.5e-9, "maximin_work": 2.4e-8, "ipm_work": 5.2e-6,
+               "greedy_cells": 2.5e-5, "cut_calls": 2.2e-2, "cut_lps": 1.43e-3,
+               "cut_cells": 1.0e-6,
                "window_det_time": 1.0 / STAND_DET_PER_SECOND, "window_placements": 9.0e-6,
                "windows": 1.0e-3},
     # a region solve of the prover (legocp.prove): its deterministic time, its placements

@@ -107,9 +107,10 @@ def analysis_work(report) -> dict:
     """The counts of :data:`legocp.budget.RATES` ``["stable"]`` for one force analysis
     (:class:`legocp.physics.StabilityReport`), from what its steps counted
     (``report.steps``): the simplex LP by its iterations times its matrix's nonzeros,
-    Clarabel's maximin by its matrix's nonzeros ** 1.3 (the KKT system's ordering and
-    symbolic factorisation) and by its iterations times the nonzeros (a numeric
-    factorisation each), the interior point by its iterations times bricks ** 1.3 (its
+    Clarabel's maximin by its matrix's nonzeros ** 1.5 (the KKT system's ordering and
+    symbolic factorisation) and by its iterations times the nonzeros ** 1.15 (a numeric
+    factorisation each, with fill), the interior point by its iterations times bricks **
+    1.3 (its
     sparse factorisations), and per analysis its bricks (the contacts and the report).
     Every count is the solvers' own, so the charge does not depend on the load."""
     out = {"analyses": 1.0, "analysis_bricks": 0.0, "simplex_work": 0.0,
@@ -123,8 +124,8 @@ def analysis_work(report) -> dict:
             out["simplex_work"] += it * float(s.get("nnz") or 0)
         elif s["method"] == "maximin":
             nnz = float(s.get("nnz") or 0)
-            out["maximin_setup"] += nnz ** 1.3
-            out["maximin_work"] += it * nnz
+            out["maximin_setup"] += nnz ** 1.5
+            out["maximin_work"] += it * nnz ** 1.15
         elif s["method"] == "ipm":
             out["ipm_work"] += it * float(s["bricks"]) ** 1.3
     return out
@@ -256,8 +257,8 @@ def cannot_stand(voxels: np.ndarray, support: str = "table",
     Returns a list of ``{"island": i, "voxels": n, "layer": z, "reason": text}`` (empty:
     none shown; ``layer`` -1 is the cut under the lowest layer). O(islands x layers) LPs
     of three rows; milliseconds each. ``counts`` (a dict), when given, gets the work done
-    (for :mod:`legocp.budget`): ``cut_lps`` (LPs solved) and ``cut_cells`` (grid cells
-    scanned by the passes over the layers above each cut).
+    (for :mod:`legocp.budget`): ``cut_calls`` (1), ``cut_lps`` (LPs solved) and
+    ``cut_cells`` (grid cells scanned by the passes over the layers above each cut).
 
     >>> vox = np.zeros((10, 1, 2), bool); vox[0, 0, 0] = True; vox[:, 0, 1] = True
     >>> [r["reason"] for r in cannot_stand(vox)]   # a 1x1 post under a 10-stud arm
@@ -276,7 +277,7 @@ def cannot_stand(voxels: np.ndarray, support: str = "table",
     zmin = int(np.flatnonzero(vox.any(axis=(0, 1)))[0])
     lab, n = ndimage.label(vox)  # face-connected: no joint joins two islands
     out = []
-    tally = {"cut_lps": 0.0, "cut_cells": 0.0}
+    tally = {"cut_calls": 1.0, "cut_lps": 0.0, "cut_cells": 0.0}
     if counts is not None:
         counts.update(tally)
         tally = counts
