@@ -45,7 +45,7 @@ DET_PER_SECOND = 0.5
 #: The same for :mod:`legocp.prove`'s region models (connectivity flows, no objective),
 #: which CP-SAT gets through faster per deterministic second (fitted with
 #: ``RATES["region"]``).
-REGION_DET_PER_SECOND = 1.56
+REGION_DET_PER_SECOND = 1.0 / 0.734
 
 #: The same for the stand phase's windows (:mod:`legocp.stable`: a placement cost on top
 #: of the bricks), slower per deterministic second (``RATES["stable"]``).
@@ -82,12 +82,14 @@ RATES: dict[str, dict[str, float]] = {
                "cut_cells": 1.0e-6,
                "window_det_time": 1.0 / STAND_DET_PER_SECOND, "window_placements": 9.0e-6,
                "windows": 1.0e-3},
-    # a region solve of the prover (legocp.prove): its deterministic time, its placements
-    # (building the flow model in Python) and a fixed part. Fitted on 13 solves of
-    # ellipsoid regions (125-1,400 cells, 900-19,630 placements, deterministic time
-    # 0.08-1.07): 7.43 CPU s in all, each solve within -21 % .. +35 % (load average 8)
-    "region": {"det_time": 1.0 / REGION_DET_PER_SECOND, "placements": 4.3e-5,
-               "solves": 7.8e-3},
+    # a region solve of the prover (legocp.prove): its deterministic time, its LP
+    # iterations (which CP-SAT's deterministic time undercounts: dragonstand's regions
+    # ran up to 68,000), its placements (building the flow model in Python) and a fixed
+    # part. Fitted on 11 solves of ellipsoid and dragonstand medium regions (125-1,400
+    # cells, 900-19,630 placements, deterministic time 0.08-4.05, 0-67,677 LP
+    # iterations): each solve within -13 % .. +10 % of its CPU seconds (load 25-37)
+    "region": {"det_time": 1.0 / REGION_DET_PER_SECOND, "lp_iterations": 2.03e-5,
+               "placements": 1.9e-5, "solves": 2.2e-2},
 }
 
 

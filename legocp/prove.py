@@ -620,7 +620,7 @@ def solve_region(model: RegionModel, time_limit: float = 10.0, workers: int = 1,
     ``time_limit`` is CP-SAT's limit in seconds of the clock, or with ``det_limit`` in
     its deterministic seconds (no clock: with one worker the same model and seed give
     the same answer and statistics whatever the machine's load; the statistics then
-    hold ``det_time`` instead of ``wall_time``).
+    hold ``det_time`` and ``lp_iterations`` instead of ``wall_time``).
 
     Connectivity is a single-commodity flow: the root (the outside node, or the first
     core piece) sends one unit to every other core piece, through edges whose two cells
@@ -705,7 +705,8 @@ def solve_region(model: RegionModel, time_limit: float = 10.0, workers: int = 1,
     stats = {"status": name, "placements": len(m.rects), "cells": n_cells,
              "pieces": m.n_pieces,
              **({"wall_time": round(solver.wall_time, 4)} if det_limit is None else
-                {"det_time": round(solver.deterministic_time, 4)}),
+                {"det_time": round(solver.deterministic_time, 4),
+                 "lp_iterations": int(solver.response_proto.num_lp_iterations)}),
              "conflicts": int(solver.num_conflicts), "branches": int(solver.num_branches)}
     chosen = None
     if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
@@ -916,7 +917,8 @@ CPU_CAP = 30.0
 
 class _Meter:
     """What :func:`prove`'s region solves spend: work (a :class:`legocp.budget.WorkBudget`
-    charged by each solve's deterministic time and placements, ``RATES["region"]``) or,
+    charged by each solve's deterministic time, LP iterations and placements,
+    ``RATES["region"]``) or,
     with ``wall_clock``, the clock. ``spent()`` is what a proof or component records as
     its ``seconds``: work seconds, or the clock's."""
 
@@ -950,6 +952,7 @@ class _Meter:
                            det_limit=cpsat_det_limit(self.work, limit * per_second,
                                                      per_second))
         self.work.charge("region", det_time=ans.stats.get("det_time", 0.0),
+                         lp_iterations=ans.stats.get("lp_iterations", 0),
                          placements=len(model.rects), solves=1)
         return ans
 
