@@ -110,8 +110,8 @@ def analysis_work(report) -> dict:
     Clarabel's maximin by its matrix's nonzeros ** 1.5 (the KKT system's ordering and
     symbolic factorisation) and by its iterations times the nonzeros ** 1.15 (a numeric
     factorisation each, with fill), the interior point by its iterations times bricks **
-    1.3 (its
-    sparse factorisations), and per analysis its bricks (the contacts and the report).
+    1.3 (its sparse factorisations), and per analysis its bricks (the contacts and the
+    report).
     Every count is the solvers' own, so the charge does not depend on the load."""
     out = {"analyses": 1.0, "analysis_bricks": 0.0, "simplex_work": 0.0,
            "maximin_setup": 0.0, "maximin_work": 0.0, "ipm_work": 0.0}
@@ -490,7 +490,8 @@ def make_stable(voxels: np.ndarray, layout: Layout, *, support: str = "table",
         return time_limit - (time.perf_counter() - t0)
 
     def analysis(lay: Layout):
-        # work: the analysis's own iteration budgets (or physics_time), charged by size;
+        # work: the analysis's own iteration budgets (or physics_time), charged by what
+        # its solvers counted (analysis_work);
         # the clock: at most the time left
         if work is not None:
             rep = analyze(lay, support, time_limit=physics_time)
