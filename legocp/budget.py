@@ -34,12 +34,22 @@ from __future__ import annotations
 
 import time
 
-__all__ = ["WorkBudget", "RATES", "DET_PER_SECOND", "cpsat_det_limit"]
+__all__ = ["WorkBudget", "RATES", "DET_PER_SECOND", "REGION_DET_PER_SECOND",
+           "STAND_DET_PER_SECOND", "cpsat_det_limit"]
 
 #: CP-SAT's deterministic seconds per second of CPU on this kind of machine, for one
 #: worker on legocp's window models (fitted with :data:`RATES`; :mod:`legocp.warm.layers`
 #: measured 0.4 on its tiling models).
 DET_PER_SECOND = 0.5
+
+#: The same for :mod:`legocp.prove`'s region models (connectivity flows, no objective),
+#: which CP-SAT gets through faster per deterministic second (fitted with
+#: ``RATES["region"]``).
+REGION_DET_PER_SECOND = 1.0 / 0.734
+
+#: The same for the stand phase's windows (:mod:`legocp.stable`: a placement cost on top
+#: of the bricks), slower per deterministic second (``RATES["stable"]``).
+STAND_DET_PER_SECOND = 1.0 / 3.6
 
 #: Seconds of a quiet machine per unit of each kind of work (fitted by
 #: ``experiments/bench_default.py --calibrate`` on BRICKS low and medium: see
@@ -57,12 +67,29 @@ RATES: dict[str, dict[str, float]] = {
     "lp": {"cells": 6.0e-5, "draw_bricks": 1.0e-6, "region_work": 1.0},
     # Algorithm 2's windows
     "reassembly": {"windows": 1.0e-3},
-    # the stand phase (legocp.stable, legocp.hollow): a force analysis, by the size of the
-    # layout (bricks ** 1.3: the interior point's sparse factorisations), and a greedy
-    # cover, by the cells it covers. Fitted on make_stable's repairs of three constructed
-    # solids (a mushroom, two T bars): 2.40 s of work for 2.64 CPU s in all, -31 % to
-    # +105 % per shape (load average 18: the CPU figures are noisy too)
-    "stable": {"analyses": 8.0e-2, "brick_work": 3.0e-5, "greedy_cells": 2.0e-5},
+    # the stand phase (legocp.stable.make_stable), each piece by what it counts: a force
+    # analysis (legocp.stable.analysis_work: per analysis, the simplex LP's iterations x
+    # nonzeros, Clarabel's maximin by nonzeros ** 1.5 and iterations x nonzeros ** 1.15,
+    # the interior point's iterations x bricks ** 1.3), a greedy cover by the cells it
+    # covers, cannot_stand per call, by its LPs and by the cells it scans, a CP-SAT window
+    # by its deterministic time and placements. Fitted per piece on 7 runs of 10 `solve
+    # --stable` cases (BRICKS low and medium, solid and --hollow 2, four constructed
+    # shapes; experiments/bench_stand_work.py, load average 11-21, CPU seconds; the same
+    # case's CPU seconds varied by up to 1.9 x between runs at that load)
+    "stable": {"analyses": 4.4e-3, "analysis_bricks": 0.0, "simplex_work": 6.45e-9,
+               "maximin_setup": 3.5e-9, "maximin_work": 2.4e-8, "ipm_work": 5.2e-6,
+               "greedy_cells": 2.5e-5, "cut_calls": 2.2e-2, "cut_lps": 1.43e-3,
+               "cut_cells": 1.0e-6,
+               "window_det_time": 1.0 / STAND_DET_PER_SECOND, "window_placements": 9.0e-6,
+               "windows": 1.0e-3},
+    # a region solve of the prover (legocp.prove): its deterministic time, its LP
+    # iterations (which CP-SAT's deterministic time undercounts: dragonstand's regions
+    # ran up to 68,000), its placements (building the flow model in Python) and a fixed
+    # part. Fitted on 11 solves of ellipsoid and dragonstand medium regions (125-1,400
+    # cells, 900-19,630 placements, deterministic time 0.08-4.05, 0-67,677 LP
+    # iterations): each solve within -13 % .. +10 % of its CPU seconds (load 25-37)
+    "region": {"det_time": 1.0 / REGION_DET_PER_SECOND, "lp_iterations": 2.03e-5,
+               "placements": 1.9e-5, "solves": 2.2e-2},
 }
 
 
@@ -119,9 +146,11 @@ class WorkBudget:
                 "wall_capped": bool(self.capped)}
 
 
-def cpsat_det_limit(budget: WorkBudget | None, limit: float) -> float:
+def cpsat_det_limit(budget: WorkBudget | None, limit: float,
+                    per_second: float = DET_PER_SECOND) -> float:
     """CP-SAT's deterministic limit for a solve of at most ``limit`` deterministic
-    seconds that must also fit in what is left of ``budget``."""
+    seconds that must also fit in what is left of ``budget`` (``per_second``:
+    deterministic seconds per second of work of this kind of model)."""
     if budget is None:
         return limit
-    return max(min(float(limit), budget.left() * DET_PER_SECOND), 0.001)
+    return max(min(float(limit), budget.left() * per_second), 0.001)
