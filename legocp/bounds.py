@@ -690,7 +690,8 @@ def _solve_cover_lp(h, n: int, sizes, pl_cell, pl_ptr) -> bool:
 
 
 def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0,
-                   base: dict | None = None, attached: bool = True) -> dict:
+                   base: dict | None = None, attached: bool = True,
+                   on_region=None) -> dict:
     """The per-layer brick bound with each 4-connected region's tiling LP
     (:func:`cover_lp`): at least the fast bound, and on BRICKS nearly the per-layer
     minimum (kitten medium: 1,369 against 1,088 for the fast bound; 1,371 after 120 s
@@ -715,6 +716,10 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
     cell shares a stud cell with no brick, so it would be a component of its own that is
     not its whole island. On BRICKS low it raised 5 of 25 models by 1 to 3 bricks.
 
+    ``on_region(i, bound_i, total)``, if given, is called after each region's solve with
+    its index (in :func:`_layer_regions`' labelling, from 0), its bound and the bound so
+    far (:mod:`legocp.beside` publishes it to a search running beside).
+
     Returns ``bound``, ``fast_bound``, ``regions``, ``lp_regions`` (regions solved),
     ``integral_regions`` (whose LP optimum is a tiling: that region's minimum, over the
     attached placements with ``attached``),
@@ -732,6 +737,7 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
     sizes = np.bincount(lab[v], minlength=n + 1)[1:]
     objs = bounding_boxes(lab, n)
     per = per.astype(np.int64).copy()
+    total = fast_total
     solved = integral = 0
     tilings: dict[int, np.ndarray] = {}
     support = attach_support(v) if attached else None
@@ -756,7 +762,11 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
             b = _ipm_region_bound(mask) if int(sizes[i]) >= IPM_CELLS \
                 else cover_lp(mask)[0]
         solved += 1
-        per[i] = max(int(per[i]), int(b))
+        if int(b) > per[i]:
+            total += int(b) - int(per[i])
+            per[i] = int(b)
+        if on_region is not None:
+            on_region(int(i), int(per[i]), total)
         if rows is not None and len(rows) == b:
             integral += 1
             tilings[int(i)] = rows + np.array([sl[0].start, sl[1].start, sl[2].start, 0, 0],

@@ -111,6 +111,10 @@ LP_MAX_SIDE = 26
 
 #: The brick-saving phase ends after this many draws in a row whose every candidate met
 #: its region bound (the layout is then at the bound wherever windows go: a solid box).
+#: Draws for a second brick-saving window apart from the first (pairs, solved side by
+#: side once a core is free: :class:`legocp.beside.Lockstep`).
+PAIR_DRAWS = 3
+
 CLOSED_STOP = 25
 
 #: Under the automatic budget, how many times longer the connecting phases may go on while
@@ -277,6 +281,13 @@ class LnsState:
         """Re-solve the cells of ``freed_ids``; apply the answer if no worse. Returns
         ``(accepted, improved, result)``. With optional voxels, ``box`` (``(lo, hi)``)
         adds the unused optional cells inside it to the freed cells."""
+        job = self.region_job(freed_ids, box, **solve_options)
+        res = solve_region(*job["args"], **job["kwargs"])
+        return (*self.apply_region(job, res), res)
+
+    def region_job(self, freed_ids: np.ndarray, box=None, **solve_options) -> dict:
+        """The model of :meth:`try_region` for the current layout, to solve with
+        :func:`solve_region` (``args``, ``kwargs``) and apply with :meth:`apply_region`."""
         is_freed = np.zeros(len(self.rows) + 1, dtype=bool)
         is_freed[freed_ids] = True
         freed = is_freed[self.owner]  # owner -1 maps to the last, False entry
@@ -293,13 +304,26 @@ class LnsState:
                 solve_options["voxel_cost"] = True
         else:
             solve_options.setdefault("groups", self.fixed_groups(is_freed))
-        res = solve_region(self.voxels, self.runs, fixed_owner, freed,
-                           hint_rows=self.rows[freed_ids], labels=self.colour,
-                           **solve_options)
+        return {"args": (self.voxels, self.runs, fixed_owner, freed),
+                "kwargs": dict(hint_rows=self.rows[freed_ids], labels=self.colour,
+                               **solve_options),
+                "is_freed": is_freed, "freed": freed, "opt": opt, "rows": self.rows}
+
+    def apply_region(self, job: dict, res) -> tuple[bool, bool]:
+        """Apply ``res`` (:func:`solve_region` of ``job``) if no worse: ``(accepted,
+        improved)``. The layout may have changed since the job was made, elsewhere: its
+        freed bricks are then found again by their cells (their ids shift)."""
         if res.rows is None:
-            return False, False, res
-        return (*self._apply(is_freed, freed, res.rows, res.components,
-                             None if opt is None else freed & opt), res)
+            return False, False
+        is_freed, freed = job["is_freed"], job["freed"]
+        if job["rows"] is not self.rows:
+            ids = np.unique(self.owner[freed])
+            is_freed = np.zeros(len(self.rows) + 1, dtype=bool)
+            is_freed[ids[ids >= 0]] = True
+            if job["opt"] is None and not np.array_equal(is_freed[self.owner], freed):
+                return False, False  # a freed brick has changed meanwhile
+        return self._apply(is_freed, freed, res.rows, res.components,
+                           None if job["opt"] is None else freed & job["opt"])
 
     def _apply(self, is_freed: np.ndarray, freed: np.ndarray, rows: np.ndarray,
                components: int, optional: np.ndarray | None = None) -> tuple[bool, bool]:
@@ -462,7 +486,8 @@ def _connect_centre(state: LnsState, rng) -> tuple | None:
             int(brick[2]))
 
 
-def _improve_centre(state: LnsState, rng, layer_bound: np.ndarray | None = None) -> tuple:
+def _improve_centre(state: LnsState, rng, layer_bound: np.ndarray | None = None,
+                    region_slack: tuple | None = None) -> tuple:
     """The origin of a brick drawn with weight ``1 / area`` (small bricks are where bricks
     can be saved), times, with ``layer_bound``, its layer's *excess*.
 
@@ -471,10 +496,22 @@ def _improve_centre(state: LnsState, rng, layer_bound: np.ndarray | None = None)
     the layer's bricks: a layer far above its bound is where a window can still save
     bricks, while a layer at its bound can only gain when its neighbours change (the
     1/4).
+
+    ``region_slack`` (``(labels, bounds)``: the layer regions of
+    :func:`legocp.bounds.layer_lp_bound`, labelled from 1, and a bound per region, from
+    a bound computed beside the search, :class:`legocp.beside.Lockstep`) does the same
+    per region instead of per layer, with the region's LP bound: a brick lies in one
+    region, and bricks above their region's LP value are where the certified gap is.
     """
     rows = state.rows
     w = 1.0 / (rows[:, 3] * rows[:, 4]).astype(float)
-    if layer_bound is not None:
+    if region_slack is not None:
+        labels, bounds = region_slack
+        reg = labels[rows[:, 0], rows[:, 1], rows[:, 2]] - 1
+        count = np.bincount(reg, minlength=len(bounds)).astype(float)
+        excess = np.maximum(count - bounds, 0.0) + 0.25
+        w = w * (excess / np.maximum(count, 1.0))[reg]
+    elif layer_bound is not None:
         z = rows[:, 2]
         count = np.bincount(z, minlength=len(layer_bound)).astype(float)
         excess = np.maximum(count - layer_bound[:len(count)], 0.0) + 0.25
@@ -525,6 +562,13 @@ class _Search:
         self.t_connected = None
         self.trace: list | None = [] if trace else None
         self.layer_bound: np.ndarray | None = None  # per-layer bounds guiding the windows
+        self.region_slack: tuple | None = None  # or per layer region (legocp.beside)
+        # a budget for a second core (left free by a bound computed beside, its work
+        # left: legocp.beside.Lockstep): brick-saving windows then come in pairs, the
+        # second solved in a worker thread and charged to it
+        self.spare = None
+        self.paired = 0
+        self._pool = None
         self.candidates = 1  # brick-saving windows drawn per solve, the largest gap solved
         self.shapes: tuple | None = None  # brick-saving window sides in turn (None: sizer)
         self.closed = 0  # brick-saving windows skipped: their bricks met the region bound
@@ -535,6 +579,9 @@ class _Search:
         # (components, bricks) at which to stop (a certified gap reached), or None
         self.stop_at: tuple[int, int] | None = None
         self.target_reached = False
+        # called with the budget's work at each stop check; a new stop_at at a
+        # checkpoint (legocp.beside.Lockstep: a bound computed beside the search)
+        self.checkpoint = None
 
     def elapsed(self) -> float:
         """Seconds since the start, or with a work budget the work charged since then
@@ -580,6 +627,12 @@ class _Search:
         return owner_grid(self.voxels.shape, rows) >= 0
 
     def _mark(self, components: int, bricks: int) -> None:
+        if self.checkpoint is not None and self.budget is not None:
+            stop_at = self.checkpoint(self.budget.used)
+            if stop_at is not None:
+                self.stop_at = stop_at
+                self.region_slack = getattr(self.checkpoint, "slack", None)
+                self.spare = getattr(self.checkpoint, "spare", None)
         if self.stop_at is not None and (components, bricks) <= tuple(self.stop_at):
             self.target_reached = True
             self._note(components, bricks)
@@ -688,8 +741,9 @@ class _Search:
             self.n_drawn += 1
             if self.budget is not None:  # the draw weighs every brick
                 self.budget.charge("lp", draw_bricks=len(state.rows))
-            lo, hi = _window_box(_improve_centre(state, rng, self.layer_bound), dims,
-                                 self.voxels.shape)
+            lo, hi = _window_box(_improve_centre(state, rng, self.layer_bound,
+                                                 self.region_slack),
+                                 dims, self.voxels.shape)
             ids = state.box_bricks(lo, hi)
             if state.optional is not None or len(ids) == 0:
                 return lo, hi, ids, None, None
@@ -726,6 +780,34 @@ class _Search:
         if self.state.checked is not None:
             self.state.checked[:] = False
         return True
+
+    def _second_window(self, state, rng, sizer, lo, hi, ids):
+        """A brick-saving window whose box does not meet ``lo, hi``'s and shares no brick
+        with ``ids``, to solve beside it (:attr:`spare`): ``(lo, hi, ids, bound)`` or
+        None after :data:`PAIR_DRAWS` draws. Its LP cover, if any, is left to CP-SAT
+        (whose hint, the current bricks, it then improves on)."""
+        for _ in range(PAIR_DRAWS):
+            pick = self._improve_window(state, rng, sizer)
+            if pick is None:
+                continue
+            lo2, hi2, ids2, bound2, _rows = pick
+            apart = bool(np.any((hi2 <= lo) | (hi <= lo2)))
+            if apart and not np.intersect1d(ids, ids2).size:
+                return lo2, hi2, ids2, bound2
+        return None
+
+    def _solve_jobs(self, jobs: list) -> list:
+        """:func:`solve_region` of each job, the second in a worker thread beside the
+        first (CP-SAT and HiGHS release Python's lock while they solve)."""
+        if len(jobs) == 1:
+            return [solve_region(*jobs[0]["args"], **jobs[0]["kwargs"])]
+        if self._pool is None:
+            from concurrent.futures import ThreadPoolExecutor
+
+            self._pool = ThreadPoolExecutor(1, thread_name_prefix="legocp-window")
+        future = self._pool.submit(solve_region, *jobs[1]["args"], **jobs[1]["kwargs"])
+        first = solve_region(*jobs[0]["args"], **jobs[0]["kwargs"])
+        return [first, future.result()]
 
     def exact(self, sizer, connect_only: bool, window_time, workers, max_windows, patience,
               parameters) -> None:
@@ -784,20 +866,37 @@ class _Search:
             limit = window_time
             if self.budget is not None:  # no window may overrun the work left
                 limit = max(min(window_time, remaining * _det_per_second()), 0.001)
-            ok, better, res = state.try_region(ids, box=(lo, hi),
-                                               time_limit=limit, wall_limit=wall,
-                                               workers=workers,
-                                               seed=int(rng.integers(1 << 30)),
-                                               parameters=parameters, brick_bound=bound)
-            if self.budget is not None:
-                self.budget.charge("cpsat", det_time=res.deterministic_time,
-                                   placements=res.n_placements, solves=1)
-            self.tried += 1
-            self.spent += res.seconds
-            self.accepted += ok
-            self.improved += better
-            self.since = 0 if better else self.since + 1
-            sizer.update(res, min(limit, wall), better, self.deterministic)
+            opts = dict(wall_limit=wall, workers=workers, parameters=parameters)
+            jobs = [state.region_job(ids, box=(lo, hi), seed=int(rng.integers(1 << 30)),
+                                     brick_bound=bound, time_limit=limit, **opts)]
+            charged = [self.budget]
+            spare = self.spare
+            if spare is not None and not spare.exhausted() and not connecting \
+                    and state.optional is None:
+                # a second window, apart from the first, solved beside it on the core
+                # the bound has left, and charged to that core's work
+                other = self._second_window(state, rng, sizer, lo, hi, ids)
+                if other is not None:
+                    lo2, hi2, ids2, bound2 = other
+                    jobs.append(state.region_job(
+                        ids2, box=(lo2, hi2), seed=int(rng.integers(1 << 30)),
+                        brick_bound=bound2,
+                        time_limit=max(min(window_time, spare.left() * _det_per_second()),
+                                       0.001), **opts))
+                    charged.append(spare)
+            results = self._solve_jobs(jobs)
+            for job, res, budget in zip(jobs, results, charged):  # in a fixed order
+                ok, better = state.apply_region(job, res)
+                if budget is not None:
+                    budget.charge("cpsat", det_time=res.deterministic_time,
+                                  placements=res.n_placements, solves=1)
+                self.tried += 1
+                self.spent += res.seconds
+                self.accepted += ok
+                self.improved += better
+                self.since = 0 if better else self.since + 1
+                sizer.update(res, min(limit, wall), better, self.deterministic)
+            self.paired += len(jobs) - 1
             self._mark(state.n_components, len(state.rows))
             if self.progress:
                 self.progress(f"{plural(state.n_components, 'component')}, "
@@ -818,7 +917,7 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
               window_lp: bool = True, checked_weight: float = CHECKED_WEIGHT,
               voxel_cost: bool = False, budget=None, connect_extra: bool = False,
               work: float | None = None, stop_at: tuple[int, int] | None = None,
-              component_floor=None, **_ignored):
+              component_floor=None, checkpoint=None, **_ignored):
     """Improve ``layout`` with greedy, then exact CP-SAT windows. Returns a ``WindowOutcome``.
 
     exact : bool
@@ -865,7 +964,10 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         past it as under the automatic budget.
     stop_at : (int, int), optional
         Stop as soon as the layout is at most this in (components, bricks): a
-        certificate's target reached (:mod:`legocp.certify`).
+        certificate's target reached (:mod:`legocp.certify`). ``checkpoint`` (with a
+        ``budget``): called with the budget's work wherever the stop is checked; a
+        tuple it returns replaces ``stop_at`` (:class:`legocp.beside.Lockstep`: the
+        bound of a thread beside the search, at fixed checkpoints of work).
     component_floor : int or callable, optional
         A lower bound on the components of every layout, or a function computing it
         (called at most once, and only if the layout is still disconnected when the exact
@@ -917,6 +1019,9 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
                      connect_limit=connect_limit, colour=labels, optional=optional,
                      voxel_cost=voxel_cost, budget=budget, component_floor=component_floor)
     search.stop_at = stop_at
+    search.checkpoint = checkpoint
+    search.region_slack = getattr(checkpoint, "slack", None)  # the last one's map
+    search.spare = getattr(checkpoint, "spare", None)
     # Connect windows start small: under a tight budget the first one must finish (5 x 5 x 3
     # connected 40 of 40 OP runs of five hard BRICKS low models in 0.055 s, 6 x 6 x 4 37).
     connect_sizer = WindowSizer(side=5, height=3)
@@ -956,13 +1061,16 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         interrupted = True
     except _TargetReached:
         pass
+    finally:
+        if search._pool is not None:
+            search._pool.shutdown()
     state = search.state or LnsState(voxels, Layout.from_bricks(voxels.shape, search.rows),
                                      labels, optional, voxel_cost)
     layout_out = state.layout()
     validate_layout(voxels, layout_out, optional=optional)
     stats = {"windows_tried": search.tried, "windows_accepted": search.accepted,
              "windows_improved": search.improved, "windows_closed": search.closed,
-             "windows_lp": search.lp_applied,
+             "windows_lp": search.lp_applied, "windows_paired": search.paired,
              "window_lps": 0 if search.state is None else search.state.lp_solved,
              "greedy_windows_tried": search.g_tried,
              "greedy_windows_accepted": search.g_accepted,

@@ -195,7 +195,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
           surface: np.ndarray | None = None, border: np.ndarray | None = None,
           schedule: str = "full",
           progress: Callable[[str], None] | None = None, time_limit: float | None = None,
-          workers: int = 1, force: bool = False, bounds: bool = True,
+          workers: int | None = None, force: bool = False, bounds: bool = True,
           prove_time: float = 10.0, bound_time: float = 0.0,
           labels: np.ndarray | None = None, physics: str | None = "table",
           physics_time: float | None = None, prove_optimal: float | None = None,
@@ -263,6 +263,11 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     ``time_limit``, that many wall-clock seconds) is spent. ``time_limit`` alone is the
     wall-clock mode: the window search runs for that long.
 
+    ``workers``: CP-SAT's workers per solve (default 1). The certified default also runs
+    its LP bound in a second thread beside the search (:mod:`legocp.beside`) unless
+    ``workers`` is 1: ``workers=1`` is the one-thread run, the bound and the search in
+    turn.
+
     ``stable`` (with ``physics``) re-bonds the searched layout where the analysis finds it
     failing (:func:`legocp.stable.make_stable`, within ``stable_time`` seconds of work,
     default :data:`legocp.stable.STABLE_SECONDS`, or of the clock with ``time_limit``;
@@ -274,6 +279,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         raise ValueError(f"unknown window solver {windows!r}; choose from "
                          f"{sorted(WINDOW_SOLVERS)}")
     voxels = check_voxels(voxels)
+    # the certified default's threads: the bound beside the search unless one is asked for
+    threads, workers = (2, 1) if workers is None else (min(int(workers), 2), int(workers))
     t0 = time.perf_counter()
     if progress:
         progress(f"warm start {warm}")
@@ -337,7 +344,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         outcome = certified_search(voxels, layout, target=target, seconds=rule_seconds,
                                    wall=search_limit, seed=seed, workers=workers,
                                    progress=progress, warm=start, fast_bound=fast_bound,
-                                   labels=colour, goal=goal, **window_options)
+                                   labels=colour, goal=goal, threads=threads,
+                                   **window_options)
         whole_stats = {k: outcome.stats[k] for k in (
             "proven_optimal", "certified_bricks_bound", "certified_bound_kind")}
         whole_stats["certified_components_bound"] = None

@@ -63,9 +63,11 @@ def add(p: argparse.ArgumentParser) -> None:
                    help="stop after N windows")
     p.add_argument("--patience", type=int_at_least(1), default=None, metavar="K",
                    help="stop after K windows in a row without improvement")
-    p.add_argument("--workers", type=int_at_least(1), default=1, metavar="N",
+    p.add_argument("--workers", type=int_at_least(1), default=None, metavar="N",
                    help="CP-SAT workers per solve; more than one is not deterministic "
-                        "(default: 1)")
+                        "(default: 1, and the certified default's bound in a second "
+                        "thread beside the search; --workers 1: one thread, the bound "
+                        "and the search in turn)")
     p.add_argument("--force", action="store_true",
                    help="go past the size limits: --warm none above its voxel limit, and "
                         "grids whose estimated memory is above what the machine can "
