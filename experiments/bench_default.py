@@ -3,13 +3,14 @@
 Usage::
 
     python experiments/bench_default.py [--data DIR] [--resolutions low] [--models a,b]
-        [--modes default,fast] [--seed 0] [--no-physics] [--summarise]
+        [--modes default,fast,one] [--seed 0] [--no-physics] [--summarise]
         [--meshes DIR [--mesh-names a,b] [--volume 1.2]]
         [--out experiments/reports/default/default]
 
 Per model, resolution and mode, one fresh ``legocp solve FILE --json --quiet`` process
-(``--fast`` for the quick budget; ``--gap P`` or ``--time-limit S`` as further modes
-``gap:P`` and ``time:S``), one at a time. Records the bricks, components, the bound and
+(``--fast`` for the quick budget; ``one``: the default on one thread, ``--workers 1``;
+``--gap P`` or ``--time-limit S`` as further modes ``gap:P`` and ``time:S``), one at a
+time. Records the bricks, components, the bound and
 its kind, the certified gap, proven optimal or not, whether the rule's goal was reached,
 the work spent, the whole process's wall clock and CPU seconds (user + system of the
 child), and the load average at the start. Rows are appended to ``OUT.csv`` (a row
@@ -32,7 +33,8 @@ from legocp.bench.jobs import find_arrays
 FIELDS = ["model", "resolution", "mode", "seed", "voxels", "bricks", "components",
           "bound", "bound_kind", "gap_percent", "proven_optimal", "gap_reached",
           "work_used", "work_seconds", "wall_capped", "solve_seconds", "wall", "cpu",
-          "load", "exit"]
+          "load", "exit", "threads", "search_work", "bound_work", "spare_work",
+          "windows_paired"]
 
 
 def mode_args(mode: str) -> list[str]:
@@ -42,6 +44,8 @@ def mode_args(mode: str) -> list[str]:
         return []
     if mode == "fast":
         return ["--fast"]
+    if mode == "one":  # the default on one thread: the bound and the search in turn
+        return ["--workers", "1"]
     kind, _, value = mode.partition(":")
     if kind == "gap":
         return ["--gap", value]
@@ -60,7 +64,10 @@ def run_one(fill: Path, mode: str, seed: int, physics: bool, extra=()) -> dict:
             "gap_percent": s.get("gap_percent"), "proven_optimal": s.get("proven_optimal"),
             "gap_reached": s.get("gap_reached"), "work_used": s.get("work_used"),
             "work_seconds": s.get("work_seconds"), "wall_capped": s.get("wall_capped"),
-            "solve_seconds": s.get("seconds"), **timing}
+            "solve_seconds": s.get("seconds"), "threads": s.get("threads", 1),
+            "search_work": s.get("search_work"), "bound_work": s.get("bound_work"),
+            "spare_work": s.get("spare_work"), "windows_paired": s.get("windows_paired"),
+            **timing}
 
 
 GOALS = {"low": 1.0, "medium": 3.0, "high": 5.0}
@@ -73,7 +80,7 @@ def summarise(rows: list[dict], out: Path) -> None:
     lines = ["# The default (a certified gap) against --fast", "",
              "| resolution | mode | models | bricks (sum) | gap median | gap max | within "
              "goal | proven optimal | wall s median | wall s max | CPU s median | CPU s max "
-             "| within budget (CPU) | load |",
+             "| within budget (CPU / threads) | load |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     keys = sorted({(r["resolution"], r["mode"]) for r in rows},
                   key=lambda k: (["low", "medium", "high"].index(k[0]), k[1]))
@@ -82,6 +89,8 @@ def summarise(rows: list[dict], out: Path) -> None:
         gaps = [float(r["gap_percent"]) for r in rs]
         walls = [float(r["wall"]) for r in rs]
         cpus = [float(r["cpu"]) for r in rs]
+        # the whole machine's budget: each thread has the rule's seconds of work
+        per_thread = [float(r["cpu"]) / int(r.get("threads") or 1) for r in rs]
         loads = [float(r["load"]) for r in rs]
         goal = GOALS[res]
         lines.append(
@@ -90,7 +99,7 @@ def summarise(rows: list[dict], out: Path) -> None:
             f"{sum(g <= goal + 1e-9 for g in gaps)} of {len(rs)} (<= {goal:g} %) | "
             f"{sum(str(r['proven_optimal']) == 'True' for r in rs)} | "
             f"{st.median(walls):.2f} | {max(walls):.2f} | {st.median(cpus):.2f} | "
-            f"{max(cpus):.2f} | {sum(c <= BUDGETS[res] for c in cpus)} of {len(rs)} "
+            f"{max(cpus):.2f} | {sum(c <= BUDGETS[res] for c in per_thread)} of {len(rs)} "
             f"(<= {BUDGETS[res]:g} s) | {min(loads):.1f}-{max(loads):.1f} |")
     lines += ["", "Per model:", "",
               "| model | resolution | mode | voxels | bricks | CC | bound (kind) | gap | "

@@ -263,6 +263,23 @@ def test_default_medium_solve_is_the_same_under_load(tmp_path):
 
 
 @pytest.mark.slow
+def test_default_brick_medium_solve_is_the_same_under_load(tmp_path):
+    # a BRICKS medium model: the LP bound beside the search to its end, its core then
+    # solving windows beside the search's (legocp.beside), the two threads in lock-step
+    import os
+    from pathlib import Path
+
+    data = os.environ.get("LEGOCP_BRICKS_DIR")
+    fill = None if not data else next(Path(data).rglob("kitten.ply_medium_fill.npy"), None)
+    if fill is None:
+        pytest.skip("set LEGOCP_BRICKS_DIR to the BRICKS data")
+    lines = _same_solve_twice(tmp_path, [str(fill), "--seed", "0"], timeout=3000,
+                              figures=FIGURES + ("search_work", "bound_work", "spare_work",
+                                                 "windows_paired", "threads"))
+    assert lines[0]["threads"] == 2 and lines[0]["bound_kind"] == "layers-lp"
+
+
+@pytest.mark.slow
 def test_fast_high_solve_is_the_same_under_load(tmp_path):
     path = tmp_path / "ellipsoid.npy"
     np.save(path, ellipsoid(60, 45, 25))  # about 280,000 voxels
