@@ -96,7 +96,9 @@ class BesideBound:
 
     def _run(self, voxels: np.ndarray) -> None:
         from .bounds import _fast_per_region, layer_lp_bound
+        from .cpsat import block_stop_signals
 
+        block_stop_signals()  # Ctrl-C and SIGTERM are the main thread's
         try:
             # the fast bound of every region first, published at no work (a checkpoint
             # waits for it, since it comes before the first charge)

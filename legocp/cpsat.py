@@ -84,6 +84,12 @@ def new_solver():
     return solver
 
 
+def block_stop_signals() -> None:
+    """Block the stop signals in the calling (worker) thread, so that they reach the main
+    thread and never one inside a solver's C++ code (see :func:`run_solver`)."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+
+
 def run_solver(solver, model, callback=None):
     """``solver.solve(model, callback)``, interruptible: returns the status.
 

@@ -804,7 +804,10 @@ class _Search:
         if self._pool is None:
             from concurrent.futures import ThreadPoolExecutor
 
-            self._pool = ThreadPoolExecutor(1, thread_name_prefix="legocp-window")
+            from .cpsat import block_stop_signals
+
+            self._pool = ThreadPoolExecutor(1, thread_name_prefix="legocp-window",
+                                            initializer=block_stop_signals)
         future = self._pool.submit(solve_region, *jobs[1]["args"], **jobs[1]["kwargs"])
         first = solve_region(*jobs[0]["args"], **jobs[0]["kwargs"])
         return [first, future.result()]

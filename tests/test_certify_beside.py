@@ -3,7 +3,11 @@ answer however the two threads are timed, legal layouts, sound and consistent bo
 
 from __future__ import annotations
 
+import json
 import random
+import signal
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -13,7 +17,7 @@ from legocp.beside import BesideBound, Lockstep
 from legocp.bounds import layer_lp_bound
 from legocp.budget import WorkBudget
 from legocp.certify import certified_search
-from legocp.layout import validate_layout
+from legocp.layout import read_layout, validate_layout
 from legocp.warm.op import op_warm_start
 
 
@@ -110,3 +114,27 @@ def test_lockstep_answers_at_checkpoints_only():
     assert lock.seen == 1.5 and lock.checkpoints == 2
     assert seen[1][1] == beside.bound_at(1.5) >= seen[0][1] == beside.bound_at(0.5)
     beside.finish()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_during_the_threads_writes_the_best_layout(tmp_path, sig):
+    # the default rule above 5,000 voxels: the bound thread beside the search
+    rng = np.random.default_rng(0)
+    vox = rng.random((24, 24, 14)) < 0.8
+    path = tmp_path / "blob.npy"
+    np.save(path, vox)
+    out = tmp_path / "layout.json"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "legocp.cli", "solve", str(path), "--gap", "0",
+         "--no-physics", "--out", str(out), "--json"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    time.sleep(8)  # start-up on a loaded machine, the warm start, some windows
+    proc.send_signal(sig)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    summary = json.loads(stdout.strip().splitlines()[-1])
+    assert summary["interrupted"] is True
+    layout, _ = read_layout(out)
+    validate_layout(vox, layout)
