@@ -177,7 +177,9 @@ def _hollow_solver(args):
     from ..hollow import solve_hollow
 
     def run(voxels, *, warm, windows, labels=None, physics="table", physics_time=None,
-            prove_optimal=None, force=False, certify=False, **options):
+            prove_optimal=None, force=False, certify=False, workers=None, **options):
+        # (one thread: the two-thread default is the certified search's, not hollow's)
+        options["workers"] = 1 if workers is None else workers
         return solve_hollow(voxels, args.hollow, stable=args.stable,
                             support=physics or "table", physics=physics is not None,
                             physics_time=physics_time, warm_mode=args.hollow_warm,
