@@ -18,6 +18,9 @@ Steps, each charged to the budget, each stopping the run once the target is met:
 3. larger, or when 2. did not reach the target: the per-layer LP bound
    (:func:`legocp.bounds.layer_lp_bound`) within a share of the budget, then the window
    search with the rest, stopping at the first layout within the target of the bound.
+   With two threads (``threads``; the CLI's default, ``--workers 1`` for one), where
+   step 2 does not apply, that LP bound runs instead beside the search from the start,
+   with a budget of its own, in lock-step of work (:mod:`legocp.beside`).
 
 The bound reported is the largest sound one known, with its kind (``layers-fast``,
 ``layers-lp``, ``layers``, ``connected``, ``whole``).
