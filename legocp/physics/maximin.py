@@ -19,9 +19,10 @@ Nothing rests on Clarabel's own claims: the forces it returns are clipped to the
 bounds and measured (:func:`legocp.physics.lp.measure_forces`), and the answer is kept
 only when they balance every brick within :data:`legocp.physics.lp.SLACK_TOL` with no
 knob past :data:`legocp.physics.lp.OVER_TOL`. The measured worst utilisation is then
-that of a valid force distribution, an upper bound on the maximin, and Clarabel's dual
-objective a lower bound; the answer is reported as ``"exact"`` when the two are within
-:data:`EXACT_GAP`.
+that of a valid force distribution, an upper bound on the maximin; the lower bound is
+Lagrange's from Clarabel's duals made dual feasible (:func:`maximin_lower_bound`), so it
+holds whatever the solver's accuracy. The answer is ``"exact"`` when the two are within
+:data:`EXACT_GAP`, an upper bound when within the caller's ``gap``, else no answer.
 
 Examples
 --------
@@ -40,10 +41,11 @@ from __future__ import annotations
 import numpy as np
 
 from . import csc
-from .lp import OVER_TOL, ForceSolution, assemble, measure_forces
+from .lp import OVER_TOL, ForceSolution, _height_potential, assemble, measure_forces
 from .model import KNOB_CAPACITY_N, Contacts
 
-__all__ = ["solve_maximin", "MAXIMIN_ITERATIONS", "EXACT_GAP"]
+__all__ = ["solve_maximin", "maximin_lower_bound", "MAXIMIN_ITERATIONS", "EXACT_GAP",
+           "FIGURE_GAP", "PULL_BOUND", "CLARABEL_SETTINGS"]
 
 #: Clarabel's iteration limit. BRICKS low and medium layouts took 10-14 iterations, one
 #: medium layout (armchair, 1,480 bricks) 44; past the limit no figure is reported.
@@ -53,20 +55,93 @@ MAXIMIN_ITERATIONS = 60
 #: to count as exact (units of a joint's capacity: 0.01 %).
 EXACT_GAP = 1e-4
 
+#: The widest certified interval an answer may have (units of a joint's capacity): past it
+#: no figure is reported; within it, but wider than :data:`EXACT_GAP`, the figure is
+#: labelled an upper bound (issue 21 asks the figure within 0.05 of the exact one).
+FIGURE_GAP = 0.02
+
+#: The maximin LP's bound on a knob's pull: half the overload tolerance past its
+#: capacity, so that the LP's optimum measures as standing.
+PULL_BOUND = 1.0 + 0.5 * OVER_TOL
+
+#: Clarabel's settings for the maximin LP (beside one thread and the iteration limit).
+#: QDLDL, not "auto" (faer in Clarabel 0.11): on BRICKS medium layouts 1.1-1.5 CPU s
+#: against faer's 3.8-5.4 on one thread. No iterative refinement of the KKT solves: on
+#: 23 BRICKS medium layouts (--fast solves, 1,270-2,100 bricks) 0.71-1.9 CPU s against
+#: 0.98-3.1 with it, about the same iterations and figures within 9e-10 (the figure is
+#: measured from the forces and certified by the bound all the same); see
+#: experiments/bench_physics_solvers.py.
+CLARABEL_SETTINGS = dict(direct_solve_method="qdldl", iterative_refinement_enable=False)
+
+
+def maximin_lower_bound(c: Contacts, labels: np.ndarray, Af: csc.CSC, b_eq: np.ndarray,
+                        y_eq: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """``(C,)``: a lower bound on each component's maximin utilisation from any
+    multipliers ``y_eq`` (``(3 n,)``, of the equilibrium rows ``A f = b``) and ``lam``
+    (``(R,)``, of the joint rows ``pull_j <= knobs_j u``, one per joint with knobs), by
+    Lagrange on the maximin LP (``press >= 0``, ``0 <= pull <= PULL_BOUND``, ``u >= 0``;
+    ``Af`` the press and pull columns of the equilibrium rows).
+
+    The multipliers are first made dual feasible, so the bound holds whatever the
+    solver's accuracy: ``lam`` clipped at 0 and scaled per component until ``sum knobs_j
+    lam_j <= 1`` (the ``u`` terms of the Lagrangian are then >= 0), and ``y`` moved along
+    the height potential until every press column has ``a' y <= 0`` (the press terms >= 0;
+    :func:`legocp.physics.lp.infeasibility_bound` does the same). Every force
+    distribution of the LP then costs at least ``b' y + PULL_BOUND * sum over knobs of
+    min(0, lam_j - a_k' y)``; the LP separates by component, so each component's share
+    bounds its maximin.
+
+    >>> from legocp.layout import Layout
+    >>> from legocp.physics.model import contacts
+    >>> lay = Layout.from_bricks((9, 1, 2), [[0, 0, 0, 2, 1], [1, 0, 1, 8, 1]])
+    >>> c = contacts(lay, "plate")
+    >>> sol = solve_maximin(c, np.zeros(2, np.int64))
+    >>> float(sol.u.max()) - float(sol.objective) <= EXACT_GAP   # the bound is tight here
+    True
+    """
+    J, K = c.n_joints, len(c.knob_joint)
+    n_press = 4 * J
+    C = int(labels.max()) + 1
+    y = np.asarray(y_eq, dtype=float)
+    ay = Af.rmatvec(y)
+    delta = max(float(ay[:n_press].max(initial=0.0)), 0.0)
+    if delta > 0:
+        # with margin for the rounding of the product (see infeasibility_bound)
+        delta = delta * (1 + 1e-9) + 1e-12 * (1.0 + float(np.abs(y).max(initial=0.0)))
+        y = y - delta * _height_potential(c)
+        ay = Af.rmatvec(y)
+        if ay[:n_press].max(initial=0.0) > 0:  # pragma: no cover - rounding
+            return np.full(C, -np.inf)
+    with_knobs = np.flatnonzero(c.knobs > 0)
+    lam = np.maximum(np.asarray(lam, dtype=float), 0.0)
+    comp = labels[c.upper[with_knobs]]
+    total = np.bincount(comp, weights=c.knobs[with_knobs] * lam, minlength=C)
+    lam = lam / np.maximum(total, 1.0)[comp]
+    lam_joint = np.zeros(J)
+    lam_joint[with_knobs] = lam
+    pull_term = PULL_BOUND * np.minimum(lam_joint[c.knob_joint] - ay[n_press:n_press + K], 0.0)
+    by = np.bincount(np.repeat(labels, 3), weights=b_eq * y, minlength=C)
+    return by + np.bincount(labels[c.upper[c.knob_joint]], weights=pull_term, minlength=C)
+
 
 def solve_maximin(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                   max_iter: int = MAXIMIN_ITERATIONS,
-                  time_limit: float | None = None,
+                  time_limit: float | None = None, gap: float = FIGURE_GAP,
+                  settings: dict | None = None,
                   stats: dict | None = None) -> ForceSolution | None:
     """The maximin force distribution of ``c`` (components ``labels``, 0..C-1), or None
     when the layout cannot stand, Clarabel stops at ``max_iter`` iterations (or
-    ``time_limit`` seconds, only when given) or its forces do not measure as standing.
+    ``time_limit`` seconds, only when given), its forces do not measure as standing, or
+    the figure is not certified within ``gap``.
 
     ``u`` of the answer is the measured worst utilisation per component, ``objective``
-    Clarabel's dual bound on the sum of the components' maximin utilisations, ``status``
-    says whether the figure is exact (``"maximin, exact"``) or an upper bound. ``stats``
-    (a dict), when given, gets Clarabel's ``iterations`` and the constraint matrix's
-    ``nnz``, whatever the answer (the work done, for :mod:`legocp.budget`)."""
+    the certified lower bound (:func:`maximin_lower_bound` from Clarabel's duals) on the
+    sum of the components' maximin utilisations, ``status`` says whether the figure is
+    exact (``"maximin, exact"``: the worst measured utilisation within :data:`EXACT_GAP`
+    of the bound) or an upper bound within ``gap`` of it. ``settings`` overrides
+    Clarabel's (for the experiments: :data:`CLARABEL_SETTINGS` is what it runs with).
+    ``stats`` (a dict), when given, gets Clarabel's ``iterations`` and the constraint
+    matrix's ``nnz``, whatever the answer (the work done, for :mod:`legocp.budget`)."""
     import clarabel
 
     n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
@@ -85,26 +160,19 @@ def solve_maximin(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACI
     lower = csc.CSC.from_coo(np.arange(nf), np.arange(nf), -np.ones(nf), (nf, nv))
     upper = csc.CSC.from_coo(np.arange(K), n_press + np.arange(K), np.ones(K), (K, nv))
     A = csc.vstack([Aeq, lower, upper, Aub])
-    b = np.concatenate([b_eq, np.zeros(nf), np.full(K, 1.0 + 0.5 * OVER_TOL),
-                        np.zeros(Aub.shape[0])])
+    b = np.concatenate([b_eq, np.zeros(nf), np.full(K, PULL_BOUND), np.zeros(Aub.shape[0])])
     q = np.zeros(nv)
     q[nf:] = 1.0
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.max_iter = int(max_iter)
-    settings.max_threads = 1
-    # QDLDL, not "auto" (faer in Clarabel 0.11): on BRICKS medium layouts 1.1-1.5 CPU s
-    # against faer's 3.8-5.4 on one thread
-    settings.direct_solve_method = "qdldl"
-    # no iterative refinement of the KKT solves: on 23 BRICKS medium layouts (--fast
-    # solves, 1,270-2,100 bricks) 0.71-1.9 CPU s against 0.98-3.1 with it, about the same
-    # iterations and figures within 9e-10 (the figure is measured from the forces and
-    # checked against the dual bound all the same); see experiments/bench_physics_solvers.py
-    settings.iterative_refinement_enable = False
-    settings.time_limit = float("inf") if time_limit is None else max(float(time_limit), 1e-3)
+    s = clarabel.DefaultSettings()
+    s.verbose = False
+    s.max_iter = int(max_iter)
+    s.max_threads = 1
+    for key, value in {**CLARABEL_SETTINGS, **(settings or {})}.items():
+        setattr(s, key, value)
+    s.time_limit = float("inf") if time_limit is None else max(float(time_limit), 1e-3)
     cones = [clarabel.ZeroConeT(Aeq.shape[0]), clarabel.NonnegativeConeT(A.shape[0] - Aeq.shape[0])]
     # Clarabel reads the CSC arrays of csc.CSC as of scipy's: scipy is not imported
-    r = clarabel.DefaultSolver(csc.zeros(nv, nv), q, A, b, cones, settings).solve()
+    r = clarabel.DefaultSolver(csc.zeros(nv, nv), q, A, b, cones, s).solve()
     if stats is not None:
         stats.update(iterations=int(r.iterations), nnz=int(len(A.data)))
     if str(r.status) not in ("Solved", "AlmostSolved"):
@@ -119,11 +187,18 @@ def solve_maximin(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACI
     util = np.divide(joint, c.knobs, out=np.zeros(J), where=c.knobs > 0)
     u = np.zeros(C)
     np.maximum.at(u, labels[c.upper], util)
-    # the measured figure is a valid distribution's; the dual objective bounds the
-    # maximin from below (per component the same LP, so the sums compare)
-    dual = float(r.obj_val_dual)
-    exact = float(u.sum()) - dual <= EXACT_GAP * max(C, 1)
+    # the measured figure is a valid distribution's, an upper bound on the maximin; the
+    # lower bound is Lagrange's from Clarabel's duals (z of A x + s = b, s in the cones:
+    # the equilibrium rows' multipliers are -z, the joint rows' z), made dual feasible
+    z = np.asarray(r.z)
+    lb = maximin_lower_bound(c, labels, A_eq[:, :nf], b_eq, -z[:3 * n],
+                             z[A.shape[0] - Aub.shape[0]:])
+    width = float(u.max()) - float(lb.max())
+    if not width <= gap:
+        return None
+    exact = width <= EXACT_GAP
     return ForceSolution(press=press.reshape(J, 4), pull=pull + over, over=over, slack=slack,
-                         u=u, objective=dual,
+                         u=u, objective=float(lb.sum()),
                          status=f"maximin, {'exact' if exact else 'upper bound'}, "
-                                f"Clarabel {r.iterations} iterations")
+                                f"Clarabel {r.iterations} iterations, certified within "
+                                f"{max(width, 0.0):.2g}")
