@@ -687,6 +687,38 @@ def test_maximin_agrees_with_the_simplex_lp(rows, support):
         assert mm.stable is None  # it cannot prove a layout unstable
 
 
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stacks(), st.sampled_from(["table", "plate"]), st.integers(0, 2**31 - 1),
+       st.floats(1e-3, 1e3))
+def test_no_multipliers_bound_the_maximin_above_the_exact_figure(rows, support, seed, scale):
+    """The maximin's lower bound is sound: on layouts the simplex LP finds stable, no
+    multipliers whatever (random ones here, of any scale) bound any component above the
+    exact figure (which the simplex LP gives), and the maximin's own answer is certified
+    by it."""
+    from legocp.physics.lp import assemble
+    from legocp.physics.maximin import maximin_lower_bound, solve_maximin
+
+    rows = np.asarray(rows)
+    if len(rows) == 0:
+        return
+    layout = Layout.from_bricks((6, 4, 4), rows)
+    ref = analyze(layout, support, method="lp")
+    if not ref.stable:
+        return
+    c = contacts(layout, support)
+    labels = components(layout)[1].astype(np.int64)
+    _, A_eq, b_eq, A_ub, _, _ = assemble(c, labels)
+    Af = A_eq[:, :4 * c.n_joints + len(c.knob_joint)]
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        lb = maximin_lower_bound(c, labels, Af, b_eq, rng.normal(size=len(b_eq)) * scale,
+                                 rng.normal(size=A_ub.shape[0]) * scale)
+        assert lb.max(initial=-np.inf) <= ref.max_utilisation + 1e-9
+    sol = solve_maximin(c, labels)
+    assert sol.status.startswith("maximin, exact")
+    assert float(sol.u.max()) - 1e-4 <= ref.max_utilisation + 1e-9 <= float(sol.u.max()) + 1e-9
+
+
 def test_mid_size_layouts_get_the_exact_figure_and_large_ones_say_not_measured(monkeypatch):
     """Above SIMPLEX_BRICKS the maximin LP decides a standing layout with its figure;
     above EXACT_BRICKS the interior point decides, no figure is reported, and the summary

@@ -156,11 +156,13 @@ def solve_maximin(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACI
     Aeq = A_eq[:, keep]
     Aub = A_ub[:, keep]
     nv = len(keep)
-    # the bounds' rows: -press, -pull >= ... and pull <= ... (identity rows)
-    lower = csc.CSC.from_coo(np.arange(nf), np.arange(nf), -np.ones(nf), (nf, nv))
+    # the bounds' rows: press, pull and u >= 0, pull <= PULL_BOUND (identity rows; without
+    # u >= 0 a component with no knobs to pull, a lone brick on the table, would make the
+    # LP unbounded: Clarabel said "DualInfeasible" on such layouts and gave no figure)
+    lower = csc.CSC.from_coo(np.arange(nv), np.arange(nv), -np.ones(nv), (nv, nv))
     upper = csc.CSC.from_coo(np.arange(K), n_press + np.arange(K), np.ones(K), (K, nv))
     A = csc.vstack([Aeq, lower, upper, Aub])
-    b = np.concatenate([b_eq, np.zeros(nf), np.full(K, PULL_BOUND), np.zeros(Aub.shape[0])])
+    b = np.concatenate([b_eq, np.zeros(nv), np.full(K, PULL_BOUND), np.zeros(Aub.shape[0])])
     q = np.zeros(nv)
     q[nf:] = 1.0
     s = clarabel.DefaultSettings()
