@@ -18,7 +18,9 @@ interior point, no crossover), ``simplex`` (HiGHS dual simplex), ``pdlp`` (HiGHS
 first-order method), ``gap6`` and ``gap5`` (Clarabel as now, with its gap tolerances at 1e-6 or 1e-5
 instead of 1e-8), ``corners`` (Clarabel on a smaller LP: a joint's pull only at its
 corner knobs, no per-knob capacity rows; exact when no corner knob measures past its
-capacity). ``decide`` is the decision alone (``analyze(method="ipm")``), for the
+capacity); ``loose6`` and ``loose5`` (``now`` with Clarabel's stopping tolerances
+loosened, :data:`LOOSE`: the figure certified by the module's bound all the same, exact
+within 1e-4 or an upper bound within 0.02). ``decide`` is the decision alone (``analyze(method="ipm")``), for the
 decision's row of the comparison.
 """
 
@@ -143,10 +145,16 @@ def highs_lp(c, labels, **options):
             f"and {info.simplex_iteration_count} simplex iterations")
 
 
-def _now(c, labels):
-    sol = solve_maximin(c, labels)
+def _now(c, labels, **settings):
+    sol = solve_maximin(c, labels, settings=settings)
     return (sol is not None, None if sol is None else float(sol.u.max()),
             "None" if sol is None else sol.status)
+
+
+#: Clarabel's stopping tolerances loosened: the figure is certified all the same (the
+#: measured forces' worst utilisation against the Lagrange bound from the duals).
+LOOSE = {"loose6": dict(tol_feas=1e-6, tol_gap_abs=1e-3, tol_gap_rel=1e-3, tol_ktratio=1e-3),
+         "loose5": dict(tol_feas=1e-5, tol_gap_abs=2e-2, tol_gap_rel=2e-2, tol_ktratio=1e-2)}
 
 
 VARIANTS = {
@@ -160,6 +168,7 @@ VARIANTS = {
                                        tol_gap_abs=1e-6, tol_gap_rel=1e-6),
     "gap5": lambda c, lab: clarabel_lp(c, lab, iterative_refinement_enable=False,
                                        tol_gap_abs=1e-5, tol_gap_rel=1e-5),
+    **{name: (lambda c, lab, kw=kw: _now(c, lab, **kw)) for name, kw in LOOSE.items()},
     "ipx": lambda c, lab: highs_lp(c, lab, solver="ipm", run_crossover="off"),
     "simplex": lambda c, lab: highs_lp(c, lab, solver="simplex", simplex_strategy=1),
     "pdlp": lambda c, lab: highs_lp(c, lab, solver="pdlp"),

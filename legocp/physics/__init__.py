@@ -27,11 +27,13 @@ A layout is **stable** when every brick's slack is below :data:`SLACK_TOL` (1e-5
 knobs; a brick's is the worst of its joints'. ``max_utilisation`` is the worst joint
 utilisation, and :attr:`StabilityReport.utilisation_kind` says what it is: ``"exact"``
 (the least possible worst utilisation over all force distributions, Luo et al. 2015's
-maximin, margin ``1 - max_utilisation``; checked from the returned forces), or
+maximin, margin ``1 - max_utilisation``; measured from the returned forces and within
+:data:`legocp.physics.maximin.EXACT_GAP` of a certified lower bound), ``"upper-bound"``
+(that of one valid distribution: the load-path screen's, ``method="screen"`` on request,
+or a maximin answer certified within :data:`legocp.physics.maximin.FIGURE_GAP` only), or
 ``"not-measured"`` (None: the layout is unstable, undecided, or larger than
 :data:`EXACT_BRICKS`, where the decision's own forces sit mid-range and say nothing about
-the margin). No method in the ladder reports an upper bound; the load-path screen
-(``method="screen"``, on request) does (``"upper-bound"``).
+the margin).
 
 The ladder (:data:`LADDER`, tried in order by :func:`analyze`, ``method="auto"``, after
 the check that every part touches the support): each step is a method of its own module,

@@ -56,8 +56,8 @@ class StabilityReport:
     utilisation_kind : str
         ``"exact"``: ``max_utilisation`` is the least worst utilisation any force
         distribution achieves (the maximin, checked from the returned forces);
-        ``"upper-bound"``: that of one valid distribution (the load-path screen), at least
-        the maximin; ``"not-measured"``: no figure (unstable, undecided, or a layout too
+        ``"upper-bound"``: that of one valid distribution (the load-path screen, or a
+        maximin answer certified within 0.02 of the least only), at least the maximin; ``"not-measured"``: no figure (unstable, undecided, or a layout too
         large for the maximin LP); the utilisations are then NaN.
     """
 
