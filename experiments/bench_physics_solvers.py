@@ -18,9 +18,10 @@ interior point, no crossover), ``simplex`` (HiGHS dual simplex), ``pdlp`` (HiGHS
 first-order method), ``gap6`` and ``gap5`` (Clarabel as now, with its gap tolerances at 1e-6 or 1e-5
 instead of 1e-8), ``corners`` (Clarabel on a smaller LP: a joint's pull only at its
 corner knobs, no per-knob capacity rows; exact when no corner knob measures past its
-capacity); ``loose6`` and ``loose5`` (``now`` with Clarabel's stopping tolerances
-loosened, :data:`LOOSE`: the figure certified by the module's bound all the same, exact
-within 1e-4 or an upper bound within 0.02). ``decide`` is the decision alone (``analyze(method="ipm")``), for the
+capacity); ``tight``, ``loose6`` and ``loose5`` (``now`` with Clarabel's stopping
+tolerances at its defaults, 1e-8, or loosened, :data:`LOOSE`: the figure certified by the
+module's bound all the same, exact within 1e-4 or an upper bound within 0.02; ``loose6``
+is ``now``). ``decide`` is the decision alone (``analyze(method="ipm")``), for the
 decision's row of the comparison.
 """
 
@@ -151,9 +152,11 @@ def _now(c, labels, **settings):
             "None" if sol is None else sol.status)
 
 
-#: Clarabel's stopping tolerances loosened: the figure is certified all the same (the
-#: measured forces' worst utilisation against the Lagrange bound from the duals).
-LOOSE = {"loose6": dict(tol_feas=1e-6, tol_gap_abs=1e-3, tol_gap_rel=1e-3, tol_ktratio=1e-3),
+#: Clarabel's stopping tolerances: its own (``tight``, the module's before) and loosened;
+#: the figure is certified all the same (the measured forces' worst utilisation against
+#: the Lagrange bound from the duals). ``loose6`` is the module's now.
+LOOSE = {"tight": dict(tol_feas=1e-8, tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_ktratio=1e-6),
+         "loose6": dict(tol_feas=1e-6, tol_gap_abs=1e-3, tol_gap_rel=1e-3, tol_ktratio=1e-3),
          "loose5": dict(tol_feas=1e-5, tol_gap_abs=2e-2, tol_gap_rel=2e-2, tol_ktratio=1e-2)}
 
 

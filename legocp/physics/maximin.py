@@ -68,10 +68,15 @@ PULL_BOUND = 1.0 + 0.5 * OVER_TOL
 #: QDLDL, not "auto" (faer in Clarabel 0.11): on BRICKS medium layouts 1.1-1.5 CPU s
 #: against faer's 3.8-5.4 on one thread. No iterative refinement of the KKT solves: on
 #: 23 BRICKS medium layouts (--fast solves, 1,270-2,100 bricks) 0.71-1.9 CPU s against
-#: 0.98-3.1 with it, about the same iterations and figures within 9e-10 (the figure is
-#: measured from the forces and certified by the bound all the same); see
-#: experiments/bench_physics_solvers.py.
-CLARABEL_SETTINGS = dict(direct_solve_method="qdldl", iterative_refinement_enable=False)
+#: 0.98-3.1 with it, about the same iterations and figures within 9e-10. Stopping
+#: tolerances looser than Clarabel's 1e-8 (feasibility 1e-6, gap 1e-3, as
+#: ``loose6`` of experiments/bench_physics_solvers.py): the figure is measured from the
+#: forces and certified by :func:`maximin_lower_bound` whatever they are; on the 25 BRICKS
+#: medium layouts 385 iterations against 444 (median CPU 0.885 x), all 25 still certified
+#: exact, the figures within 2e-5 of those at 1e-8. Looser still (feasibility 1e-5, gap
+#: 2e-2, ``loose5``): 359 iterations, but 13 of 25 only upper bounds.
+CLARABEL_SETTINGS = dict(direct_solve_method="qdldl", iterative_refinement_enable=False,
+                         tol_feas=1e-6, tol_gap_abs=1e-3, tol_gap_rel=1e-3, tol_ktratio=1e-3)
 
 
 def maximin_lower_bound(c: Contacts, labels: np.ndarray, Af: csc.CSC, b_eq: np.ndarray,
