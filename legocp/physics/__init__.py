@@ -84,7 +84,8 @@ CPU s                           183-372 bricks    1,274-2,104      11,067-13,319
 ==============================  ================  ===============  =============  =============
 decision, own IPM + SuperLU     0.042 (max 0.12)  0.33 (max 0.68)  3.8-34         26, 45
 decided, verdicts equal         25/25, 25/25      25/25, 25/25     6/6            2/2
-analysis with the exact figure  0.085 (max 0.19)  1.22 (max 2.4)   -              -
+analysis, certified figure      0.051 (max 0.39)  0.87 (max 1.71)  -              -
+the same, tolerances 1e-8       0.085 (max 0.19)  1.22 (max 2.4)   -              -
 the same, with refinement       0.11 (max 0.23)   1.81 (max 3.7)   -              -
 ==============================  ================  ===============  =============  =============
 
@@ -96,7 +97,17 @@ its verdicts). The maximin LP alone on kitten medium (1,510 bricks): Clarabel QD
 (the same optimum while no knob is past its capacity) 0.72, within the noise of the full
 one; looser gap tolerances (1e-6, 1e-5) save at most one iteration. So Clarabel on QDLDL
 stays, without refinement; at 11,406 bricks (kitten high) faer had no answer after 51 CPU
-s.
+s. Since, the figure is certified by a Lagrange bound from Clarabel's duals
+(:func:`legocp.physics.maximin.maximin_lower_bound`), so Clarabel stops at feasibility
+1e-6 and gap 1e-3: on the 25 medium layouts 385 iterations against 444, all still exact
+(``experiments/reports/physics/certified``; that row's load 18.6-19.4). The maximin LP by
+the own interior point (one ``u`` per brick, tied along a spanning forest so the normal
+matrix follows the brick graph) was right but 8.7 CPU s on kitten medium against
+Clarabel's 1.0: its joint rows more than double a brick's rows, and the factor grows with
+the square (1.63 M entries against the decision's 0.25 M). At 13,000 bricks (armadillo
+high) the decision's 34 CPU s are 24 iterations of a SuperLU factorisation of 1.1-1.6 s
+(5.2 M entries in L, 2.6 GFLOP as a Cholesky): the README's physics section has the
+profile, and why 10 s there needs a faster factorisation as well as fewer iterations.
 
 Examples
 --------
