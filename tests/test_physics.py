@@ -719,6 +719,27 @@ def test_no_multipliers_bound_the_maximin_above_the_exact_figure(rows, support, 
     assert float(sol.u.max()) - 1e-4 <= ref.max_utilisation + 1e-9 <= float(sol.u.max()) + 1e-9
 
 
+def test_a_figure_certified_only_within_the_figure_gap_is_an_upper_bound(monkeypatch):
+    """With the exact threshold at 0, every maximin answer is certified only within
+    FIGURE_GAP: the analysis labels it an upper bound (summary and text), at least the
+    exact figure and within the gap of it; with the gap at 0 no figure is certified and
+    the interior point decides, its figure not measured."""
+    import legocp.physics.maximin as maximin
+
+    floor = [[x, y, 0, 1, 1] for x in range(12) for y in range(12)]
+    layout = lay(floor + [[0, 0, 1, 8, 1], [4, 2, 1, 2, 4]])
+    ref = analyze(layout, "plate", method="lp")
+    monkeypatch.setattr(maximin, "EXACT_GAP", 0.0)
+    r = analyze(layout, "plate")
+    assert r.method == "maximin" and r.stable and r.utilisation_kind == "upper-bound"
+    assert ref.max_utilisation - 1e-9 <= r.max_utilisation <= ref.max_utilisation + 0.02
+    assert r.record(layout.bricks)["utilisation_kind"] == "upper-bound"
+    assert "at most" in " ".join(r.human(layout.bricks))
+    monkeypatch.setattr(maximin, "FIGURE_GAP", -1.0)
+    r = analyze(layout, "plate")
+    assert r.method == "ipm" and r.stable and r.utilisation_kind == "not-measured"
+
+
 def test_mid_size_layouts_get_the_exact_figure_and_large_ones_say_not_measured(monkeypatch):
     """Above SIMPLEX_BRICKS the maximin LP decides a standing layout with its figure;
     above EXACT_BRICKS the interior point decides, no figure is reported, and the summary

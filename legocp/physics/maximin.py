@@ -131,13 +131,13 @@ def maximin_lower_bound(c: Contacts, labels: np.ndarray, Af: csc.CSC, b_eq: np.n
 
 def solve_maximin(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                   max_iter: int = MAXIMIN_ITERATIONS,
-                  time_limit: float | None = None, gap: float = FIGURE_GAP,
+                  time_limit: float | None = None, gap: float | None = None,
                   settings: dict | None = None,
                   stats: dict | None = None) -> ForceSolution | None:
     """The maximin force distribution of ``c`` (components ``labels``, 0..C-1), or None
     when the layout cannot stand, Clarabel stops at ``max_iter`` iterations (or
     ``time_limit`` seconds, only when given), its forces do not measure as standing, or
-    the figure is not certified within ``gap``.
+    the figure is not certified within ``gap`` (default :data:`FIGURE_GAP`).
 
     ``u`` of the answer is the measured worst utilisation per component, ``objective``
     the certified lower bound (:func:`maximin_lower_bound` from Clarabel's duals) on the
@@ -152,6 +152,7 @@ def solve_maximin(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACI
     n, J, K = c.n_bricks, c.n_joints, len(c.knob_joint)
     if n == 0:
         return None
+    gap = FIGURE_GAP if gap is None else float(gap)
     cost, A_eq, b_eq, A_ub, _, _ = assemble(c, labels, capacity)
     C = int(labels.max()) + 1
     n_press = 4 * J
