@@ -22,7 +22,9 @@ capacity); ``tight``, ``loose6`` and ``loose5`` (``now`` with Clarabel's stoppin
 tolerances at its defaults, 1e-8, or loosened, :data:`LOOSE`: the figure certified by the
 module's bound all the same, exact within 1e-4 or an upper bound within 0.02; ``loose6``
 is ``now``). ``decide`` is the decision alone (``analyze(method="ipm")``), for the
-decision's row of the comparison.
+decision's row of the comparison; ``decide-centred`` and ``decide-projected`` the
+interior point alone from the centred start (the default) and from the projected one
+(``solve_feasibility(start=...)``; the status names the iterations).
 """
 
 from __future__ import annotations
@@ -42,7 +44,8 @@ from common import parser  # noqa: E402
 from legocp.graphs import components  # noqa: E402
 from legocp.layout import read_layout  # noqa: E402
 from legocp.physics import analyze  # noqa: E402
-from legocp.physics.lp import OVER_TOL, assemble, measure_forces  # noqa: E402
+from legocp.physics.lp import (OVER_TOL, SLACK_TOL, assemble, measure_forces,  # noqa: E402
+                               solve_feasibility)
 from legocp.physics.maximin import solve_maximin  # noqa: E402
 from legocp.physics.model import contacts  # noqa: E402
 
@@ -182,7 +185,9 @@ def main(argv=None) -> None:
     ap = parser(__doc__, data=False)
     ap.add_argument("--layouts", required=True, help="comma separated layout files")
     ap.add_argument("--variants", default="now,refine",
-                    help=f"comma separated, from decide,{','.join(VARIANTS)} (default: now,refine)")
+                    help=f"comma separated, from decide,decide-centred,decide-projected,"
+                         f"{','.join(VARIANTS)} "
+                         "(default: now,refine)")
     args = ap.parse_args(argv)
     for path in args.layouts.split(","):
         layout = read_layout(path)[0]
@@ -193,6 +198,12 @@ def main(argv=None) -> None:
             if name == "decide":
                 r = analyze(layout, "table", method="ipm")
                 stands, figure, msg = r.stable, None, r.method
+            elif name in ("decide-centred", "decide-projected"):
+                sol = solve_feasibility(c, labels, start=name.split("-")[1])
+                stands = None if sol is None else bool(
+                    (np.abs(sol.slack).sum(axis=1) <= SLACK_TOL).all()
+                    and (sol.over <= OVER_TOL).all())
+                figure, msg = None, "None" if sol is None else sol.status
             else:
                 stands, figure, msg = VARIANTS[name](c, labels)
             print("\t".join(map(str, [Path(path).stem, c.n_bricks, name,

@@ -525,8 +525,8 @@ def test_normal_solver_agrees_with_a_dense_solve(seed):
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(stacks(), st.sampled_from(["table", "plate"]))
 def test_every_factorisation_path_decides_as_the_simplex(rows, support):
-    """The METIS ordering with the early stops, and SuperLU's own ordering run to
-    convergence, against the exact simplex LP."""
+    """The METIS ordering with the early stops, SuperLU's own ordering run to
+    convergence, and the projected start, against the exact simplex LP."""
     rows = np.asarray(rows)
     if len(rows) == 0:
         return
@@ -534,7 +534,9 @@ def test_every_factorisation_path_decides_as_the_simplex(rows, support):
     exact = analyze(layout, support, method="lp").stable
     new = _feasibility(layout, support, ordering="metis")
     old = _feasibility(layout, support, ordering="auto", early=False)
+    projected = _feasibility(layout, support, start="projected")
     assert _verdict(new) == exact
+    assert _verdict(projected) == exact
     if old is not None:
         assert _verdict(old) == exact
     if not exact:

@@ -48,6 +48,13 @@ import scipy.sparse.linalg as sla
 
 __all__ = ["IPMResult", "interior_point", "Interrupted", "NormalSolver"]
 
+#: The starting points of :func:`interior_point` (see its ``start``).
+STARTS = ("centred", "ones", "projected")
+
+#: How close to a bound the ``"projected"`` start may come: this share of the centred
+#: start's distance (0.1 and 0.01 took 18 and 19 iterations on armadillo high).
+PROJECTED_FLOOR = 0.1
+
 #: Rounds of :func:`interior_point`'s projection (``accept``) per iteration: project,
 #: clip to the caller's bounds, hold the clipped, project again.
 PROJECTION_ROUNDS = 6
@@ -226,7 +233,10 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
         When given, one dict per iteration is appended (residuals, ``mu``, objectives,
         step lengths): for profiling and tests.
     start : str
-        The starting point: ``"centred"`` or ``"ones"`` (see the code's comment).
+        The starting point: ``"centred"`` or ``"ones"`` (see the code's comment), or
+        ``"projected"``: the centred one moved onto ``A x = b`` by one weighted projection
+        (one more factorisation), kept inside the bounds; not the default: measured on
+        one high layout only (armadillo high, 18 iterations instead of 24).
     twins : ndarray, optional
         ``(n,)``: column ``j`` of ``A`` equals column ``twins[j]`` up to sign (which is
         its own twin); see :class:`NormalSolver`. Only the normal matrix's forming uses it.
@@ -242,8 +252,8 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
         forces moved to balance every brick with the slacks at 0, a stable verdict one
         factorisation or more before the iterate itself is one.
     """
-    if start not in ("centred", "ones"):
-        raise ValueError(f"unknown start {start!r}; choose 'centred' or 'ones'")
+    if start not in STARTS:
+        raise ValueError(f"unknown start {start!r}; choose from {list(STARTS)}")
     t0 = time.perf_counter()
     secs = dict(order=0.0, form=0.0, factor=0.0, solve=0.0)
     A = sp.csr_matrix(A, dtype=float)
@@ -270,10 +280,23 @@ def interior_point(c: np.ndarray, A: sp.spmatrix, b: np.ndarray, upper: np.ndarr
     z = np.maximum(c, 0.0) + 1.0
     s = np.maximum(-c[U], 0.0) + 1.0
     y = np.zeros(m)
-    if start == "centred":
+    if start in ("centred", "projected"):
         unbounded = np.ones(n, bool)
         unbounded[U] = False
         x[unbounded] = 1.0 / z[unbounded]
+    if start == "projected":
+        # the centred start moved once onto A x = b (weighted by its own theta: one more
+        # factorisation), kept at least PROJECTED_FLOOR of the centred point from every
+        # bound: armadillo high (13,319 bricks) decided in 18 iterations instead of 24
+        theta0 = x / z
+        theta0[U] = 1.0 / (z[U] / x[U] + s / w)
+        t1 = time.perf_counter()
+        ns.factor(theta0)
+        secs["factor"] += time.perf_counter() - t1
+        xp = x + theta0 * (At @ ns.solve(b - A @ x))
+        x = np.maximum(xp, PROJECTED_FLOOR * x)
+        x[U] = np.minimum(x[U], u - PROJECTED_FLOOR * w)
+        w = u - x[U]
     bn, cn = 1.0 + np.abs(b).max(initial=0.0), 1.0 + np.abs(c).max(initial=0.0)
     converged = timed_out = certified = False
     it = 0

@@ -203,7 +203,8 @@ def solve_forces(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACIT
 def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CAPACITY_N,
                       time_limit: float | None = None, should_stop=None,
                       ordering: str = "size", early: bool = True,
-                      max_iter: int = 200, stats: dict | None = None) -> ForceSolution | None:
+                      max_iter: int = 200, stats: dict | None = None,
+                      start: str = "centred") -> ForceSolution | None:
     """Stage one of the analysis: ``min W_SLACK_FEAS * |slack| + over``
     with every knob's pull in ``[0, T]`` and no worst-utilisation variable ``u``, by the
     interior point method of :mod:`legocp.physics.ipm` (``max_iter`` iterations at most;
@@ -229,10 +230,12 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     ``ordering`` is the elimination order of the normal matrix: ``"metis"`` (nested
     dissection of the brick graph, :func:`brick_ordering`), ``"auto"`` (SuperLU's minimum
     degree) or ``"size"``: METIS above :data:`METIS_BRICKS` bricks, minimum degree up to
-    them. With ``early``, the method stops at the first iterate whose measured forces
-    already balance every brick within :data:`SLACK_TOL` with no knob past its capacity
-    (stable, measured exactly as the final answer is; typically a few iterations before
-    the tolerances), or whose duals certify "unstable" with the forces near optimal.
+    them. ``start`` is the interior point's starting point
+    (:data:`legocp.physics.ipm.STARTS`). With ``early``, the method stops at the first
+    iterate whose measured forces already balance every brick within :data:`SLACK_TOL`
+    with no knob past its capacity (stable, measured exactly as the final answer is;
+    typically a few iterations before the tolerances), or whose duals certify "unstable"
+    with the forces near optimal.
 
     Returns None when the iterations (or the time) run out or the method neither converges
     nor certifies.
@@ -327,7 +330,8 @@ def solve_feasibility(c: Contacts, labels: np.ndarray, capacity: float = KNOB_CA
     r = interior_point(cost, A_eq, b_eq, bounds[:nc, 1], tol=1e-6, primal_tol=1e-6,
                        max_iter=max_iter, time_limit=time_limit, should_stop=should_stop,
                        ordering=order, certify=judge if early else None, twins=twins,
-                       accept=project if early else None, movable=np.arange(nc) < s0)
+                       accept=project if early else None, movable=np.arange(nc) < s0,
+                       start=start)
     if stats is not None:  # the work done, whatever the answer (legocp.budget)
         stats.update(iterations=int(r.iterations))
     if r.timed_out and not state["bound"] > 0:
