@@ -98,9 +98,10 @@ from scipy.sparse.csgraph import minimum_spanning_tree
 
 from .layout import Layout, expand_cells, validate_layout
 from .shell import hollow
+from .text import plural
 
 __all__ = ["solve_hollow", "column_edges", "connect_columns", "support_columns",
-           "slab_supports", "hollow_from_solid", "prune_supports", "cut_open",
+           "slab_supports", "stitch_edges", "connect_supports", "hollow_from_solid", "prune_supports", "cut_open",
            "layout_interior", "WARM_MODES", "Hollowed"]
 
 #: ``warm_mode`` choices, see the module docstring.
@@ -223,25 +224,104 @@ def connect_columns(labels: np.ndarray, free: np.ndarray, rng=None) -> np.ndarra
     (default: the first in grid order).
     """
     edges = column_edges(labels, free)
-    if not len(edges):
-        return np.zeros((0, 4), dtype=np.int64)
-    uniq, comp = np.unique(edges[:, :2], return_inverse=True)
+    chosen = _spanning(edges[:, 0], edges[:, 1], edges[:, 5] - edges[:, 4] - 1, rng)
+    return edges[chosen][:, 2:6]
+
+
+def stitch_edges(labels: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """Every *stitch*: a 1x2 brick of two ``free`` cells right under (or over) two
+    horizontally adjacent covered voxels of different components. It overlaps one cell of
+    each, so it is attached to both: two support voxels join them, where a column through
+    the interior costs its height (a roof or floor one layer thick, :func:`legocp.shell.
+    hollow` at K=1, is held together by stitches under its seams).
+
+    Returns ``(E, 7)`` rows ``(label_a, label_b, x, y, z, w, d)``: the stitch brick.
+
+    >>> lab = -np.ones((2, 1, 2), dtype=int); lab[0, 0, 1], lab[1, 0, 1] = 0, 1
+    >>> stitch_edges(lab, lab < 0).tolist()   # the two cells under the pair
+    [[0, 1, 0, 0, 0, 2, 1]]
+    """
+    out = []
+    Z = labels.shape[2]
+    for axis, (w, d) in ((0, (2, 1)), (1, (1, 2))):
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[axis], hi[axis] = slice(None, -1), slice(1, None)
+        a, b = labels[tuple(lo)], labels[tuple(hi)]
+        pair = (a >= 0) & (b >= 0) & (a != b)
+        both = free[tuple(lo)] & free[tuple(hi)]  # the stitch's two cells, per layer
+        for dz in (-1, 1):  # under the pair, over it
+            ok = np.zeros_like(pair)
+            if dz < 0:
+                ok[:, :, 1:] = pair[:, :, 1:] & both[:, :, :-1]
+            else:
+                ok[:, :, :Z - 1] = pair[:, :, :Z - 1] & both[:, :, 1:]
+            x, y, z = np.nonzero(ok)
+            if len(x):
+                out.append(np.column_stack([a[x, y, z], b[x, y, z], x, y, z + dz,
+                                            np.full(len(x), w), np.full(len(x), d)]))
+    if not out:
+        return np.zeros((0, 7), dtype=np.int64)
+    return np.vstack(out).astype(np.int64)
+
+
+def _spanning(la: np.ndarray, lb: np.ndarray, weight: np.ndarray, rng=None) -> np.ndarray:
+    """Indices of the edges ``(la, lb)`` of a minimum spanning forest of the components,
+    ``weight`` their support voxels: the lightest edge of each pair first (ties in
+    ``rng`` order, default grid order)."""
+    if not len(la):
+        return np.zeros(0, dtype=np.int64)
+    uniq, comp = np.unique(np.column_stack([la, lb]), return_inverse=True)
     comp = comp.reshape(-1, 2)
     a, b = comp.min(axis=1), comp.max(axis=1)
-    length = edges[:, 5] - edges[:, 4] - 1
-    tie = rng.random(len(edges)) if rng is not None else np.arange(len(edges))
-    order = np.lexsort((tie, length, b, a))  # shortest column first per pair
+    tie = rng.random(len(la)) if rng is not None else np.arange(len(la))
+    order = np.lexsort((tie, weight, b, a))  # lightest edge first per pair
     first = np.ones(len(order), dtype=bool)
     first[1:] = (a[order][1:] != a[order][:-1]) | (b[order][1:] != b[order][:-1])
     pick = order[first]
     n = len(uniq)
-    graph = sp.csr_matrix((length[pick].astype(float), (a[pick], b[pick])), shape=(n, n))
+    graph = sp.csr_matrix((weight[pick].astype(float), (a[pick], b[pick])), shape=(n, n))
     tree = minimum_spanning_tree(graph).tocoo()
-    # map each tree edge back to its column
     key = {(int(i), int(j)): int(e) for i, j, e in zip(a[pick], b[pick], pick)}
-    chosen = [key[(min(int(i), int(j)), max(int(i), int(j)))]
-              for i, j in zip(tree.row, tree.col)]
-    return edges[chosen][:, 2:6]
+    return np.array([key[(min(int(i), int(j)), max(int(i), int(j)))]
+                     for i, j in zip(tree.row, tree.col)], dtype=np.int64)
+
+
+def connect_supports(labels: np.ndarray, free: np.ndarray, rng=None) -> np.ndarray:
+    """The support bricks of a minimum spanning forest of the components over columns
+    (:func:`column_edges`, a stack of 1x1 bricks, weighing their length) and stitches
+    (:func:`stitch_edges`, one 1x2 brick, weighing 2): ``(B, 5)`` brick rows, each
+    support attached to the two components it joins. A stitch whose cells another chosen
+    stitch took is left out (the next connect round joins what it would have); a column
+    through a stitch's cell is attached to it.
+
+    >>> lab = -np.ones((2, 1, 6), dtype=int); lab[:, 0, 5] = 0, 1; lab[:, 0, 0] = 0
+    >>> connect_supports(lab, lab < 0).tolist()   # a stitch under the top pair
+    [[0, 0, 4, 2, 1]]
+    """
+    cols = column_edges(labels, free)
+    st = stitch_edges(labels, free)
+    la = np.concatenate([cols[:, 0], st[:, 0]])
+    lb = np.concatenate([cols[:, 1], st[:, 1]])
+    weight = np.concatenate([cols[:, 5] - cols[:, 4] - 1, np.full(len(st), 2)])
+    chosen = _spanning(la, lb, weight, rng)
+    is_col = chosen < len(cols)
+    taken = np.zeros(labels.shape, dtype=bool)
+    rows = []
+    for x, y, z, w, d in st[chosen[~is_col] - len(cols), 2:]:
+        if not taken[x:x + w, y:y + d, z].any():
+            taken[x:x + w, y:y + d, z] = True
+            rows.append((x, y, z, w, d))
+    col = cols[chosen[is_col], 2:6]
+    length = col[:, 3] - col[:, 2] - 1
+    rep = np.repeat(np.arange(len(col)), length)
+    start = np.cumsum(length) - length
+    z = col[rep, 2] + 1 + (np.arange(int(length.sum())) - start[rep])
+    cells = np.unique(np.column_stack([col[rep, 0], col[rep, 1], z]), axis=0) \
+        if len(z) else np.zeros((0, 3), dtype=np.int64)
+    cells = cells[~taken[cells[:, 0], cells[:, 1], cells[:, 2]]]
+    ones = np.column_stack([cells, np.ones((len(cells), 2), dtype=np.int64)])
+    return np.vstack([np.array(rows, dtype=np.int64).reshape(-1, 5), ones]).astype(np.int64)
 
 
 def support_columns(layout: Layout, bricks: np.ndarray, free: np.ndarray,
@@ -334,6 +414,18 @@ def slab_supports(state: Hollowed, report, free: np.ndarray, span: int = SLAB_SP
     solid[cells[:, 0], cells[:, 1], cells[:, 2]] = True
     ones = np.column_stack([cells, np.ones((len(cells), 2), dtype=np.int64)])
     return Hollowed(solid, Layout.from_bricks(solid.shape, np.vstack([b, ones])))
+
+
+def _add_bricks(state: Hollowed, rows: np.ndarray) -> tuple[Hollowed, int]:
+    """Add support bricks ``rows`` on unbuilt cells (:func:`connect_supports`); returns
+    the new state and the number of voxels added."""
+    if not len(rows):
+        return state, 0
+    solid = state.solid.copy()
+    row, x, y, z = expand_cells(rows)
+    solid[x, y, z] = True
+    layout = Layout.from_bricks(solid.shape, np.vstack([state.layout.bricks, rows]))
+    return Hollowed(solid, layout), len(x)
 
 
 def _add_columns(state: Hollowed, columns: np.ndarray) -> tuple[Hollowed, int]:
@@ -607,9 +699,9 @@ THICKEN_SIZES = ((1, 1), (1, 2))
 #: columns or ribs before its analysis.
 TILE_SHARE = 0.25
 
-#: At most this many analyses drop stand-phase supports a standing layout does not need
-#: (:func:`_trim`, objective ``"voxels"``).
-TRIM_ANALYSES = 4
+#: At most this many analyses drop supports a standing layout does not need
+#: (:func:`_prune`, objective ``"voxels"``).
+PRUNE_ANALYSES = 6
 
 #: The last resort's analysis (the whole interior built: the most bricks) gets this many
 #: times an analysis's seconds.
@@ -670,36 +762,65 @@ def _without_cells(state: Hollowed, cells: np.ndarray) -> Hollowed:
     return Hollowed(solid, Layout.from_bricks(solid.shape, np.vstack([b[~hit], ones])))
 
 
-def _trim(cur: dict, solid0: np.ndarray, interior: np.ndarray, offer, tile=None,
-          analyses: int | None = None) -> None:
-    """Drop the stand phase's supports a standing layout does not need (objective
-    ``"voxels"``): the interior voxels the phase added (not in ``solid0``), in spatially
-    coherent groups, largest first: all of them, then halves along the longest side,
-    while :data:`TRIM_ANALYSES` analyses last. A group goes when the layout without it
-    (the bricks that covered it broken into 1x1s on their other cells, then ``tile``)
-    keeps its components and still stands: ``offer(..., must_stand=True)``, the stand
-    phase's one rule (fewer voxels is a lower objective)."""
-    added = np.argwhere(cur["state"].solid & ~solid0 & interior)
-    if not len(added):
-        return
-    queue = [added]
-    left = TRIM_ANALYSES if analyses is None else analyses
-    while queue and left > 0:
-        group = queue.pop(0)
-        group = group[cur["state"].solid[group[:, 0], group[:, 1], group[:, 2]]]
-        if not len(group):
-            continue
-        cand = _without_cells(cur["state"], group)
+def _reconnect(state: Hollowed, interior: np.ndarray, rng=None) -> Hollowed:
+    """``state`` joined again where it fell apart: rounds of :func:`connect_supports`
+    (stitches and columns of unused interior cells) while they join something."""
+    from .graphs import owner_components
+
+    for _ in range(MAX_ROUNDS):
+        if owner_components(state.layout.owner, state.layout.n_bricks)[0] <= 1:
+            break
+        sup = connect_supports(_voxel_labels(state.layout), interior & ~state.solid, rng)
+        state, added = _add_bricks(state, sup)
+        if not added:
+            break
+    return state
+
+
+def _prune(cur: dict, interior: np.ndarray, offer, tile=None, rng=None,
+           analyses: int | None = None) -> None:
+    """Drop the supports a standing layout does not need (objective ``"voxels"``), the
+    ones the force analysis loads least first: the bricks that use interior voxels, by
+    their utilisation in ``cur["report"]`` (:attr:`legocp.physics.StabilityReport.
+    brick_utilisation`, the worst of their joints; then the largest first). The first
+    ``share`` of them (all, then half, a quarter ... after a candidate that is not kept;
+    the same share again from the new layout after one that is) lose their interior
+    cells: the bricks broken into 1x1s on their other cells, the layout joined again
+    where it fell apart (:func:`_reconnect`: stitches, columns), then ``tile``. A
+    candidate goes through the stand phase's one rule, ``offer(..., must_stand=True)``:
+    kept when it stands, has no more components and fewer voxels. At most
+    :data:`PRUNE_ANALYSES` analyses (each candidate one); the tiling is charged to the
+    search's work budget."""
+    left = PRUNE_ANALYSES if analyses is None else analyses
+    share = 1.0
+    while left > 0:
+        st, rep = cur["state"], cur["report"]
+        b = st.layout.bricks
+        row, x, y, z = expand_cells(b)
+        inside = interior[x, y, z]
+        ids = np.unique(row[inside])  # the support bricks
+        if not len(ids):
+            return
+        util = np.asarray(rep.brick_utilisation, dtype=float)
+        util = np.where(np.isfinite(util), util, 0.0)[ids] if len(util) == len(b) else \
+            np.zeros(len(ids))
+        area = b[ids, 3].astype(np.int64) * b[ids, 4]
+        ids = ids[np.lexsort((-area, util))]
+        n = int(np.ceil(share * len(ids)))
+        if n < 1:
+            return
+        pick = np.zeros(len(b), dtype=bool)
+        pick[ids[:n]] = True
+        m = pick[row] & inside
+        cand = _reconnect(_without_cells(st, np.column_stack([x[m], y[m], z[m]])),
+                          interior, rng)
         if tile is not None:
             cand = tile(cand)
         left -= 1
-        if offer(cand, "trim", must_stand=True):
-            continue
-        if len(group) > 1:
-            axis = int(np.argmax(group.max(axis=0) - group.min(axis=0)))
-            group = group[np.argsort(group[:, axis], kind="stable")]
-            half = len(group) // 2
-            queue += [group[:half], group[half:]]
+        if not offer(cand, "prune", must_stand=True):
+            if n == 1:
+                return
+            share /= 2
 
 
 def _stand_phase(ctx: _StandContext, state: Hollowed):
@@ -733,8 +854,9 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     strictly fewer failures, then less overload (:func:`legocp.stable.physics_score`), with
     a decided answer. Once it stands, one more window slice tiles the supports into larger
     bricks, kept only if it still stands (the same rule, with "stands and a lower
-    objective"), and under ``"voxels"`` the supports it turns out not to need go
-    (:func:`_trim`, the same rule). Where it still fails,
+    objective"), and under ``"voxels"`` the *prune* move drops the supports it turns out
+    not to need, the least loaded first, joined again by stitches where they connected
+    something (:func:`_prune`, the same rule). Where it still fails,
     :func:`legocp.stable.cannot_stand` on the solid says
     whether any choice of bricks of the solid could stand (its centre of mass outside its
     base on a table, too few knobs at a neck): then no interior is added past the ribs,
@@ -750,7 +872,6 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     its findings in ``shell_cannot_stand``; else 0, nothing proven), ``seconds``.
     """
     from .stable import cannot_stand, make_stable, physics_score
-    from .text import plural
 
     t0 = time.perf_counter()
     report = ctx.analyse(state.layout, ctx.stand_time)
@@ -878,9 +999,10 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     if cur["report"].stable and st.layout.n_bricks > rec["bricks_before"] and ctx.search \
             and not interrupted:
         offer(tile(st, 0.0), "tidy", must_stand=True)
-    # trim ("voxels"): the supports the moves added that the layout turns out not to need
+    # prune ("voxels"): the supports (any phase's) the standing layout turns out not to need
     if ctx.cost and cur["report"].stable and not interrupted:
-        _trim(cur, state.solid, free, offer, lambda c: tile(c, TILE_SHARE))
+        _prune(cur, free, offer, lambda c: tile(c, TILE_SHARE),
+               rng=np.random.default_rng(ctx.seed))
     rep = cur["report"]
     rec["failing_after"] = _fails(rep)
     rec["result"] = ("stable" if rec["stable_before"] else "repaired") if rep.stable else \
@@ -1057,14 +1179,15 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         if n_comp <= 1:
             break
         labels = _voxel_labels(state.layout)
-        cols = connect_columns(labels, free_mask & ~state.solid, rng)
-        state, added = _add_columns(state, cols)
+        sup = connect_supports(labels, free_mask & ~state.solid, rng)
+        state, added = _add_bricks(state, sup)
         rounds += 1
-        columns_added += len(cols)
+        columns_added += len(sup)
         if not added:
             break
         if progress:
-            progress(f"hollow K={k}: {len(cols)} connecting columns ({added} voxels)")
+            progress(f"hollow K={k}: connecting supports, {plural(len(sup), 'brick')} "
+                     f"({added} voxels)")
     # What no column joins goes to the connect windows, with the extension a solid solve
     # gets under the automatic budget (components come first); if that fails, every
     # interior voxel is made available (as 1x1 bricks) and the windows try again: the

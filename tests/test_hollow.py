@@ -5,11 +5,12 @@ import json
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from strategies import voxel_grids
 
 from legocp.graphs import components
-from legocp.hollow import (column_edges, connect_columns, hollow_from_solid, solve_hollow,
-                           support_columns)
+from legocp.hollow import (column_edges, connect_columns, connect_supports, hollow_from_solid,
+                           solve_hollow, stitch_edges, support_columns)
 from legocp.layout import Layout, LayoutError, validate_layout
 from legocp.shell import hollow
 from legocp.solve import solve
@@ -81,6 +82,50 @@ def test_connect_columns_span_the_components_with_the_shortest_columns():
     lab[1, 0, 5] = 2  # 2 is joined to 1 by a column of 2
     cols = connect_columns(lab, lab < 0)
     assert sorted(cols.tolist()) == [[1, 0, 0, 2], [1, 0, 2, 5]]
+
+
+def test_stitches_join_adjacent_components_under_and_over_them():
+    lab = -np.ones((3, 2, 3), dtype=int)
+    lab[0, 0, 1], lab[1, 0, 1], lab[2, 0, 1] = 0, 1, 1  # one layer: 0 | 1 1
+    edges = stitch_edges(lab, lab < 0)
+    # under and over the one pair of different components, along x
+    assert sorted(edges.tolist()) == [[0, 1, 0, 0, 0, 2, 1], [0, 1, 0, 0, 2, 2, 1]]
+    free = lab < 0
+    free[1, 0, 0] = False  # one cell of the stitch below taken: only the one above
+    assert stitch_edges(lab, free).tolist() == [[0, 1, 0, 0, 2, 2, 1]]
+
+
+@given(st.integers(0, 2**32 - 1))
+@settings(max_examples=40, deadline=None)
+def test_connect_supports_are_legal_bricks_that_never_split_a_component(seed):
+    """Random 1x1 layouts in a box, the rest free: the support bricks lie on free cells,
+    never overlap, and the layout with them has no more components (each joins the two
+    it was chosen for)."""
+    rng = np.random.default_rng(seed)
+    shape = tuple(int(v) for v in rng.integers(2, 6, size=3))
+    covered = rng.random(shape) < 0.35
+    lay = Layout.from_bricks(shape, [[x, y, z, 1, 1] for x, y, z in np.argwhere(covered)])
+    before = components(lay)[0] if lay.n_bricks else 0
+    from legocp.hollow import _voxel_labels
+
+    sup = connect_supports(_voxel_labels(lay), ~covered, rng)
+    both = Layout.from_bricks(shape, np.vstack([lay.bricks, sup]).astype(np.int64))
+    assert int((both.owner >= 0).sum()) == int(covered.sum() + (sup[:, 3] * sup[:, 4]).sum())
+    if lay.n_bricks:
+        assert components(both)[0] <= before
+        assert components(both)[0] < before or len(sup) == 0
+
+
+def test_box_roof_one_layer_thick_is_stitched_not_propped():
+    """A 22 x 22 x 10 box at K=1: its floor and roof are one layer thick, too wide for a
+    brick to reach a wall, so they need support; stitches (1x2 bricks under or over the
+    seams) join them in the layers next to them, where columns would rise 8 layers."""
+    box = np.ones((22, 22, 10), dtype=bool)
+    r = solve_hollow(box, 1, seed=0, bounds=False, physics=False)
+    _check(box, 1, r)
+    shell, interior = hollow(box, 1)
+    used = np.argwhere((r.layout.owner >= 0) & interior)
+    assert len(used) and set(used[:, 2].tolist()) <= {1, 8}
 
 
 def test_support_column_goes_down_to_the_covered_voxel_below():
@@ -709,7 +754,7 @@ def test_stand_phase_records_its_outcome_like_a_solid_stable_search():
     assert rec["failing_after"] == 0 and rec["bricks_after"] == r.layout.n_bricks
     assert rec["support_voxels_after"] == r.metrics["hollow"]["support_voxels"]
     assert set(rec["moves"]) <= set(("thicken", "columns", "ribs", "rebond", "slabs",
-                                     "interior", "tidy", "trim"))
+                                     "interior", "tidy", "prune"))
     assert rec["support_bound"] == 0  # nothing proven: this shell can stand
     assert r.summary()["stable_search"]["result"] == rec["result"]
     json.dumps(r.summary(), allow_nan=False)
@@ -734,11 +779,11 @@ def test_a_shape_no_layout_can_stand_says_why_and_adds_no_interior():
     assert "interior" not in rec["tried"] and "slabs" not in rec["tried"]
 
 
-def test_trim_drops_stand_supports_a_standing_layout_does_not_need():
+def test_prune_drops_supports_a_standing_layout_does_not_need():
     """A box's K=1 shell standing on its own plus a column of interior 1x1 bricks the stand
-    phase added: the trim takes the column out (it stands without it, same components),
-    through the one rule of the stand phase."""
-    from legocp.hollow import Hollowed, _trim
+    phase added: the prune move takes the column out (it stands without it, same
+    components), through the one rule of the stand phase."""
+    from legocp.hollow import Hollowed, _prune
     from legocp.physics import analyze
     from legocp.warm import op_warm_start
 
@@ -758,7 +803,7 @@ def test_trim_drops_stand_supports_a_standing_layout_does_not_need():
             return True
         return False
 
-    _trim(cur, shell, interior, offer)
+    _prune(cur, interior, offer)
     out = cur["state"].layout
     validate_layout(box, out, optional=interior)
     assert not (out.owner[interior] >= 0).any()
