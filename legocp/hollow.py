@@ -101,7 +101,7 @@ from .shell import hollow
 from .text import plural
 
 __all__ = ["solve_hollow", "column_edges", "connect_columns", "support_columns",
-           "slab_supports", "stitch_edges", "connect_supports", "hollow_from_solid", "prune_supports", "cut_open",
+           "slab_supports", "stitch_edges", "connect_supports", "support_lower_bound", "hollow_from_solid", "prune_supports", "cut_open",
            "layout_interior", "WARM_MODES", "Hollowed"]
 
 #: ``warm_mode`` choices, see the module docstring.
@@ -447,6 +447,61 @@ def _add_columns(state: Hollowed, columns: np.ndarray) -> tuple[Hollowed, int]:
     ones = np.column_stack([cells, np.ones((len(cells), 2), dtype=np.int64)])
     layout = Layout.from_bricks(solid.shape, np.vstack([state.layout.bricks, ones]))
     return Hollowed(solid, layout), len(cells)
+
+
+def support_lower_bound(shell: np.ndarray, interior: np.ndarray, support: str = "table",
+                        capacity: float | None = None) -> tuple[int, list[dict]]:
+    """A sound lower bound on the support voxels of any hollow layout that stands on
+    ``support``, and the cuts behind it: ``(bound, findings)``.
+
+    The argument. Let a layout of ``shell | S`` (``S`` the support, interior voxels)
+    stand, and let ``P`` be a part of the shell above a cut between layers ``z`` and
+    ``z + 1`` (or under the lowest layer) that no choice of bricks balances on its own cut
+    cells (:func:`legocp.stable.cut_failures`: the LP of
+    :func:`legocp.stable.cannot_stand`, which depends only on the part and its cut cells).
+    Its *hood* ``N(P)`` is the interior cells face-adjacent to ``P`` in layers ``z`` and
+    up. If ``S`` missed ``N(P)``, the part of the built solid above the cut that contains
+    ``P`` would be ``P`` itself (a path of built voxels leaving ``P`` above the cut starts
+    at a face neighbour: a shell one is in ``P``, an interior one in ``N(P)``), with the
+    same cut cells (a built cell under ``P`` in layer ``z`` is shell, or in ``N(P)``), so
+    the same LP would show that no layout stands: a contradiction. So ``S`` meets the
+    hood of every such part, and where hoods are pairwise disjoint it holds a voxel in
+    each: the bound is the size of a set of such parts with disjoint hoods (chosen
+    greedily, smallest hood first; any such set is sound). 0 where no cut of the shell
+    fails (nothing proven). A part whose hood is empty has no support that could help; it
+    is counted in the findings but not in the bound.
+
+    Returns ``bound`` and one ``{"island", "layer", "voxels" (of the part), "hood",
+    "counted", "reason"}`` per failing part, lowest cut first.
+
+    >>> vox = np.zeros((10, 1, 3), bool); vox[0, 0, :2] = True; vox[:, 0, 2] = True
+    >>> none = np.zeros_like(vox)
+    >>> support_lower_bound(vox, none)[0]   # it tips, and no interior could change that
+    0
+    """
+    from scipy import ndimage
+
+    from .stable import cut_failures
+
+    out, hoods = [], []
+    for r in cut_failures(shell, support, capacity):
+        part = r["part"]
+        hood = ndimage.binary_dilation(part) & ~part & interior  # face neighbours
+        hood[:, :, :max(r["layer"], 0)] = False  # layers z and up
+        idx = np.flatnonzero(hood)
+        hoods.append(idx)
+        out.append({"island": int(r["island"]), "layer": int(r["layer"]),
+                    "voxels": int(part.sum()), "hood": int(len(idx)), "counted": False,
+                    "reason": r["reason"]})
+    taken = np.zeros(shell.size, dtype=bool)
+    bound = 0
+    for i in sorted(range(len(out)), key=lambda i: len(hoods[i])):
+        idx = hoods[i]
+        if len(idx) and not taken[idx].any():
+            taken[idx] = True
+            out[i]["counted"] = True
+            bound += 1
+    return bound, out
 
 
 def hollow_from_solid(layout: Layout, shell: np.ndarray) -> Hollowed:
@@ -867,9 +922,11 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     move), ``tried``, ``failing_before`` / ``failing_after``, ``bricks_before``,
     ``support_voxels_before`` (and, filled by the caller, ``bricks_after``,
     ``support_voxels_after``), ``impossible`` (the solid's verdict), ``support_bound``
-    (a sound lower bound on the support voxels any standing layout needs: 1 where
-    :func:`legocp.stable.cannot_stand` shows that no layout of the shell alone stands,
-    its findings in ``shell_cannot_stand``; else 0, nothing proven), ``seconds``.
+    (a sound lower bound on the support voxels any standing layout needs, computed where
+    the first layout fails: :func:`support_lower_bound`, one voxel per part of the shell
+    that no choice of bricks balances on its cut, over parts with disjoint hoods, its
+    first findings in ``shell_cannot_stand``; 0, nothing proven, where no cut of the
+    shell fails), ``seconds``.
     """
     from .stable import cannot_stand, make_stable, physics_score
 
@@ -926,11 +983,12 @@ def _stand_phase(ctx: _StandContext, state: Hollowed):
     # the solid's own verdict: where no layout of the solid stands, say so
     if failing():
         rec["impossible"] = cannot_stand(ctx.voxels, ctx.support)
-        # a sound bound on the support: where no layout of the shell alone stands (a cut
-        # that cannot hold for any choice of bricks), at least one support voxel is needed
-        rec["shell_cannot_stand"] = [] if rec["impossible"] else \
-            cannot_stand(ctx.shell, ctx.support)[:3]
-        rec["support_bound"] = int(bool(rec["shell_cannot_stand"]))
+        # a sound bound on the support: one voxel in the hood of each part of the shell
+        # that no choice of bricks balances on its cut, over parts with disjoint hoods
+        if not rec["impossible"]:
+            rec["support_bound"], found = support_lower_bound(ctx.shell, ctx.interior,
+                                                              ctx.support)
+            rec["shell_cannot_stand"] = found[:3]
     possible = not rec["impossible"]
     for span, margin in THICKEN_SIZES:  # a thicker wall at the failing joints
         for _ in range(MAX_ROUNDS):

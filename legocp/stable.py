@@ -77,7 +77,7 @@ from .layout import Layout, LayoutError, expand_cells, validate_layout
 from .text import plural
 
 __all__ = ["make_stable", "describe_search", "crossing_cost", "greedy_cover", "cannot_stand",
-           "physics_score", "charge_analysis", "analysis_work",
+           "cut_failures", "physics_score", "charge_analysis", "analysis_work",
            "MARGINS", "CROSS_STUDS", "STABLE_SECONDS", "LIGHTEST_G_PER_STUD", "HEAVIEST_G_PER_STUD"]
 
 #: Studs of margin around a failing joint's rectangle, in x and y, for the windows of
@@ -266,6 +266,28 @@ def cannot_stand(voxels: np.ndarray, support: str = "table",
     >>> cannot_stand(vox, "plate")   # the post's one knob holds the arm down
     []
     """
+    tally = {"cut_calls": 1.0, "cut_lps": 0.0, "cut_cells": 0.0}
+    if counts is not None:
+        counts.update(tally)
+        tally = counts
+    return [{f: r[f] for f in ("island", "voxels", "layer", "reason")}
+            for r in cut_failures(voxels, support, capacity, tally=tally, first=True)]
+
+
+def cut_failures(voxels: np.ndarray, support: str = "table", capacity: float | None = None,
+                 tally: dict | None = None, first: bool = False):
+    """Every cut of :func:`cannot_stand` that cannot hold, island by island, lowest cut
+    first: yields ``{"island", "voxels", "layer", "reason", "part"}``, ``part`` the
+    ``(X, Y, Z)`` bool mask of the part above the cut that no choice of bricks balances
+    there (the whole island for the support's cut and for a floating island, whose
+    ``layer`` is the one under its lowest). Each cut is one LP of three rows per part.
+    With ``first``, only the lowest failing part of each island (the LPs stop there, as
+    :func:`cannot_stand` needs); ``tally`` gets ``cut_lps`` and ``cut_cells`` added.
+
+    >>> vox = np.zeros((10, 1, 3), bool); vox[0, 0, :2] = True; vox[:, 0, 2] = True
+    >>> [(r["layer"], int(r["part"].sum())) for r in cut_failures(vox)]   # the table's cut
+    [(-1, 12)]
+    """
     from scipy import ndimage
 
     from .physics import KNOB_CAPACITY_N
@@ -273,21 +295,18 @@ def cannot_stand(voxels: np.ndarray, support: str = "table",
     T = KNOB_CAPACITY_N if capacity is None else float(capacity)
     vox = np.asarray(voxels, dtype=bool)
     if not vox.any():
-        return []
+        return
+    if tally is None:
+        tally = {"cut_lps": 0.0, "cut_cells": 0.0}
     zmin = int(np.flatnonzero(vox.any(axis=(0, 1)))[0])
     lab, n = ndimage.label(vox)  # face-connected: no joint joins two islands
-    out = []
-    tally = {"cut_calls": 1.0, "cut_lps": 0.0, "cut_cells": 0.0}
-    if counts is not None:
-        counts.update(tally)
-        tally = counts
     for i in range(1, n + 1):
         isl = lab == i
         size = int(isl.sum())
         zs = np.flatnonzero(isl.any(axis=(0, 1)))
         if zs[0] != zmin:
-            out.append({"island": i, "voxels": size, "layer": int(zs[0]) - 1,
-                        "reason": "it does not reach the lowest layer: it floats"})
+            yield {"island": i, "voxels": size, "layer": int(zs[0]) - 1, "part": isl,
+                   "reason": "it does not reach the lowest layer: it floats"}
             continue
         for z in range(zmin - 1, int(zs[-1])):
             above = isl[:, :, z + 1:]
@@ -297,9 +316,11 @@ def cannot_stand(voxels: np.ndarray, support: str = "table",
                 parts = _parts_above(above, isl[:, :, z] & isl[:, :, z + 1])
             pull = 0.0 if (z < zmin and support == "table") else T
             tally["cut_cells"] += above.size * (1 + (len(parts) if len(parts) > 1 else 0))
-            bad = next((p for p in parts if not _cut_can_hold(p[0], p[1], pull, tally)),
-                       None)
-            if bad is not None:
+            found = False
+            for bad in parts:
+                if _cut_can_hold(bad[0], bad[1], pull, tally):
+                    continue
+                found = True
                 if z < zmin:
                     why = ("its centre of mass is outside its base on the table for every "
                            "choice of bricks" if support == "table" else
@@ -309,9 +330,13 @@ def cannot_stand(voxels: np.ndarray, support: str = "table",
                         f"the part of {int(bad[0].sum())} voxels above them"
                     why = (f"the {int(bad[1].sum())} knob(s) between layers {z} and {z + 1} "
                            f"cannot hold {part} for any choice of bricks")
-                out.append({"island": i, "voxels": size, "layer": z, "reason": why})
+                full = np.zeros_like(isl)
+                full[:, :, z + 1:] = bad[0]
+                yield {"island": i, "voxels": size, "layer": z, "reason": why, "part": full}
+                if first:
+                    break
+            if found and first:
                 break
-    return out
 
 
 def _parts_above(above: np.ndarray, cut: np.ndarray) -> list[tuple]:

@@ -829,3 +829,66 @@ def test_stand_phase_thickens_the_wall_where_thin_seams_break():
     h = r.metrics["hollow"]
     assert h["support_voxels"] < 0.2 * h["shell_voxels"]
     assert analyze(r.layout, support="table").stable
+
+
+# --- the lower bound on the support -------------------------------------------------------
+
+
+def _tipping_tower(arm=30):
+    """A 6 x 6 tower 12 high with a 2 x 2 arm ``arm`` studs long at its top: the solid may
+    balance on the table (no cut of it fails), its K=1 shell cannot (its centre of mass
+    lies outside the base whatever the bricks)."""
+    vox = np.zeros((6 + arm, 6, 12), dtype=bool)
+    vox[:6, :6, :] = True
+    vox[6:, 2:4, 10:12] = True
+    return vox
+
+
+def test_support_bound_counts_each_tipping_part_with_its_own_hood():
+    from legocp.hollow import support_lower_bound
+    from legocp.stable import cannot_stand
+
+    one = _tipping_tower()
+    shell, interior = hollow(one, 1)
+    assert not cannot_stand(one) and cannot_stand(shell)
+    bound, found = support_lower_bound(shell, interior)
+    assert bound == 1 and found[0]["layer"] == -1 and found[0]["counted"]
+    # two such towers apart (side by side; the LP's tolerance grows with the grid, so the
+    # arms are longer): two islands, disjoint hoods, two voxels at least
+    one = _tipping_tower(32)
+    two = np.concatenate([one, np.zeros((one.shape[0], 1, one.shape[2]), bool), one], axis=1)
+    shell2, interior2 = hollow(two, 1)
+    assert support_lower_bound(shell2, interior2)[0] == 2
+    # a shell that stands: nothing proven
+    box = np.ones((6, 6, 6), dtype=bool)
+    assert support_lower_bound(*hollow(box, 1))[0] == 0
+
+
+@given(st.integers(0, 2**32 - 1))
+@settings(max_examples=15, deadline=None)
+def test_support_missing_a_counted_hood_never_lets_the_shell_stand(seed):
+    """The lemma under the bound: a support that misses the hood of a counted part leaves
+    a cut of the built solid that no choice of bricks holds (``cannot_stand`` finds one),
+    whatever else it adds; one voxel in every counted hood is allowed to help."""
+    from legocp.hollow import support_lower_bound
+    from legocp.stable import cannot_stand
+
+    rng = np.random.default_rng(seed)
+    vox = _tipping_tower(int(rng.integers(32, 36)))
+    if rng.random() < 0.5:  # a second tower beside it: two islands
+        vox = np.concatenate([vox, np.zeros((vox.shape[0], 1, vox.shape[2]), bool), vox],
+                             axis=1)
+    shell, interior = hollow(vox, 1)
+    bound, found = support_lower_bound(shell, interior)
+    assert bound >= 1
+    from scipy import ndimage
+
+    # the hood of the first counted part, recomputed; a random support that misses it
+    r = next(f for f in found if f["counted"])
+    lab, _ = ndimage.label(shell)
+    part = lab == r["island"]
+    hood = ndimage.binary_dilation(part) & ~part & interior
+    sup = interior & (rng.random(vox.shape) < rng.random()) & ~hood
+    built, _ = ndimage.label(shell | sup)
+    island = int(built[tuple(np.argwhere(part)[0])])  # the built island holding the part
+    assert island in [f["island"] for f in cannot_stand(shell | sup)]
