@@ -93,8 +93,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import minimum_spanning_tree
 
 from .layout import Layout, expand_cells, validate_layout
 from .shell import hollow
@@ -271,6 +269,10 @@ def _spanning(la: np.ndarray, lb: np.ndarray, weight: np.ndarray, rng=None) -> n
     ``rng`` order, default grid order)."""
     if not len(la):
         return np.zeros(0, dtype=np.int64)
+    # imported here: a shell that needs no support never loads scipy.sparse
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import minimum_spanning_tree
+
     uniq, comp = np.unique(np.column_stack([la, lb]), return_inverse=True)
     comp = comp.reshape(-1, 2)
     a, b = comp.min(axis=1), comp.max(axis=1)

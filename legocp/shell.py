@@ -45,19 +45,24 @@ def hollow(voxels: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
 
     Notes
     -----
-    One binary erosion by the cube (separable: three 1-D erosions), O(cells).
+    One erosion by the cube (separable: three 1-D erosions, each a window count of empty
+    cells along one axis by a cumulative sum), O(cells), in numpy alone (importing
+    ``scipy.ndimage`` costs a quick hollow solve a third of its CPU time).
     """
-    from scipy import ndimage
-
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
         raise ValueError(f"the shell thickness K must be a whole number >= 1, got {k!r}")
     voxels = np.asarray(voxels, dtype=bool)
     interior = voxels
+    k = int(k)
     # The cube is separable, so eroding along each axis in turn equals one cube erosion;
-    # border_value=0 makes the outside of the grid count as empty.
+    # the padding makes the outside of the grid count as empty.
     for axis in range(3):
-        size = [1, 1, 1]
-        size[axis] = 2 * int(k) + 1
-        interior = ndimage.binary_erosion(interior, structure=np.ones(size, dtype=bool),
-                                          border_value=0)
+        pad = [(0, 0)] * 3
+        pad[axis] = (k + 1, k)  # one more in front: the cumulative sum's zero
+        empty = np.cumsum(~np.pad(interior, pad, constant_values=False), axis=axis,
+                          dtype=np.int32)
+        n = interior.shape[axis]
+        hi = np.take(empty, np.arange(2 * k + 1, 2 * k + 1 + n), axis=axis)
+        lo = np.take(empty, np.arange(n), axis=axis)
+        interior = hi == lo  # no empty cell within k along this axis
     return voxels & ~interior, interior
