@@ -26,14 +26,16 @@ the exact windows choose optional voxels themselves, each at its cost under
    the first connecting search.
 2. **Connect**: under ``"voxels"``, the connect windows first join what they can of the
    bare shell (no voxel added, :data:`CONNECT_FIRST_SHARE` of the budget). Then, while the
-   layout has several components, the cheapest *columns* of
-   interior voxels join them: a column is a vertical run of unused interior cells between
-   two covered voxels of different components in the same (x, y) stack. Components are
-   joined along a minimum spanning tree of those columns, weighted by their length in
-   voxels (``scipy.sparse.csgraph.minimum_spanning_tree``), and every column goes in as a
-   stack of 1x1 bricks, which is attached to both ends by construction: the layout is
-   then connected wherever a column exists, before any search. Components that no column
-   reaches are left to the solid search's connect windows (with the extension a solid
+   layout has several components, the cheapest supports of interior voxels join them
+   (:func:`connect_supports`): a *column* is a vertical run of unused interior cells
+   between two covered voxels of different components in the same (x, y) stack, a stack
+   of 1x1 bricks; a *stitch* (:func:`stitch_edges`) a 1x2 brick of two interior cells
+   right under or over two side-by-side voxels of different components (a roof one layer
+   thick, K=1, is held by stitches under its seams). Components are joined along a
+   minimum spanning tree of those supports, weighted by their voxels
+   (``scipy.sparse.csgraph.minimum_spanning_tree``); each is attached to both components
+   by construction: the layout is then connected wherever a support exists, before any
+   search. Components that no support reaches are left to the solid search's connect windows (with the extension a solid
    solve gets under the automatic budget); under ``"voxels"`` then to exact windows that
    choose interior voxels at their cost, then the interior near the detached components
    is made available (:data:`NEAR_SPAN`, :data:`NEAR_MARGIN`); if they stay apart, every
@@ -53,7 +55,10 @@ the exact windows choose optional voxels themselves, each at its cost under
    lies below, re-bonding (:func:`legocp.stable.make_stable`), slabs (a thick floor
    around the failing joints, :func:`slab_supports`), and the whole interior as the last
    resort; one rule keeps a candidate (fewer failures, decided), and the solid's own
-   verdict (:func:`legocp.stable.cannot_stand`) says where no layout stands.
+   verdict (:func:`legocp.stable.cannot_stand`) says where no layout stands. Once it
+   stands, the *prune* move drops the supports it does not need, the least loaded
+   first (:func:`_prune`), and :func:`support_lower_bound` bounds the support any
+   standing layout needs from the shell's own cuts.
 
 With ``interior_windows``, phase 3 runs on the whole solid with the interior optional
 (``exact_lns(voxels, layout, optional=interior, voxel_cost=...)``): its exact windows
