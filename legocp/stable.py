@@ -737,6 +737,9 @@ def describe_search(stats: dict) -> str:
         moves = ", ".join(f"{m} {n}" for m, n in stats.get("moves", {}).items())
         line += (f"; support voxels {stats['support_voxels_before']} -> "
                  f"{stats['support_voxels_after']}" + (f" (kept: {moves})" if moves else ""))
+        if stats.get("support_bound"):  # legocp.hollow.support_lower_bound
+            line += (f", at least {stats['support_bound']} needed (shell parts that no "
+                     "bricks balance on their cuts)")
     for r in stats.get("impossible", [])[:3]:
         line += f"; voxel island {r['island']} ({r['voxels']} voxels): {r['reason']}"
     return line

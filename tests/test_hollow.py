@@ -892,3 +892,16 @@ def test_support_missing_a_counted_hood_never_lets_the_shell_stand(seed):
     built, _ = ndimage.label(shell | sup)
     island = int(built[tuple(np.argwhere(part)[0])])  # the built island holding the part
     assert island in [f["island"] for f in cannot_stand(shell | sup)]
+
+
+def test_stand_phase_records_and_prints_the_support_bound():
+    """The tipping tower's stand phase: its shell tips for every choice of bricks, so the
+    record proves at least one support voxel and the summary line says so."""
+    from legocp.stable import describe_search
+
+    r = solve_hollow(_tipping_tower(), 1, stable=True, bounds=False, seed=0)
+    rec = r.metrics["stable_search"]
+    assert rec["support_bound"] == 1 and rec["shell_cannot_stand"][0]["counted"]
+    assert r.metrics["hollow"]["support_voxels"] >= rec["support_bound"]
+    assert "at least 1 needed" in describe_search(rec)
+    json.dumps(rec, allow_nan=False)  # strict JSON
