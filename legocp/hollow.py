@@ -104,7 +104,8 @@ from .shell import hollow
 from .text import plural
 
 __all__ = ["solve_hollow", "column_edges", "connect_columns", "support_columns",
-           "slab_supports", "stitch_edges", "connect_supports", "support_lower_bound", "hollow_from_solid", "prune_supports", "cut_open",
+           "slab_supports", "stitch_edges", "connect_supports", "support_lower_bound",
+           "hollow_from_solid", "prune_supports", "cut_open",
            "layout_interior", "WARM_MODES", "Hollowed"]
 
 #: ``warm_mode`` choices, see the module docstring.
@@ -294,17 +295,19 @@ def _spanning(la: np.ndarray, lb: np.ndarray, weight: np.ndarray, rng=None) -> n
                      for i, j in zip(tree.row, tree.col)], dtype=np.int64)
 
 
-def connect_supports(labels: np.ndarray, free: np.ndarray, rng=None) -> np.ndarray:
+def connect_supports(labels: np.ndarray, free: np.ndarray,
+                     rng=None) -> tuple[np.ndarray, int]:
     """The support bricks of a minimum spanning forest of the components over columns
     (:func:`column_edges`, a stack of 1x1 bricks, weighing their length) and stitches
     (:func:`stitch_edges`, one 1x2 brick, weighing 2): ``(B, 5)`` brick rows, each
-    support attached to the two components it joins. A stitch whose cells another chosen
+    support attached to the two components it joins, and the number of supports
+    (columns and stitches) placed. A stitch whose cells another chosen
     stitch took is left out (the next connect round joins what it would have); a column
     through a stitch's cell is attached to it.
 
     >>> lab = -np.ones((2, 1, 6), dtype=int); lab[:, 0, 5] = 0, 1; lab[:, 0, 0] = 0
-    >>> connect_supports(lab, lab < 0).tolist()   # a stitch under the top pair
-    [[0, 0, 4, 2, 1]]
+    >>> rows, n = connect_supports(lab, lab < 0); rows.tolist(), n   # a stitch, top pair
+    ([[0, 0, 4, 2, 1]], 1)
     """
     cols = column_edges(labels, free)
     st = stitch_edges(labels, free)
@@ -328,7 +331,8 @@ def connect_supports(labels: np.ndarray, free: np.ndarray, rng=None) -> np.ndarr
         if len(z) else np.zeros((0, 3), dtype=np.int64)
     cells = cells[~taken[cells[:, 0], cells[:, 1], cells[:, 2]]]
     ones = np.column_stack([cells, np.ones((len(cells), 2), dtype=np.int64)])
-    return np.vstack([np.array(rows, dtype=np.int64).reshape(-1, 5), ones]).astype(np.int64)
+    return (np.vstack([np.array(rows, dtype=np.int64).reshape(-1, 5), ones]).astype(np.int64),
+            len(rows) + len(col))
 
 
 def support_columns(layout: Layout, bricks: np.ndarray, free: np.ndarray,
@@ -832,7 +836,7 @@ def _reconnect(state: Hollowed, interior: np.ndarray, rng=None) -> Hollowed:
     for _ in range(MAX_ROUNDS):
         if owner_components(state.layout.owner, state.layout.n_bricks)[0] <= 1:
             break
-        sup = connect_supports(_voxel_labels(state.layout), interior & ~state.solid, rng)
+        sup, _ = connect_supports(_voxel_labels(state.layout), interior & ~state.solid, rng)
         state, added = _add_bricks(state, sup)
         if not added:
             break
@@ -1138,7 +1142,8 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
     legocp.solve.SolveResult
         ``metrics`` are those of the built solid, plus ``metrics["hollow"]``: ``k``,
         ``shell_voxels``, ``interior_voxels``, ``support_voxels``, ``built_voxels``,
-        ``rounds``, ``columns``, ``warm_mode``, ``stable`` and ``max_utilisation`` (None
+        ``rounds``, ``columns`` (connecting supports, columns and stitches, plus the stand
+        phase's columns and ribs), ``warm_mode``, ``stable`` and ``max_utilisation`` (None
         when not checked or undecided), ``failing_bricks``, ``analyses`` and
         ``stand_seconds`` (the count and seconds of the ``stable`` phase's analyses and
         re-bonding), ``repair`` (:func:`legocp.stable.make_stable`'s result where it ran),
@@ -1244,15 +1249,15 @@ def solve_hollow(voxels: np.ndarray, k: int, *, stable: bool = False,
         if n_comp <= 1:
             break
         labels = _voxel_labels(state.layout)
-        sup = connect_supports(labels, free_mask & ~state.solid, rng)
+        sup, n_sup = connect_supports(labels, free_mask & ~state.solid, rng)
         state, added = _add_bricks(state, sup)
         rounds += 1
-        columns_added += len(sup)
+        columns_added += n_sup
         if not added:
             break
         if progress:
-            progress(f"hollow K={k}: connecting supports, {plural(len(sup), 'brick')} "
-                     f"({added} voxels)")
+            progress(f"hollow K={k}: {plural(n_sup, 'connecting support')} (columns and "
+                     f"stitches, {added} voxels)")
     # What no column joins goes to the connect windows, with the extension a solid solve
     # gets under the automatic budget (components come first); if that fails, every
     # interior voxel is made available (as 1x1 bricks) and the windows try again: the

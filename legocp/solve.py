@@ -179,7 +179,7 @@ class SolveResult:
             h = m["hollow"]
             lines.append(f"  hollow K={h['k']}: shell {plural(h['shell_voxels'], 'voxel')} + "
                          f"{plural(h['support_voxels'], 'support voxel')} of "
-                         f"{h['interior_voxels']} interior ({plural(h['columns'], 'column')}"
+                         f"{h['interior_voxels']} interior ({plural(h['columns'], 'connecting support')}"
                          f", warm start {h['warm_chosen']})")
         if "certify_seconds" in ws:  # the default: a certified gap (legocp.certify)
             lines.append(f"  certificate: goal {ws['goal_gap_percent']:.2f}% "

@@ -108,7 +108,8 @@ def test_connect_supports_are_legal_bricks_that_never_split_a_component(seed):
     before = components(lay)[0] if lay.n_bricks else 0
     from legocp.hollow import _voxel_labels
 
-    sup = connect_supports(_voxel_labels(lay), ~covered, rng)
+    sup, n = connect_supports(_voxel_labels(lay), ~covered, rng)
+    assert n <= max(before - 1, 0) and (n > 0) == (len(sup) > 0)
     both = Layout.from_bricks(shape, np.vstack([lay.bricks, sup]).astype(np.int64))
     assert int((both.owner >= 0).sum()) == int(covered.sum() + (sup[:, 3] * sup[:, 4]).sum())
     if lay.n_bricks:
@@ -905,3 +906,21 @@ def test_stand_phase_records_and_prints_the_support_bound():
     assert r.metrics["hollow"]["support_voxels"] >= rec["support_bound"]
     assert "at least 1 needed" in describe_search(rec)
     json.dumps(rec, allow_nan=False)  # strict JSON
+
+
+def test_a_shell_that_needs_no_support_loads_no_scipy():
+    """The shell's erosion is numpy's, the spanning tree's scipy.sparse is imported only
+    when supports are needed: a hollow solve of a box, in a fresh process, loads neither
+    scipy.ndimage nor scipy.sparse (a third of a quick hollow solve's CPU was their
+    import)."""
+    import subprocess
+    import sys
+
+    probe = ("import sys, numpy as np\nfrom legocp.hollow import solve_hollow\n"
+             "r = solve_hollow(np.ones((8, 8, 6), bool), 1, physics=False, bounds=False)\n"
+             "assert r.metrics['hollow']['support_voxels'] == 0, r.metrics['hollow']\n"
+             "print(sorted(m for m in sys.modules if m.startswith('scipy')))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         timeout=300, check=True)
+    loaded = json.loads(out.stdout.strip().replace("'", '"'))
+    assert not [m for m in loaded if m.startswith(("scipy.ndimage", "scipy.sparse"))], loaded
