@@ -73,7 +73,7 @@ from .outcome import WindowOutcome
 from .retile import greedy_windows
 from .text import plural
 
-__all__ = ["LnsState", "exact_lns", "greedy_lns", "auto_time_limit", "WindowSizer",
+__all__ = ["LnsState", "exact_lns", "greedy_lns", "auto_time_limit", "WindowSizer", "island_floor",
            "CONNECT_EXTENSION", "CONNECT_EXTRA_SECONDS"]
 
 #: (side, height) of the greedy windows, in the order they run; measured on BRICKS low
@@ -908,6 +908,24 @@ class _Search:
                               f"side {sizer.side}")
 
 
+def island_floor(voxels: np.ndarray, optional: np.ndarray | None = None) -> int:
+    """The fewest components of any layout as islands count them: the 6-connected islands
+    of ``voxels`` with a voxel that must be covered (not all ``optional``). No brick spans
+    two islands, and each such island holds at least one brick.
+
+    >>> v = np.zeros((5, 1, 1), dtype=bool); v[[0, 1, 3]] = True
+    >>> island_floor(v), island_floor(v, optional=v & (np.arange(5) == 3)[:, None, None])
+    (2, 1)
+    """
+    from .regions import island_labels
+
+    n, lab = island_labels(voxels)
+    if optional is None or n == 0:
+        return int(n)
+    must = np.asarray(voxels, bool) & ~np.asarray(optional, bool)
+    return int(np.count_nonzero(np.bincount(lab[must], minlength=n + 1)[1:]))
+
+
 def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = None,
               window_time: float = 1.0, workers: int = 1, seed: int = 0,
               max_windows: int | None = None, patience: int | None = None,
@@ -975,7 +993,9 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         A lower bound on the components of every layout, or a function computing it
         (called at most once, and only if the layout is still disconnected when the exact
         connecting windows would start): no connecting window is drawn once the layout
-        has that many, and the budget goes to saving bricks. A coloured solve passes the
+        has that many, and the budget goes to saving bricks. Default: the islands
+        (:func:`island_floor`), so a shape of separate islands stops connecting once each
+        is one component (one island: 1, the search as without a floor). A coloured solve passes the
         colour classes' cheap bound (:class:`legocp.colour.connect.ColourFloor`): on
         BRICKS bunny_alessia high in diagonal colour bands, which colour forces into two
         components, the whole budget and its connecting extension went to windows that
@@ -1016,6 +1036,12 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         time_limit = auto_time_limit(int(voxels.sum()))
         connect_limit = time_limit + min((CONNECT_EXTENSION - 1) * time_limit,
                                          CONNECT_EXTRA_SECONDS)
+    floor_given = component_floor is not None
+    if not floor_given:
+        # every layout has a component in each island with a voxel it must cover: no
+        # connecting window can take a layout below that (two separate boxes: 0.66 of
+        # work on windows that could not join them, against a budget of 0.057)
+        component_floor = island_floor(voxels, optional)
     search = _Search(voxels, layout, time_limit, np.random.default_rng(seed),
                      deterministic=max_windows is not None or budget is not None,
                      progress=progress, trace=trace,
@@ -1039,7 +1065,8 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
         if greedy:
             # half the share while exact connect windows must follow, else the whole share:
             # a first cycle cut at half the time never reaches the 10 x 10 x 2 windows
-            connect = exact and search.state.n_components > 1
+            floor = search.floor if isinstance(search.floor, int) else 1
+            connect = exact and search.state.n_components > floor
             search.greedy(greedy_share / 2 if connect else greedy_share if exact else 1.0,
                           cycles=1)
         if exact:
@@ -1085,8 +1112,8 @@ def exact_lns(voxels: np.ndarray, layout: Layout, *, time_limit: float | None = 
              "start_bricks": layout.n_bricks, "components": int(state.n_components),
              "windows_invalid": state.rejected_invalid,
              "bricks": len(state.rows), "target_reached": search.target_reached}
-    if isinstance(search.floor, int):
-        stats["components_floor"] = search.floor
+    if isinstance(search.floor, int) and (floor_given or search.floor > 1):
+        stats["components_floor"] = search.floor  # (a given floor, or several islands)
     if search.budget is not None:
         stats["work_used"] = round(search.budget.used - search.work0, 4)
     if trace:

@@ -313,3 +313,55 @@ def test_lp_windows_grow_when_every_draw_meets_its_bound(monkeypatch):
     assert out.stats["windows_closed"] == lns.CLOSED_STOP * (steps + 1)
     assert max(d[0] for d in seen) == lns.LP_MAX_SIDE
     assert out.stats["lns_seconds"] < 60
+
+
+def _two_boxes():
+    vox = np.zeros((14, 6, 3), dtype=bool)
+    vox[:6, :, :] = True
+    vox[8:, :, :] = True
+    return vox
+
+
+def test_island_floor_counts_islands_with_a_voxel_to_cover():
+    vox = _two_boxes()
+    assert lns.island_floor(vox) == 2
+    optional = np.zeros_like(vox)
+    optional[8:] = True  # the second box may stay empty: one component suffices
+    assert lns.island_floor(vox, optional) == 1
+    assert lns.island_floor(np.ones((3, 3, 2), dtype=bool)) == 1
+
+
+def test_separate_islands_spend_no_work_on_connecting_windows():
+    """Two separate boxes: each island one component is the best any layout can do, so
+    the search spends its budget saving bricks (the default floor is the islands),
+    exactly as with the floor given by hand."""
+    from legocp.budget import WorkBudget
+
+    vox = _two_boxes()
+    warm = op_warm_start(vox, seed=0)
+
+    def run(**kw):
+        return exact_lns(vox, warm, budget=WorkBudget(auto_time_limit(int(vox.sum()))),
+                         connect_extra=True, seed=0, **kw)
+
+    out, given = run(), run(component_floor=2)
+    validate_layout(vox, out.layout)
+    assert components(out.layout)[0] == 2
+    assert out.stats["components_floor"] == 2
+    assert out.layout.bricks.tolist() == given.layout.bricks.tolist()
+    assert out.stats["work_used"] <= 1.5 * auto_time_limit(int(vox.sum()))
+
+
+def test_one_island_default_floor_is_the_search_without_one():
+    from legocp.budget import WorkBudget
+
+    from legocp.regions import island_labels
+
+    _, lab = island_labels(_blob(7))
+    vox = lab == np.argmax(np.bincount(lab.ravel())[1:]) + 1  # its largest island
+    assert lns.island_floor(vox) == 1
+    warm = op_warm_start(vox, seed=0)
+    outs = [exact_lns(vox, warm, budget=WorkBudget(0.05), connect_extra=True, seed=0,
+                      **kw) for kw in ({}, {"component_floor": 1})]
+    assert outs[0].layout.bricks.tolist() == outs[1].layout.bricks.tolist()
+    assert "components_floor" not in outs[0].stats
