@@ -72,7 +72,7 @@ class BesideBound:
     ``--time-limit``)."""
 
     def __init__(self, voxels: np.ndarray, seconds: float, *, wall: float | None = None,
-                 cpu_cap: bool = False):
+                 cpu_cap: bool = False, colour=None):
         from .bounds import _layer_regions
 
         self._cond = threading.Condition()
@@ -83,6 +83,7 @@ class BesideBound:
         self._bounds: list[int] = [0]
         self.result: dict | None = None
         self.error: BaseException | None = None
+        self.colour = colour  # allowed colours: the bound over colour-legal placements
         self.waited = 0.0  # wall seconds the search spent waiting (a figure, not a rule)
         v = np.asarray(voxels, dtype=bool)
         # the layer regions of the LP, and each one's bound once solved (-1: not yet)
@@ -102,13 +103,13 @@ class BesideBound:
         try:
             # the fast bound of every region first, published at no work (a checkpoint
             # waits for it, since it comes before the first charge)
-            per = _fast_per_region(voxels)
+            per = _fast_per_region(voxels, self.colour)
             with self._cond:
                 self._region_bound[:] = per
                 self._region_work[:] = 0.0
                 self._bounds[0] = int(per.sum())
             self.result = layer_lp_bound(voxels, self.budget, base={"per_region": per},
-                                         on_region=self._publish)
+                                         on_region=self._publish, colour=self.colour)
         except BaseException as exc:  # handed to the search's thread by bound_at/finish
             self.error = exc
         finally:

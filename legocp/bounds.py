@@ -181,10 +181,42 @@ def _layer_regions(v: np.ndarray) -> tuple[np.ndarray, int]:
     return lab, n
 
 
-def _full_origins(v: np.ndarray) -> list[tuple[int, int, np.ndarray]]:
+def _colour_masks(colour, shape) -> np.ndarray | None:
+    """The allowed-colour masks (:mod:`legocp.colour.masks`) of a colour grid (masks or
+    labels) of ``shape``, or None."""
+    if colour is None:
+        return None
+    from .colour.masks import as_masks
+
+    masks = as_masks(colour)
+    if masks.shape != tuple(shape):
+        raise ValueError(f"colour grid {masks.shape} does not match the voxels "
+                         f"{tuple(shape)}")
+    return masks
+
+
+def _colour_legal(masks: np.ndarray, sx: int, sy: int) -> np.ndarray:
+    """Per origin ``(X-sx+1, Y-sy+1, Z)`` of an ``sx`` by ``sy`` placement: do its cells'
+    allowed-colour masks share a colour (their AND is not zero)? Separable ANDs, x then y."""
+    X, Y, _ = masks.shape
+    a = masks[:X - sx + 1].copy()
+    for dx in range(1, sx):
+        a &= masks[dx:X - sx + 1 + dx]
+    b = a[:, :Y - sy + 1].copy()
+    for dy in range(1, sy):
+        b &= a[:, dy:Y - sy + 1 + dy]
+    return b != 0
+
+
+def _full_origins(v: np.ndarray, colour=None) -> list[tuple[int, int, np.ndarray]]:
     """Per footprint ``(sx, sy)`` with a legal all-filled placement somewhere in the
     ``(X, Y, Z)`` bool grid, the mask of its origins ``(X-sx+1, Y-sy+1, Z)``: one
-    summed-area table over x and y for every layer at once, O(1) per position."""
+    summed-area table over x and y for every layer at once, O(1) per position.
+
+    ``colour`` (allowed-colour masks or a label grid of ``v``'s shape,
+    :mod:`legocp.colour.masks`): only the placements whose cells share an allowed
+    colour, the only ones a colour-legal layout can use."""
+    masks = _colour_masks(colour, v.shape)
     X, Y, Z = v.shape
     p = np.zeros((X + 1, Y + 1, Z), dtype=np.int32)
     p[1:, 1:] = v.cumsum(0, dtype=np.int32).cumsum(1, dtype=np.int32)
@@ -193,6 +225,8 @@ def _full_origins(v: np.ndarray) -> list[tuple[int, int, np.ndarray]]:
         if sx > X or sy > Y:
             continue
         full = (p[sx:, sy:] - p[:-sx, sy:] - p[sx:, :-sy] + p[:-sx, :-sy]) == sx * sy
+        if masks is not None and full.any():
+            full &= _colour_legal(masks, sx, sy)
         if full.any():
             out.append((sx, sy, full))
     return out
@@ -271,7 +305,7 @@ def auto_passes(placement_cells: int) -> int:
 
 
 def _fast_bound_3d(voxels: np.ndarray, passes: int | None,
-                   optional: np.ndarray | None = None) -> dict:
+                   optional: np.ndarray | None = None, colour=None) -> dict:
     """The fast bound of :func:`brick_lower_bound` with every layer at once: one labelling
     of the 4-connected regions of all layers, one placement incidence, one dual ascent
     (layers share no placement, so each layer's weights stay feasible on their own), no
@@ -284,7 +318,12 @@ def _fast_bound_3d(voxels: np.ndarray, passes: int | None,
     may cover or not. Regions and placements are those of ``voxels``; only the other,
     mandatory cells carry weights (an optional cell's dual weight is at most 0), so the
     bound holds for every layout covering the mandatory cells exactly once and the
-    optional ones at most once."""
+    optional ones at most once.
+
+    ``colour`` (allowed-colour masks or labels, :func:`_full_origins`): the placements
+    are the colour-legal ones only, so the bound holds for every colour-legal layout
+    (each of its bricks is such a placement: the dual weights carry at most 1 on each),
+    and ``colour`` is True in the dict."""
     v = voxels
     if v.ndim != 3:
         raise ValueError(f"the brick bound takes a 3-D grid, not a {v.ndim}-D one")
@@ -293,11 +332,11 @@ def _fast_bound_3d(voxels: np.ndarray, passes: int | None,
     if n == 0 or not mand.any():
         return {"bound": 0, "optimal_layers": 0, "layers": 0, "regions": int(n),
                 "optimal_regions": 0, "fast_bound": 0,
-                "per_region": np.zeros(int(n), dtype=np.int64)}
-    origins = _full_origins(v)  # shared by the areas and the placements
+                "per_region": np.zeros(int(n), dtype=np.int64), "colour": colour is not None}
+    origins = _full_origins(v, colour)  # shared by the areas and the placements
     best = _max_area_3d(v, origins)
     cell_lab = lab[mand]
-    area = best[mand]
+    area = np.maximum(best[mand], 1)  # (0: a cell no colour-legal brick covers)
     frac = np.bincount(cell_lab, weights=_UNIT // area, minlength=n + 1)[1:]
     cell_ptr, cell_pl, pl_ptr, pl_cell = _placements_3d(
         v, origins, mandatory=None if optional is None else mand)
@@ -315,6 +354,12 @@ def _fast_bound_3d(voxels: np.ndarray, passes: int | None,
     ok = (ext[:, 0] <= MAX_SIDE) & (ext[:, 1] <= MAX_SIDE)
     one = ok & (size == ext[:, 0] * ext[:, 1])
     one[ok] &= LEGAL[ext[ok, 0], ext[ok, 1]].astype(bool)
+    if colour is not None:  # and one colour-legal brick: its cells share a colour
+        cells = lab[v]
+        order = np.argsort(cells, kind="stable")
+        starts = np.searchsorted(cells[order], np.arange(1, n + 1))
+        one &= np.bitwise_and.reduceat(_colour_masks(colour, v.shape)[v][order],
+                                       starts) != 0
     # (a region without mandatory cells needs none: its ``lows`` are 0)
     per = np.where(one & (np.bincount(cell_lab, minlength=n + 1)[1:] > 0), 1, lows)
     one |= lows == 0
@@ -323,7 +368,7 @@ def _fast_bound_3d(voxels: np.ndarray, passes: int | None,
     total = int(per.sum())
     return {"bound": total, "optimal_layers": int(all_one.sum()), "layers": len(layers),
             "regions": int(n), "optimal_regions": int(one.sum()), "fast_bound": total,
-            "per_region": per.astype(np.int64)}
+            "per_region": per.astype(np.int64), "colour": colour is not None}
 
 
 def layer_fractional_bounds(voxels: np.ndarray) -> np.ndarray:
@@ -406,7 +451,7 @@ def attach_support(voxels: np.ndarray) -> np.ndarray:
 
 
 def cover_lp(voxels: np.ndarray, with_part: bool = False,
-             support: np.ndarray | None = None, dive: int = 0):
+             support: np.ndarray | None = None, dive: int = 0, colour=None):
     """The tiling LP of every layer of ``voxels`` at once: ``(bound, rows)``.
 
     ``min sum x_p`` over the legal placements ``p`` (one layer each: layers share no
@@ -421,6 +466,8 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False,
     ``support`` (:func:`attach_support` of the whole shape, cropped as ``voxels``): the
     attached LP of :func:`layer_lp_bound`, a bound on layouts with one component per
     island only (0 when no cover avoids the unattached placements).
+    ``colour`` (allowed-colour masks or labels of ``voxels``' shape): only the
+    colour-legal placements, a bound on colour-legal covers (0 when none exists).
     The bound is rounded up per 4-connected region of each layer (placements never span
     two), which a fractional optimum over several regions can make larger than ``ceil``
     of the LP's value.
@@ -448,7 +495,7 @@ def cover_lp(voxels: np.ndarray, with_part: bool = False,
     if n == 0:
         empty = np.zeros((0, 5), dtype=np.int32)
         return (0, empty) if not with_part else (0, empty, True)
-    geo, sizes, pl_cell, pl_ptr = _cover_columns(v, support)
+    geo, sizes, pl_cell, pl_ptr = _cover_columns(v, support, colour)
     if not len(sizes):
         return (0, None) if not with_part else (0, None, False)
     h = getattr(_HIGHS, "h", None)
@@ -614,7 +661,8 @@ def lp_region_work(cells: int) -> float:
     return LP_WORK * float(cells) ** 2.5
 
 
-def _ipm_region_bound(mask: np.ndarray, support: np.ndarray | None = None) -> int:
+def _ipm_region_bound(mask: np.ndarray, support: np.ndarray | None = None,
+                      colour=None) -> int:
     """:func:`cover_lp`'s bound of a region by HiGHS's interior point method without
     crossover: its duals need not be exact, since they are checked against every
     placement and scaled down as there (0 when HiGHS gives no optimum)."""
@@ -622,7 +670,7 @@ def _ipm_region_bound(mask: np.ndarray, support: np.ndarray | None = None) -> in
 
     v = np.ascontiguousarray(mask, dtype=bool)
     n = int(v.sum())
-    _, sizes, pl_cell, pl_ptr = _cover_columns(v, support)
+    _, sizes, pl_cell, pl_ptr = _cover_columns(v, support, colour)
     if not len(sizes):
         return 0
     h = getattr(_HIGHS, "ipm", None)
@@ -636,7 +684,7 @@ def _ipm_region_bound(mask: np.ndarray, support: np.ndarray | None = None) -> in
 
 
 
-def _cover_columns(v: np.ndarray, support: np.ndarray | None = None):
+def _cover_columns(v: np.ndarray, support: np.ndarray | None = None, colour=None):
     """The legal placements of the filled cells of ``v`` as CSC columns of the tiling LP:
     ``(geo, sizes, pl_cell, pl_ptr)``, ``geo`` a list of ``(ox, oy, oz, sx, sy)`` per
     footprint, column ``j``'s cell numbers (C order of ``v``'s filled cells) at
@@ -645,7 +693,8 @@ def _cover_columns(v: np.ndarray, support: np.ndarray | None = None):
 
     ``support`` (a bool grid of ``v``'s shape, :func:`attach_support`): in a 4-connected
     region of a layer with a supported cell, only the placements covering one (see
-    :func:`layer_lp_bound`, ``attached``)."""
+    :func:`layer_lp_bound`, ``attached``). ``colour`` (allowed-colour masks or labels of
+    ``v``'s shape): only the placements whose cells share an allowed colour."""
     idx = np.full(v.shape, -1, dtype=np.int32)
     idx[v] = np.arange(int(v.sum()), dtype=np.int32)
     if support is not None:
@@ -654,7 +703,7 @@ def _cover_columns(v: np.ndarray, support: np.ndarray | None = None):
         cell_reg = lab[v]
         reg_sup = np.bincount(cell_reg[sup], minlength=n_reg + 1) > 0
     cols, geo = [], []
-    for sx, sy, full in _full_origins(v):
+    for sx, sy, full in _full_origins(v, colour):
         ox, oy, oz = np.nonzero(full)
         dx, dy = np.divmod(np.arange(sx * sy), sy)
         block = idx[ox[:, None] + dx, oy[:, None] + dy, oz[:, None]]
@@ -665,7 +714,7 @@ def _cover_columns(v: np.ndarray, support: np.ndarray | None = None):
             ox, oy, oz, block = ox[keep], oy[keep], oz[keep], block[keep]
         cols.append(block.ravel())
         geo.append((ox, oy, oz, sx, sy))
-    if not geo:  # (only with ``support``: no placement left)
+    if not geo:  # (only with ``support`` or ``colour``: no placement left)
         return geo, np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(1, np.int32)
     sizes = np.concatenate([np.full(len(g[0]), g[3] * g[4], np.int32) for g in geo])
     pl_cell = np.concatenate(cols).astype(np.int32, copy=False)
@@ -691,7 +740,7 @@ def _solve_cover_lp(h, n: int, sizes, pl_cell, pl_ptr) -> bool:
 
 def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0,
                    base: dict | None = None, attached: bool = True,
-                   on_region=None) -> dict:
+                   on_region=None, colour=None) -> dict:
     """The per-layer brick bound with each 4-connected region's tiling LP
     (:func:`cover_lp`): at least the fast bound, and on BRICKS nearly the per-layer
     minimum (kitten medium: 1,369 against 1,088 for the fast bound; 1,371 after 120 s
@@ -720,6 +769,14 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
     its index (in :func:`_layer_regions`' labelling, from 0), its bound and the bound so
     far (:mod:`legocp.beside` publishes it to a search running beside).
 
+    ``colour`` (allowed-colour masks or labels, :mod:`legocp.colour.masks`): a bound on
+    the colour-legal layouts only (with ``attached``: those with one component per island
+    too), and higher. Each region's LP (and its fast bound) has only the placements whose
+    cells' masks share a colour. Sound: every brick of a colour-legal layout takes one
+    colour that all its cells allow, so it is such a placement, and the region's bricks
+    are an exact cover by such placements, at least the LP's checked dual; an attached
+    brick of a colour-legal layout is both, so the intersection holds for those layouts.
+
     Returns ``bound``, ``fast_bound``, ``regions``, ``lp_regions`` (regions solved),
     ``integral_regions`` (whose LP optimum is a tiling: that region's minimum, over the
     attached placements with ``attached``),
@@ -732,7 +789,8 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
     t0 = time.perf_counter()
     v = np.asarray(voxels, dtype=bool)
     lab, n = _layer_regions(v)
-    per = _fast_per_region(v) if base is None else np.asarray(base["per_region"])
+    masks = _colour_masks(colour, v.shape)
+    per = _fast_per_region(v, masks) if base is None else np.asarray(base["per_region"])
     fast_total = int(per.sum())
     sizes = np.bincount(lab[v], minlength=n + 1)[1:]
     objs = bounding_boxes(lab, n)
@@ -752,15 +810,16 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
         sl = objs[i]
         mask = lab[sl] == i + 1
         sup = None if support is None else support[sl] & mask
+        col = None if masks is None else masks[sl]
         if int(sizes[i]) >= IPM_CELLS:
-            b, rows = _ipm_region_bound(mask, sup), None
+            b, rows = _ipm_region_bound(mask, sup, col), None
         else:
-            b, rows = cover_lp(mask, support=sup)
+            b, rows = cover_lp(mask, support=sup, colour=col)
         if b == 0 and sup is not None:
             # no cover of the region by attached placements: no layout with one
             # component per island exists; the plain LP keeps a bound that says more
-            b = _ipm_region_bound(mask) if int(sizes[i]) >= IPM_CELLS \
-                else cover_lp(mask)[0]
+            b = _ipm_region_bound(mask, colour=col) if int(sizes[i]) >= IPM_CELLS \
+                else cover_lp(mask, colour=col)[0]
         solved += 1
         if int(b) > per[i]:
             total += int(b) - int(per[i])
@@ -776,10 +835,10 @@ def layer_lp_bound(voxels: np.ndarray, budget=None, max_region_work: float = 2.0
             "seconds": time.perf_counter() - t0}
 
 
-def _fast_per_region(v: np.ndarray) -> np.ndarray:
+def _fast_per_region(v: np.ndarray, colour=None) -> np.ndarray:
     """The fast bound of each 4-connected region of every layer (in the labelling of
     :func:`_layer_regions`): :func:`_fast_bound_3d`'s ``per_region``."""
-    return np.asarray(_fast_bound_3d(v, None)["per_region"])
+    return np.asarray(_fast_bound_3d(v, None, colour=colour)["per_region"])
 
 
 def _is_one_brick(mask: np.ndarray) -> bool:
@@ -881,7 +940,8 @@ def _tiling(mask: np.ndarray, time_limit: float = 10.0, workers: int = 1, lower:
 def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
                       fast: bool = False, region_time_limit: float = 10.0,
                       workers: int = 1, passes: int | None = None, lp: bool = True,
-                      cp_sat_cells: int = 800, optional: np.ndarray | None = None) -> dict:
+                      cp_sat_cells: int = 800, optional: np.ndarray | None = None,
+                      colour=None) -> dict:
     """A lower bound on the bricks of any layout of ``voxels``.
 
     Parameters
@@ -907,6 +967,9 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
         :func:`legocp.shell.hollow`): the bound is then on layouts covering the other
         voxels exactly once and these at most once (placements may use them), per layer
         and 4-connected region of ``voxels``.
+    colour : (X, Y, Z) uint64 or int, optional
+        Allowed-colour masks or colour labels (:mod:`legocp.colour.masks`), with ``fast``
+        only: the bound on every colour-legal layout (:func:`_fast_bound_3d`).
 
     Returns
     -------
@@ -925,8 +988,10 @@ def brick_lower_bound(voxels: np.ndarray, time_limit: float | None = None,
     if optional is not None:
         optional = np.asarray(optional, dtype=bool) & voxels
     if fast:
-        return {**_fast_bound_3d(voxels, passes, optional),
+        return {**_fast_bound_3d(voxels, passes, optional, colour),
                 "seconds": time.perf_counter() - t0}
+    if colour is not None:
+        raise ValueError("the colour-aware brick bound is the fast one (fast=True)")
     passes = 10 if passes is None else passes
     deadline = None if time_limit is None else t0 + float(time_limit)
     cache: dict[tuple, tuple[int, bool]] = {}
@@ -1000,16 +1065,18 @@ class BackgroundBound:
     3
     """
 
-    def __init__(self, voxels: np.ndarray, optional: np.ndarray | None = None):
+    def __init__(self, voxels: np.ndarray, optional: np.ndarray | None = None, colour=None):
         self._out: dict | None = None
         self._error: BaseException | None = None
-        self._thread = threading.Thread(target=self._run, args=(voxels, optional),
+        self._thread = threading.Thread(target=self._run, args=(voxels, optional, colour),
                                         daemon=True, name="legocp-brick-bound")
         self._thread.start()
 
-    def _run(self, voxels: np.ndarray, optional: np.ndarray | None = None) -> None:
-        try:  # ``optional``: as in brick_lower_bound (a hollow model's interior)
-            self._out = brick_lower_bound(voxels, fast=True, optional=optional)
+    def _run(self, voxels: np.ndarray, optional: np.ndarray | None = None,
+             colour=None) -> None:
+        try:  # ``optional``, ``colour``: as in brick_lower_bound
+            self._out = brick_lower_bound(voxels, fast=True, optional=optional,
+                                          colour=colour)
         except BaseException as exc:  # re-raised in the caller's thread by result()
             self._error = exc
 

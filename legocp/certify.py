@@ -23,7 +23,11 @@ Steps, each charged to the budget, each stopping the run once the target is met:
    with a budget of its own, in lock-step of work (:mod:`legocp.beside`).
 
 The bound reported is the largest sound one known, with its kind (``layers-fast``,
-``layers-lp``, ``layers``, ``connected``, ``whole``).
+``layers-lp``, ``layers``, ``connected``, ``whole``). A coloured search (``labels``:
+allowed-colour masks or labels) is certified against the bounds over the colour-legal
+placements (:func:`legocp.bounds.layer_lp_bound` with ``colour``, in turn or beside),
+kinds ``layers-fast-colour`` (when ``fast_bound`` is the coloured fast bound:
+``fast_colour``) and ``layers-lp-colour``.
 """
 
 from __future__ import annotations
@@ -94,7 +98,7 @@ def certified_search(voxels: np.ndarray, layout: Layout, *, target: float, secon
                      seed: int = 0, workers: int = 1, progress=None, warm: str = "op",
                      fast_seconds: float | None = None, fast_bound: int = 0,
                      wall: float | None = None, labels=None, goal: float | None = None,
-                     threads: int = 1, **window_options
+                     threads: int = 1, fast_colour: bool = False, **window_options
                      ) -> WindowOutcome:
     """Improve ``layout`` until its certified gap is at most ``target`` or ``seconds`` of
     work are spent (:mod:`legocp.budget`; ``wall``: the clock instead, nondeterministic).
@@ -127,14 +131,15 @@ def certified_search(voxels: np.ndarray, layout: Layout, *, target: float, secon
                         wall=(WALL_CAP * seconds + 5.0) if wall is None else wall,
                         cpu_cap=wall is None)
     run = _Run(voxels, budget, target=target, bound=int(fast_bound),
-               islands=island_labels(voxels)[0], cpu_cap=wall is None)
+               islands=island_labels(voxels)[0], cpu_cap=wall is None, colour=labels,
+               fast_colour=fast_colour)
     if threads > 1 and not (n <= MAX_WHOLE_VOXELS and labels is None):
         from .beside import BesideBound, Lockstep
 
         if progress:
             progress("certificate: per-layer LP bound beside the search")
         run.beside = BesideBound(voxels, budget.seconds, wall=budget.wall,
-                                 cpu_cap=wall is None)
+                                 cpu_cap=wall is None, colour=labels)
         run.lock = Lockstep(run.beside, run.at_checkpoint, bound=run.bound)
     try:
         out = run.steps(layout, seed=seed, workers=workers, progress=progress, warm=warm,
@@ -172,12 +177,16 @@ class _Run:
     """The state of one certified search: the bound, its kind, the best layout's
     components; with a bound beside the search, that bound and the search's lock-step."""
 
-    def __init__(self, voxels, budget, *, target, bound, islands, cpu_cap):
+    def __init__(self, voxels, budget, *, target, bound, islands, cpu_cap, colour=None,
+                 fast_colour=False):
         self.voxels = voxels
         self.budget = budget
         self.cpu_cap = cpu_cap
         self.target = target
-        self.bound, self.kind = bound, "layers-fast"
+        # a coloured search's bounds are over the colour-legal placements (kind *-colour)
+        self.colour = colour
+        self.lp_kind = "layers-lp" if colour is None else "layers-lp-colour"
+        self.bound, self.kind = bound, "layers-fast-colour" if fast_colour else "layers-fast"
         self.islands = islands
         self.comps = 0
         self.optimal = False
@@ -193,7 +202,7 @@ class _Run:
     def at_checkpoint(self, lp_bound: int) -> tuple[int, int]:
         """:class:`legocp.beside.Lockstep`'s rule: the bound beside at a checkpoint."""
         if lp_bound > self.bound:
-            self.bound, self.kind = int(lp_bound), "layers-lp"
+            self.bound, self.kind = int(lp_bound), self.lp_kind
         return self.stop_at()
 
     def reached(self, best: Layout) -> bool:
@@ -283,12 +292,12 @@ class _Run:
         n = int(np.count_nonzero(self.voxels))
         lp_budget = WorkBudget(lp_share(n) * budget.left(), wall=budget.wall,
                                cpu_cap=self.cpu_cap)
-        lp = layer_lp_bound(self.voxels, lp_budget)
+        lp = layer_lp_bound(self.voxels, lp_budget, colour=self.colour)
         budget.charge("lp", region_work=lp_budget.used)
         self.bound_record = {"lp_regions": lp["lp_regions"],
                              "lp_regions_total": lp["regions"]}
         if lp["bound"] > self.bound:
-            self.bound, self.kind = int(lp["bound"]), "layers-lp"
+            self.bound, self.kind = int(lp["bound"]), self.lp_kind
 
     def _end_beside(self, best: Layout, interrupted: bool) -> None:
         """The search has ended: at its target (or interrupted), the bound thread stops
@@ -300,7 +309,7 @@ class _Run:
         else:
             final = self.beside.finish()
             if final > self.bound:
-                self.bound, self.kind = int(final), "layers-lp"
+                self.bound, self.kind = int(final), self.lp_kind
             self.bound_record = self.beside.record()
         spare = self.lock.spare
         self.bound_record.update({"spare_work": 0.0 if spare is None else round(spare.used, 4),

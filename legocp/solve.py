@@ -298,8 +298,10 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     background = None
     if bounds and bound_time <= 0:
         from .bounds import BackgroundBound
+        from .colour.masks import as_masks
 
-        background = BackgroundBound(voxels)
+        # a coloured solve's bound is over the colour-legal placements (kind *-colour)
+        background = BackgroundBound(voxels, colour=as_masks(labels))
     warm_kw = {}
     if start == "layers":  # CP-SAT tilings: a share of the budget (legocp.warm.layers)
         from .warm.layers import LAYERS_SHARE
@@ -345,6 +347,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
                                    wall=search_limit, seed=seed, workers=workers,
                                    progress=progress, warm=start, fast_bound=fast_bound,
                                    labels=colour, goal=goal, threads=threads,
+                                   fast_colour=background is not None and colour is not None,
                                    **window_options)
         whole_stats = {k: outcome.stats[k] for k in (
             "proven_optimal", "certified_bricks_bound", "certified_bound_kind")}
@@ -489,6 +492,8 @@ def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time:
                                         time_limit=bound_time if bound_time > 0 else None)
     bricks = brick_bound["bound"]
     kind = "layers" if bound_time > 0 else "layers-fast"
+    if brick_bound.get("colour"):  # over the colour-legal placements only
+        kind += "-colour"
     if certified is not None and int(certified) > int(bricks):
         bricks = int(certified)
         kind = certified_kind or "certified"
