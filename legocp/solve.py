@@ -480,7 +480,8 @@ def add_bounds(voxels: np.ndarray, layout: Layout, metrics: dict, *, prove_time:
 
     Every result says what it knows: ``kind`` names the brick bound (``layers-fast``,
     ``layers``: the per-layer tilings, fast or by CP-SAT; ``layers-lp``: by each region's
-    tiling LP; ``connected``; ``whole``; see :mod:`legocp.certify`), ``proven_optimal``
+    tiling LP; ``connected``; ``whole``; see :mod:`legocp.certify`; ``-colour`` appended
+    when ``brick_bound`` is over the colour-legal placements only), ``proven_optimal``
     whether no layout with as few components has fewer bricks (the layout meets its
     brick bound with one component per island, or the whole model proved it).
     """
