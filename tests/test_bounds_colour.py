@@ -172,11 +172,13 @@ def test_colour_bounds_are_sound_against_exhaustive_coloured_covers(seed):
         validate_layout(cells, Layout.from_bricks(vox.shape, rows))
 
 
-@pytest.mark.parametrize("seed, certify", [
-    (0, 20.0),  # a loose target: the run stops as soon as it is reached
-    pytest.param(1, 20.0, marks=pytest.mark.slow),  # colour splits it: no early stop
-    pytest.param(2, True, marks=pytest.mark.slow)])  # the default rule's whole budget
-def test_certified_default_in_colour_reports_a_colour_bound_below_its_layout(seed, certify):
+@pytest.mark.parametrize("seed, certify, workers", [
+    (0, 20.0, None),  # a loose target: the run stops as soon as it is reached
+    (0, 20.0, 1),  # one thread: the LP bound in turn, not beside the search
+    pytest.param(1, 20.0, None, marks=pytest.mark.slow),  # colour splits it: no early stop
+    pytest.param(2, True, None, marks=pytest.mark.slow)])  # the default rule's whole budget
+def test_certified_default_in_colour_reports_a_colour_bound_below_its_layout(seed, certify,
+                                                                             workers):
     """The certified default of a coloured solve: a valid, colour-legal layout, and a
     certified bound of a colour kind that is at most its bricks (and, on shapes small
     enough to enumerate, at most the fewest bricks of any colour-legal cover)."""
@@ -189,10 +191,11 @@ def test_certified_default_in_colour_reports_a_colour_bound_below_its_layout(see
     vox[:, :, 0] = True  # one island
     masks = _random_masks(rng, vox.shape)
     r = solve(vox, warm="op", windows="exact", labels=masks, physics=None, seed=0,
-              certify=certify)
+              certify=certify, workers=workers)
     validate_layout(vox, r.layout)
     assert (brick_masks(r.layout, masks) != 0).all()
     stats = r.solver_info["window_stats"]
+    assert stats["threads"] == (1 if workers == 1 else 2)
     b = r.metrics["bounds"]
     assert b["kind"].endswith("-colour")
     assert b["bricks"] <= r.layout.n_bricks
