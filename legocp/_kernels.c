@@ -773,28 +773,71 @@ high_bit(uint64_t w)
 }
 
 /* Re-tile layer z of a window whose freed cells there lie in [fx0, fx1) x [fy0, fy1)
- * (each side at most 64), no colours: the cells as one 64-bit word of y bits per x row,
- * so the positions where a footprint fits along a row are a few ANDs and shifts. Places
- * exactly the bricks of scanning footprint by footprint, x by x, y by y (each flipped
- * when asked): at a row, the first position (in scan order) that fits now is the one the
- * scan places next, since positions before it did not fit then and fit no better now.
- * Returns the new number of brick ids. */
+ * (each side at most 64): the cells as one 64-bit word of y bits per x row, so the
+ * positions where a footprint fits along a row are a few ANDs and shifts. Places exactly
+ * the bricks of scanning footprint by footprint, x by x, y by y (each flipped when
+ * asked): at a row, the first position (in scan order) that fits now is the one the scan
+ * places next, since positions before it did not fit then and fit no better now.
+ *
+ * With colours (labels not NULL) a footprint fits where its cells are free and their
+ * masks share a colour: one set of rows per colour c (the free cells whose mask holds c),
+ * a position fits for some c. Only the colours of masks other than "any" (all ones) can
+ * matter: a footprint with such a cell needs one of them, one of "any" cells only takes
+ * whichever of them. When the layer's masks share a colour, every footprint of its cells
+ * does: one set of rows, as without colours. Returns the new number of brick ids. */
 static int64_t
 retile_layer_bits(tiles *t, const int64_t *freed, int64_t nf, int64_t z, int64_t fx0,
                   int64_t fy0, int64_t fx1, int64_t fy1, const int32_t *order, int64_t nfp,
-                  int flipx, int flipy, int64_t left, int64_t n)
+                  int flipx, int flipy, int64_t left, const uint64_t *labels, int64_t n)
 {
-    uint64_t row[64];
-    int64_t W = fx1 - fx0, H = fy1 - fy0;
-    for (int64_t i = 0; i < W; i++)
-        row[i] = 0;
+    uint64_t rows[64 * 64]; /* colour k's row x at rows[k * 64 + x] */
+    uint64_t colour[64];
+    int64_t W = fx1 - fx0, H = fy1 - fy0, Y = t->Y, Z = t->Z, nc = 1;
+    if (labels != NULL) {
+        uint64_t common = ~(uint64_t)0, some = 0;
+        for (int64_t k = 0; k < nf; k++) {
+            int64_t o = freed[k];
+            if (t->bz[o] != z)
+                continue;
+            for (int64_t x = t->bx[o]; x < t->bx[o] + t->bsx[o]; x++)
+                for (int64_t y = t->by[o]; y < t->by[o] + t->bsy[o]; y++) {
+                    uint64_t m = labels[(x * Y + y) * Z + z];
+                    common &= m;
+                    if (m != ~(uint64_t)0)
+                        some |= m;
+                }
+        }
+        if (common != 0) {
+            labels = NULL; /* every footprint of these cells shares a colour */
+        } else {
+            /* no colour but "any" (and masks of none): any one colour stands for it */
+            if (some == 0)
+                some = 1;
+            nc = 0;
+            for (uint64_t w = some; w; w &= w - 1)
+                colour[nc++] = w & (~w + 1);
+        }
+    }
+    for (int64_t c = 0; c < nc; c++)
+        for (int64_t i = 0; i < W; i++)
+            rows[c * 64 + i] = 0;
     for (int64_t k = 0; k < nf; k++) {
         int64_t o = freed[k];
         if (t->bz[o] != z)
             continue;
-        uint64_t bits = (((uint64_t)1 << t->bsy[o]) - 1) << (t->by[o] - fy0);
+        if (labels == NULL) {
+            uint64_t bits = (((uint64_t)1 << t->bsy[o]) - 1) << (t->by[o] - fy0);
+            for (int64_t x = t->bx[o]; x < t->bx[o] + t->bsx[o]; x++)
+                rows[x - fx0] |= bits;
+            continue;
+        }
         for (int64_t x = t->bx[o]; x < t->bx[o] + t->bsx[o]; x++)
-            row[x - fx0] |= bits;
+            for (int64_t y = t->by[o]; y < t->by[o] + t->bsy[o]; y++) {
+                uint64_t m = labels[(x * Y + y) * Z + z], bit = (uint64_t)1 << (y - fy0);
+                for (int64_t c = 0; c < nc; c++)
+                    if (m & colour[c])
+                        rows[c * 64 + x - fx0] |= bit;
+            }
     }
     for (int64_t f = 0; f < nfp && left > 0; f++) {
         int64_t sx = order[2 * f], sy = order[2 * f + 1];
@@ -804,18 +847,24 @@ retile_layer_bits(tiles *t, const int64_t *freed, int64_t nf, int64_t z, int64_t
         for (int64_t ix = 0; ix < W - sx + 1 && left > 0; ix++) {
             int64_t i = flipx ? W - sx - ix : ix;
             for (;;) {
-                uint64_t m = row[i];
-                for (int64_t u = 1; u < sx; u++)
-                    m &= row[i + u];
-                uint64_t fit = m;
-                for (int64_t k = 1; k < sy; k++)
-                    fit &= m >> k;
+                uint64_t fit = 0;
+                for (int64_t c = 0; c < nc; c++) {
+                    const uint64_t *r = rows + c * 64 + i;
+                    uint64_t m = r[0];
+                    for (int64_t u = 1; u < sx; u++)
+                        m &= r[u];
+                    uint64_t fc = m;
+                    for (int64_t k = 1; k < sy && fc; k++)
+                        fc &= m >> k;
+                    fit |= fc;
+                }
                 if (!fit)
                     break;
                 int64_t j = flipy ? high_bit(fit) : low_bit(fit);
                 int64_t x = fx0 + i, y = fy0 + j;
                 for (int64_t u = 0; u < sx; u++) {
-                    row[i + u] &= ~(span << j);
+                    for (int64_t c = 0; c < nc; c++)
+                        rows[c * 64 + i + u] &= ~(span << j);
                     for (int64_t v = y; v < y + sy; v++)
                         TOWN(t, x + u, v, z) = (int32_t)n;
                 }
@@ -833,11 +882,14 @@ retile_layer_bits(tiles *t, const int64_t *freed, int64_t nf, int64_t z, int64_t
 /* n_windows greedy re-tiling windows on the n bricks of t (the arrays hold cap ids), seeded
  * with seed; work: 7 * cap int64. Stamps and search tags continue from tags[0] and tags[1]
  * (updated), so what earlier runs left in work never equals a tag of this one: a run on a
- * reused buffer does what it does on a zeroed one. Returns the new number of brick ids. */
+ * reused buffer does what it does on a zeroed one. scan: every layer cell by cell, never
+ * on bit rows (the reference the tests hold the bit rows to). Returns the new number of
+ * brick ids. */
 static int64_t
 retile_run(tiles *t, int64_t n, int64_t cap, const int8_t *pref, const int32_t *orders,
            int64_t nfp, const uint64_t *labels, int64_t n_windows, int64_t side,
-           int64_t height, uint32_t seed, int64_t *stats, int64_t *work, int64_t *tags)
+           int64_t height, uint32_t seed, int64_t *stats, int64_t *work, int64_t *tags,
+           int scan)
 {
     int64_t X = t->X, Y = t->Y, Z = t->Z;
     int32_t *bx = t->bx, *by = t->by, *bz = t->bz, *bsx = t->bsx, *bsy = t->bsy;
@@ -924,9 +976,9 @@ retile_run(tiles *t, int64_t n, int64_t cap, const int8_t *pref, const int32_t *
                 if (bx[o] + bsx[o] > fx1) fx1 = bx[o] + bsx[o];
                 if (by[o] + bsy[o] > fy1) fy1 = by[o] + bsy[o];
             }
-            if (labels == NULL && left > 0 && fx1 - fx0 <= 64 && fy1 - fy0 <= 64) {
+            if (!scan && left > 0 && fx1 - fx0 <= 64 && fy1 - fy0 <= 64) {
                 n = retile_layer_bits(t, freed, nf, z, fx0, fy0, fx1, fy1, order, nfp, flipx,
-                                      flipy, left, n);
+                                      flipy, left, labels, n);
                 continue;
             }
             for (int64_t f = 0; f < nfp && left > 0; f++) {
@@ -1090,10 +1142,11 @@ retile_buffers(Py_buffer *b, Py_ssize_t X, Py_ssize_t Y, Py_ssize_t Z, Py_ssize_
 
 static const char retile_doc[] =
     "retile(own, shape, bx, by, bz, bsx, bsy, alive, n, pref, orders, labels, n_windows,\n"
-    "       side, height, seed, stats) -> n\n\n"
+    "       side, height, seed, stats, scan=False) -> n\n\n"
     "Run n_windows greedy re-tiling windows in place; returns the new number of brick ids.\n"
     "labels: uint64 allowed-colour masks per cell (all ones: any) or None;\n"
-    "stats: int64 (windows, accepted, comps).";
+    "stats: int64 (windows, accepted, comps); scan: tile cell by cell, not on bit rows\n"
+    "(the same bricks, slower: the reference for tests).";
 
 static PyObject *
 retile_k(PyObject *self, PyObject *args)
@@ -1104,9 +1157,10 @@ retile_k(PyObject *self, PyObject *args)
     Py_ssize_t X, Y, Z, n, n_windows, side, height;
     long long seed;
     PyObject *lab_obj;
-    if (!PyArg_ParseTuple(args, "w*(nnn)w*w*w*w*w*w*ny*y*OnnnLw*", &b[0], &X, &Y, &Z, &b[1],
-                          &b[2], &b[3], &b[4], &b[5], &b[6], &n, &b[7], &b[8], &lab_obj,
-                          &n_windows, &side, &height, &seed, &b[9])) {
+    int scan = 0;
+    if (!PyArg_ParseTuple(args, "w*(nnn)w*w*w*w*w*w*ny*y*OnnnLw*|p", &b[0], &X, &Y, &Z,
+                          &b[1], &b[2], &b[3], &b[4], &b[5], &b[6], &n, &b[7], &b[8], &lab_obj,
+                          &n_windows, &side, &height, &seed, &b[9], &scan)) {
         release_all(&bs);
         return NULL;
     }
@@ -1127,7 +1181,7 @@ retile_k(PyObject *self, PyObject *args)
     int64_t tags[2] = {0, 0};
     n = retile_run(&T, n, cap, (const int8_t *)b[7].buf, (const int32_t *)b[8].buf,
                    b[8].len / 16, labels, n_windows, side, height, (uint32_t)seed,
-                   (int64_t *)b[9].buf, work, tags);
+                   (int64_t *)b[9].buf, work, tags, scan);
     free(work);
     release_all(&bs);
     return PyLong_FromLongLong(n);
@@ -1190,7 +1244,7 @@ retile_many_k(PyObject *self, PyObject *args)
         Py_BEGIN_ALLOW_THREADS
         n = retile_run(t, n, cap, (const int8_t *)b[7].buf, (const int32_t *)b[8].buf,
                        b[8].len / 16, labels, k, side, height, s, (int64_t *)b[9].buf, work,
-                       tags);
+                       tags, 0);
         /* compact, so that the id space never runs out: live bricks to 0.. in order */
         int64_t m = 0;
         for (int64_t i = 0; i < n; i++) {

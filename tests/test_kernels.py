@@ -375,3 +375,64 @@ def test_owner_grid_paints_like_the_cells_it_expands(shape, rows):
         assert str(got.value) == str(exc)
     else:
         assert np.array_equal(owner_grid(shape, rows), want)
+
+
+def _random_masks(rng: np.random.Generator, shape, kind: str) -> np.ndarray:
+    """Allowed-colour masks of a few kinds: one of k colours per voxel in blocks (the
+    label grids of tolerance 0), any colour on some voxels (hidden ones), several colours
+    per voxel (a tolerance), or every voxel one colour (the masks share it)."""
+    from legocp.colour.masks import ALL
+
+    k = int(rng.integers(1, 6))
+    x, y, z = np.indices(shape)
+    if kind == "blocks":
+        side = int(rng.integers(1, 4))
+        lab = (x // side + y // side + z) % k
+    else:
+        lab = rng.integers(0, k, shape)
+    masks = np.left_shift(np.uint64(1), lab.astype(np.uint64))
+    if kind == "tolerance":
+        extra = np.left_shift(np.uint64(1), rng.integers(0, 8, shape).astype(np.uint64))
+        masks = np.where(rng.random(shape) < 0.5, masks | extra, masks)
+    if kind in ("hidden", "tolerance"):
+        masks = np.where(rng.random(shape) < 0.3, ALL, masks)
+    if kind == "one":
+        masks = np.where(rng.random(shape) < 0.5, ALL, np.uint64(4))
+    return np.ascontiguousarray(masks.astype(np.uint64))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(vox=S.voxel_grids(max_side=12, max_height=4), seed=st.integers(0, 1 << 30),
+       kind=st.sampled_from(["blocks", "random", "hidden", "tolerance", "one"]),
+       side=st.sampled_from([2, 4, 6]), warm=st.booleans())
+def test_coloured_retile_on_bit_rows_is_the_cell_scan(vox, seed, kind, side, warm):
+    # the coloured re-tiling on per-colour bit rows against the cell-by-cell scan it
+    # replaced (retile's scan=True): the same bricks at the same ids, the same stats
+    from legocp.colour.masks import brick_masks
+    from legocp.retile import _footprint_orders
+
+    masks = _random_masks(np.random.default_rng(seed), vox.shape, kind)
+    rows = op_warm_start(vox, seed=seed, labels=masks).bricks if warm else unit_layout(vox)[0]
+    results = []
+    for scan in (False, True):
+        n = len(rows)
+        cap = n + 300 * 64 + 1024
+        arrs = [np.zeros(cap, np.int32) for _ in range(5)]
+        alive = np.zeros(cap, np.bool_)
+        for a, col in zip(arrs, np.asarray(rows, np.int32).T):
+            a[:n] = col
+        alive[:n] = True
+        own = np.ascontiguousarray(owner_grid(vox.shape, rows), dtype=np.int32)
+        pref = np.ascontiguousarray(preferred_directions(vox), dtype=np.int8)
+        stats = np.zeros(3, np.int64)
+        n = _kernels.retile(own, own.shape, *arrs, alive, n, pref, _footprint_orders(),
+                            masks, 300, side, 2, seed & 0x7FFFFFFF, stats, scan)
+        results.append(([a[:n].copy() for a in arrs], alive[:n].copy(), own, stats))
+    (got, got_alive, got_own, got_stats), (want, want_alive, want_own, want_stats) = results
+    assert all(np.array_equal(g, w) for g, w in zip(got, want))
+    assert np.array_equal(got_alive, want_alive) and np.array_equal(got_own, want_own)
+    assert got_stats.tolist() == want_stats.tolist()
+    live = np.column_stack([a[got_alive] for a in got])
+    lay = Layout.from_bricks(vox.shape, live)
+    validate_layout(vox, lay)
+    assert (brick_masks(lay, masks) != 0).all()
