@@ -784,43 +784,23 @@ high_bit(uint64_t w)
  * a position fits for some c. Only the colours of masks other than "any" (all ones) can
  * matter: a footprint with such a cell needs one of them, one of "any" cells only takes
  * whichever of them. When the layer's masks share a colour, every footprint of its cells
- * does: one set of rows, as without colours. Returns the new number of brick ids. */
+ * does: one set of rows, as without colours. labels: layer-major (layer_major). Returns
+ * the new number of brick ids. */
 static int64_t
 retile_layer_bits(tiles *t, const int64_t *freed, int64_t nf, int64_t z, int64_t fx0,
                   int64_t fy0, int64_t fx1, int64_t fy1, const int32_t *order, int64_t nfp,
                   int flipx, int flipy, int64_t left, const uint64_t *labels, int64_t n)
 {
-    uint64_t rows[64 * 64]; /* colour k's row x at rows[k * 64 + x] */
-    uint64_t colour[64];
-    int64_t W = fx1 - fx0, H = fy1 - fy0, Y = t->Y, Z = t->Z, nc = 1;
-    if (labels != NULL) {
-        uint64_t common = ~(uint64_t)0, some = 0;
-        for (int64_t k = 0; k < nf; k++) {
-            int64_t o = freed[k];
-            if (t->bz[o] != z)
-                continue;
-            for (int64_t x = t->bx[o]; x < t->bx[o] + t->bsx[o]; x++)
-                for (int64_t y = t->by[o]; y < t->by[o] + t->bsy[o]; y++) {
-                    uint64_t m = labels[(x * Y + y) * Z + z];
-                    common &= m;
-                    if (m != ~(uint64_t)0)
-                        some |= m;
-                }
-        }
-        if (common != 0) {
-            labels = NULL; /* every footprint of these cells shares a colour */
-        } else {
-            /* no colour but "any" (and masks of none): any one colour stands for it */
-            if (some == 0)
-                some = 1;
-            nc = 0;
-            for (uint64_t w = some; w; w &= w - 1)
-                colour[nc++] = w & (~w + 1);
-        }
-    }
-    for (int64_t c = 0; c < nc; c++)
-        for (int64_t i = 0; i < W; i++)
-            rows[c * 64 + i] = 0;
+    /* colour k's row x at rows[(k + 1) * 64 + x]; rows[x]: every free cell (without
+     * colours, or where the masks share one), then the cells allowing any colour */
+    uint64_t rows[65 * 64];
+    int8_t slot[64]; /* the k of a colour bit, -1 none yet */
+    int64_t W = fx1 - fx0, H = fy1 - fy0, Y = t->Y, nc = 0;
+    uint64_t common = ~(uint64_t)0, some = 0;
+    for (int64_t i = 0; i < W; i++)
+        rows[i] = 0;
+    if (labels != NULL)
+        memset(slot, -1, sizeof slot);
     for (int64_t k = 0; k < nf; k++) {
         int64_t o = freed[k];
         if (t->bz[o] != z)
@@ -831,13 +811,44 @@ retile_layer_bits(tiles *t, const int64_t *freed, int64_t nf, int64_t z, int64_t
                 rows[x - fx0] |= bits;
             continue;
         }
+        /* one read of each mask: the rows of its colours, the "any" row, and the AND and
+         * the OR (but of "any") of the layer's masks */
         for (int64_t x = t->bx[o]; x < t->bx[o] + t->bsx[o]; x++)
             for (int64_t y = t->by[o]; y < t->by[o] + t->bsy[o]; y++) {
-                uint64_t m = labels[(x * Y + y) * Z + z], bit = (uint64_t)1 << (y - fy0);
-                for (int64_t c = 0; c < nc; c++)
-                    if (m & colour[c])
-                        rows[c * 64 + x - fx0] |= bit;
+                uint64_t m = labels[(z * t->X + x) * Y + y], bit = (uint64_t)1 << (y - fy0);
+                common &= m;
+                if (m == ~(uint64_t)0) {
+                    rows[x - fx0] |= bit;
+                    continue;
+                }
+                some |= m;
+                for (uint64_t w = m; w; w &= w - 1) {
+                    int c = low_bit(w);
+                    if (slot[c] < 0) {
+                        slot[c] = (int8_t)nc++;
+                        for (int64_t i = 0; i < W; i++)
+                            rows[nc * 64 + i] = 0;
+                    }
+                    rows[(slot[c] + 1) * 64 + x - fx0] |= bit;
+                }
             }
+    }
+    uint64_t *set = rows; /* the nc sets of rows the footprints fit on */
+    if (labels == NULL || common != 0) {
+        /* every footprint of these cells shares a colour: all of them on one set */
+        for (int64_t c = 0; c < nc; c++)
+            for (int64_t i = 0; i < W; i++)
+                rows[i] |= rows[(c + 1) * 64 + i];
+        nc = 1;
+    } else if (some == 0) {
+        nc = 1; /* "any" and masks of none: the "any" cells, as one colour */
+    } else {
+        /* the "any" cells join every colour; a footprint of "any" cells alone takes any
+         * of the colours */
+        for (int64_t c = 1; c <= nc; c++)
+            for (int64_t i = 0; i < W; i++)
+                rows[c * 64 + i] |= rows[i];
+        set = rows + 64;
     }
     for (int64_t f = 0; f < nfp && left > 0; f++) {
         int64_t sx = order[2 * f], sy = order[2 * f + 1];
@@ -849,7 +860,7 @@ retile_layer_bits(tiles *t, const int64_t *freed, int64_t nf, int64_t z, int64_t
             for (;;) {
                 uint64_t fit = 0;
                 for (int64_t c = 0; c < nc; c++) {
-                    const uint64_t *r = rows + c * 64 + i;
+                    const uint64_t *r = set + c * 64 + i;
                     uint64_t m = r[0];
                     for (int64_t u = 1; u < sx; u++)
                         m &= r[u];
@@ -864,7 +875,7 @@ retile_layer_bits(tiles *t, const int64_t *freed, int64_t nf, int64_t z, int64_t
                 int64_t x = fx0 + i, y = fy0 + j;
                 for (int64_t u = 0; u < sx; u++) {
                     for (int64_t c = 0; c < nc; c++)
-                        rows[c * 64 + i + u] &= ~(span << j);
+                        set[c * 64 + i + u] &= ~(span << j);
                     for (int64_t v = y; v < y + sy; v++)
                         TOWN(t, x + u, v, z) = (int32_t)n;
                 }
@@ -880,9 +891,10 @@ retile_layer_bits(tiles *t, const int64_t *freed, int64_t nf, int64_t z, int64_t
 }
 
 /* n_windows greedy re-tiling windows on the n bricks of t (the arrays hold cap ids), seeded
- * with seed; work: 7 * cap int64. Stamps and search tags continue from tags[0] and tags[1]
- * (updated), so what earlier runs left in work never equals a tag of this one: a run on a
- * reused buffer does what it does on a zeroed one. scan: every layer cell by cell, never
+ * with seed; labels: the masks layer-major (layer_major) or NULL; work: 7 * cap int64.
+ * Stamps and search tags continue from tags[0] and tags[1] (updated), so what earlier runs
+ * left in work never equals a tag of this one: a run on a reused buffer does what it does
+ * on a zeroed one. scan: every layer cell by cell, never
  * on bit rows (the reference the tests hold the bit rows to). Returns the new number of
  * brick ids. */
 static int64_t
@@ -1001,7 +1013,7 @@ retile_run(tiles *t, int64_t n, int64_t cap, const int8_t *pref, const int32_t *
                                     break;
                                 }
                                 if (labels != NULL) { /* a colour every cell allows */
-                                    colour &= labels[(u * Y + v) * Z + z];
+                                    colour &= labels[(z * X + u) * Y + v];
                                     if (colour == 0) {
                                         fits = 0;
                                         break;
@@ -1108,6 +1120,28 @@ retile_run(tiles *t, int64_t n, int64_t cap, const int8_t *pref, const int32_t *
     return n;
 }
 
+/* the masks layer by layer, (z, x, y): a layer's cells along y share cache lines, where
+ * the (x, y, z) grid puts each in a line of its own; NULL (no masks, or a MemoryError
+ * set when *failed) */
+static uint64_t *
+layer_major(const uint64_t *labels, int64_t X, int64_t Y, int64_t Z, int *failed)
+{
+    *failed = 0;
+    if (labels == NULL)
+        return NULL;
+    uint64_t *out = (uint64_t *)malloc((size_t)(X * Y * Z > 0 ? X * Y * Z : 1) * 8);
+    if (out == NULL) {
+        PyErr_NoMemory();
+        *failed = 1;
+        return NULL;
+    }
+    for (int64_t x = 0; x < X; x++)
+        for (int64_t y = 0; y < Y; y++)
+            for (int64_t z = 0; z < Z; z++)
+                out[(z * X + x) * Y + y] = labels[(x * Y + y) * Z + z];
+    return out;
+}
+
 /* parse-time checks of retile and retile_many: the buffers' sizes, labels (None or a
  * uint64 grid) into b[10]; the brick arrays' capacity in *cap */
 static int
@@ -1173,16 +1207,21 @@ retile_k(PyObject *self, PyObject *args)
     tiles T = {(int32_t *)b[0].buf, X, Y, Z, (int32_t *)b[1].buf, (int32_t *)b[2].buf,
                (int32_t *)b[3].buf, (int32_t *)b[4].buf, (int32_t *)b[5].buf,
                (uint8_t *)b[6].buf};
-    int64_t *work = (int64_t *)calloc((size_t)(7 * (cap > 0 ? cap : 1)), sizeof(int64_t));
+    int failed;
+    uint64_t *lz = layer_major(labels, X, Y, Z, &failed);
+    int64_t *work = failed ? NULL
+                           : (int64_t *)calloc((size_t)(7 * (cap > 0 ? cap : 1)), sizeof(int64_t));
     if (work == NULL) {
+        free(lz);
         release_all(&bs);
-        return PyErr_NoMemory();
+        return failed ? NULL : PyErr_NoMemory();
     }
     int64_t tags[2] = {0, 0};
     n = retile_run(&T, n, cap, (const int8_t *)b[7].buf, (const int32_t *)b[8].buf,
-                   b[8].len / 16, labels, n_windows, side, height, (uint32_t)seed,
+                   b[8].len / 16, lz, n_windows, side, height, (uint32_t)seed,
                    (int64_t *)b[9].buf, work, tags, scan);
     free(work);
+    free(lz);
     release_all(&bs);
     return PyLong_FromLongLong(n);
 }
@@ -1228,10 +1267,14 @@ retile_many_k(PyObject *self, PyObject *args)
                (int32_t *)b[3].buf, (int32_t *)b[4].buf, (int32_t *)b[5].buf,
                (uint8_t *)b[6].buf};
     tiles *t = &T;
-    int64_t *work = (int64_t *)calloc((size_t)(8 * (cap > 0 ? cap : 1)), sizeof(int64_t));
+    int failed;
+    uint64_t *lz = layer_major(labels, X, Y, Z, &failed);
+    int64_t *work = failed ? NULL
+                           : (int64_t *)calloc((size_t)(8 * (cap > 0 ? cap : 1)), sizeof(int64_t));
     if (work == NULL) {
+        free(lz);
         release_all(&bs);
-        return PyErr_NoMemory();
+        return failed ? NULL : PyErr_NoMemory();
     }
     int64_t *remap = work + 7 * cap, tags[2] = {0, 0};
     int64_t cells = (int64_t)X * Y * Z, done = 0;
@@ -1243,7 +1286,7 @@ retile_many_k(PyObject *self, PyObject *args)
          * its Python and numpy parts meanwhile */
         Py_BEGIN_ALLOW_THREADS
         n = retile_run(t, n, cap, (const int8_t *)b[7].buf, (const int32_t *)b[8].buf,
-                       b[8].len / 16, labels, k, side, height, s, (int64_t *)b[9].buf, work,
+                       b[8].len / 16, lz, k, side, height, s, (int64_t *)b[9].buf, work,
                        tags, 0);
         /* compact, so that the id space never runs out: live bricks to 0.. in order */
         int64_t m = 0;
@@ -1267,11 +1310,13 @@ retile_many_k(PyObject *self, PyObject *args)
         Py_END_ALLOW_THREADS
         if (PyErr_CheckSignals() < 0) {
             free(work);
+            free(lz);
             release_all(&bs);
             return NULL;
         }
     }
     free(work);
+    free(lz);
     release_all(&bs);
     return PyLong_FromLongLong(n);
 }
