@@ -9,8 +9,8 @@ Usage::
 
 Per model, resolution and mode, one fresh ``legocp solve FILE --json --quiet`` process
 (``--fast`` for the quick budget; ``one``: the default on one thread, ``--workers 1``;
-``--gap P`` or ``--time-limit S`` as further modes ``gap:P`` and ``time:S``), one at a
-time. Records the bricks, components, the bound and
+``--gap P``, ``--time-limit S`` or ``--warm W`` as further modes ``gap:P``, ``time:S``
+and ``warm:W``), one at a time. Records the bricks, components, the bound and
 its kind, the certified gap, proven optimal or not, whether the rule's goal was reached,
 the work spent, the whole process's wall clock and CPU seconds (user + system of the
 child), and the load average at the start. Rows are appended to ``OUT.csv`` (a row
@@ -51,6 +51,8 @@ def mode_args(mode: str) -> list[str]:
         return ["--gap", value]
     if kind == "time":
         return ["--time-limit", value]
+    if kind == "warm":  # the default rule from another warm start
+        return ["--warm", value]
     raise SystemExit(f"unknown mode {mode!r}")
 
 

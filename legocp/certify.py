@@ -98,7 +98,8 @@ def certified_search(voxels: np.ndarray, layout: Layout, *, target: float, secon
                      seed: int = 0, workers: int = 1, progress=None, warm: str = "op",
                      fast_seconds: float | None = None, fast_bound: int = 0,
                      wall: float | None = None, labels=None, goal: float | None = None,
-                     threads: int = 1, fast_colour: bool = False, **window_options
+                     threads: int = 1, fast_colour: bool = False, start_work: float = 0.0,
+                     **window_options
                      ) -> WindowOutcome:
     """Improve ``layout`` until its certified gap is at most ``target`` or ``seconds`` of
     work are spent (:mod:`legocp.budget`; ``wall``: the clock instead, nondeterministic).
@@ -118,6 +119,9 @@ def certified_search(voxels: np.ndarray, layout: Layout, *, target: float, secon
     (:class:`legocp.beside.Lockstep`), so that the search keeps its whole budget and the
     answer still does not depend on the load; ``bound_wait_seconds`` is the wall clock
     it waited for the bound. 1: the steps in turn.
+
+    ``start_work``: the work the warm start already spent (:mod:`legocp.warm.tiling`),
+    charged to the budget first.
     """
     goal = target if goal is None else goal
     from .exact.whole import MAX_WHOLE_VOXELS
@@ -130,6 +134,8 @@ def certified_search(voxels: np.ndarray, layout: Layout, *, target: float, secon
     budget = WorkBudget(seconds if wall is None else wall,
                         wall=(WALL_CAP * seconds + 5.0) if wall is None else wall,
                         cpu_cap=wall is None)
+    if start_work:
+        budget.charge("lp", region_work=float(start_work))
     run = _Run(voxels, budget, target=target, bound=int(fast_bound),
                islands=island_labels(voxels)[0], cpu_cap=wall is None, colour=labels,
                fast_colour=fast_colour)

@@ -308,6 +308,9 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
 
         warm_kw = {"workers": workers, "time_limit": None if time_limit is None
                    else LAYERS_SHARE * time_limit}
+    warm_stats: dict = {}
+    if start == "tiling":  # its LPs' work is charged to the search's budget below
+        warm_kw = {"stats": warm_stats}
     from .colour.masks import as_masks
 
     colour = as_masks(labels)  # what the search keeps: allowed colours per voxel
@@ -336,6 +339,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
         budget_kw = {"budget": WorkBudget(auto_time_limit(int(voxels.sum())) if
                                           work_seconds is None else float(work_seconds)),
                      "connect_extra": True}
+        if warm_stats.get("work"):
+            budget_kw["budget"].charge("lp", region_work=warm_stats["work"])
     if certifying:
         from .certify import certified_search, default_rule
 
@@ -348,7 +353,7 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
                                    progress=progress, warm=start, fast_bound=fast_bound,
                                    labels=colour, goal=goal, threads=threads,
                                    fast_colour=background is not None and colour is not None,
-                                   **window_options)
+                                   start_work=warm_stats.get("work", 0.0), **window_options)
         whole_stats = {k: outcome.stats[k] for k in (
             "proven_optimal", "certified_bricks_bound", "certified_bound_kind")}
         whole_stats["certified_components_bound"] = None

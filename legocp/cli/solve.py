@@ -19,7 +19,7 @@ from .options import (LDRAW_PATH, PNG_PATH, add_allow_open, add_colour_options, 
 #: (``legocp --help`` in under 0.3 s); tests/test_startup.py checks that they match
 #: legocp.solve.WARM_CHOICES, legocp.solve.WINDOW_SOLVERS and
 #: legocp.exact.whole.MAX_WHOLE_VOXELS.
-WARM_CHOICES = ("op", "random", "layers", "none")
+WARM_CHOICES = ("op", "random", "layers", "tiling", "none")
 WINDOW_CHOICES = ("exact", "greedy", "heuristic", "none")
 MAX_WHOLE_VOXELS = 5000
 
@@ -30,7 +30,9 @@ def add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--warm", choices=WARM_CHOICES, default="op",
                    help="warm start: op (outside-in priorities), random (the paper's "
                         "baseline), layers (each layer's fewest bricks by CP-SAT in half "
-                        "the budget, OP where unsolved), or none: the old name of "
+                        "the budget, OP where unsolved), tiling (block tiling LPs, layers "
+                        "bonded by direction, its work charged to the budget), or none: "
+                        "the old name of "
                         "--prove-optimal, with "
                         "--time-limit its seconds (default: op)")
     p.add_argument("--prove-optimal", type=positive_float, nargs="?", const=60.0,
