@@ -61,8 +61,10 @@ WINDOW_SOLVERS: dict[str, Callable[..., WindowOutcome]] = {
     "heuristic": _heuristic,
 }
 
-#: ``--warm`` choices: the warm starts, and "none" for one exact model of the whole shape.
-WARM_CHOICES = (*WARM_STARTS, "none")
+#: ``--warm`` choices: the warm starts, "auto" (:func:`legocp.warm.auto_warm`: the tiling
+#: for the certified default above a size, else OP) and "none" for one exact model of the
+#: whole shape.
+WARM_CHOICES = (*WARM_STARTS, "auto", "none")
 
 
 class NoLayoutFound(RuntimeError):
@@ -204,6 +206,10 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
           work_seconds: float | None = None, **window_options) -> SolveResult:
     """Solve ``voxels``: warm start, then window re-solving, then metrics.
 
+    ``warm``: a name of :data:`legocp.warm.WARM_STARTS`, ``"auto"`` (the command line's
+    default: :func:`legocp.warm.auto_warm` by size, the tiling for the certified default
+    above :data:`legocp.warm.TILING_FROM` voxels, else OP) or ``"none"`` (below).
+
     ``prove_optimal`` (seconds) ends the solve with one CP-SAT model of the whole shape
     that starts from the search's layout as a complete hint
     (:func:`legocp.exact.whole.prove_optimal`): it returns a proven optimum or a certified
@@ -294,6 +300,11 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     if warm == "none":  # alias of prove_optimal: the whole model gets the time limit
         start, prove_optimal, time_limit = "op", (60.0 if time_limit is None
                                                  else time_limit), None
+    if warm == "auto":  # the tiling for the certified default above a size (legocp.warm)
+        from .warm import auto_warm
+
+        start = auto_warm(int(voxels.sum()), certify is not False and certify is not None
+                          and windows == "exact", labels is not None)
     # the fast brick bound needs the voxels only: beside the search, once they are accepted
     background = None
     if bounds and bound_time <= 0:
@@ -418,7 +429,8 @@ def solve(voxels: np.ndarray, *, warm: str = "op", windows: str = "none", seed: 
     seconds = time.perf_counter() - t0
     validate_layout(voxels, outcome.layout)
     metrics = layout_metrics(voxels, outcome.layout, surface=surface, seed=seed)
-    info = {"name": "legocp", "version": __version__, "warm": warm, "windows": windows,
+    info = {"name": "legocp", "version": __version__,
+            "warm": start if warm == "auto" else warm, "windows": windows,
             "seed": seed, "schedule": schedule, "warm_seconds": warm_seconds,
             "seconds": seconds, "window_stats": outcome.stats}
     metrics["seconds"] = seconds

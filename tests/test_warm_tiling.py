@@ -103,3 +103,17 @@ def test_default_search_from_tiling(vox, seed):
                 physics=None, bounds=False)
     validate_layout(vox, res.layout)
     assert res.solver_info["warm"] == "tiling"
+
+
+def test_auto_names_tiling_for_the_certified_default(monkeypatch):
+    import legocp.warm as W
+
+    monkeypatch.setattr(W, "TILING_FROM", 10)
+    vox = np.ones((6, 5, 3), dtype=bool)
+    res = solve(vox, warm="auto", windows="exact", certify=True, physics=None, bounds=False)
+    validate_layout(vox, res.layout)
+    assert res.solver_info["warm"] == "tiling"
+    quick = solve(vox, warm="auto", windows="exact", physics=None, bounds=False)
+    assert quick.solver_info["warm"] == "op"
+    labels = np.zeros(vox.shape, dtype=np.int32)
+    assert W.auto_warm(100, True, coloured=labels is not None) == "op"

@@ -19,7 +19,7 @@ from .options import (LDRAW_PATH, PNG_PATH, add_allow_open, add_colour_options, 
 #: (``legocp --help`` in under 0.3 s); tests/test_startup.py checks that they match
 #: legocp.solve.WARM_CHOICES, legocp.solve.WINDOW_SOLVERS and
 #: legocp.exact.whole.MAX_WHOLE_VOXELS.
-WARM_CHOICES = ("op", "random", "layers", "tiling", "none")
+WARM_CHOICES = ("op", "random", "layers", "tiling", "auto", "none")
 WINDOW_CHOICES = ("exact", "greedy", "heuristic", "none")
 MAX_WHOLE_VOXELS = 5000
 
@@ -27,14 +27,14 @@ MAX_WHOLE_VOXELS = 5000
 def add(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", nargs="?", help="voxel grid (.npy, .npz, .binvox) or mesh; "
                    "default: the bundled model")
-    p.add_argument("--warm", choices=WARM_CHOICES, default="op",
+    p.add_argument("--warm", choices=WARM_CHOICES, default="auto",
                    help="warm start: op (outside-in priorities), random (the paper's "
                         "baseline), layers (each layer's fewest bricks by CP-SAT in half "
                         "the budget, OP where unsolved), tiling (block tiling LPs, layers "
-                        "bonded by direction, its work charged to the budget), or none: "
-                        "the old name of "
-                        "--prove-optimal, with "
-                        "--time-limit its seconds (default: op)")
+                        "bonded by direction, its work charged to the budget), auto "
+                        "(the default: tiling for the certified default above 5,000 "
+                        "voxels, else op), or none: the old name of --prove-optimal, "
+                        "with --time-limit its seconds")
     p.add_argument("--prove-optimal", type=positive_float, nargs="?", const=60.0,
                    default=None, metavar="S",
                    help="after the search, one CP-SAT model of the whole shape for S "
@@ -171,7 +171,7 @@ def _hollow_solver(args):
     if getattr(args, "colors", False):
         raise UserError("--hollow does not take coloured input (--colors) yet; without "
                         "--colors a coloured input is built in one colour")
-    if args.warm != "op" or getattr(args, "prove_optimal", None) is not None:
+    if args.warm not in ("op", "auto") or getattr(args, "prove_optimal", None) is not None:
         raise UserError("--hollow starts from OP (--hollow-warm); it takes neither --warm "
                         f"{args.warm} nor --prove-optimal")
     if args.windows not in ("exact", "none"):

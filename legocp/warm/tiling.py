@@ -34,10 +34,13 @@ Examples
 >>> from legocp.layout import validate_layout
 >>> vox = np.ones((16, 16, 2), dtype=bool)
 >>> lay = tiling_warm_start(vox)
->>> validate_layout(vox, lay); lay.n_bricks  # 16 2x8 bricks a layer, crossed
-32
->>> sorted({(int(r[3]), int(r[4])) for r in lay.bricks[lay.bricks[:, 2] == 1]})
-[(2, 8)]
+>>> validate_layout(vox, lay); lay.n_bricks  # 16 2x8 in layer 0; layer 1's seams cost 9
+41
+>>> r = lay.bricks
+>>> int((r[:, 2] == 0).sum()), bool((r[r[:, 2] == 0, 3] == 8).all())  # along x
+(16, True)
+>>> int(((r[:, 2] == 1) & (r[:, 4] > r[:, 3])).sum()) > int((r[:, 2] == 1).sum()) // 2
+True
 """
 
 from __future__ import annotations
