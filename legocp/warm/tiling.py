@@ -57,15 +57,18 @@ __all__ = ["tiling_warm_start", "tile_block", "tiling_work", "BLOCK", "PASSES",
            "BLOCK_WORK", "CELL_WORK"]
 
 #: The side of the blocks (cells). Measured on BRICKS kitten high (load 6-10, CPU s of one
-#: pass): 8: 11,304 bricks by the LP, 3.3 s; 16: 11,009, 12 s; 24: 10,690 (106 of 594
-#: blocks fractional), 38 s.
+#: pass, every layer's blocks shifted by half a block in odd layers): 8: 11,304 bricks by
+#: the LP, 3.3 s; 16: 11,009, 12 s; 24: 10,690 (106 of 594 blocks fractional), 38 s.
+#: Blocks long along the layer's direction (32 x 8 ... 64 x 8) saved at most 2.6 % on a
+#: sample of its layers, for 1.7 x the time.
 BLOCK = 16
 
 #: Passes: the blocks, then windows straddling the seams (offset by half a block).
 PASSES = 1
 
 #: The work of one block's LP: ``BLOCK_WORK + CELL_WORK * cells`` (seconds of a quiet
-#: machine, :mod:`legocp.budget`). Fitted below (see :func:`tiling_work`).
+#: machine, :mod:`legocp.budget`): kitten high 5.2 (898 LPs, 85,951 cells) for 6.5 CPU
+#: s, 3_holes high 6.1 (973, 104,870) for 10.5 CPU s, both at a load of 18-24.
 BLOCK_WORK = 2.0e-3
 CELL_WORK = 4.0e-5
 
