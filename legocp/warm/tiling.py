@@ -14,8 +14,8 @@ placements by their LP value, then by area, each kept when its cells are still f
 which always ends in a tiling since 1x1 placements exist. A full block whose sides suit
 2x8 bricks is tiled by them without an LP. Only bricks inside a block are possible, so
 the seams cost bricks; the blocks of odd layers are shifted by about half a block (an odd
-offset), so that no seam lies above a seam, and ``passes`` > 1 re-solves windows straddling the seams (the
-bricks wholly inside each, kept when fewer).
+offset), so that no seam lies above a seam, and ``passes`` > 1 re-solves windows
+straddling the seams (the bricks wholly inside each, kept when fewer).
 
 Bond. Each brick's cost is 1 plus a tie-break under 1 / (2 n) for a block of ``n``
 cells (so the LP's fewest bricks are unchanged): in even layers a brick longer along y
