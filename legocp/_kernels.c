@@ -1182,6 +1182,37 @@ static const char retile_doc[] =
     "stats: int64 (windows, accepted, comps); scan: tile cell by cell, not on bit rows\n"
     "(the same bricks, slower: the reference for tests).";
 
+/* The brick tables of retile and retile_many from their buffers b[0..6]: own, bx, by,
+ * bz, bsx, bsy, alive. */
+static tiles
+retile_tiles(Py_buffer *b, Py_ssize_t X, Py_ssize_t Y, Py_ssize_t Z)
+{
+    tiles T = {(int32_t *)b[0].buf, X, Y, Z, (int32_t *)b[1].buf, (int32_t *)b[2].buf,
+               (int32_t *)b[3].buf, (int32_t *)b[4].buf, (int32_t *)b[5].buf,
+               (uint8_t *)b[6].buf};
+    return T;
+}
+
+/* The scratch of retile and retile_many: the masks layer-major (*lz, NULL without
+ * masks) and `words` zeroed int64 (at least one). 0 with a Python error set on failure,
+ * nothing left allocated. */
+static int
+retile_scratch(const uint64_t *labels, Py_ssize_t X, Py_ssize_t Y, Py_ssize_t Z,
+               int64_t words, uint64_t **lz, int64_t **work)
+{
+    int failed;
+    *lz = layer_major(labels, X, Y, Z, &failed);
+    *work = failed ? NULL : (int64_t *)calloc((size_t)(words > 0 ? words : 1), sizeof(int64_t));
+    if (*work == NULL) {
+        free(*lz);
+        *lz = NULL;
+        if (!failed)
+            PyErr_NoMemory();
+        return 0;
+    }
+    return 1;
+}
+
 static PyObject *
 retile_k(PyObject *self, PyObject *args)
 {
@@ -1204,17 +1235,12 @@ retile_k(PyObject *self, PyObject *args)
         release_all(&bs);
         return NULL;
     }
-    tiles T = {(int32_t *)b[0].buf, X, Y, Z, (int32_t *)b[1].buf, (int32_t *)b[2].buf,
-               (int32_t *)b[3].buf, (int32_t *)b[4].buf, (int32_t *)b[5].buf,
-               (uint8_t *)b[6].buf};
-    int failed;
-    uint64_t *lz = layer_major(labels, X, Y, Z, &failed);
-    int64_t *work = failed ? NULL
-                           : (int64_t *)calloc((size_t)(7 * (cap > 0 ? cap : 1)), sizeof(int64_t));
-    if (work == NULL) {
-        free(lz);
+    tiles T = retile_tiles(b, X, Y, Z);
+    uint64_t *lz;
+    int64_t *work;
+    if (!retile_scratch(labels, X, Y, Z, 7 * (cap > 0 ? cap : 1), &lz, &work)) {
         release_all(&bs);
-        return failed ? NULL : PyErr_NoMemory();
+        return NULL;
     }
     int64_t tags[2] = {0, 0};
     n = retile_run(&T, n, cap, (const int8_t *)b[7].buf, (const int32_t *)b[8].buf,
@@ -1263,18 +1289,13 @@ retile_many_k(PyObject *self, PyObject *args)
         release_all(&bs);
         return NULL;
     }
-    tiles T = {(int32_t *)b[0].buf, X, Y, Z, (int32_t *)b[1].buf, (int32_t *)b[2].buf,
-               (int32_t *)b[3].buf, (int32_t *)b[4].buf, (int32_t *)b[5].buf,
-               (uint8_t *)b[6].buf};
+    tiles T = retile_tiles(b, X, Y, Z);
     tiles *t = &T;
-    int failed;
-    uint64_t *lz = layer_major(labels, X, Y, Z, &failed);
-    int64_t *work = failed ? NULL
-                           : (int64_t *)calloc((size_t)(8 * (cap > 0 ? cap : 1)), sizeof(int64_t));
-    if (work == NULL) {
-        free(lz);
+    uint64_t *lz;
+    int64_t *work;
+    if (!retile_scratch(labels, X, Y, Z, 8 * (cap > 0 ? cap : 1), &lz, &work)) {
         release_all(&bs);
-        return failed ? NULL : PyErr_NoMemory();
+        return NULL;
     }
     int64_t *remap = work + 7 * cap, tags[2] = {0, 0};
     int64_t cells = (int64_t)X * Y * Z, done = 0;
