@@ -181,3 +181,14 @@ def layout_rows(draw, max_side: int = MAX_SIDE, max_height: int = MAX_HEIGHT):
     seed = draw(st.integers(0, 2**32 - 1))
     tries = draw(st.sampled_from([5, 40, 300]))
     return shape, random_layout_rows(np.random.default_rng(seed), shape, tries=tries)
+
+
+def covers_once(vox: np.ndarray, lay) -> bool:
+    """Whether ``lay``'s bricks cover every filled voxel of ``vox`` exactly once and
+    nothing else: counted cell by cell, apart from :func:`legocp.layout.validate_layout`."""
+    from legocp.layout import expand_cells
+
+    _, x, y, z = expand_cells(lay.bricks)
+    count = np.zeros(vox.shape, dtype=np.int64)
+    np.add.at(count, (x, y, z), 1)
+    return np.array_equal(count, vox.astype(np.int64))

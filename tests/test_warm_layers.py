@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from legocp.bounds import brick_lower_bound
 from legocp.graphs import components
-from legocp.layout import expand_cells, validate_layout
+from legocp.layout import validate_layout
 from legocp.lns import exact_lns
 from legocp.solve import solve
 from legocp.warm import WARM_STARTS, layers_warm_start, op_warm_start
@@ -22,20 +22,13 @@ except ImportError:  # tests/ imported as a package
     from tests import strategies as S
 
 
-def _covers_once(vox, lay):
-    _, x, y, z = expand_cells(lay.bricks)
-    count = np.zeros(vox.shape, dtype=np.int64)
-    np.add.at(count, (x, y, z), 1)
-    return np.array_equal(count, vox.astype(np.int64))
-
-
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(S.voxel_grids(), st.integers(0, 3), st.sampled_from([0.0005, 0.01, 0.2]))
 def test_layers_valid_and_exact_cover(vox, seed, limit):
     stats = {}
     lay = layers_warm_start(vox, time_limit=limit, seed=seed, stats=stats)
     validate_layout(vox, lay)
-    assert _covers_once(vox, lay)
+    assert S.covers_once(vox, lay)
     assert (lay.bricks[:, 3:] >= 1).all()
     # the OP bricks are the fallback: never more bricks than OP
     assert lay.n_bricks <= op_warm_start(vox, seed=seed).n_bricks
@@ -47,7 +40,7 @@ def test_layers_valid_and_exact_cover(vox, seed, limit):
 def test_layers_valid_on_random_grids(vox, seed):
     lay = layers_warm_start(vox, time_limit=0.05, seed=seed)
     validate_layout(vox, lay)
-    assert _covers_once(vox, lay)
+    assert S.covers_once(vox, lay)
 
 
 def test_layers_reaches_the_per_layer_bound_with_time():
@@ -120,6 +113,6 @@ def test_op_then_layers_valid_and_no_worse_than_its_first_search(vox, seed):
     stats = {}
     lay = op_then_layers(vox, time_limit=0.5, seed=seed, stats=stats)
     validate_layout(vox, lay)
-    assert _covers_once(vox, lay)
+    assert S.covers_once(vox, lay)
     # the kept layout is the better of the two searches in (components, bricks)
     assert lay.n_bricks in (stats["first_bricks"], stats["second_bricks"])

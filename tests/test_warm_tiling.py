@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from legocp.bounds import brick_lower_bound, cover_lp
-from legocp.layout import expand_cells, validate_layout
+from legocp.layout import validate_layout
 from legocp.solve import solve
 from legocp.warm import WARM_STARTS, tiling_warm_start
 from legocp.warm.tiling import tile_block, tiling_work
@@ -23,20 +23,13 @@ except ImportError:  # tests/ imported as a package
     from tests import strategies as S
 
 
-def _covers_once(vox, lay):
-    _, x, y, z = expand_cells(lay.bricks)
-    count = np.zeros(vox.shape, dtype=np.int64)
-    np.add.at(count, (x, y, z), 1)
-    return np.array_equal(count, vox.astype(np.int64))
-
-
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(S.voxel_grids(), st.sampled_from([8, 16]), st.integers(1, 3))
 def test_tiling_valid_exact_cover(vox, block, passes):
     stats = {}
     lay = tiling_warm_start(vox, block=block, passes=passes, stats=stats)
     validate_layout(vox, lay)
-    assert _covers_once(vox, lay)
+    assert S.covers_once(vox, lay)
     assert stats["bricks"] == lay.n_bricks
     assert lay.n_bricks >= brick_lower_bound(vox, fast=True)["bound"]
     assert stats["work"] == pytest.approx(tiling_work(stats["blocks"], stats["cells"]),
