@@ -120,9 +120,10 @@ def test_same_seed_same_bricks(name, schedule):
         a = warm(vox, seed=seed, schedule=schedule).bricks
         b = warm(vox, seed=seed, schedule=schedule).bricks
         np.testing.assert_array_equal(a, b)
-    # and the seed matters: some two seeds differ
+    # and the seed matters: some two seeds differ (not for the tiling, whose LPs run to
+    # their optimum: its layout depends on the shape alone)
     layouts = {warm(vox, seed=s, schedule=schedule).bricks.tobytes() for s in range(6)}
-    assert len(layouts) > 1
+    assert len(layouts) == 1 if name == "tiling" else len(layouts) > 1
 
 
 # ---------------------------------------------------------------------------------------
