@@ -47,9 +47,15 @@ DET_PER_SECOND = 0.5
 #: ``RATES["region"]``).
 REGION_DET_PER_SECOND = 1.0 / 0.734
 
+#: The stand phase's rates below were fitted on CPU seconds at a load of 11-21, where a
+#: core runs slower than on a quiet machine (the unit of work): on a quiet machine every
+#: case of ``experiments/bench_stand_work.py`` charged 1.34-1.65 x its CPU seconds
+#: (median 1.45, load 1.0), so each rate is divided by that.
+QUIET_STAND = 1.45
+
 #: The same for the stand phase's windows (:mod:`legocp.stable`: a placement cost on top
 #: of the bricks), slower per deterministic second (``RATES["stable"]``).
-STAND_DET_PER_SECOND = 1.0 / 3.6
+STAND_DET_PER_SECOND = 1.0 / (3.6 / QUIET_STAND)
 
 #: Seconds of a quiet machine per unit of each kind of work (fitted by
 #: ``experiments/bench_default.py --calibrate`` on BRICKS low and medium: see
@@ -75,13 +81,13 @@ RATES: dict[str, dict[str, float]] = {
     # by its deterministic time and placements. Fitted per piece on 7 runs of 10 `solve
     # --stable` cases (BRICKS low and medium, solid and --hollow 2, four constructed
     # shapes; experiments/bench_stand_work.py, load average 11-21, CPU seconds; the same
-    # case's CPU seconds varied by up to 1.9 x between runs at that load)
-    "stable": {"analyses": 4.4e-3, "analysis_bricks": 0.0, "simplex_work": 6.45e-9,
-               "maximin_setup": 3.5e-9, "maximin_work": 2.4e-8, "ipm_work": 5.2e-6,
-               "greedy_cells": 2.5e-5, "cut_calls": 2.2e-2, "cut_lps": 1.43e-3,
-               "cut_cells": 1.0e-6,
-               "window_det_time": 1.0 / STAND_DET_PER_SECOND, "window_placements": 9.0e-6,
-               "windows": 1.0e-3},
+    # case's CPU seconds varied by up to 1.9 x between runs at that load), then divided
+    # by QUIET_STAND for a quiet machine
+    "stable": {k: v / QUIET_STAND for k, v in {
+        "analyses": 4.4e-3, "analysis_bricks": 0.0, "simplex_work": 6.45e-9,
+        "maximin_setup": 3.5e-9, "maximin_work": 2.4e-8, "ipm_work": 5.2e-6,
+        "greedy_cells": 2.5e-5, "cut_calls": 2.2e-2, "cut_lps": 1.43e-3, "cut_cells": 1.0e-6,
+        "window_det_time": 3.6, "window_placements": 9.0e-6, "windows": 1.0e-3}.items()},
     # a region solve of the prover (legocp.prove): its deterministic time, its LP
     # iterations (which CP-SAT's deterministic time undercounts: dragonstand's regions
     # ran up to 68,000), its placements (building the flow model in Python) and a fixed
