@@ -37,7 +37,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..bricks import SIZES
-from ..layout import Layout, LayoutError, expand_cells
+from ..layout import Layout, expand_cells
+from .masks import ColourError, as_masks, cell_and
 
 __all__ = [
     "ColourError",
@@ -50,11 +51,6 @@ __all__ = [
     "validate_colors",
     "split_mixed_bricks",
 ]
-
-
-class ColourError(LayoutError):
-    """A coloured layout that breaks the colour rule (a brick over two colours, or a brick
-    whose colour is not the one of the visible voxels it covers)."""
 
 
 #: Does the bottom face of the lowest layer count as seen? No by default: the model
@@ -241,8 +237,6 @@ def split_mixed_bricks(layout: Layout, labels: np.ndarray) -> Layout:
     A Python loop over the mixed bricks only (each at most 16 cells); the check for which
     bricks are mixed is vectorised.
     """
-    from .masks import as_masks, cell_and
-
     masks = as_masks(labels)
     if masks.shape != tuple(layout.shape):
         raise ValueError(f"label grid {masks.shape} does not match the layout "

@@ -30,10 +30,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..layout import Layout, expand_cells
+from ..layout import Layout, LayoutError, expand_cells
 
-__all__ = ["ALL", "MAX_BITS", "label_masks", "as_masks", "is_masks", "tolerance_masks",
-           "brick_masks", "cell_and", "brick_colours", "colour_count", "masks_hash"]
+__all__ = ["ALL", "MAX_BITS", "ColourError", "label_masks", "as_masks", "is_masks",
+           "tolerance_masks", "brick_masks", "cell_and", "brick_colours", "colour_count",
+           "masks_hash"]
+
+
+class ColourError(LayoutError):
+    """A coloured layout that breaks the colour rule (a brick over two colours, or a brick
+    whose colour is not the one of the visible voxels it covers). Defined here, below
+    :mod:`legocp.colour.labels` (which re-exports it), so that neither imports the other."""
+
 
 #: Every colour allowed: a hidden voxel, or no colour rule.
 ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
@@ -165,8 +173,6 @@ def brick_colours(layout: Layout, masks: np.ndarray, bits: np.ndarray,
     ColourError
         When a brick allows no colour.
     """
-    from .labels import ColourError
-
     bits = np.asarray(bits, np.int64)
     bm = brick_masks(layout, masks)
     bad = bm == 0
