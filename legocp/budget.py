@@ -53,10 +53,6 @@ REGION_DET_PER_SECOND = 1.0 / 0.734
 #: (median 1.45, load 1.0), so each rate is divided by that.
 QUIET_STAND = 1.45
 
-#: The same for the stand phase's windows (:mod:`legocp.stable`: a placement cost on top
-#: of the bricks), slower per deterministic second (``RATES["stable"]``).
-STAND_DET_PER_SECOND = 1.0 / (3.6 / QUIET_STAND)
-
 #: Seconds of a quiet machine per unit of each kind of work (fitted by
 #: ``experiments/bench_default.py --calibrate`` on BRICKS low and medium: see
 #: ``experiments/reports/default/``). Each kind is ``{count name: seconds per unit}``,
@@ -97,6 +93,11 @@ RATES: dict[str, dict[str, float]] = {
     "region": {"det_time": 1.0 / REGION_DET_PER_SECOND, "lp_iterations": 2.03e-5,
                "placements": 1.9e-5, "solves": 2.2e-2},
 }
+
+#: The same for the stand phase's windows (:mod:`legocp.stable`: a placement cost on top
+#: of the bricks), slower per deterministic second: its rate in ``RATES["stable"]``.
+STAND_DET_PER_SECOND = 1.0 / RATES["stable"]["window_det_time"]
+
 
 
 class WorkBudget:
